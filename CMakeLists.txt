@@ -1,0 +1,38 @@
+cmake_minimum_required(VERSION 3.25)
+project(sbv VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# SBV_SANITIZE: build everything with AddressSanitizer and
+# UndefinedBehaviorSanitizer. About 3x slower; the test command runs the
+# suite in such a build too, and any report fails it.
+option(SBV_SANITIZE "Build with ASan+UBSan (slower, catches memory and UB bugs)" OFF)
+# SBV_BUILD_TESTS: GoogleTest suite under ctest.
+option(SBV_BUILD_TESTS "Build the GoogleTest suite" ON)
+# SBV_BUILD_BENCH: Google Benchmark programs (not run by ctest).
+option(SBV_BUILD_BENCH "Build the benchmarks" ON)
+
+include(cmake/sbv_deps.cmake)
+
+# Warnings for our own targets, in one place.
+add_library(sbv_warnings INTERFACE)
+target_compile_options(sbv_warnings INTERFACE -Wall -Wextra)
+if(SBV_SANITIZE)
+  target_compile_options(sbv_warnings INTERFACE
+    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(sbv_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+add_subdirectory(src)
+add_subdirectory(validate)
+add_subdirectory(scenes)
+
+if(SBV_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,15 @@
+#!/bin/sh
+# Installs what sbv needs to build and test from Debian 12's packages.
+# Run as root. Does nothing if everything is already installed.
+set -eu
+pkgs="cmake g++ make pkg-config libembree-dev libglm-dev libopenimageio-dev openimageio-tools
+libtinygltf-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libtbb-dev nodejs npm"
+missing=""
+for p in $pkgs; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+done
+if [ -n "$missing" ]; then
+  echo "installing:$missing"
+  apt-get update
+  DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $missing
+fi

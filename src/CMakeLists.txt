@@ -1,0 +1,30 @@
+# One target per module; the link graph enforces the layering
+# math <- util <- scene <- shade <- trace / io.
+
+add_library(sbv_math INTERFACE)
+target_include_directories(sbv_math INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sbv_math INTERFACE glm::glm)
+target_compile_definitions(sbv_math INTERFACE GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+
+add_library(sbv_util STATIC
+  util/error.cpp
+  util/atomic_file.cpp)
+target_link_libraries(sbv_util PUBLIC sbv_math PRIVATE sbv_warnings)
+
+add_library(sbv_scene STATIC
+  scene/scene.cpp
+  scene/animation.cpp
+  scene/camera.cpp
+  scene/gltf_load.cpp
+  scene/scene_info.cpp)
+target_link_libraries(sbv_scene PUBLIC sbv_util nlohmann_json::nlohmann_json
+  PRIVATE TinyGLTF::TinyGLTF sbv_warnings)
+
+add_library(sbv_shade STATIC
+  shade/shade.cpp)
+target_link_libraries(sbv_shade PUBLIC sbv_scene PRIVATE sbv_warnings)
+
+add_library(sbv_io STATIC
+  io/image_io.cpp)
+target_link_libraries(sbv_io PUBLIC sbv_util PRIVATE OpenImageIO::OpenImageIO sbv_warnings)
+

@@ -1,0 +1,36 @@
+// Image files: float EXR with named channels (the contract between sbv
+// and other renderers) and sRGB PNG previews. OpenImageIO stays in the .cpp.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace sbv {
+
+// A float image with named channels, interleaved, row 0 on top.
+struct ChannelImage {
+  int width = 0;
+  int height = 0;
+  std::vector<std::string> names;
+  std::vector<float> data;  // width * height * names.size()
+
+  int channel(const std::string& name) const;  // index or -1
+  float at(int x, int y, int c) const { return data[(size_t(y) * size_t(width) + size_t(x)) * names.size() + size_t(c)]; }
+  float& at(int x, int y, int c) { return data[(size_t(y) * size_t(width) + size_t(x)) * names.size() + size_t(c)]; }
+};
+
+// Writes a float EXR (zip compression, deterministic), atomically.
+void write_exr(const std::string& path, const ChannelImage& img);
+
+// Reads any image OpenImageIO can read as float channels with their names.
+// Throws sbv::Error naming the file.
+ChannelImage read_image(const std::string& path);
+
+// Writes an 8-bit sRGB PNG from linear RGB (3 floats per pixel), atomically.
+// Values are clamped to [0, 1] after encoding.
+void write_png_srgb(const std::string& path, int width, int height, const std::vector<float>& rgb);
+
+// sRGB transfer function (IEC 61966-2-1), linear -> encoded.
+float linear_to_srgb(float c);
+
+}  // namespace sbv

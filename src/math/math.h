@@ -1,0 +1,61 @@
+// Small value types and free functions for sbv's math. Thin aliases over
+// GLM: double precision for the reference and the scene, float where a
+// renderer would use float.
+#pragma once
+
+#include <glm/glm.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtx/quaternion.hpp>
+
+#include <cmath>
+#include <limits>
+
+namespace sbv {
+
+using vec2 = glm::dvec2;
+using vec3 = glm::dvec3;
+using vec4 = glm::dvec4;
+using mat3 = glm::dmat3;
+using mat4 = glm::dmat4;
+using quat = glm::dquat;
+using vec2f = glm::vec2;
+using vec3f = glm::vec3;
+using vec4f = glm::vec4;
+
+constexpr double pi = 3.14159265358979323846;
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+// Axis-aligned box; empty when min > max.
+struct Bounds3 {
+  vec3 min{inf, inf, inf};
+  vec3 max{-inf, -inf, -inf};
+};
+
+inline bool empty(const Bounds3& b) { return b.min.x > b.max.x; }
+inline Bounds3 merge(Bounds3 b, const vec3& p) {
+  b.min = glm::min(b.min, p);
+  b.max = glm::max(b.max, p);
+  return b;
+}
+inline Bounds3 merge(Bounds3 a, const Bounds3& b) {
+  if (empty(b)) return a;
+  return merge(merge(a, b.min), b.max);
+}
+
+// Point and direction transforms by an affine 4x4 matrix.
+inline vec3 transform_point(const mat4& m, const vec3& p) { return vec3(m * vec4(p, 1.0)); }
+inline vec3 transform_vector(const mat4& m, const vec3& v) { return vec3(m * vec4(v, 0.0)); }
+
+// Determinant of the linear part of an affine matrix (sign: handedness).
+inline double linear_det(const mat4& m) { return glm::determinant(mat3(m)); }
+
+// Ray with origin o and unit direction d; points o + t d.
+struct Ray {
+  vec3 o{0.0};
+  vec3 d{0.0, 0.0, -1.0};
+};
+
+inline double sqr(double x) { return x * x; }
+
+}  // namespace sbv

@@ -1,0 +1,88 @@
+#include "scene/camera.h"
+
+#include "scene/animation.h"
+#include "util/error.h"
+
+#include <cstdlib>
+
+namespace sbv {
+
+View make_view(const Scene& scene, int camera, double t, int width, int height) {
+  if (camera < 0 || camera >= int(scene.cameras.size()))
+    throw Error({scene.path, "/cameras"}, "camera index " + std::to_string(camera) + " does not exist (" +
+                                              std::to_string(scene.cameras.size()) + " cameras)");
+  const Camera& cam = scene.cameras[camera];
+  if (cam.type != CameraType::perspective)
+    throw Error({scene.path, "/cameras/" + std::to_string(camera)},
+                "camera '" + cam.name + "' is orthographic; sbv renders perspective cameras only");
+  if (width <= 0 || height <= 0 || width > 16384 || height > 16384)
+    throw Error({"", "--size"}, "image size must be between 1x1 and 16384x16384, got " +
+                                    std::to_string(width) + "x" + std::to_string(height));
+  View v;
+  v.width = width;
+  v.height = height;
+  mat4 m = cam.node >= 0 ? world_from_nodes(scene, t)[cam.node] : cam.world_from_default;
+  // Cameras are rigid: drop any scale the node hierarchy applies.
+  for (int c = 0; c < 3; ++c) {
+    vec3 axis(m[c]);
+    const double len = glm::length(axis);
+    if (len > 0) m[c] = vec4(axis / len, 0.0);
+  }
+  v.world_from_camera = m;
+  v.camera_from_world = glm::inverse(m);
+  v.yfov = cam.yfov;
+  v.tan_half_y = std::tan(0.5 * cam.yfov);
+  v.tan_half_x = v.tan_half_y * double(width) / double(height);
+  v.znear = cam.znear;
+  v.zfar = cam.zfar;
+  return v;
+}
+
+int find_camera(const Scene& scene, const std::string& spec) {
+  if (scene.cameras.empty()) throw Error({scene.path, "/cameras"}, "the scene has no camera");
+  if (spec.empty()) return 0;
+  for (size_t i = 0; i < scene.cameras.size(); ++i)
+    if (scene.cameras[i].name == spec) return int(i);
+  char* end = nullptr;
+  const long idx = std::strtol(spec.c_str(), &end, 10);
+  if (end && *end == '\0' && end != spec.c_str()) {
+    if (idx >= 0 && idx < long(scene.cameras.size())) return int(idx);
+  }
+  std::string names;
+  for (size_t i = 0; i < scene.cameras.size(); ++i)
+    names += (i ? ", " : "") + std::to_string(i) + " '" + scene.cameras[i].name + "'";
+  throw Error({scene.path, "/cameras"}, "no camera '" + spec + "'; the scene has: " + names);
+}
+
+void add_default_camera(Scene& scene) {
+  Camera cam;
+  cam.name = "sbv-default";
+  cam.yfov = pi / 4;
+  cam.aspect = 1.0;
+  Bounds3 b = world_bounds(scene, 0.0);
+  vec3 centre(0.0), half(1.0);
+  if (!empty(b)) {
+    centre = 0.5 * (b.min + b.max);
+    half = 0.5 * (b.max - b.min);
+  }
+  double radius = glm::length(half);
+  if (!(radius > 0)) radius = 1.0;
+  // The bounding sphere subtends yfov/2 at this distance.
+  const double dist = radius / std::sin(0.5 * cam.yfov);
+  cam.znear = 1e-3 * dist;
+  cam.zfar = inf;
+  cam.world_from_default = glm::translate(mat4(1.0), centre + vec3(0.0, 0.0, dist));
+  cam.node = -1;
+  scene.cameras.insert(scene.cameras.begin(), cam);
+  for (auto& n : scene.nodes)
+    if (n.camera >= 0) n.camera += 1;
+  scene.default_camera = true;
+}
+
+void default_image_size(const Camera& cam, int height, int* w, int* h) {
+  const double aspect = cam.aspect > 0 ? cam.aspect : 1.0;
+  *h = height;
+  *w = std::max(1, int(std::lround(height * aspect)));
+}
+
+}  // namespace sbv

@@ -1,0 +1,58 @@
+// A camera evaluated at a time t and an image size: the view that both the
+// splatting renderer and the exact reference use. Conventions (DESIGN §2):
+// glTF camera space (eye at the origin, looking down -Z, +Y up); pixel
+// (i, j) has its centre at (i + 0.5, j + 0.5), row 0 on top.
+#pragma once
+
+#include "scene/scene.h"
+
+#include <string>
+
+namespace sbv {
+
+struct View {
+  int width = 0;
+  int height = 0;
+  mat4 world_from_camera{1.0};  // rigid (scale removed)
+  mat4 camera_from_world{1.0};
+  double yfov = 0.0;            // radians
+  double tan_half_x = 0.0;      // tan(xfov/2) = aspect * tan(yfov/2)
+  double tan_half_y = 0.0;
+  double znear = 0.0;           // near plane at view depth z_v = -p.z = znear
+  double zfar = inf;
+};
+
+// The view of scene.cameras[camera] at time t for a width x height image.
+// The image aspect sets the horizontal field of view (yfov is kept).
+// Throws sbv::Error for an orthographic camera or a bad index or size.
+View make_view(const Scene& scene, int camera, double t, int width, int height);
+
+// Unit direction, camera space, of the ray through raster point (x, y)
+// (pixel centres at half-integers).
+inline vec3 camera_ray_direction(const View& v, double x, double y) {
+  const double sx = (2.0 * x / v.width - 1.0) * v.tan_half_x;
+  const double sy = (1.0 - 2.0 * y / v.height) * v.tan_half_y;
+  return glm::normalize(vec3(sx, sy, -1.0));
+}
+
+// Raster point of a camera-space point with p.z < 0 (inverse of the above).
+inline vec2 camera_to_raster(const View& v, const vec3& p) {
+  const double sx = p.x / (-p.z), sy = p.y / (-p.z);
+  return vec2((sx / v.tan_half_x + 1.0) * 0.5 * v.width, (1.0 - sy / v.tan_half_y) * 0.5 * v.height);
+}
+
+// Finds a camera by name or by decimal index; "" picks camera 0.
+// Throws sbv::Error listing the cameras there are.
+int find_camera(const Scene& scene, const std::string& name_or_index);
+
+// Adds sbv's default camera (documented in the README): yfov 45 degrees,
+// aspect 1, on the +Z side of the world bounds at t=0, looking down -Z at
+// their centre, far enough that the bounding sphere fits the view;
+// znear = 1e-3 of the distance, zfar infinite.
+void add_default_camera(Scene& scene);
+
+// Image size for a camera when none is asked for: `height` rows and
+// round(height * aspect) columns (aspect 1 if the camera gives none).
+void default_image_size(const Camera& cam, int height, int* width_out, int* height_out);
+
+}  // namespace sbv

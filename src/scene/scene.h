@@ -1,0 +1,166 @@
+// sbv's plain-data scene model: structs of vectors that refer to each other
+// by int index (-1 = none). Loaded from glTF 2.0 by load_gltf(); evaluated
+// at a time t by the functions in animation.h and camera.h.
+#pragma once
+
+#include "math/math.h"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sbv {
+
+// An 8-bit RGBA image as stored in the file (base colour: sRGB-encoded).
+struct Texture {
+  std::string name;
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> rgba;  // width*height*4, row 0 = top (glTF uv v=0)
+  bool repeat_s = true;       // REPEAT (true) or CLAMP_TO_EDGE (false)
+  bool repeat_t = true;
+  bool nearest = false;       // magnification filter NEAREST
+};
+
+// KHR_texture_transform: uv' = T(offset) * R(rotation) * S(scale) * uv.
+struct TextureTransform {
+  vec2 offset{0.0, 0.0};
+  double rotation = 0.0;  // radians
+  vec2 scale{1.0, 1.0};
+};
+
+// Opaque surface material: only what sbv shades with.
+struct Material {
+  std::string name;
+  vec4 base_color{1.0, 1.0, 1.0, 1.0};  // linear
+  int base_color_texture = -1;          // index into Scene::textures
+  int texcoord = 0;                     // which TEXCOORD_n the texture uses
+  TextureTransform uv_transform;
+  bool double_sided = false;
+};
+
+// One glTF primitive turned into an indexed triangle list, object space.
+struct Mesh {
+  std::string name;
+  int gltf_mesh = -1;       // /meshes/<gltf_mesh>/primitives/<gltf_primitive>
+  int gltf_primitive = -1;
+  std::vector<vec3f> positions;
+  std::vector<vec3f> normals;    // empty if the file has none
+  std::vector<vec2f> texcoords0; // empty if absent
+  std::vector<vec2f> texcoords1;
+  std::vector<uint32_t> indices; // 3 per triangle, counter-clockwise front
+  int material = -1;
+};
+
+// A mesh placed by a node; its transform is the node's world transform.
+struct MeshInstance {
+  int mesh = -1;
+  int node = -1;
+};
+
+enum class ParticleKind { smoke, dust, fire };
+
+// A set of spherical particles from one POINTS primitive, object space.
+struct ParticleSystem {
+  std::string name;
+  ParticleKind kind = ParticleKind::smoke;
+  double g = 0.0;        // phase asymmetry (Cornette-Shanks), g > 0 forward
+  int node = -1;         // transform follows this node
+  int gltf_mesh = -1;
+  int gltf_primitive = -1;
+  std::vector<vec3> positions;
+  std::vector<double> radius;       // > 0, object units
+  std::vector<double> density;      // tau >= 0, per object unit
+  std::vector<double> albedo;       // in [0, 1]
+  std::vector<double> temperature;  // kelvin; empty unless given
+};
+
+enum class CameraType { perspective, orthographic };
+
+// A glTF camera. Only perspective cameras can be rendered.
+struct Camera {
+  std::string name;
+  CameraType type = CameraType::perspective;
+  double yfov = 0.0;    // radians (perspective)
+  double aspect = 0.0;  // width/height; 0 = not given
+  double znear = 0.0;
+  double zfar = inf;    // inf = infinite projection
+  int node = -1;        // -1: the default camera, placed by world_from_default
+  mat4 world_from_default{1.0};
+};
+
+enum class LightType { directional, point, spot };
+
+// KHR_lights_punctual light. Directional lights shine along the node's -Z.
+struct Light {
+  std::string name;
+  LightType type = LightType::directional;
+  vec3 color{1.0, 1.0, 1.0};
+  double intensity = 1.0;
+  double range = inf;
+  int node = -1;
+};
+
+// Scene-graph node: local transform as TRS or as a matrix.
+struct Node {
+  std::string name;
+  int parent = -1;
+  std::vector<int> children;
+  vec3 translation{0.0};
+  quat rotation{1.0, 0.0, 0.0, 0.0};  // glm: (w, x, y, z)
+  vec3 scale{1.0};
+  bool has_matrix = false;
+  mat4 matrix{1.0};
+  int mesh = -1;    // glTF mesh index
+  int camera = -1;  // index into Scene::cameras
+  int light = -1;   // index into Scene::lights
+};
+
+enum class AnimPath { translation, rotation, scale };
+enum class AnimInterp { linear, step, cubic_spline };
+
+// One animation channel: keyframe times (seconds) and flat values
+// (3 or 4 per key; 3x that for CUBICSPLINE: in-tangent, value, out-tangent).
+struct AnimChannel {
+  int node = -1;
+  AnimPath path = AnimPath::translation;
+  AnimInterp interp = AnimInterp::linear;
+  std::vector<double> times;
+  std::vector<double> values;
+};
+
+struct Animation {
+  std::string name;
+  std::vector<AnimChannel> channels;
+  double start = 0.0;  // first key time over all channels
+  double end = 0.0;    // last key time
+};
+
+// The whole scene as loaded.
+struct Scene {
+  std::string path;               // the file it came from
+  std::vector<Node> nodes;
+  std::vector<int> roots;         // nodes of the displayed glTF scene
+  std::vector<Mesh> meshes;
+  std::vector<MeshInstance> instances;
+  std::vector<Material> materials;
+  std::vector<Texture> textures;
+  std::vector<ParticleSystem> particles;
+  std::vector<Camera> cameras;
+  std::vector<Light> lights;
+  std::vector<Animation> animations;
+  std::vector<std::string> ignored;  // what the loader left out, by name
+  bool default_camera = false;       // true if cameras[0] was made by sbv
+};
+
+// Number of triangles of one mesh.
+inline size_t triangle_count(const Mesh& m) { return m.indices.size() / 3; }
+
+// Total particles over all systems.
+size_t particle_count(const Scene& scene);
+
+const char* to_string(ParticleKind k);
+const char* to_string(LightType t);
+const char* to_string(CameraType t);
+
+}  // namespace sbv

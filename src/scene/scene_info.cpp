@@ -1,0 +1,116 @@
+#include "scene/scene_info.h"
+
+#include "scene/animation.h"
+
+#include <cstdio>
+#include <map>
+
+namespace sbv {
+
+namespace {
+nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+}  // namespace
+
+nlohmann::json scene_info(const Scene& scene) {
+  using nlohmann::json;
+  json j;
+  j["file"] = scene.path;
+  j["nodes"] = scene.nodes.size();
+  j["meshes"] = scene.meshes.size();
+  size_t tris = 0;
+  json instances = json::array();
+  for (const auto& inst : scene.instances) {
+    const Mesh& m = scene.meshes[inst.mesh];
+    tris += triangle_count(m);
+    instances.push_back({{"node", scene.nodes[inst.node].name},
+                         {"mesh", m.gltf_mesh},
+                         {"primitive", m.gltf_primitive},
+                         {"triangles", triangle_count(m)}});
+  }
+  j["instances"] = instances;
+  j["triangles"] = tris;
+  json systems = json::array();
+  std::map<std::string, size_t> per_kind = {{"smoke", 0}, {"dust", 0}, {"fire", 0}};
+  for (const auto& ps : scene.particles) {
+    per_kind[to_string(ps.kind)] += ps.positions.size();
+    systems.push_back({{"name", ps.name},
+                       {"node", scene.nodes[ps.node].name},
+                       {"kind", to_string(ps.kind)},
+                       {"g", ps.g},
+                       {"count", ps.positions.size()}});
+  }
+  j["particle_systems"] = systems;
+  j["particles"] = {{"total", particle_count(scene)}, {"smoke", per_kind["smoke"]}, {"dust", per_kind["dust"]}, {"fire", per_kind["fire"]}};
+  json cams = json::array();
+  for (const auto& c : scene.cameras) {
+    json cj = {{"name", c.name},
+               {"type", to_string(c.type)},
+               {"znear", c.znear},
+               {"zfar", number_or_null(c.zfar)},
+               {"animated", c.node >= 0 && node_is_animated(scene, c.node)},
+               {"default", c.node < 0}};
+    if (c.type == CameraType::perspective) {
+      cj["yfov_deg"] = c.yfov * 180.0 / pi;
+      cj["aspect"] = c.aspect > 0 ? json(c.aspect) : json(nullptr);
+    }
+    cams.push_back(cj);
+  }
+  j["cameras"] = cams;
+  json lights = json::array();
+  for (const auto& l : scene.lights)
+    lights.push_back({{"name", l.name}, {"type", to_string(l.type)}, {"intensity", l.intensity},
+                      {"color", {l.color.x, l.color.y, l.color.z}}, {"placed", l.node >= 0}});
+  j["lights"] = lights;
+  json anims = json::array();
+  for (const auto& a : scene.animations)
+    anims.push_back({{"name", a.name}, {"channels", a.channels.size()}, {"start", a.start}, {"end", a.end},
+                     {"duration", a.end - a.start}});
+  j["animations"] = anims;
+  const Bounds3 b = world_bounds(scene, 0.0);
+  if (empty(b)) j["bounds"] = nullptr;
+  else j["bounds"] = {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}};
+  j["ignored"] = scene.ignored;
+  return j;
+}
+
+std::string scene_info_text(const nlohmann::json& j) {
+  std::string s;
+  char line[512];
+  auto add = [&](const std::string& x) { s += x + "\n"; };
+  add("file        " + j["file"].get<std::string>());
+  std::snprintf(line, sizeof line, "nodes       %zu", j["nodes"].get<size_t>()); add(line);
+  std::snprintf(line, sizeof line, "meshes      %zu primitives, %zu instances, %zu triangles (instanced)",
+                j["meshes"].get<size_t>(), j["instances"].size(), j["triangles"].get<size_t>());
+  add(line);
+  const auto& p = j["particles"];
+  std::snprintf(line, sizeof line, "particles   %zu in %zu systems (smoke %zu, dust %zu, fire %zu)", p["total"].get<size_t>(),
+                j["particle_systems"].size(), p["smoke"].get<size_t>(), p["dust"].get<size_t>(), p["fire"].get<size_t>());
+  add(line);
+  for (const auto& c : j["cameras"]) {
+    if (c["type"] == "perspective")
+      std::snprintf(line, sizeof line, "camera      '%s' perspective yfov %.2f deg, near %g, far %s%s%s",
+                    c["name"].get<std::string>().c_str(), c["yfov_deg"].get<double>(), c["znear"].get<double>(),
+                    c["zfar"].is_null() ? "inf" : std::to_string(c["zfar"].get<double>()).c_str(),
+                    c["animated"].get<bool>() ? ", animated" : "", c["default"].get<bool>() ? " (sbv default)" : "");
+    else
+      std::snprintf(line, sizeof line, "camera      '%s' orthographic (not renderable)", c["name"].get<std::string>().c_str());
+    add(line);
+  }
+  for (const auto& l : j["lights"]) add("light       '" + l["name"].get<std::string>() + "' " + l["type"].get<std::string>());
+  for (const auto& a : j["animations"]) {
+    std::snprintf(line, sizeof line, "animation   '%s' %zu channels, %.3f s", a["name"].get<std::string>().c_str(),
+                  a["channels"].get<size_t>(), a["duration"].get<double>());
+    add(line);
+  }
+  if (!j["bounds"].is_null()) {
+    const auto& mn = j["bounds"]["min"];
+    const auto& mx = j["bounds"]["max"];
+    std::snprintf(line, sizeof line, "bounds      [%g %g %g] .. [%g %g %g]", mn[0].get<double>(), mn[1].get<double>(),
+                  mn[2].get<double>(), mx[0].get<double>(), mx[1].get<double>(), mx[2].get<double>());
+    add(line);
+  }
+  for (const auto& i : j["ignored"]) add("ignored     " + i.get<std::string>());
+  return s;
+}
+
+}  // namespace sbv

@@ -1,0 +1,17 @@
+// A summary of a loaded scene, for `sbv info` (JSON and text).
+#pragma once
+
+#include "scene/scene.h"
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace sbv {
+
+// Counts and parameters of the scene (schema in the README, "sbv info").
+nlohmann::json scene_info(const Scene& scene);
+
+// The same as a short human-readable text.
+std::string scene_info_text(const nlohmann::json& info);
+
+}  // namespace sbv

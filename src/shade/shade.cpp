@@ -1,0 +1,126 @@
+#include "shade/shade.h"
+
+#include "scene/animation.h"
+
+#include <algorithm>
+
+namespace sbv {
+
+vec3 cie_xyz_fit(double l) {
+  // Wyman, Sloan, Shirley, "Simple Analytic Approximations to the CIE XYZ
+  // Color Matching Functions", JCGT 2(2), 2013, multi-lobe fit.
+  auto g = [](double x, double mu, double s1, double s2) {
+    const double t = (x - mu) / (x < mu ? s1 : s2);
+    return std::exp(-0.5 * t * t);
+  };
+  const double x = 1.056 * g(l, 599.8, 37.9, 31.0) + 0.362 * g(l, 442.0, 16.0, 26.7) - 0.065 * g(l, 501.1, 20.4, 26.2);
+  const double y = 0.821 * g(l, 568.8, 46.9, 40.5) + 0.286 * g(l, 530.9, 16.3, 31.1);
+  const double z = 1.217 * g(l, 437.0, 11.8, 36.0) + 0.681 * g(l, 459.0, 26.0, 13.8);
+  return vec3(x, y, z);
+}
+
+double planck(double lambda, double T) {
+  constexpr double h = 6.62607015e-34, c = 299792458.0, k = 1.380649e-23;
+  if (!(T > 0)) return 0.0;
+  const double a = h * c / (lambda * k * T);
+  return 2.0 * h * c * c / (std::pow(lambda, 5) * std::expm1(a));
+}
+
+namespace {
+vec3 blackbody_xyz(double T) {
+  vec3 xyz(0.0);
+  for (int nm = 360; nm <= 830; ++nm) xyz += cie_xyz_fit(nm) * planck(nm * 1e-9, T);  // 1 nm steps
+  return xyz;
+}
+}  // namespace
+
+vec3 blackbody_rgb(double T) {
+  if (!(T > 0)) return vec3(0.0);
+  static const double norm = 1.0 / blackbody_xyz(1800.0).y;  // Y(1800 K) = 1
+  const vec3 xyz = blackbody_xyz(T) * norm;
+  // XYZ -> linear sRGB (D65), IEC 61966-2-1.
+  return vec3(3.2404542 * xyz.x - 1.5371385 * xyz.y - 0.4985314 * xyz.z,
+              -0.9692660 * xyz.x + 1.8760108 * xyz.y + 0.0415560 * xyz.z,
+              0.0556434 * xyz.x - 0.2040259 * xyz.y + 1.0572252 * xyz.z);
+}
+
+Lighting scene_lighting(const Scene& scene, double t) {
+  Lighting L;
+  L.light_dir = glm::normalize(vec3(-0.3, -1.0, -0.2));
+  std::vector<mat4> world;
+  for (const auto& l : scene.lights) {
+    if (l.type != LightType::directional || l.node < 0) continue;
+    if (world.empty()) world = world_from_nodes(scene, t);
+    L.light_dir = glm::normalize(transform_vector(world[l.node], vec3(0.0, 0.0, -1.0)));
+    L.light_radiance = l.color * l.intensity;
+    break;
+  }
+  return L;
+}
+
+vec3 shade_surface(const Lighting& light, const vec3& base, vec3 n, const vec3& view_dir) {
+  const double len = glm::length(n);
+  if (!(len > 0)) return base * light.ambient;
+  n /= len;
+  if (glm::dot(n, view_dir) > 0) n = -n;  // face the viewer
+  const double lambert = std::max(0.0, -glm::dot(n, light.light_dir));
+  return base * (light.ambient + light.light_radiance * lambert);
+}
+
+namespace {
+double srgb_to_linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+
+double wrap(double x, int n, bool repeat) {
+  if (repeat) {
+    x = std::fmod(x, double(n));
+    return x < 0 ? x + n : x;
+  }
+  return std::clamp(x, 0.0, double(n) - 1.0);
+}
+
+vec4 texel(const Texture& t, int x, int y) {
+  const uint8_t* p = &t.rgba[(size_t(y) * size_t(t.width) + size_t(x)) * 4];
+  return vec4(p[0], p[1], p[2], p[3]) / 255.0;
+}
+}  // namespace
+
+vec3 material_base_color(const Scene& scene, int material, const vec2& uv0, const vec2& uv1) {
+  if (material < 0) return vec3(1.0);
+  const Material& m = scene.materials[material];
+  vec3 base(m.base_color);
+  if (m.base_color_texture < 0) return base;
+  const Texture& tex = scene.textures[m.base_color_texture];
+  if (tex.width == 0) return base;
+  vec2 uv = m.texcoord == 1 ? uv1 : uv0;
+  const TextureTransform& tt = m.uv_transform;
+  const double c = std::cos(tt.rotation), s = std::sin(tt.rotation);
+  uv = vec2(uv.x * tt.scale.x, uv.y * tt.scale.y);
+  uv = vec2(c * uv.x + s * uv.y, -s * uv.x + c * uv.y) + tt.offset;  // KHR_texture_transform
+  // Texel centres at half-integers, like pixel centres.
+  double x = uv.x * tex.width - 0.5, y = uv.y * tex.height - 0.5;
+  vec4 sample;
+  if (tex.nearest) {
+    const int ix = int(wrap(std::floor(x + 0.5), tex.width, tex.repeat_s));
+    const int iy = int(wrap(std::floor(y + 0.5), tex.height, tex.repeat_t));
+    sample = texel(tex, ix, iy);
+  } else {
+    const double fx = std::floor(x), fy = std::floor(y);
+    const double ax = x - fx, ay = y - fy;
+    const int x0 = int(wrap(fx, tex.width, tex.repeat_s)), x1 = int(wrap(fx + 1, tex.width, tex.repeat_s));
+    const int y0 = int(wrap(fy, tex.height, tex.repeat_t)), y1 = int(wrap(fy + 1, tex.height, tex.repeat_t));
+    sample = (texel(tex, x0, y0) * (1 - ax) + texel(tex, x1, y0) * ax) * (1 - ay) +
+             (texel(tex, x0, y1) * (1 - ax) + texel(tex, x1, y1) * ax) * ay;
+  }
+  return base * vec3(srgb_to_linear(sample.x), srgb_to_linear(sample.y), srgb_to_linear(sample.z));
+}
+
+vec3 particle_source(const Lighting& light, ParticleKind kind, double albedo, double g, double kelvin,
+                     const vec3& view_dir) {
+  // Scattered direction is towards the eye: -view_dir.
+  const double c = glm::dot(light.light_dir, -view_dir);
+  vec3 s = albedo * (light.light_radiance * phase_cornette_shanks(c, g) + light.ambient);
+  if (kind == ParticleKind::fire && albedo < 1.0) s += (1.0 - albedo) * light.emission_scale * blackbody_rgb(kelvin);
+  return s;
+}
+
+}  // namespace sbv

@@ -1,0 +1,61 @@
+// The one shading module: the splatting renderer and the exact reference
+// both call these functions, so a difference between them measures
+// geometry, not two shaders. Radiance is linear and scene-referred.
+#pragma once
+
+#include "scene/scene.h"
+
+namespace sbv {
+
+// Cornette-Shanks phase function (DESIGN §3.6), normalised over the
+// sphere: p = 3/(8 pi) (1-g^2)/(2+g^2) (1+c^2)/(1+g^2-2gc)^1.5, with c the
+// cosine between the light's travel direction and the scattered direction.
+// g > 0 scatters forward (peak at c = 1).
+inline double phase_cornette_shanks(double c, double g) {
+  const double g2 = g * g;
+  const double denom = 1.0 + g2 - 2.0 * g * c;
+  return 3.0 / (8.0 * pi) * (1.0 - g2) / (2.0 + g2) * (1.0 + c * c) / (denom * std::sqrt(denom));
+}
+
+// CIE 1931 2-degree colour-matching functions, Wyman-Sloan-Shirley 2013
+// multi-lobe fit; lambda in nanometres.
+vec3 cie_xyz_fit(double lambda_nm);
+
+// Planck spectral radiance B(lambda, T) in W sr^-1 m^-3, SI constants,
+// expm1 for cold temperatures (DESIGN §3.7).
+double planck(double lambda_m, double kelvin);
+
+// Black-body colour as linear sRGB (D65): Planck integrated against the CIE
+// fit over 360..830 nm, XYZ -> sRGB, scaled so that Y = 1 at 1800 K
+// (a bright flame; only relative scale matters). Zero at T <= 0.
+vec3 blackbody_rgb(double kelvin);
+
+// The lighting that both renderers shade with, derived once per scene and
+// view. Light direction is the direction light travels, world space.
+struct Lighting {
+  vec3 light_dir{0.0, -1.0, 0.0};
+  vec3 light_radiance{1.0, 1.0, 1.0};  // colour x intensity
+  vec3 ambient{0.2, 0.2, 0.2};         // isotropic ambient radiance
+  double emission_scale = 1.0;         // multiplies blackbody_rgb
+};
+
+// The scene's first placed directional light at time t, or the documented
+// default (travelling along normalize(-0.3, -1, -0.2), radiance 1).
+Lighting scene_lighting(const Scene& scene, double t);
+
+// Opaque surface radiance towards the eye: base x (ambient + Lambert).
+// `n` is the world normal (any orientation; it is turned to face the
+// viewer along `view_dir`, the unit direction from the eye to the point).
+vec3 shade_surface(const Lighting& light, const vec3& base_color, vec3 n, const vec3& view_dir);
+
+// Sampled base colour (linear) of a material at texture coordinates uv0 /
+// uv1 (bilinear, sRGB decoded, KHR_texture_transform applied).
+vec3 material_base_color(const Scene& scene, int material, const vec2& uv0, const vec2& uv1);
+
+// Particle source term S = a (L_light p(cos) + ambient) + (1 - a) Le(T),
+// the radiance an extinction event sends towards the eye; `view_dir` is the
+// unit direction from the eye along the ray (world space).
+vec3 particle_source(const Lighting& light, ParticleKind kind, double albedo, double g, double kelvin,
+                     const vec3& view_dir);
+
+}  // namespace sbv

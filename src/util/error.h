@@ -1,0 +1,33 @@
+// The one error type of sbv: what went wrong, and where (file and glTF
+// JSON pointer, or a command-line option). Library code throws it; only
+// main() turns it into an exit code.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace sbv {
+
+// Where an error happened. `file` is a path as given by the user; `path` a
+// JSON pointer into it (for example "/accessors/3/count") or empty.
+struct Location {
+  std::string file;
+  std::string path;
+};
+
+class Error : public std::runtime_error {
+ public:
+  Error(Location where, const std::string& what);
+  const Location& where() const { return where_; }
+  // The message without the location prefix.
+  const std::string& detail() const { return detail_; }
+
+ private:
+  Location where_;
+  std::string detail_;
+};
+
+// Formats "file: path: what" leaving out empty parts.
+std::string format_error(const Location& where, const std::string& what);
+
+}  // namespace sbv

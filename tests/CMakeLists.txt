@@ -1,0 +1,45 @@
+find_package(GTest CONFIG REQUIRED)
+include(GoogleTest)
+
+add_executable(sbv_tests
+  test_loader.cpp
+  test_animation.cpp
+  test_bad_input.cpp
+  test_scenes.cpp)
+target_link_libraries(sbv_tests PRIVATE sbv_shade sbv_io sbv_gltf_builder GTest::gtest_main sbv_warnings)
+target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SBV_BINARY="$<TARGET_FILE:sbv>")
+gtest_discover_tests(sbv_tests DISCOVERY_TIMEOUT 60)
+
+# The committed scenes are exactly what the generator writes.
+add_test(NAME scenes.regenerate
+  COMMAND ${CMAKE_COMMAND} -DGEN=$<TARGET_FILE:sbv_make_scenes> -DSRC=${PROJECT_SOURCE_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/regen -P ${CMAKE_CURRENT_SOURCE_DIR}/regenerate_scenes.cmake)
+
+# Every bundled scene passes the Khronos glTF-Validator with zero errors.
+# SBV_GLTF_VALIDATOR_DIR: a folder whose node_modules holds gltf-validator
+# (the README's test command installs it there with npm).
+set(SBV_GLTF_VALIDATOR_DIR "${PROJECT_BINARY_DIR}/npm/node_modules" CACHE PATH "node_modules with gltf-validator")
+find_program(SBV_NODE node)
+file(GLOB_RECURSE _bundled_scenes CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/scenes/*.gltf ${PROJECT_SOURCE_DIR}/scenes/*.glb)
+list(FILTER _bundled_scenes EXCLUDE REGEX "/scenes/real/")
+if(SBV_NODE)
+  add_test(NAME scenes.gltf_validator
+    COMMAND ${SBV_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/gltf_validate.js ${SBV_GLTF_VALIDATOR_DIR} ${_bundled_scenes})
+else()
+  add_test(NAME scenes.gltf_validator COMMAND ${CMAKE_COMMAND} -E echo "node (Node.js) not found: install nodejs and npm")
+  set_tests_properties(scenes.gltf_validator PROPERTIES WILL_FAIL ON)
+endif()
+
+# The command-line front end: exit codes and messages.
+function(sbv_cli_test name expect stderr_has)
+  add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;${ARGN}" -DEXPECT=${expect}
+           "-DSTDERR_HAS=${stderr_has}" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+endfunction()
+sbv_cli_test(info_not_gltf 2 "README.md: not a readable glTF" info ${PROJECT_SOURCE_DIR}/README.md)
+sbv_cli_test(info_missing 2 "no such file" info ${PROJECT_SOURCE_DIR}/nope.gltf)
+sbv_cli_test(no_subcommand 2 "" )
+sbv_cli_test(unknown_option 2 "" info --frobnicate x.gltf)
+sbv_cli_test(info_ok 0 "" info --json ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duck-smoke.gltf)
+sbv_cli_test(help 0 "" --help)

@@ -1,0 +1,24 @@
+#!/bin/sh
+# The whole test suite: a Release build and an ASan+UBSan build, each built
+# and run under ctest; any failure or sanitizer report fails the run.
+# Usage (from the repository root): sh tests/run.sh
+set -eu
+jobs=$(nproc 2>/dev/null || echo 2)
+
+# The Khronos glTF-Validator, pinned, for the scenes.gltf_validator test.
+if [ ! -f build/npm/node_modules/gltf-validator/package.json ]; then
+  mkdir -p build/npm
+  npm install --prefix build/npm --no-audit --no-fund --loglevel=error gltf-validator@2.0.0-dev.3.10
+fi
+
+echo "== Release build"
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+cmake --build build -j"$jobs"
+ctest --test-dir build --output-on-failure -j"$jobs"
+
+echo "== ASan+UBSan build"
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSBV_SANITIZE=ON -DSBV_BUILD_BENCH=OFF \
+  -DSBV_GLTF_VALIDATOR_DIR="$(pwd)/build/npm/node_modules"
+cmake --build build-asan -j"$jobs"
+ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE slow

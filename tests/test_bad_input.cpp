@@ -1,0 +1,180 @@
+// Every kind of bad input raises sbv::Error naming the file and the JSON
+// pointer of the offending value. Each case starts from a valid file
+// (checked first) and breaks one thing.
+#include "gltf_builder.h"
+#include "scene/camera.h"
+#include "scene/gltf_load.h"
+#include "test_util.h"
+
+#include <cstring>
+#include <functional>
+#include <limits>
+
+namespace sbv {
+namespace {
+
+using scenes::Builder;
+using scenes::json;
+
+// Accessors: 0 quad POSITION, 1 NORMAL, 2 indices; 3 particle POSITION,
+// 4 _RADIUS, 5 _DENSITY, 6 _ALBEDO. Meshes: 0 quad, 1 particles.
+// Nodes: 0 quad, 1 particles, 2 camera. Buffer views match accessors.
+std::string make_file(const std::function<void(Builder&)>& breakit) {
+  Builder b(scenes::new_doc());
+  const int mat = b.add_material("m", vec3(0.5));
+  const int quad = b.add_quad("quad", vec3(0.0), vec3(1, 0, 0), vec3(0, 1, 0), mat);
+  b.add_node({{"name", "quad"}, {"mesh", quad}});
+  Builder::Particles ps{{vec3(0, 0, 1), vec3(1, 0, 1), vec3(0, 1, 1)}, {0.5, 0.5, 0.5}, {1.0, 1.0, 1.0}, {0.2, 0.3, 0.4}, {}};
+  const int m = b.add_particles("ps", "smoke", 0.0, ps);
+  b.add_node({{"name", "ps"}, {"mesh", m}});
+  const int cam = b.add_camera("cam", 0.8, 1.0, 0.1, 0.0);
+  b.add_node({{"name", "cam"}, {"translation", {0, 0, 5}}, {"camera", cam}});
+  breakit(b);
+  return b.finish();
+}
+
+void put_float(Builder& b, int view, size_t element, float v) {
+  const size_t off = b.doc["bufferViews"][view]["byteOffset"].get<size_t>() + element * 4;
+  std::memcpy(&b.bin[off], &v, 4);
+}
+
+// Loads the broken file; expects an Error at `path` whose message holds `words`.
+void expect_error(const std::string& name, const std::function<void(Builder&)>& breakit, const std::string& path,
+                  const std::string& words = "") {
+  const std::string file = test::write_temp(name + ".gltf", make_file(breakit));
+  try {
+    load_gltf(file);
+    ADD_FAILURE() << name << ": loaded without error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where().file, file) << name;
+    EXPECT_EQ(e.where().path, path) << name << ": " << e.what();
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << name << ": " << e.what();
+  }
+}
+
+TEST(BadInput, TheUnbrokenFileLoads) {
+  const Scene s = load_gltf(test::write_temp("good.gltf", make_file([](Builder&) {})));
+  EXPECT_EQ(s.particles.size(), 1u);
+  EXPECT_EQ(s.particles[0].albedo[2], float(0.4));
+  EXPECT_EQ(s.instances.size(), 1u);
+}
+
+TEST(BadInput, ShortBuffer) {
+  expect_error("short_view", [](Builder& b) { b.doc["bufferViews"][3]["byteLength"] = 1 << 20; }, "/bufferViews/3/byteLength",
+               "holds");
+}
+
+TEST(BadInput, AccessorCountBeyondItsView) {
+  expect_error("count", [](Builder& b) { b.doc["accessors"][4]["count"] = 4; }, "/accessors/4/count", "bufferView 4");
+}
+
+TEST(BadInput, HugeCountIsRefusedBeforeAllocating) {
+  expect_error("huge", [](Builder& b) { b.doc["accessors"][0]["count"] = 1ull << 40; }, "/accessors/0/count", "limit");
+}
+
+TEST(BadInput, IndexOutOfRange) {
+  expect_error("index", [](Builder& b) {
+    const size_t off = b.doc["bufferViews"][2]["byteOffset"].get<size_t>() + 4;  // second index
+    const uint32_t bad = 99;
+    std::memcpy(&b.bin[off], &bad, 4);
+  }, "/accessors/2", "index 99");
+}
+
+TEST(BadInput, NonFinitePosition) {
+  expect_error("nan", [](Builder& b) { put_float(b, 3, 4, std::numeric_limits<float>::quiet_NaN()); },
+               "/meshes/1/primitives/0/attributes/POSITION", "particle 1");
+  expect_error("inf_mesh", [](Builder& b) { put_float(b, 0, 0, std::numeric_limits<float>::infinity()); },
+               "/meshes/0/primitives/0/attributes/POSITION", "vertex 0");
+}
+
+TEST(BadInput, RadiusDensityAlbedoOutOfRange) {
+  expect_error("radius0", [](Builder& b) { put_float(b, 4, 2, 0.0f); }, "/meshes/1/primitives/0/attributes/_RADIUS", "particle 2");
+  expect_error("radiusneg", [](Builder& b) { put_float(b, 4, 0, -1.0f); }, "/meshes/1/primitives/0/attributes/_RADIUS", "> 0");
+  expect_error("radiusinf", [](Builder& b) { put_float(b, 4, 0, std::numeric_limits<float>::infinity()); },
+               "/meshes/1/primitives/0/attributes/_RADIUS");
+  expect_error("density", [](Builder& b) { put_float(b, 5, 1, -0.5f); }, "/meshes/1/primitives/0/attributes/_DENSITY", ">= 0");
+  expect_error("albedo", [](Builder& b) { put_float(b, 6, 0, 1.5f); }, "/meshes/1/primitives/0/attributes/_ALBEDO", "[0, 1]");
+}
+
+TEST(BadInput, UnknownOrMissingParticleKind) {
+  expect_error("kind", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extras"]["kind"] = "plasma"; },
+               "/meshes/1/primitives/0/extras/kind", "plasma");
+  expect_error("nokind", [](Builder& b) { b.doc["meshes"][1]["primitives"][0].erase("extras"); },
+               "/meshes/1/primitives/0/extras/kind");
+  expect_error("g", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extras"]["g"] = 1.0; },
+               "/meshes/1/primitives/0/extras/g");
+}
+
+TEST(BadInput, FireNeedsTemperature) {
+  expect_error("fire", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extras"]["kind"] = "fire"; },
+               "/meshes/1/primitives/0/attributes", "_TEMPERATURE");
+}
+
+TEST(BadInput, UnsupportedRequiredExtension) {
+  expect_error("ext", [](Builder& b) {
+    b.doc["extensionsUsed"] = {"KHR_draco_mesh_compression"};
+    b.doc["extensionsRequired"] = {"KHR_draco_mesh_compression"};
+  }, "/extensionsRequired/0", "KHR_draco_mesh_compression");
+}
+
+TEST(BadInput, CameraIndexThatDoesNotExist) {
+  expect_error("camera", [](Builder& b) { b.doc["nodes"][2]["camera"] = 5; }, "/nodes/2/camera", "does not exist");
+}
+
+TEST(BadInput, SparseIndexOutOfRange) {
+  expect_error("sparse", [](Builder& b) {
+    const std::vector<uint32_t> idx = {7};
+    const std::vector<float> val = {1.0f};
+    const int iv = b.add_view(idx.data(), 4, 0), vv = b.add_view(val.data(), 4, 0);
+    b.doc["accessors"][4]["sparse"] = {{"count", 1}, {"indices", {{"bufferView", iv}, {"componentType", 5125}}},
+                                       {"values", {{"bufferView", vv}}}};
+  }, "/accessors/4/sparse/indices", "index 7");
+}
+
+TEST(BadInput, CycleInTheNodeHierarchy) {
+  expect_error("cycle", [](Builder& b) {
+    b.doc["nodes"][0]["children"] = {1};
+    b.doc["nodes"][1]["children"] = {0};
+    b.doc["scenes"][0]["nodes"] = {2};
+  }, "/nodes/0", "cycle");
+}
+
+TEST(BadInput, AnimationOutputCountMismatch) {
+  expect_error("anim", [](Builder& b) {
+    const int in = b.add_floats({0, 1, 2}, 1, 0), out = b.add_floats({0, 0, 0, 1, 1, 1}, 3, 0);
+    b.doc["animations"].push_back({{"samplers", {{{"input", in}, {"output", out}}}},
+                                   {"channels", {{{"sampler", 0}, {"target", {{"node", 2}, {"path", "translation"}}}}}}});
+  }, "/accessors/8/count", "3 keys");
+}
+
+TEST(BadInput, NotGltfAndMissingFile) {
+  const std::string junk = test::write_temp("junk.gltf", "{ this is not json");
+  EXPECT_THROW(load_gltf(junk), Error);
+  try {
+    load_gltf("/nonexistent/x.gltf");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where().file, "/nonexistent/x.gltf");
+  }
+  const std::string v1 = test::write_temp("v1.gltf", R"({"asset": {"version": "1.0"}})");
+  EXPECT_THROW(load_gltf(v1), Error);
+}
+
+TEST(BadInput, LinesAreReportedNotDropped) {
+  const Scene s = load_gltf(test::write_temp("lines.gltf", make_file([](Builder& b) {
+    b.doc["meshes"][0]["primitives"][0]["mode"] = 1;
+  })));
+  EXPECT_TRUE(s.instances.empty());
+  bool reported = false;
+  for (const auto& i : s.ignored) reported |= i.find("/meshes/0/primitives/0: LINES") == 0;
+  EXPECT_TRUE(reported);
+}
+
+TEST(BadInput, TruncatedGlb) {
+  std::string glb = read_file(test::source_path("scenes/real/Box/glTF-Binary/Box.glb"));
+  const std::string cut = test::write_temp("cut.glb", glb.substr(0, glb.size() / 2));
+  EXPECT_THROW(load_gltf(cut), Error);
+}
+
+}  // namespace
+}  // namespace sbv
