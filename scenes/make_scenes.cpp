@@ -105,7 +105,7 @@ std::string duck_smoke(const json& duck) {
     const double a = rng.range(0, 2 * sbv::pi), rr = rng.range(0.2, 1.3);
     ps.p.push_back(vec3(0.15 + rr * std::cos(a), rng.range(0.1, 1.6), rr * std::sin(a)) * 100.0);
     ps.r.push_back(rng.range(18.0, 35.0));
-    ps.tau.push_back(rng.range(0.004, 0.012));  // per unit: optical depth ~0.4 across a particle
+    ps.tau.push_back(rng.range(0.01, 0.03));  // per object unit: optical depth ~1 across a particle
   }
   const int m = b.add_particles("smoke", "smoke", 0.0, ps);
   // A child of the Duck's root, so the smoke shares its 0.01 scale.

@@ -21,10 +21,16 @@ target_link_libraries(sbv_scene PUBLIC sbv_util nlohmann_json::nlohmann_json
   PRIVATE TinyGLTF::TinyGLTF sbv_warnings)
 
 add_library(sbv_shade STATIC
-  shade/shade.cpp)
+  shade/shade.cpp
+  shade/volume.cpp)
 target_link_libraries(sbv_shade PUBLIC sbv_scene PRIVATE sbv_warnings)
 
 add_library(sbv_io STATIC
   io/image_io.cpp)
 target_link_libraries(sbv_io PUBLIC sbv_util PRIVATE OpenImageIO::OpenImageIO sbv_warnings)
 
+
+add_library(sbv_trace STATIC
+  trace/embree_scene.cpp
+  trace/reference.cpp)
+target_link_libraries(sbv_trace PUBLIC sbv_shade PRIVATE embree TBB::tbb sbv_warnings)

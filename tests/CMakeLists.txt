@@ -5,8 +5,10 @@ add_executable(sbv_tests
   test_loader.cpp
   test_animation.cpp
   test_bad_input.cpp
-  test_scenes.cpp)
-target_link_libraries(sbv_tests PRIVATE sbv_shade sbv_io sbv_gltf_builder GTest::gtest_main sbv_warnings)
+  test_scenes.cpp
+  test_volume.cpp
+  test_reference.cpp)
+target_link_libraries(sbv_tests PRIVATE sbv_trace sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
 gtest_discover_tests(sbv_tests DISCOVERY_TIMEOUT 60)

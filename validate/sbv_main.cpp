@@ -2,14 +2,21 @@
 // Thin front end: parse the command line, call the library, map the
 // outcome to an exit code (0 ok, 1 a threshold exceeded, 2 bad input or
 // usage, 3 internal error).
+#include "io/image_io.h"
+#include "scene/camera.h"
 #include "scene/gltf_load.h"
 #include "scene/scene_info.h"
+#include "trace/reference.h"
+#include "util/atomic_file.h"
 #include "util/error.h"
 
 #include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
 
 #include <cstdio>
 #include <iostream>
+#include <memory>
+#include <unistd.h>
 
 namespace {
 
@@ -30,6 +37,101 @@ int run_info(const InfoArgs& a) {
   return kExitOk;
 }
 
+// Parses "WxH"; throws sbv::Error naming the option.
+void parse_size(const std::string& s, int* w, int* h) {
+  int a = 0, b = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(s.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X') || a <= 0 || b <= 0)
+    throw sbv::Error({"", "--size"}, "expected WIDTHxHEIGHT (for example 512x512), got \"" + s + "\"");
+  *w = a;
+  *h = b;
+}
+
+// Prints "label: NN%" on one terminal line; silent when stderr is not a terminal.
+std::function<void(double)> progress_line(const std::string& label) {
+  if (!::isatty(2)) return {};
+  return [label](double f) {
+    std::fprintf(stderr, "\r%s: %3d%%", label.c_str(), int(f * 100.0 + 0.5));
+    if (f >= 1.0) std::fprintf(stderr, "\n");
+  };
+}
+
+struct ViewArgs {
+  std::string scene;
+  std::string camera;
+  double time = 0.0;
+  std::string size;  // empty: 512 rows, width from the camera's aspect
+};
+
+void add_view_options(CLI::App* cmd, ViewArgs* a) {
+  cmd->add_option("scene", a->scene, "glTF 2.0 scene (.gltf or .glb)")->required();
+  cmd->add_option("--camera", a->camera, "Camera name or index (default: the first)");
+  cmd->add_option("--time", a->time, "Animation time in seconds (default 0)");
+  cmd->add_option("--size", a->size, "Image size WIDTHxHEIGHT (default: 512 rows, width from the camera's aspect ratio)");
+}
+
+struct ResolvedView {
+  int camera = 0;
+  int width = 0;
+  int height = 0;
+};
+
+ResolvedView resolve_view(const sbv::Scene& scene, const ViewArgs& a) {
+  ResolvedView r;
+  r.camera = sbv::find_camera(scene, a.camera);
+  if (a.size.empty()) sbv::default_image_size(scene.cameras[r.camera], 512, &r.width, &r.height);
+  else parse_size(a.size, &r.width, &r.height);
+  return r;
+}
+
+struct ReferenceArgs {
+  ViewArgs view;
+  int spp = 1;
+  std::string density = "article";
+  std::string out;
+  bool json = false;
+};
+
+int run_reference(const ReferenceArgs& a) {
+  sbv::ReferenceOptions opt;
+  opt.spp = a.spp;
+  if (!sbv::parse_density_model(a.density, &opt.density))
+    throw sbv::Error({"", "--density"}, "expected article, constant or linear, got \"" + a.density + "\"");
+  if (a.spp < 1 || a.spp > 16) throw sbv::Error({"", "--spp"}, "expected 1..16 samples per pixel side");
+  const sbv::Scene scene = sbv::load_gltf(a.view.scene);
+  const ResolvedView rv = resolve_view(scene, a.view);
+  sbv::make_dirs(a.out);
+  sbv::ReferenceStats st;
+  const sbv::ChannelImage img =
+      sbv::render_reference(scene, rv.camera, a.view.time, rv.width, rv.height, opt, &st, progress_line("reference"));
+  sbv::write_exr(a.out + "/reference.exr", img);
+  std::vector<float> rgb(size_t(img.width) * size_t(img.height) * 3);
+  for (size_t p = 0; p < size_t(img.width) * size_t(img.height); ++p)
+    for (int c = 0; c < 3; ++c) rgb[p * 3 + size_t(c)] = img.data[p * img.names.size() + size_t(c)];
+  sbv::write_png_srgb(a.out + "/reference.png", img.width, img.height, rgb);
+  const double mrays = st.seconds > 0 ? st.rays / st.seconds * 1e-6 : 0.0;
+  if (a.json) {
+    nlohmann::json j = {
+        {"scene", a.view.scene}, {"camera", scene.cameras[rv.camera].name}, {"time", a.view.time},
+        {"width", rv.width}, {"height", rv.height}, {"spp", a.spp}, {"density", a.density},
+        {"seconds", st.seconds}, {"rays", st.rays}, {"mrays_per_second", mrays},
+        {"triangle_bvh", st.triangle_bvh}, {"triangles", st.triangles}, {"triangle_rays", st.triangle_rays},
+        {"sphere_bvh", st.sphere_bvh}, {"particles", st.particles}, {"particles_in_view", st.particles_in_view},
+        {"culled_near", st.culled.near}, {"culled_frustum", st.culled.frustum},
+        {"particle_rays", st.particle_rays}, {"skipped_rays", st.skipped_rays}, {"candidates", st.candidates},
+        {"segments", st.segments},
+        {"hits_per_particle_ray", st.particle_rays ? double(st.segments) / double(st.particle_rays) : 0.0},
+        {"outputs", {a.out + "/reference.exr", a.out + "/reference.png"}}};
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::printf("reference: %dx%d, %llu rays in %.3f s (%.2f Mrays/s), %zu of %zu particles in view, %.2f hits per particle ray\n",
+                rv.width, rv.height, (unsigned long long)st.rays, st.seconds, mrays, st.particles_in_view, st.particles,
+                st.particle_rays ? double(st.segments) / double(st.particle_rays) : 0.0);
+    std::printf("wrote %s/reference.exr and %s/reference.png\n", a.out.c_str(), a.out.c_str());
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -42,14 +144,28 @@ int main(int argc, char** argv) {
   info_cmd->add_option("scene", info.scene, "glTF 2.0 scene (.gltf or .glb)")->required();
   info_cmd->add_flag("--json", info.json, "Print JSON instead of text");
 
+  ReferenceArgs ref;
+  CLI::App* ref_cmd = app.add_subcommand("reference", "Exact reference on Embree: writes DIR/reference.exr and DIR/reference.png");
+  add_view_options(ref_cmd, &ref.view);
+  ref_cmd->add_option("--spp", ref.spp, "N: N x N stratified samples per pixel (default 1: the pixel centre)");
+  ref_cmd->add_option("--density", ref.density, "Density model: article (tau (1 - d/r) per unit length), constant, linear (true radial falloff)");
+  ref_cmd->add_option("--out", ref.out, "Output folder (created if missing)")->required();
+  ref_cmd->add_flag("--json", ref.json, "Print a JSON summary (time, rays, hits per ray, what was skipped)");
+
+  int threads = 0;
+  app.add_option("--threads", threads, "Worker threads (default: all cores); output is the same for any count");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? kExitOk : kExitBadInput;
   }
+  std::unique_ptr<tbb::global_control> thread_limit;
+  if (threads > 0) thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
   try {
     if (*info_cmd) return run_info(info);
+    if (*ref_cmd) return run_reference(ref);
   } catch (const sbv::Error& e) {
     std::fprintf(stderr, "sbv: error: %s\n", e.what());
     return kExitBadInput;

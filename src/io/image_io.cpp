@@ -11,12 +11,6 @@
 
 namespace sbv {
 
-int ChannelImage::channel(const std::string& name) const {
-  for (size_t i = 0; i < names.size(); ++i)
-    if (names[i] == name) return int(i);
-  return -1;
-}
-
 void write_exr(const std::string& path, const ChannelImage& img) {
   write_atomic_with(path, [&](const std::string& tmp) {
     auto out = OIIO::ImageOutput::create(tmp);

@@ -2,22 +2,12 @@
 // and other renderers) and sRGB PNG previews. OpenImageIO stays in the .cpp.
 #pragma once
 
+#include "util/image.h"
+
 #include <string>
 #include <vector>
 
 namespace sbv {
-
-// A float image with named channels, interleaved, row 0 on top.
-struct ChannelImage {
-  int width = 0;
-  int height = 0;
-  std::vector<std::string> names;
-  std::vector<float> data;  // width * height * names.size()
-
-  int channel(const std::string& name) const;  // index or -1
-  float at(int x, int y, int c) const { return data[(size_t(y) * size_t(width) + size_t(x)) * names.size() + size_t(c)]; }
-  float& at(int x, int y, int c) { return data[(size_t(y) * size_t(width) + size_t(x)) * names.size() + size_t(c)]; }
-};
 
 // Writes a float EXR (zip compression, deterministic), atomically.
 void write_exr(const std::string& path, const ChannelImage& img);

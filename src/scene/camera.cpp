@@ -3,6 +3,7 @@
 #include "scene/animation.h"
 #include "util/error.h"
 
+#include <algorithm>
 #include <cstdlib>
 
 namespace sbv {
@@ -29,7 +30,10 @@ View make_view(const Scene& scene, int camera, double t, int width, int height) 
     if (len > 0) m[c] = vec4(axis / len, 0.0);
   }
   v.world_from_camera = m;
-  v.camera_from_world = glm::inverse(m);
+  // Rigid inverse: R^T and -R^T t, exact for large translations.
+  const mat3 rt = glm::transpose(mat3(m));
+  v.camera_from_world = mat4(rt);
+  v.camera_from_world[3] = vec4(-(rt * vec3(m[3])), 1.0);
   v.yfov = cam.yfov;
   v.tan_half_y = std::tan(0.5 * cam.yfov);
   v.tan_half_x = v.tan_half_y * double(width) / double(height);
@@ -83,6 +87,67 @@ void default_image_size(const Camera& cam, int height, int* w, int* h) {
   const double aspect = cam.aspect > 0 ? cam.aspect : 1.0;
   *h = height;
   *w = std::max(1, int(std::lround(height * aspect)));
+}
+
+}  // namespace sbv
+
+namespace sbv {
+
+std::vector<ViewParticle> view_particles(const Scene& scene, const std::vector<mat4>& world, const View& view,
+                                         ParticleCull* cull) {
+  std::vector<ViewParticle> out;
+  ParticleCull c;
+  // Side planes of the frustum through the eye, outward unit normals.
+  const vec3 planes[4] = {glm::normalize(vec3(1.0, 0.0, view.tan_half_x)), glm::normalize(vec3(-1.0, 0.0, view.tan_half_x)),
+                          glm::normalize(vec3(0.0, 1.0, view.tan_half_y)), glm::normalize(vec3(0.0, -1.0, view.tan_half_y))};
+  for (size_t s = 0; s < scene.particles.size(); ++s) {
+    const ParticleSystem& ps = scene.particles[s];
+    const mat4 camera_from_object = view.camera_from_world * world[ps.node];
+    const double rs = radius_scale(world[ps.node]);
+    for (size_t i = 0; i < ps.positions.size(); ++i) {
+      ViewParticle vp;
+      vp.p = transform_point(camera_from_object, ps.positions[i]);
+      vp.r = ps.radius[i] * rs;
+      if (-vp.p.z + vp.r <= view.znear) { ++c.near; continue; }
+      bool outside = false;
+      for (const vec3& n : planes) outside |= glm::dot(n, vp.p) >= vp.r;
+      if (outside) { ++c.frustum; continue; }
+      vp.tau = ps.density[i] / rs;  // density per unit length scales inversely
+      vp.albedo = ps.albedo[i];
+      vp.g = ps.g;
+      vp.kelvin = ps.temperature.empty() ? 0.0 : ps.temperature[i];
+      vp.kind = ps.kind;
+      vp.system = int(s);
+      vp.index = int(i);
+      out.push_back(vp);
+    }
+  }
+  if (cull) *cull = c;
+  return out;
+}
+
+bool sphere_raster_bounds(const View& v, const vec3& p, double r, int* x0, int* y0, int* x1, int* y1) {
+  const double depth = -p.z;
+  if (depth - r <= 1e-9 * (depth + r)) return false;
+  // In the (x, depth) plane the sphere is a disc; the tangent lines from the
+  // eye bound x / depth. Same for y.
+  auto range = [&](double q, double* lo, double* hi) {
+    const double dist = std::sqrt(q * q + depth * depth);
+    const double centre = std::atan2(q, depth), half = std::asin(std::min(1.0, r / dist));
+    *lo = std::tan(std::max(centre - half, -0.5 * pi + 1e-9));
+    *hi = std::tan(std::min(centre + half, 0.5 * pi - 1e-9));
+  };
+  double xl, xh, yl, yh;
+  range(p.x, &xl, &xh);
+  range(p.y, &yl, &yh);
+  // Slopes -> raster; one extra pixel on each side for rounding.
+  const double fx0 = (xl / v.tan_half_x + 1.0) * 0.5 * v.width, fx1 = (xh / v.tan_half_x + 1.0) * 0.5 * v.width;
+  const double fy0 = (1.0 - yh / v.tan_half_y) * 0.5 * v.height, fy1 = (1.0 - yl / v.tan_half_y) * 0.5 * v.height;
+  *x0 = int(std::clamp(std::floor(fx0) - 1.0, 0.0, double(v.width)));
+  *x1 = int(std::clamp(std::ceil(fx1) + 1.0, 0.0, double(v.width)));
+  *y0 = int(std::clamp(std::floor(fy0) - 1.0, 0.0, double(v.height)));
+  *y1 = int(std::clamp(std::ceil(fy1) + 1.0, 0.0, double(v.height)));
+  return true;
 }
 
 }  // namespace sbv

@@ -56,3 +56,37 @@ void add_default_camera(Scene& scene);
 void default_image_size(const Camera& cam, int height, int* width_out, int* height_out);
 
 }  // namespace sbv
+
+namespace sbv {
+
+// A particle placed in camera space for one view (all systems flattened).
+struct ViewParticle {
+  vec3 p{0.0};         // centre, camera space
+  double r = 0.0;      // radius, scene units
+  double tau = 0.0;    // density per unit length
+  double albedo = 0.0;
+  double g = 0.0;
+  double kelvin = 0.0;
+  ParticleKind kind = ParticleKind::smoke;
+  int system = -1;     // index into Scene::particles
+  int index = -1;      // particle within the system
+};
+
+// Why a particle was left out of a view before any ray or fragment.
+struct ParticleCull {
+  size_t near = 0;     // wholly in front of the near plane
+  size_t frustum = 0;  // wholly outside a side plane of the view frustum
+};
+
+// Every particle of the scene at time t in the view's camera space, minus
+// those that cannot touch any pixel ray (counted in `cull`). The test is
+// conservative: a kept particle may still miss every ray.
+std::vector<ViewParticle> view_particles(const Scene& scene, const std::vector<mat4>& world, const View& view,
+                                         ParticleCull* cull);
+
+// Conservative raster bounds [x0, x1) x [y0, y1) of a camera-space sphere's
+// projection, clamped to the image; false if the sphere crosses the eye
+// plane (treat it as covering everything).
+bool sphere_raster_bounds(const View& view, const vec3& p, double r, int* x0, int* y0, int* x1, int* y1);
+
+}  // namespace sbv

@@ -1,0 +1,215 @@
+#include "trace/embree_scene.h"
+
+#include "util/error.h"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <mutex>
+#include <string>
+
+namespace sbv {
+
+struct EmbreeDevice::State {
+  RTCDevice device = nullptr;
+  mutable std::mutex mutex;
+  std::string first_error;  // recorded by the callback, thrown by check()
+};
+
+namespace {
+void record_error(void* user, RTCError code, const char* msg) {
+  auto* s = static_cast<EmbreeDevice::State*>(user);
+  std::lock_guard<std::mutex> lock(s->mutex);
+  if (s->first_error.empty()) s->first_error = "Embree error " + std::to_string(int(code)) + ": " + (msg ? msg : "");
+}
+}  // namespace
+
+EmbreeDevice::EmbreeDevice() : state_(std::make_unique<State>()) {
+  state_->device = rtcNewDevice(nullptr);
+  if (!state_->device) throw Error({"", "embree"}, "cannot create an Embree device (error " + std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
+  rtcSetDeviceErrorFunction(state_->device, record_error, state_.get());
+}
+
+EmbreeDevice::~EmbreeDevice() {
+  if (state_ && state_->device) rtcReleaseDevice(state_->device);
+}
+EmbreeDevice::EmbreeDevice(EmbreeDevice&&) noexcept = default;
+EmbreeDevice& EmbreeDevice::operator=(EmbreeDevice&&) noexcept = default;
+
+void* EmbreeDevice::handle() const { return state_->device; }
+
+void EmbreeDevice::check(const char* step) const {
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  if (!state_->first_error.empty()) throw Error({"", std::string("embree/") + step}, state_->first_error);
+}
+
+// ---- triangles ----------------------------------------------------------
+
+TriangleBvh::TriangleBvh(const EmbreeDevice& device, const Scene& scene, const std::vector<mat4>& world)
+    : scene_(scene), world_(world) {
+  RTCDevice dev = static_cast<RTCDevice>(device.handle());
+  RTCScene rs = rtcNewScene(dev);
+  rtc_scene_ = rs;
+  rtcSetSceneBuildQuality(rs, RTC_BUILD_QUALITY_HIGH);
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const MeshInstance& inst = scene.instances[i];
+    const Mesh& mesh = scene.meshes[inst.mesh];
+    const mat4& m = world[inst.node];
+    normal_from_object_.push_back(glm::transpose(glm::inverse(mat3(m))));
+    RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                          std::max<size_t>(1, mesh.positions.size())));
+    auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                                               triangle_count(mesh)));
+    device.check("geometry buffers");
+    for (size_t k = 0; k < mesh.positions.size(); ++k) {
+      const vec3 p = transform_point(m, vec3(mesh.positions[k]));
+      v[3 * k] = float(p.x); v[3 * k + 1] = float(p.y); v[3 * k + 2] = float(p.z);
+    }
+    std::copy(mesh.indices.begin(), mesh.indices.end(), idx);
+    rtcCommitGeometry(g);
+    rtcAttachGeometryByID(rs, g, unsigned(i));  // geomID = instance index
+    rtcReleaseGeometry(g);
+    triangles_ += triangle_count(mesh);
+  }
+  rtcCommitScene(rs);
+  device.check("triangle BVH build");
+}
+
+TriangleBvh::~TriangleBvh() {
+  if (rtc_scene_) rtcReleaseScene(static_cast<RTCScene>(rtc_scene_));
+}
+
+bool TriangleBvh::intersect(const vec3& o, const vec3& d, SurfaceHit* hit) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  rh.ray.org_x = float(o.x); rh.ray.org_y = float(o.y); rh.ray.org_z = float(o.z);
+  rh.ray.dir_x = float(d.x); rh.ray.dir_y = float(d.y); rh.ray.dir_z = float(d.z);
+  rh.ray.tnear = 0.0f;
+  rh.ray.tfar = std::numeric_limits<float>::infinity();
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.flags = 0;
+  rh.ray.time = 0.0f;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(static_cast<RTCScene>(rtc_scene_), &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  // Recompute in double: the distance to the hit triangle's plane from the
+  // original (double) vertices and ray, and the barycentrics.
+  const int inst = int(rh.hit.geomID), tri = int(rh.hit.primID);
+  const Mesh& mesh = scene_.meshes[scene_.instances[inst].mesh];
+  const mat4& m = world_[inst];
+  const uint32_t i0 = mesh.indices[3 * tri], i1 = mesh.indices[3 * tri + 1], i2 = mesh.indices[3 * tri + 2];
+  const vec3 p0 = transform_point(m, vec3(mesh.positions[i0]));
+  const vec3 e1 = transform_point(m, vec3(mesh.positions[i1])) - p0;
+  const vec3 e2 = transform_point(m, vec3(mesh.positions[i2])) - p0;
+  const vec3 ng = glm::cross(e1, e2);
+  double t = double(rh.ray.tfar);
+  double b1 = rh.hit.u, b2 = rh.hit.v;
+  // Moller-Trumbore in double: t is the exact distance to the plane of the
+  // triangle Embree found.
+  const vec3 pvec = glm::cross(d, e2);
+  const double det = glm::dot(e1, pvec);
+  if (det != 0.0) {
+    const vec3 s = o - p0;
+    const vec3 qvec = glm::cross(s, e1);
+    b1 = glm::dot(s, pvec) / det;
+    b2 = glm::dot(d, qvec) / det;
+    t = glm::dot(e2, qvec) / det;
+  }
+  hit->t = t;
+  hit->instance = inst;
+  hit->triangle = tri;
+  hit->b1 = b1;
+  hit->b2 = b2;
+  if (!mesh.normals.empty()) {
+    const vec3 n = (1.0 - b1 - b2) * vec3(mesh.normals[i0]) + b1 * vec3(mesh.normals[i1]) + b2 * vec3(mesh.normals[i2]);
+    hit->normal = normal_from_object_[inst] * n;
+  } else {
+    hit->normal = ng;
+  }
+  return true;
+}
+
+// ---- spheres ------------------------------------------------------------
+
+namespace {
+
+// Intersection context carrying the candidate list into the filter.
+struct CollectContext {
+  RTCIntersectContext ctx;  // first member: Embree passes &ctx back
+  std::vector<unsigned>* ids;
+  mutable bool overflow;
+};
+
+// Records every sphere hit and rejects it, so that traversal goes on and
+// reports all of them (entry and exit both arrive; duplicates are removed
+// afterwards). Never allocates: `ids` has capacity for every call.
+void collect_all(const RTCFilterFunctionNArguments* args) {
+  const auto* cc = reinterpret_cast<const CollectContext*>(args->context);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    if (cc->ids->size() < cc->ids->capacity()) cc->ids->push_back(RTCHitN_primID(args->hit, args->N, i));
+    else cc->overflow = true;
+    args->valid[i] = 0;
+  }
+}
+
+}  // namespace
+
+SphereBvh::SphereBvh(const EmbreeDevice& device, const std::vector<ViewParticle>& particles) : count_(particles.size()) {
+  RTCDevice dev = static_cast<RTCDevice>(device.handle());
+  RTCScene rs = rtcNewScene(dev);
+  rtc_scene_ = rs;
+  if (!particles.empty()) {
+    RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float),
+                                                          particles.size()));
+    device.check("sphere buffer");
+    for (size_t i = 0; i < particles.size(); ++i) {
+      const ViewParticle& p = particles[i];
+      // Inflate past Embree's float error: centre rounding (~6e-8 |P|),
+      // direction rounding (~6e-8 rad over the distance) and its own test.
+      const double len = glm::length(p.p);
+      const double r = p.r * (1.0 + 1e-5) + 1e-6 * (len + p.r);
+      v[4 * i] = float(p.p.x); v[4 * i + 1] = float(p.p.y); v[4 * i + 2] = float(p.p.z);
+      v[4 * i + 3] = float(r);
+    }
+    rtcSetGeometryIntersectFilterFunction(g, collect_all);
+    rtcCommitGeometry(g);
+    rtcAttachGeometry(rs, g);
+    rtcReleaseGeometry(g);
+  }
+  rtcCommitScene(rs);
+  device.check("sphere BVH build");
+}
+
+SphereBvh::~SphereBvh() {
+  if (rtc_scene_) rtcReleaseScene(static_cast<RTCScene>(rtc_scene_));
+}
+
+void SphereBvh::candidates(const vec3& v, double tmax, std::vector<unsigned>* ids) const {
+  ids->clear();
+  if (count_ == 0) return;
+  CollectContext cc;
+  rtcInitIntersectContext(&cc.ctx);
+  cc.ids = ids;
+  cc.overflow = false;
+  RTCRayHit rh;
+  rh.ray.org_x = rh.ray.org_y = rh.ray.org_z = 0.0f;
+  rh.ray.dir_x = float(v.x); rh.ray.dir_y = float(v.y); rh.ray.dir_z = float(v.z);
+  rh.ray.tnear = 0.0f;
+  rh.ray.tfar = std::isfinite(tmax) ? float(tmax * (1.0 + 1e-6)) + 1e-6f : std::numeric_limits<float>::infinity();
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.flags = 0;
+  rh.ray.time = 0.0f;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(static_cast<RTCScene>(rtc_scene_), &cc.ctx, &rh);
+  if (cc.overflow) throw Error({"", "embree/spheres"}, "more sphere hits on one ray than the candidate buffer holds");
+  std::sort(ids->begin(), ids->end());
+  ids->erase(std::unique(ids->begin(), ids->end()), ids->end());
+}
+
+}  // namespace sbv

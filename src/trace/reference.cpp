@@ -1,0 +1,221 @@
+#include "trace/reference.h"
+
+#include "scene/animation.h"
+#include "shade/shade.h"
+#include "trace/embree_scene.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <chrono>
+#include <memory>
+
+namespace sbv {
+
+const char* const kReferenceChannels[] = {"R", "G", "B", "A", "distance", "tau", "transmittance", "hits",
+                                          "blend.R", "blend.G", "blend.B"};
+const int kReferenceChannelCount = 11;
+
+namespace {
+
+enum Ch { kR, kG, kB, kA, kDistance, kTau, kTransmittance, kHits, kBlendR, kBlendG, kBlendB };
+
+// Per-thread buffers, sized once, reused for every ray.
+struct Scratch {
+  std::vector<unsigned> ids;
+  std::vector<RaySegment> segs;
+  std::vector<double> events;
+};
+
+// Per-row counters, summed in row order afterwards (deterministic).
+struct RowStats {
+  uint64_t triangle_rays = 0, particle_rays = 0, skipped = 0, candidates = 0, segments = 0;
+};
+
+struct SampleResult {
+  vec3 radiance{0.0};
+  vec3 blend{0.0};
+  double distance = inf;
+  double tau = 0.0;
+  double transmittance = 1.0;
+  int hits = 0;
+};
+
+}  // namespace
+
+ChannelImage render_reference(const Scene& scene, int camera, double t, int width, int height, const ReferenceOptions& opt,
+                              ReferenceStats* stats_out, const std::function<void(double)>& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  const View view = make_view(scene, camera, t, width, height);
+  const std::vector<mat4> world = world_from_nodes(scene, t);
+  const Lighting lighting = scene_lighting(scene, t);
+  ReferenceStats st;
+  st.particles = particle_count(scene);
+
+  // Build only what the scene needs.
+  EmbreeDevice device;
+  std::unique_ptr<TriangleBvh> tris;
+  if (!scene.instances.empty()) {
+    tris = std::make_unique<TriangleBvh>(device, scene, world);
+    st.triangle_bvh = true;
+    st.triangles = tris->triangles();
+  }
+  const std::vector<ViewParticle> particles = view_particles(scene, world, view, &st.culled);
+  st.particles_in_view = particles.size();
+  std::unique_ptr<SphereBvh> spheres;
+  if (!particles.empty() && !opt.brute_force) {
+    spheres = std::make_unique<SphereBvh>(device, particles);
+    st.sphere_bvh = true;
+  }
+  // Coverage: pixels some particle's projection may touch (difference array
+  // over rows, then prefix sums). Rays elsewhere do no particle query.
+  std::vector<int> cover(size_t(width + 1) * size_t(height), 0);
+  for (const ViewParticle& p : particles) {
+    int x0 = 0, y0 = 0, x1 = width, y1 = height;
+    sphere_raster_bounds(view, p.p, p.r, &x0, &y0, &x1, &y1);
+    for (int y = y0; y < y1; ++y) {
+      cover[size_t(y) * size_t(width + 1) + size_t(x0)] += 1;
+      cover[size_t(y) * size_t(width + 1) + size_t(x1)] -= 1;
+    }
+  }
+  for (int y = 0; y < height; ++y)
+    for (int x = 1; x <= width; ++x) cover[size_t(y) * size_t(width + 1) + size_t(x)] += cover[size_t(y) * size_t(width + 1) + size_t(x - 1)];
+
+  const mat3 world_from_camera3(view.world_from_camera);
+  const vec3 eye(view.world_from_camera[3]);
+  const int spp = std::max(1, opt.spp);
+
+  // One camera ray: direction v (camera space, unit).
+  auto trace = [&](const vec3& v, bool query_particles, Scratch& sc, RowStats& rs) {
+    SampleResult out;
+    const vec3 dir_world = world_from_camera3 * v;
+    vec3 background(0.0);
+    if (tris) {
+      ++rs.triangle_rays;
+      SurfaceHit hit;
+      if (tris->intersect(eye, dir_world, &hit) && hit.t > 0.0) {
+        out.distance = hit.t;
+        const MeshInstance& inst = scene.instances[hit.instance];
+        const Mesh& mesh = scene.meshes[inst.mesh];
+        const uint32_t* tri = &mesh.indices[3 * size_t(hit.triangle)];
+        auto uv = [&](const std::vector<vec2f>& tc) {
+          if (tc.empty()) return vec2(0.0);
+          return (1.0 - hit.b1 - hit.b2) * vec2(tc[tri[0]]) + hit.b1 * vec2(tc[tri[1]]) + hit.b2 * vec2(tc[tri[2]]);
+        };
+        const vec3 base = material_base_color(scene, mesh.material, uv(mesh.texcoords0), uv(mesh.texcoords1));
+        background = shade_surface(lighting, base, hit.normal, dir_world);
+      }
+    }
+    const double t_near = view.znear / -v.z;
+    sc.segs.clear();
+    if (query_particles && !particles.empty()) {
+      ++rs.particle_rays;
+      auto consider = [&](const ViewParticle& p) {
+        SphereChord ch;
+        if (!ray_sphere_chord(p.p, p.r, v, &ch)) return;
+        RaySegment s;
+        if (!(clipped_length(ch, t_near, out.distance, &s.a, &s.b) > 0.0)) return;
+        s.tau = p.tau;
+        s.r = p.r;
+        s.chord = ch;
+        s.depth = optical_depth(opt.density, p.tau, p.r, ch, s.a, s.b);
+        s.source = particle_source(lighting, p.kind, p.albedo, p.g, p.kelvin, dir_world);
+        s.sort_key = glm::length(p.p);
+        sc.segs.push_back(s);
+      };
+      if (spheres) {
+        spheres->candidates(v, out.distance, &sc.ids);
+        rs.candidates += sc.ids.size();
+        for (unsigned id : sc.ids) consider(particles[id]);
+      } else {
+        for (const ViewParticle& p : particles) consider(p);
+      }
+    } else if (!particles.empty()) {
+      ++rs.skipped;
+    }
+    rs.segments += sc.segs.size();
+    out.hits = int(sc.segs.size());
+    const RayIntegral exact = integrate_exact(sc.segs, opt.density, &sc.events);
+    out.radiance = exact.radiance + exact.transmittance * background;
+    out.tau = exact.tau;
+    out.transmittance = exact.transmittance;
+    const RayIntegral blend = blend_sorted(sc.segs);
+    out.blend = blend.radiance + blend.transmittance * background;
+    return out;
+  };
+
+  ChannelImage img;
+  img.width = width;
+  img.height = height;
+  img.names.assign(kReferenceChannels, kReferenceChannels + kReferenceChannelCount);
+  img.data.assign(size_t(width) * size_t(height) * size_t(kReferenceChannelCount), 0.0f);
+  std::vector<RowStats> row_stats(static_cast<size_t>(height));
+  tbb::enumerable_thread_specific<Scratch> scratch([&] {
+    Scratch s;
+    s.ids.reserve(2 * particles.size() + 16);
+    s.segs.reserve(64);
+    s.events.reserve(128);
+    return s;
+  });
+  std::atomic<int> rows_done{0};
+  tbb::parallel_for(tbb::blocked_range<int>(0, height, 1), [&](const tbb::blocked_range<int>& range) {
+    Scratch& sc = scratch.local();
+    for (int y = range.begin(); y != range.end(); ++y) {
+      RowStats& rs = row_stats[size_t(y)];
+      for (int x = 0; x < width; ++x) {
+        const bool covered = cover[size_t(y) * size_t(width + 1) + size_t(x)] > 0;
+        // The pixel-centre ray gives distance and hits; samples average the rest.
+        const SampleResult centre = trace(camera_ray_direction(view, x + 0.5, y + 0.5), covered, sc, rs);
+        SampleResult sum;
+        if (spp == 1) {
+          sum = centre;
+        } else {
+          sum.transmittance = 0.0;
+          for (int sy = 0; sy < spp; ++sy)
+            for (int sx = 0; sx < spp; ++sx) {
+              const SampleResult s = trace(camera_ray_direction(view, x + (sx + 0.5) / spp, y + (sy + 0.5) / spp), covered, sc, rs);
+              sum.radiance += s.radiance;
+              sum.blend += s.blend;
+              sum.tau += s.tau;
+              sum.transmittance += s.transmittance;
+            }
+          const double n = double(spp) * spp;
+          sum.radiance /= n;
+          sum.blend /= n;
+          sum.tau /= n;
+          sum.transmittance /= n;
+        }
+        float* px = &img.data[(size_t(y) * size_t(width) + size_t(x)) * size_t(kReferenceChannelCount)];
+        px[kR] = float(sum.radiance.x);
+        px[kG] = float(sum.radiance.y);
+        px[kB] = float(sum.radiance.z);
+        px[kA] = float(1.0 - sum.transmittance);
+        px[kDistance] = float(centre.distance);
+        px[kTau] = float(sum.tau);
+        px[kTransmittance] = float(sum.transmittance);
+        px[kHits] = float(centre.hits);
+        px[kBlendR] = float(sum.blend.x);
+        px[kBlendG] = float(sum.blend.y);
+        px[kBlendB] = float(sum.blend.z);
+      }
+      const int done = ++rows_done;
+      if (progress && (done % 32 == 0 || done == height)) progress(double(done) / height);
+    }
+  });
+  device.check("tracing");
+  for (const RowStats& rs : row_stats) {
+    st.triangle_rays += rs.triangle_rays;
+    st.particle_rays += rs.particle_rays;
+    st.skipped_rays += rs.skipped;
+    st.candidates += rs.candidates;
+    st.segments += rs.segments;
+  }
+  st.rays = uint64_t(width) * uint64_t(height) * uint64_t(spp == 1 ? 1 : spp * spp + 1);
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (stats_out) *stats_out = st;
+  return img;
+}
+
+}  // namespace sbv

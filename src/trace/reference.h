@@ -1,0 +1,49 @@
+// The exact reference (DESIGN §4): per pixel ray, the exact distance to the
+// first opaque surface, every particle interval on the ray in double,
+// optical depth under the chosen density model, and radiance by exact
+// integration along the ray (with the sorted blend of exact alphas beside
+// it, so compositing error can be isolated).
+#pragma once
+
+#include "scene/camera.h"
+#include "shade/volume.h"
+#include "util/image.h"
+
+#include <cstdint>
+#include <functional>
+
+namespace sbv {
+
+struct ReferenceOptions {
+  int spp = 1;  // N: N x N stratified samples per pixel (stratum centres)
+  DensityModel density = DensityModel::article;
+  bool brute_force = false;  // test every particle on every ray (no BVH): for tests and benchmarks
+};
+
+// What the reference did and skipped.
+struct ReferenceStats {
+  double seconds = 0.0;
+  uint64_t rays = 0;               // camera rays (pixels x spp^2)
+  uint64_t triangle_rays = 0;      // rays traced against triangles
+  uint64_t particle_rays = 0;      // rays that queried the particles
+  uint64_t skipped_rays = 0;       // rays no particle's projection covers: no particle query
+  uint64_t candidates = 0;         // spheres Embree reported (inflated test)
+  uint64_t segments = 0;           // particle intervals on rays after exact test and clipping
+  size_t triangles = 0;
+  size_t particles = 0;            // in the scene
+  size_t particles_in_view = 0;    // after culling
+  ParticleCull culled;
+  bool triangle_bvh = false;       // false: the scene has no meshes
+  bool sphere_bvh = false;         // false: no particle in view
+};
+
+// Channel names of the reference image, in order (README: "Channels").
+extern const char* const kReferenceChannels[];
+extern const int kReferenceChannelCount;
+
+// Renders the exact reference of scene.cameras[camera] at time t.
+// `progress` (may be empty) is called with the fraction of rows done.
+ChannelImage render_reference(const Scene& scene, int camera, double t, int width, int height, const ReferenceOptions& opt,
+                              ReferenceStats* stats, const std::function<void(double)>& progress = {});
+
+}  // namespace sbv

@@ -1,0 +1,278 @@
+// The exact reference on Embree: known answers, a brute-force cross-check,
+// EXR round trip and determinism.
+#include "gltf_builder.h"
+#include "io/image_io.h"
+#include "scene/animation.h"
+#include "scene/gltf_load.h"
+#include "test_util.h"
+#include "trace/embree_scene.h"
+#include "trace/reference.h"
+
+#include <tbb/global_control.h>
+
+#include <cstring>
+#include <random>
+#include <set>
+
+namespace sbv {
+namespace {
+
+using scenes::Builder;
+constexpr double kFloat = 2e-6;  // float32 channel, relative
+
+Scene load_bundled(const std::string& name) { return load_gltf(test::source_path("scenes/" + name + "/" + name + ".gltf")); }
+
+float channel(const ChannelImage& img, int x, int y, const char* name) {
+  const int c = img.channel(name);
+  EXPECT_GE(c, 0) << name;
+  return img.at(x, y, c);
+}
+
+// A sphere (r, tau = 1) at the origin, the camera at z = cam_z (znear),
+// optionally a wall quad at z = wall_z facing the camera.
+Scene sphere_scene(double r, double cam_z, double znear, double wall_z = std::nan("")) {
+  Builder b(scenes::new_doc());
+  Builder::Particles ps{{vec3(0.0)}, {r}, {1.0}, {0.5}, {}};
+  b.add_node({{"name", "sphere"}, {"mesh", b.add_particles("s", "smoke", 0.0, ps)}});
+  if (!std::isnan(wall_z)) {
+    const int mat = b.add_material("wall", vec3(0.5));
+    b.add_node({{"name", "wall"}, {"mesh", b.add_quad("wall", vec3(0, 0, wall_z), vec3(10, 0, 0), vec3(0, 10, 0), mat)}});
+  }
+  b.add_node({{"name", "cam"}, {"translation", {0.0, 0.0, cam_z}}, {"camera", b.add_camera("cam", 0.5, 1.0, znear, 0.0)}});
+  static int n = 0;
+  return load_gltf(test::write_temp("sphere" + std::to_string(n++) + ".gltf", b.finish()));
+}
+
+ReferenceOptions constant_density() {
+  ReferenceOptions o;
+  o.density = DensityModel::constant;
+  return o;
+}
+
+TEST(Reference, SingleSphereTauEqualsTheClosedFormChord) {
+  const Scene s = load_bundled("single-sphere");
+  const int n = 48;
+  ReferenceStats st;
+  const ChannelImage img = render_reference(s, 0, 0.0, n, n, constant_density(), &st);
+  const double L = 5.0, th = std::tan(0.25);
+  int inside = 0;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const double x = (2.0 * (i + 0.5) / n - 1.0) * th, y = (1.0 - 2.0 * (j + 0.5) / n) * th;
+      const double sin2 = (x * x + y * y) / (x * x + y * y + 1.0);
+      const double d2 = L * L * sin2;
+      const double ds = d2 < 1.0 ? 2.0 * std::sqrt(1.0 - d2) : 0.0;
+      EXPECT_NEAR(channel(img, i, j, "tau"), ds, kFloat * 2.0) << i << "," << j;
+      EXPECT_EQ(channel(img, i, j, "hits"), ds > 0 ? 1.0f : 0.0f) << i << "," << j;
+      EXPECT_NEAR(channel(img, i, j, "transmittance"), std::exp(-ds), kFloat);
+      EXPECT_TRUE(std::isinf(channel(img, i, j, "distance")));
+      inside += ds > 0;
+    }
+  EXPECT_GT(inside, 300);
+  EXPECT_FALSE(st.triangle_bvh);  // no meshes: no triangle BVH
+  EXPECT_GT(st.skipped_rays, 0u);  // pixels outside the sphere's projection do no query
+  EXPECT_EQ(st.skipped_rays + st.particle_rays, st.rays);
+}
+
+TEST(Reference, ArticleDensityChannel) {
+  const Scene s = load_bundled("single-sphere");
+  ReferenceOptions o;  // article
+  const ChannelImage img = render_reference(s, 0, 0.0, 33, 33, o, nullptr);
+  // Centre pixel: the ray through the centre, d = 0: tau (1 - 0) 2r = 2.
+  EXPECT_NEAR(channel(img, 16, 16, "tau"), 2.0, kFloat * 2);
+}
+
+TEST(Reference, PlaneCuttingTheSphere) {
+  const Scene s = sphere_scene(1.0, 5.0, 0.1, 0.3);
+  const ChannelImage img = render_reference(s, 0, 0.0, 33, 33, constant_density(), nullptr);
+  EXPECT_NEAR(channel(img, 16, 16, "distance"), 4.7, 4.7 * kFloat);
+  EXPECT_NEAR(channel(img, 16, 16, "tau"), 0.7, kFloat * 5);  // [4, 4.7]
+  // Off-centre rays: D = 4.7 / cos(theta) exactly.
+  const View v = make_view(s, 0, 0.0, 33, 33);
+  const vec3 d = camera_ray_direction(v, 3.5, 20.5);
+  EXPECT_NEAR(channel(img, 3, 20, "distance"), 4.7 / -d.z, 4.7 * kFloat);
+}
+
+TEST(Reference, NearPlaneCuttingTheSphere) {
+  const Scene s = sphere_scene(1.0, 1.5, 1.0);
+  const ChannelImage img = render_reference(s, 0, 0.0, 33, 33, constant_density(), nullptr);
+  EXPECT_NEAR(channel(img, 16, 16, "tau"), 1.5, kFloat * 2);  // chord [0.5, 2.5] from t_near = 1
+}
+
+TEST(Reference, CameraInsideTheSphere) {
+  const Scene s = sphere_scene(2.0, 0.5, 0.1);
+  ReferenceStats st;
+  const ChannelImage img = render_reference(s, 0, 0.0, 33, 33, constant_density(), &st);
+  EXPECT_NEAR(channel(img, 16, 16, "tau"), 2.4, kFloat * 3);  // [0.1, 2.5]
+  EXPECT_EQ(st.skipped_rays, 0u);                             // it covers every pixel
+  EXPECT_EQ(channel(img, 0, 0, "hits"), 1.0f);
+}
+
+TEST(Reference, TinySphereFarFromTheOriginOnTheDoublePath) {
+  // Camera and sphere both about 1e5 from the world origin.
+  Builder b(scenes::new_doc());
+  const vec3 centre(1e5 + 0.123456789, 1e5 + 0.2, 1e5 - 1.3);
+  Builder::Particles ps{{centre}, {0.01}, {1.0}, {0.5}, {}};
+  b.add_node({{"name", "s"}, {"mesh", b.add_particles("s", "smoke", 0.0, ps)}});
+  b.add_node({{"name", "cam"}, {"translation", {1e5, 1e5, 1e5}}, {"camera", b.add_camera("cam", 0.5, 1.0, 0.01, 0.0)}});
+  const Scene s = load_gltf(test::write_temp("far.gltf", b.finish()));
+  const View view = make_view(s, 0, 0.0, 64, 64);
+  ParticleCull cull;
+  const auto ps_view = view_particles(s, world_from_nodes(s, 0.0), view, &cull);
+  ASSERT_EQ(ps_view.size(), 1u);
+  // Positions are stored as float32 in the file: use the stored values.
+  const vec3 stored = s.particles[0].positions[0];
+  const long double px = (long double)stored.x - 1e5L, py = (long double)stored.y - 1e5L, pz = (long double)stored.z - 1e5L;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int tested = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const vec3 target = vec3(double(px), double(py), double(pz)) + 0.01 * vec3(u(rng), u(rng), 0.0);
+    const vec3 v = glm::normalize(target);
+    SphereChord ch;
+    const long double tc = px * v.x + py * v.y + pz * v.z;
+    const long double lx = px - tc * v.x, ly = py - tc * v.y, lz = pz - tc * v.z;
+    const long double d2 = lx * lx + ly * ly + lz * lz, r = ps_view[0].r;  // the stored float radius
+    if (!(d2 < r * r * 0.99)) continue;
+    ASSERT_TRUE(ray_sphere_chord(ps_view[0].p, ps_view[0].r, v, &ch));
+    const double exact = double(2 * std::sqrt(r * r - d2));
+    EXPECT_NEAR(2 * ch.w, exact, 1e-9 * exact) << k;
+    ++tested;
+  }
+  EXPECT_GT(tested, 500);
+}
+
+TEST(Reference, EmbreeReportsExactlyTheBruteForceSet) {
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<ViewParticle> ps(10000);
+  for (auto& p : ps) {
+    p.p = vec3(-10 + 20 * u(rng), -10 + 20 * u(rng), -5 - 40 * u(rng));
+    p.r = 0.05 + 0.6 * u(rng) * u(rng);
+    p.tau = 1.0;
+  }
+  EmbreeDevice dev;
+  SphereBvh bvh(dev, ps);
+  std::vector<unsigned> ids;
+  ids.reserve(2 * ps.size());
+  size_t total = 0, false_candidates = 0;
+  const int rays = 100000;
+  for (int k = 0; k < rays; ++k) {
+    const vec3 v = glm::normalize(vec3(-0.5 + u(rng), -0.5 + u(rng), -1.0));
+    bvh.candidates(v, inf, &ids);
+    ASSERT_TRUE(std::is_sorted(ids.begin(), ids.end()));
+    ASSERT_EQ(std::adjacent_find(ids.begin(), ids.end()), ids.end()) << "duplicate candidate";
+    std::vector<unsigned> embree_set, brute;
+    for (unsigned id : ids) {
+      SphereChord ch;
+      if (ray_sphere_chord(ps[id].p, ps[id].r, v, &ch)) embree_set.push_back(id);
+      else ++false_candidates;
+    }
+    for (unsigned i = 0; i < ps.size(); ++i) {
+      SphereChord ch;
+      if (ray_sphere_chord(ps[i].p, ps[i].r, v, &ch)) brute.push_back(i);
+    }
+    ASSERT_EQ(embree_set, brute) << "ray " << k;
+    total += brute.size();
+  }
+  EXPECT_GT(total, size_t(rays));  // the test meets many spheres per ray
+  EXPECT_LT(false_candidates, total / 100 + 10);  // inflation is slight
+}
+
+TEST(Reference, BvhPathEqualsBruteForceBitForBit) {
+  const Scene s = load_bundled("duck-smoke");
+  ReferenceOptions bvh, brute;
+  brute.brute_force = true;
+  const ChannelImage a = render_reference(s, 0, 0.0, 96, 64, bvh, nullptr);
+  const ChannelImage b = render_reference(s, 0, 0.0, 96, 64, brute, nullptr);
+  ASSERT_EQ(a.data.size(), b.data.size());
+  EXPECT_EQ(std::memcmp(a.data.data(), b.data.data(), a.data.size() * sizeof(float)), 0);
+}
+
+TEST(Reference, BitIdenticalWithOneAndTwoThreads) {
+  const Scene s = load_bundled("duck-smoke");
+  ReferenceOptions o;
+  o.spp = 2;
+  ChannelImage one, two;
+  {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+    one = render_reference(s, 0, 0.0, 120, 80, o, nullptr);
+  }
+  {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+    two = render_reference(s, 0, 0.0, 120, 80, o, nullptr);
+  }
+  ASSERT_EQ(one.data.size(), two.data.size());
+  EXPECT_EQ(std::memcmp(one.data.data(), two.data.data(), one.data.size() * sizeof(float)), 0);
+}
+
+TEST(Reference, ExrRoundTripChannelByChannel) {
+  const Scene s = load_bundled("single-sphere");
+  const ChannelImage img = render_reference(s, 0, 0.0, 40, 30, ReferenceOptions{}, nullptr);
+  const std::string dir = ::testing::TempDir() + "sbv_tests";
+  make_dirs(dir);
+  const std::string path = dir + "/reference.exr";
+  write_exr(path, img);
+  const ChannelImage back = read_image(path);
+  ASSERT_EQ(back.width, 40);
+  ASSERT_EQ(back.height, 30);
+  ASSERT_EQ(back.names.size(), img.names.size());
+  for (size_t c = 0; c < img.names.size(); ++c) {
+    const int bc = back.channel(img.names[c]);
+    ASSERT_GE(bc, 0) << img.names[c];
+    for (int y = 0; y < 30; ++y)
+      for (int x = 0; x < 40; ++x) {
+        const float a = img.at(x, y, int(c)), b = back.at(x, y, bc);
+        if (std::isinf(a)) EXPECT_TRUE(std::isinf(b)) << img.names[c];
+        else EXPECT_EQ(a, b) << img.names[c] << " at " << x << "," << y;
+      }
+  }
+}
+
+TEST(Reference, DistanceToTheGroundMatchesTheAnalyticPlane) {
+  const Scene s = load_bundled("ground-clip");
+  const View v = make_view(s, 0, 0.0, 64, 64);
+  const ChannelImage img = render_reference(s, 0, 0.0, 64, 64, ReferenceOptions{}, nullptr);
+  const vec3 eye(v.world_from_camera[3]);
+  int ground = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const vec3 d = mat3(v.world_from_camera) * camera_ray_direction(v, x + 0.5, y + 0.5);
+      if (!(d.y < 0)) continue;
+      const double t = -eye.y / d.y;
+      const vec3 p = eye + t * d;
+      if (std::abs(p.x) > 7.9 || std::abs(p.z) > 7.9 || p.z < -3.9) continue;  // on the ground, in front of the wall
+      EXPECT_NEAR(channel(img, x, y, "distance"), t, t * kFloat) << x << "," << y;
+      ++ground;
+    }
+  EXPECT_GT(ground, 500);
+}
+
+TEST(Reference, NoParticlesNoSphereQueries) {
+  const Scene s = load_gltf(test::source_path("scenes/real/Box/glTF/Box.gltf"));
+  ReferenceStats st;
+  render_reference(s, 0, 0.0, 32, 32, ReferenceOptions{}, &st);
+  EXPECT_FALSE(st.sphere_bvh);
+  EXPECT_EQ(st.particle_rays, 0u);
+  EXPECT_TRUE(st.triangle_bvh);
+  EXPECT_EQ(st.triangles, 12u);
+}
+
+TEST(Reference, StratifiedSamplesAverage) {
+  const Scene s = load_bundled("single-sphere");
+  ReferenceOptions o = constant_density();
+  o.spp = 3;
+  const ChannelImage img = render_reference(s, 0, 0.0, 16, 16, o, nullptr);
+  // Pixel (5, 7): mean of the 3 x 3 stratum-centre chords.
+  const View v = make_view(s, 0, 0.0, 16, 16);
+  double sum = 0;
+  for (int sy = 0; sy < 3; ++sy)
+    for (int sx = 0; sx < 3; ++sx) {
+      SphereChord ch;
+      if (ray_sphere_chord(vec3(0, 0, -5), 1.0, camera_ray_direction(v, 5 + (sx + 0.5) / 3, 7 + (sy + 0.5) / 3), &ch)) sum += 2 * ch.w;
+    }
+  EXPECT_NEAR(channel(img, 5, 7, "tau"), sum / 9, kFloat * 2);
+}
+
+}  // namespace
+}  // namespace sbv

@@ -1,0 +1,270 @@
+// Exact per-ray optics against closed forms, long double and adaptive
+// quadrature.
+#include "shade/shade.h"
+#include "shade/volume.h"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <random>
+
+namespace sbv {
+namespace {
+
+constexpr double kTight = 1e-12;  // double path vs closed form, relative
+
+// Adaptive Simpson quadrature of f on [a, b] to absolute tolerance eps.
+double adaptive_simpson(const std::function<double(double)>& f, double a, double b, double eps, int depth = 40) {
+  std::function<double(double, double, double, double, double, double, int)> rec =
+      [&](double a0, double b0, double fa, double fm, double fb, double whole, int d) {
+        const double m = 0.5 * (a0 + b0), lm = 0.5 * (a0 + m), rm = 0.5 * (m + b0);
+        const double flm = f(lm), frm = f(rm);
+        const double left = (m - a0) / 6 * (fa + 4 * flm + fm), right = (b0 - m) / 6 * (fm + 4 * frm + fb);
+        if (d <= 0 || std::abs(left + right - whole) <= 15 * eps) return left + right + (left + right - whole) / 15;
+        return rec(a0, m, fa, flm, fm, left, d - 1) + rec(m, b0, fm, frm, fb, right, d - 1);
+      };
+  const double fa = f(a), fb = f(b), fm = f(0.5 * (a + b));
+  return rec(a, b, fa, fm, fb, (b - a) / 6 * (fa + 4 * fm + fb), depth);
+}
+
+// Closed form in long double of the chord of a sphere at distance L on the
+// axis, seen along direction (x, y, -1)/n.
+struct LongChord {
+  long double d, tc, w;
+};
+LongChord axis_chord(long double L, long double r, long double x, long double y) {
+  const long double n = std::sqrt(x * x + y * y + 1.0L);
+  const long double sin_t = std::sqrt(x * x + y * y) / n, cos_t = 1.0L / n;
+  LongChord c;
+  c.d = L * sin_t;
+  c.tc = L * cos_t;
+  c.w = std::sqrt(r * r - c.d * c.d);
+  return c;
+}
+
+TEST(Chord, SingleSphereEveryPixelMatchesClosedForm) {
+  // The single-sphere scene: r = 1 at the origin, eye at distance 5, yfov 0.5.
+  const double L = 5.0, r = 1.0, th = std::tan(0.25);
+  const int n = 64;
+  int hits = 0;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const double x = (2.0 * (i + 0.5) / n - 1.0) * th, y = (1.0 - 2.0 * (j + 0.5) / n) * th;
+      const vec3 v = glm::normalize(vec3(x, y, -1.0));
+      const LongChord e = axis_chord(L, r, x, y);
+      SphereChord ch;
+      const bool hit = ray_sphere_chord(vec3(0, 0, -L), r, v, &ch);
+      ASSERT_EQ(hit, e.d < r) << i << "," << j;
+      if (!hit) continue;
+      ++hits;
+      EXPECT_NEAR(ch.d, double(e.d), kTight * double(e.d) + 1e-15) << i << "," << j;
+      EXPECT_NEAR(ch.tc, double(e.tc), kTight * double(e.tc));
+      EXPECT_NEAR(2 * ch.w, double(2 * e.w), kTight * double(2 * e.w)) << "delta s at " << i << "," << j;
+      double t0, t1;
+      chord_roots(vec3(0, 0, -L), r, ch, &t0, &t1);
+      EXPECT_NEAR(t0, double(e.tc - e.w), kTight * L);
+      EXPECT_NEAR(t1, double(e.tc + e.w), kTight * L);
+    }
+  EXPECT_GT(hits, 1000);
+}
+
+TEST(Chord, TangentRaysKeepRelativePrecision) {
+  // d = r (1 - eps): w = sqrt((r - d)(r + d)) must stay accurate.
+  for (double eps : {1e-4, 1e-8, 1e-12}) {
+    const double r = 1.0, L = 5.0;
+    const long double d = (1.0L - eps) * r;
+    // Direction at angle asin(d / L) from the axis.
+    const long double s = d / L, c = std::sqrt(1.0L - s * s);
+    const vec3 v(double(s), 0.0, double(-c));
+    SphereChord ch;
+    ASSERT_TRUE(ray_sphere_chord(vec3(0, 0, -L), r, v, &ch)) << eps;
+    const long double w = std::sqrt(r * r - d * d);
+    // The direction itself is rounded to double: d carries ~L * 1e-16 of
+    // absolute error, so w's relative error is about L * 1e-16 / (r - d).
+    EXPECT_NEAR(ch.w, double(w), double(w) * (1e-12 + 5.0 * L * 2.3e-16 / eps)) << eps;
+  }
+  SphereChord ch;
+  EXPECT_FALSE(ray_sphere_chord(vec3(0, 0, -5), 1.0, glm::normalize(vec3(0.21, 0, -1)), &ch));  // d = 1.02...
+}
+
+TEST(Chord, TinySphereFarFromTheOrigin) {
+  // r = 0.01 at 1e5 units along the view axis, rays across it.
+  const double L = 1e5, r = 0.01;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-0.99, 0.99);
+  for (int k = 0; k < 1000; ++k) {
+    const double x = u(rng) * r / L, y = u(rng) * r / L * 0.5;
+    const vec3 v = glm::normalize(vec3(x, y, -1.0));
+    const LongChord e = axis_chord(L, r, x, y);
+    if (!(e.d < r * 0.999)) continue;
+    SphereChord ch;
+    ASSERT_TRUE(ray_sphere_chord(vec3(0, 0, -L), r, v, &ch));
+    // The unit direction is rounded to double (~1e-16 rad, i.e. 1e-11 units
+    // at 1e5): that bounds d, and so w, near the rim.
+    EXPECT_NEAR(2 * ch.w, double(2 * e.w), 1e-9 * double(2 * e.w)) << k;
+  }
+}
+
+TEST(Chord, ClippedLength) {
+  SphereChord ch{10.0, 0.0, 2.0};  // [8, 12]
+  double a, b;
+  EXPECT_DOUBLE_EQ(clipped_length(ch, 0.1, inf, &a, &b), 4.0);
+  EXPECT_DOUBLE_EQ(clipped_length(ch, 9.0, inf, &a, &b), 3.0);  // near plane inside
+  EXPECT_DOUBLE_EQ(a, 9.0);
+  EXPECT_DOUBLE_EQ(clipped_length(ch, 0.1, 11.5, &a, &b), 3.5);  // surface inside
+  EXPECT_DOUBLE_EQ(clipped_length(ch, 0.1, 7.0, &a, &b), 0.0);   // surface in front of the sphere
+  EXPECT_DOUBLE_EQ(clipped_length(ch, 13.0, inf, &a, &b), 0.0);  // sphere in front of the near plane
+}
+
+TEST(OpticalDepth, ModelsAgainstClosedFormsAndQuadrature) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int k = 0; k < 2000; ++k) {
+    const double r = 0.1 + 3.0 * u(rng), tau = 0.2 + 2.0 * u(rng);
+    const double d = r * u(rng) * (k % 10 == 0 ? 1e-6 : 1.0);
+    SphereChord ch{7.0, d, std::sqrt((r - d) * (r + d))};
+    // Random clip inside the chord (sometimes the full chord).
+    double a = ch.tc - ch.w, b = ch.tc + ch.w;
+    if (k % 3) {
+      const double p = u(rng), q = u(rng);
+      a = ch.tc - ch.w + 2 * ch.w * std::min(p, q);
+      b = ch.tc - ch.w + 2 * ch.w * std::max(p, q);
+    }
+    if (!(b > a)) continue;
+    EXPECT_NEAR(optical_depth(DensityModel::constant, tau, r, ch, a, b), tau * (b - a), 1e-14 * tau * r);
+    EXPECT_NEAR(optical_depth(DensityModel::article, tau, r, ch, a, b), tau * (1 - d / r) * (b - a), 1e-14 * tau * r);
+    const double lin = optical_depth(DensityModel::linear, tau, r, ch, a, b);
+    const double quad = adaptive_simpson(
+        [&](double t) {
+          const double s = t - ch.tc;
+          return tau * std::max(0.0, 1.0 - std::sqrt(s * s + d * d) / r);
+        },
+        a, b, 1e-15 * tau * r);
+    EXPECT_NEAR(lin, quad, 1e-9 * std::max(quad, 1e-300) + 1e-14 * tau * r) << "r " << r << " d " << d << " [" << a << ", " << b << "]";
+  }
+}
+
+TEST(OpticalDepth, LinearFullChordClosedFormAndArticleRatio) {
+  for (double f : {1e-9, 0.01, 0.2, 0.5, 0.8, 0.99, 0.999999}) {
+    const double r = 2.0, tau = 1.3, d = f * r;
+    const double w = std::sqrt((r - d) * (r + d));
+    SphereChord ch{5.0, d, w};
+    const double lin = optical_depth(DensityModel::linear, tau, r, ch, 5.0 - w, 5.0 + w);
+    // DESIGN §3.5: tau (w - (d^2 / r) ln((r + w) / d)), in long double (it
+    // cancels near tangency).
+    const long double dl = (long double)d, rl = r, wl = std::sqrt((rl - dl) * (rl + dl));
+    const double closed = double(tau * (wl - dl * dl / rl * std::log((rl + wl) / dl)));
+    EXPECT_NEAR(lin, closed, 1e-10 * closed) << f;
+    // The article's form is 1.5-2x larger.
+    const double art = optical_depth(DensityModel::article, tau, r, ch, 5.0 - w, 5.0 + w);
+    EXPECT_GE(art / lin, 1.5 - 1e-6) << f;
+    EXPECT_LE(art / lin, 2.0 + 1e-6) << f;
+  }
+}
+
+RaySegment segment(double a, double b, double sigma, vec3 source, double key) {
+  RaySegment s;
+  s.a = a;
+  s.b = b;
+  s.tau = sigma;
+  s.r = 1e9;  // constant model ignores the geometry
+  s.chord = SphereChord{0.5 * (a + b), 0.0, 0.5 * (b - a)};
+  s.depth = sigma * (b - a);
+  s.source = source;
+  s.sort_key = key;
+  return s;
+}
+
+TEST(Integrate, DisjointEqualsSortedBlend) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> scratch;
+  for (int k = 0; k < 500; ++k) {
+    std::vector<RaySegment> segs;
+    double t = 0.5;
+    const int n = 1 + int(u(rng) * 6);
+    for (int i = 0; i < n; ++i) {
+      const double a = t + u(rng), b = a + 0.1 + u(rng);
+      segs.push_back(segment(a, b, 3.0 * u(rng), vec3(u(rng), u(rng), u(rng)), 0.5 * (a + b)));
+      t = b;
+    }
+    std::shuffle(segs.begin(), segs.end(), rng);
+    const RayIntegral e = integrate_exact(segs, DensityModel::constant, &scratch);
+    const RayIntegral s = blend_sorted(segs);
+    EXPECT_NEAR(glm::length(e.radiance - s.radiance), 0.0, 1e-12);
+    EXPECT_NEAR(e.transmittance, s.transmittance, 1e-12);
+    EXPECT_NEAR(e.tau, s.tau, 1e-12);
+  }
+}
+
+TEST(Integrate, TwoOverlappingParticlesByHand) {
+  // A on [1, 3] sigma 1 source a; B on [2, 4] sigma 2 source b.
+  const vec3 a(1, 0, 0), b(0, 1, 0);
+  std::vector<RaySegment> segs = {segment(2, 4, 2.0, b, 3.0), segment(1, 3, 1.0, a, 2.0)};
+  std::vector<double> scratch;
+  const RayIntegral e = integrate_exact(segs, DensityModel::constant, &scratch);
+  // [1,2]: A alone; [2,3]: sigma 3, mean source (a + 2b)/3; [3,4]: B alone.
+  double T = 1.0;
+  vec3 L = a * (1 - std::exp(-1.0));
+  T *= std::exp(-1.0);
+  L += T * (a + 2.0 * b) / 3.0 * (1 - std::exp(-3.0));
+  T *= std::exp(-3.0);
+  L += T * b * (1 - std::exp(-2.0));
+  T *= std::exp(-2.0);
+  EXPECT_NEAR(glm::length(e.radiance - L), 0.0, 1e-14);
+  EXPECT_NEAR(e.transmittance, T, 1e-15);
+  EXPECT_NEAR(e.tau, 6.0, 1e-14);
+  // The sorted blend differs (B is wholly "behind" A): compositing error.
+  const RayIntegral s = blend_sorted(segs);
+  EXPECT_GT(glm::length(s.radiance - e.radiance), 1e-3);
+  EXPECT_NEAR(s.transmittance, T, 1e-15);  // transmittance is order independent
+}
+
+TEST(Phase, NormalisedForwardPeakAndMeanCosine) {
+  for (double g : {-0.6, 0.0, 0.3, 0.8}) {
+    // Integral over the sphere: 2 pi int p(c) dc = 1; mean cosine.
+    const double norm = 2 * pi * adaptive_simpson([&](double c) { return phase_cornette_shanks(c, g); }, -1, 1, 1e-13);
+    const double mean = 2 * pi * adaptive_simpson([&](double c) { return c * phase_cornette_shanks(c, g); }, -1, 1, 1e-13);
+    EXPECT_NEAR(norm, 1.0, 1e-9) << g;
+    EXPECT_NEAR(mean, 3 * g * (4 + g * g) / (5 * (2 + g * g)), 1e-9) << g;
+    if (g > 0) {
+      EXPECT_GT(phase_cornette_shanks(1.0, g), phase_cornette_shanks(-1.0, g));
+    }
+  }
+  // g = 0 is Rayleigh-like: 3/(16 pi) (1 + c^2).
+  EXPECT_NEAR(phase_cornette_shanks(0.5, 0.0), 3.0 / (16 * pi) * 1.25, 1e-15);
+}
+
+TEST(Phase, SourceTermPeaksWhenLookingIntoTheLight) {
+  Lighting L;
+  L.light_dir = vec3(0, 0, 1);  // light travels towards +Z
+  L.ambient = vec3(0.0);
+  // Looking along -Z (towards the light): scattered direction +Z = forward.
+  const vec3 towards = particle_source(L, ParticleKind::dust, 1.0, 0.5, 0.0, vec3(0, 0, -1));
+  const vec3 away = particle_source(L, ParticleKind::dust, 1.0, 0.5, 0.0, vec3(0, 0, 1));
+  EXPECT_GT(towards.x, 3 * away.x);
+  EXPECT_NEAR(towards.x, phase_cornette_shanks(1.0, 0.5), 1e-15);
+}
+
+TEST(Blackbody, PlanckAndColour) {
+  // Wien's displacement law: the peak of B(lambda, T) is at b / T.
+  const double T = 3000.0, b = 2.897771955e-3;
+  double best = 0, arg = 0;
+  for (double l = 500e-9; l < 2000e-9; l += 0.1e-9)
+    if (planck(l, T) > best) { best = planck(l, T); arg = l; }
+  EXPECT_NEAR(arg, b / T, 0.2e-9);
+  // Cold: no overflow or NaN, tends to 0.
+  EXPECT_EQ(planck(500e-9, 10.0), 0.0);
+  EXPECT_FALSE(std::isnan(planck(500e-9, 1.0)));
+  // Fire is red-orange; hotter is whiter and brighter.
+  const vec3 c1 = blackbody_rgb(1500.0), c2 = blackbody_rgb(6500.0);
+  EXPECT_GT(c1.x, c1.y);
+  EXPECT_GT(c1.y, c1.z);
+  EXPECT_NEAR(c2.y / c2.x, 1.0, 0.15);  // 6500 K is near the D65 white
+  EXPECT_GT(c2.y, c1.y);
+  const vec3 y1800 = blackbody_rgb(1800.0);
+  EXPECT_NEAR(0.2126729 * y1800.x + 0.7151522 * y1800.y + 0.0721750 * y1800.z, 1.0, 1e-6);  // normalised
+}
+
+}  // namespace
+}  // namespace sbv
