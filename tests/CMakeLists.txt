@@ -45,3 +45,11 @@ sbv_cli_test(no_subcommand 2 "" )
 sbv_cli_test(unknown_option 2 "" info --frobnicate x.gltf)
 sbv_cli_test(info_ok 0 "" info --json ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duck-smoke.gltf)
 sbv_cli_test(help 0 "" --help)
+
+# Benchmarks (Google Benchmark), built but not run by ctest.
+if(SBV_BUILD_BENCH)
+  find_package(benchmark CONFIG REQUIRED)
+  add_executable(sbv_bench_reference bench_reference.cpp)
+  target_link_libraries(sbv_bench_reference PRIVATE sbv_trace TBB::tbb benchmark::benchmark sbv_warnings)
+  target_compile_definitions(sbv_bench_reference PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -12,7 +12,7 @@ if [ ! -f build/npm/node_modules/gltf-validator/package.json ]; then
 fi
 
 echo "== Release build"
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSBV_BUILD_BENCH=ON
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
 

@@ -153,14 +153,14 @@ TEST(Reference, EmbreeReportsExactlyTheBruteForceSet) {
   }
   EmbreeDevice dev;
   SphereBvh bvh(dev, ps);
-  std::vector<unsigned> ids;
-  ids.reserve(2 * ps.size());
+  SphereBvh::Query q = bvh.query();
   size_t total = 0, false_candidates = 0;
   const int rays = 100000;
   for (int k = 0; k < rays; ++k) {
     const vec3 v = glm::normalize(vec3(-0.5 + u(rng), -0.5 + u(rng), -1.0));
-    bvh.candidates(v, inf, &ids);
-    ASSERT_TRUE(std::is_sorted(ids.begin(), ids.end()));
+    bvh.candidates(v, inf, &q);
+    std::vector<unsigned> ids = q.ids;
+    std::sort(ids.begin(), ids.end());
     ASSERT_EQ(std::adjacent_find(ids.begin(), ids.end()), ids.end()) << "duplicate candidate";
     std::vector<unsigned> embree_set, brute;
     for (unsigned id : ids) {

@@ -169,7 +169,7 @@ RaySegment segment(double a, double b, double sigma, vec3 source, double key) {
   s.tau = sigma;
   s.r = 1e9;  // constant model ignores the geometry
   s.chord = SphereChord{0.5 * (a + b), 0.0, 0.5 * (b - a)};
-  s.depth = sigma * (b - a);
+  set_depth(&s, sigma * (b - a));
   s.source = source;
   s.sort_key = key;
   return s;
@@ -178,7 +178,7 @@ RaySegment segment(double a, double b, double sigma, vec3 source, double key) {
 TEST(Integrate, DisjointEqualsSortedBlend) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<double> scratch;
+  IntegrateScratch scratch;
   for (int k = 0; k < 500; ++k) {
     std::vector<RaySegment> segs;
     double t = 0.5;
@@ -186,11 +186,12 @@ TEST(Integrate, DisjointEqualsSortedBlend) {
     for (int i = 0; i < n; ++i) {
       const double a = t + u(rng), b = a + 0.1 + u(rng);
       segs.push_back(segment(a, b, 3.0 * u(rng), vec3(u(rng), u(rng), u(rng)), 0.5 * (a + b)));
+      segs.back().id = i;
       t = b;
     }
     std::shuffle(segs.begin(), segs.end(), rng);
     const RayIntegral e = integrate_exact(segs, DensityModel::constant, &scratch);
-    const RayIntegral s = blend_sorted(segs);
+    const RayIntegral s = blend_sorted(segs, &scratch);
     EXPECT_NEAR(glm::length(e.radiance - s.radiance), 0.0, 1e-12);
     EXPECT_NEAR(e.transmittance, s.transmittance, 1e-12);
     EXPECT_NEAR(e.tau, s.tau, 1e-12);
@@ -201,7 +202,8 @@ TEST(Integrate, TwoOverlappingParticlesByHand) {
   // A on [1, 3] sigma 1 source a; B on [2, 4] sigma 2 source b.
   const vec3 a(1, 0, 0), b(0, 1, 0);
   std::vector<RaySegment> segs = {segment(2, 4, 2.0, b, 3.0), segment(1, 3, 1.0, a, 2.0)};
-  std::vector<double> scratch;
+  segs[1].id = 1;
+  IntegrateScratch scratch;
   const RayIntegral e = integrate_exact(segs, DensityModel::constant, &scratch);
   // [1,2]: A alone; [2,3]: sigma 3, mean source (a + 2b)/3; [3,4]: B alone.
   double T = 1.0;
@@ -215,7 +217,7 @@ TEST(Integrate, TwoOverlappingParticlesByHand) {
   EXPECT_NEAR(e.transmittance, T, 1e-15);
   EXPECT_NEAR(e.tau, 6.0, 1e-14);
   // The sorted blend differs (B is wholly "behind" A): compositing error.
-  const RayIntegral s = blend_sorted(segs);
+  const RayIntegral s = blend_sorted(segs, &scratch);
   EXPECT_GT(glm::length(s.radiance - e.radiance), 1e-3);
   EXPECT_NEAR(s.transmittance, T, 1e-15);  // transmittance is order independent
 }
@@ -240,10 +242,16 @@ TEST(Phase, SourceTermPeaksWhenLookingIntoTheLight) {
   L.light_dir = vec3(0, 0, 1);  // light travels towards +Z
   L.ambient = vec3(0.0);
   // Looking along -Z (towards the light): scattered direction +Z = forward.
-  const vec3 towards = particle_source(L, ParticleKind::dust, 1.0, 0.5, 0.0, vec3(0, 0, -1));
-  const vec3 away = particle_source(L, ParticleKind::dust, 1.0, 0.5, 0.0, vec3(0, 0, 1));
+  const vec3 towards = particle_source(L, 1.0, 0.5, vec3(0.0), vec3(0, 0, -1));
+  const vec3 away = particle_source(L, 1.0, 0.5, vec3(0.0), vec3(0, 0, 1));
   EXPECT_GT(towards.x, 3 * away.x);
   EXPECT_NEAR(towards.x, phase_cornette_shanks(1.0, 0.5), 1e-15);
+  // Fire emits (1 - a) Le; smoke and dust do not.
+  const vec3 le = particle_emission(L, ParticleKind::fire, 1500.0);
+  EXPECT_EQ(le, blackbody_rgb(1500.0));
+  EXPECT_EQ(particle_emission(L, ParticleKind::smoke, 1500.0), vec3(0.0));
+  const vec3 fire = particle_source(L, 0.0, 0.0, le, vec3(0, 0, -1));
+  EXPECT_EQ(fire, le);
 }
 
 TEST(Blackbody, PlanckAndColour) {

@@ -117,6 +117,7 @@ std::vector<ViewParticle> view_particles(const Scene& scene, const std::vector<m
       vp.g = ps.g;
       vp.kelvin = ps.temperature.empty() ? 0.0 : ps.temperature[i];
       vp.kind = ps.kind;
+      vp.distance = glm::length(vp.p);
       vp.system = int(s);
       vp.index = int(i);
       out.push_back(vp);

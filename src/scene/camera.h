@@ -68,6 +68,7 @@ struct ViewParticle {
   double g = 0.0;
   double kelvin = 0.0;
   ParticleKind kind = ParticleKind::smoke;
+  double distance = 0.0;  // |p|: eye to centre (the article's sort key)
   int system = -1;     // index into Scene::particles
   int index = -1;      // particle within the system
 };

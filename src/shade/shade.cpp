@@ -114,13 +114,12 @@ vec3 material_base_color(const Scene& scene, int material, const vec2& uv0, cons
   return base * vec3(srgb_to_linear(sample.x), srgb_to_linear(sample.y), srgb_to_linear(sample.z));
 }
 
-vec3 particle_source(const Lighting& light, ParticleKind kind, double albedo, double g, double kelvin,
-                     const vec3& view_dir) {
-  // Scattered direction is towards the eye: -view_dir.
-  const double c = glm::dot(light.light_dir, -view_dir);
-  vec3 s = albedo * (light.light_radiance * phase_cornette_shanks(c, g) + light.ambient);
-  if (kind == ParticleKind::fire && albedo < 1.0) s += (1.0 - albedo) * light.emission_scale * blackbody_rgb(kelvin);
-  return s;
+vec3 particle_emission(const Lighting& light, ParticleKind kind, double kelvin) {
+  return kind == ParticleKind::fire ? light.emission_scale * blackbody_rgb(kelvin) : vec3(0.0);
+}
+
+vec3 particle_source(const Lighting& light, double albedo, double g, const vec3& emission, const vec3& view_dir) {
+  return particle_source_from_phase(light, albedo, phase_cornette_shanks(phase_cosine(light, view_dir), g), emission);
 }
 
 }  // namespace sbv

@@ -52,10 +52,24 @@ vec3 shade_surface(const Lighting& light, const vec3& base_color, vec3 n, const 
 // uv1 (bilinear, sRGB decoded, KHR_texture_transform applied).
 vec3 material_base_color(const Scene& scene, int material, const vec2& uv0, const vec2& uv1);
 
-// Particle source term S = a (L_light p(cos) + ambient) + (1 - a) Le(T),
-// the radiance an extinction event sends towards the eye; `view_dir` is the
+// Emitted radiance Le of a particle: the black body at `kelvin` for fire
+// (scaled by light.emission_scale), zero for smoke and dust. Evaluate once
+// per particle and view, not per ray.
+vec3 particle_emission(const Lighting& light, ParticleKind kind, double kelvin);
+
+// Particle source term S = a (L_light p(cos) + ambient) + (1 - a) Le, the
+// radiance an extinction event sends towards the eye; `view_dir` is the
 // unit direction from the eye along the ray (world space).
-vec3 particle_source(const Lighting& light, ParticleKind kind, double albedo, double g, double kelvin,
-                     const vec3& view_dir);
+vec3 particle_source(const Lighting& light, double albedo, double g, const vec3& emission, const vec3& view_dir);
+
+// The same with the phase value p(cos) already evaluated (it depends only
+// on the ray and g, so a ray through many particles evaluates it once per g).
+inline vec3 particle_source_from_phase(const Lighting& light, double albedo, double phase, const vec3& emission) {
+  return albedo * (light.light_radiance * phase + light.ambient) + (1.0 - albedo) * emission;
+}
+
+// cos(theta) of the phase function for a ray along `view_dir`: between the
+// light's travel direction and the scattered direction (towards the eye).
+inline double phase_cosine(const Lighting& light, const vec3& view_dir) { return -glm::dot(light.light_dir, view_dir); }
 
 }  // namespace sbv

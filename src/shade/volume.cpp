@@ -78,53 +78,76 @@ double extinction_at(DensityModel model, double tau, double r, const SphereChord
   return 0.0;
 }
 
-RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, std::vector<double>* scratch,
+RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch,
                             int linear_subdivisions) {
   RayIntegral out;
   if (segs.empty()) return out;
   if (segs.size() == 1) {  // the common case: one particle, no sweep
     const RaySegment& s = segs[0];
-    const double T = std::exp(-s.depth);
-    out.radiance = s.source * (1.0 - T);
-    out.transmittance = T;
+    out.radiance = s.source * -s.em1;
+    out.transmittance = 1.0 + s.em1;
     out.tau = s.depth;
     return out;
   }
-  // Sorted end points of all segments.
-  std::vector<double>& ev = *scratch;
-  ev.clear();
-  for (const auto& s : segs) {
-    ev.push_back(s.a);
-    ev.push_back(s.b);
-  }
-  std::sort(ev.begin(), ev.end());
-  double T = 1.0;
+  // Entries in order of (a, id); the active set kept sorted by (b, id), so
+  // the next event is either the next entry or the first active exit.
+  auto& order = scratch->order;
+  order.resize(segs.size());
+  for (size_t i = 0; i < segs.size(); ++i) order[i] = int(i);
+  std::sort(order.begin(), order.end(), [&](int x, int y) {
+    if (segs[x].a != segs[y].a) return segs[x].a < segs[y].a;
+    return segs[x].id < segs[y].id;
+  });
+  auto exits_before = [&](int x, int y) {
+    if (segs[x].b != segs[y].b) return segs[x].b < segs[y].b;
+    return segs[x].id < segs[y].id;
+  };
+  auto& act = scratch->active;
+  act.clear();
+  double T = 1.0, tau_sum = 0.0;
   vec3 L(0.0);
-  double tau_sum = 0.0;
-  for (size_t k = 0; k + 1 < ev.size(); ++k) {
-    const double e0 = ev[k], e1 = ev[k + 1];
-    if (!(e1 > e0)) continue;
-    int active = 0;
-    for (const auto& s : segs) active += (s.a < e1 && s.b > e0) ? 1 : 0;
-    if (active == 0) continue;
-    const int pieces = (model == DensityModel::linear && active > 1) ? linear_subdivisions : 1;
-    for (int p = 0; p < pieces; ++p) {
-      const double a = e0 + (e1 - e0) * p / pieces;
-      const double b = p + 1 == pieces ? e1 : e0 + (e1 - e0) * (p + 1) / pieces;
-      double depth = 0.0;
-      vec3 weighted(0.0);
-      for (const auto& s : segs) {
-        if (!(s.a < e1 && s.b > e0)) continue;
-        // Each active segment covers the whole piece [a, b].
-        const double dj = optical_depth(model, s.tau, s.r, s.chord, a, b);
-        depth += dj;
-        weighted += dj * s.source;
+  size_t k = 0;
+  double t = segs[order[0]].a;
+  while (k < order.size() || !act.empty()) {
+    const double next_entry = k < order.size() ? segs[order[k]].a : inf;
+    const double next_exit = act.empty() ? inf : segs[act.front()].b;
+    const double t_next = std::min(next_entry, next_exit);
+    if (!act.empty() && t_next > t) {
+      // Integrate [t, t_next] with the active set fixed.
+      const int pieces = (model == DensityModel::linear && act.size() > 1) ? linear_subdivisions : 1;
+      for (int p = 0; p < pieces; ++p) {
+        const double a = p == 0 ? t : t + (t_next - t) * p / pieces;
+        const double b = p + 1 == pieces ? t_next : t + (t_next - t) * (p + 1) / pieces;
+        if (act.size() == 1 && pieces == 1) {  // one particle over the piece
+          const RaySegment& s = segs[size_t(act[0])];
+          if (a == s.a && b == s.b) {  // ... and over its whole extent: cached
+            L += T * s.source * -s.em1;
+            T *= 1.0 + s.em1;
+            tau_sum += s.depth;
+            continue;
+          }
+        }
+        double depth = 0.0;
+        vec3 weighted(0.0);
+        for (int j : act) {
+          const RaySegment& s = segs[size_t(j)];
+          const double dj = (a == s.a && b == s.b) ? s.depth : optical_depth(model, s.tau, s.r, s.chord, a, b);
+          depth += dj;
+          weighted += dj * s.source;
+        }
+        if (!(depth > 0.0)) continue;
+        const double Tp = std::exp(-depth);
+        L += T * (weighted / depth) * (1.0 - Tp);
+        T *= Tp;
+        tau_sum += depth;
       }
-      if (!(depth > 0.0)) continue;
-      const double Tp = std::exp(-depth);
-      L += T * (weighted / depth) * (1.0 - Tp);
-      T *= Tp;
-      tau_sum += depth;
+    }
+    t = t_next;
+    if (next_exit <= next_entry) {
+      act.erase(act.begin());
+    } else {
+      const int j = order[k++];
+      act.insert(std::upper_bound(act.begin(), act.end(), j, exits_before), j);
     }
   }
   out.radiance = L;
@@ -133,17 +156,23 @@ RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel mo
   return out;
 }
 
-RayIntegral blend_sorted(std::vector<RaySegment>& segs) {
-  // Far to near; ties broken by entry distance so the order is total.
-  std::sort(segs.begin(), segs.end(), [](const RaySegment& x, const RaySegment& y) {
-    if (x.sort_key != y.sort_key) return x.sort_key > y.sort_key;
-    return x.a > y.a;
+RayIntegral blend_sorted(const std::vector<RaySegment>& segs, IntegrateScratch* scratch) {
+  // Far to near by sort_key; ties by entry distance, then id: a total order.
+  auto& order = scratch->order;
+  order.resize(segs.size());
+  for (size_t i = 0; i < segs.size(); ++i) order[i] = int(i);
+  std::sort(order.begin(), order.end(), [&](int x, int y) {
+    const RaySegment &p = segs[x], &q = segs[y];
+    if (p.sort_key != q.sort_key) return p.sort_key > q.sort_key;
+    if (p.a != q.a) return p.a > q.a;
+    return p.id > q.id;
   });
   RayIntegral out;
   vec3 L(0.0);
   double T = 1.0;
-  for (const auto& s : segs) {
-    const double alpha = -std::expm1(-s.depth);
+  for (int i : order) {
+    const RaySegment& s = segs[size_t(i)];
+    const double alpha = -s.em1;
     L = L * (1.0 - alpha) + alpha * s.source;
     T *= 1.0 - alpha;
     out.tau += s.depth;

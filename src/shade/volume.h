@@ -94,7 +94,15 @@ struct RaySegment {
   vec3 source{0.0};         // source radiance S (shade module)
   double sort_key = 0.0;    // back-to-front order key (centre distance)
   double depth = 0.0;       // optical depth over [a, b] (optical_depth)
+  double em1 = 0.0;         // expm1(-depth) = -alpha: set by set_depth()
+  int id = 0;               // particle id: breaks ties so every order is total
 };
+
+// Sets a segment's optical depth and its cached expm1(-depth).
+inline void set_depth(RaySegment* s, double depth) {
+  s->depth = depth;
+  s->em1 = std::expm1(-depth);
+}
 
 // Radiance leaving the segments towards the eye, and their transmittance.
 struct RayIntegral {
@@ -103,19 +111,25 @@ struct RayIntegral {
   double tau = 0.0;          // summed optical depth
 };
 
+// Reusable index buffers for integrate_exact and blend_sorted (no
+// allocation per ray once warm).
+struct IntegrateScratch {
+  std::vector<int> order;
+  std::vector<int> active;
+};
+
 // Exact emission-absorption integral along the ray (DESIGN §4): splits at
 // every segment end point; inside a piece each particle's extinction is
 // constant (article, constant), so L_out = L_in e^{-sigma l} + S (1 - e^{-sigma l})
 // with S the extinction-weighted mean source. For `linear`, pieces where
 // particles overlap are split further into `linear_subdivisions` and mixed
-// by their exact optical depths. Order independent. `scratch` avoids
-// allocations per ray.
-RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, std::vector<double>* scratch,
+// by their exact optical depths. The result does not depend on the order
+// of `segs` (ties are broken by id); O(n log n + pieces x overlap).
+RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch,
                             int linear_subdivisions = 16);
 
 // The article's compositing with exact per-particle alpha: sort by
 // sort_key, far to near, and blend L = L (1 - a) + a S, a = 1 - e^{-depth}.
-// Sorts `segs` in place.
-RayIntegral blend_sorted(std::vector<RaySegment>& segs);
+RayIntegral blend_sorted(const std::vector<RaySegment>& segs, IntegrateScratch* scratch);
 
 }  // namespace sbv

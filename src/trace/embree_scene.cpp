@@ -139,19 +139,22 @@ namespace {
 // Intersection context carrying the candidate list into the filter.
 struct CollectContext {
   RTCIntersectContext ctx;  // first member: Embree passes &ctx back
-  std::vector<unsigned>* ids;
-  mutable bool overflow;
+  SphereBvh::Query* q;
 };
 
-// Records every sphere hit and rejects it, so that traversal goes on and
-// reports all of them (entry and exit both arrive; duplicates are removed
-// afterwards). Never allocates: `ids` has capacity for every call.
+// Records every sphere once and rejects the hit, so that traversal goes on
+// and reports all of them. Never allocates (ids holds one entry per sphere)
+// and never throws: it runs inside Embree.
 void collect_all(const RTCFilterFunctionNArguments* args) {
   const auto* cc = reinterpret_cast<const CollectContext*>(args->context);
+  SphereBvh::Query& q = *cc->q;
   for (unsigned i = 0; i < args->N; ++i) {
     if (args->valid[i] != -1) continue;
-    if (cc->ids->size() < cc->ids->capacity()) cc->ids->push_back(RTCHitN_primID(args->hit, args->N, i));
-    else cc->overflow = true;
+    const unsigned id = RTCHitN_primID(args->hit, args->N, i);
+    if (q.stamp[id] != q.epoch) {
+      q.stamp[id] = q.epoch;
+      q.ids.push_back(id);
+    }
     args->valid[i] = 0;
   }
 }
@@ -189,13 +192,23 @@ SphereBvh::~SphereBvh() {
   if (rtc_scene_) rtcReleaseScene(static_cast<RTCScene>(rtc_scene_));
 }
 
-void SphereBvh::candidates(const vec3& v, double tmax, std::vector<unsigned>* ids) const {
-  ids->clear();
+SphereBvh::Query SphereBvh::query() const {
+  Query q;
+  q.ids.reserve(count_);
+  q.stamp.assign(count_, 0);
+  return q;
+}
+
+void SphereBvh::candidates(const vec3& v, double tmax, Query* q) const {
+  q->ids.clear();
   if (count_ == 0) return;
+  if (++q->epoch == 0) {  // wrapped: forget all stamps
+    std::fill(q->stamp.begin(), q->stamp.end(), 0u);
+    q->epoch = 1;
+  }
   CollectContext cc;
   rtcInitIntersectContext(&cc.ctx);
-  cc.ids = ids;
-  cc.overflow = false;
+  cc.q = q;
   RTCRayHit rh;
   rh.ray.org_x = rh.ray.org_y = rh.ray.org_z = 0.0f;
   rh.ray.dir_x = float(v.x); rh.ray.dir_y = float(v.y); rh.ray.dir_z = float(v.z);
@@ -207,9 +220,6 @@ void SphereBvh::candidates(const vec3& v, double tmax, std::vector<unsigned>* id
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(static_cast<RTCScene>(rtc_scene_), &cc.ctx, &rh);
-  if (cc.overflow) throw Error({"", "embree/spheres"}, "more sphere hits on one ray than the candidate buffer holds");
-  std::sort(ids->begin(), ids->end());
-  ids->erase(std::unique(ids->begin(), ids->end()), ids->end());
 }
 
 }  // namespace sbv

@@ -7,6 +7,7 @@
 
 #include "scene/camera.h"
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -71,11 +72,20 @@ class SphereBvh {
   SphereBvh(const SphereBvh&) = delete;
   SphereBvh& operator=(const SphereBvh&) = delete;
 
-  // Appends to `ids` the index of every particle whose inflated sphere the
-  // ray t v (origin at the eye, camera space) meets for t in [0, tmax];
-  // sorted, no duplicates. `ids` must have capacity for 2 * size() entries
-  // (the filter never allocates).
-  void candidates(const vec3& v, double tmax, std::vector<unsigned>* ids) const;
+  // Per-thread state of sphere queries: the candidates of the last ray, and
+  // a stamp per particle that removes duplicates (Embree reports a sphere's
+  // entry and exit) without sorting. Make one per thread with query().
+  struct Query {
+    std::vector<unsigned> ids;     // candidates of the last ray, in Embree's order
+    std::vector<uint32_t> stamp;   // stamp[id] == epoch: already in ids
+    uint32_t epoch = 0;
+  };
+  Query query() const;
+
+  // Fills q->ids with every particle whose inflated sphere the ray t v
+  // (origin at the eye, camera space) meets for t in [0, tmax], once each,
+  // in no particular order. Never allocates.
+  void candidates(const vec3& v, double tmax, Query* q) const;
   size_t size() const { return count_; }
 
  private:

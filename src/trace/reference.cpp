@@ -24,9 +24,9 @@ enum Ch { kR, kG, kB, kA, kDistance, kTau, kTransmittance, kHits, kBlendR, kBlen
 
 // Per-thread buffers, sized once, reused for every ray.
 struct Scratch {
-  std::vector<unsigned> ids;
+  SphereBvh::Query query;
   std::vector<RaySegment> segs;
-  std::vector<double> events;
+  IntegrateScratch integrate;
 };
 
 // Per-row counters, summed in row order afterwards (deterministic).
@@ -64,6 +64,23 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
   }
   const std::vector<ViewParticle> particles = view_particles(scene, world, view, &st.culled);
   st.particles_in_view = particles.size();
+  // What each ray reads of a particle, packed in one cache line; the black
+  // body is evaluated once per fire particle (none without fire).
+  struct alignas(64) Hot {
+    vec3 p;
+    double r, tau, albedo, g, distance;
+  };
+  std::vector<Hot> hot(particles.size());
+  std::vector<vec3> emission;
+  for (size_t i = 0; i < particles.size(); ++i) {
+    const ViewParticle& p = particles[i];
+    hot[i] = Hot{p.p, p.r, p.tau, p.albedo, p.g, p.distance};
+    if (p.kind == ParticleKind::fire) {
+      if (emission.empty()) emission.assign(particles.size(), vec3(0.0));
+      emission[i] = particle_emission(lighting, p.kind, p.kelvin);
+    }
+  }
+  const vec3 no_emission(0.0);
   std::unique_ptr<SphereBvh> spheres;
   if (!particles.empty() && !opt.brute_force) {
     spheres = std::make_unique<SphereBvh>(device, particles);
@@ -112,7 +129,10 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     sc.segs.clear();
     if (query_particles && !particles.empty()) {
       ++rs.particle_rays;
-      auto consider = [&](const ViewParticle& p) {
+      const double cos_theta = phase_cosine(lighting, dir_world);
+      double phase_g = std::nan(""), phase = 0.0;
+      auto consider = [&](unsigned id) {
+        const Hot& p = hot[id];
         SphereChord ch;
         if (!ray_sphere_chord(p.p, p.r, v, &ch)) return;
         RaySegment s;
@@ -120,28 +140,33 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
         s.tau = p.tau;
         s.r = p.r;
         s.chord = ch;
-        s.depth = optical_depth(opt.density, p.tau, p.r, ch, s.a, s.b);
-        s.source = particle_source(lighting, p.kind, p.albedo, p.g, p.kelvin, dir_world);
-        s.sort_key = glm::length(p.p);
+        set_depth(&s, optical_depth(opt.density, p.tau, p.r, ch, s.a, s.b));
+        if (p.g != phase_g) {  // one phase evaluation per ray and g
+          phase_g = p.g;
+          phase = phase_cornette_shanks(cos_theta, p.g);
+        }
+        s.source = particle_source_from_phase(lighting, p.albedo, phase, emission.empty() ? no_emission : emission[id]);
+        s.sort_key = p.distance;
+        s.id = int(id);
         sc.segs.push_back(s);
       };
       if (spheres) {
-        spheres->candidates(v, out.distance, &sc.ids);
-        rs.candidates += sc.ids.size();
-        for (unsigned id : sc.ids) consider(particles[id]);
+        spheres->candidates(v, out.distance, &sc.query);
+        rs.candidates += sc.query.ids.size();
+        for (unsigned id : sc.query.ids) consider(id);
       } else {
-        for (const ViewParticle& p : particles) consider(p);
+        for (unsigned id = 0; id < particles.size(); ++id) consider(id);
       }
     } else if (!particles.empty()) {
       ++rs.skipped;
     }
     rs.segments += sc.segs.size();
     out.hits = int(sc.segs.size());
-    const RayIntegral exact = integrate_exact(sc.segs, opt.density, &sc.events);
+    const RayIntegral exact = integrate_exact(sc.segs, opt.density, &sc.integrate);
     out.radiance = exact.radiance + exact.transmittance * background;
     out.tau = exact.tau;
     out.transmittance = exact.transmittance;
-    const RayIntegral blend = blend_sorted(sc.segs);
+    const RayIntegral blend = blend_sorted(sc.segs, &sc.integrate);
     out.blend = blend.radiance + blend.transmittance * background;
     return out;
   };
@@ -154,9 +179,8 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
   std::vector<RowStats> row_stats(static_cast<size_t>(height));
   tbb::enumerable_thread_specific<Scratch> scratch([&] {
     Scratch s;
-    s.ids.reserve(2 * particles.size() + 16);
+    if (spheres) s.query = spheres->query();
     s.segs.reserve(64);
-    s.events.reserve(128);
     return s;
   });
   std::atomic<int> rows_done{0};

@@ -1,0 +1,149 @@
+// Benchmarks of the exact reference (not run by ctest). Run:
+//   build/tests/sbv_bench_reference --benchmark_counters_tabular=true
+// Counters: Mrays = millions of camera rays per second.
+#include "scene/animation.h"
+#include "scene/gltf_load.h"
+#include "trace/embree_scene.h"
+#include "trace/reference.h"
+
+#include <benchmark/benchmark.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <random>
+
+namespace sbv {
+namespace {
+
+constexpr int kSide = 256;  // rays: a 256 x 256 image
+
+std::string source(const std::string& rel) { return std::string(SBV_SOURCE_DIR) + "/" + rel; }
+
+// n random spheres filling a 60-degree view from the origin, sized so that a
+// ray meets about 6-7 of them at n = 10k (about 0.7 at 1k, 66 at 100k).
+Scene particle_cloud(int n) {
+  Scene s;
+  s.nodes.resize(1);
+  s.roots = {0};
+  ParticleSystem ps;
+  ps.node = 0;
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < n; ++i) {
+    const double z = -5.0 - 20.0 * u(rng);
+    const double h = -z * std::tan(pi / 6);
+    ps.positions.push_back(vec3((2 * u(rng) - 1) * h, (2 * u(rng) - 1) * h, z));
+    ps.radius.push_back(0.125 + 0.11 * u(rng));
+    ps.density.push_back(0.5);
+    ps.albedo.push_back(0.5);
+  }
+  s.particles.push_back(ps);
+  Camera cam;
+  cam.yfov = pi / 3;
+  cam.aspect = 1.0;
+  cam.znear = 0.1;
+  s.cameras.push_back(cam);
+  return s;
+}
+
+std::vector<vec3> camera_rays(const View& v) {
+  std::vector<vec3> rays;
+  for (int y = 0; y < v.height; ++y)
+    for (int x = 0; x < v.width; ++x) rays.push_back(camera_ray_direction(v, x + 0.5, y + 0.5));
+  return rays;
+}
+
+void set_rate(benchmark::State& state, size_t rays) {
+  state.counters["Mrays"] = benchmark::Counter(double(rays) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// Nearest-hit triangle rays (Embree + double recompute), no particles.
+void BM_Triangles(benchmark::State& state, const char* model) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, size_t(state.range(0)));
+  const Scene s = load_gltf(source(model));
+  const View v = make_view(s, 0, 0.0, kSide, kSide);
+  EmbreeDevice dev;
+  TriangleBvh bvh(dev, s, world_from_nodes(s, 0.0));
+  const std::vector<vec3> rays = camera_rays(v);
+  const vec3 eye(v.world_from_camera[3]);
+  const mat3 rot(v.world_from_camera);
+  for (auto _ : state) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        SurfaceHit h;
+        benchmark::DoNotOptimize(bvh.intersect(eye, rot * rays[i], &h));
+      }
+    });
+  }
+  set_rate(state, rays.size());
+}
+BENCHMARK_CAPTURE(BM_Triangles, duck, "scenes/real/Duck/glTF/Duck.gltf")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Triangles, flight_helmet, "scenes/real/FlightHelmet/glTF/FlightHelmet.gltf")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// Raw Embree all-hit traversal over the spheres (the filter collects each once).
+void BM_SpheresRawAllHits(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, size_t(state.range(1)));
+  const Scene s = particle_cloud(int(state.range(0)));
+  const View v = make_view(s, 0, 0.0, kSide, kSide);
+  const std::vector<ViewParticle> ps = view_particles(s, world_from_nodes(s, 0.0), v, nullptr);
+  EmbreeDevice dev;
+  SphereBvh bvh(dev, ps);
+  const std::vector<vec3> rays = camera_rays(v);
+  size_t hits = 0;
+  tbb::enumerable_thread_specific<SphereBvh::Query> queries([&] { return bvh.query(); });
+  for (auto _ : state) {
+    std::atomic<size_t> total{0};
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+      SphereBvh::Query& q = queries.local();
+      size_t local = 0;
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        bvh.candidates(rays[i], inf, &q);
+        local += q.ids.size();
+      }
+      total += local;
+    });
+    hits = total;
+  }
+  set_rate(state, rays.size());
+  state.counters["hits/ray"] = double(hits) / double(rays.size());
+}
+BENCHMARK(BM_SpheresRawAllHits)->ArgsProduct({{1000, 10000, 100000}, {1, 2}})->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The whole reference pipeline on the same rays: all hits + double
+// recompute + sort + exact integration + sorted blend + image.
+void BM_ReferencePipeline(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, size_t(state.range(1)));
+  const Scene s = particle_cloud(int(state.range(0)));
+  ReferenceOptions o;
+  for (auto _ : state) benchmark::DoNotOptimize(render_reference(s, 0, 0.0, kSide, kSide, o, nullptr));
+  set_rate(state, size_t(kSide) * kSide);
+}
+BENCHMARK(BM_ReferencePipeline)->ArgsProduct({{1000, 10000, 100000}, {1, 2}})->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The same image without a BVH: every particle tested on every ray.
+void BM_ReferenceBruteForce(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
+  const Scene s = particle_cloud(int(state.range(0)));
+  ReferenceOptions o;
+  o.brute_force = true;
+  for (auto _ : state) benchmark::DoNotOptimize(render_reference(s, 0, 0.0, kSide, kSide, o, nullptr));
+  set_rate(state, size_t(kSide) * kSide);
+}
+BENCHMARK(BM_ReferenceBruteForce)->Arg(1000)->Arg(10000)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// A 512 x 512 reference frame of the bundled duck-smoke scene.
+void BM_DuckSmokeFrame512(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, size_t(state.range(0)));
+  const Scene s = load_gltf(source("scenes/duck-smoke/duck-smoke.gltf"));
+  ReferenceOptions o;
+  for (auto _ : state) benchmark::DoNotOptimize(render_reference(s, 0, 0.0, 512, 512, o, nullptr));
+  set_rate(state, size_t(512) * 512);
+}
+BENCHMARK(BM_DuckSmokeFrame512)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace sbv
+
+BENCHMARK_MAIN();
