@@ -222,6 +222,69 @@ TEST(Integrate, TwoOverlappingParticlesByHand) {
   EXPECT_NEAR(s.transmittance, T, 1e-15);  // transmittance is order independent
 }
 
+TEST(Integrate, OrderIndependentBitForBit) {
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  IntegrateScratch scratch;
+  for (int k = 0; k < 200; ++k) {
+    std::vector<RaySegment> segs;
+    for (int i = 0; i < 8; ++i) {  // heavily overlapping
+      const double a = 1 + 3 * u(rng), b = a + 0.2 + 2 * u(rng);
+      segs.push_back(segment(a, b, 2 * u(rng), vec3(u(rng), u(rng), u(rng)), a));
+      segs.back().id = i;
+    }
+    const RayIntegral first = integrate_exact(segs, DensityModel::constant, &scratch);
+    std::shuffle(segs.begin(), segs.end(), rng);
+    const RayIntegral second = integrate_exact(segs, DensityModel::constant, &scratch);
+    EXPECT_EQ(first.radiance, second.radiance);
+    EXPECT_EQ(first.transmittance, second.transmittance);
+  }
+}
+
+// Reference for overlapping linear-falloff particles: the transfer equation
+// dL/dt = -sigma(t) (L - S(t)) marched front to back in tiny steps.
+TEST(Integrate, LinearOverlapConvergesToTheTransferEquation) {
+  auto make = [](double tc, double d, double r, double tau, vec3 src, int id) {
+    RaySegment s;
+    s.chord = SphereChord{tc, d, std::sqrt((r - d) * (r + d))};
+    s.a = tc - s.chord.w;
+    s.b = tc + s.chord.w;
+    s.tau = tau;
+    s.r = r;
+    s.source = src;
+    s.id = id;
+    set_depth(&s, optical_depth(DensityModel::linear, tau, r, s.chord, s.a, s.b));
+    return s;
+  };
+  const std::vector<RaySegment> segs = {make(5.0, 0.3, 1.0, 1.5, vec3(1, 0, 0), 0), make(5.8, 0.1, 0.8, 2.5, vec3(0, 1, 0), 1)};
+  IntegrateScratch scratch;
+  const RayIntegral e = integrate_exact(segs, DensityModel::linear, &scratch);
+  // March: transmittance-weighted emission, midpoint rule, 2e6 steps.
+  const int n = 2000000;
+  const double t0 = 3.5, t1 = 7.0, dt = (t1 - t0) / n;
+  double T = 1.0;
+  vec3 L(0.0);
+  for (int i = 0; i < n; ++i) {
+    const double t = t0 + (i + 0.5) * dt;
+    double sigma = 0;
+    vec3 ws(0.0);
+    for (const auto& s : segs) {
+      if (t < s.a || t > s.b) continue;
+      const double x = extinction_at(DensityModel::linear, s.tau, s.r, s.chord, t);
+      sigma += x;
+      ws += x * s.source;
+    }
+    if (sigma <= 0) continue;
+    const double Ti = std::exp(-sigma * dt);
+    L += T * ws / sigma * (1 - Ti);
+    T *= Ti;
+  }
+  EXPECT_NEAR(e.transmittance, T, 1e-9);
+  // The march itself is good to about 1e-7; 16 uniform sub-pieces with
+  // depth-weighted mixing were off by 4e-4.
+  EXPECT_NEAR(glm::length(e.radiance - L), 0.0, 1e-6) << "quadrature of overlapping linear particles";
+}
+
 TEST(Phase, NormalisedForwardPeakAndMeanCosine) {
   for (double g : {-0.6, 0.0, 0.3, 0.8}) {
     // Integral over the sphere: 2 pi int p(c) dc = 1; mean cosine.

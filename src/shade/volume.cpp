@@ -78,8 +78,7 @@ double extinction_at(DensityModel model, double tau, double r, const SphereChord
   return 0.0;
 }
 
-RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch,
-                            int linear_subdivisions) {
+RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch) {
   RayIntegral out;
   if (segs.empty()) return out;
   if (segs.size() == 1) {  // the common case: one particle, no sweep
@@ -113,33 +112,69 @@ RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel mo
     const double next_exit = act.empty() ? inf : segs[act.front()].b;
     const double t_next = std::min(next_entry, next_exit);
     if (!act.empty() && t_next > t) {
-      // Integrate [t, t_next] with the active set fixed.
-      const int pieces = (model == DensityModel::linear && act.size() > 1) ? linear_subdivisions : 1;
-      for (int p = 0; p < pieces; ++p) {
-        const double a = p == 0 ? t : t + (t_next - t) * p / pieces;
-        const double b = p + 1 == pieces ? t_next : t + (t_next - t) * (p + 1) / pieces;
-        if (act.size() == 1 && pieces == 1) {  // one particle over the piece
-          const RaySegment& s = segs[size_t(act[0])];
-          if (a == s.a && b == s.b) {  // ... and over its whole extent: cached
-            L += T * s.source * -s.em1;
-            T *= 1.0 + s.em1;
-            tau_sum += s.depth;
-            continue;
-          }
+      if (model == DensityModel::linear && act.size() > 1) {
+        // Overlapping linear-falloff particles: extinction varies along the
+        // piece, so integrate T(t) sum_j sigma_j(t) S_j with 8-point
+        // Gauss-Legendre on sub-pieces split at each active closest point
+        // (where sigma_j has its kink); depths stay in closed form.
+        double cuts[66];
+        int nc = 0;
+        cuts[nc++] = t;
+        for (int j : act) {
+          const double tc = segs[size_t(j)].chord.tc;
+          if (tc > t && tc < t_next && nc < 65) cuts[nc++] = tc;
         }
+        std::sort(cuts + 1, cuts + nc);
+        cuts[nc++] = t_next;
+        for (int c = 0; c + 1 < nc; ++c) {
+          const double a = cuts[c], b = cuts[c + 1];
+          if (!(b > a)) continue;
+          const double m = 0.5 * (a + b), h = 0.5 * (b - a);
+          vec3 sum(0.0);
+          for (int q = 0; q < 8; ++q) {
+            const double x = q < 4 ? -kGLx[3 - q] : kGLx[q - 4], w = q < 4 ? kGLw[3 - q] : kGLw[q - 4];
+            const double tq = m + h * x;
+            double depth_to = 0.0;
+            vec3 emit(0.0);
+            for (int j : act) {
+              const RaySegment& s = segs[size_t(j)];
+              depth_to += optical_depth(model, s.tau, s.r, s.chord, a, tq);
+              emit += extinction_at(model, s.tau, s.r, s.chord, tq) * s.source;
+            }
+            sum += w * std::exp(-depth_to) * emit;
+          }
+          double depth = 0.0;
+          for (int j : act) {
+            const RaySegment& s = segs[size_t(j)];
+            depth += optical_depth(model, s.tau, s.r, s.chord, a, b);
+          }
+          L += T * h * sum;
+          T *= std::exp(-depth);
+          tau_sum += depth;
+        }
+      } else if (act.size() == 1 && t == segs[size_t(act[0])].a && t_next == segs[size_t(act[0])].b) {
+        // One particle over its whole extent: the cached alpha.
+        const RaySegment& s = segs[size_t(act[0])];
+        L += T * s.source * -s.em1;
+        T *= 1.0 + s.em1;
+        tau_sum += s.depth;
+      } else {
+        // Extinction constant along the piece (article and constant models,
+        // or one linear particle alone, where only the total depth matters).
         double depth = 0.0;
         vec3 weighted(0.0);
         for (int j : act) {
           const RaySegment& s = segs[size_t(j)];
-          const double dj = (a == s.a && b == s.b) ? s.depth : optical_depth(model, s.tau, s.r, s.chord, a, b);
+          const double dj = optical_depth(model, s.tau, s.r, s.chord, t, t_next);
           depth += dj;
           weighted += dj * s.source;
         }
-        if (!(depth > 0.0)) continue;
-        const double Tp = std::exp(-depth);
-        L += T * (weighted / depth) * (1.0 - Tp);
-        T *= Tp;
-        tau_sum += depth;
+        if (depth > 0.0) {
+          const double Tp = std::exp(-depth);
+          L += T * (weighted / depth) * (1.0 - Tp);
+          T *= Tp;
+          tau_sum += depth;
+        }
       }
     }
     t = t_next;

@@ -121,12 +121,11 @@ struct IntegrateScratch {
 // Exact emission-absorption integral along the ray (DESIGN §4): splits at
 // every segment end point; inside a piece each particle's extinction is
 // constant (article, constant), so L_out = L_in e^{-sigma l} + S (1 - e^{-sigma l})
-// with S the extinction-weighted mean source. For `linear`, pieces where
-// particles overlap are split further into `linear_subdivisions` and mixed
-// by their exact optical depths. The result does not depend on the order
+// with S the extinction-weighted mean source. For `linear`, where
+// particles overlap, the source integral is taken by Gauss-Legendre on
+// pieces split at each closest point, depths in closed form. The result does not depend on the order
 // of `segs` (ties are broken by id); O(n log n + pieces x overlap).
-RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch,
-                            int linear_subdivisions = 16);
+RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch);
 
 // The article's compositing with exact per-particle alpha: sort by
 // sort_key, far to near, and blend L = L (1 - a) + a S, a = 1 - e^{-depth}.
