@@ -60,7 +60,7 @@ std::string ground_clip() {
   const int cam = b.add_camera("camera", 0.8, 1.0, 0.1, 0.0);
   const vec3 eye(0.0, 2.5, 6.0);
   b.add_node({{"name", "camera"}, {"translation", {eye.x, eye.y, eye.z}}, {"rotation", look_at(eye, vec3(0, 0.6, -1))}, {"camera", cam}});
-  b.add_sun(vec3(-0.4, -1.0, -0.6), 2.0);
+  b.add_sun(vec3(-0.4, -1.0, -0.6), 1.2);
   return b.finish();
 }
 
