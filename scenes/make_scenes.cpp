@@ -57,8 +57,10 @@ std::string ground_clip() {
   ps.albedo.assign(ps.p.size(), 0.5);
   const int m = b.add_particles("clipped-smoke", "smoke", 0.0, ps);
   b.add_node({{"name", "smoke"}, {"mesh", m}});
-  const int cam = b.add_camera("camera", 0.8, 1.0, 0.1, 0.0);
-  const vec3 eye(0.0, 2.5, 6.0);
+  // Far away with a narrow field of view: quads of half-size r then nearly
+  // cover each sphere's silhouette, so the seam is clipping, not coverage.
+  const int cam = b.add_camera("camera", 0.32, 1.0, 0.5, 0.0);
+  const vec3 eye(0.0, 6.0, 17.0);
   b.add_node({{"name", "camera"}, {"translation", {eye.x, eye.y, eye.z}}, {"rotation", look_at(eye, vec3(0, 0.6, -1))}, {"camera", cam}});
   b.add_sun(vec3(-0.4, -1.0, -0.6), 1.2);
   return b.finish();

@@ -34,3 +34,8 @@ add_library(sbv_trace STATIC
   trace/embree_scene.cpp
   trace/reference.cpp)
 target_link_libraries(sbv_trace PUBLIC sbv_shade PRIVATE embree TBB::tbb sbv_warnings)
+
+add_library(sbv_splat STATIC
+  splat/raster.cpp
+  splat/splat.cpp)
+target_link_libraries(sbv_splat PUBLIC sbv_shade PRIVATE TBB::tbb sbv_warnings)

@@ -7,8 +7,9 @@ add_executable(sbv_tests
   test_bad_input.cpp
   test_scenes.cpp
   test_volume.cpp
-  test_reference.cpp)
-target_link_libraries(sbv_tests PRIVATE sbv_trace sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
+  test_reference.cpp
+  test_splat.cpp)
+target_link_libraries(sbv_tests PRIVATE sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
 gtest_discover_tests(sbv_tests DISCOVERY_TIMEOUT 60)

@@ -6,6 +6,7 @@
 #include "scene/camera.h"
 #include "scene/gltf_load.h"
 #include "scene/scene_info.h"
+#include "splat/splat.h"
 #include "trace/reference.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
@@ -13,6 +14,7 @@
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
 
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -54,6 +56,20 @@ std::function<void(double)> progress_line(const std::string& label) {
     std::fprintf(stderr, "\r%s: %3d%%", label.c_str(), int(f * 100.0 + 0.5));
     if (f >= 1.0) std::fprintf(stderr, "\n");
   };
+}
+
+// Writes img's R G B as an sRGB PNG.
+void write_preview(const std::string& path, const sbv::ChannelImage& img) {
+  std::vector<float> rgb(size_t(img.width) * size_t(img.height) * 3);
+  const int r = img.channel("R"), g = img.channel("G"), b = img.channel("B");
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      float* o = &rgb[(size_t(y) * size_t(img.width) + size_t(x)) * 3];
+      o[0] = img.at(x, y, r);
+      o[1] = img.at(x, y, g);
+      o[2] = img.at(x, y, b);
+    }
+  sbv::write_png_srgb(path, img.width, img.height, rgb);
 }
 
 struct ViewArgs {
@@ -105,10 +121,7 @@ int run_reference(const ReferenceArgs& a) {
   const sbv::ChannelImage img =
       sbv::render_reference(scene, rv.camera, a.view.time, rv.width, rv.height, opt, &st, progress_line("reference"));
   sbv::write_exr(a.out + "/reference.exr", img);
-  std::vector<float> rgb(size_t(img.width) * size_t(img.height) * 3);
-  for (size_t p = 0; p < size_t(img.width) * size_t(img.height); ++p)
-    for (int c = 0; c < 3; ++c) rgb[p * 3 + size_t(c)] = img.data[p * img.names.size() + size_t(c)];
-  sbv::write_png_srgb(a.out + "/reference.png", img.width, img.height, rgb);
+  write_preview(a.out + "/reference.png", img);
   const double mrays = st.seconds > 0 ? st.rays / st.seconds * 1e-6 : 0.0;
   if (a.json) {
     nlohmann::json j = {
@@ -132,6 +145,81 @@ int run_reference(const ReferenceArgs& a) {
   return kExitOk;
 }
 
+// Parses A:B:STEP into the times A, A+STEP, ... <= B (at most 100000).
+std::vector<double> parse_frames(const std::string& s) {
+  double a = 0, b = 0, step = 0;
+  char c1 = 0, c2 = 0, extra = 0;
+  if (std::sscanf(s.c_str(), "%lf%c%lf%c%lf%c", &a, &c1, &b, &c2, &step, &extra) != 5 || c1 != ':' || c2 != ':' ||
+      !(step > 0) || !(b >= a) || !std::isfinite(a) || !std::isfinite(b))
+    throw sbv::Error({"", "--frames"}, "expected START:END:STEP with END >= START and STEP > 0, got \"" + s + "\"");
+  const double n = std::floor((b - a) / step + 1e-9) + 1;
+  if (n > 100000) throw sbv::Error({"", "--frames"}, "more than 100000 frames");
+  std::vector<double> t;
+  for (int i = 0; i < int(n); ++i) t.push_back(a + i * step);
+  return t;
+}
+
+struct RenderArgs {
+  ViewArgs view;
+  std::string frames;
+  std::string method = "spherical";
+  int scale = 1;
+  std::string upsample = "bilinear";
+  std::string distance_storage = "float32";
+  std::string target_storage = "float";
+  double fade = 0.25;
+  std::string out;
+  bool json = false;
+};
+
+sbv::SplatOptions splat_options(const RenderArgs& a) {
+  sbv::SplatOptions o;
+  if (!sbv::parse_splat_method(a.method, &o.method))
+    throw sbv::Error({"", "--method"}, "expected planar, soft, spherical-article, spherical or spherical-exact, got \"" + a.method + "\"");
+  o.particle_scale = a.scale;
+  if (a.upsample == "bilinear") o.upsample = sbv::Upsample::bilinear;
+  else if (a.upsample == "nearest-depth") o.upsample = sbv::Upsample::nearest_depth;
+  else throw sbv::Error({"", "--upsample"}, "expected bilinear or nearest-depth, got \"" + a.upsample + "\"");
+  if (a.distance_storage == "float16") o.distance_half = true;
+  else if (a.distance_storage != "float32") throw sbv::Error({"", "--distance-storage"}, "expected float32 or float16");
+  if (a.target_storage == "8bit") o.target_8bit = true;
+  else if (a.target_storage != "float") throw sbv::Error({"", "--target-storage"}, "expected float or 8bit");
+  o.soft_fade = a.fade;
+  return o;
+}
+
+int run_render(const RenderArgs& a) {
+  const sbv::SplatOptions opt = splat_options(a);
+  const sbv::Scene scene = sbv::load_gltf(a.view.scene);
+  const ResolvedView rv = resolve_view(scene, a.view);
+  const std::vector<double> times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
+  sbv::make_dirs(a.out);
+  nlohmann::json frames = nlohmann::json::array();
+  for (size_t f = 0; f < times.size(); ++f) {
+    sbv::SplatStats st;
+    const sbv::ChannelImage img = sbv::render_splat(scene, rv.camera, times[f], rv.width, rv.height, opt, &st);
+    char name[64];
+    if (a.frames.empty()) std::snprintf(name, sizeof name, "render");
+    else std::snprintf(name, sizeof name, "render_%04zu", f);
+    sbv::write_exr(a.out + "/" + name + ".exr", img);
+    write_preview(a.out + "/" + name + ".png", img);
+    frames.push_back({{"time", times[f]}, {"exr", a.out + "/" + name + ".exr"}, {"seconds", st.seconds},
+                      {"opaque_pass", st.opaque_pass}, {"triangles", st.triangles}, {"particles", st.particles},
+                      {"particles_drawn", st.particles_drawn}, {"culled_near", st.culled.near},
+                      {"culled_frustum", st.culled.frustum}, {"culled_behind", st.culled_behind},
+                      {"fragments", st.fragments}, {"fragments_contributing", st.fragments_contributing},
+                      {"target", {st.target_width, st.target_height}}});
+    if (times.size() > 1) std::fprintf(stderr, "render: frame %zu/%zu (t = %.3f s)\n", f + 1, times.size(), times[f]);
+    if (!a.json && times.size() == 1)
+      std::printf("render: %s, %dx%d (particle target %dx%d) in %.3f s; %zu of %zu particles drawn, %llu fragments\nwrote %s/%s.exr and .png\n",
+                  a.method.c_str(), rv.width, rv.height, st.target_width, st.target_height, st.seconds, st.particles_drawn,
+                  st.particles, (unsigned long long)st.fragments, a.out.c_str(), name);
+  }
+  if (a.json) std::cout << nlohmann::json{{"scene", a.view.scene}, {"method", a.method}, {"frames", frames}}.dump(2) << "\n";
+  else if (times.size() > 1) std::printf("wrote %zu frames to %s\n", times.size(), a.out.c_str());
+  return kExitOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -152,6 +240,19 @@ int main(int argc, char** argv) {
   ref_cmd->add_option("--out", ref.out, "Output folder (created if missing)")->required();
   ref_cmd->add_flag("--json", ref.json, "Print a JSON summary (time, rays, hits per ray, what was skipped)");
 
+  RenderArgs rnd;
+  CLI::App* render_cmd = app.add_subcommand("render", "Splatting renderer: writes DIR/render.exr and .png (or render_NNNN.* per frame)");
+  add_view_options(render_cmd, &rnd.view);
+  render_cmd->add_option("--frames", rnd.frames, "Render times START:END:STEP (seconds) instead of --time");
+  render_cmd->add_option("--method", rnd.method, "planar, soft, spherical-article, spherical (default) or spherical-exact");
+  render_cmd->add_option("--particle-scale", rnd.scale, "Particle target at 1/S of the output: 1 (default), 2, 4 or 8");
+  render_cmd->add_option("--upsample", rnd.upsample, "Particle target upsampling: bilinear (default) or nearest-depth");
+  render_cmd->add_option("--distance-storage", rnd.distance_storage, "Distance map: float32 (default) or float16");
+  render_cmd->add_option("--target-storage", rnd.target_storage, "Particle target: float (default) or 8bit");
+  render_cmd->add_option("--fade", rnd.fade, "soft: depth-fade distance in scene units (default 0.25)");
+  render_cmd->add_option("--out", rnd.out, "Output folder (created if missing)")->required();
+  render_cmd->add_flag("--json", rnd.json, "Print JSON statistics per frame");
+
   int threads = 0;
   app.add_option("--threads", threads, "Worker threads (default: all cores); output is the same for any count");
 
@@ -166,6 +267,7 @@ int main(int argc, char** argv) {
   try {
     if (*info_cmd) return run_info(info);
     if (*ref_cmd) return run_reference(ref);
+    if (*render_cmd) return run_render(rnd);
   } catch (const sbv::Error& e) {
     std::fprintf(stderr, "sbv: error: %s\n", e.what());
     return kExitBadInput;

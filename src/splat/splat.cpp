@@ -1,0 +1,530 @@
+#include "splat/splat.h"
+
+#include "scene/animation.h"
+#include "shade/shade.h"
+#include "splat/raster.h"
+#include "util/error.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+
+namespace sbv {
+
+const SplatMethod kAllSplatMethods[5] = {SplatMethod::planar, SplatMethod::soft, SplatMethod::spherical_article,
+                                         SplatMethod::spherical, SplatMethod::spherical_exact};
+
+const char* to_string(SplatMethod m) {
+  switch (m) {
+    case SplatMethod::planar: return "planar";
+    case SplatMethod::soft: return "soft";
+    case SplatMethod::spherical_article: return "spherical-article";
+    case SplatMethod::spherical: return "spherical";
+    case SplatMethod::spherical_exact: return "spherical-exact";
+  }
+  return "?";
+}
+
+bool parse_splat_method(const std::string& s, SplatMethod* out) {
+  for (SplatMethod m : kAllSplatMethods)
+    if (s == to_string(m)) {
+      *out = m;
+      return true;
+    }
+  return false;
+}
+
+void particle_target_size(int width, int height, int scale, int* tw, int* th) {
+  *tw = (width + scale - 1) / scale;
+  *th = (height + scale - 1) / scale;
+}
+
+float round_to_half(float x) {
+  if (!std::isfinite(x)) return x;
+  uint32_t u;
+  std::memcpy(&u, &x, 4);
+  const uint32_t sign = u & 0x80000000u;
+  float a = std::fabs(x);
+  if (a >= 65520.0f) return sign ? -inf : inf;  // beyond the largest half
+  if (a < 6.103515625e-05f) {                     // subnormal halves: step 2^-24
+    const float q = std::nearbyint(a * 16777216.0f) / 16777216.0f;
+    return sign ? -q : q;
+  }
+  std::memcpy(&u, &a, 4);
+  // Keep 10 mantissa bits, round to nearest even.
+  const uint32_t lsb = (u >> 13) & 1u;
+  u = (u + 0x0FFFu + lsb) & ~0x1FFFu;
+  float r;
+  std::memcpy(&r, &u, 4);
+  return sign ? -r : r;
+}
+
+namespace {
+
+constexpr int kBand = 16;  // rows per parallel task
+
+// Unit camera-space direction through raster point (x, y), in float as a
+// fragment shader would compute it.
+inline vec3f ray_dir_f(const View& v, double x, double y) {
+  const float sx = float((2.0 * x / v.width - 1.0) * v.tan_half_x);
+  const float sy = float((1.0 - 2.0 * y / v.height) * v.tan_half_y);
+  return glm::normalize(vec3f(sx, sy, -1.0f));
+}
+
+// ---- opaque pass -------------------------------------------------------
+
+struct RasterTri {
+  vec2 p[3];       // raster coordinates
+  int instance;
+  int triangle;
+  int row0, row1;  // rows it may cover
+};
+
+struct Opaque {
+  std::vector<float> distance;  // per output pixel, +inf where no surface
+  std::vector<float> rgb;       // 3 per pixel
+};
+
+Opaque opaque_pass(const Scene& scene, const View& view, const std::vector<mat4>& world, const Lighting& lighting,
+                   bool distance_half, SplatStats* st) {
+  const int W = view.width, H = view.height;
+  Opaque out;
+  out.distance.assign(size_t(W) * size_t(H), float(inf));
+  out.rgb.assign(size_t(W) * size_t(H) * 3, 0.0f);
+  if (scene.instances.empty()) return out;
+  st->opaque_pass = true;
+  // Vertex stage: camera-space positions, near clipping, projection.
+  std::vector<std::vector<vec3>> cam(scene.instances.size());
+  std::vector<RasterTri> tris;
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const Mesh& mesh = scene.meshes[scene.instances[i].mesh];
+    const mat4 m = view.camera_from_world * world[scene.instances[i].node];
+    cam[i].resize(mesh.positions.size());
+    for (size_t k = 0; k < mesh.positions.size(); ++k) cam[i][k] = transform_point(m, vec3(mesh.positions[k]));
+    for (size_t t = 0; t < triangle_count(mesh); ++t) {
+      ++st->triangles;
+      ClipVertex in[3], clipped[4];
+      for (int c = 0; c < 3; ++c) in[c].p = cam[i][mesh.indices[3 * t + size_t(c)]];
+      const int n = clip_near(in, 3, view.znear, clipped);
+      if (n < 3) continue;
+      vec2 r[4];
+      for (int c = 0; c < n; ++c) r[c] = camera_to_raster(view, clipped[c].p);
+      for (int c = 1; c + 1 < n; ++c) {  // fan
+        RasterTri rt{{r[0], r[c], r[c + 1]}, int(i), int(t), 0, 0};
+        const double ylo = std::min({rt.p[0].y, rt.p[1].y, rt.p[2].y}), yhi = std::max({rt.p[0].y, rt.p[1].y, rt.p[2].y});
+        if (yhi < 0 || ylo > H) continue;
+        rt.row0 = int(std::max(0.0, std::floor(ylo - 1)));
+        rt.row1 = int(std::min(double(H), std::ceil(yhi + 1)));
+        tris.push_back(rt);
+      }
+    }
+  }
+  // Fragment stage, in bands of rows: depth test on the exact distance to
+  // the triangle's plane along the pixel ray; the nearest triangle wins
+  // (ties: the first submitted).
+  std::vector<int> win_inst(size_t(W) * size_t(H), -1), win_tri(size_t(W) * size_t(H), -1);
+  std::vector<double> win_b1(size_t(W) * size_t(H)), win_b2(size_t(W) * size_t(H)), depth(size_t(W) * size_t(H), inf);
+  std::vector<uint64_t> band_frags(size_t((H + kBand - 1) / kBand), 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, (H + kBand - 1) / kBand, 1), [&](const tbb::blocked_range<int>& r) {
+    for (int band = r.begin(); band != r.end(); ++band) {
+      const int y0 = band * kBand, y1 = std::min(H, y0 + kBand);
+      uint64_t frags = 0;
+      for (const RasterTri& rt : tris) {
+        if (rt.row1 <= y0 || rt.row0 >= y1) continue;
+        const Mesh& mesh = scene.meshes[scene.instances[rt.instance].mesh];
+        const uint32_t* idx = &mesh.indices[3 * size_t(rt.triangle)];
+        const vec3 p0 = cam[rt.instance][idx[0]];
+        const vec3 e1 = cam[rt.instance][idx[1]] - p0, e2 = cam[rt.instance][idx[2]] - p0;
+        raster_triangle(rt.p[0], rt.p[1], rt.p[2], W, y0, y1, [&](const Fragment& f) {
+          ++frags;
+          const vec3 d = camera_ray_direction(view, f.x + 0.5, f.y + 0.5);
+          const vec3 pvec = glm::cross(d, e2);
+          const double det = glm::dot(e1, pvec);
+          if (det == 0.0) return;
+          const vec3 s = -p0;
+          const vec3 qvec = glm::cross(s, e1);
+          const double t = glm::dot(e2, qvec) / det;
+          const size_t px = size_t(f.y) * size_t(W) + size_t(f.x);
+          if (!(t > 0.0) || !(t < depth[px])) return;
+          depth[px] = t;
+          win_inst[px] = rt.instance;
+          win_tri[px] = rt.triangle;
+          win_b1[px] = glm::dot(s, pvec) / det;
+          win_b2[px] = glm::dot(d, qvec) / det;
+        });
+      }
+      band_frags[size_t(band)] = frags;
+    }
+  });
+  for (uint64_t f : band_frags) st->opaque_fragments += f;
+  // Deferred shading with the shared module.
+  const mat3 world_from_camera3(view.world_from_camera);
+  tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), [&](const tbb::blocked_range<int>& r) {
+    for (int y = r.begin(); y != r.end(); ++y)
+      for (int x = 0; x < W; ++x) {
+        const size_t px = size_t(y) * size_t(W) + size_t(x);
+        if (win_inst[px] < 0) continue;
+        out.distance[px] = distance_half ? round_to_half(float(depth[px])) : float(depth[px]);
+        const MeshInstance& inst = scene.instances[win_inst[px]];
+        const Mesh& mesh = scene.meshes[inst.mesh];
+        const uint32_t* tri = &mesh.indices[3 * size_t(win_tri[px])];
+        const double b1 = win_b1[px], b2 = win_b2[px], b0 = 1.0 - b1 - b2;
+        auto uv = [&](const std::vector<vec2f>& tc) {
+          return tc.empty() ? vec2(0.0) : b0 * vec2(tc[tri[0]]) + b1 * vec2(tc[tri[1]]) + b2 * vec2(tc[tri[2]]);
+        };
+        const mat4& m = world[inst.node];
+        vec3 n;
+        if (!mesh.normals.empty()) {
+          n = glm::transpose(glm::inverse(mat3(m))) *
+              (b0 * vec3(mesh.normals[tri[0]]) + b1 * vec3(mesh.normals[tri[1]]) + b2 * vec3(mesh.normals[tri[2]]));
+        } else {
+          const vec3 a = transform_point(m, vec3(mesh.positions[tri[0]]));
+          n = glm::cross(transform_point(m, vec3(mesh.positions[tri[1]])) - a, transform_point(m, vec3(mesh.positions[tri[2]])) - a);
+        }
+        const vec3 dir_world = world_from_camera3 * camera_ray_direction(view, x + 0.5, y + 0.5);
+        const vec3 c = shade_surface(lighting, material_base_color(scene, mesh.material, uv(mesh.texcoords0), uv(mesh.texcoords1)), n, dir_world);
+        out.rgb[3 * px] = float(c.x);
+        out.rgb[3 * px + 1] = float(c.y);
+        out.rgb[3 * px + 2] = float(c.z);
+      }
+  });
+  return out;
+}
+
+// ---- particle pass -----------------------------------------------------
+
+// A particle ready to splat: float copies of what the fragment shader reads,
+// and the rasterised geometry.
+struct Splat {
+  vec3f p;          // centre, camera space
+  float r, tau, albedo, g;
+  vec3f emission;
+  vec3f n;          // unit normal of the quads (towards the eye: -p/|p|)
+  vec3f q_plane;    // a point of the rasterised quad's plane
+  int ntri = 0;     // raster triangles (fan of the clipped quad)
+  vec2 tri[6][3];
+  bool rect = false;  // spherical-exact: a screen rectangle instead
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // rows/cols it may cover
+};
+
+struct Target {
+  int w = 0, h = 0;
+  std::vector<float> L;     // 3 per texel, premultiplied radiance
+  std::vector<float> T;     // transmittance
+  std::vector<float> tau;   // summed optical depth the fragments used
+  std::vector<float> hits;  // contributing fragments
+  std::vector<float> frags; // fragments generated (quads covering the texel)
+  std::vector<float> dist;  // distance map sampled at the target
+};
+
+inline float quantize8(float v) { return std::nearbyint(std::clamp(v, 0.0f, 1.0f) * 255.0f) / 255.0f; }
+
+}  // namespace
+
+ChannelImage render_splat(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
+                          SplatStats* stats_out) {
+  const auto start = std::chrono::steady_clock::now();
+  if (opt.particle_scale != 1 && opt.particle_scale != 2 && opt.particle_scale != 4 && opt.particle_scale != 8)
+    throw Error({"", "--particle-scale"}, "expected 1, 2, 4 or 8, got " + std::to_string(opt.particle_scale));
+  if (!(opt.soft_fade > 0)) throw Error({"", "--fade"}, "expected a fade distance > 0");
+  SplatStats st;
+  const View view = make_view(scene, camera, t, width, height);
+  const std::vector<mat4> world = world_from_nodes(scene, t);
+  const Lighting lighting = scene_lighting(scene, t);
+  st.particles = particle_count(scene);
+
+  // 1. Opaque pass at the output resolution.
+  const Opaque opaque = opaque_pass(scene, view, world, lighting, opt.distance_half, &st);
+
+  // 2. The particle target and its distance map: the minimum (nearest
+  // surface) over the output pixels each target texel covers.
+  const int s = opt.particle_scale;
+  Target tg;
+  particle_target_size(width, height, s, &tg.w, &tg.h);
+  st.target_width = tg.w;
+  st.target_height = tg.h;
+  const View tview = make_view(scene, camera, t, tg.w, tg.h);
+  const size_t tn = size_t(tg.w) * size_t(tg.h);
+  tg.L.assign(3 * tn, 0.0f);
+  tg.T.assign(tn, 1.0f);
+  tg.tau.assign(tn, 0.0f);
+  tg.hits.assign(tn, 0.0f);
+  tg.frags.assign(tn, 0.0f);
+  tg.dist.assign(tn, float(inf));
+  for (int y = 0; y < tg.h; ++y)
+    for (int x = 0; x < tg.w; ++x) {
+      float m = float(inf);
+      for (int yy = y * s; yy < std::min(height, (y + 1) * s); ++yy)
+        for (int xx = x * s; xx < std::min(width, (x + 1) * s); ++xx) m = std::min(m, opaque.distance[size_t(yy) * size_t(width) + size_t(xx)]);
+      tg.dist[size_t(y) * size_t(tg.w) + size_t(x)] = m;
+    }
+  // Tile maxima of the target distance map, for culling particles wholly
+  // behind the visible surface.
+  constexpr int kTile = 8;
+  const int tiles_x = (tg.w + kTile - 1) / kTile, tiles_y = (tg.h + kTile - 1) / kTile;
+  std::vector<float> tile_max(size_t(tiles_x) * size_t(tiles_y), 0.0f);
+  for (int y = 0; y < tg.h; ++y)
+    for (int x = 0; x < tg.w; ++x) {
+      float& tm = tile_max[size_t(y / kTile) * size_t(tiles_x) + size_t(x / kTile)];
+      tm = std::max(tm, tg.dist[size_t(y) * size_t(tg.w) + size_t(x)]);
+    }
+
+  // 3. Vertex stage: cull, sort back to front, build each particle's quad.
+  std::vector<ViewParticle> vps = view_particles(scene, world, tview, &st.culled);
+  std::vector<int> order(vps.size());
+  for (size_t i = 0; i < vps.size(); ++i) order[i] = int(i);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    if (vps[a].distance != vps[b].distance) return vps[a].distance > vps[b].distance;
+    return a < b;
+  });
+  const SplatMethod method = opt.method;
+  std::vector<Splat> splats;
+  splats.reserve(vps.size());
+  for (int i : order) {
+    const ViewParticle& vp = vps[size_t(i)];
+    int bx0, by0, bx1, by1;
+    if (sphere_raster_bounds(tview, vp.p, vp.r, &bx0, &by0, &bx1, &by1)) {
+      // Conservative: nearest point of the sphere beyond every surface it covers.
+      float far_surface = 0.0f;
+      for (int ty = by0 / kTile; ty <= std::min(tiles_y - 1, (by1 - 1) / kTile); ++ty)
+        for (int tx = bx0 / kTile; tx <= std::min(tiles_x - 1, (bx1 - 1) / kTile); ++tx)
+          far_surface = std::max(far_surface, tile_max[size_t(ty) * size_t(tiles_x) + size_t(tx)]);
+      if (bx1 > bx0 && by1 > by0 && vp.distance - vp.r > double(far_surface)) {
+        ++st.culled_behind;
+        continue;
+      }
+    } else {
+      bx0 = by0 = 0;
+      bx1 = tg.w;
+      by1 = tg.h;
+    }
+    Splat sp;
+    sp.p = vec3f(vp.p);
+    sp.r = float(vp.r);
+    sp.tau = float(vp.tau);
+    sp.albedo = float(vp.albedo);
+    sp.g = float(vp.g);
+    sp.emission = vec3f(particle_emission(lighting, vp.kind, vp.kelvin));
+    // Quads are parallel to the image plane, as the article's shader
+    // assumes (its d = |P.xy - Q.xy| is the distance within such a quad).
+    const vec3 n(0.0, 0.0, 1.0);
+    sp.n = vec3f(n);
+    if (method == SplatMethod::spherical_exact) {
+      sp.rect = true;
+      sp.x0 = bx0; sp.x1 = bx1; sp.y0 = by0; sp.y1 = by1;
+      sp.q_plane = sp.p;
+    } else {
+      // Quad of half-size r: through the centre (planar, soft) or at the
+      // sphere's farthest view depth (spherical variants).
+      const bool far_quad = method == SplatMethod::spherical_article || method == SplatMethod::spherical;
+      const vec3 c = far_quad ? vp.p - n * vp.r : vp.p;
+      sp.q_plane = vec3f(c);
+      const vec3 u(vp.r, 0.0, 0.0), w(0.0, vp.r, 0.0);
+      ClipVertex quad[4], clipped[5];
+      quad[0].p = c - u - w; quad[1].p = c + u - w; quad[2].p = c + u + w; quad[3].p = c - u + w;
+      const int m = clip_near(quad, 4, tview.znear, clipped);
+      if (m < 3) continue;
+      vec2 rp[5];
+      double ylo = inf, yhi = -inf, xlo = inf, xhi = -inf;
+      for (int k = 0; k < m; ++k) {
+        rp[k] = camera_to_raster(tview, clipped[k].p);
+        ylo = std::min(ylo, rp[k].y); yhi = std::max(yhi, rp[k].y);
+        xlo = std::min(xlo, rp[k].x); xhi = std::max(xhi, rp[k].x);
+      }
+      for (int k = 1; k + 1 < m; ++k) {
+        sp.tri[sp.ntri][0] = rp[0];
+        sp.tri[sp.ntri][1] = rp[k];
+        sp.tri[sp.ntri][2] = rp[k + 1];
+        ++sp.ntri;
+      }
+      sp.y0 = int(std::clamp(std::floor(ylo - 1), 0.0, double(tg.h)));
+      sp.y1 = int(std::clamp(std::ceil(yhi + 1), 0.0, double(tg.h)));
+      sp.x0 = int(std::clamp(std::floor(xlo - 1), 0.0, double(tg.w)));
+      sp.x1 = int(std::clamp(std::ceil(xhi + 1), 0.0, double(tg.w)));
+      if (sp.y1 <= sp.y0 || sp.x1 <= sp.x0) continue;
+    }
+    splats.push_back(sp);
+  }
+  st.particles_drawn = splats.size();
+
+  // 4. Fragment stage and blending, in bands of target rows; within a band
+  // particles are drawn in sorted order, so each pixel sees the same
+  // sequence of blends whatever the thread count.
+  const float f_near = float(tview.znear);
+  const float fade = float(opt.soft_fade);
+  const mat3 world_from_camera3(view.world_from_camera);
+  const int bands = (tg.h + kBand - 1) / kBand;
+  std::vector<uint64_t> band_frags(size_t(bands), 0), band_contrib(size_t(bands), 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& range) {
+    for (int band = range.begin(); band != range.end(); ++band) {
+      const int y0 = band * kBand, y1 = std::min(tg.h, y0 + kBand);
+      uint64_t frags = 0, contrib = 0;
+      for (const Splat& sp : splats) {
+        if (sp.y1 <= y0 || sp.y0 >= y1) continue;
+        auto shade = [&](int x, int y) {
+          ++frags;
+          const size_t px = size_t(y) * size_t(tg.w) + size_t(x);
+          tg.frags[px] += 1.0f;
+          const vec3f v = ray_dir_f(tview, x + 0.5, y + 0.5);
+          const float Ds = tg.dist[px];
+          const float r = sp.r;
+          float alpha = 0.0f, depth = 0.0f;
+          switch (method) {
+            case SplatMethod::planar:
+            case SplatMethod::soft: {
+              const float tq = glm::dot(sp.n, sp.q_plane) / glm::dot(sp.n, v);
+              const vec3f Q = tq * v;
+              const float d = glm::length(Q - sp.p);
+              const float ql = glm::length(Q);
+              if (d >= r || ql > Ds) return;  // outside the disc, or depth test fails
+              const float w = std::sqrt(r * r - d * d);
+              depth = sp.tau * (1.0f - d / r) * 2.0f * w;
+              alpha = -std::expm1(-depth);
+              if (method == SplatMethod::soft) {
+                alpha *= std::clamp((Ds - ql) / fade, 0.0f, 1.0f);
+                depth = -std::log1p(-std::min(alpha, 0.999999f));
+              }
+              break;
+            }
+            case SplatMethod::spherical_article: {
+              const float tq = glm::dot(sp.n, sp.q_plane) / glm::dot(sp.n, v);
+              const vec3f Q = tq * v;  // on the far quad
+              const float d = glm::length(vec2f(sp.p.x - Q.x, sp.p.y - Q.y));
+              if (d >= r) return;
+              const float Ql = glm::length(Q);
+              const float fmin = f_near * Ql / -Q.z;
+              const float w = std::sqrt(r * r - d * d);
+              const float F = Ql - w, B = Ql + w;
+              const float ds = std::min(Ds, B) - std::max(fmin, F);  // not clamped: may be negative
+              depth = sp.tau * (1.0f - d / r) * ds;
+              alpha = 1.0f - std::exp(-depth);
+              break;
+            }
+            case SplatMethod::spherical: {
+              const float tq = glm::dot(sp.n, sp.p) / glm::dot(sp.n, v);
+              const vec3f Q = tq * v;  // on the plane through the centre
+              const float d = glm::length(Q - sp.p);
+              if (d >= r) return;
+              const float Ql = glm::length(Q);
+              const float fmin = f_near * Ql / -Q.z;
+              const float w = std::sqrt(r * r - d * d);
+              const float ds = std::max(0.0f, std::min(Ds, Ql + w) - std::max(fmin, Ql - w));
+              depth = sp.tau * (1.0f - d / r) * ds;
+              alpha = -std::expm1(-depth);
+              break;
+            }
+            case SplatMethod::spherical_exact: {
+              const float tc = glm::dot(sp.p, v);
+              const vec3f l = sp.p - tc * v;
+              const float d = glm::length(l);
+              if (d >= r) return;
+              const float w = std::sqrt((r - d) * (r + d));
+              const float t_near = f_near / -v.z;
+              const float ds = std::max(0.0f, std::min(Ds, tc + w) - std::max(t_near, tc - w));
+              depth = sp.tau * (1.0f - d / r) * ds;
+              alpha = -std::expm1(-depth);
+              break;
+            }
+          }
+          if (alpha == 0.0f) return;
+          ++contrib;
+          const vec3 dir_world = world_from_camera3 * vec3(v);
+          const float phase = float(phase_cornette_shanks(phase_cosine(lighting, dir_world), sp.g));
+          const vec3f S = vec3f(particle_source_from_phase(lighting, sp.albedo, phase, vec3(sp.emission)));
+          float* L = &tg.L[3 * px];
+          for (int c = 0; c < 3; ++c) L[c] = L[c] * (1.0f - alpha) + alpha * S[c];
+          tg.T[px] *= 1.0f - alpha;
+          if (opt.target_8bit) {
+            for (int c = 0; c < 3; ++c) L[c] = quantize8(L[c]);
+            tg.T[px] = quantize8(tg.T[px]);
+          }
+          tg.tau[px] += depth;
+          tg.hits[px] += 1.0f;
+        };
+        if (sp.rect) {
+          for (int y = std::max(y0, sp.y0); y < std::min(y1, sp.y1); ++y)
+            for (int x = sp.x0; x < sp.x1; ++x) shade(x, y);
+        } else {
+          for (int k = 0; k < sp.ntri; ++k)
+            raster_triangle(sp.tri[k][0], sp.tri[k][1], sp.tri[k][2], tg.w, y0, y1, [&](const Fragment& f) { shade(f.x, f.y); });
+        }
+      }
+      band_frags[size_t(band)] = frags;
+      band_contrib[size_t(band)] = contrib;
+    }
+  });
+  for (int b = 0; b < bands; ++b) {
+    st.fragments += band_frags[size_t(b)];
+    st.fragments_contributing += band_contrib[size_t(b)];
+  }
+
+  // 5. Composition over the opaque image, upsampling the target.
+  ChannelImage img;
+  img.width = width;
+  img.height = height;
+  img.names = {"R", "G", "B", "A", "distance", "tau", "transmittance", "hits", "fragments"};
+  const size_t nch = img.names.size();
+  img.data.assign(size_t(width) * size_t(height) * nch, 0.0f);
+  tbb::parallel_for(tbb::blocked_range<int>(0, height, 8), [&](const tbb::blocked_range<int>& range) {
+    for (int y = range.begin(); y != range.end(); ++y)
+      for (int x = 0; x < width; ++x) {
+        const size_t opx = size_t(y) * size_t(width) + size_t(x);
+        float L[3], T, tau, hits, nfrag;
+        auto texel = [&](int tx, int ty) { return size_t(std::clamp(ty, 0, tg.h - 1)) * size_t(tg.w) + size_t(std::clamp(tx, 0, tg.w - 1)); };
+        if (s == 1) {
+          const size_t tp = opx;
+          for (int c = 0; c < 3; ++c) L[c] = tg.L[3 * tp + size_t(c)];
+          T = tg.T[tp]; tau = tg.tau[tp]; hits = tg.hits[tp]; nfrag = tg.frags[tp];
+        } else {
+          // Target coordinates of the output pixel centre (texel centres at +0.5).
+          const double u = (x + 0.5) / s - 0.5, v = (y + 0.5) / s - 0.5;
+          const int ix = int(std::floor(u)), iy = int(std::floor(v));
+          const float fx = float(u - ix), fy = float(v - iy);
+          const size_t t00 = texel(ix, iy), t10 = texel(ix + 1, iy), t01 = texel(ix, iy + 1), t11 = texel(ix + 1, iy + 1);
+          float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
+          if (opt.upsample == Upsample::nearest_depth) {
+            // Cantlay (GPU Gems 3, ch. 23): where the four texels' distances
+            // disagree with this pixel's by more than 1%, take the texel
+            // whose distance is nearest instead of the bilinear mix.
+            const float d = opaque.distance[opx];
+            const size_t ts[4] = {t00, t10, t01, t11};
+            float worst = 0.0f, best = inf;
+            int pick = 0;
+            for (int k = 0; k < 4; ++k) {
+              const float dk = tg.dist[ts[k]];
+              const float diff = (std::isinf(d) && std::isinf(dk)) ? 0.0f : std::fabs(dk - d);
+              worst = std::max(worst, std::isfinite(diff) ? diff : float(inf));
+              if (diff < best) { best = diff; pick = k; }
+            }
+            if (!(worst <= 0.01f * (std::isfinite(d) ? d : 0.0f))) {
+              w00 = w10 = w01 = w11 = 0.0f;
+              (pick == 0 ? w00 : pick == 1 ? w10 : pick == 2 ? w01 : w11) = 1.0f;
+            }
+          }
+          for (int c = 0; c < 3; ++c)
+            L[c] = w00 * tg.L[3 * t00 + size_t(c)] + w10 * tg.L[3 * t10 + size_t(c)] + w01 * tg.L[3 * t01 + size_t(c)] + w11 * tg.L[3 * t11 + size_t(c)];
+          T = w00 * tg.T[t00] + w10 * tg.T[t10] + w01 * tg.T[t01] + w11 * tg.T[t11];
+          tau = w00 * tg.tau[t00] + w10 * tg.tau[t10] + w01 * tg.tau[t01] + w11 * tg.tau[t11];
+          const size_t nearest = texel(int(std::floor(u + 0.5)), int(std::floor(v + 0.5)));
+          hits = tg.hits[nearest];
+          nfrag = tg.frags[nearest];
+        }
+        float* o = &img.data[opx * nch];
+        for (int c = 0; c < 3; ++c) o[c] = opaque.rgb[3 * opx + size_t(c)] * T + L[c];
+        o[3] = 1.0f - T;
+        o[4] = opaque.distance[opx];
+        o[5] = tau;
+        o[6] = T;
+        o[7] = hits;
+        o[8] = nfrag;
+      }
+  });
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (stats_out) *stats_out = st;
+  return img;
+}
+
+}  // namespace sbv

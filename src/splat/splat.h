@@ -1,0 +1,70 @@
+// The splatting renderer under test, on the CPU and deterministic: an
+// opaque pass (software rasterizer: colour and a distance map), a particle
+// pass (camera-facing quads sorted back to front, one of five fragment
+// methods), a particle target at 1/s of the output resolution, and
+// composition (DESIGN §3, §5). Output channels match `sbv reference`.
+#pragma once
+
+#include "scene/camera.h"
+#include "util/image.h"
+
+#include <cstdint>
+#include <string>
+
+namespace sbv {
+
+enum class SplatMethod {
+  // Quads are parallel to the image plane, half-size r, sorted far to near
+  // by centre distance.
+  planar,             // quad through the centre, depth-tested, full-chord alpha
+  soft,               // planar times the depth fade saturate((Ds - |Q|) / fade)
+  spherical_article,  // the article's code as printed: far quad, Q on it, no clamp
+  spherical,          // far quad rasterised, Q on the centre plane, Delta s clamped
+  spherical_exact,    // exact per-ray d and interval, quad covering the silhouette
+};
+
+const char* to_string(SplatMethod m);
+bool parse_splat_method(const std::string& s, SplatMethod* out);
+// All five, in the order above.
+extern const SplatMethod kAllSplatMethods[5];
+
+enum class Upsample { bilinear, nearest_depth };
+
+struct SplatOptions {
+  SplatMethod method = SplatMethod::spherical;
+  int particle_scale = 1;         // particle target at 1/s of the output: 1, 2, 4 or 8
+  Upsample upsample = Upsample::bilinear;
+  bool distance_half = false;     // store the distance map as float16
+  bool target_8bit = false;       // particle target 8 bits per channel (else float)
+  double soft_fade = 0.25;        // `soft`: fade distance, scene units
+};
+
+struct SplatStats {
+  double seconds = 0.0;
+  bool opaque_pass = false;       // false: no meshes
+  size_t triangles = 0;           // triangles submitted
+  uint64_t opaque_fragments = 0;
+  size_t particles = 0;           // in the scene
+  size_t particles_drawn = 0;     // rasterised
+  ParticleCull culled;            // before fragments: near plane, frustum
+  size_t culled_behind = 0;       // wholly behind the visible surface
+  uint64_t fragments = 0;         // particle fragments shaded
+  uint64_t fragments_contributing = 0;  // with alpha != 0
+  int target_width = 0;
+  int target_height = 0;
+};
+
+// Size of the particle target for an output of width x height at 1/scale:
+// ceil(width / scale) x ceil(height / scale), the same view frustum.
+void particle_target_size(int width, int height, int scale, int* tw, int* th);
+
+// Rounds to the nearest float16 value (round to nearest even), as a
+// half-float render target stores it.
+float round_to_half(float x);
+
+// Renders scene.cameras[camera] at time t: channels R G B A distance tau
+// transmittance hits fragments (README: "sbv render").
+ChannelImage render_splat(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
+                          SplatStats* stats);
+
+}  // namespace sbv

@@ -1,0 +1,427 @@
+// The splatting renderer: rasterizer rules, per-method formulas by hand,
+// the distance map against the exact reference, the two artifacts, and
+// determinism.
+#include "gltf_builder.h"
+#include "scene/animation.h"
+#include "scene/gltf_load.h"
+#include "shade/volume.h"
+#include "splat/raster.h"
+#include "splat/splat.h"
+#include "test_util.h"
+#include "trace/reference.h"
+
+#include <tbb/global_control.h>
+
+#include <cstring>
+#include <random>
+
+namespace sbv {
+namespace {
+
+using scenes::Builder;
+
+Scene load_bundled(const std::string& name) { return load_gltf(test::source_path("scenes/" + name + "/" + name + ".gltf")); }
+
+float ch(const ChannelImage& img, int x, int y, const char* name) {
+  const int c = img.channel(name);
+  EXPECT_GE(c, 0) << name;
+  return img.at(x, y, c);
+}
+
+SplatOptions with(SplatMethod m) {
+  SplatOptions o;
+  o.method = m;
+  return o;
+}
+
+TEST(Raster, JitteredGridCoversEveryPixelExactlyOnce) {
+  const int W = 97, H = 61, N = 23;
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  // Grid vertices beyond the image so the mesh covers it; interior vertices
+  // jittered, some snapped onto pixel centres to exercise the tie rule.
+  std::vector<vec2> v((N + 1) * (N + 1));
+  for (int j = 0; j <= N; ++j)
+    for (int i = 0; i <= N; ++i) {
+      vec2 p(-2.0 + (W + 4.0) * i / N, -2.0 + (H + 4.0) * j / N);
+      if (i > 0 && i < N && j > 0 && j < N) p += vec2(u(rng), u(rng)) * 3.0;
+      if ((i + j) % 5 == 0) p = glm::floor(p) + 0.5;
+      v[size_t(j * (N + 1) + i)] = p;
+    }
+  std::vector<int> count(size_t(W) * H, 0);
+  for (int j = 0; j < N; ++j)
+    for (int i = 0; i < N; ++i) {
+      const vec2 a = v[size_t(j * (N + 1) + i)], b = v[size_t(j * (N + 1) + i + 1)];
+      const vec2 c = v[size_t((j + 1) * (N + 1) + i)], d = v[size_t((j + 1) * (N + 1) + i + 1)];
+      auto plot = [&](const Fragment& f) { ++count[size_t(f.y) * W + size_t(f.x)]; };
+      raster_triangle(a, b, d, W, 0, H, plot);
+      raster_triangle(a, d, c, W, 0, H, plot);  // opposite winding on purpose
+    }
+  for (int k = 0; k < W * H; ++k) ASSERT_EQ(count[size_t(k)], 1) << "pixel " << k % W << "," << k / W;
+}
+
+TEST(Raster, BandsPartitionTheRows) {
+  std::vector<int> whole(64 * 64, 0), banded(64 * 64, 0);
+  const vec2 a(3.3, 1.7), b(60.2, 20.9), c(10.1, 63.4);
+  raster_triangle(a, b, c, 64, 0, 64, [&](const Fragment& f) { ++whole[size_t(f.y * 64 + f.x)]; });
+  for (int y0 = 0; y0 < 64; y0 += 16)
+    raster_triangle(a, b, c, 64, y0, y0 + 16, [&](const Fragment& f) { ++banded[size_t(f.y * 64 + f.x)]; });
+  EXPECT_EQ(whole, banded);
+  EXPECT_GT(std::count(whole.begin(), whole.end(), 1), 1000);
+}
+
+TEST(Raster, NearClipCutIsDirectionIndependent) {
+  ClipVertex a, b;
+  a.p = vec3(0.3, -0.2, -0.05);
+  b.p = vec3(-1.7, 0.9, -3.1);
+  // As a degenerate polygon a -> b -> a: both edges are cut, by a -> b
+  // and by b -> a, and the two cut points must agree bit for bit.
+  ClipVertex ab[2] = {a, b}, out[3];
+  ASSERT_EQ(clip_near(ab, 2, 0.1, out), 3);  // a is in front of the near plane
+  EXPECT_EQ(out[1].p, b.p);
+  EXPECT_EQ(out[0].p, out[2].p);
+  EXPECT_EQ(out[0].p.z, -0.1);
+}
+
+TEST(Splat, HalfRounding) {
+  EXPECT_EQ(round_to_half(1.0f), 1.0f);
+  EXPECT_EQ(round_to_half(1.0f / 3.0f), 0.333251953125f);
+  EXPECT_EQ(round_to_half(2049.0f), 2048.0f);  // tie: to even
+  EXPECT_EQ(round_to_half(2051.0f), 2052.0f);
+  EXPECT_EQ(round_to_half(65504.0f), 65504.0f);
+  EXPECT_TRUE(std::isinf(round_to_half(70000.0f)));
+  EXPECT_EQ(round_to_half(1e-8f), 0.0f);
+}
+
+TEST(Splat, ParticleTargetSizeRoundsUp) {
+  int w, h;
+  particle_target_size(101, 51, 2, &w, &h);
+  EXPECT_EQ(w, 51);
+  EXPECT_EQ(h, 26);
+  particle_target_size(512, 512, 8, &w, &h);
+  EXPECT_EQ(w, 64);
+  EXPECT_EQ(h, 64);
+  particle_target_size(101, 51, 8, &w, &h);
+  EXPECT_EQ(w, 13);
+  EXPECT_EQ(h, 7);
+  SplatOptions o;
+  o.particle_scale = 2;
+  SplatStats st;
+  const ChannelImage img = render_splat(load_bundled("single-sphere"), 0, 0.0, 101, 51, o, &st);
+  EXPECT_EQ(st.target_width, 51);
+  EXPECT_EQ(st.target_height, 26);
+  EXPECT_EQ(img.width, 101);
+  o.particle_scale = 3;
+  EXPECT_THROW(render_splat(load_bundled("single-sphere"), 0, 0.0, 16, 16, o, nullptr), Error);
+}
+
+// The per-method optical depth at pixel (i, j) of the single-sphere scene
+// (r = 1, tau = 1, centre at distance 5, yfov 0.5, near 0.1, no surface),
+// evaluated by hand in double.
+double by_hand(SplatMethod m, int i, int j, int n) {
+  const double th = std::tan(0.25);
+  const vec3 v = glm::normalize(vec3((2.0 * (i + 0.5) / n - 1.0) * th, (1.0 - 2.0 * (j + 0.5) / n) * th, -1.0));
+  const vec3 P(0, 0, -5);
+  const double r = 1.0;
+  switch (m) {
+    case SplatMethod::planar:
+    case SplatMethod::soft:
+    case SplatMethod::spherical: {  // Q where the ray meets the plane z = -5
+      const vec3 Q = v * (5.0 / -v.z);
+      const double d = glm::length(Q - P);
+      if (d >= r) return 0;
+      return (1 - d / r) * 2 * std::sqrt(r * r - d * d);
+    }
+    case SplatMethod::spherical_article: {  // Q on the far quad z = -6, d from xy
+      const vec3 Q = v * (6.0 / -v.z);
+      const double d = std::hypot(Q.x, Q.y);
+      if (d >= r) return 0;
+      const double Ql = glm::length(Q), w = std::sqrt(r * r - d * d);
+      return (1 - d / r) * ((Ql + w) - std::max(0.1 * Ql / -Q.z, Ql - w));
+    }
+    case SplatMethod::spherical_exact: {
+      const double tc = glm::dot(P, v), d = glm::length(P - tc * v);
+      if (d >= r) return 0;
+      return (1 - d / r) * 2 * std::sqrt(r * r - d * d);
+    }
+  }
+  return 0;
+}
+
+TEST(Splat, SingleSphereTauOfEachMethodByHand) {
+  const Scene s = load_bundled("single-sphere");
+  const int n = 64;
+  for (SplatMethod m : kAllSplatMethods) {
+    const ChannelImage img = render_splat(s, 0, 0.0, n, n, with(m), nullptr);
+    int nonzero = 0;
+    for (auto [i, j] : {std::pair{32, 32}, {40, 30}, {20, 45}, {44, 44}, {44, 20}, {5, 5}, {33, 52}}) {
+      const double expect = by_hand(m, i, j, n);
+      EXPECT_NEAR(ch(img, i, j, "tau"), expect, 1e-5 * std::max(1.0, expect)) << to_string(m) << " at " << i << "," << j;
+      EXPECT_NEAR(ch(img, i, j, "transmittance"), std::exp(-expect), 1e-5) << to_string(m);
+      nonzero += expect > 0;
+    }
+    EXPECT_GE(nonzero, 5) << to_string(m);
+  }
+}
+
+// Sphere (r 1, tau 1) at the origin, camera at z = 5, a wall at z = wall_z.
+Scene wall_scene(double wall_z) {
+  Builder b(scenes::new_doc());
+  Builder::Particles ps{{vec3(0.0)}, {1.0}, {1.0}, {0.5}, {}};
+  b.add_node({{"name", "sphere"}, {"mesh", b.add_particles("s", "smoke", 0.0, ps)}});
+  const int mat = b.add_material("wall", vec3(0.5));
+  b.add_node({{"name", "wall"}, {"mesh", b.add_quad("wall", vec3(0, 0, wall_z), vec3(10, 0, 0), vec3(0, 10, 0), mat)}});
+  b.add_node({{"name", "cam"}, {"translation", {0.0, 0.0, 5.0}}, {"camera", b.add_camera("cam", 0.5, 1.0, 0.1, 0.0)}});
+  static int k = 0;
+  return load_gltf(test::write_temp("wall" + std::to_string(k++) + ".gltf", b.finish()));
+}
+
+TEST(Splat, ArticleVariantGoesNegativeWhereTheSurfaceIsInFront) {
+  // The wall at z = 0.5 cuts the sphere: on the centre pixel Ds = 4.5, the
+  // far quad puts |Q| at 6, so F = 5 > Ds: Delta s = 4.5 - 5 = -0.5.
+  const Scene s = wall_scene(0.5);
+  const ChannelImage art = render_splat(s, 0, 0.0, 33, 33, with(SplatMethod::spherical_article), nullptr);
+  EXPECT_NEAR(ch(art, 16, 16, "tau"), -0.5, 1e-5);
+  EXPECT_GT(ch(art, 16, 16, "transmittance"), 1.0f);  // alpha < 0: kept, not hidden
+  const ChannelImage fixed = render_splat(s, 0, 0.0, 33, 33, with(SplatMethod::spherical), nullptr);
+  EXPECT_NEAR(ch(fixed, 16, 16, "tau"), 0.5, 1e-5);  // [4, 4.5]
+}
+
+TEST(Splat, SkipsWhatTheSceneDoesNotNeed) {
+  SplatStats st;
+  render_splat(load_bundled("single-sphere"), 0, 0.0, 32, 32, SplatOptions{}, &st);
+  EXPECT_FALSE(st.opaque_pass);
+  EXPECT_EQ(st.particles_drawn, 1u);
+  // Wall at z = 1.5 hides the whole sphere (its nearest point is at 4 > 3.5).
+  render_splat(wall_scene(1.5), 0, 0.0, 32, 32, SplatOptions{}, &st);
+  EXPECT_TRUE(st.opaque_pass);
+  EXPECT_EQ(st.culled_behind, 1u);
+  EXPECT_EQ(st.fragments, 0u);
+}
+
+// Distance map against the reference: interior pixels (all 8 neighbours on
+// the same surface in the reference) must agree to float precision.
+void check_distance_map(const std::string& model, int W, int H, size_t* interior_out, size_t* silhouette_out) {
+  const Scene s = load_gltf(test::source_path(model));
+  const ChannelImage ref = render_reference(s, 0, 0.0, W, H, ReferenceOptions{}, nullptr);
+  const ChannelImage ras = render_splat(s, 0, 0.0, W, H, SplatOptions{}, nullptr);
+  size_t interior = 0, silhouette = 0, bad = 0;
+  for (int y = 1; y + 1 < H; ++y)
+    for (int x = 1; x + 1 < W; ++x) {
+      const float d = ch(ref, x, y, "distance");
+      bool edge = false;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const float e = ch(ref, x + dx, y + dy, "distance");
+          edge |= std::isinf(d) != std::isinf(e) || (std::isfinite(d) && std::abs(e - d) > 0.02f * d);
+        }
+      if (std::isinf(d)) continue;
+      if (edge) { ++silhouette; continue; }
+      ++interior;
+      const float r = ch(ras, x, y, "distance");
+      if (!(std::abs(r - d) <= 2e-6f * d)) {
+        if (++bad < 5) ADD_FAILURE() << model << " pixel " << x << "," << y << ": raster " << r << " reference " << d;
+      }
+    }
+  EXPECT_EQ(bad, 0u) << model;
+  *interior_out = interior;
+  *silhouette_out = silhouette;
+}
+
+TEST(Splat, DistanceMapMatchesTheReferenceOnDuck) {
+  size_t interior, silhouette;
+  check_distance_map("scenes/real/Duck/glTF/Duck.gltf", 192, 128, &interior, &silhouette);
+  EXPECT_GT(interior, 800u);
+  RecordProperty("silhouette_pixels", int(silhouette));
+}
+
+TEST(Splat, DistanceMapMatchesTheReferenceOnFlightHelmet) {
+  size_t interior, silhouette;
+  check_distance_map("scenes/real/FlightHelmet/glTF/FlightHelmet.gltf", 128, 128, &interior, &silhouette);
+  EXPECT_GT(interior, 1500u);
+  RecordProperty("silhouette_pixels", int(silhouette));
+}
+
+TEST(Splat, ClosedMeshIsWatertight) {
+  // Every pixel whose reference ray and all its neighbours' hit the Duck
+  // (a closed model) is covered by the rasterizer: no see-through cracks.
+  const Scene s = load_gltf(test::source_path("scenes/real/Duck/glTF/Duck.gltf"));
+  const int W = 300, H = 200;
+  const ChannelImage ref = render_reference(s, 0, 0.0, W, H, ReferenceOptions{}, nullptr);
+  const ChannelImage ras = render_splat(s, 0, 0.0, W, H, SplatOptions{}, nullptr);
+  size_t inside = 0;
+  for (int y = 1; y + 1 < H; ++y)
+    for (int x = 1; x + 1 < W; ++x) {
+      bool all = true;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) all &= std::isfinite(ch(ref, x + dx, y + dy, "distance"));
+      if (!all) continue;
+      ++inside;
+      ASSERT_TRUE(std::isfinite(ch(ras, x, y, "distance"))) << "crack at " << x << "," << y;
+    }
+  EXPECT_GT(inside, 2000u);
+}
+
+// Pixels whose pixel-centre ray has a particle chord cut by the opaque
+// surface: where the clipping artifact lives.
+std::vector<char> surface_cuts_a_chord(const Scene& s, const ChannelImage& ref) {
+  const View v = make_view(s, 0, 0.0, ref.width, ref.height);
+  const auto ps = view_particles(s, world_from_nodes(s, 0.0), v, nullptr);
+  std::vector<char> mask(size_t(ref.width) * size_t(ref.height), 0);
+  for (int y = 0; y < ref.height; ++y)
+    for (int x = 0; x < ref.width; ++x) {
+      const double D = ch(ref, x, y, "distance");
+      const vec3 d = camera_ray_direction(v, x + 0.5, y + 0.5);
+      for (const auto& p : ps) {
+        SphereChord c;
+        if (ray_sphere_chord(p.p, p.r, d, &c) && c.tc - c.w < D && D < c.tc + c.w) mask[size_t(y) * size_t(ref.width) + size_t(x)] = 1;
+      }
+    }
+  return mask;
+}
+
+// Largest jump of A between 4-neighbours, both in `mask` and covered by
+// the same number of quads (a quad's edge is the coverage error, scored
+// apart), beyond the reference's jump at the same place (DESIGN §6, the
+// clipping score).
+double excess_jump(const ChannelImage& m, const ChannelImage& ref, const std::vector<char>& mask) {
+  const int cm = m.channel("A"), cr = ref.channel("A"), cf = m.channel("fragments");
+  double worst = 0;
+  for (int y = 0; y + 1 < m.height; ++y)
+    for (int x = 0; x + 1 < m.width; ++x)
+      for (auto [dx, dy] : {std::pair{1, 0}, {0, 1}}) {
+        if (!mask[size_t(y) * size_t(m.width) + size_t(x)] || !mask[size_t(y + dy) * size_t(m.width) + size_t(x + dx)]) continue;
+        if (m.at(x, y, cf) != m.at(x + dx, y + dy, cf)) continue;
+        const double jm = std::abs(m.at(x, y, cm) - m.at(x + dx, y + dy, cm));
+        const double jr = std::abs(ref.at(x, y, cr) - ref.at(x + dx, y + dy, cr));
+        worst = std::max(worst, jm - jr);
+      }
+  return worst;
+}
+
+TEST(Splat, GroundClipSeamInPlanarNotInSpherical) {
+  const Scene s = load_bundled("ground-clip");
+  const int n = 160;
+  const ChannelImage ref = render_reference(s, 0, 0.0, n, n, ReferenceOptions{}, nullptr);
+  const std::vector<char> mask = surface_cuts_a_chord(s, ref);
+  ASSERT_GT(std::count(mask.begin(), mask.end(), 1), 500);
+  double score[5];
+  for (SplatMethod m : kAllSplatMethods) score[int(m)] = excess_jump(render_splat(s, 0, 0.0, n, n, with(m), nullptr), ref, mask);
+  for (SplatMethod m : kAllSplatMethods) RecordProperty(to_string(m), std::to_string(score[int(m)]));
+  const double planar = score[int(SplatMethod::planar)], spherical = score[int(SplatMethod::spherical)];
+  // Measured: planar 0.79, soft 0.31, spherical 0.045, the residual being
+  // the interval-centre approximation's slope near a particle's rim (it
+  // halves with the resolution; a seam does not).
+  EXPECT_GT(planar, 0.3) << "planar billboards must show the clipping seam";
+  EXPECT_LT(spherical, 0.08) << "planar " << planar;
+  EXPECT_LT(score[int(SplatMethod::spherical_exact)], 0.03);
+  EXPECT_GT(planar, 10 * spherical);
+}
+
+// A copy of `s` whose particles are only particle `index` of system 0.
+Scene only_particle(const Scene& s, int index) {
+  Scene one = s;
+  ParticleSystem& ps = one.particles[0];
+  auto keep = [&](auto& v) {
+    if (!v.empty()) v = {v[size_t(index)]};
+  };
+  keep(ps.positions);
+  keep(ps.radius);
+  keep(ps.density);
+  keep(ps.albedo);
+  keep(ps.temperature);
+  return one;
+}
+
+// Largest per-pixel change of A between two frames beyond the reference's.
+double excess_change(const ChannelImage& m0, const ChannelImage& m1, const ChannelImage& r0, const ChannelImage& r1) {
+  const int cm = m0.channel("A"), cr = r0.channel("A");
+  double worst = 0;
+  for (int y = 0; y < m0.height; ++y)
+    for (int x = 0; x < m0.width; ++x)
+      worst = std::max(worst, std::abs(m1.at(x, y, cm) - m0.at(x, y, cm)) - double(std::abs(r1.at(x, y, cr) - r0.at(x, y, cr))));
+  return worst;
+}
+
+TEST(Splat, FlythroughNearPlaneCrossingPopsWithPlanarNotSpherical) {
+  const Scene s = load_bundled("flythrough");
+  // Find a particle whose centre crosses the near plane between two frames
+  // 0.02 s apart, close to the view axis.
+  const double dt = 0.02;
+  int particle = -1;
+  double t0 = 0;
+  for (int k = 0; k < 300 && particle < 0; ++k) {
+    const double t = k * dt;
+    const View a = make_view(s, 0, t, 8, 8), b = make_view(s, 0, t + dt, 8, 8);
+    const auto pa = view_particles(s, world_from_nodes(s, t), a, nullptr);
+    for (const auto& p : pa) {
+      const vec3 q = transform_point(b.camera_from_world * world_from_nodes(s, t + dt)[s.particles[0].node], s.particles[0].positions[size_t(p.index)]);
+      if (-p.p.z > a.znear && -q.z <= b.znear && std::hypot(p.p.x, p.p.y) < 0.5 * p.r) {
+        particle = p.index;
+        t0 = t;
+        break;
+      }
+    }
+  }
+  ASSERT_GE(particle, 0) << "the camera path crosses no particle centre";
+  const Scene one = only_particle(s, particle);
+  const int n = 64;
+  const ChannelImage r0 = render_reference(one, 0, t0, n, n, ReferenceOptions{}, nullptr);
+  const ChannelImage r1 = render_reference(one, 0, t0 + dt, n, n, ReferenceOptions{}, nullptr);
+  double pop[5];
+  for (SplatMethod m : kAllSplatMethods)
+    pop[int(m)] = excess_change(render_splat(one, 0, t0, n, n, with(m), nullptr), render_splat(one, 0, t0 + dt, n, n, with(m), nullptr), r0, r1);
+  for (SplatMethod m : kAllSplatMethods) RecordProperty(to_string(m), std::to_string(pop[int(m)]));
+  EXPECT_GT(pop[int(SplatMethod::planar)], 0.2) << "particle " << particle << " at t " << t0;
+  EXPECT_LT(pop[int(SplatMethod::spherical)], 0.05) << "planar " << pop[int(SplatMethod::planar)];
+  EXPECT_LT(pop[int(SplatMethod::spherical_exact)], 0.02);
+  EXPECT_GT(pop[int(SplatMethod::planar)], 5 * pop[int(SplatMethod::spherical)]);
+}
+
+TEST(Splat, BitIdenticalWithOneAndTwoThreads) {
+  const Scene s = load_bundled("duck-smoke");
+  for (SplatMethod m : kAllSplatMethods) {
+    SplatOptions o = with(m);
+    o.particle_scale = 2;
+    ChannelImage one, two;
+    {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+      one = render_splat(s, 0, 0.0, 150, 100, o, nullptr);
+    }
+    {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+      two = render_splat(s, 0, 0.0, 150, 100, o, nullptr);
+    }
+    ASSERT_EQ(one.data.size(), two.data.size());
+    EXPECT_EQ(std::memcmp(one.data.data(), two.data.data(), one.data.size() * sizeof(float)), 0) << to_string(m);
+  }
+}
+
+TEST(Splat, StorageOptionsChangeTheResultOnlyByTheirPrecision) {
+  const Scene s = load_bundled("duck-smoke");
+  const ChannelImage base = render_splat(s, 0, 0.0, 96, 64, SplatOptions{}, nullptr);
+  SplatOptions half;
+  half.distance_half = true;
+  const ChannelImage h = render_splat(s, 0, 0.0, 96, 64, half, nullptr);
+  SplatOptions eight;
+  eight.target_8bit = true;
+  const ChannelImage e = render_splat(s, 0, 0.0, 96, 64, eight, nullptr);
+  double dmax = 0, tmax = 0;
+  bool dchanged = false;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 96; ++x) {
+      const float d = ch(base, x, y, "distance");
+      if (std::isfinite(d)) {
+        dmax = std::max(dmax, double(std::abs(ch(h, x, y, "distance") - d) / d));
+        dchanged |= ch(h, x, y, "distance") != d;
+      }
+      tmax = std::max(tmax, double(std::abs(ch(e, x, y, "transmittance") - ch(base, x, y, "transmittance"))));
+    }
+  EXPECT_TRUE(dchanged);
+  EXPECT_LE(dmax, 1.0 / 2048);  // half: 11 significant bits
+  EXPECT_GT(tmax, 0.0);
+  EXPECT_LE(tmax, 0.05);  // 8 bits per blend, a few blends deep
+}
+
+}  // namespace
+}  // namespace sbv
