@@ -6,6 +6,14 @@
 
 namespace sbv {
 
+PhaseTable make_phase_table(double g, int n) {
+  PhaseTable t;
+  t.g = g;
+  t.v.resize(size_t(std::max(2, n)));
+  for (size_t i = 0; i < t.v.size(); ++i) t.v[i] = float(phase_cornette_shanks(-1.0 + 2.0 * double(i) / double(t.v.size() - 1), g));
+  return t;
+}
+
 vec3 cie_xyz_fit(double l) {
   // Wyman, Sloan, Shirley, "Simple Analytic Approximations to the CIE XYZ
   // Color Matching Functions", JCGT 2(2), 2013, multi-lobe fit.

@@ -5,6 +5,9 @@
 
 #include "scene/scene.h"
 
+#include <algorithm>
+#include <vector>
+
 namespace sbv {
 
 // Cornette-Shanks phase function (DESIGN §3.6), normalised over the
@@ -16,6 +19,21 @@ inline double phase_cornette_shanks(double c, double g) {
   const double denom = 1.0 + g2 - 2.0 * g * c;
   return 3.0 / (8.0 * pi) * (1.0 - g2) / (2.0 + g2) * (1.0 + c * c) / (denom * std::sqrt(denom));
 }
+
+// The phase function tabulated over cos(theta) in [-1, 1] for one g, read
+// with linear interpolation: the article's phase texture (a "tables" stage
+// of the error budget; the reference evaluates the function itself).
+struct PhaseTable {
+  double g = 0.0;
+  std::vector<float> v;  // v[i] = p(-1 + 2 i / (n - 1))
+  float lookup(float c) const {
+    const float x = (std::clamp(c, -1.0f, 1.0f) + 1.0f) * 0.5f * float(v.size() - 1);
+    const size_t i = std::min(size_t(x), v.size() - 2);
+    const float f = x - float(i);
+    return v[i] + (v[i + 1] - v[i]) * f;
+  }
+};
+PhaseTable make_phase_table(double g, int n = 256);
 
 // CIE 1931 2-degree colour-matching functions, Wyman-Sloan-Shirley 2013
 // multi-lobe fit; lambda in nanometres.

@@ -66,14 +66,6 @@ namespace {
 
 constexpr int kBand = 16;  // rows per parallel task
 
-// Unit camera-space direction through raster point (x, y), in float as a
-// fragment shader would compute it.
-inline vec3f ray_dir_f(const View& v, double x, double y) {
-  const float sx = float((2.0 * x / v.width - 1.0) * v.tan_half_x);
-  const float sy = float((1.0 - 2.0 * y / v.height) * v.tan_half_y);
-  return glm::normalize(vec3f(sx, sy, -1.0f));
-}
-
 // ---- opaque pass -------------------------------------------------------
 
 struct RasterTri {
@@ -196,14 +188,21 @@ Opaque opaque_pass(const Scene& scene, const View& view, const std::vector<mat4>
 
 // ---- particle pass -----------------------------------------------------
 
+// What a fragment needs of its pixel ray, computed once per target pixel:
+// slopes (the ray is (sx, sy, -1) / sec in camera space), sec = |(sx, sy, 1)|,
+// and the phase function's cos(theta).
+struct PixelRay {
+  float sx, sy, sec, cos_theta;
+};
+
 // A particle ready to splat: float copies of what the fragment shader reads,
 // and the rasterised geometry.
 struct Splat {
   vec3f p;          // centre, camera space
-  float r, tau, albedo, g;
-  vec3f emission;
-  vec3f n;          // unit normal of the quads (towards the eye: -p/|p|)
-  vec3f q_plane;    // a point of the rasterised quad's plane
+  float r, inv_r, tau, albedo, g;
+  vec3f scatter;    // S = scatter * phase + base: albedo x light radiance
+  vec3f base;       // albedo x ambient + (1 - albedo) x emission
+  int phase = 0;    // index of its phase table
   int ntri = 0;     // raster triangles (fan of the clipped quad)
   vec2 tri[6][3];
   bool rect = false;  // spherical-exact: a screen rectangle instead
@@ -281,6 +280,8 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
     return a < b;
   });
   const SplatMethod method = opt.method;
+  std::vector<double> phase_g;  // distinct g values, one phase table each
+  std::vector<PhaseTable> phase_tables;
   std::vector<Splat> splats;
   splats.reserve(vps.size());
   for (int i : order) {
@@ -304,24 +305,33 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
     Splat sp;
     sp.p = vec3f(vp.p);
     sp.r = float(vp.r);
+    sp.inv_r = 1.0f / sp.r;
     sp.tau = float(vp.tau);
     sp.albedo = float(vp.albedo);
     sp.g = float(vp.g);
-    sp.emission = vec3f(particle_emission(lighting, vp.kind, vp.kelvin));
+    // The source term split so a fragment evaluates S = scatter p + base,
+    // the same expression as particle_source_from_phase().
+    sp.scatter = vec3f(vp.albedo * lighting.light_radiance);
+    sp.base = vec3f(vp.albedo * lighting.ambient + (1.0 - vp.albedo) * particle_emission(lighting, vp.kind, vp.kelvin));
+    sp.phase = -1;
+    for (size_t k = 0; k < phase_g.size(); ++k)
+      if (phase_g[k] == vp.g) sp.phase = int(k);
+    if (sp.phase < 0) {
+      phase_g.push_back(vp.g);
+      phase_tables.push_back(make_phase_table(vp.g));
+      sp.phase = int(phase_g.size()) - 1;
+    }
     // Quads are parallel to the image plane, as the article's shader
     // assumes (its d = |P.xy - Q.xy| is the distance within such a quad).
     const vec3 n(0.0, 0.0, 1.0);
-    sp.n = vec3f(n);
     if (method == SplatMethod::spherical_exact) {
       sp.rect = true;
       sp.x0 = bx0; sp.x1 = bx1; sp.y0 = by0; sp.y1 = by1;
-      sp.q_plane = sp.p;
     } else {
       // Quad of half-size r: through the centre (planar, soft) or at the
       // sphere's farthest view depth (spherical variants).
       const bool far_quad = method == SplatMethod::spherical_article || method == SplatMethod::spherical;
       const vec3 c = far_quad ? vp.p - n * vp.r : vp.p;
-      sp.q_plane = vec3f(c);
       const vec3 u(vp.r, 0.0, 0.0), w(0.0, vp.r, 0.0);
       ClipVertex quad[4], clipped[5];
       quad[0].p = c - u - w; quad[1].p = c + u - w; quad[2].p = c + u + w; quad[3].p = c - u + w;
@@ -353,9 +363,20 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
   // 4. Fragment stage and blending, in bands of target rows; within a band
   // particles are drawn in sorted order, so each pixel sees the same
   // sequence of blends whatever the thread count.
+  // Per target pixel, once: the ray direction (camera space, float) and the
+  // phase function's cos(theta).
+  std::vector<PixelRay> rays(tn);
+  const mat3 world_from_camera3(view.world_from_camera);
+  for (int y = 0; y < tg.h; ++y)
+    for (int x = 0; x < tg.w; ++x) {
+      PixelRay& pr = rays[size_t(y) * size_t(tg.w) + size_t(x)];
+      pr.sx = float((2.0 * (x + 0.5) / tg.w - 1.0) * tview.tan_half_x);
+      pr.sy = float((1.0 - 2.0 * (y + 0.5) / tg.h) * tview.tan_half_y);
+      pr.sec = std::sqrt(1.0f + pr.sx * pr.sx + pr.sy * pr.sy);
+      pr.cos_theta = float(phase_cosine(lighting, world_from_camera3 * camera_ray_direction(tview, x + 0.5, y + 0.5)));
+    }
   const float f_near = float(tview.znear);
   const float fade = float(opt.soft_fade);
-  const mat3 world_from_camera3(view.world_from_camera);
   const int bands = (tg.h + kBand - 1) / kBand;
   std::vector<uint64_t> band_frags(size_t(bands), 0), band_contrib(size_t(bands), 0);
   tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& range) {
@@ -368,72 +389,79 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
           ++frags;
           const size_t px = size_t(y) * size_t(tg.w) + size_t(x);
           tg.frags[px] += 1.0f;
-          const vec3f v = ray_dir_f(tview, x + 0.5, y + 0.5);
+          // The pixel ray is (sx, sy, -1) / sec; a point of it at view depth
+          // z has Q.xy = z (sx, sy) and |Q| = z sec, and the near plane is
+          // at distance f sec (Fmin of the article, exactly).
+          const PixelRay& pr = rays[px];
           const float Ds = tg.dist[px];
           const float r = sp.r;
           float alpha = 0.0f, depth = 0.0f;
           switch (method) {
             case SplatMethod::planar:
-            case SplatMethod::soft: {
-              const float tq = glm::dot(sp.n, sp.q_plane) / glm::dot(sp.n, v);
-              const vec3f Q = tq * v;
-              const float d = glm::length(Q - sp.p);
-              const float ql = glm::length(Q);
-              if (d >= r || ql > Ds) return;  // outside the disc, or depth test fails
-              const float w = std::sqrt(r * r - d * d);
-              depth = sp.tau * (1.0f - d / r) * 2.0f * w;
-              alpha = -std::expm1(-depth);
+            case SplatMethod::soft: {  // Q on the quad through the centre
+              const float zq = -sp.p.z;
+              const float dx = zq * pr.sx - sp.p.x, dy = zq * pr.sy - sp.p.y;
+              const float d2 = dx * dx + dy * dy;
+              const float ql = zq * pr.sec;
+              if (d2 >= r * r || ql > Ds) return;  // outside the disc, or the depth test fails
+              const float d = std::sqrt(d2);
+              const float w = std::sqrt(r * r - d2);
+              depth = sp.tau * (1.0f - d * sp.inv_r) * 2.0f * w;
+              alpha = 1.0f - std::exp(-depth);  // as a shader would: exp, not expm1
               if (method == SplatMethod::soft) {
                 alpha *= std::clamp((Ds - ql) / fade, 0.0f, 1.0f);
                 depth = -std::log1p(-std::min(alpha, 0.999999f));
               }
               break;
             }
-            case SplatMethod::spherical_article: {
-              const float tq = glm::dot(sp.n, sp.q_plane) / glm::dot(sp.n, v);
-              const vec3f Q = tq * v;  // on the far quad
-              const float d = glm::length(vec2f(sp.p.x - Q.x, sp.p.y - Q.y));
-              if (d >= r) return;
-              const float Ql = glm::length(Q);
-              const float fmin = f_near * Ql / -Q.z;
-              const float w = std::sqrt(r * r - d * d);
+            case SplatMethod::spherical_article: {  // Q on the far quad; d from xy
+              const float zq = -sp.p.z + r;
+              const float dx = sp.p.x - zq * pr.sx, dy = sp.p.y - zq * pr.sy;
+              const float d2 = dx * dx + dy * dy;
+              if (d2 >= r * r) return;
+              const float d = std::sqrt(d2);
+              const float Ql = zq * pr.sec;
+              const float fmin = f_near * Ql / zq;
+              const float w = std::sqrt(r * r - d2);
               const float F = Ql - w, B = Ql + w;
               const float ds = std::min(Ds, B) - std::max(fmin, F);  // not clamped: may be negative
-              depth = sp.tau * (1.0f - d / r) * ds;
+              depth = sp.tau * (1.0f - d * sp.inv_r) * ds;
               alpha = 1.0f - std::exp(-depth);
               break;
             }
-            case SplatMethod::spherical: {
-              const float tq = glm::dot(sp.n, sp.p) / glm::dot(sp.n, v);
-              const vec3f Q = tq * v;  // on the plane through the centre
-              const float d = glm::length(Q - sp.p);
-              if (d >= r) return;
-              const float Ql = glm::length(Q);
-              const float fmin = f_near * Ql / -Q.z;
-              const float w = std::sqrt(r * r - d * d);
-              const float ds = std::max(0.0f, std::min(Ds, Ql + w) - std::max(fmin, Ql - w));
-              depth = sp.tau * (1.0f - d / r) * ds;
-              alpha = -std::expm1(-depth);
+            case SplatMethod::spherical: {  // far quad drawn, Q on the centre plane
+              const float zq = -sp.p.z;
+              const float dx = zq * pr.sx - sp.p.x, dy = zq * pr.sy - sp.p.y;
+              const float d2 = dx * dx + dy * dy;
+              if (d2 >= r * r) return;
+              const float d = std::sqrt(d2);
+              const float Ql = zq * pr.sec;
+              const float w = std::sqrt(r * r - d2);
+              const float ds = std::max(0.0f, std::min(Ds, Ql + w) - std::max(f_near * pr.sec, Ql - w));
+              depth = sp.tau * (1.0f - d * sp.inv_r) * ds;
+              alpha = 1.0f - std::exp(-depth);
               break;
             }
-            case SplatMethod::spherical_exact: {
+            case SplatMethod::spherical_exact: {  // the true pixel ray
+              const float inv_sec = 1.0f / pr.sec;
+              const vec3f v(pr.sx * inv_sec, pr.sy * inv_sec, -inv_sec);
               const float tc = glm::dot(sp.p, v);
               const vec3f l = sp.p - tc * v;
-              const float d = glm::length(l);
-              if (d >= r) return;
+              const float d2 = glm::dot(l, l);
+              if (d2 >= r * r) return;
+              const float d = std::sqrt(d2);
               const float w = std::sqrt((r - d) * (r + d));
-              const float t_near = f_near / -v.z;
-              const float ds = std::max(0.0f, std::min(Ds, tc + w) - std::max(t_near, tc - w));
-              depth = sp.tau * (1.0f - d / r) * ds;
-              alpha = -std::expm1(-depth);
+              const float ds = std::max(0.0f, std::min(Ds, tc + w) - std::max(f_near * pr.sec, tc - w));
+              depth = sp.tau * (1.0f - d * sp.inv_r) * ds;
+              alpha = 1.0f - std::exp(-depth);
               break;
             }
           }
           if (alpha == 0.0f) return;
           ++contrib;
-          const vec3 dir_world = world_from_camera3 * vec3(v);
-          const float phase = float(phase_cornette_shanks(phase_cosine(lighting, dir_world), sp.g));
-          const vec3f S = vec3f(particle_source_from_phase(lighting, sp.albedo, phase, vec3(sp.emission)));
+          const float phase = opt.phase_table ? phase_tables[size_t(sp.phase)].lookup(pr.cos_theta)
+                                              : float(phase_cornette_shanks(pr.cos_theta, sp.g));
+          const vec3f S = sp.scatter * phase + sp.base;
           float* L = &tg.L[3 * px];
           for (int c = 0; c < 3; ++c) L[c] = L[c] * (1.0f - alpha) + alpha * S[c];
           tg.T[px] *= 1.0f - alpha;
@@ -468,22 +496,38 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
   img.names = {"R", "G", "B", "A", "distance", "tau", "transmittance", "hits", "fragments"};
   const size_t nch = img.names.size();
   img.data.assign(size_t(width) * size_t(height) * nch, 0.0f);
+  // Target coordinates of output pixel centres (texel centres at +0.5),
+  // per column and per row: u = (x + 0.5) / s - 0.5.
+  struct Tap {
+    int i0, i1, nearest;
+    float f;
+  };
+  auto taps = [&](int n_out, int n_tg) {
+    std::vector<Tap> t(static_cast<size_t>(n_out));
+    for (int x = 0; x < n_out; ++x) {
+      const double u = (x + 0.5) / s - 0.5;
+      const int i = int(std::floor(u));
+      t[size_t(x)] = Tap{std::clamp(i, 0, n_tg - 1), std::clamp(i + 1, 0, n_tg - 1), std::clamp(int(std::floor(u + 0.5)), 0, n_tg - 1),
+                         float(u - i)};
+    }
+    return t;
+  };
+  const std::vector<Tap> tx = taps(width, tg.w), ty = taps(height, tg.h);
   tbb::parallel_for(tbb::blocked_range<int>(0, height, 8), [&](const tbb::blocked_range<int>& range) {
     for (int y = range.begin(); y != range.end(); ++y)
       for (int x = 0; x < width; ++x) {
         const size_t opx = size_t(y) * size_t(width) + size_t(x);
         float L[3], T, tau, hits, nfrag;
-        auto texel = [&](int tx, int ty) { return size_t(std::clamp(ty, 0, tg.h - 1)) * size_t(tg.w) + size_t(std::clamp(tx, 0, tg.w - 1)); };
         if (s == 1) {
           const size_t tp = opx;
           for (int c = 0; c < 3; ++c) L[c] = tg.L[3 * tp + size_t(c)];
           T = tg.T[tp]; tau = tg.tau[tp]; hits = tg.hits[tp]; nfrag = tg.frags[tp];
         } else {
-          // Target coordinates of the output pixel centre (texel centres at +0.5).
-          const double u = (x + 0.5) / s - 0.5, v = (y + 0.5) / s - 0.5;
-          const int ix = int(std::floor(u)), iy = int(std::floor(v));
-          const float fx = float(u - ix), fy = float(v - iy);
-          const size_t t00 = texel(ix, iy), t10 = texel(ix + 1, iy), t01 = texel(ix, iy + 1), t11 = texel(ix + 1, iy + 1);
+          const Tap& a = tx[size_t(x)];
+          const Tap& b = ty[size_t(y)];
+          const size_t r0 = size_t(b.i0) * size_t(tg.w), r1 = size_t(b.i1) * size_t(tg.w);
+          const size_t t00 = r0 + size_t(a.i0), t10 = r0 + size_t(a.i1), t01 = r1 + size_t(a.i0), t11 = r1 + size_t(a.i1);
+          const float fx = a.f, fy = b.f;
           float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
           if (opt.upsample == Upsample::nearest_depth) {
             // Cantlay (GPU Gems 3, ch. 23): where the four texels' distances
@@ -508,7 +552,7 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
             L[c] = w00 * tg.L[3 * t00 + size_t(c)] + w10 * tg.L[3 * t10 + size_t(c)] + w01 * tg.L[3 * t01 + size_t(c)] + w11 * tg.L[3 * t11 + size_t(c)];
           T = w00 * tg.T[t00] + w10 * tg.T[t10] + w01 * tg.T[t01] + w11 * tg.T[t11];
           tau = w00 * tg.tau[t00] + w10 * tg.tau[t10] + w01 * tg.tau[t01] + w11 * tg.tau[t11];
-          const size_t nearest = texel(int(std::floor(u + 0.5)), int(std::floor(v + 0.5)));
+          const size_t nearest = size_t(b.nearest) * size_t(tg.w) + size_t(a.nearest);
           hits = tg.hits[nearest];
           nfrag = tg.frags[nearest];
         }

@@ -37,6 +37,7 @@ struct SplatOptions {
   bool distance_half = false;     // store the distance map as float16
   bool target_8bit = false;       // particle target 8 bits per channel (else float)
   double soft_fade = 0.25;        // `soft`: fade distance, scene units
+  bool phase_table = true;        // phase function from a 256-entry table (the article's texture); false: analytic
 };
 
 struct SplatStats {
