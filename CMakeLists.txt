@@ -31,6 +31,7 @@ endif()
 add_subdirectory(src)
 add_subdirectory(validate)
 add_subdirectory(scenes)
+add_subdirectory(report)
 
 if(SBV_BUILD_TESTS)
   enable_testing()

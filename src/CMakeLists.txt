@@ -26,7 +26,8 @@ add_library(sbv_shade STATIC
 target_link_libraries(sbv_shade PUBLIC sbv_scene PRIVATE sbv_warnings)
 
 add_library(sbv_io STATIC
-  io/image_io.cpp)
+  io/image_io.cpp
+  io/heatmap.cpp)
 target_link_libraries(sbv_io PUBLIC sbv_util PRIVATE OpenImageIO::OpenImageIO sbv_warnings)
 
 
@@ -39,3 +40,9 @@ add_library(sbv_splat STATIC
   splat/raster.cpp
   splat/splat.cpp)
 target_link_libraries(sbv_splat PUBLIC sbv_shade PRIVATE TBB::tbb sbv_warnings)
+
+add_library(sbv_metrics STATIC
+  metrics/metrics.cpp)
+target_link_libraries(sbv_metrics PUBLIC sbv_splat nlohmann_json::nlohmann_json PRIVATE sbv_warnings)
+target_sources(sbv_metrics PRIVATE metrics/gates.cpp metrics/validation.cpp)
+target_link_libraries(sbv_metrics PUBLIC sbv_trace sbv_util)

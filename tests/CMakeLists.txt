@@ -8,8 +8,9 @@ add_executable(sbv_tests
   test_scenes.cpp
   test_volume.cpp
   test_reference.cpp
-  test_splat.cpp)
-target_link_libraries(sbv_tests PRIVATE sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
+  test_splat.cpp
+  test_validate.cpp)
+target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
 gtest_discover_tests(sbv_tests DISCOVERY_TIMEOUT 60)
@@ -35,6 +36,16 @@ else()
   set_tests_properties(scenes.gltf_validator PROPERTIES WILL_FAIL ON)
 endif()
 
+# Regression gates: sbv validate on every bundled scene with its thresholds.
+foreach(spec "single-sphere|--size;128x128" "ground-clip|--size;256x256" "duck-smoke|--size;192x128"
+             "flythrough|--size;64x64;--frames;1.5:4.5:0.02;--metrics;pixel,popping")
+  string(REPLACE "|" ";" parts "${spec}")
+  list(POP_FRONT parts name)
+  add_test(NAME gate.${name}
+    COMMAND sbv validate ${PROJECT_SOURCE_DIR}/scenes/${name}/${name}.gltf ${parts}
+            --thresholds ${PROJECT_SOURCE_DIR}/scenes/${name}/thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/gate-${name})
+endforeach()
+
 # The command-line front end: exit codes and messages.
 function(sbv_cli_test name expect stderr_has)
   add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;${ARGN}" -DEXPECT=${expect}
@@ -53,6 +64,8 @@ sbv_cli_test(render_bad_size 2 "--size" render ${PROJECT_SOURCE_DIR}/scenes/sing
 sbv_cli_test(render_frames 0 "frame 3/3" render ${PROJECT_SOURCE_DIR}/scenes/flythrough/flythrough.gltf --frames 0:1:0.5 --size 32x32 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_frames)
 sbv_cli_test(reference_bad_camera 2 "no camera 'nope'" reference ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --camera nope --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(reference_ortho 2 "orthographic" reference ${PROJECT_SOURCE_DIR}/scenes/real/Cameras/glTF/Cameras.gltf --camera 1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
+sbv_cli_test(validate_bad_method 2 "unknown method" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --methods planar,nope --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
+sbv_cli_test(validate_bad_metric 2 "unknown metric group" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --metrics pixels --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(reference_ok 0 "" reference ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --size 32x32 --json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_ref)
 
 # Benchmarks (Google Benchmark), built but not run by ctest.

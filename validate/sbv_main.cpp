@@ -2,7 +2,11 @@
 // Thin front end: parse the command line, call the library, map the
 // outcome to an exit code (0 ok, 1 a threshold exceeded, 2 bad input or
 // usage, 3 internal error).
+#include "html_report.h"
+#include "io/heatmap.h"
 #include "io/image_io.h"
+#include "metrics/gates.h"
+#include "metrics/validation.h"
 #include "scene/camera.h"
 #include "scene/gltf_load.h"
 #include "scene/scene_info.h"
@@ -23,6 +27,7 @@
 namespace {
 
 constexpr int kExitOk = 0;
+constexpr int kExitThreshold = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitInternal = 3;
 
@@ -220,6 +225,160 @@ int run_render(const RenderArgs& a) {
   return kExitOk;
 }
 
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (start <= s.size()) {
+    const size_t comma = s.find(',', start);
+    const std::string item = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (!item.empty()) out.push_back(item);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+// Writes results.json (last, atomically) and report.html; prints the gate
+// summary; returns the exit code.
+int finish_run(nlohmann::json results, const std::vector<sbv::Threshold>& thresholds, const std::string& thresholds_file,
+               const std::string& out) {
+  results["gates"] = sbv::evaluate_gates(results, thresholds, thresholds_file);
+  results["pass"] = sbv::gates_pass(results["gates"]);
+  int failed = 0;
+  for (const auto& g : results["gates"]) {
+    if (g.value("pass", true)) continue;
+    ++failed;
+    std::printf("FAIL  %s  %s = %s, bound %s %g (%s); worst at t = %s, pixel %s\n", g["method"].get<std::string>().c_str(),
+                g["metric"].get<std::string>().c_str(), g["value"].dump().c_str(), g["kind"] == "max" ? "<=" : ">=",
+                g["bound"].get<double>(), g["reason"].get<std::string>().c_str(), g["worst"]["time"].dump().c_str(),
+                g["worst"]["pixel"].dump().c_str());
+  }
+  sbv::write_file_atomic(out + "/report.html", sbv::html_report(results));
+  sbv::write_file_atomic(out + "/results.json", results.dump(1) + "\n");
+  std::printf("%zu gates, %d failed; wrote %s/results.json and %s/report.html\n", results["gates"].size(), failed, out.c_str(), out.c_str());
+  return failed ? kExitThreshold : kExitOk;
+}
+
+struct ValidateArgs {
+  ViewArgs view;
+  std::string frames;
+  std::string methods;
+  std::string thresholds;
+  std::string metrics;
+  std::string density = "article";
+  RenderArgs render;  // particle scale, storage, upsampling, fade
+  std::string out;
+};
+
+int run_validate(const ValidateArgs& a) {
+  sbv::ValidateOptions vo;
+  RenderArgs ra = a.render;
+  ra.method = "spherical";
+  vo.base = splat_options(ra);
+  for (const std::string& m : split_list(a.methods)) {
+    sbv::SplatMethod sm;
+    if (!sbv::parse_splat_method(m, &sm))
+      throw sbv::Error({"", "--methods"}, "unknown method \"" + m + "\"; expected planar, soft, spherical-article, spherical, spherical-exact");
+    vo.methods.push_back(sm);
+  }
+  if (vo.methods.empty()) vo.methods.assign(sbv::kAllSplatMethods, sbv::kAllSplatMethods + 5);
+  for (const std::string& g : split_list(a.metrics)) {
+    if (!sbv::is_metric_group(g))
+      throw sbv::Error({"", "--metrics"}, "unknown metric group \"" + g + "\"; expected pixel, fragment, coverage, budget, clipping, popping");
+    vo.metrics.insert(g);
+  }
+  if (!sbv::parse_density_model(a.density, &vo.density))
+    throw sbv::Error({"", "--density"}, "expected article, constant or linear, got \"" + a.density + "\"");
+  const std::vector<sbv::Threshold> thresholds = a.thresholds.empty() ? std::vector<sbv::Threshold>{} : sbv::load_thresholds(a.thresholds);
+  const sbv::Scene scene = sbv::load_gltf(a.view.scene);
+  const ResolvedView rv = resolve_view(scene, a.view);
+  vo.camera = rv.camera;
+  vo.width = rv.width;
+  vo.height = rv.height;
+  vo.times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
+  vo.progress = [](const std::string& s) { std::fprintf(stderr, "validate: %s\n", s.c_str()); };
+  sbv::make_dirs(a.out);
+  const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
+  // Pictures and error images, then the results.
+  sbv::write_exr(a.out + "/reference.exr", vr.reference);
+  write_preview(a.out + "/reference.png", vr.reference);
+  std::printf("%-18s %10s %10s %10s %9s %9s %9s %9s\n", "method", "alpha rmse", "alpha max", "tau rmse", "PSNR dB", "neg alpha",
+              "clipping", "popping");
+  for (const auto& [name, im] : vr.images) {
+    const std::string dir = a.out + "/" + name;
+    sbv::make_dirs(dir);
+    sbv::write_exr(dir + "/render.exr", im.render);
+    write_preview(dir + "/render.png", im.render);
+    sbv::write_exr(dir + "/error.exr", im.error);
+    std::vector<double> ae(size_t(im.error.width) * size_t(im.error.height));
+    double vmax = 0;
+    for (size_t p = 0; p < ae.size(); ++p) {
+      ae[p] = std::abs(im.error.data[p * 3]);
+      if (std::isfinite(ae[p])) vmax = std::max(vmax, ae[p]);
+    }
+    sbv::write_heatmap_png(dir + "/alpha_error.png", ae, im.error.width, im.error.height, vmax > 0 ? vmax : 1e-6, "ABS ERROR OF ALPHA");
+  }
+  for (const auto& m : vo.methods) {
+    const auto& r = vr.results["results"][sbv::to_string(m)];
+    const auto& f = r["frames"][0];
+    auto val = [&](const nlohmann::json& obj, std::initializer_list<const char*> path) {
+      const nlohmann::json* cur = &obj;
+      for (const char* k : path) {
+        if (!cur->is_object() || !cur->contains(k)) return std::string("-");
+        cur = &(*cur)[k];
+      }
+      char b[32];
+      std::snprintf(b, sizeof b, cur->is_number_integer() ? "%.0f" : "%.4g", cur->get<double>());
+      return std::string(b);
+    };
+    std::printf("%-18s %10s %10s %10s %9s %9s %9s %9s\n", sbv::to_string(m), val(f, {"pixel", "alpha", "rmse"}).c_str(),
+                val(f, {"pixel", "alpha", "max"}).c_str(), val(f, {"pixel", "tau", "rmse"}).c_str(),
+                val(f, {"pixel", "radiance", "psnr"}).c_str(), val(f, {"fragment", "negative_alpha"}).c_str(),
+                val(f, {"clipping", "score"}).c_str(), val(r, {"popping", "score"}).c_str());
+  }
+  return finish_run(vr.results, thresholds, a.thresholds, a.out);
+}
+
+struct CheckArgs {
+  ViewArgs view;
+  std::string candidate;
+  std::string thresholds;
+  std::string out;
+};
+
+int run_check(const CheckArgs& a) {
+  const std::vector<sbv::Threshold> user = a.thresholds.empty() ? std::vector<sbv::Threshold>{} : sbv::load_thresholds(a.thresholds);
+  const sbv::Scene scene = sbv::load_gltf(a.view.scene);
+  const int cam = sbv::find_camera(scene, a.view.camera);
+  const sbv::ChannelImage cand = sbv::read_image(a.candidate);
+  const double aspect = scene.cameras[size_t(cam)].aspect;
+  if (aspect > 0 && std::abs(double(cand.width) / cand.height - aspect) > 0.01 * aspect)
+    throw sbv::Error({a.candidate, "size"}, std::to_string(cand.width) + "x" + std::to_string(cand.height) +
+                                                " does not have the aspect ratio of camera '" + scene.cameras[size_t(cam)].name +
+                                                "' (" + std::to_string(aspect) + ")");
+  sbv::make_dirs(a.out);
+  const sbv::ChannelImage ref = sbv::render_reference(scene, cam, a.view.time, cand.width, cand.height, sbv::ReferenceOptions{}, nullptr);
+  nlohmann::json results = {{"schema", "sbv-results/1"}, {"scene", a.view.scene}, {"camera", scene.cameras[size_t(cam)].name},
+                            {"size", {cand.width, cand.height}}, {"times", {a.view.time}}, {"density", "article"},
+                            {"particle_scale", 1}, {"metrics", {"pixel"}}, {"candidate", a.candidate}};
+  const nlohmann::json px = sbv::candidate_metrics(cand, ref, a.candidate);
+  results["results"] = {{"candidate", {{"frames", {{{"time", a.view.time}, {"pixel", px}}}}}}};
+  std::vector<sbv::Threshold> th = user;
+  if (a.thresholds.empty()) {
+    // Defaults (README): tight enough that the exact reference passes and
+    // the same image shifted by one pixel fails.
+    th.push_back({"pixel.alpha.max", "*", "max", 1e-3, "default: alpha within 1e-3 of the exact reference everywhere"});
+    th.push_back({"pixel.transmittance.max", "*", "max", 1e-3, "default: transmittance within 1e-3 everywhere"});
+    if (px.contains("tau")) th.push_back({"pixel.tau.rmse", "*", "max", 1e-3, "default: optical depth RMSE within 1e-3"});
+    if (px.contains("radiance")) th.push_back({"pixel.radiance.rmse", "*", "max", 1e-3, "default: radiance RMSE within 1e-3"});
+    if (px.contains("distance_rel")) th.push_back({"pixel.distance_rel.max", "*", "max", 1e-4, "default: distance map within 1e-4 relative"});
+  }
+  sbv::write_exr(a.out + "/reference.exr", ref);
+  sbv::write_exr(a.out + "/error.exr", sbv::error_image(cand, ref));
+  std::printf("candidate %s: alpha rmse %.4g max %.4g\n", a.candidate.c_str(), px["alpha"]["rmse"].get<double>(), px["alpha"]["max"].get<double>());
+  return finish_run(results, th, a.thresholds, a.out);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -253,6 +412,30 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--out", rnd.out, "Output folder (created if missing)")->required();
   render_cmd->add_flag("--json", rnd.json, "Print JSON statistics per frame");
 
+  ValidateArgs val;
+  CLI::App* val_cmd = app.add_subcommand("validate", "Exact reference once per camera and time, every method rendered and measured; results.json, report.html, error images");
+  add_view_options(val_cmd, &val.view);
+  val_cmd->add_option("--frames", val.frames, "Times START:END:STEP (seconds) instead of --time; popping needs two or more");
+  val_cmd->add_option("--methods", val.methods, "Comma-separated methods (default: planar,soft,spherical-article,spherical,spherical-exact)");
+  val_cmd->add_option("--thresholds", val.thresholds, "Thresholds file (JSON, README: Thresholds); exit 1 if a bound is exceeded");
+  val_cmd->add_option("--metrics", val.metrics, "Comma-separated metric groups (default all): pixel,fragment,coverage,budget,clipping,popping");
+  val_cmd->add_option("--density", val.density, "Reference density model: article (default), constant or linear");
+  val_cmd->add_option("--particle-scale", val.render.scale, "Particle target at 1/S of the output: 1 (default), 2, 4 or 8");
+  val_cmd->add_option("--upsample", val.render.upsample, "bilinear (default) or nearest-depth");
+  val_cmd->add_option("--distance-storage", val.render.distance_storage, "float32 (default) or float16");
+  val_cmd->add_option("--target-storage", val.render.target_storage, "float (default) or 8bit");
+  val_cmd->add_option("--fade", val.render.fade, "soft: depth-fade distance in scene units (default 0.25)");
+  val_cmd->add_option("--out", val.out, "Output folder (created if missing)")->required();
+
+  CheckArgs chk;
+  CLI::App* chk_cmd = app.add_subcommand("check", "Check another renderer's EXR (channels A or transmittance; optional tau, R G B, distance) against the exact reference");
+  add_view_options(chk_cmd, &chk.view);
+  chk.view.size.clear();
+  chk_cmd->remove_option(chk_cmd->get_option("--size"));
+  chk_cmd->add_option("--candidate", chk.candidate, "The EXR to check")->required();
+  chk_cmd->add_option("--thresholds", chk.thresholds, "Thresholds file (default bounds: README)");
+  chk_cmd->add_option("--out", chk.out, "Output folder (created if missing)")->required();
+
   int threads = 0;
   app.add_option("--threads", threads, "Worker threads (default: all cores); output is the same for any count");
 
@@ -268,6 +451,8 @@ int main(int argc, char** argv) {
     if (*info_cmd) return run_info(info);
     if (*ref_cmd) return run_reference(ref);
     if (*render_cmd) return run_render(rnd);
+    if (*val_cmd) return run_validate(val);
+    if (*chk_cmd) return run_check(chk);
   } catch (const sbv::Error& e) {
     std::fprintf(stderr, "sbv: error: %s\n", e.what());
     return kExitBadInput;

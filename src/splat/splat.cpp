@@ -203,6 +203,7 @@ struct Splat {
   vec3f scatter;    // S = scatter * phase + base: albedo x light radiance
   vec3f base;       // albedo x ambient + (1 - albedo) x emission
   int phase = 0;    // index of its phase table
+  int system = -1, index = -1;
   int ntri = 0;     // raster triangles (fan of the clipped quad)
   vec2 tri[6][3];
   bool rect = false;  // spherical-exact: a screen rectangle instead
@@ -224,7 +225,7 @@ inline float quantize8(float v) { return std::nearbyint(std::clamp(v, 0.0f, 1.0f
 }  // namespace
 
 ChannelImage render_splat(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
-                          SplatStats* stats_out) {
+                          SplatStats* stats_out, std::vector<SplatFragment>* fragment_log) {
   const auto start = std::chrono::steady_clock::now();
   if (opt.particle_scale != 1 && opt.particle_scale != 2 && opt.particle_scale != 4 && opt.particle_scale != 8)
     throw Error({"", "--particle-scale"}, "expected 1, 2, 4 or 8, got " + std::to_string(opt.particle_scale));
@@ -236,7 +237,12 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
   st.particles = particle_count(scene);
 
   // 1. Opaque pass at the output resolution.
-  const Opaque opaque = opaque_pass(scene, view, world, lighting, opt.distance_half, &st);
+  Opaque opaque = opaque_pass(scene, view, world, lighting, opt.distance_half, &st);
+  if (opt.distance_map) {
+    if (opt.distance_map->size() != opaque.distance.size())
+      throw Error({"", "distance_map"}, "exact distance map has the wrong size");
+    opaque.distance = *opt.distance_map;
+  }
 
   // 2. The particle target and its distance map: the minimum (nearest
   // surface) over the output pixels each target texel covers.
@@ -306,6 +312,8 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
     sp.p = vec3f(vp.p);
     sp.r = float(vp.r);
     sp.inv_r = 1.0f / sp.r;
+    sp.system = vp.system;
+    sp.index = vp.index;
     sp.tau = float(vp.tau);
     sp.albedo = float(vp.albedo);
     sp.g = float(vp.g);
@@ -324,13 +332,15 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
     // Quads are parallel to the image plane, as the article's shader
     // assumes (its d = |P.xy - Q.xy| is the distance within such a quad).
     const vec3 n(0.0, 0.0, 1.0);
-    if (method == SplatMethod::spherical_exact) {
+    const bool far_quad = method == SplatMethod::spherical_article || method == SplatMethod::spherical;
+    if (method == SplatMethod::spherical_exact || opt.exact_coverage) {
+      // The quad's plane is at one view depth, so near clipping drops it whole.
+      if (method != SplatMethod::spherical_exact && -vp.p.z + (far_quad ? vp.r : 0.0) < tview.znear) continue;
       sp.rect = true;
       sp.x0 = bx0; sp.x1 = bx1; sp.y0 = by0; sp.y1 = by1;
     } else {
       // Quad of half-size r: through the centre (planar, soft) or at the
       // sphere's farthest view depth (spherical variants).
-      const bool far_quad = method == SplatMethod::spherical_article || method == SplatMethod::spherical;
       const vec3 c = far_quad ? vp.p - n * vp.r : vp.p;
       const vec3 u(vp.r, 0.0, 0.0), w(0.0, vp.r, 0.0);
       ClipVertex quad[4], clipped[5];
@@ -379,10 +389,12 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
   const float fade = float(opt.soft_fade);
   const int bands = (tg.h + kBand - 1) / kBand;
   std::vector<uint64_t> band_frags(size_t(bands), 0), band_contrib(size_t(bands), 0);
+  std::vector<std::vector<SplatFragment>> band_log(fragment_log ? size_t(bands) : 0);
   tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& range) {
     for (int band = range.begin(); band != range.end(); ++band) {
       const int y0 = band * kBand, y1 = std::min(tg.h, y0 + kBand);
       uint64_t frags = 0, contrib = 0;
+      std::vector<SplatFragment>* log = fragment_log ? &band_log[size_t(band)] : nullptr;
       for (const Splat& sp : splats) {
         if (sp.y1 <= y0 || sp.y0 >= y1) continue;
         auto shade = [&](int x, int y) {
@@ -395,18 +407,33 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
           const PixelRay& pr = rays[px];
           const float Ds = tg.dist[px];
           const float r = sp.r;
-          float alpha = 0.0f, depth = 0.0f;
+          float alpha = 0.0f, depth = 0.0f, used_ds = 0.0f;
+          // The true pixel ray's closest point and distance to the centre,
+          // for the exact-d and exact-centre budget switches.
+          float tc_exact = 0.0f, d2_exact = 0.0f;
+          if (opt.exact_d || opt.exact_centre) {
+            const float inv_sec = 1.0f / pr.sec;
+            const vec3f v(pr.sx * inv_sec, pr.sy * inv_sec, -inv_sec);
+            tc_exact = glm::dot(sp.p, v);
+            const vec3f l = sp.p - tc_exact * v;
+            d2_exact = glm::dot(l, l);
+          }
           switch (method) {
             case SplatMethod::planar:
             case SplatMethod::soft: {  // Q on the quad through the centre
               const float zq = -sp.p.z;
               const float dx = zq * pr.sx - sp.p.x, dy = zq * pr.sy - sp.p.y;
-              const float d2 = dx * dx + dy * dy;
+              const float d2 = opt.exact_d ? d2_exact : dx * dx + dy * dy;
               const float ql = zq * pr.sec;
-              if (d2 >= r * r || ql > Ds) return;  // outside the disc, or the depth test fails
+              if (d2 >= r * r) return;  // outside the disc
+              if (ql > Ds) {            // the depth test fails: a fragment with alpha 0
+                if (log) log->push_back(SplatFragment{x, y, sp.system, sp.index, 0.0f, 0.0f});
+                return;
+              }
               const float d = std::sqrt(d2);
               const float w = std::sqrt(r * r - d2);
-              depth = sp.tau * (1.0f - d * sp.inv_r) * 2.0f * w;
+              used_ds = 2.0f * w;
+              depth = sp.tau * (1.0f - d * sp.inv_r) * used_ds;
               alpha = 1.0f - std::exp(-depth);  // as a shader would: exp, not expm1
               if (method == SplatMethod::soft) {
                 alpha *= std::clamp((Ds - ql) / fade, 0.0f, 1.0f);
@@ -417,14 +444,15 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
             case SplatMethod::spherical_article: {  // Q on the far quad; d from xy
               const float zq = -sp.p.z + r;
               const float dx = sp.p.x - zq * pr.sx, dy = sp.p.y - zq * pr.sy;
-              const float d2 = dx * dx + dy * dy;
+              const float d2 = opt.exact_d ? d2_exact : dx * dx + dy * dy;
               if (d2 >= r * r) return;
               const float d = std::sqrt(d2);
-              const float Ql = zq * pr.sec;
-              const float fmin = f_near * Ql / zq;
+              const float Ql = opt.exact_centre ? tc_exact : zq * pr.sec;
+              const float fmin = f_near * (zq * pr.sec) / zq;
               const float w = std::sqrt(r * r - d2);
               const float F = Ql - w, B = Ql + w;
               const float ds = std::min(Ds, B) - std::max(fmin, F);  // not clamped: may be negative
+              used_ds = ds;
               depth = sp.tau * (1.0f - d * sp.inv_r) * ds;
               alpha = 1.0f - std::exp(-depth);
               break;
@@ -432,12 +460,13 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
             case SplatMethod::spherical: {  // far quad drawn, Q on the centre plane
               const float zq = -sp.p.z;
               const float dx = zq * pr.sx - sp.p.x, dy = zq * pr.sy - sp.p.y;
-              const float d2 = dx * dx + dy * dy;
+              const float d2 = opt.exact_d ? d2_exact : dx * dx + dy * dy;
               if (d2 >= r * r) return;
               const float d = std::sqrt(d2);
-              const float Ql = zq * pr.sec;
+              const float Ql = opt.exact_centre ? tc_exact : zq * pr.sec;
               const float w = std::sqrt(r * r - d2);
               const float ds = std::max(0.0f, std::min(Ds, Ql + w) - std::max(f_near * pr.sec, Ql - w));
+              used_ds = ds;
               depth = sp.tau * (1.0f - d * sp.inv_r) * ds;
               alpha = 1.0f - std::exp(-depth);
               break;
@@ -452,11 +481,13 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
               const float d = std::sqrt(d2);
               const float w = std::sqrt((r - d) * (r + d));
               const float ds = std::max(0.0f, std::min(Ds, tc + w) - std::max(f_near * pr.sec, tc - w));
+              used_ds = ds;
               depth = sp.tau * (1.0f - d * sp.inv_r) * ds;
               alpha = 1.0f - std::exp(-depth);
               break;
             }
           }
+          if (log) log->push_back(SplatFragment{x, y, sp.system, sp.index, used_ds, alpha});
           if (alpha == 0.0f) return;
           ++contrib;
           const float phase = opt.phase_table ? phase_tables[size_t(sp.phase)].lookup(pr.cos_theta)
@@ -487,6 +518,10 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
   for (int b = 0; b < bands; ++b) {
     st.fragments += band_frags[size_t(b)];
     st.fragments_contributing += band_contrib[size_t(b)];
+  }
+  if (fragment_log) {  // bands in order: the same log for any thread count
+    fragment_log->clear();
+    for (const auto& l : band_log) fragment_log->insert(fragment_log->end(), l.begin(), l.end());
   }
 
   // 5. Composition over the opaque image, upsampling the target.

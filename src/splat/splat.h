@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace sbv {
 
@@ -38,6 +39,23 @@ struct SplatOptions {
   bool target_8bit = false;       // particle target 8 bits per channel (else float)
   double soft_fade = 0.25;        // `soft`: fade distance, scene units
   bool phase_table = true;        // phase function from a 256-entry table (the article's texture); false: analytic
+
+  // Error-budget switches: each replaces one approximation by its exact
+  // counterpart, so the validator can tell how much of the error it causes.
+  bool exact_d = false;           // ray-centre distance d from the true pixel ray
+  bool exact_centre = false;      // interval centred at the closest point t_c (not |Q|)
+  bool exact_coverage = false;    // quads cover the sphere's perspective silhouette
+  // Exact distance map (output resolution, row-major) used instead of the
+  // rasterised one; the opaque colour is still rasterised. Not owned.
+  const std::vector<float>* distance_map = nullptr;
+};
+
+// One shaded particle fragment, for per-fragment metrics.
+struct SplatFragment {
+  int x = 0, y = 0;           // particle-target pixel
+  int system = -1, index = -1;  // the particle: Scene::particles[system], element index
+  float ds = 0.0f;            // the ray length inside the particle the method used (planar: the full chord)
+  float alpha = 0.0f;         // its opacity (may be negative: spherical-article)
 };
 
 struct SplatStats {
@@ -65,7 +83,9 @@ float round_to_half(float x);
 
 // Renders scene.cameras[camera] at time t: channels R G B A distance tau
 // transmittance hits fragments (README: "sbv render").
+// With `fragments`, every shaded fragment is also recorded there, in a
+// deterministic order.
 ChannelImage render_splat(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
-                          SplatStats* stats);
+                          SplatStats* stats, std::vector<SplatFragment>* fragments = nullptr);
 
 }  // namespace sbv

@@ -1,0 +1,121 @@
+#include "html_report.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace sbv {
+namespace {
+
+std::string esc(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<') o += "&lt;";
+    else if (c == '>') o += "&gt;";
+    else if (c == '&') o += "&amp;";
+    else if (c == '"') o += "&quot;";
+    else o += c;
+  }
+  return o;
+}
+
+std::string num(const nlohmann::json& v) {
+  if (v.is_null()) return "&ndash;";
+  if (v.is_string()) return esc(v.get<std::string>());
+  if (!v.is_number()) return esc(v.dump());
+  char b[32];
+  const double x = v.get<double>();
+  if (v.is_number_integer()) std::snprintf(b, sizeof b, "%lld", (long long)v.get<long long>());
+  else std::snprintf(b, sizeof b, std::abs(x) >= 1e-3 && std::abs(x) < 1e5 ? "%.4f" : "%.3e", x);
+  return b;
+}
+
+const nlohmann::json& get(const nlohmann::json& j, std::initializer_list<const char*> path) {
+  static const nlohmann::json null_json;
+  const nlohmann::json* cur = &j;
+  for (const char* k : path) {
+    if (!cur->is_object() || !cur->contains(k)) return null_json;
+    cur = &(*cur)[k];
+  }
+  return *cur;
+}
+
+}  // namespace
+
+std::string html_report(const nlohmann::json& r) {
+  std::string h;
+  h += "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>sbv report: " + esc(r.value("scene", "")) +
+       "</title>\n<style>body{font:14px/1.4 system-ui,sans-serif;margin:2em;color:#222}table{border-collapse:collapse;margin:1em 0}"
+       "td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#f3f3f3}td.l,th.l{text-align:left}"
+       ".fail{background:#fdd}.pass{background:#dfd}.bar{background:#7a5cc7;height:10px;display:inline-block}"
+       "figure{display:inline-block;margin:0 1em 1em 0}figcaption{font-size:12px;color:#555}</style></head><body>\n";
+  h += "<h1>sbv validation report</h1>\n<p>Scene <code>" + esc(r.value("scene", "")) + "</code>, camera <code>" +
+       esc(r.value("camera", "")) + "</code>, " + num(r["size"][0]) + "&times;" + num(r["size"][1]) + " pixels, " +
+       std::to_string(r["times"].size()) + " frame(s), reference density model <code>" + esc(r.value("density", "")) +
+       "</code>, particle target 1/" + num(r["particle_scale"]) + ". Errors are absolute, against the exact reference; "
+       "&alpha; and optical depth are dimensionless, radiance is linear scene radiance.</p>\n";
+  // Gates.
+  if (r.contains("gates")) {
+    const bool pass = r.value("pass", true);
+    h += std::string("<h2>Regression gates: ") + (pass ? "all hold" : "<span class=\"fail\">FAILED</span>") + "</h2>\n<table><tr><th class=l>metric</th><th class=l>method</th><th>value</th><th>bound</th><th class=l>result</th><th class=l>reason</th></tr>\n";
+    for (const auto& g : r["gates"]) {
+      const bool skipped = g.value("skipped", false), ok = g.value("pass", true);
+      h += std::string("<tr class=\"") + (skipped ? "" : ok ? "pass" : "fail") + "\"><td class=l>" + esc(g.value("metric", "")) +
+           "</td><td class=l>" + esc(g.value("method", "")) + "</td><td>" + num(get(g, {"value"})) + "</td><td>" +
+           (g.value("kind", "max") == "max" ? "&le; " : "&ge; ") + num(g["bound"]) + "</td><td class=l>" +
+           (skipped ? "not computed" : ok ? "holds" : "exceeded") + "</td><td class=l>" + esc(g.value("reason", "")) + "</td></tr>\n";
+    }
+    h += "</table>\n";
+  }
+  // Summary per method (first frame).
+  h += "<h2>Summary (first frame)</h2>\n<table><tr><th class=l>method</th><th>&alpha; RMSE</th><th>&alpha; max</th><th>&tau; RMSE</th>"
+       "<th>radiance PSNR (dB)</th><th>negative &alpha; fragments</th><th>coverage missed</th><th>clipping</th><th>popping</th><th>render s</th></tr>\n";
+  for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
+    const auto& f = it.value()["frames"][0];
+    h += "<tr><td class=l>" + esc(it.key()) + "</td><td>" + num(get(f, {"pixel", "alpha", "rmse"})) + "</td><td>" +
+         num(get(f, {"pixel", "alpha", "max"})) + "</td><td>" + num(get(f, {"pixel", "tau", "rmse"})) + "</td><td>" +
+         num(get(f, {"pixel", "radiance", "psnr"})) + "</td><td>" + num(get(f, {"fragment", "negative_alpha"})) + "</td><td>" +
+         num(get(f, {"coverage", "missed_fraction"})) + "</td><td>" + num(get(f, {"clipping", "score"})) + "</td><td>" +
+         num(get(it.value(), {"popping", "score"})) + "</td><td>" + num(get(it.value(), {"render_seconds"})) + "</td></tr>\n";
+  }
+  h += "</table>\n";
+  // Pictures.
+  h += "<h2>Pictures (first frame)</h2>\n<figure><img src=\"reference.png\" alt=\"reference\"><figcaption>exact reference</figcaption></figure>\n";
+  for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
+    const std::string m = esc(it.key());
+    h += "<div><h3>" + m + "</h3><figure><img src=\"" + m + "/render.png\" alt=\"" + m + " render\"><figcaption>" + m +
+         " render</figcaption></figure><figure><img src=\"" + m + "/alpha_error.png\" alt=\"" + m +
+         " alpha error\"><figcaption>|&alpha; &minus; &alpha;<sub>exact</sub>|, legend in the image</figcaption></figure></div>\n";
+  }
+  // Error budget.
+  bool any_budget = false;
+  for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
+    const auto& b = get(it.value()["frames"][0], {"budget"});
+    if (b.is_null()) continue;
+    if (!any_budget) {
+      h += "<h2>Error budget (first frame)</h2>\n<p>Each row replaces one approximation by its exact counterpart; <em>share</em> is the "
+           "fraction of the method's &alpha; RMSE that goes away. Shares need not add up to 1: stages interact.</p>\n";
+      any_budget = true;
+    }
+    h += "<h3>" + esc(it.key()) + ": &alpha; RMSE " + num(b["alpha_rmse"]) + ", radiance RMSE " + num(b["radiance_rmse"]) +
+         "</h3>\n<table><tr><th class=l>stage made exact</th><th>&alpha; RMSE</th><th>radiance RMSE</th><th>share</th><th class=l></th><th class=l>note</th></tr>\n";
+    for (const auto& s : b["stages"]) {
+      const double share = s.value("share", 0.0);
+      h += "<tr><td class=l>" + esc(s.value("stage", "")) + "</td><td>" + num(s["alpha_rmse"]) + "</td><td>" + num(s["radiance_rmse"]) +
+           "</td><td>" + num(s["share"]) + "</td><td class=l><span class=bar style=\"width:" +
+           std::to_string(int(std::round(std::max(0.0, std::min(1.0, share)) * 200))) + "px\"></span></td><td class=l>" +
+           esc(s.value("note", "")) + "</td></tr>\n";
+    }
+    h += "</table>\n";
+  }
+  const auto& rf = get(r, {"reference", "frames"});
+  if (rf.is_array() && !rf.empty() && rf[0].contains("density_model")) {
+    h += "<h2>Method-independent stages</h2>\n<table><tr><th class=l>stage</th><th>RMSE</th><th>max</th></tr>\n<tr><td class=l>density model "
+         "(article &tau;(1&minus;d/r) vs true linear falloff), &alpha;</td><td>" + num(rf[0]["density_model"]["alpha"]["rmse"]) + "</td><td>" +
+         num(rf[0]["density_model"]["alpha"]["max"]) + "</td></tr>\n<tr><td class=l>compositing (sorted blend vs exact integration), radiance</td><td>" +
+         num(rf[0]["compositing"]["radiance"]["rmse"]) + "</td><td>" + num(rf[0]["compositing"]["radiance"]["max"]) + "</td></tr>\n</table>\n";
+  }
+  h += "<p>Machine-readable: <a href=\"results.json\">results.json</a> (schema " + esc(r.value("schema", "")) + ").</p>\n</body></html>\n";
+  return h;
+}
+
+}  // namespace sbv

@@ -1,0 +1,82 @@
+// Error metrics of a renderer against the exact reference (DESIGN §5, §6):
+// statistics of per-pixel and per-fragment errors, coverage, and the
+// clipping and popping scores. Sums in double; NaN and Inf are counted,
+// never skipped silently.
+#pragma once
+
+#include "scene/camera.h"
+#include "splat/splat.h"
+#include "util/image.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace sbv {
+
+// Statistics of absolute errors, one per pixel (or fragment).
+struct ErrorStats {
+  uint64_t count = 0;     // finite values
+  uint64_t nan = 0, inf = 0;
+  double mean = 0, rmse = 0, max = 0;
+  int max_x = -1, max_y = -1;  // where the max is (-1: not a pixel)
+  double p50 = 0, p95 = 0, p99 = 0;
+};
+
+// Stats of `values`; value i sits at pixel (i % width, i / width) when
+// width > 0 (else `where` gives the pixel of each value, 2 ints per value).
+ErrorStats error_stats(const std::vector<double>& values, int width, const std::vector<int>* where = nullptr);
+nlohmann::json to_json(const ErrorStats& s);
+
+// |m[name] - ref[ref_name]| per pixel. Both images must have the same size.
+std::vector<double> channel_error(const ChannelImage& m, const char* name, const ChannelImage& ref, const char* ref_name);
+// sqrt(mean over R, G, B of the squared difference) per pixel.
+std::vector<double> radiance_error(const ChannelImage& m, const ChannelImage& ref, const char* ref_prefix = "");
+// PSNR in dB for a peak value (infinite for rmse 0).
+double psnr(double rmse, double peak = 1.0);
+
+// Every (pixel, particle) pair whose exact pixel ray has a non-empty chord
+// beyond the near plane, with the article-model opacity of the chord
+// clipped to [near, distance]: the exact counterpart of a fragment.
+struct ExactPair {
+  int x = 0, y = 0;
+  int particle = -1;  // flat id: offset of its system + element index
+  double ds = 0.0;    // clipped chord length
+  double alpha = 0.0;
+  double d = 0.0;
+};
+// `distance`: the exact distance map of this view (w x h, row-major).
+std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double t, const std::vector<float>& distance);
+// Flat id of particle `index` of system `system`.
+int flat_particle_id(const Scene& scene, int system, int index);
+
+// Per-fragment and coverage figures of a fragment log against exact pairs
+// of the same view.
+struct FragmentMetrics {
+  ErrorStats ds_abs, ds_rel, alpha;
+  uint64_t fragments = 0;
+  uint64_t negative_alpha = 0;      // fragments with alpha < 0
+  uint64_t missed_pairs = 0;        // exact pairs with ds > 0 and no fragment
+  uint64_t missed_pixels = 0;       // pixels with at least one missed pair
+  uint64_t exact_pairs = 0;         // exact pairs with ds > 0
+  uint64_t extra_fragments = 0;     // fragments with alpha != 0 where the exact ray misses the sphere
+};
+FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std::vector<SplatFragment>& log,
+                                 const std::vector<ExactPair>& exact);
+nlohmann::json to_json(const FragmentMetrics& f);
+
+// Pixels whose pixel ray has a particle chord cut by the opaque surface.
+std::vector<char> surface_cut_mask(const std::vector<ExactPair>& exact, const View& view, const std::vector<float>& distance,
+                                   const Scene& scene, double t);
+
+// Clipping score (DESIGN §6): the largest jump of A between 4-neighbours,
+// both in `mask`, beyond the reference's jump there. *where gets the pixel.
+double clipping_score(const ChannelImage& m, const ChannelImage& ref, const std::vector<char>& mask, int* wx, int* wy);
+
+// Popping score of one frame pair: the largest per-pixel change of A
+// beyond the reference's change.
+double popping_score(const ChannelImage& m0, const ChannelImage& m1, const ChannelImage& r0, const ChannelImage& r1, int* wx,
+                     int* wy);
+
+}  // namespace sbv
