@@ -25,6 +25,7 @@ std::string num(const nlohmann::json& v) {
   char b[32];
   const double x = v.get<double>();
   if (v.is_number_integer()) std::snprintf(b, sizeof b, "%lld", (long long)v.get<long long>());
+  else if (x == 0.0) return "0";
   else std::snprintf(b, sizeof b, std::abs(x) >= 1e-3 && std::abs(x) < 1e5 ? "%.4f" : "%.3e", x);
   return b;
 }

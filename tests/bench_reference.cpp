@@ -1,6 +1,7 @@
 // Benchmarks of the exact reference (not run by ctest). Run:
 //   build/tests/sbv_bench_reference --benchmark_counters_tabular=true
 // Counters: Mrays = millions of camera rays per second.
+#include "bench_scenes.h"
 #include "scene/animation.h"
 #include "scene/gltf_load.h"
 #include "trace/embree_scene.h"
@@ -24,28 +25,15 @@ std::string source(const std::string& rel) { return std::string(SBV_SOURCE_DIR) 
 // n random spheres filling a 60-degree view from the origin, sized so that a
 // ray meets about 6-7 of them at n = 10k (about 0.7 at 1k, 66 at 100k).
 Scene particle_cloud(int n) {
-  Scene s;
-  s.nodes.resize(1);
-  s.roots = {0};
-  ParticleSystem ps;
-  ps.node = 0;
-  std::mt19937_64 rng(42);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  for (int i = 0; i < n; ++i) {
-    const double z = -5.0 - 20.0 * u(rng);
-    const double h = -z * std::tan(pi / 6);
-    ps.positions.push_back(vec3((2 * u(rng) - 1) * h, (2 * u(rng) - 1) * h, z));
-    ps.radius.push_back(0.125 + 0.11 * u(rng));
-    ps.density.push_back(0.5);
-    ps.albedo.push_back(0.5);
-  }
-  s.particles.push_back(ps);
-  Camera cam;
-  cam.yfov = pi / 3;
-  cam.aspect = 1.0;
-  cam.znear = 0.1;
-  s.cameras.push_back(cam);
-  return s;
+  return bench::particle_cloud(
+      n, 42,
+      [](const std::function<double()>& u) {
+        const double z = -5.0 - 20.0 * u();
+        const double h = -z * std::tan(pi / 6);
+        const double x = (2 * u() - 1) * h;
+        return vec3(x, (2 * u() - 1) * h, z);
+      },
+      [](double u) { return 0.125 + 0.11 * u; }, 0.5, 0.5);
 }
 
 std::vector<vec3> camera_rays(const View& v) {

@@ -3,6 +3,7 @@
 // A 512 x 512 frame of n smoke particles filling the middle third of the
 // screen; counters: fps (frames per second) and Mfrag (million particle
 // fragments per second).
+#include "bench_scenes.h"
 #include "splat/splat.h"
 
 #include <benchmark/benchmark.h>
@@ -13,29 +14,16 @@
 namespace sbv {
 namespace {
 
+// Half-extent 0.58 tan(30 deg) of the view at depth 10: a third of the area.
 Scene cloud(int n) {
-  Scene s;
-  s.nodes.resize(1);
-  s.roots = {0};
-  ParticleSystem ps;
-  ps.node = 0;
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  // Half-extent 0.58 tan(30 deg) of the view at depth 10: a third of the area.
   const double h = 0.58 * std::tan(pi / 6) * 10.0;
-  for (int i = 0; i < n; ++i) {
-    ps.positions.push_back(vec3(h * u(rng), h * u(rng), -10.0 + 2.0 * u(rng)));
-    ps.radius.push_back(n > 5000 ? 0.25 : 0.5);
-    ps.density.push_back(0.6);
-    ps.albedo.push_back(0.3);
-  }
-  s.particles.push_back(ps);
-  Camera cam;
-  cam.yfov = pi / 3;
-  cam.aspect = 1.0;
-  cam.znear = 0.1;
-  s.cameras.push_back(cam);
-  return s;
+  return bench::particle_cloud(
+      n, 7,
+      [h](const std::function<double()>& u) {
+        const double x = h * (2 * u() - 1), y = h * (2 * u() - 1);
+        return vec3(x, y, -10.0 + 2.0 * (2 * u() - 1));
+      },
+      [n](double) { return n > 5000 ? 0.25 : 0.5; }, 0.6, 0.3);
 }
 
 // Args: particles, particle-target scale, method.

@@ -177,6 +177,15 @@ struct RenderArgs {
   bool json = false;
 };
 
+// The renderer's options shared by `render` and `validate`.
+void add_splat_options(CLI::App* cmd, RenderArgs* a) {
+  cmd->add_option("--particle-scale", a->scale, "Particle target at 1/S of the output: 1 (default), 2, 4 or 8");
+  cmd->add_option("--upsample", a->upsample, "Particle target upsampling: bilinear (default) or nearest-depth");
+  cmd->add_option("--distance-storage", a->distance_storage, "Distance map: float32 (default) or float16");
+  cmd->add_option("--target-storage", a->target_storage, "Particle target: float (default) or 8bit");
+  cmd->add_option("--fade", a->fade, "soft: depth-fade distance in scene units (default 0.25)");
+}
+
 sbv::SplatOptions splat_options(const RenderArgs& a) {
   sbv::SplatOptions o;
   if (!sbv::parse_splat_method(a.method, &o.method))
@@ -404,11 +413,7 @@ int main(int argc, char** argv) {
   add_view_options(render_cmd, &rnd.view);
   render_cmd->add_option("--frames", rnd.frames, "Render times START:END:STEP (seconds) instead of --time");
   render_cmd->add_option("--method", rnd.method, "planar, soft, spherical-article, spherical (default) or spherical-exact");
-  render_cmd->add_option("--particle-scale", rnd.scale, "Particle target at 1/S of the output: 1 (default), 2, 4 or 8");
-  render_cmd->add_option("--upsample", rnd.upsample, "Particle target upsampling: bilinear (default) or nearest-depth");
-  render_cmd->add_option("--distance-storage", rnd.distance_storage, "Distance map: float32 (default) or float16");
-  render_cmd->add_option("--target-storage", rnd.target_storage, "Particle target: float (default) or 8bit");
-  render_cmd->add_option("--fade", rnd.fade, "soft: depth-fade distance in scene units (default 0.25)");
+  add_splat_options(render_cmd, &rnd);
   render_cmd->add_option("--out", rnd.out, "Output folder (created if missing)")->required();
   render_cmd->add_flag("--json", rnd.json, "Print JSON statistics per frame");
 
@@ -420,11 +425,7 @@ int main(int argc, char** argv) {
   val_cmd->add_option("--thresholds", val.thresholds, "Thresholds file (JSON, README: Thresholds); exit 1 if a bound is exceeded");
   val_cmd->add_option("--metrics", val.metrics, "Comma-separated metric groups (default all): pixel,fragment,coverage,budget,clipping,popping");
   val_cmd->add_option("--density", val.density, "Reference density model: article (default), constant or linear");
-  val_cmd->add_option("--particle-scale", val.render.scale, "Particle target at 1/S of the output: 1 (default), 2, 4 or 8");
-  val_cmd->add_option("--upsample", val.render.upsample, "bilinear (default) or nearest-depth");
-  val_cmd->add_option("--distance-storage", val.render.distance_storage, "float32 (default) or float16");
-  val_cmd->add_option("--target-storage", val.render.target_storage, "float (default) or 8bit");
-  val_cmd->add_option("--fade", val.render.fade, "soft: depth-fade distance in scene units (default 0.25)");
+  add_splat_options(val_cmd, &val.render);
   val_cmd->add_option("--out", val.out, "Output folder (created if missing)")->required();
 
   CheckArgs chk;
