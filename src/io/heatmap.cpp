@@ -86,6 +86,7 @@ void write_heatmap_png(const std::string& path, const std::vector<double>& value
     auto out = OIIO::ImageOutput::create(tmp);
     if (!out) throw Error({path, ""}, "cannot create a PNG writer");
     OIIO::ImageSpec spec(W, H, 3, OIIO::TypeDesc::UINT8);
+    spec.attribute("png:compressionLevel", 1);  // fast over small
     if (!out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close())
       throw Error({path, ""}, "cannot write PNG: " + out->geterror());
   });

@@ -60,6 +60,7 @@ void write_png_srgb(const std::string& path, int width, int height, const std::v
     auto out = OIIO::ImageOutput::create(tmp);
     if (!out) throw Error({path, ""}, "cannot create a PNG writer: " + OIIO::geterror());
     OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
+    spec.attribute("png:compressionLevel", 1);  // previews: fast over small
     if (!out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close())
       throw Error({path, ""}, "cannot write PNG: " + out->geterror());
   });

@@ -220,13 +220,22 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
                             {"missed_fraction", all["coverage_missed_fraction"]}, {"exact_pairs", all["exact_pairs"]},
                             {"extra_fragments", all["extra_fragments"]}};
       }
+      // The coverage-exact render: the budget's coverage stage, and the
+      // artifact scores are taken on it so that quad-edge coverage error
+      // (scored on its own) does not count as clipping or popping.
+      ChannelImage cov;
+      if (want("clipping") || (want("popping") && frames.size() > 1) || want("budget")) {
+        SplatOptions s2 = so;
+        s2.exact_coverage = true;
+        cov = render_splat(scene, opt.camera, f.t, W, H, s2, nullptr);
+      }
       if (want("budget")) {
         // Replace one approximation at a time by its exact counterpart.
         const double total_a = rmse_of(channel_error(img, "A", f.ref, "A"));
         const double total_r = rmse_of(radiance_error(img, f.ref));
         nlohmann::json stages = nlohmann::json::array();
-        auto stage = [&](const char* label, SplatOptions s2, const char* note) {
-          const ChannelImage e = render_splat(scene, opt.camera, f.t, W, H, s2, nullptr);
+        auto stage = [&](const char* label, SplatOptions s2, const char* note, const ChannelImage* done = nullptr) {
+          const ChannelImage e = done ? *done : render_splat(scene, opt.camera, f.t, W, H, s2, nullptr);
           const double a = rmse_of(channel_error(e, "A", f.ref, "A")), r = rmse_of(radiance_error(e, f.ref));
           nlohmann::json sj = {{"stage", label}, {"alpha_rmse", a}, {"radiance_rmse", r},
                                {"share", total_a > 0 ? (total_a - a) / total_a : 0.0}};
@@ -244,9 +253,7 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
         s2 = so;
         s2.distance_map = &f.distance;
         stage("distance map", s2, nullptr);
-        s2 = so;
-        s2.exact_coverage = true;
-        stage("coverage", s2, nullptr);
+        stage("coverage", so, nullptr, &cov);  // the coverage-exact render made above
         if (so.particle_scale > 1) {
           s2 = so;
           s2.particle_scale = 1;
@@ -270,15 +277,6 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
         stage("all of the above", s2, nullptr);
         fj["budget"] = {{"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"stages", stages},
                         {"reference_stages", ref_frames[fi]}};
-      }
-      // Artifact scores on the coverage-exact render, so that quad-edge
-      // coverage error (scored on its own) does not count as clipping or
-      // popping.
-      ChannelImage cov;
-      if (want("clipping") || (want("popping") && frames.size() > 1)) {
-        SplatOptions s2 = so;
-        s2.exact_coverage = true;
-        cov = render_splat(scene, opt.camera, f.t, W, H, s2, nullptr);
       }
       if (want("clipping")) {
         int x, y;
