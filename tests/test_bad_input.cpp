@@ -2,6 +2,7 @@
 // pointer of the offending value. Each case starts from a valid file
 // (checked first) and breaks one thing.
 #include "gltf_builder.h"
+#include "scene/animation.h"
 #include "scene/camera.h"
 #include "scene/gltf_load.h"
 #include "test_util.h"
@@ -168,6 +169,31 @@ TEST(BadInput, LinesAreReportedNotDropped) {
   bool reported = false;
   for (const auto& i : s.ignored) reported |= i.find("/meshes/0/primitives/0: LINES") == 0;
   EXPECT_TRUE(reported);
+}
+
+TEST(Loader, StripsFansNormalisedAttributesAndMirrors) {
+  // One strip of 4 vertices (2 triangles), one fan of 5 (3 triangles), a
+  // TEXCOORD_0 of normalised unsigned bytes, and the fan's node mirrored.
+  Builder b(scenes::new_doc());
+  const int pos = b.add_floats({0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0, 2, 1, 0}, 3);
+  const std::vector<uint8_t> uv = {0, 255, 128, 64, 255, 0, 0, 0, 51, 204};
+  const int view = b.add_view(uv.data(), uv.size(), 34962);
+  b.doc["accessors"].push_back({{"bufferView", view}, {"componentType", 5121}, {"normalized", true}, {"count", 5}, {"type", "VEC2"}});
+  const int tc = int(b.doc["accessors"].size()) - 1;
+  b.doc["meshes"].push_back({{"primitives", {{{"attributes", {{"POSITION", pos}, {"TEXCOORD_0", tc}}}, {"mode", 5}}}}});
+  b.doc["meshes"].push_back({{"primitives", {{{"attributes", {{"POSITION", pos}}}, {"mode", 6}}}}});
+  b.add_node({{"name", "strip"}, {"mesh", 0}});
+  b.add_node({{"name", "fan"}, {"mesh", 1}, {"scale", {-1.0, 1.0, 1.0}}});
+  const Scene s = load_gltf(test::write_temp("strips.gltf", b.finish()));
+  ASSERT_EQ(s.meshes.size(), 2u);
+  // Strip: (0 1 2), then (2 1 3) with the winding of the first kept.
+  EXPECT_EQ(s.meshes[0].indices, (std::vector<uint32_t>{0, 1, 2, 2, 1, 3, 2, 3, 4}));
+  EXPECT_EQ(s.meshes[1].indices, (std::vector<uint32_t>{0, 1, 2, 0, 2, 3, 0, 3, 4}));
+  EXPECT_FLOAT_EQ(s.meshes[0].texcoords0[0].y, 1.0f);
+  EXPECT_FLOAT_EQ(s.meshes[0].texcoords0[1].x, 128.0f / 255.0f);
+  EXPECT_FLOAT_EQ(s.meshes[0].texcoords0[4].y, 0.8f);
+  const std::vector<mat4> world = world_from_nodes(s, 0.0);
+  EXPECT_LT(linear_det(world[size_t(s.instances[1].node)]), 0.0);  // mirrored: winding flips
 }
 
 TEST(BadInput, TruncatedGlb) {
