@@ -3,11 +3,16 @@
 # Run as root. Does nothing if everything is already installed.
 set -eu
 pkgs="cmake g++ make pkg-config libembree-dev libglm-dev libopenimageio-dev openimageio-tools
-libtinygltf-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libtbb-dev nodejs npm"
+libtinygltf-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libtbb-dev"
 missing=""
 for p in $pkgs; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
 done
+# Node.js and npm run the Khronos glTF-Validator test. A machine may have
+# them from elsewhere (a nodejs package that bundles npm conflicts with
+# Debian's npm): only ask Debian for what is not on the PATH.
+command -v node >/dev/null 2>&1 || missing="$missing nodejs"
+command -v npm >/dev/null 2>&1 || missing="$missing npm"
 if [ -n "$missing" ]; then
   echo "installing:$missing"
   apt-get update

@@ -59,6 +59,7 @@ int find_camera(const Scene& scene, const std::string& spec) {
 }
 
 void add_default_camera(Scene& scene) {
+  if (!scene.cameras.empty()) return;  // only for scenes without a camera
   Camera cam;
   cam.name = "sbv-default";
   cam.yfov = pi / 4;
@@ -77,9 +78,7 @@ void add_default_camera(Scene& scene) {
   cam.zfar = inf;
   cam.world_from_default = glm::translate(mat4(1.0), centre + vec3(0.0, 0.0, dist));
   cam.node = -1;
-  scene.cameras.insert(scene.cameras.begin(), cam);
-  for (auto& n : scene.nodes)
-    if (n.camera >= 0) n.camera += 1;
+  scene.cameras.push_back(cam);
   scene.default_camera = true;
 }
 
