@@ -45,4 +45,4 @@ add_library(sbv_metrics STATIC
   metrics/metrics.cpp)
 target_link_libraries(sbv_metrics PUBLIC sbv_splat nlohmann_json::nlohmann_json PRIVATE sbv_warnings)
 target_sources(sbv_metrics PRIVATE metrics/gates.cpp metrics/validation.cpp)
-target_link_libraries(sbv_metrics PUBLIC sbv_trace sbv_util)
+target_link_libraries(sbv_metrics PUBLIC sbv_trace sbv_util PRIVATE TBB::tbb)

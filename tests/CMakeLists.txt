@@ -79,3 +79,11 @@ if(SBV_BUILD_BENCH)
   add_executable(sbv_bench_splat bench_splat.cpp)
   target_link_libraries(sbv_bench_splat PRIVATE sbv_splat TBB::tbb benchmark::benchmark sbv_warnings)
 endif()
+
+# Same inputs, same bytes, whatever the thread count (files, not just pixels).
+add_test(NAME determinism.reference_exr COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv>
+  "-DARGS=reference;${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duck-smoke.gltf;--size;96x64" -DOUT=${CMAKE_CURRENT_BINARY_DIR}/det_ref
+  -DFILES=reference.exr;reference.png -P ${CMAKE_CURRENT_SOURCE_DIR}/same_bytes.cmake)
+add_test(NAME determinism.validate_outputs COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv>
+  "-DARGS=validate;${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf;--size;64x64" -DOUT=${CMAKE_CURRENT_BINARY_DIR}/det_val
+  "-DFILES=spherical/render.exr;spherical/error.exr;planar/alpha_error.png;reference.exr" -P ${CMAKE_CURRENT_SOURCE_DIR}/same_bytes.cmake)

@@ -22,6 +22,7 @@ void write_exr(const std::string& path, const ChannelImage& img) {
       if (img.names[i] == "A") spec.alpha_channel = int(i);
     spec.attribute("compression", "zip");
     spec.attribute("Software", "sbv");
+    spec.attribute("DateTime", "");  // no timestamp: same inputs, same bytes
     if (!out->open(tmp, spec)) throw Error({path, ""}, "cannot open for writing: " + out->geterror());
     if (!out->write_image(OIIO::TypeDesc::FLOAT, img.data.data())) throw Error({path, ""}, "write failed: " + out->geterror());
     if (!out->close()) throw Error({path, ""}, "close failed: " + out->geterror());

@@ -3,7 +3,10 @@
 #include "trace/reference.h"
 #include "util/error.h"
 
+#include <tbb/parallel_for.h>
+
 #include <chrono>
+#include <mutex>
 
 namespace sbv {
 
@@ -163,12 +166,19 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   res["reference"] = {{"seconds", seconds_since(t_ref)}, {"frames", ref_frames}};
   out.reference = frames.front().ref;
 
-  // 2. Each method.
-  nlohmann::json per_method = nlohmann::json::object();
-  for (size_t mi = 0; mi < opt.methods.size(); ++mi) {
+  // 2. Each method, as parallel tasks (their renders nest their own
+  // parallelism); results are kept by method index, so the output does not
+  // depend on the schedule.
+  std::vector<nlohmann::json> method_results(opt.methods.size());
+  std::vector<MethodImages> method_images(opt.methods.size());
+  std::mutex say_mutex;
+  tbb::parallel_for(size_t(0), opt.methods.size(), [&](size_t mi) {
     const SplatMethod method = opt.methods[mi];
     const std::string name = to_string(method);
-    say(name + " (" + std::to_string(mi + 1) + "/" + std::to_string(opt.methods.size()) + ")");
+    {
+      std::lock_guard<std::mutex> lock(say_mutex);
+      say(name + " (" + std::to_string(mi + 1) + "/" + std::to_string(opt.methods.size()) + ")");
+    }
     SplatOptions so = opt.base;
     so.method = method;
     nlohmann::json mj = {{"frames", nlohmann::json::array()}};
@@ -242,18 +252,27 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
           if (note) sj["note"] = note;
           stages.push_back(sj);
         };
+        // A stage the method does not have changes nothing: reported, not rendered.
+        auto same = [&](const char* label, const char* note) {
+          stages.push_back({{"stage", label}, {"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"share", 0.0}, {"note", note}});
+        };
+        const bool exact_geometry = method == SplatMethod::spherical_exact;
+        const bool full_chord = method == SplatMethod::planar || method == SplatMethod::soft;
         SplatOptions s2 = so;
         s2.exact_d = true;
-        stage("ray-centre distance", s2, nullptr);
+        if (exact_geometry) same("ray-centre distance", "exact already: d from the pixel ray");
+        else stage("ray-centre distance", s2, nullptr);
         s2 = so;
         s2.exact_centre = true;
-        stage("interval centre", s2, method == SplatMethod::planar || method == SplatMethod::soft ? "planar methods use the full chord" : nullptr);
-        stages.push_back({{"stage", "near clip"}, {"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"share", 0.0},
-                          {"note", "exact already: Fmin = f |Q| / -Q.z with Q on the pixel ray is f / -v.z"}});
+        if (exact_geometry) same("interval centre", "exact already: the closest point t_c");
+        else if (full_chord) same("interval centre", "planar methods use the full chord: no interval");
+        else stage("interval centre", s2, nullptr);
+        same("near clip", "exact already: Fmin = f |Q| / -Q.z with Q on the pixel ray is f / -v.z");
         s2 = so;
         s2.distance_map = &f.distance;
         stage("distance map", s2, nullptr);
-        stage("coverage", so, nullptr, &cov);  // the coverage-exact render made above
+        if (exact_geometry) same("coverage", "exact already: quads cover the silhouette");
+        else stage("coverage", so, nullptr, &cov);  // the coverage-exact render made above
         if (so.particle_scale > 1) {
           s2 = so;
           s2.particle_scale = 1;
@@ -294,12 +313,17 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
         }
         prev_cov = std::move(cov);
       }
-      if (fi == 0) out.images[name] = MethodImages{img, error_image(img, f.ref)};
+      if (fi == 0) method_images[mi] = MethodImages{img, error_image(img, f.ref)};
       mj["frames"].push_back(fj);
     }
     if (want("popping") && frames.size() > 1) mj["popping"] = {{"score", pop}, {"where", pop_where}};
     mj["render_seconds"] = render_seconds;
-    per_method[name] = mj;
+    method_results[mi] = std::move(mj);
+  });
+  nlohmann::json per_method = nlohmann::json::object();
+  for (size_t mi = 0; mi < opt.methods.size(); ++mi) {
+    per_method[to_string(opt.methods[mi])] = std::move(method_results[mi]);
+    out.images[to_string(opt.methods[mi])] = std::move(method_images[mi]);
   }
   res["results"] = per_method;
   return out;
