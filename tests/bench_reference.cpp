@@ -110,6 +110,18 @@ void BM_ReferencePipeline(benchmark::State& state) {
 }
 BENCHMARK(BM_ReferencePipeline)->ArgsProduct({{1000, 10000, 100000}, {1, 2}})->UseRealTime()->Unit(benchmark::kMillisecond);
 
+// The same without the article's sorted blend beside the exact integral
+// (what `sbv validate` runs when the budget is not asked for).
+void BM_ReferencePipelineNoBlend(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, size_t(state.range(1)));
+  const Scene s = particle_cloud(int(state.range(0)));
+  ReferenceOptions o;
+  o.blend = false;
+  for (auto _ : state) benchmark::DoNotOptimize(render_reference(s, 0, 0.0, kSide, kSide, o, nullptr));
+  set_rate(state, size_t(kSide) * kSide);
+}
+BENCHMARK(BM_ReferencePipelineNoBlend)->ArgsProduct({{1000, 10000, 100000}, {2}})->UseRealTime()->Unit(benchmark::kMillisecond);
+
 // The same image without a BVH: every particle tested on every ray.
 void BM_ReferenceBruteForce(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);

@@ -134,6 +134,7 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   std::vector<Frame> frames;
   ReferenceOptions ro;
   ro.density = opt.density;
+  ro.blend = want("budget");  // only the compositing stage reads blend.*
   nlohmann::json ref_frames = nlohmann::json::array();
   const bool need_pairs = want("fragment") || want("coverage") || want("clipping");
   for (double t : opt.times) {
@@ -152,6 +153,7 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
       // exact alphas against exact integration).
       ReferenceOptions lin = ro;
       lin.density = DensityModel::linear;
+      lin.blend = false;
       ReferenceOptions art = ro;
       art.density = DensityModel::article;
       const ChannelImage a = opt.density == DensityModel::article ? f.ref : render_reference(scene, opt.camera, t, W, H, art, nullptr);

@@ -166,8 +166,10 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     out.radiance = exact.radiance + exact.transmittance * background;
     out.tau = exact.tau;
     out.transmittance = exact.transmittance;
-    const RayIntegral blend = blend_sorted(sc.segs, &sc.integrate);
-    out.blend = blend.radiance + blend.transmittance * background;
+    if (opt.blend) {
+      const RayIntegral blend = blend_sorted(sc.segs, &sc.integrate);
+      out.blend = blend.radiance + blend.transmittance * background;
+    }
     return out;
   };
 
