@@ -3,6 +3,7 @@
 #include "util/atomic_file.h"
 #include "util/error.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace sbv {
@@ -65,7 +66,6 @@ const nlohmann::json* at_path(const nlohmann::json& j, const std::string& path) 
 nlohmann::json evaluate_gates(const nlohmann::json& results, const std::vector<Threshold>& thresholds, const std::string& file) {
   nlohmann::json gates = nlohmann::json::array();
   const auto& per_method = results["results"];
-  const std::string group_of = "";
   for (size_t i = 0; i < thresholds.size(); ++i) {
     const Threshold& th = thresholds[i];
     bool any_method = false;
