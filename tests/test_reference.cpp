@@ -193,17 +193,7 @@ TEST(Reference, BitIdenticalWithOneAndTwoThreads) {
   const Scene s = load_bundled("duck-smoke");
   ReferenceOptions o;
   o.spp = 2;
-  ChannelImage one, two;
-  {
-    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
-    one = render_reference(s, 0, 0.0, 120, 80, o, nullptr);
-  }
-  {
-    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
-    two = render_reference(s, 0, 0.0, 120, 80, o, nullptr);
-  }
-  ASSERT_EQ(one.data.size(), two.data.size());
-  EXPECT_EQ(std::memcmp(one.data.data(), two.data.data(), one.data.size() * sizeof(float)), 0);
+  EXPECT_TRUE(test::same_bits_on_1_and_2_threads([&] { return render_reference(s, 0, 0.0, 120, 80, o, nullptr); }));
 }
 
 TEST(Reference, ExrRoundTripChannelByChannel) {

@@ -383,17 +383,7 @@ TEST(Splat, BitIdenticalWithOneAndTwoThreads) {
   for (SplatMethod m : kAllSplatMethods) {
     SplatOptions o = with(m);
     o.particle_scale = 2;
-    ChannelImage one, two;
-    {
-      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
-      one = render_splat(s, 0, 0.0, 150, 100, o, nullptr);
-    }
-    {
-      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
-      two = render_splat(s, 0, 0.0, 150, 100, o, nullptr);
-    }
-    ASSERT_EQ(one.data.size(), two.data.size());
-    EXPECT_EQ(std::memcmp(one.data.data(), two.data.data(), one.data.size() * sizeof(float)), 0) << to_string(m);
+    EXPECT_TRUE(test::same_bits_on_1_and_2_threads([&] { return render_splat(s, 0, 0.0, 150, 100, o, nullptr); })) << to_string(m);
   }
 }
 

@@ -4,8 +4,13 @@
 #include "util/atomic_file.h"
 #include "util/error.h"
 
-#include <gtest/gtest.h>
+#include "util/image.h"
 
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cstring>
+#include <functional>
 #include <string>
 
 namespace sbv::test {
@@ -20,6 +25,21 @@ inline std::string write_temp(const std::string& name, const std::string& text) 
   const std::string path = dir + "/" + name;
   write_file_atomic(path, text);
   return path;
+}
+
+// True if render() gives the same bits with 1 and with 2 worker threads.
+inline bool same_bits_on_1_and_2_threads(const std::function<ChannelImage()>& render) {
+  ChannelImage one, two;
+  {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+    one = render();
+  }
+  {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+    two = render();
+  }
+  return one.names == two.names && one.data.size() == two.data.size() &&
+         std::memcmp(one.data.data(), two.data.data(), one.data.size() * sizeof(float)) == 0;
 }
 
 }  // namespace sbv::test
