@@ -105,6 +105,30 @@ TEST(Chord, TinySphereFarFromTheOrigin) {
   }
 }
 
+TEST(Chord, HugeSphereAroundTheCamera) {
+  // r = 1e4 with the eye 5 units from its centre: every ray starts inside;
+  // entry is behind the eye and exit near 1e4, both to double precision.
+  const double r = 1e4;
+  const vec3 P(0.0, 0.0, -5.0);
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 1000; ++k) {
+    const vec3 v = glm::normalize(vec3(u(rng), u(rng), -1.0));
+    SphereChord ch;
+    ASSERT_TRUE(ray_sphere_chord(P, r, v, &ch));
+    const long double tc = (long double)P.z * v.z;  // P.x = P.y = 0
+    const long double d2 = 25.0L - tc * tc;
+    const long double exit = tc + std::sqrt((long double)r * r - d2);
+    EXPECT_NEAR(ch.tc + ch.w, double(exit), 1e-12 * r) << k;
+    double t0, t1;
+    chord_roots(P, r, ch, &t0, &t1);
+    EXPECT_LT(t0, 0.0);  // the entry is behind the eye
+    EXPECT_NEAR(t1, double(exit), 1e-12 * r);
+    double a, b;
+    EXPECT_NEAR(clipped_length(ch, 0.1 / -v.z, inf, &a, &b), double(exit) - 0.1 / -v.z, 1e-12 * r);
+  }
+}
+
 TEST(Chord, ClippedLength) {
   SphereChord ch{10.0, 0.0, 2.0};  // [8, 12]
   double a, b;
