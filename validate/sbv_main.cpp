@@ -84,11 +84,12 @@ struct ViewArgs {
   std::string size;  // empty: 512 rows, width from the camera's aspect
 };
 
-void add_view_options(CLI::App* cmd, ViewArgs* a) {
+// Scene, camera and time; --size unless the image size comes from elsewhere.
+void add_view_options(CLI::App* cmd, ViewArgs* a, bool with_size = true) {
   cmd->add_option("scene", a->scene, "glTF 2.0 scene (.gltf or .glb)")->required();
   cmd->add_option("--camera", a->camera, "Camera name or index (default: the first)");
   cmd->add_option("--time", a->time, "Animation time in seconds (default 0)");
-  cmd->add_option("--size", a->size, "Image size WIDTHxHEIGHT (default: 512 rows, width from the camera's aspect ratio)");
+  if (with_size) cmd->add_option("--size", a->size, "Image size WIDTHxHEIGHT (default: 512 rows, width from the camera's aspect ratio)");
 }
 
 struct ResolvedView {
@@ -366,7 +367,9 @@ int run_check(const CheckArgs& a) {
                                                 " does not have the aspect ratio of camera '" + scene.cameras[size_t(cam)].name +
                                                 "' (" + std::to_string(aspect) + ")");
   sbv::make_dirs(a.out);
-  const sbv::ChannelImage ref = sbv::render_reference(scene, cam, a.view.time, cand.width, cand.height, sbv::ReferenceOptions{}, nullptr);
+  sbv::ReferenceOptions ro;
+  ro.blend = false;  // a candidate is compared with the exact integral only
+  const sbv::ChannelImage ref = sbv::render_reference(scene, cam, a.view.time, cand.width, cand.height, ro, nullptr);
   nlohmann::json results = {{"schema", "sbv-results/1"}, {"scene", a.view.scene}, {"camera", scene.cameras[size_t(cam)].name},
                             {"size", {cand.width, cand.height}}, {"times", {a.view.time}}, {"density", "article"},
                             {"particle_scale", 1}, {"metrics", {"pixel"}}, {"candidate", a.candidate}};
@@ -430,9 +433,7 @@ int main(int argc, char** argv) {
 
   CheckArgs chk;
   CLI::App* chk_cmd = app.add_subcommand("check", "Check another renderer's EXR (channels A or transmittance; optional tau, R G B, distance) against the exact reference");
-  add_view_options(chk_cmd, &chk.view);
-  chk.view.size.clear();
-  chk_cmd->remove_option(chk_cmd->get_option("--size"));
+  add_view_options(chk_cmd, &chk.view, false);  // the size is the candidate's
   chk_cmd->add_option("--candidate", chk.candidate, "The EXR to check")->required();
   chk_cmd->add_option("--thresholds", chk.thresholds, "Thresholds file (default bounds: README)");
   chk_cmd->add_option("--out", chk.out, "Output folder (created if missing)")->required();

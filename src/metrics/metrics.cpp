@@ -106,7 +106,7 @@ std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double 
         double a, b;
         const double D = distance[size_t(y) * size_t(view.width) + size_t(x)];
         const double ds = clipped_length(ch, t_near, std::isfinite(D) ? D : inf, &a, &b);
-        out.push_back(ExactPair{x, y, id, ds, -std::expm1(-p.tau * (p.r - ch.d) / p.r * ds), ch.d});
+        out.push_back(ExactPair{x, y, id, ds, -std::expm1(-p.tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
       }
   }
   std::sort(out.begin(), out.end(), [](const ExactPair& a, const ExactPair& b) {
@@ -173,20 +173,13 @@ nlohmann::json to_json(const FragmentMetrics& f) {
           {"extra_fragments", f.extra_fragments}};
 }
 
-std::vector<char> surface_cut_mask(const std::vector<ExactPair>& exact, const View& view, const std::vector<float>& distance,
-                                   const Scene& scene, double t) {
+std::vector<char> surface_cut_mask(const std::vector<ExactPair>& exact, int width, int height, const std::vector<float>& distance) {
   // A pair's chord is cut by the surface where D lies inside it.
-  const auto ps = view_particles(scene, world_from_nodes(scene, t), view, nullptr);
-  std::vector<const ViewParticle*> by_id(particle_count(scene), nullptr);
-  for (const auto& p : ps) by_id[size_t(flat_particle_id(scene, p.system, p.index))] = &p;
-  std::vector<char> mask(size_t(view.width) * size_t(view.height), 0);
+  std::vector<char> mask(size_t(width) * size_t(height), 0);
   for (const ExactPair& e : exact) {
-    const ViewParticle* p = by_id[size_t(e.particle)];
-    const double D = distance[size_t(e.y) * size_t(view.width) + size_t(e.x)];
-    if (!p || !std::isfinite(D)) continue;
-    SphereChord ch;
-    if (ray_sphere_chord(p->p, p->r, camera_ray_direction(view, e.x + 0.5, e.y + 0.5), &ch) && ch.tc - ch.w < D && D < ch.tc + ch.w)
-      mask[size_t(e.y) * size_t(view.width) + size_t(e.x)] = 1;
+    const size_t px = size_t(e.y) * size_t(width) + size_t(e.x);
+    const double D = distance[px];
+    if (std::isfinite(D) && e.t0 < D && D < e.t1) mask[px] = 1;
   }
   return mask;
 }

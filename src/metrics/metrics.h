@@ -45,6 +45,7 @@ struct ExactPair {
   double ds = 0.0;    // clipped chord length
   double alpha = 0.0;
   double d = 0.0;
+  double t0 = 0.0, t1 = 0.0;  // the unclipped chord [tc - w, tc + w]
 };
 // `distance`: the exact distance map of this view (w x h, row-major).
 std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double t, const std::vector<float>& distance);
@@ -67,8 +68,8 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
 nlohmann::json to_json(const FragmentMetrics& f);
 
 // Pixels whose pixel ray has a particle chord cut by the opaque surface.
-std::vector<char> surface_cut_mask(const std::vector<ExactPair>& exact, const View& view, const std::vector<float>& distance,
-                                   const Scene& scene, double t);
+// `distance` is the exact distance map (width x height) the pairs were made with.
+std::vector<char> surface_cut_mask(const std::vector<ExactPair>& exact, int width, int height, const std::vector<float>& distance);
 
 // Clipping score (DESIGN §6): the largest jump of A between 4-neighbours,
 // both in `mask`, beyond the reference's jump there. *where gets the pixel.

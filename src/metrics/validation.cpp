@@ -145,7 +145,7 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     f.distance = channel_plane(f.ref, "distance");
     const View view = make_view(scene, opt.camera, t, W, H);
     if (need_pairs) f.exact = exact_pairs(scene, view, t, f.distance);
-    if (want("clipping")) f.cut_mask = surface_cut_mask(f.exact, view, f.distance, scene, t);
+    if (want("clipping")) f.cut_mask = surface_cut_mask(f.exact, W, H, f.distance);
     nlohmann::json rf = {{"time", t}};
     if (want("budget")) {
       // Method-independent stages: the density model (article heuristic

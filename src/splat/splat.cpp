@@ -90,10 +90,12 @@ Opaque opaque_pass(const Scene& scene, const View& view, const std::vector<mat4>
   st->opaque_pass = true;
   // Vertex stage: camera-space positions, near clipping, projection.
   std::vector<std::vector<vec3>> cam(scene.instances.size());
+  std::vector<mat3> normal_from_object(scene.instances.size());  // world normals, once per instance
   std::vector<RasterTri> tris;
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const Mesh& mesh = scene.meshes[scene.instances[i].mesh];
     const mat4 m = view.camera_from_world * world[scene.instances[i].node];
+    normal_from_object[i] = glm::transpose(glm::inverse(mat3(world[scene.instances[i].node])));
     cam[i].resize(mesh.positions.size());
     for (size_t k = 0; k < mesh.positions.size(); ++k) cam[i][k] = transform_point(m, vec3(mesh.positions[k]));
     for (size_t t = 0; t < triangle_count(mesh); ++t) {
@@ -170,7 +172,7 @@ Opaque opaque_pass(const Scene& scene, const View& view, const std::vector<mat4>
         const mat4& m = world[inst.node];
         vec3 n;
         if (!mesh.normals.empty()) {
-          n = glm::transpose(glm::inverse(mat3(m))) *
+          n = normal_from_object[size_t(win_inst[px])] *
               (b0 * vec3(mesh.normals[tri[0]]) + b1 * vec3(mesh.normals[tri[1]]) + b2 * vec3(mesh.normals[tri[2]]));
         } else {
           const vec3 a = transform_point(m, vec3(mesh.positions[tri[0]]));
