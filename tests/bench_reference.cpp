@@ -53,15 +53,14 @@ void BM_Triangles(benchmark::State& state, const char* model) {
   const Scene s = load_gltf(source(model));
   const View v = make_view(s, 0, 0.0, kSide, kSide);
   EmbreeDevice dev;
-  TriangleBvh bvh(dev, s, world_from_nodes(s, 0.0));
+  TriangleBvh bvh(dev, s, world_from_nodes(s, 0.0), vec3(v.world_from_camera[3]));
   const std::vector<vec3> rays = camera_rays(v);
-  const vec3 eye(v.world_from_camera[3]);
   const mat3 rot(v.world_from_camera);
   for (auto _ : state) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t i = r.begin(); i != r.end(); ++i) {
         SurfaceHit h;
-        benchmark::DoNotOptimize(bvh.intersect(eye, rot * rays[i], &h));
+        benchmark::DoNotOptimize(bvh.intersect(rot * rays[i], 0.0, &h));
       }
     });
   }

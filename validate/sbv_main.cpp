@@ -136,7 +136,7 @@ int run_reference(const ReferenceArgs& a) {
         {"seconds", st.seconds}, {"rays", st.rays}, {"mrays_per_second", mrays},
         {"triangle_bvh", st.triangle_bvh}, {"triangles", st.triangles}, {"triangle_rays", st.triangle_rays},
         {"sphere_bvh", st.sphere_bvh}, {"particles", st.particles}, {"particles_in_view", st.particles_in_view},
-        {"culled_near", st.culled.near}, {"culled_frustum", st.culled.frustum},
+        {"culled_near", st.culled.near}, {"culled_frustum", st.culled.frustum}, {"culled_degenerate", st.culled.degenerate},
         {"particle_rays", st.particle_rays}, {"skipped_rays", st.skipped_rays}, {"candidates", st.candidates},
         {"segments", st.segments},
         {"hits_per_particle_ray", st.particle_rays ? double(st.segments) / double(st.particle_rays) : 0.0},
@@ -221,7 +221,7 @@ int run_render(const RenderArgs& a) {
     frames.push_back({{"time", times[f]}, {"exr", a.out + "/" + name + ".exr"}, {"seconds", st.seconds},
                       {"opaque_pass", st.opaque_pass}, {"triangles", st.triangles}, {"particles", st.particles},
                       {"particles_drawn", st.particles_drawn}, {"culled_near", st.culled.near},
-                      {"culled_frustum", st.culled.frustum}, {"culled_behind", st.culled_behind},
+                      {"culled_frustum", st.culled.frustum}, {"culled_degenerate", st.culled.degenerate}, {"culled_behind", st.culled_behind},
                       {"fragments", st.fragments}, {"fragments_contributing", st.fragments_contributing},
                       {"target", {st.target_width, st.target_height}}});
     if (times.size() > 1) std::fprintf(stderr, "render: frame %zu/%zu (t = %.3f s)\n", f + 1, times.size(), times[f]);

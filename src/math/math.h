@@ -58,4 +58,23 @@ struct Ray {
 
 inline double sqr(double x) { return x * x; }
 
+// Moller-Trumbore in double for the ray o + t d and the triangle
+// p0 + b1 e1 + b2 e2, given s = o - p0: the distance t to the triangle's
+// plane and the barycentrics of vertices 1 and 2, whether or not they lie
+// inside. det == 0: the ray is parallel to the plane (t, b1, b2 are 0).
+struct TriangleHit {
+  double t = 0.0, b1 = 0.0, b2 = 0.0, det = 0.0;
+};
+inline TriangleHit ray_triangle(const vec3& s, const vec3& d, const vec3& e1, const vec3& e2) {
+  TriangleHit h;
+  const vec3 pvec = glm::cross(d, e2);
+  h.det = glm::dot(e1, pvec);
+  if (h.det == 0.0) return h;
+  const vec3 qvec = glm::cross(s, e1);
+  h.t = glm::dot(e2, qvec) / h.det;
+  h.b1 = glm::dot(s, pvec) / h.det;
+  h.b2 = glm::dot(d, qvec) / h.det;
+  return h;
+}
+
 }  // namespace sbv

@@ -23,11 +23,25 @@ View make_view(const Scene& scene, int camera, double t, int width, int height) 
   v.width = width;
   v.height = height;
   mat4 m = cam.node >= 0 ? world_from_nodes(scene, t)[cam.node] : cam.world_from_default;
-  // Cameras are rigid: drop any scale the node hierarchy applies.
-  for (int c = 0; c < 3; ++c) {
-    vec3 axis(m[c]);
-    const double len = glm::length(axis);
-    if (len > 0) m[c] = vec4(axis / len, 0.0);
+  // Cameras are rigid: drop any scale (or shear) the node hierarchy
+  // applies, and make the axes orthonormal in double (Gram-Schmidt from the
+  // view direction), so that the rigid inverse below is the inverse to
+  // rounding. A quaternion written with 7 digits is otherwise off by ~1e-7,
+  // and camera-space particles would disagree with world-space rays.
+  {
+    vec3 z(m[2]), y(m[1]), x(m[0]);
+    z = glm::normalize(z);
+    y = glm::normalize(y - glm::dot(y, z) * z);
+    x = glm::normalize(x - glm::dot(x, z) * z - glm::dot(x, y) * y);
+    auto finite = [](const vec3& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); };
+    if (finite(x) && finite(y) && finite(z)) {
+      m[0] = vec4(x, 0.0);
+      m[1] = vec4(y, 0.0);
+      m[2] = vec4(z, 0.0);
+    } else {
+      throw Error({scene.path, cam.node >= 0 ? "/nodes/" + std::to_string(cam.node) : "/cameras/" + std::to_string(camera)},
+                  "the camera's node transform is singular at t = " + std::to_string(t) + " (a scale of 0)");
+    }
   }
   v.world_from_camera = m;
   // Rigid inverse: R^T and -R^T t, exact for large translations.
@@ -103,6 +117,13 @@ std::vector<ViewParticle> view_particles(const Scene& scene, const std::vector<m
     const ParticleSystem& ps = scene.particles[s];
     const mat4 camera_from_object = view.camera_from_world * world[ps.node];
     const double rs = radius_scale(world[ps.node]);
+    // A singular transform (scale 0) flattens the spheres: radius 0 and an
+    // infinite density per unit length. Such a particle has no volume for a
+    // ray to cross; neither side draws it, and `info` reports the node.
+    if (!(rs > 0.0) || !std::isfinite(rs)) {
+      c.degenerate += ps.positions.size();
+      continue;
+    }
     for (size_t i = 0; i < ps.positions.size(); ++i) {
       ViewParticle vp;
       vp.p = transform_point(camera_from_object, ps.positions[i]);

@@ -77,6 +77,7 @@ struct ViewParticle {
 struct ParticleCull {
   size_t near = 0;     // wholly in front of the near plane
   size_t frustum = 0;  // wholly outside a side plane of the view frustum
+  size_t degenerate = 0;  // placed by a singular node transform (a scale of 0): no volume, not drawn
 };
 
 // Every particle of the scene at time t in the view's camera space, minus

@@ -69,6 +69,25 @@ nlohmann::json scene_info(const Scene& scene) {
   const Bounds3 b = world_bounds(scene, 0.0);
   if (empty(b)) j["bounds"] = nullptr;
   else j["bounds"] = {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}};
+  // Nodes whose world transform at t = 0 is singular (a scale of 0): their
+  // meshes have no area and their particles no volume, so nothing is drawn.
+  json degenerate = json::array();
+  {
+    const std::vector<mat4> world = world_from_nodes(scene, 0.0);
+    std::vector<bool> listed(scene.nodes.size(), false);
+    auto check = [&](int node, const std::string& what) {
+      if (node < 0 || listed[size_t(node)]) return;
+      const double det = linear_det(world[size_t(node)]);
+      if (det != 0.0 && std::isfinite(det)) return;
+      listed[size_t(node)] = true;
+      degenerate.push_back("/nodes/" + std::to_string(node) + ": singular transform (determinant " +
+                           (std::isfinite(det) ? std::string("0") : std::string("not finite")) + ") at t = 0: its " + what +
+                           " is not drawn");
+    };
+    for (const auto& inst : scene.instances) check(inst.node, "mesh");
+    for (const auto& ps : scene.particles) check(ps.node, "particle system");
+  }
+  j["degenerate"] = degenerate;
   j["ignored"] = scene.ignored;
   return j;
 }
@@ -109,6 +128,7 @@ std::string scene_info_text(const nlohmann::json& j) {
                   mn[2].get<double>(), mx[0].get<double>(), mx[1].get<double>(), mx[2].get<double>());
     add(line);
   }
+  for (const auto& i : j["degenerate"]) add("degenerate  " + i.get<std::string>());
   for (const auto& i : j["ignored"]) add("ignored     " + i.get<std::string>());
   return s;
 }

@@ -84,7 +84,8 @@ RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel mo
   if (segs.size() == 1) {  // the common case: one particle, no sweep
     const RaySegment& s = segs[0];
     out.radiance = s.source * -s.em1;
-    out.transmittance = 1.0 + s.em1;
+    out.transmittance = std::exp(-s.depth);
+    out.alpha = -s.em1;
     out.tau = s.depth;
     return out;
   }
@@ -156,7 +157,7 @@ RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel mo
         // One particle over its whole extent: the cached alpha.
         const RaySegment& s = segs[size_t(act[0])];
         L += T * s.source * -s.em1;
-        T *= 1.0 + s.em1;
+        T *= std::exp(-s.depth);
         tau_sum += s.depth;
       } else {
         // Extinction constant along the piece (article and constant models,
@@ -170,9 +171,8 @@ RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel mo
           weighted += dj * s.source;
         }
         if (depth > 0.0) {
-          const double Tp = std::exp(-depth);
-          L += T * (weighted / depth) * (1.0 - Tp);
-          T *= Tp;
+          L += T * (weighted / depth) * -std::expm1(-depth);
+          T *= std::exp(-depth);
           tau_sum += depth;
         }
       }
@@ -186,8 +186,9 @@ RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel mo
     }
   }
   out.radiance = L;
-  out.transmittance = T;
   out.tau = tau_sum;
+  out.transmittance = std::exp(-tau_sum);
+  out.alpha = -std::expm1(-tau_sum);
   return out;
 }
 
@@ -204,16 +205,14 @@ RayIntegral blend_sorted(const std::vector<RaySegment>& segs, IntegrateScratch* 
   });
   RayIntegral out;
   vec3 L(0.0);
-  double T = 1.0;
   for (int i : order) {
     const RaySegment& s = segs[size_t(i)];
-    const double alpha = -s.em1;
-    L = L * (1.0 - alpha) + alpha * s.source;
-    T *= 1.0 - alpha;
+    L = L * std::exp(-s.depth) + -s.em1 * s.source;
     out.tau += s.depth;
   }
   out.radiance = L;
-  out.transmittance = T;
+  out.transmittance = std::exp(-out.tau);
+  out.alpha = -std::expm1(-out.tau);
   return out;
 }
 

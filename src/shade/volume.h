@@ -105,9 +105,13 @@ inline void set_depth(RaySegment* s, double depth) {
 }
 
 // Radiance leaving the segments towards the eye, and their transmittance.
+// Transmittance and opacity both come from the summed depth, as exp(-tau)
+// and -expm1(-tau), so neither loses its digits at the other's extreme
+// (alpha for tau < 1e-8, transmittance for tau > 37).
 struct RayIntegral {
   vec3 radiance{0.0};        // in-scattered + emitted, not including the background
   double transmittance = 1.0;
+  double alpha = 0.0;        // 1 - transmittance, computed as -expm1(-tau)
   double tau = 0.0;          // summed optical depth
 };
 

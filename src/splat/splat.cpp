@@ -135,19 +135,15 @@ Opaque opaque_pass(const Scene& scene, const View& view, const std::vector<mat4>
         raster_triangle(rt.p[0], rt.p[1], rt.p[2], W, y0, y1, [&](const Fragment& f) {
           ++frags;
           const vec3 d = camera_ray_direction(view, f.x + 0.5, f.y + 0.5);
-          const vec3 pvec = glm::cross(d, e2);
-          const double det = glm::dot(e1, pvec);
-          if (det == 0.0) return;
-          const vec3 s = -p0;
-          const vec3 qvec = glm::cross(s, e1);
-          const double t = glm::dot(e2, qvec) / det;
+          const TriangleHit h = ray_triangle(-p0, d, e1, e2);
+          if (h.det == 0.0) return;
           const size_t px = size_t(f.y) * size_t(W) + size_t(f.x);
-          if (!(t > 0.0) || !(t < depth[px])) return;
-          depth[px] = t;
+          if (!(h.t > 0.0) || !(h.t < depth[px])) return;
+          depth[px] = h.t;
           win_inst[px] = rt.instance;
           win_tri[px] = rt.triangle;
-          win_b1[px] = glm::dot(s, pvec) / det;
-          win_b2[px] = glm::dot(d, qvec) / det;
+          win_b1[px] = h.b1;
+          win_b2[px] = h.b2;
         });
       }
       band_frags[size_t(band)] = frags;
@@ -490,6 +486,9 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
             }
           }
           if (log) log->push_back(SplatFragment{x, y, sp.system, sp.index, used_ds, alpha});
+          // The optical depth the fragment computed counts even where its
+          // alpha rounds to 0 in float (tau ~ 1e-8 particles).
+          tg.tau[px] += depth;
           if (alpha == 0.0f) return;
           ++contrib;
           const float phase = opt.phase_table ? phase_tables[size_t(sp.phase)].lookup(pr.cos_theta)
@@ -502,7 +501,6 @@ ChannelImage render_splat(const Scene& scene, int camera, double t, int width, i
             for (int c = 0; c < 3; ++c) L[c] = quantize8(L[c]);
             tg.T[px] = quantize8(tg.T[px]);
           }
-          tg.tau[px] += depth;
           tg.hits[px] += 1.0f;
         };
         if (sp.rect) {

@@ -4,6 +4,8 @@
 
 #include <embree3/rtcore.h>
 
+#include <cmath>
+
 #include <algorithm>
 #include <mutex>
 #include <string>
@@ -45,16 +47,21 @@ void EmbreeDevice::check(const char* step) const {
 
 // ---- triangles ----------------------------------------------------------
 
-TriangleBvh::TriangleBvh(const EmbreeDevice& device, const Scene& scene, const std::vector<mat4>& world)
-    : scene_(scene), world_(world) {
+TriangleBvh::TriangleBvh(const EmbreeDevice& device, const Scene& scene, const std::vector<mat4>& world, const vec3& origin)
+    : scene_(scene), origin_(origin) {
   RTCDevice dev = static_cast<RTCDevice>(device.handle());
   RTCScene rs = rtcNewScene(dev);
   rtc_scene_ = rs;
   rtcSetSceneBuildQuality(rs, RTC_BUILD_QUALITY_HIGH);
+  eye_from_object_.reserve(scene.instances.size());
+  normal_from_object_.reserve(scene.instances.size());
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const MeshInstance& inst = scene.instances[i];
     const Mesh& mesh = scene.meshes[inst.mesh];
     const mat4& m = world[inst.node];
+    // Translation applied last, in double: world point first, then -origin.
+    eye_from_object_.push_back(m);
+    eye_from_object_.back()[3] = vec4(vec3(m[3]) - origin, 1.0);
     normal_from_object_.push_back(glm::transpose(glm::inverse(mat3(m))));
     RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
     auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
@@ -63,7 +70,13 @@ TriangleBvh::TriangleBvh(const EmbreeDevice& device, const Scene& scene, const s
                                                                triangle_count(mesh)));
     device.check("geometry buffers");
     for (size_t k = 0; k < mesh.positions.size(); ++k) {
-      const vec3 p = transform_point(m, vec3(mesh.positions[k]));
+      const vec3 p = transform_point(eye_from_object_.back(), vec3(mesh.positions[k]));
+      if (!(std::abs(p.x) <= kMaxTraceCoordinate && std::abs(p.y) <= kMaxTraceCoordinate && std::abs(p.z) <= kMaxTraceCoordinate)) {
+        rtcReleaseGeometry(g);
+        throw Error({scene.path, "/meshes/" + std::to_string(mesh.gltf_mesh) + "/primitives/" + std::to_string(mesh.gltf_primitive)},
+                    "vertex " + std::to_string(k) + " placed by node " + std::to_string(inst.node) +
+                        " lies beyond 1e15 of the eye (or is not finite); the triangle tracer cannot represent it");
+      }
       v[3 * k] = float(p.x); v[3 * k + 1] = float(p.y); v[3 * k + 2] = float(p.z);
     }
     std::copy(mesh.indices.begin(), mesh.indices.end(), idx);
@@ -80,13 +93,15 @@ TriangleBvh::~TriangleBvh() {
   if (rtc_scene_) rtcReleaseScene(static_cast<RTCScene>(rtc_scene_));
 }
 
-bool TriangleBvh::intersect(const vec3& o, const vec3& d, SurfaceHit* hit) const {
+bool TriangleBvh::intersect(const vec3& d, double tnear, SurfaceHit* hit) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh;
-  rh.ray.org_x = float(o.x); rh.ray.org_y = float(o.y); rh.ray.org_z = float(o.z);
+  rh.ray.org_x = rh.ray.org_y = rh.ray.org_z = 0.0f;
   rh.ray.dir_x = float(d.x); rh.ray.dir_y = float(d.y); rh.ray.dir_z = float(d.z);
-  rh.ray.tnear = 0.0f;
+  // Start a little before tnear (float rounding); the double re-test below
+  // decides.
+  rh.ray.tnear = float(std::max(0.0, tnear * (1.0 - 1e-6)));
   rh.ray.tfar = std::numeric_limits<float>::infinity();
   rh.ray.mask = 0xFFFFFFFFu;
   rh.ray.flags = 0;
@@ -96,28 +111,23 @@ bool TriangleBvh::intersect(const vec3& o, const vec3& d, SurfaceHit* hit) const
   rtcIntersect1(static_cast<RTCScene>(rtc_scene_), &ctx, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
   // Recompute in double: the distance to the hit triangle's plane from the
-  // original (double) vertices and ray, and the barycentrics.
+  // eye-placed (double) vertices, and the barycentrics. The instance's
+  // transform is its node's world matrix.
   const int inst = int(rh.hit.geomID), tri = int(rh.hit.primID);
   const Mesh& mesh = scene_.meshes[scene_.instances[inst].mesh];
-  const mat4& m = world_[inst];
+  const mat4& m = eye_from_object_[size_t(inst)];
   const uint32_t i0 = mesh.indices[3 * tri], i1 = mesh.indices[3 * tri + 1], i2 = mesh.indices[3 * tri + 2];
   const vec3 p0 = transform_point(m, vec3(mesh.positions[i0]));
   const vec3 e1 = transform_point(m, vec3(mesh.positions[i1])) - p0;
   const vec3 e2 = transform_point(m, vec3(mesh.positions[i2])) - p0;
-  const vec3 ng = glm::cross(e1, e2);
-  double t = double(rh.ray.tfar);
-  double b1 = rh.hit.u, b2 = rh.hit.v;
-  // Moller-Trumbore in double: t is the exact distance to the plane of the
-  // triangle Embree found.
-  const vec3 pvec = glm::cross(d, e2);
-  const double det = glm::dot(e1, pvec);
-  if (det != 0.0) {
-    const vec3 s = o - p0;
-    const vec3 qvec = glm::cross(s, e1);
-    b1 = glm::dot(s, pvec) / det;
-    b2 = glm::dot(d, qvec) / det;
-    t = glm::dot(e2, qvec) / det;
+  const TriangleHit th = ray_triangle(-p0, d, e1, e2);
+  double t = double(rh.ray.tfar), b1 = rh.hit.u, b2 = rh.hit.v;
+  if (th.det != 0.0) {
+    t = th.t;
+    b1 = th.b1;
+    b2 = th.b2;
   }
+  if (!(t > tnear)) return false;  // Embree's float hit was just in front of the near plane
   hit->t = t;
   hit->instance = inst;
   hit->triangle = tri;
@@ -125,9 +135,9 @@ bool TriangleBvh::intersect(const vec3& o, const vec3& d, SurfaceHit* hit) const
   hit->b2 = b2;
   if (!mesh.normals.empty()) {
     const vec3 n = (1.0 - b1 - b2) * vec3(mesh.normals[i0]) + b1 * vec3(mesh.normals[i1]) + b2 * vec3(mesh.normals[i2]);
-    hit->normal = normal_from_object_[inst] * n;
+    hit->normal = normal_from_object_[size_t(inst)] * n;
   } else {
-    hit->normal = ng;
+    hit->normal = glm::cross(e1, e2);
   }
   return true;
 }
@@ -178,6 +188,7 @@ SphereBvh::SphereBvh(const EmbreeDevice& device, const std::vector<ViewParticle>
       const double r = p.r * (1.0 + 1e-5) + 1e-6 * (len + p.r);
       v[4 * i] = float(p.p.x); v[4 * i + 1] = float(p.p.y); v[4 * i + 2] = float(p.p.z);
       v[4 * i + 3] = float(r);
+      if (len <= r) around_eye_.push_back(unsigned(i));
     }
     rtcSetGeometryIntersectFilterFunction(g, collect_all);
     rtcCommitGeometry(g);
@@ -205,6 +216,11 @@ void SphereBvh::candidates(const vec3& v, double tmax, Query* q) const {
   if (++q->epoch == 0) {  // wrapped: forget all stamps
     std::fill(q->stamp.begin(), q->stamp.end(), 0u);
     q->epoch = 1;
+  }
+  // From inside a sphere Embree reports only the exit, possibly past tmax.
+  for (unsigned id : around_eye_) {
+    q->stamp[id] = q->epoch;
+    q->ids.push_back(id);
   }
   CollectContext cc;
   rtcInitIntersectContext(&cc.ctx);

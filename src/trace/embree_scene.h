@@ -1,7 +1,7 @@
 // Embree 3, wrapped: a move-only device whose error callback records and
-// whose callers check and throw; a triangle BVH in world space (every mesh
-// instance, distances recomputed in double); a sphere BVH of a view's
-// particles in camera space that enumerates every sphere a ray meets.
+// whose callers check and throw; a triangle BVH placed relative to the eye
+// (every mesh instance, distances recomputed in double); a sphere BVH of a
+// view's particles in camera space that enumerates every sphere a ray meets.
 // Embree's headers stay in the .cpp.
 #pragma once
 
@@ -41,25 +41,37 @@ struct SurfaceHit {
   vec3 normal{0.0};        // world space, interpolated if the mesh has normals, else geometric
 };
 
-// All mesh instances at time t in world space.
+// All mesh instances at time t, in world orientation but translated so that
+// `origin` (the eye) is at 0: vertices are placed in double and only then
+// rounded to float for Embree, so a scene far from the world origin keeps
+// its precision near the eye (DESIGN §4). Each instance's transform is its
+// node's world matrix, world[instance.node].
+// Throws sbv::Error naming the mesh if a placed vertex is not finite or too
+// large for Embree's float traversal (|x| > kMaxTraceCoordinate).
 class TriangleBvh {
  public:
-  TriangleBvh(const EmbreeDevice& device, const Scene& scene, const std::vector<mat4>& world);
+  TriangleBvh(const EmbreeDevice& device, const Scene& scene, const std::vector<mat4>& world, const vec3& origin);
   ~TriangleBvh();
   TriangleBvh(const TriangleBvh&) = delete;
   TriangleBvh& operator=(const TriangleBvh&) = delete;
 
-  // Nearest hit of the ray o + t d (d unit, world space), t > 0.
-  bool intersect(const vec3& o, const vec3& d, SurfaceHit* hit) const;
+  // Nearest hit of the ray origin + t d (d unit, world orientation) with
+  // t > tnear; t and the barycentrics recomputed in double.
+  bool intersect(const vec3& d, double tnear, SurfaceHit* hit) const;
   size_t triangles() const { return triangles_; }
 
  private:
   const Scene& scene_;
-  std::vector<mat4> world_;
-  std::vector<mat3> normal_from_object_;
+  vec3 origin_;
+  std::vector<mat4> eye_from_object_;      // per instance: world[node] then -origin
+  std::vector<mat3> normal_from_object_;   // per instance
   void* rtc_scene_ = nullptr;
   size_t triangles_ = 0;
 };
+
+// Largest coordinate, relative to the eye, that the triangle BVH accepts:
+// Embree's float traversal asserts on rays and boxes beyond ~1.8e18.
+constexpr double kMaxTraceCoordinate = 1e15;
 
 // A view's particles (camera space) for enumerating every sphere on a ray.
 // Embree's spheres are inflated slightly so that its float test never
@@ -84,13 +96,16 @@ class SphereBvh {
 
   // Fills q->ids with every particle whose inflated sphere the ray t v
   // (origin at the eye, camera space) meets for t in [0, tmax], once each,
-  // in no particular order. Never allocates.
+  // in no particular order. Spheres that contain the eye are always listed:
+  // Embree reports only their exit, which may lie beyond tmax.
+  // Never allocates.
   void candidates(const vec3& v, double tmax, Query* q) const;
   size_t size() const { return count_; }
 
  private:
   void* rtc_scene_ = nullptr;
   size_t count_ = 0;
+  std::vector<unsigned> around_eye_;  // inflated sphere contains the eye
 };
 
 }  // namespace sbv

@@ -40,6 +40,7 @@ struct SampleResult {
   double distance = inf;
   double tau = 0.0;
   double transmittance = 1.0;
+  double alpha = 0.0;  // -expm1(-tau), not 1 - transmittance
   int hits = 0;
 };
 
@@ -58,7 +59,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
   EmbreeDevice device;
   std::unique_ptr<TriangleBvh> tris;
   if (!scene.instances.empty()) {
-    tris = std::make_unique<TriangleBvh>(device, scene, world);
+    tris = std::make_unique<TriangleBvh>(device, scene, world, vec3(view.world_from_camera[3]));
     st.triangle_bvh = true;
     st.triangles = tris->triangles();
   }
@@ -101,7 +102,6 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     for (int x = 1; x <= width; ++x) cover[size_t(y) * size_t(width + 1) + size_t(x)] += cover[size_t(y) * size_t(width + 1) + size_t(x - 1)];
 
   const mat3 world_from_camera3(view.world_from_camera);
-  const vec3 eye(view.world_from_camera[3]);
   const int spp = std::max(1, opt.spp);
 
   // One camera ray: direction v (camera space, unit).
@@ -112,7 +112,9 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     if (tris) {
       ++rs.triangle_rays;
       SurfaceHit hit;
-      if (tris->intersect(eye, dir_world, &hit) && hit.t > 0.0) {
+      // The near plane clips surfaces as it clips particles (DESIGN §2):
+      // a surface in front of it neither shows nor occludes.
+      if (tris->intersect(dir_world, view.znear / -v.z, &hit)) {
         out.distance = hit.t;
         const MeshInstance& inst = scene.instances[hit.instance];
         const Mesh& mesh = scene.meshes[inst.mesh];
@@ -166,6 +168,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     out.radiance = exact.radiance + exact.transmittance * background;
     out.tau = exact.tau;
     out.transmittance = exact.transmittance;
+    out.alpha = exact.alpha;
     if (opt.blend) {
       const RayIntegral blend = blend_sorted(sc.segs, &sc.integrate);
       out.blend = blend.radiance + blend.transmittance * background;
@@ -206,18 +209,20 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
               sum.blend += s.blend;
               sum.tau += s.tau;
               sum.transmittance += s.transmittance;
+              sum.alpha += s.alpha;
             }
           const double n = double(spp) * spp;
           sum.radiance /= n;
           sum.blend /= n;
           sum.tau /= n;
           sum.transmittance /= n;
+          sum.alpha /= n;
         }
         float* px = &img.data[(size_t(y) * size_t(width) + size_t(x)) * size_t(kReferenceChannelCount)];
         px[kR] = float(sum.radiance.x);
         px[kG] = float(sum.radiance.y);
         px[kB] = float(sum.radiance.z);
-        px[kA] = float(1.0 - sum.transmittance);
+        px[kA] = float(sum.alpha);
         px[kDistance] = float(centre.distance);
         px[kTau] = float(sum.tau);
         px[kTransmittance] = float(sum.transmittance);
