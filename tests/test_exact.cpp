@@ -355,7 +355,7 @@ TEST(Exact, TrianglesFarFromTheOriginKeepDoublePrecision) {
     SCOPED_TRACE(offset);
     Builder b(scenes::new_doc());
     const int mat = b.add_material("ground", vec3(0.5));
-    json root = {{"name", "far"}, {"translation", {offset, 0.0, -offset}}, {"children", json::array()}};
+    json root = {{"name", "far"}, {"translation", {offset, offset, -offset}}, {"children", json::array()}};
     const int ground = b.add_node({{"name", "ground"}, {"mesh", b.add_quad("ground", vec3(0), vec3(50, 0, 0), vec3(0, 0, -50), mat)}}, false);
     const int cam = b.add_node(camera_node(b, vec3(0, 0.3, 0), -0.3, 0.01), false);
     root["children"] = {ground, cam};

@@ -1,5 +1,6 @@
 // Exact per-ray optics against closed forms, long double and adaptive
 // quadrature.
+#include "shade/cie1931.h"
 #include "shade/shade.h"
 #include "shade/volume.h"
 
@@ -357,8 +358,40 @@ TEST(Blackbody, PlanckAndColour) {
   EXPECT_GT(c1.y, c1.z);
   EXPECT_NEAR(c2.y / c2.x, 1.0, 0.15);  // 6500 K is near the D65 white
   EXPECT_GT(c2.y, c1.y);
-  const vec3 y1800 = blackbody_rgb(1800.0);
-  EXPECT_NEAR(0.2126729 * y1800.x + 0.7151522 * y1800.y + 0.0721750 * y1800.z, 1.0, 1e-6);  // normalised
+  EXPECT_NEAR(blackbody_xyz(1800.0).y, 1.0, 1e-12);  // normalised
+}
+
+// Chromaticity x, y of a black body.
+vec2 chromaticity(const vec3& xyz) { return vec2(xyz.x, xyz.y) / (xyz.x + xyz.y + xyz.z); }
+
+// The black body's chromaticity is Planck against the CIE 1931 table: the
+// test sums the table itself in long double at 1000, 1800, 3000 and 6500 K
+// and must agree to 1e-4 (the old analytic fit was off by 0.015 at 1000 K);
+// CIE standard illuminant A (a 2856 K Planckian radiator) lands on its
+// published chromaticity (0.44757, 0.40745); out-of-gamut blue is clamped.
+TEST(Shade, BlackBodyChromaticityFromTheCie1931Table) {
+  for (double T : {1000.0, 1800.0, 2856.0, 3000.0, 6500.0}) {
+    long double X = 0, Y = 0, Z = 0;
+    for (int i = 0; i < kCie1931Count; ++i) {
+      const long double l = (360 + 5 * i) * 1e-9L;
+      const long double b = 1.0L / (l * l * l * l * l * std::expm1(1.438776877e-2L / (l * T)));
+      X += b * kCie1931[i][0];
+      Y += b * kCie1931[i][1];
+      Z += b * kCie1931[i][2];
+    }
+    const vec2 want(double(X / (X + Y + Z)), double(Y / (X + Y + Z)));
+    const vec2 got = chromaticity(blackbody_xyz(T));
+    EXPECT_NEAR(got.x, want.x, 1e-4) << T;
+    EXPECT_NEAR(got.y, want.y, 1e-4) << T;
+    RecordProperty("x_" + std::to_string(int(T)), std::to_string(got.x));
+    RecordProperty("y_" + std::to_string(int(T)), std::to_string(got.y));
+  }
+  const vec2 a = chromaticity(blackbody_xyz(2856.0));
+  EXPECT_NEAR(a.x, 0.44757, 1e-4);
+  EXPECT_NEAR(a.y, 0.40745, 1e-4);
+  const vec3 cold = blackbody_rgb(1000.0);
+  EXPECT_EQ(cold.z, 0.0);  // negative in linear sRGB, clamped
+  EXPECT_GT(cold.x, cold.y);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "shade/shade.h"
 
 #include "scene/animation.h"
+#include "shade/cie1931.h"
 
 #include <algorithm>
 
@@ -14,19 +15,6 @@ PhaseTable make_phase_table(double g, int n) {
   return t;
 }
 
-vec3 cie_xyz_fit(double l) {
-  // Wyman, Sloan, Shirley, "Simple Analytic Approximations to the CIE XYZ
-  // Color Matching Functions", JCGT 2(2), 2013, multi-lobe fit.
-  auto g = [](double x, double mu, double s1, double s2) {
-    const double t = (x - mu) / (x < mu ? s1 : s2);
-    return std::exp(-0.5 * t * t);
-  };
-  const double x = 1.056 * g(l, 599.8, 37.9, 31.0) + 0.362 * g(l, 442.0, 16.0, 26.7) - 0.065 * g(l, 501.1, 20.4, 26.2);
-  const double y = 0.821 * g(l, 568.8, 46.9, 40.5) + 0.286 * g(l, 530.9, 16.3, 31.1);
-  const double z = 1.217 * g(l, 437.0, 11.8, 36.0) + 0.681 * g(l, 459.0, 26.0, 13.8);
-  return vec3(x, y, z);
-}
-
 double planck(double lambda, double T) {
   constexpr double h = 6.62607015e-34, c = 299792458.0, k = 1.380649e-23;
   if (!(T > 0)) return 0.0;
@@ -35,21 +23,30 @@ double planck(double lambda, double T) {
 }
 
 namespace {
-vec3 blackbody_xyz(double T) {
+// Planck against the table: the CIE's summation at the table's 5 nm step.
+vec3 blackbody_xyz_raw(double T) {
   vec3 xyz(0.0);
-  for (int nm = 360; nm <= 830; ++nm) xyz += cie_xyz_fit(nm) * planck(nm * 1e-9, T);  // 1 nm steps
+  for (int i = 0; i < kCie1931Count; ++i) {
+    const double b = planck((kCie1931First + kCie1931Step * i) * 1e-9, T);
+    xyz += vec3(kCie1931[i][0], kCie1931[i][1], kCie1931[i][2]) * b;
+  }
   return xyz;
 }
 }  // namespace
 
-vec3 blackbody_rgb(double T) {
+vec3 blackbody_xyz(double T) {
   if (!(T > 0)) return vec3(0.0);
-  static const double norm = 1.0 / blackbody_xyz(1800.0).y;  // Y(1800 K) = 1
-  const vec3 xyz = blackbody_xyz(T) * norm;
-  // XYZ -> linear sRGB (D65), IEC 61966-2-1.
-  return vec3(3.2404542 * xyz.x - 1.5371385 * xyz.y - 0.4985314 * xyz.z,
-              -0.9692660 * xyz.x + 1.8760108 * xyz.y + 0.0415560 * xyz.z,
-              0.0556434 * xyz.x - 0.2040259 * xyz.y + 1.0572252 * xyz.z);
+  static const double norm = 1.0 / blackbody_xyz_raw(1800.0).y;  // Y(1800 K) = 1
+  return blackbody_xyz_raw(T) * norm;
+}
+
+vec3 blackbody_rgb(double T) {
+  const vec3 xyz = blackbody_xyz(T);
+  // XYZ -> linear sRGB (D65), IEC 61966-2-1; out-of-gamut negatives clamped.
+  const vec3 rgb(3.2404542 * xyz.x - 1.5371385 * xyz.y - 0.4985314 * xyz.z,
+                 -0.9692660 * xyz.x + 1.8760108 * xyz.y + 0.0415560 * xyz.z,
+                 0.0556434 * xyz.x - 0.2040259 * xyz.y + 1.0572252 * xyz.z);
+  return glm::max(rgb, vec3(0.0));
 }
 
 Lighting scene_lighting(const Scene& scene, double t) {

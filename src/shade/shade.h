@@ -35,17 +35,21 @@ struct PhaseTable {
 };
 PhaseTable make_phase_table(double g, int n = 256);
 
-// CIE 1931 2-degree colour-matching functions, Wyman-Sloan-Shirley 2013
-// multi-lobe fit; lambda in nanometres.
-vec3 cie_xyz_fit(double lambda_nm);
-
 // Planck spectral radiance B(lambda, T) in W sr^-1 m^-3, SI constants,
 // expm1 for cold temperatures (DESIGN §3.7).
 double planck(double lambda_m, double kelvin);
 
-// Black-body colour as linear sRGB (D65): Planck integrated against the CIE
-// fit over 360..830 nm, XYZ -> sRGB, scaled so that Y = 1 at 1800 K
-// (a bright flame; only relative scale matters). Zero at T <= 0.
+// Black-body tristimulus XYZ: Planck summed against the tabulated CIE 1931
+// 2-degree colour-matching functions (shade/cie1931.h, 5 nm, 360..830 nm),
+// scaled so that Y = 1 at 1800 K (a bright flame; only relative scale
+// matters). Zero at T <= 0.
+vec3 blackbody_xyz(double kelvin);
+
+// Black-body colour as linear sRGB: XYZ -> linear sRGB with the D65 white
+// point (IEC 61966-2-1 matrix), no chromatic adaptation (a 6500 K black
+// body is close to, not exactly, white). Below about 2000 K the blue
+// component comes out negative (outside the sRGB gamut); it is clamped to 0
+// per component, as an emission texture would store it.
 vec3 blackbody_rgb(double kelvin);
 
 // The lighting that both renderers shade with, derived once per scene and
