@@ -33,7 +33,8 @@ target_link_libraries(sbv_io PUBLIC sbv_util PRIVATE OpenImageIO::OpenImageIO sb
 
 add_library(sbv_trace STATIC
   trace/embree_scene.cpp
-  trace/reference.cpp)
+  trace/reference.cpp
+  trace/stress.cpp)
 target_link_libraries(sbv_trace PUBLIC sbv_shade PRIVATE embree TBB::tbb sbv_warnings)
 
 add_library(sbv_splat STATIC

@@ -88,3 +88,7 @@ add_test(NAME determinism.reference_exr COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_
 add_test(NAME determinism.validate_outputs COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv>
   "-DARGS=validate;${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf;--size;64x64" -DOUT=${CMAKE_CURRENT_BINARY_DIR}/det_val
   "-DFILES=spherical/render.exr;spherical/error.exr;planar/alpha_error.png;reference.exr" -P ${CMAKE_CURRENT_SOURCE_DIR}/same_bytes.cmake)
+
+# The numerical stress suite (README: Numerical stress): its own label.
+add_test(NAME stress.reference COMMAND sbv stress)
+set_tests_properties(stress.reference PROPERTIES LABELS stress)

@@ -12,6 +12,7 @@
 #include "scene/scene_info.h"
 #include "splat/splat.h"
 #include "trace/reference.h"
+#include "trace/stress.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 
@@ -393,6 +394,25 @@ int run_check(const CheckArgs& a) {
 
 }  // namespace
 
+// The numerical stress table: every row of kStressCases, its worst error
+// and its bound; exit 1 if a row exceeds its bound.
+int run_stress(bool json) {
+  nlohmann::json rows = nlohmann::json::array();
+  bool ok = true;
+  if (!json) std::printf("%-22s %12s %10s %8s  %s\n", "case", "worst", "bound", "samples", "compared");
+  for (size_t i = 0; i < sbv::kStressCaseCount; ++i) {
+    const sbv::StressCase& c = sbv::kStressCases[i];
+    const sbv::StressResult r = c.run();
+    const bool pass = r.worst <= c.bound;
+    ok &= pass;
+    rows.push_back({{"case", c.name}, {"worst", r.worst}, {"bound", c.bound}, {"samples", r.samples}, {"what", c.what}, {"pass", pass}});
+    if (!json)
+      std::printf("%-22s %12.3g %10.3g %8zu  %s%s\n", c.name, r.worst, c.bound, r.samples, c.what, pass ? "" : "  EXCEEDED");
+  }
+  if (json) std::printf("%s\n", rows.dump(1).c_str());
+  return ok ? kExitOk : kExitThreshold;
+}
+
 int main(int argc, char** argv) {
   CLI::App app{"sbv - how wrong is a particle-splatting renderer, where, and at what cost"};
   app.require_subcommand(1);
@@ -438,6 +458,10 @@ int main(int argc, char** argv) {
   chk_cmd->add_option("--thresholds", chk.thresholds, "Thresholds file (default bounds: README)");
   chk_cmd->add_option("--out", chk.out, "Output folder (created if missing)")->required();
 
+  bool stress_json = false;
+  CLI::App* stress_cmd = app.add_subcommand("stress", "Numerical stress table of the exact reference: worst relative error per case against long double, and its bound; exit 1 if one is exceeded");
+  stress_cmd->add_flag("--json", stress_json, "Print JSON rows instead of the table");
+
   int threads = 0;
   app.add_option("--threads", threads, "Worker threads (default: all cores); output is the same for any count");
 
@@ -455,6 +479,7 @@ int main(int argc, char** argv) {
     if (*render_cmd) return run_render(rnd);
     if (*val_cmd) return run_validate(val);
     if (*chk_cmd) return run_check(chk);
+    if (*stress_cmd) return run_stress(stress_json);
   } catch (const sbv::Error& e) {
     std::fprintf(stderr, "sbv: error: %s\n", e.what());
     return kExitBadInput;
