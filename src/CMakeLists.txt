@@ -16,6 +16,7 @@ add_library(sbv_scene STATIC
   scene/animation.cpp
   scene/camera.cpp
   scene/gltf_load.cpp
+  scene/gltf_safety.cpp
   scene/scene_info.cpp)
 target_link_libraries(sbv_scene PUBLIC sbv_util nlohmann_json::nlohmann_json
   PRIVATE TinyGLTF::TinyGLTF sbv_warnings)

@@ -21,6 +21,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <unistd.h>
@@ -32,13 +33,25 @@ constexpr int kExitThreshold = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitInternal = 3;
 
+// What a scene file may make sbv read and allocate (--allow-outside-uris).
+sbv::LoadLimits g_load_limits;
+
+// CLI11 check: a finite number (NaN and infinities are refused).
+const CLI::Validator kFinite(
+    [](std::string& s) {
+      char* end = nullptr;
+      const double v = std::strtod(s.c_str(), &end);
+      return end != s.c_str() && *end == '\0' && std::isfinite(v) ? std::string() : "expected a finite number, got " + s;
+    },
+    "FINITE");
+
 struct InfoArgs {
   std::string scene;
   bool json = false;
 };
 
 int run_info(const InfoArgs& a) {
-  const sbv::Scene scene = sbv::load_gltf(a.scene);
+  const sbv::Scene scene = sbv::load_gltf(a.scene, g_load_limits);
   const nlohmann::json info = sbv::scene_info(scene);
   if (a.json) std::cout << info.dump(2) << "\n";
   else std::cout << sbv::scene_info_text(info);
@@ -89,7 +102,7 @@ struct ViewArgs {
 void add_view_options(CLI::App* cmd, ViewArgs* a, bool with_size = true) {
   cmd->add_option("scene", a->scene, "glTF 2.0 scene (.gltf or .glb)")->required();
   cmd->add_option("--camera", a->camera, "Camera name or index (default: the first)");
-  cmd->add_option("--time", a->time, "Animation time in seconds (default 0)");
+  cmd->add_option("--time", a->time, "Animation time in seconds (default 0)")->check(kFinite);
   if (with_size) cmd->add_option("--size", a->size, "Image size WIDTHxHEIGHT (default: 512 rows, width from the camera's aspect ratio)");
 }
 
@@ -121,7 +134,7 @@ int run_reference(const ReferenceArgs& a) {
   if (!sbv::parse_density_model(a.density, &opt.density))
     throw sbv::Error({"", "--density"}, "expected article, constant or linear, got \"" + a.density + "\"");
   if (a.spp < 1 || a.spp > 16) throw sbv::Error({"", "--spp"}, "expected 1..16 samples per pixel side");
-  const sbv::Scene scene = sbv::load_gltf(a.view.scene);
+  const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
   sbv::make_dirs(a.out);
   sbv::ReferenceStats st;
@@ -206,7 +219,7 @@ sbv::SplatOptions splat_options(const RenderArgs& a) {
 
 int run_render(const RenderArgs& a) {
   const sbv::SplatOptions opt = splat_options(a);
-  const sbv::Scene scene = sbv::load_gltf(a.view.scene);
+  const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
   const std::vector<double> times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
   sbv::make_dirs(a.out);
@@ -301,7 +314,7 @@ int run_validate(const ValidateArgs& a) {
   if (!sbv::parse_density_model(a.density, &vo.density))
     throw sbv::Error({"", "--density"}, "expected article, constant or linear, got \"" + a.density + "\"");
   const std::vector<sbv::Threshold> thresholds = a.thresholds.empty() ? std::vector<sbv::Threshold>{} : sbv::load_thresholds(a.thresholds);
-  const sbv::Scene scene = sbv::load_gltf(a.view.scene);
+  const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
   vo.camera = rv.camera;
   vo.width = rv.width;
@@ -359,7 +372,7 @@ struct CheckArgs {
 
 int run_check(const CheckArgs& a) {
   const std::vector<sbv::Threshold> user = a.thresholds.empty() ? std::vector<sbv::Threshold>{} : sbv::load_thresholds(a.thresholds);
-  const sbv::Scene scene = sbv::load_gltf(a.view.scene);
+  const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const int cam = sbv::find_camera(scene, a.view.camera);
   const sbv::ChannelImage cand = sbv::read_image(a.candidate);
   const double aspect = scene.cameras[size_t(cam)].aspect;
@@ -462,6 +475,8 @@ int main(int argc, char** argv) {
   CLI::App* stress_cmd = app.add_subcommand("stress", "Numerical stress table of the exact reference: worst relative error per case against long double, and its bound; exit 1 if one is exceeded");
   stress_cmd->add_flag("--json", stress_json, "Print JSON rows instead of the table");
 
+  app.add_flag("--allow-outside-uris", g_load_limits.allow_outside_uris,
+               "Let buffer and image URIs name files outside the scene's folder (default: only data: URIs and files below it)");
   int threads = 0;
   app.add_option("--threads", threads, "Worker threads (default: all cores); output is the same for any count");
 
@@ -481,10 +496,10 @@ int main(int argc, char** argv) {
     if (*chk_cmd) return run_check(chk);
     if (*stress_cmd) return run_stress(stress_json);
   } catch (const sbv::Error& e) {
-    std::fprintf(stderr, "sbv: error: %s\n", e.what());
+    std::fprintf(stderr, "sbv: error: %s\n", sbv::printable(e.what()).c_str());
     return kExitBadInput;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "sbv: internal error: %s\n", e.what());
+    std::fprintf(stderr, "sbv: internal error: %s\n", sbv::printable(e.what()).c_str());
     return kExitInternal;
   }
   return kExitOk;

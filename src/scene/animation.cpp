@@ -31,7 +31,7 @@ void sample_channel(const AnimChannel& ch, double t, double* out) {
   const size_t keys = ch.times.size();
   auto value = [&](size_t k, int c) { return ch.values[k * stride + voff + c]; };
   if (keys == 0) return;
-  if (t <= ch.times.front() || keys == 1) {
+  if (!(t > ch.times.front()) || keys == 1) {  // NaN too: the first key, never past the end
     for (int c = 0; c < n; ++c) out[c] = value(0, c);
     return;
   }

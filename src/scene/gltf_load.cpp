@@ -1,12 +1,14 @@
 #include "scene/gltf_load.h"
 
 #include "scene/camera.h"
+#include "scene/gltf_safety.h"
 #include "util/error.h"
 
 #include <tiny_gltf.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +19,17 @@ namespace sbv {
 namespace {
 
 std::string idx_path(const std::string& base, size_t i) { return base + "/" + std::to_string(i); }
+
+// Object-space coordinates beyond this are refused: they cannot be placed
+// for float traversal or rasterisation (README: Bad input).
+constexpr double kMaxVertexCoordinate = 1e15;
+
+// A number as the file gave it (shortest round-trip form, not an int cast).
+std::string format_number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
 
 // Extensions that sbv understands well enough to honour when required.
 const std::set<std::string> kSupportedExtensions = {"KHR_texture_transform", "KHR_lights_punctual"};
@@ -224,9 +237,11 @@ struct Loader {
       if (!src.weights.empty()) scene.ignored.push_back(path + ": morph target weights");
       auto ext = src.extensions.find("KHR_lights_punctual");
       if (ext != src.extensions.end() && ext->second.Has("light")) {
-        const int l = ext->second.Get("light").GetNumberAsInt();
-        if (l < 0 || l >= int(model.lights.size()))
-          fail(path + "/extensions/KHR_lights_punctual/light", "light " + std::to_string(l) + " does not exist");
+        const double lv = ext->second.Get("light").GetNumberAsDouble();
+        if (!(lv >= 0 && lv < double(model.lights.size()) && lv == std::floor(lv)))
+          fail(path + "/extensions/KHR_lights_punctual/light", "light " + format_number(lv) + " does not exist (" +
+                                                                   std::to_string(model.lights.size()) + " lights)");
+        const int l = int(lv);
         n.light = l;
       }
       for (size_t k = 0; k < src.children.size(); ++k) {
@@ -246,22 +261,38 @@ struct Loader {
                "node " + std::to_string(c) + " has more than one parent (the hierarchy must be a forest)");
         scene.nodes[c].parent = int(i);
       }
-    for (size_t i = 0; i < scene.nodes.size(); ++i) {  // cycle check: walk up at most N steps
-      int n = int(i);
-      size_t steps = 0;
-      while (n >= 0 && steps <= scene.nodes.size()) { n = scene.nodes[n].parent; ++steps; }
-      if (n >= 0) fail(idx_path("/nodes", i), "node hierarchy has a cycle");
+    // Cycle check, linear in the node count: walk up from each node until a
+    // root or a node already known to reach one; meeting the current walk
+    // again is a cycle.
+    {
+      std::vector<uint8_t> state(scene.nodes.size(), 0);  // 0 unseen, 1 on this walk, 2 reaches a root
+      std::vector<int> walk;
+      for (size_t i = 0; i < scene.nodes.size(); ++i) {
+        walk.clear();
+        int n = int(i);
+        while (n >= 0 && state[size_t(n)] == 0) {
+          state[size_t(n)] = 1;
+          walk.push_back(n);
+          n = scene.nodes[size_t(n)].parent;
+        }
+        if (n >= 0 && state[size_t(n)] == 1) fail(idx_path("/nodes", size_t(n)), "node hierarchy has a cycle");
+        for (int w : walk) state[size_t(w)] = 2;
+      }
     }
     // The displayed scene.
     if (!model.scenes.empty()) {
       const int s = model.defaultScene >= 0 ? model.defaultScene : 0;
       if (s >= int(model.scenes.size())) fail("/scene", "scene " + std::to_string(s) + " does not exist");
+      std::set<int> root_seen;
       for (size_t k = 0; k < model.scenes[s].nodes.size(); ++k) {
         const int r = model.scenes[s].nodes[k];
         if (r < 0 || r >= int(scene.nodes.size()))
           fail(idx_path("/scenes", size_t(s)) + "/nodes/" + std::to_string(k), "node " + std::to_string(r) + " does not exist");
         if (scene.nodes[r].parent >= 0)
           fail(idx_path("/scenes", size_t(s)) + "/nodes/" + std::to_string(k), "a scene root must not have a parent");
+        if (root_seen.count(r))
+          fail(idx_path("/scenes", size_t(s)) + "/nodes/" + std::to_string(k), "node " + std::to_string(r) + " is listed twice");
+        root_seen.insert(r);
         scene.roots.push_back(r);
       }
       if (model.scenes.size() > 1)
@@ -345,6 +376,10 @@ struct Loader {
           mat.uv_transform.scale = num2("scale", vec2(1.0));
           if (v.Has("rotation")) mat.uv_transform.rotation = v.Get("rotation").GetNumberAsDouble();
           if (v.Has("texCoord")) mat.texcoord = v.Get("texCoord").GetNumberAsInt();
+          const TextureTransform& t = mat.uv_transform;
+          for (double x : {t.offset.x, t.offset.y, t.scale.x, t.scale.y, t.rotation})
+            if (!std::isfinite(x))
+              fail(path + "/pbrMetallicRoughness/baseColorTexture/extensions/KHR_texture_transform", "expected finite numbers");
         }
       }
       if (m.alphaMode == "BLEND" || m.alphaMode == "MASK")
@@ -373,8 +408,10 @@ struct Loader {
     const size_t nv = p.size() / 3;
     mesh.positions.resize(nv);
     for (size_t v = 0; v < nv; ++v) {
-      if (!std::isfinite(p[3 * v]) || !std::isfinite(p[3 * v + 1]) || !std::isfinite(p[3 * v + 2]))
-        fail(path + "/attributes/POSITION", "vertex " + std::to_string(v) + " is not finite");
+      for (int c = 0; c < 3; ++c)
+        if (!(std::abs(p[3 * v + size_t(c)]) <= kMaxVertexCoordinate))
+          fail(path + "/attributes/POSITION", "vertex " + std::to_string(v) + " is not finite or lies beyond +-1e15 (" +
+                                                  format_number(p[3 * v + size_t(c)]) + ")");
       mesh.positions[v] = vec3f(float(p[3 * v]), float(p[3 * v + 1]), float(p[3 * v + 2]));
     }
     auto nrm = prim.attributes.find("NORMAL");
@@ -382,7 +419,11 @@ struct Loader {
       std::vector<double> q = read_accessor(nrm->second, path + "/attributes/NORMAL", {TINYGLTF_TYPE_VEC3}, &n);
       if (q.size() != p.size()) fail(path + "/attributes/NORMAL", "count differs from POSITION's");
       mesh.normals.resize(nv);
-      for (size_t v = 0; v < nv; ++v) mesh.normals[v] = vec3f(float(q[3 * v]), float(q[3 * v + 1]), float(q[3 * v + 2]));
+      for (size_t v = 0; v < nv; ++v) {
+        for (int c = 0; c < 3; ++c)
+          if (!std::isfinite(q[3 * v + size_t(c)])) fail(path + "/attributes/NORMAL", "normal " + std::to_string(v) + " is not finite");
+        mesh.normals[v] = vec3f(float(q[3 * v]), float(q[3 * v + 1]), float(q[3 * v + 2]));
+      }
     }
     for (int set = 0; set < 2; ++set) {
       auto tc = prim.attributes.find("TEXCOORD_" + std::to_string(set));
@@ -391,7 +432,12 @@ struct Loader {
       if (q.size() / 2 != nv) fail(path + "/attributes/TEXCOORD_" + std::to_string(set), "count differs from POSITION's");
       auto& dst = set == 0 ? mesh.texcoords0 : mesh.texcoords1;
       dst.resize(nv);
-      for (size_t v = 0; v < nv; ++v) dst[v] = vec2f(float(q[2 * v]), float(q[2 * v + 1]));
+      for (size_t v = 0; v < nv; ++v) {
+        // Finite in float: texel lookups take any finite coordinate.
+        if (!(std::abs(q[2 * v]) <= 3e38 && std::abs(q[2 * v + 1]) <= 3e38))
+          fail(path + "/attributes/TEXCOORD_" + std::to_string(set), "texture coordinate " + std::to_string(v) + " is not finite");
+        dst[v] = vec2f(float(q[2 * v]), float(q[2 * v + 1]));
+      }
     }
     // Vertex order of the draw.
     std::vector<uint32_t> order;
@@ -675,23 +721,47 @@ struct Loader {
   }
 };
 
-bool is_glb(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  char magic[4] = {0, 0, 0, 0};
-  in.read(magic, 4);
-  return in.gcount() == 4 && std::memcmp(magic, "glTF", 4) == 0;
+// tinygltf reads the files a scene refers to through these: only regular
+// files, inside the scene's folder unless allowed, bounded in size.
+struct FsContext {
+  std::string dir;
+  bool allow_outside = false;
+  uint64_t max_bytes = 0;
+};
+bool fs_exists(const std::string& abs, void* user) {
+  const auto* c = static_cast<const FsContext*>(user);
+  std::error_code ec;
+  return (c->allow_outside || inside_folder(abs, c->dir)) && std::filesystem::is_regular_file(abs, ec);
+}
+std::string fs_expand(const std::string& p, void*) { return p; }  // no ~ or $VAR expansion
+bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& abs, void* user) {
+  const auto* c = static_cast<const FsContext*>(user);
+  std::string why;
+  if (read_scene_resource(abs, c->dir, c->allow_outside, c->max_bytes, out, &why)) return true;
+  if (err) *err += "cannot read '" + abs + "': " + why + "\n";
+  return false;
+}
+bool fs_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+  if (err) *err += "sbv's loader writes no files\n";
+  return false;
 }
 
 }  // namespace
 
 Scene load_gltf(const std::string& path, const LoadLimits& limits) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw Error({path, ""}, "no such file");
+  // Stage 1: the file's bytes and every range, count and URI in its JSON,
+  // before tinygltf (which trusts them) parses anything.
+  const SceneFile file = read_scene_file(path, limits);
+  preflight(file, limits);
+  // Stage 2: tinygltf, reading referred files only through sbv's checks.
+  FsContext ctx{file.dir, limits.allow_outside_uris, limits.max_file_bytes};
   tinygltf::TinyGLTF gltf;
+  gltf.SetFsCallbacks(tinygltf::FsCallbacks{fs_exists, fs_expand, fs_read, fs_write, &ctx});
   tinygltf::Model model;
   std::string err, warn;
-  const bool ok = is_glb(path) ? gltf.LoadBinaryFromFile(&model, &err, &warn, path)
-                               : gltf.LoadASCIIFromFile(&model, &err, &warn, path);
+  const bool ok = file.glb ? gltf.LoadBinaryFromMemory(&model, &err, &warn, file.bytes.data(), unsigned(file.bytes.size()), file.dir)
+                           : gltf.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(file.bytes.data()),
+                                                      unsigned(file.bytes.size()), file.dir);
   if (!ok) {
     while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
     throw Error({path, ""}, "not a readable glTF 2.0 file: " + (err.empty() ? std::string("parse failed") : err));
@@ -709,6 +779,12 @@ Scene load_gltf(const std::string& path, const LoadLimits& limits) {
   ld.load_cameras();
   ld.load_meshes();
   ld.load_animations();
+  // The parser's warnings are part of what was left out.
+  for (size_t a = 0, b; a < warn.size(); a = b + 1) {
+    b = warn.find('\n', a);
+    if (b == std::string::npos) b = warn.size();
+    if (b > a) scene.ignored.push_back("glTF parser: " + warn.substr(a, b - a));
+  }
   if (scene.cameras.empty()) add_default_camera(scene);
   return scene;
 }

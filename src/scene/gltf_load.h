@@ -3,14 +3,24 @@
 
 #include "scene/scene.h"
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 
 namespace sbv {
 
-// Limits that bound what a file can make sbv allocate.
+// Limits that bound what a file can make sbv read, allocate and recurse
+// into (README: Bad input). Every limit is checked before the work it
+// bounds, and exceeding one is a located sbv::Error.
 struct LoadLimits {
-  size_t max_elements = size_t(1) << 27;  // per accessor (134M elements)
-  int max_nodes = 1 << 20;
+  uint64_t max_file_bytes = uint64_t(1) << 31;  // the scene file and each file it refers to (2 GiB)
+  int max_json_depth = 128;                     // nesting of JSON objects and arrays
+  size_t max_elements = size_t(1) << 26;        // per accessor (67M elements)
+  size_t max_zero_filled = size_t(1) << 20;     // an accessor without a bufferView: zeros, so at most 1M elements,
+                                                // or 16 per sparse element if that is more
+  int max_nodes = 1 << 17;                      // 131072 nodes
+  size_t max_instances = size_t(1) << 20;       // mesh and particle instances placed by nodes
+  bool allow_outside_uris = false;              // buffer/image URIs may leave the scene's folder
 };
 
 // Loads `path`. Meshes become triangle lists, POINTS primitives with a

@@ -1,6 +1,7 @@
 #include "scene/scene_info.h"
 
 #include "scene/animation.h"
+#include "util/error.h"
 
 #include <cstdio>
 #include <map>
@@ -96,7 +97,7 @@ std::string scene_info_text(const nlohmann::json& j) {
   std::string s;
   char line[512];
   auto add = [&](const std::string& x) { s += x + "\n"; };
-  add("file        " + j["file"].get<std::string>());
+  add("file        " + printable(j["file"].get<std::string>()));
   std::snprintf(line, sizeof line, "nodes       %zu", j["nodes"].get<size_t>()); add(line);
   std::snprintf(line, sizeof line, "meshes      %zu primitives, %zu instances, %zu triangles (instanced)",
                 j["meshes"].get<size_t>(), j["instances"].size(), j["triangles"].get<size_t>());
@@ -108,16 +109,16 @@ std::string scene_info_text(const nlohmann::json& j) {
   for (const auto& c : j["cameras"]) {
     if (c["type"] == "perspective")
       std::snprintf(line, sizeof line, "camera      '%s' perspective yfov %.2f deg, near %g, far %s%s%s",
-                    c["name"].get<std::string>().c_str(), c["yfov_deg"].get<double>(), c["znear"].get<double>(),
+                    printable(c["name"].get<std::string>()).c_str(), c["yfov_deg"].get<double>(), c["znear"].get<double>(),
                     c["zfar"].is_null() ? "inf" : std::to_string(c["zfar"].get<double>()).c_str(),
                     c["animated"].get<bool>() ? ", animated" : "", c["default"].get<bool>() ? " (sbv default)" : "");
     else
-      std::snprintf(line, sizeof line, "camera      '%s' orthographic (not renderable)", c["name"].get<std::string>().c_str());
+      std::snprintf(line, sizeof line, "camera      '%s' orthographic (not renderable)", printable(c["name"].get<std::string>()).c_str());
     add(line);
   }
-  for (const auto& l : j["lights"]) add("light       '" + l["name"].get<std::string>() + "' " + l["type"].get<std::string>());
+  for (const auto& l : j["lights"]) add("light       '" + printable(l["name"].get<std::string>()) + "' " + printable(l["type"].get<std::string>()));
   for (const auto& a : j["animations"]) {
-    std::snprintf(line, sizeof line, "animation   '%s' %zu channels, %.3f s", a["name"].get<std::string>().c_str(),
+    std::snprintf(line, sizeof line, "animation   '%s' %zu channels, %.3f s", printable(a["name"].get<std::string>()).c_str(),
                   a["channels"].get<size_t>(), a["duration"].get<double>());
     add(line);
   }
@@ -128,8 +129,8 @@ std::string scene_info_text(const nlohmann::json& j) {
                   mn[2].get<double>(), mx[0].get<double>(), mx[1].get<double>(), mx[2].get<double>());
     add(line);
   }
-  for (const auto& i : j["degenerate"]) add("degenerate  " + i.get<std::string>());
-  for (const auto& i : j["ignored"]) add("ignored     " + i.get<std::string>());
+  for (const auto& i : j["degenerate"]) add("degenerate  " + printable(i.get<std::string>()));
+  for (const auto& i : j["ignored"]) add("ignored     " + printable(i.get<std::string>()));
   return s;
 }
 

@@ -75,12 +75,16 @@ vec3 shade_surface(const Lighting& light, const vec3& base, vec3 n, const vec3& 
 namespace {
 double srgb_to_linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
 
-double wrap(double x, int n, bool repeat) {
+// Texel index of an integer-valued texel coordinate, wrapped (REPEAT) or
+// clamped to the edge; always in [0, n), for any double (not finite: 0).
+// fmod of a tiny negative number plus n rounds to n, hence the final clamp.
+int wrap(double x, int n, bool repeat) {
+  if (!std::isfinite(x)) return 0;
   if (repeat) {
     x = std::fmod(x, double(n));
-    return x < 0 ? x + n : x;
+    if (x < 0) x += n;
   }
-  return std::clamp(x, 0.0, double(n) - 1.0);
+  return int(std::clamp(x, 0.0, double(n - 1)));
 }
 
 vec4 texel(const Texture& t, int x, int y) {
@@ -103,16 +107,20 @@ vec3 material_base_color(const Scene& scene, int material, const vec2& uv0, cons
   uv = vec2(c * uv.x + s * uv.y, -s * uv.x + c * uv.y) + tt.offset;  // KHR_texture_transform
   // Texel centres at half-integers, like pixel centres.
   double x = uv.x * tex.width - 0.5, y = uv.y * tex.height - 0.5;
+  // Texture coordinates the file or the transform made infinite or NaN
+  // sample texel 0 rather than index memory.
+  if (!std::isfinite(x)) x = 0.0;
+  if (!std::isfinite(y)) y = 0.0;
   vec4 sample;
   if (tex.nearest) {
-    const int ix = int(wrap(std::floor(x + 0.5), tex.width, tex.repeat_s));
-    const int iy = int(wrap(std::floor(y + 0.5), tex.height, tex.repeat_t));
+    const int ix = wrap(std::floor(x + 0.5), tex.width, tex.repeat_s);
+    const int iy = wrap(std::floor(y + 0.5), tex.height, tex.repeat_t);
     sample = texel(tex, ix, iy);
   } else {
     const double fx = std::floor(x), fy = std::floor(y);
     const double ax = x - fx, ay = y - fy;
-    const int x0 = int(wrap(fx, tex.width, tex.repeat_s)), x1 = int(wrap(fx + 1, tex.width, tex.repeat_s));
-    const int y0 = int(wrap(fy, tex.height, tex.repeat_t)), y1 = int(wrap(fy + 1, tex.height, tex.repeat_t));
+    const int x0 = wrap(fx, tex.width, tex.repeat_s), x1 = wrap(fx + 1, tex.width, tex.repeat_s);
+    const int y0 = wrap(fy, tex.height, tex.repeat_t), y1 = wrap(fy + 1, tex.height, tex.repeat_t);
     sample = (texel(tex, x0, y0) * (1 - ax) + texel(tex, x1, y0) * ax) * (1 - ay) +
              (texel(tex, x0, y1) * (1 - ax) + texel(tex, x1, y1) * ax) * ay;
   }

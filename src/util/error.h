@@ -30,4 +30,8 @@ class Error : public std::runtime_error {
 // Formats "file: path: what" leaving out empty parts.
 std::string format_error(const Location& where, const std::string& what);
 
+// Text safe to print on a terminal: control characters (and DEL) written
+// as \xNN, so a name in a file cannot move the cursor or forge a line.
+std::string printable(const std::string& s);
+
 }  // namespace sbv
