@@ -68,6 +68,10 @@ sbv_cli_test(reference_bad_camera 2 "no camera 'nope'" reference ${PROJECT_SOURC
 sbv_cli_test(reference_ortho 2 "orthographic" reference ${PROJECT_SOURCE_DIR}/scenes/real/Cameras/glTF/Cameras.gltf --camera 1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(validate_bad_method 2 "unknown method" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --methods planar,nope --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(validate_bad_metric 2 "unknown metric group" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --metrics pixels --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
+sbv_cli_test(time_nan 2 "--time: expected a finite number" reference ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --time nan --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
+sbv_cli_test(time_inf 2 "--time: expected a finite number" render ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --time inf --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
+sbv_cli_test(info_outside_uri 2 "/buffers/0/uri: refers to a file outside the scene's folder" info ${PROJECT_SOURCE_DIR}/tests/data/hostile/sec_buffer_etc_passwd.gltf)
+sbv_cli_test(info_escapes_names 0 "" info ${PROJECT_SOURCE_DIR}/tests/data/hostile/xss_names.gltf)
 sbv_cli_test(reference_ok 0 "" reference ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --size 32x32 --json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_ref)
 
 # Benchmarks (Google Benchmark), built but not run by ctest.

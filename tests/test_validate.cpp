@@ -9,6 +9,7 @@
 #include "trace/reference.h"
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 
 namespace sbv {
@@ -217,6 +218,40 @@ TEST(Validate, FailedRunKeepsThePreviousResults) {
   EXPECT_EQ(sbv("validate " + scene + " --size 32x32 --metrics pixel --thresholds /nonexistent.json --out " + dir), 2);
   EXPECT_EQ(read_file(dir + "/results.json"), before);
   EXPECT_NO_THROW(nlohmann::json::parse(before));
+}
+
+// A run writes its folder whole: leftovers of killed runs (staging
+// folders, temporaries of processes that are gone) are cleaned, nothing of
+// the new run is left beside old results when it fails, and an output that
+// cannot be written is refused (exit 5) before any work.
+TEST(Output, RunsAreStagedAndLeftoversOfKilledRunsCleaned) {
+  const std::string root = ::testing::TempDir() + "sbv_output";
+  std::filesystem::remove_all(root);
+  const std::string dir = root + "/out";
+  const std::string scene = test::source_path("scenes/single-sphere/single-sphere.gltf");
+  make_dirs(dir);
+  // What a killed run (pid 999999999 does not exist) leaves behind.
+  make_dirs(root + "/.out.staging-999999999");
+  write_file_atomic(dir + "/.render.tmp999999999_0.exr", "half");
+  write_file_atomic(dir + "/stale.txt", "from an earlier run");
+  ASSERT_EQ(sbv("reference " + scene + " --size 16x16 --out " + dir), 0);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/reference.exr"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/stale.txt"));  // the folder is this run's, whole
+  size_t entries = 0;
+  for (const auto& e : std::filesystem::directory_iterator(root)) {
+    ++entries;
+    EXPECT_EQ(e.path().filename(), "out") << "left over: " << e.path();
+  }
+  EXPECT_EQ(entries, 1u);
+  // A failed run (bad input after the output was prepared) changes nothing.
+  const std::string before = read_file(dir + "/reference.exr");
+  EXPECT_EQ(sbv("reference " + scene + " --size 16x16 --camera nope --out " + dir), 2);
+  EXPECT_EQ(read_file(dir + "/reference.exr"), before);
+  for (const auto& e : std::filesystem::directory_iterator(root)) EXPECT_EQ(e.path().filename(), "out");
+  // The output path cannot be a folder: exit 5, nothing rendered.
+  write_file_atomic(root + "/file", "x");
+  EXPECT_EQ(sbv("reference " + scene + " --size 16x16 --out " + root + "/file"), 5);
+  EXPECT_EQ(sbv("reference " + scene + " --size 16x16 --out " + root + "/file/sub"), 5);
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 // sbv: validate particle-splatting renderers against an exact reference.
 // Thin front end: parse the command line, call the library, map the
 // outcome to an exit code (0 ok, 1 a threshold exceeded, 2 bad input or
-// usage, 3 internal error).
+// usage, 3 internal error, 5 the output cannot be written).
 #include "html_report.h"
 #include "io/heatmap.h"
 #include "io/image_io.h"
@@ -24,6 +24,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <new>
 #include <unistd.h>
 
 namespace {
@@ -32,6 +33,7 @@ constexpr int kExitOk = 0;
 constexpr int kExitThreshold = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitInternal = 3;
+constexpr int kExitOutput = 5;  // the output cannot be written (permissions, disk full)
 
 // What a scene file may make sbv read and allocate (--allow-outside-uris).
 sbv::LoadLimits g_load_limits;
@@ -128,7 +130,7 @@ struct ReferenceArgs {
   bool json = false;
 };
 
-int run_reference(const ReferenceArgs& a) {
+int run_reference(const ReferenceArgs& a, const std::string& out) {
   sbv::ReferenceOptions opt;
   opt.spp = a.spp;
   if (!sbv::parse_density_model(a.density, &opt.density))
@@ -136,12 +138,11 @@ int run_reference(const ReferenceArgs& a) {
   if (a.spp < 1 || a.spp > 16) throw sbv::Error({"", "--spp"}, "expected 1..16 samples per pixel side");
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
-  sbv::make_dirs(a.out);
   sbv::ReferenceStats st;
   const sbv::ChannelImage img =
       sbv::render_reference(scene, rv.camera, a.view.time, rv.width, rv.height, opt, &st, progress_line("reference"));
-  sbv::write_exr(a.out + "/reference.exr", img);
-  write_preview(a.out + "/reference.png", img);
+  sbv::write_exr(out + "/reference.exr", img);
+  write_preview(out + "/reference.png", img);
   const double mrays = st.seconds > 0 ? st.rays / st.seconds * 1e-6 : 0.0;
   if (a.json) {
     nlohmann::json j = {
@@ -217,12 +218,11 @@ sbv::SplatOptions splat_options(const RenderArgs& a) {
   return o;
 }
 
-int run_render(const RenderArgs& a) {
+int run_render(const RenderArgs& a, const std::string& out) {
   const sbv::SplatOptions opt = splat_options(a);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
   const std::vector<double> times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
-  sbv::make_dirs(a.out);
   nlohmann::json frames = nlohmann::json::array();
   for (size_t f = 0; f < times.size(); ++f) {
     sbv::SplatStats st;
@@ -230,8 +230,8 @@ int run_render(const RenderArgs& a) {
     char name[64];
     if (a.frames.empty()) std::snprintf(name, sizeof name, "render");
     else std::snprintf(name, sizeof name, "render_%04zu", f);
-    sbv::write_exr(a.out + "/" + name + ".exr", img);
-    write_preview(a.out + "/" + name + ".png", img);
+    sbv::write_exr(out + "/" + name + ".exr", img);
+    write_preview(out + "/" + name + ".png", img);
     frames.push_back({{"time", times[f]}, {"exr", a.out + "/" + name + ".exr"}, {"seconds", st.seconds},
                       {"opaque_pass", st.opaque_pass}, {"triangles", st.triangles}, {"particles", st.particles},
                       {"particles_drawn", st.particles_drawn}, {"culled_near", st.culled.near},
@@ -265,7 +265,7 @@ std::vector<std::string> split_list(const std::string& s) {
 // Writes results.json (last, atomically) and report.html; prints the gate
 // summary; returns the exit code.
 int finish_run(nlohmann::json results, const std::vector<sbv::Threshold>& thresholds, const std::string& thresholds_file,
-               const std::string& out) {
+               const std::string& out, const std::string& shown) {
   results["gates"] = sbv::evaluate_gates(results, thresholds, thresholds_file);
   results["pass"] = sbv::gates_pass(results["gates"]);
   int failed = 0;
@@ -279,7 +279,7 @@ int finish_run(nlohmann::json results, const std::vector<sbv::Threshold>& thresh
   }
   sbv::write_file_atomic(out + "/report.html", sbv::html_report(results));
   sbv::write_file_atomic(out + "/results.json", results.dump(1) + "\n");
-  std::printf("%zu gates, %d failed; wrote %s/results.json and %s/report.html\n", results["gates"].size(), failed, out.c_str(), out.c_str());
+  std::printf("%zu gates, %d failed; wrote %s/results.json and %s/report.html\n", results["gates"].size(), failed, shown.c_str(), shown.c_str());
   return failed ? kExitThreshold : kExitOk;
 }
 
@@ -294,7 +294,7 @@ struct ValidateArgs {
   std::string out;
 };
 
-int run_validate(const ValidateArgs& a) {
+int run_validate(const ValidateArgs& a, const std::string& out) {
   sbv::ValidateOptions vo;
   RenderArgs ra = a.render;
   ra.method = "spherical";
@@ -321,15 +321,14 @@ int run_validate(const ValidateArgs& a) {
   vo.height = rv.height;
   vo.times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
   vo.progress = [](const std::string& s) { std::fprintf(stderr, "validate: %s\n", s.c_str()); };
-  sbv::make_dirs(a.out);
   const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
   // Pictures and error images, then the results.
-  sbv::write_exr(a.out + "/reference.exr", vr.reference);
-  write_preview(a.out + "/reference.png", vr.reference);
+  sbv::write_exr(out + "/reference.exr", vr.reference);
+  write_preview(out + "/reference.png", vr.reference);
   std::printf("%-18s %10s %10s %10s %9s %9s %9s %9s\n", "method", "alpha rmse", "alpha max", "tau rmse", "PSNR dB", "neg alpha",
               "clipping", "popping");
   for (const auto& [name, im] : vr.images) {
-    const std::string dir = a.out + "/" + name;
+    const std::string dir = out + "/" + name;
     sbv::make_dirs(dir);
     sbv::write_exr(dir + "/render.exr", im.render);
     write_preview(dir + "/render.png", im.render);
@@ -360,7 +359,7 @@ int run_validate(const ValidateArgs& a) {
                 val(f, {"pixel", "radiance", "psnr"}).c_str(), val(f, {"fragment", "negative_alpha"}).c_str(),
                 val(f, {"clipping", "score"}).c_str(), val(r, {"popping", "score"}).c_str());
   }
-  return finish_run(vr.results, thresholds, a.thresholds, a.out);
+  return finish_run(vr.results, thresholds, a.thresholds, out, a.out);
 }
 
 struct CheckArgs {
@@ -370,7 +369,7 @@ struct CheckArgs {
   std::string out;
 };
 
-int run_check(const CheckArgs& a) {
+int run_check(const CheckArgs& a, const std::string& out) {
   const std::vector<sbv::Threshold> user = a.thresholds.empty() ? std::vector<sbv::Threshold>{} : sbv::load_thresholds(a.thresholds);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const int cam = sbv::find_camera(scene, a.view.camera);
@@ -380,7 +379,6 @@ int run_check(const CheckArgs& a) {
     throw sbv::Error({a.candidate, "size"}, std::to_string(cand.width) + "x" + std::to_string(cand.height) +
                                                 " does not have the aspect ratio of camera '" + scene.cameras[size_t(cam)].name +
                                                 "' (" + std::to_string(aspect) + ")");
-  sbv::make_dirs(a.out);
   sbv::ReferenceOptions ro;
   ro.blend = false;  // a candidate is compared with the exact integral only
   const sbv::ChannelImage ref = sbv::render_reference(scene, cam, a.view.time, cand.width, cand.height, ro, nullptr);
@@ -399,10 +397,10 @@ int run_check(const CheckArgs& a) {
     if (px.contains("radiance")) th.push_back({"pixel.radiance.rmse", "*", "max", 1e-3, "default: radiance RMSE within 1e-3"});
     if (px.contains("distance_rel")) th.push_back({"pixel.distance_rel.max", "*", "max", 1e-4, "default: distance map within 1e-4 relative"});
   }
-  sbv::write_exr(a.out + "/reference.exr", ref);
-  sbv::write_exr(a.out + "/error.exr", sbv::error_image(cand, ref));
+  sbv::write_exr(out + "/reference.exr", ref);
+  sbv::write_exr(out + "/error.exr", sbv::error_image(cand, ref));
   std::printf("candidate %s: alpha rmse %.4g max %.4g\n", a.candidate.c_str(), px["alpha"]["rmse"].get<double>(), px["alpha"]["max"].get<double>());
-  return finish_run(results, th, a.thresholds, a.out);
+  return finish_run(results, th, a.thresholds, out, a.out);
 }
 
 }  // namespace
@@ -490,14 +488,25 @@ int main(int argc, char** argv) {
   if (threads > 0) thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
   try {
     if (*info_cmd) return run_info(info);
-    if (*ref_cmd) return run_reference(ref);
-    if (*render_cmd) return run_render(rnd);
-    if (*val_cmd) return run_validate(val);
-    if (*chk_cmd) return run_check(chk);
+    // Commands that write a folder: staged, moved into place when the run
+    // finished (also when a gate failed: the results say which).
+    auto staged = [](const std::string& dir, const auto& run) {
+      sbv::OutputRun out(dir);
+      const int rc = run(out.path());
+      if (rc == kExitOk || rc == kExitThreshold) out.commit();
+      return rc;
+    };
+    if (*ref_cmd) return staged(ref.out, [&](const std::string& o) { return run_reference(ref, o); });
+    if (*render_cmd) return staged(rnd.out, [&](const std::string& o) { return run_render(rnd, o); });
+    if (*val_cmd) return staged(val.out, [&](const std::string& o) { return run_validate(val, o); });
+    if (*chk_cmd) return staged(chk.out, [&](const std::string& o) { return run_check(chk, o); });
     if (*stress_cmd) return run_stress(stress_json);
   } catch (const sbv::Error& e) {
     std::fprintf(stderr, "sbv: error: %s\n", sbv::printable(e.what()).c_str());
-    return kExitBadInput;
+    return e.kind() == sbv::ErrorKind::output ? kExitOutput : kExitBadInput;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "sbv: error: out of memory; use a smaller --size, fewer --frames or fewer methods\n");
+    return kExitInternal;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sbv: internal error: %s\n", sbv::printable(e.what()).c_str());
     return kExitInternal;

@@ -17,6 +17,28 @@ void write_file_atomic(const std::string& path, const std::string& data);
 // format-guessing writers (OpenImageIO) pick the right format.
 void write_atomic_with(const std::string& path, const std::function<void(const std::string&)>& write);
 
+// A run's output folder, written as a whole. Files go into a fresh staging
+// folder beside `dir` (".NAME.staging-PID"); commit() moves it into place,
+// replacing the previous folder. A run that fails or is killed before
+// commit() leaves the previous results untouched, and the next run removes
+// staging folders and temporaries left by processes that no longer exist.
+// The constructor checks that the output can be written before any work
+// starts. Errors are sbv::Error of kind output.
+class OutputRun {
+ public:
+  explicit OutputRun(const std::string& dir);
+  ~OutputRun();
+  OutputRun(const OutputRun&) = delete;
+  OutputRun& operator=(const OutputRun&) = delete;
+
+  const std::string& path() const { return staging_; }  // write here
+  void commit();
+
+ private:
+  std::string dir_, staging_;
+  bool committed_ = false;
+};
+
 // Creates a folder and its parents; throws sbv::Error on failure.
 void make_dirs(const std::string& dir);
 

@@ -9,8 +9,8 @@ std::string format_error(const Location& where, const std::string& what) {
   return s + what;
 }
 
-Error::Error(Location where, const std::string& what)
-    : std::runtime_error(format_error(where, what)), where_(std::move(where)), detail_(what) {}
+Error::Error(Location where, const std::string& what, ErrorKind kind)
+    : std::runtime_error(format_error(where, what)), where_(std::move(where)), detail_(what), kind_(kind) {}
 
 std::string printable(const std::string& s) {
   static const char* hex = "0123456789abcdef";

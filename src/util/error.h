@@ -15,16 +15,22 @@ struct Location {
   std::string path;
 };
 
+// What went wrong: the input (a file, an option) or writing the output
+// (permissions, a full disk). main() gives them different exit codes.
+enum class ErrorKind { input, output };
+
 class Error : public std::runtime_error {
  public:
-  Error(Location where, const std::string& what);
+  Error(Location where, const std::string& what, ErrorKind kind = ErrorKind::input);
   const Location& where() const { return where_; }
   // The message without the location prefix.
   const std::string& detail() const { return detail_; }
+  ErrorKind kind() const { return kind_; }
 
  private:
   Location where_;
   std::string detail_;
+  ErrorKind kind_;
 };
 
 // Formats "file: path: what" leaving out empty parts.
