@@ -38,6 +38,24 @@ constexpr int kExitOutput = 5;  // the output cannot be written (permissions, di
 // What a scene file may make sbv read and allocate (--allow-outside-uris).
 sbv::LoadLimits g_load_limits;
 
+// Memory a run may use, in GiB (--max-memory); 0: 80 % of physical memory.
+double g_max_memory_gib = 0.0;
+
+// Refuses, before any work, a run whose estimated peak memory exceeds the
+// limit. The estimates are per pixel, measured on the bundled scenes with
+// headroom (README: Bad input): reference 64 B, render 256 B, validate
+// 6 KiB per pixel for all five methods plus 1 KiB per pixel per frame.
+void check_memory(double bytes, const std::string& option, const std::string& what) {
+  double limit = g_max_memory_gib * 1073741824.0;
+  if (!(limit > 0)) limit = 0.8 * double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
+  if (bytes > limit) {
+    char msg[256];
+    std::snprintf(msg, sizeof msg, "%s needs about %.1f GiB, more than the limit of %.1f GiB (--max-memory)", what.c_str(),
+                  bytes / 1073741824.0, limit / 1073741824.0);
+    throw sbv::Error({"", option}, msg);
+  }
+}
+
 // CLI11 check: a finite number (NaN and infinities are refused).
 const CLI::Validator kFinite(
     [](std::string& s) {
@@ -114,6 +132,8 @@ struct ResolvedView {
   int height = 0;
 };
 
+double pixels(const ResolvedView& rv) { return double(rv.width) * double(rv.height); }
+
 ResolvedView resolve_view(const sbv::Scene& scene, const ViewArgs& a) {
   ResolvedView r;
   r.camera = sbv::find_camera(scene, a.camera);
@@ -138,6 +158,7 @@ int run_reference(const ReferenceArgs& a, const std::string& out) {
   if (a.spp < 1 || a.spp > 16) throw sbv::Error({"", "--spp"}, "expected 1..16 samples per pixel side");
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
+  check_memory(pixels(rv) * 64.0, "--size", "the reference at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
   sbv::ReferenceStats st;
   const sbv::ChannelImage img =
       sbv::render_reference(scene, rv.camera, a.view.time, rv.width, rv.height, opt, &st, progress_line("reference"));
@@ -222,6 +243,7 @@ int run_render(const RenderArgs& a, const std::string& out) {
   const sbv::SplatOptions opt = splat_options(a);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
+  check_memory(pixels(rv) * 256.0, "--size", "rendering at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
   const std::vector<double> times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
   nlohmann::json frames = nlohmann::json::array();
   for (size_t f = 0; f < times.size(); ++f) {
@@ -320,6 +342,10 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   vo.width = rv.width;
   vo.height = rv.height;
   vo.times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
+  check_memory(pixels(rv) * (6144.0 + 1024.0 * double(vo.times.size())) * double(vo.methods.size()) / 5.0,
+               vo.times.size() > 1 ? "--frames" : "--size",
+               "validating " + std::to_string(vo.methods.size()) + " methods at " + std::to_string(rv.width) + "x" +
+                   std::to_string(rv.height) + " over " + std::to_string(vo.times.size()) + " frame(s)");
   vo.progress = [](const std::string& s) { std::fprintf(stderr, "validate: %s\n", s.c_str()); };
   const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
   // Pictures and error images, then the results.
@@ -381,6 +407,8 @@ int run_check(const CheckArgs& a, const std::string& out) {
                                                 "' (" + std::to_string(aspect) + ")");
   sbv::ReferenceOptions ro;
   ro.blend = false;  // a candidate is compared with the exact integral only
+  check_memory(double(cand.width) * double(cand.height) * 256.0, "--candidate",
+               "checking a " + std::to_string(cand.width) + "x" + std::to_string(cand.height) + " candidate");
   const sbv::ChannelImage ref = sbv::render_reference(scene, cam, a.view.time, cand.width, cand.height, ro, nullptr);
   nlohmann::json results = {{"schema", "sbv-results/1"}, {"scene", a.view.scene}, {"camera", scene.cameras[size_t(cam)].name},
                             {"size", {cand.width, cand.height}}, {"times", {a.view.time}}, {"density", "article"},
@@ -473,6 +501,8 @@ int main(int argc, char** argv) {
   CLI::App* stress_cmd = app.add_subcommand("stress", "Numerical stress table of the exact reference: worst relative error per case against long double, and its bound; exit 1 if one is exceeded");
   stress_cmd->add_flag("--json", stress_json, "Print JSON rows instead of the table");
 
+  app.add_option("--max-memory", g_max_memory_gib, "Refuse runs estimated to need more than this many GiB (default: 80% of physical memory)")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--allow-outside-uris", g_load_limits.allow_outside_uris,
                "Let buffer and image URIs name files outside the scene's folder (default: only data: URIs and files below it)");
   int threads = 0;
