@@ -17,6 +17,12 @@ option(SBV_BUILD_TESTS "Build the GoogleTest suite" ON)
 # SBV_BUILD_BENCH: Google Benchmark programs (not run by ctest).
 option(SBV_BUILD_BENCH "Build the benchmarks" ON)
 
+# SBV_FUZZ: a libFuzzer target for the glTF loader (tests/fuzz_loader.cpp),
+# everything built with -fsanitize=fuzzer-no-link,address,undefined. Needs
+# clang (Debian: clang, libclang-rt-14-dev). Only the fuzzer and its ctest
+# `fuzz.loader` are built; the test command does so in build-fuzz/.
+option(SBV_FUZZ "Build the libFuzzer loader target (clang only)" OFF)
+
 include(cmake/sbv_deps.cmake)
 
 # Warnings for our own targets, in one place.
@@ -26,6 +32,19 @@ if(SBV_SANITIZE)
   target_compile_options(sbv_warnings INTERFACE
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_link_options(sbv_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+if(SBV_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SBV_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  target_compile_options(sbv_warnings INTERFACE
+    -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(sbv_warnings INTERFACE -fsanitize=address,undefined)
+  add_subdirectory(src)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
+  return()
 endif()
 
 add_subdirectory(src)

@@ -749,9 +749,19 @@ bool fs_write(std::string* err, const std::string&, const std::vector<unsigned c
 }  // namespace
 
 Scene load_gltf(const std::string& path, const LoadLimits& limits) {
-  // Stage 1: the file's bytes and every range, count and URI in its JSON,
-  // before tinygltf (which trusts them) parses anything.
-  const SceneFile file = read_scene_file(path, limits);
+  return load_gltf_memory(read_scene_file(path, limits), limits);
+}
+
+Scene load_gltf_memory(const std::string& name, const std::string& dir, const std::vector<unsigned char>& bytes,
+                       const LoadLimits& limits) {
+  if (bytes.size() > limits.max_file_bytes) throw Error({name, ""}, "larger than sbv's limit of " + std::to_string(limits.max_file_bytes) + " bytes");
+  return load_gltf_memory(scene_file_from_bytes(name, dir, bytes), limits);
+}
+
+Scene load_gltf_memory(const SceneFile& file, const LoadLimits& limits) {
+  const std::string& path = file.path;
+  // Stage 1: every range, count and URI in the JSON, before tinygltf
+  // (which trusts them) parses anything.
   preflight(file, limits);
   // Stage 2: tinygltf, reading referred files only through sbv's checks.
   FsContext ctx{file.dir, limits.allow_outside_uris, limits.max_file_bytes};

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace sbv {
 
@@ -29,5 +30,13 @@ struct LoadLimits {
 // camera, sbv's default camera is added (camera.h). Throws sbv::Error with
 // the file and the JSON pointer of the offending value.
 Scene load_gltf(const std::string& path, const LoadLimits& limits = {});
+
+// The same for a file's bytes already in memory (the fuzzer's entry point):
+// `name` stands for the file in messages, URIs resolve in `dir`.
+Scene load_gltf_memory(const std::string& name, const std::string& dir, const std::vector<unsigned char>& bytes,
+                       const LoadLimits& limits = {});
+
+struct SceneFile;
+Scene load_gltf_memory(const SceneFile& file, const LoadLimits& limits);
 
 }  // namespace sbv

@@ -308,6 +308,14 @@ SceneFile read_scene_file(const std::string& path, const LoadLimits& limits) {
   const bool ok = read_all(fd, size, &f.bytes, &why);
   ::close(fd);
   if (!ok) throw Error({path, ""}, why);
+  return scene_file_from_bytes(path, f.dir, std::move(f.bytes));
+}
+
+SceneFile scene_file_from_bytes(const std::string& path, const std::string& dir, std::vector<unsigned char> bytes) {
+  SceneFile f;
+  f.path = path;
+  f.dir = dir;
+  f.bytes = std::move(bytes);
   const unsigned char* b = f.bytes.data();
   f.glb = f.bytes.size() >= 4 && std::memcmp(b, "glTF", 4) == 0;
   if (!f.glb) {
@@ -321,6 +329,7 @@ SceneFile read_scene_file(const std::string& path, const LoadLimits& limits) {
   if (le32(b + 8) > f.bytes.size())
     throw Error({path, ""}, "GLB header says " + std::to_string(le32(b + 8)) + " bytes but the file holds " + std::to_string(f.bytes.size()));
   const size_t total = le32(b + 8);
+  if (total < 20) throw Error({path, ""}, "GLB header says " + std::to_string(total) + " bytes, less than the header itself");
   const uint32_t jlen = le32(b + 12);
   if (le32(b + 16) != 0x4E4F534Au) throw Error({path, ""}, "GLB's first chunk is not JSON");
   if (uint64_t(jlen) > total - 20) throw Error({path, ""}, "GLB JSON chunk runs past the end of the file");

@@ -27,6 +27,10 @@ struct SceneFile {
 // GLB, checks its header and chunk lengths. Throws sbv::Error.
 SceneFile read_scene_file(const std::string& path, const LoadLimits& limits);
 
+// The same for bytes already in memory: `path` names them in messages,
+// `dir` is where their URIs resolve.
+SceneFile scene_file_from_bytes(const std::string& path, const std::string& dir, std::vector<unsigned char> bytes);
+
 // Everything that must hold before tinygltf may parse the file: nesting
 // depth, required extensions, buffer/bufferView/image/accessor ranges,
 // counts, node count, and URIs (inside the scene's folder unless

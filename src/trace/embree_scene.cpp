@@ -48,7 +48,7 @@ void EmbreeDevice::check(const char* step) const {
 // ---- triangles ----------------------------------------------------------
 
 TriangleBvh::TriangleBvh(const EmbreeDevice& device, const Scene& scene, const std::vector<mat4>& world, const vec3& origin)
-    : scene_(scene), origin_(origin) {
+    : scene_(scene) {
   RTCDevice dev = static_cast<RTCDevice>(device.handle());
   RTCScene rs = rtcNewScene(dev);
   rtc_scene_ = rs;

@@ -62,7 +62,6 @@ class TriangleBvh {
 
  private:
   const Scene& scene_;
-  vec3 origin_;
   std::vector<mat4> eye_from_object_;      // per instance: world[node] then -origin
   std::vector<mat3> normal_from_object_;   // per instance
   void* rtc_scene_ = nullptr;
