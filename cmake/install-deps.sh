@@ -3,7 +3,8 @@
 # Run as root. Does nothing if everything is already installed.
 set -eu
 pkgs="cmake g++ make pkg-config libembree-dev libglm-dev libopenimageio-dev openimageio-tools
-libtinygltf-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libtbb-dev"
+libtinygltf-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libtbb-dev
+clang libclang-rt-14-dev"
 missing=""
 for p in $pkgs; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
