@@ -56,6 +56,7 @@ const Case kCases[] = {
     {"crash_texcoord_nan.gltf", "/attributes/TEXCOORD_0: texture coordinate 0 is not finite"},
     {"crash_textransform_scale_1e308.gltf", ""},  // finite: loads, samples a valid texel
     {"fuzz_glb_length_below_header.glb", "GLB header says 19 bytes, less than the header itself"},
+    {"fuzz_leak_placed_vertex_beyond_1e15.gltf", "/meshes/0/primitives/0: vertex 0 placed by node 0 lies beyond 1e15 of the eye"},
     {"exit3_buffer_uri_is_directory.gltf", "/buffers/0/uri: '.' names the scene's folder, not a file"},
     {"mem_accessor_without_bufferview_134M.gltf", "/accessors/0/count: count 134217728 exceeds"},
     {"mem_particles_without_bufferview_134M.gltf", "/accessors/0/count: count 134217728 exceeds"},

@@ -45,13 +45,27 @@ void EmbreeDevice::check(const char* step) const {
   if (!state_->first_error.empty()) throw Error({"", std::string("embree/") + step}, state_->first_error);
 }
 
+void release_embree_scene(void* scene) {
+  if (scene) rtcReleaseScene(static_cast<RTCScene>(scene));
+}
+
+namespace {
+// Holds a geometry until it is attached (and released) or an error unwinds.
+struct GeometryRef {
+  RTCGeometry g = nullptr;
+  ~GeometryRef() {
+    if (g) rtcReleaseGeometry(g);
+  }
+};
+}  // namespace
+
 // ---- triangles ----------------------------------------------------------
 
 TriangleBvh::TriangleBvh(const EmbreeDevice& device, const Scene& scene, const std::vector<mat4>& world, const vec3& origin)
-    : scene_(scene) {
+    : scene_(scene), rtc_scene_(nullptr, release_embree_scene) {
   RTCDevice dev = static_cast<RTCDevice>(device.handle());
   RTCScene rs = rtcNewScene(dev);
-  rtc_scene_ = rs;
+  rtc_scene_.reset(rs);
   rtcSetSceneBuildQuality(rs, RTC_BUILD_QUALITY_HIGH);
   eye_from_object_.reserve(scene.instances.size());
   normal_from_object_.reserve(scene.instances.size());
@@ -63,7 +77,8 @@ TriangleBvh::TriangleBvh(const EmbreeDevice& device, const Scene& scene, const s
     eye_from_object_.push_back(m);
     eye_from_object_.back()[3] = vec4(vec3(m[3]) - origin, 1.0);
     normal_from_object_.push_back(glm::transpose(glm::inverse(mat3(m))));
-    RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+    GeometryRef geom{rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE)};
+    RTCGeometry g = geom.g;
     auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
                                                           std::max<size_t>(1, mesh.positions.size())));
     auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
@@ -72,7 +87,6 @@ TriangleBvh::TriangleBvh(const EmbreeDevice& device, const Scene& scene, const s
     for (size_t k = 0; k < mesh.positions.size(); ++k) {
       const vec3 p = transform_point(eye_from_object_.back(), vec3(mesh.positions[k]));
       if (!(std::abs(p.x) <= kMaxTraceCoordinate && std::abs(p.y) <= kMaxTraceCoordinate && std::abs(p.z) <= kMaxTraceCoordinate)) {
-        rtcReleaseGeometry(g);
         throw Error({scene.path, "/meshes/" + std::to_string(mesh.gltf_mesh) + "/primitives/" + std::to_string(mesh.gltf_primitive)},
                     "vertex " + std::to_string(k) + " placed by node " + std::to_string(inst.node) +
                         " lies beyond 1e15 of the eye (or is not finite); the triangle tracer cannot represent it");
@@ -81,16 +95,11 @@ TriangleBvh::TriangleBvh(const EmbreeDevice& device, const Scene& scene, const s
     }
     std::copy(mesh.indices.begin(), mesh.indices.end(), idx);
     rtcCommitGeometry(g);
-    rtcAttachGeometryByID(rs, g, unsigned(i));  // geomID = instance index
-    rtcReleaseGeometry(g);
+    rtcAttachGeometryByID(rs, g, unsigned(i));  // geomID = instance index (the scene keeps a reference)
     triangles_ += triangle_count(mesh);
   }
   rtcCommitScene(rs);
   device.check("triangle BVH build");
-}
-
-TriangleBvh::~TriangleBvh() {
-  if (rtc_scene_) rtcReleaseScene(static_cast<RTCScene>(rtc_scene_));
 }
 
 bool TriangleBvh::intersect(const vec3& d, double tnear, SurfaceHit* hit) const {
@@ -108,7 +117,7 @@ bool TriangleBvh::intersect(const vec3& d, double tnear, SurfaceHit* hit) const 
   rh.ray.time = 0.0f;
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(static_cast<RTCScene>(rtc_scene_), &ctx, &rh);
+  rtcIntersect1(static_cast<RTCScene>(rtc_scene_.get()), &ctx, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
   // Recompute in double: the distance to the hit triangle's plane from the
   // eye-placed (double) vertices, and the barycentrics. The instance's
@@ -171,12 +180,14 @@ void collect_all(const RTCFilterFunctionNArguments* args) {
 
 }  // namespace
 
-SphereBvh::SphereBvh(const EmbreeDevice& device, const std::vector<ViewParticle>& particles) : count_(particles.size()) {
+SphereBvh::SphereBvh(const EmbreeDevice& device, const std::vector<ViewParticle>& particles)
+    : rtc_scene_(nullptr, release_embree_scene), count_(particles.size()) {
   RTCDevice dev = static_cast<RTCDevice>(device.handle());
   RTCScene rs = rtcNewScene(dev);
-  rtc_scene_ = rs;
+  rtc_scene_.reset(rs);
   if (!particles.empty()) {
-    RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+    GeometryRef geom{rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_SPHERE_POINT)};
+    RTCGeometry g = geom.g;
     auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float),
                                                           particles.size()));
     device.check("sphere buffer");
@@ -192,15 +203,10 @@ SphereBvh::SphereBvh(const EmbreeDevice& device, const std::vector<ViewParticle>
     }
     rtcSetGeometryIntersectFilterFunction(g, collect_all);
     rtcCommitGeometry(g);
-    rtcAttachGeometry(rs, g);
-    rtcReleaseGeometry(g);
+    rtcAttachGeometry(rs, g);  // the scene keeps a reference; geom releases ours
   }
   rtcCommitScene(rs);
   device.check("sphere BVH build");
-}
-
-SphereBvh::~SphereBvh() {
-  if (rtc_scene_) rtcReleaseScene(static_cast<RTCScene>(rtc_scene_));
 }
 
 SphereBvh::Query SphereBvh::query() const {
@@ -235,7 +241,7 @@ void SphereBvh::candidates(const vec3& v, double tmax, Query* q) const {
   rh.ray.time = 0.0f;
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(static_cast<RTCScene>(rtc_scene_), &cc.ctx, &rh);
+  rtcIntersect1(static_cast<RTCScene>(rtc_scene_.get()), &cc.ctx, &rh);
 }
 
 }  // namespace sbv

@@ -32,6 +32,11 @@ class EmbreeDevice {
   std::unique_ptr<State> state_;
 };
 
+// An RTCScene that releases itself: a constructor that throws half-way
+// (a failed check, a refused vertex) leaks nothing.
+void release_embree_scene(void* scene);
+using EmbreeSceneHandle = std::unique_ptr<void, void (*)(void*)>;
+
 // Nearest opaque hit, recomputed in double.
 struct SurfaceHit {
   double t = inf;          // Euclidean distance along the unit ray
@@ -51,7 +56,6 @@ struct SurfaceHit {
 class TriangleBvh {
  public:
   TriangleBvh(const EmbreeDevice& device, const Scene& scene, const std::vector<mat4>& world, const vec3& origin);
-  ~TriangleBvh();
   TriangleBvh(const TriangleBvh&) = delete;
   TriangleBvh& operator=(const TriangleBvh&) = delete;
 
@@ -64,7 +68,7 @@ class TriangleBvh {
   const Scene& scene_;
   std::vector<mat4> eye_from_object_;      // per instance: world[node] then -origin
   std::vector<mat3> normal_from_object_;   // per instance
-  void* rtc_scene_ = nullptr;
+  EmbreeSceneHandle rtc_scene_;            // released even when the constructor throws
   size_t triangles_ = 0;
 };
 
@@ -79,7 +83,6 @@ constexpr double kMaxTraceCoordinate = 1e15;
 class SphereBvh {
  public:
   SphereBvh(const EmbreeDevice& device, const std::vector<ViewParticle>& particles);
-  ~SphereBvh();
   SphereBvh(const SphereBvh&) = delete;
   SphereBvh& operator=(const SphereBvh&) = delete;
 
@@ -102,7 +105,7 @@ class SphereBvh {
   size_t size() const { return count_; }
 
  private:
-  void* rtc_scene_ = nullptr;
+  EmbreeSceneHandle rtc_scene_;
   size_t count_ = 0;
   std::vector<unsigned> around_eye_;  // inflated sphere contains the eye
 };
