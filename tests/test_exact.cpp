@@ -52,16 +52,14 @@ struct Agreement {
 // away agree on what they hit, the hit is away from its triangle's edges,
 // and no particle is nearly tangent. Then hit/miss must be identical, the
 // distance equal to float rounding and tau to 1e-5.
-Agreement compare_with_brute_force(const Scene& scene, int camera, const ChannelImage& ref, const test::BruteScene& bs,
-                                   const View& view, int stride = 1) {
+Agreement compare_with_brute_force(const Scene& scene, const ChannelImage& ref, const test::BruteScene& bs, const View& view,
+                                   int stride = 1) {
   Agreement a;
   const vec3 eye(view.world_from_camera[3]);
   const mat3 rot(view.world_from_camera);
-  (void)scene;
-  (void)camera;
   for (int y = 0; y < view.height; ++y)
     for (int x = 0; x < view.width; ++x) {
-      if ((x + y * 3) % stride) continue;
+      if ((y * view.width + x) % stride) continue;
       auto trace = [&](double px, double py) {
         const vec3 v = camera_ray_direction(view, px, py);
         return test::brute_trace(bs, eye, rot * v, view.znear / -v.z);
@@ -98,7 +96,8 @@ Agreement compare_with_brute_force(const Scene& scene, int camera, const Channel
 // ---- every model ---------------------------------------------------------
 
 // The rasterizer's distance map and the reference agree on the interior
-// pixels of every model and bundled scene (relative 1e-5), and the
+// pixels of every model and bundled scene (relative 2e-6: float32 storage
+// of the same double distance, well inside the 1e-5 asked for), and the
 // reference agrees with brute force on a subsample of pixels.
 TEST(Exact, EveryModelAgreesWithTheDistanceMapAndBruteForce) {
   size_t models = 0, total_interior = 0, total_hits = 0;
@@ -107,7 +106,7 @@ TEST(Exact, EveryModelAgreesWithTheDistanceMapAndBruteForce) {
     const Scene s = load_gltf(path);
     const int cam = perspective_camera(s);
     ASSERT_GE(cam, 0);
-    const int W = 96, H = 72;
+    const int W = 128, H = 96;
     ReferenceOptions ro;
     ro.blend = false;
     const ChannelImage ref = render_reference(s, cam, 0.0, W, H, ro, nullptr);
@@ -125,7 +124,7 @@ TEST(Exact, EveryModelAgreesWithTheDistanceMapAndBruteForce) {
         if (std::isinf(d) || edge) continue;
         ++interior;
         const float r = chan(ras, x, y, "distance");
-        if (!(std::abs(r - d) <= 1e-5f * d) && ++bad <= 3)
+        if (!(std::abs(r - d) <= 2e-6f * d) && ++bad <= 3)
           ADD_FAILURE() << "pixel " << x << "," << y << ": raster " << r << " reference " << d;
       }
     EXPECT_EQ(bad, 0u);
@@ -134,7 +133,7 @@ TEST(Exact, EveryModelAgreesWithTheDistanceMapAndBruteForce) {
     const View view = make_view(s, cam, 0.0, W, H);
     const test::BruteScene bs = test::brute_scene(s, world_from_nodes(s, 0.0));
     const int stride = int(std::max<size_t>(7, bs.tri.size() / 3 / 400));
-    const Agreement a = compare_with_brute_force(s, cam, ref, bs, view, stride);
+    const Agreement a = compare_with_brute_force(s, ref, bs, view, stride);
     EXPECT_EQ(a.bad_hit + a.bad_distance + a.bad_tau, 0u);
     EXPECT_GT(a.compared, size_t(W * H / stride / 4));
     total_hits += a.interior_hits;
@@ -299,7 +298,7 @@ TEST(Exact, RandomSceneGraphsMatchBruteForce) {
     ReferenceOptions ro;
     ro.blend = false;
     const ChannelImage ref = render_reference(s, 0, 0.0, W, H, ro, nullptr);
-    const Agreement a = compare_with_brute_force(s, 0, ref, bs, view);
+    const Agreement a = compare_with_brute_force(s, ref, bs, view);
     EXPECT_EQ(a.bad_hit + a.bad_distance + a.bad_tau, 0u) << "worst distance " << a.worst_distance << ", tau " << a.worst_tau;
     compared += a.compared;
     hits += a.interior_hits;
@@ -334,7 +333,7 @@ TEST(Exact, EyeInsideAParticleWithASurfaceInsideIt) {
   const Scene s = load_gltf(test::write_temp("eye_inside.gltf", doc.dump()));
   const View view = make_view(s, 0, 0.0, 32, 16);
   const ChannelImage ref = render_reference(s, 0, 0.0, 32, 16, ReferenceOptions{}, nullptr);
-  const Agreement a = compare_with_brute_force(s, 0, ref, test::brute_scene(s, test::json_world(doc)), view);
+  const Agreement a = compare_with_brute_force(s, ref, test::brute_scene(s, test::json_world(doc)), view);
   EXPECT_EQ(a.bad_hit + a.bad_distance + a.bad_tau, 0u);
   EXPECT_GT(a.interior_hits, 100u) << "compared " << a.compared;
   // And spherical-exact, the renderer's exact-ray method, agrees.

@@ -199,48 +199,7 @@ TEST(Splat, SkipsWhatTheSceneDoesNotNeed) {
   EXPECT_EQ(st.fragments, 0u);
 }
 
-// Distance map against the reference: interior pixels (all 8 neighbours on
-// the same surface in the reference) must agree to float precision.
-void check_distance_map(const std::string& model, int W, int H, size_t* interior_out, size_t* silhouette_out) {
-  const Scene s = load_gltf(test::source_path(model));
-  const ChannelImage ref = render_reference(s, 0, 0.0, W, H, ReferenceOptions{}, nullptr);
-  const ChannelImage ras = render_splat(s, 0, 0.0, W, H, SplatOptions{}, nullptr);
-  size_t interior = 0, silhouette = 0, bad = 0;
-  for (int y = 1; y + 1 < H; ++y)
-    for (int x = 1; x + 1 < W; ++x) {
-      const float d = ch(ref, x, y, "distance");
-      bool edge = false;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const float e = ch(ref, x + dx, y + dy, "distance");
-          edge |= std::isinf(d) != std::isinf(e) || (std::isfinite(d) && std::abs(e - d) > 0.02f * d);
-        }
-      if (std::isinf(d)) continue;
-      if (edge) { ++silhouette; continue; }
-      ++interior;
-      const float r = ch(ras, x, y, "distance");
-      if (!(std::abs(r - d) <= 2e-6f * d)) {
-        if (++bad < 5) ADD_FAILURE() << model << " pixel " << x << "," << y << ": raster " << r << " reference " << d;
-      }
-    }
-  EXPECT_EQ(bad, 0u) << model;
-  *interior_out = interior;
-  *silhouette_out = silhouette;
-}
-
-TEST(Splat, DistanceMapMatchesTheReferenceOnDuck) {
-  size_t interior, silhouette;
-  check_distance_map("scenes/real/Duck/glTF/Duck.gltf", 192, 128, &interior, &silhouette);
-  EXPECT_GT(interior, 800u);
-  RecordProperty("silhouette_pixels", int(silhouette));
-}
-
-TEST(Splat, DistanceMapMatchesTheReferenceOnFlightHelmet) {
-  size_t interior, silhouette;
-  check_distance_map("scenes/real/FlightHelmet/glTF/FlightHelmet.gltf", 128, 128, &interior, &silhouette);
-  EXPECT_GT(interior, 1500u);
-  RecordProperty("silhouette_pixels", int(silhouette));
-}
+// The distance map against the reference on every model: test_exact.cpp.
 
 TEST(Splat, ClosedMeshIsWatertight) {
   // Every pixel whose reference ray and all its neighbours' hit the Duck
