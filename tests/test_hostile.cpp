@@ -215,6 +215,39 @@ TEST(Hostile, NodeGraphsAreCheckedInLinearTimeAndBounded) {
   }
 }
 
+// A wrong type or a missing property anywhere tinygltf reads it is named by
+// its JSON pointer (tinygltf's own messages say only what, not where).
+TEST(Hostile, WrongShapesAreLocated) {
+  const json base = json::parse(read_file(test::source_path("scenes/single-sphere/single-sphere.gltf")));
+  struct Mutation {
+    const char* pointer;
+    json value;  // null: remove the property
+    const char* expect;
+  };
+  const Mutation cases[] = {
+      {"/accessors/0/componentType", nullptr, "/accessors/0/componentType: missing (required)"},
+      {"/accessors/0/componentType", 4294967296.0, "/accessors/0/componentType: expected a non-negative integer"},
+      {"/accessors/0/type", 3, "/accessors/0/type: expected a string"},
+      {"/accessors/0/type", "VEC5", "/accessors/0/type: expected SCALAR"},
+      {"/nodes/0", 5, "/nodes/0: expected an object"},
+      {"/nodes/0/translation", json::array({1, 2}), "/nodes/0/translation: expected 3 numbers, got 2"},
+      {"/nodes/0/children", json::array({-1}), "/nodes/0/children/0: expected a non-negative integer"},
+      {"/cameras/0/perspective/yfov", "wide", "/cameras/0/perspective/yfov: expected a number"},
+      {"/meshes/0/primitives", json::array(), "/meshes/0/primitives: expected at least one primitive"},
+      {"/meshes/0/primitives/0/attributes/POSITION", "zero", "/meshes/0/primitives/0/attributes/POSITION: expected an accessor index"},
+      {"/asset/version", nullptr, "/asset/version: missing (required)"},
+  };
+  for (const Mutation& m : cases) {
+    SCOPED_TRACE(m.pointer);
+    json d = base;
+    const json::json_pointer ptr(m.pointer);
+    if (m.value.is_null()) d[ptr.parent_pointer()].erase(ptr.back());
+    else d[ptr] = m.value;
+    const std::string got = try_everything(test::write_temp("shape.gltf", d.dump()));
+    EXPECT_NE(got.find(m.expect), std::string::npos) << got;
+  }
+}
+
 TEST(Hostile, RequiredCompressionIsNamed) {
   json d = scenes::new_doc();
   d["extensionsUsed"] = {"KHR_draco_mesh_compression"};

@@ -259,6 +259,170 @@ struct Checker {
     }
   }
 
+  // ---- the shape of every property sbv or tinygltf reads --------------
+  // tinygltf reports a wrong type without saying where; these checks name
+  // the JSON pointer first. One row per property: its name, what it must
+  // be, whether it is required, and for number arrays their length.
+  enum class Kind { index, size, number, string, boolean, object, objects, indices, numbers };  // index < 2^31, size < 2^53
+  struct Prop {
+    const char* name;
+    Kind kind;
+    bool required = false;
+    size_t length = 0;  // numbers: exact length (0: any)
+  };
+
+  static bool is_index(const json& v) {
+    if (v.is_number_unsigned()) return v.get<uint64_t>() < (uint64_t(1) << 31);
+    if (v.is_number_integer()) return v.get<int64_t>() >= 0 && v.get<int64_t>() < (int64_t(1) << 31);
+    if (v.is_number_float()) {
+      const double d = v.get<double>();
+      return d >= 0 && d < 2147483648.0 && d == std::floor(d);
+    }
+    return false;
+  }
+
+  void props(const json& obj, const std::string& ptr, std::initializer_list<Prop> list) const {
+    if (!obj.is_object()) fail(ptr, "expected an object, got " + obj.dump().substr(0, 40));
+    for (const Prop& p : list) {
+      const std::string at = ptr + "/" + p.name;
+      if (!obj.contains(p.name)) {
+        if (p.required) fail(at, "missing (required)");
+        continue;
+      }
+      const json& v = obj[p.name];
+      switch (p.kind) {
+        case Kind::index:
+          if (!is_index(v)) fail(at, "expected a non-negative integer, got " + v.dump().substr(0, 40));
+          break;
+        case Kind::size:
+          (void)uint(obj, p.name, ptr, 0);  // non-negative integer below 2^53
+          break;
+        case Kind::number:
+          if (!v.is_number()) fail(at, "expected a number, got " + v.dump().substr(0, 40));
+          break;
+        case Kind::string:
+          if (!v.is_string()) fail(at, "expected a string, got " + v.dump().substr(0, 40));
+          break;
+        case Kind::boolean:
+          if (!v.is_boolean()) fail(at, "expected true or false, got " + v.dump().substr(0, 40));
+          break;
+        case Kind::object:
+          if (!v.is_object()) fail(at, "expected an object, got " + v.dump().substr(0, 40));
+          break;
+        case Kind::objects:
+        case Kind::indices:
+        case Kind::numbers: {
+          if (!v.is_array()) fail(at, "expected an array, got " + v.dump().substr(0, 40));
+          if (p.length && v.size() != p.length) fail(at, "expected " + std::to_string(p.length) + " numbers, got " + std::to_string(v.size()));
+          for (size_t i = 0; i < v.size(); ++i) {
+            const bool ok = p.kind == Kind::objects ? v[i].is_object() : p.kind == Kind::indices ? is_index(v[i]) : v[i].is_number();
+            if (!ok)
+              fail(at + "/" + std::to_string(i), std::string("expected ") +
+                                                     (p.kind == Kind::objects ? "an object" : p.kind == Kind::indices ? "a non-negative integer" : "a number") +
+                                                     ", got " + v[i].dump().substr(0, 40));
+          }
+          break;
+        }
+      }
+    }
+  }
+
+  // Calls f(element, pointer) for every element of the top-level array `key`.
+  template <class F>
+  void each(const char* key, F f) const {
+    const json& a = array(key);
+    for (size_t i = 0; i < a.size(); ++i) f(a[i], std::string("/") + key + "/" + std::to_string(i));
+  }
+
+  void shapes() const {
+    props(doc, "", {{"asset", Kind::object, true}, {"scene", Kind::index}});
+    props(doc["asset"], "/asset", {{"version", Kind::string, true}});
+    each("accessors", [&](const json& a, const std::string& p) {
+      props(a, p, {{"bufferView", Kind::index}, {"byteOffset", Kind::size}, {"componentType", Kind::index, true},
+                   {"normalized", Kind::boolean}, {"count", Kind::size, true}, {"type", Kind::string, true},
+                   {"max", Kind::numbers}, {"min", Kind::numbers}, {"sparse", Kind::object}});
+      static const std::set<uint64_t> ctypes = {5120, 5121, 5122, 5123, 5125, 5126};
+      if (!ctypes.count(a["componentType"].get<uint64_t>()))
+        fail(p + "/componentType", "expected 5120, 5121, 5122, 5123, 5125 or 5126, got " + a["componentType"].dump());
+      static const std::set<std::string> types = {"SCALAR", "VEC2", "VEC3", "VEC4", "MAT2", "MAT3", "MAT4"};
+      if (!types.count(a["type"].get<std::string>())) fail(p + "/type", "expected SCALAR, VEC2..4 or MAT2..4, got " + a["type"].dump());
+      if (a.contains("sparse")) {
+        props(a["sparse"], p + "/sparse", {{"count", Kind::size, true}, {"indices", Kind::object, true}, {"values", Kind::object, true}});
+        props(a["sparse"]["indices"], p + "/sparse/indices", {{"bufferView", Kind::index, true}, {"byteOffset", Kind::size}, {"componentType", Kind::index, true}});
+        props(a["sparse"]["values"], p + "/sparse/values", {{"bufferView", Kind::index, true}, {"byteOffset", Kind::size}});
+      }
+    });
+    each("animations", [&](const json& a, const std::string& p) {
+      props(a, p, {{"channels", Kind::objects, true}, {"samplers", Kind::objects, true}, {"name", Kind::string}});
+      for (size_t i = 0; i < a["channels"].size(); ++i) {
+        const std::string cp = p + "/channels/" + std::to_string(i);
+        props(a["channels"][i], cp, {{"sampler", Kind::index, true}, {"target", Kind::object, true}});
+        props(a["channels"][i]["target"], cp + "/target", {{"node", Kind::index}, {"path", Kind::string, true}});
+      }
+      for (size_t i = 0; i < a["samplers"].size(); ++i)
+        props(a["samplers"][i], p + "/samplers/" + std::to_string(i),
+              {{"input", Kind::index, true}, {"output", Kind::index, true}, {"interpolation", Kind::string}});
+    });
+    each("bufferViews", [&](const json& v, const std::string& p) {
+      props(v, p, {{"buffer", Kind::index, true}, {"byteOffset", Kind::size}, {"byteLength", Kind::size, true},
+                   {"byteStride", Kind::size}, {"target", Kind::index}});
+    });
+    each("cameras", [&](const json& c, const std::string& p) {
+      props(c, p, {{"type", Kind::string, true}, {"perspective", Kind::object}, {"orthographic", Kind::object}, {"name", Kind::string}});
+      if (c.contains("perspective"))
+        props(c["perspective"], p + "/perspective",
+              {{"yfov", Kind::number, true}, {"znear", Kind::number, true}, {"zfar", Kind::number}, {"aspectRatio", Kind::number}});
+      if (c.contains("orthographic"))
+        props(c["orthographic"], p + "/orthographic",
+              {{"xmag", Kind::number, true}, {"ymag", Kind::number, true}, {"zfar", Kind::number, true}, {"znear", Kind::number, true}});
+    });
+    each("images", [&](const json& im, const std::string& p) {
+      props(im, p, {{"uri", Kind::string}, {"mimeType", Kind::string}, {"bufferView", Kind::index}, {"name", Kind::string}});
+    });
+    auto texture_ref = [&](const json& m, const std::string& p, const char* key) {
+      if (m.contains(key)) props(m[key], p + "/" + key, {{"index", Kind::index, true}, {"texCoord", Kind::index}});
+    };
+    each("materials", [&](const json& m, const std::string& p) {
+      props(m, p, {{"name", Kind::string}, {"pbrMetallicRoughness", Kind::object}, {"normalTexture", Kind::object},
+                   {"occlusionTexture", Kind::object}, {"emissiveTexture", Kind::object}, {"emissiveFactor", Kind::numbers, false, 3},
+                   {"alphaMode", Kind::string}, {"alphaCutoff", Kind::number}, {"doubleSided", Kind::boolean}});
+      for (const char* t : {"normalTexture", "occlusionTexture", "emissiveTexture"}) texture_ref(m, p, t);
+      if (m.contains("pbrMetallicRoughness")) {
+        const std::string pp = p + "/pbrMetallicRoughness";
+        props(m["pbrMetallicRoughness"], pp,
+              {{"baseColorFactor", Kind::numbers, false, 4}, {"baseColorTexture", Kind::object}, {"metallicFactor", Kind::number},
+               {"roughnessFactor", Kind::number}, {"metallicRoughnessTexture", Kind::object}});
+        texture_ref(m["pbrMetallicRoughness"], pp, "baseColorTexture");
+        texture_ref(m["pbrMetallicRoughness"], pp, "metallicRoughnessTexture");
+      }
+    });
+    each("meshes", [&](const json& m, const std::string& p) {
+      props(m, p, {{"primitives", Kind::objects, true}, {"weights", Kind::numbers}, {"name", Kind::string}});
+      if (m["primitives"].empty()) fail(p + "/primitives", "expected at least one primitive");
+      for (size_t i = 0; i < m["primitives"].size(); ++i) {
+        const std::string pp = p + "/primitives/" + std::to_string(i);
+        const json& prim = m["primitives"][i];
+        props(prim, pp, {{"attributes", Kind::object, true}, {"indices", Kind::index}, {"material", Kind::index},
+                         {"mode", Kind::index}, {"targets", Kind::objects}});
+        for (const auto& [name, v] : prim["attributes"].items())
+          if (!is_index(v)) fail(pp + "/attributes/" + name, "expected an accessor index, got " + v.dump().substr(0, 40));
+      }
+    });
+    each("nodes", [&](const json& n, const std::string& p) {
+      props(n, p, {{"camera", Kind::index}, {"children", Kind::indices}, {"skin", Kind::index}, {"matrix", Kind::numbers, false, 16},
+                   {"mesh", Kind::index}, {"rotation", Kind::numbers, false, 4}, {"scale", Kind::numbers, false, 3},
+                   {"translation", Kind::numbers, false, 3}, {"weights", Kind::numbers}, {"name", Kind::string}});
+    });
+    each("samplers", [&](const json& s, const std::string& p) {
+      props(s, p, {{"magFilter", Kind::index}, {"minFilter", Kind::index}, {"wrapS", Kind::index}, {"wrapT", Kind::index}});
+    });
+    each("scenes", [&](const json& s, const std::string& p) { props(s, p, {{"nodes", Kind::indices}, {"name", Kind::string}}); });
+    each("skins", [&](const json& s, const std::string& p) {
+      props(s, p, {{"inverseBindMatrices", Kind::index}, {"skeleton", Kind::index}, {"joints", Kind::indices, true}});
+    });
+    each("textures", [&](const json& t, const std::string& p) { props(t, p, {{"sampler", Kind::index}, {"source", Kind::index}}); });
+  }
+
   void nodes() const {
     const json& n = array("nodes");
     if (n.size() > size_t(limits.max_nodes))
@@ -354,6 +518,7 @@ void preflight(const SceneFile& file, const LoadLimits& limits) {
   if (doc.is_discarded()) throw Error({file.path, ""}, "not a readable glTF 2.0 file: the JSON does not parse");
   if (!doc.is_object()) throw Error({file.path, ""}, "not a readable glTF 2.0 file: expected a JSON object at the top");
   const Checker c{file, limits, doc};
+  c.shapes();
   c.extensions();
   const std::vector<uint64_t> buffer_len = c.buffers();
   const size_t nviews = c.buffer_views(buffer_len);
