@@ -236,6 +236,8 @@ TEST(Hostile, WrongShapesAreLocated) {
       {"/meshes/0/primitives", json::array(), "/meshes/0/primitives: expected at least one primitive"},
       {"/meshes/0/primitives/0/attributes/POSITION", "zero", "/meshes/0/primitives/0/attributes/POSITION: expected an accessor index"},
       {"/asset/version", nullptr, "/asset/version: missing (required)"},
+      {"/cameras/0/type", "fisheye", "/cameras/0/type: expected \"perspective\" or \"orthographic\""},
+      {"/cameras/0/perspective", nullptr, "/cameras/0/perspective: missing (required by type \"perspective\")"},
   };
   for (const Mutation& m : cases) {
     SCOPED_TRACE(m.pointer);

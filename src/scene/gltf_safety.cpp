@@ -369,6 +369,10 @@ struct Checker {
     });
     each("cameras", [&](const json& c, const std::string& p) {
       props(c, p, {{"type", Kind::string, true}, {"perspective", Kind::object}, {"orthographic", Kind::object}, {"name", Kind::string}});
+      const std::string type = c["type"].get<std::string>();
+      if (type != "perspective" && type != "orthographic")
+        fail(p + "/type", "expected \"perspective\" or \"orthographic\", got " + c["type"].dump().substr(0, 40));
+      if (!c.contains(type)) fail(p + "/" + type, "missing (required by type \"" + type + "\")");
       if (c.contains("perspective"))
         props(c["perspective"], p + "/perspective",
               {{"yfov", Kind::number, true}, {"znear", Kind::number, true}, {"zfar", Kind::number}, {"aspectRatio", Kind::number}});
@@ -421,6 +425,15 @@ struct Checker {
       props(s, p, {{"inverseBindMatrices", Kind::index}, {"skeleton", Kind::index}, {"joints", Kind::indices, true}});
     });
     each("textures", [&](const json& t, const std::string& p) { props(t, p, {{"sampler", Kind::index}, {"source", Kind::index}}); });
+    if (doc.contains("extensions") && doc["extensions"].is_object() && doc["extensions"].contains("KHR_lights_punctual")) {
+      const std::string lp = "/extensions/KHR_lights_punctual";
+      props(doc["extensions"]["KHR_lights_punctual"], lp, {{"lights", Kind::objects, true}});
+      const json& lights = doc["extensions"]["KHR_lights_punctual"]["lights"];
+      for (size_t i = 0; i < lights.size(); ++i)
+        props(lights[i], lp + "/lights/" + std::to_string(i),
+              {{"type", Kind::string, true}, {"color", Kind::numbers, false, 3}, {"intensity", Kind::number},
+               {"range", Kind::number}, {"spot", Kind::object}, {"name", Kind::string}});
+    }
   }
 
   void nodes() const {
