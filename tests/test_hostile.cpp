@@ -203,6 +203,15 @@ TEST(Hostile, NodeGraphsAreCheckedInLinearTimeAndBounded) {
     EXPECT_NE(try_everything(test::write_temp("twice.gltf", d.dump())).find("/scenes/0/nodes/1: node 0 is listed twice"),
               std::string::npos);
   }
+  // More instances than the limit (one triangle mesh placed by many nodes).
+  {
+    LoadLimits small;
+    small.max_instances = 3;
+    json d = json::parse(read_file(test::source_path("scenes/ground-clip/ground-clip.gltf")));
+    for (int i = 0; i < 4; ++i) d["nodes"].push_back({{"mesh", 0}});
+    const std::string got = try_everything(test::write_temp("instances.gltf", d.dump()), small);
+    EXPECT_NE(got.find("mesh instances (primitives placed by nodes) exceed sbv's limit of 3"), std::string::npos) << got;
+  }
   // More nodes than the documented limit: refused up front.
   {
     LoadLimits small;

@@ -32,8 +32,6 @@ std::string format_number(double x) {
 }
 
 // Extensions that sbv understands well enough to honour when required.
-const std::set<std::string> kSupportedExtensions = {"KHR_texture_transform", "KHR_lights_punctual"};
-
 struct Loader {
   const std::string& file;
   const LoadLimits& limits;
@@ -710,14 +708,11 @@ struct Loader {
     }
   }
 
+  // Required extensions were checked before parsing (preflight); the
+  // others used are listed as ignored.
   void check_extensions() {
-    for (size_t i = 0; i < model.extensionsRequired.size(); ++i) {
-      const std::string& e = model.extensionsRequired[i];
-      if (!kSupportedExtensions.count(e))
-        fail("/extensionsRequired/" + std::to_string(i), "required extension " + e + " is not supported by sbv (supported: KHR_texture_transform, KHR_lights_punctual)");
-    }
     for (const auto& e : model.extensionsUsed)
-      if (!kSupportedExtensions.count(e)) scene.ignored.push_back("/extensionsUsed: " + e + " (not supported, ignored)");
+      if (!extension_supported(e)) scene.ignored.push_back("/extensionsUsed: " + e + " (not supported, ignored)");
   }
 };
 

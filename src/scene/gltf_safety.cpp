@@ -22,8 +22,6 @@ using nlohmann::json;
 
 namespace {
 
-// Extensions sbv can honour when a file requires them.
-const std::set<std::string> kSupportedRequired = {"KHR_texture_transform", "KHR_lights_punctual"};
 // Compression extensions, named as such when required.
 const std::set<std::string> kCompression = {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression"};
 
@@ -165,7 +163,7 @@ struct Checker {
     for (size_t i = 0; i < req.size(); ++i) {
       if (!req[i].is_string()) fail("/extensionsRequired/" + std::to_string(i), "expected a string");
       const std::string e = req[i].get<std::string>();
-      if (kSupportedRequired.count(e)) continue;
+      if (extension_supported(e)) continue;
       fail("/extensionsRequired/" + std::to_string(i),
            "required extension " + e + (kCompression.count(e) ? " (mesh compression)" : "") +
                " is not supported by sbv (supported: KHR_texture_transform, KHR_lights_punctual)");
@@ -440,10 +438,22 @@ struct Checker {
     const json& n = array("nodes");
     if (n.size() > size_t(limits.max_nodes))
       fail("/nodes", std::to_string(n.size()) + " nodes exceed sbv's limit of " + std::to_string(limits.max_nodes));
+    // Instances: one per primitive of each node's mesh (shapes() has
+    // checked the types).
+    const json& meshes = array("meshes");
+    uint64_t instances = 0;
+    for (const json& node : n)
+      if (node.contains("mesh") && node["mesh"].get<uint64_t>() < meshes.size())
+        instances += meshes[node["mesh"].get<size_t>()]["primitives"].size();
+    if (instances > limits.max_instances)
+      fail("/nodes", std::to_string(instances) + " mesh instances (primitives placed by nodes) exceed sbv's limit of " +
+                         std::to_string(limits.max_instances));
   }
 };
 
 }  // namespace
+
+bool extension_supported(const std::string& name) { return name == "KHR_texture_transform" || name == "KHR_lights_punctual"; }
 
 bool inside_folder(const std::string& path, const std::string& dir) {
   std::error_code ec;

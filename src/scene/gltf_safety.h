@@ -45,6 +45,10 @@ void preflight(const SceneFile& file, const LoadLimits& limits);
 bool read_scene_resource(const std::string& abs, const std::string& dir, bool allow_outside, uint64_t max_bytes,
                          std::vector<unsigned char>* out, std::string* why);
 
+// True for the glTF extensions sbv honours (KHR_texture_transform,
+// KHR_lights_punctual); a file may require only these.
+bool extension_supported(const std::string& name);
+
 // True if `path` names something inside folder `dir` (after resolving
 // `..`, symbolic links and absolute paths).
 bool inside_folder(const std::string& path, const std::string& dir);
