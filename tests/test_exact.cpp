@@ -320,6 +320,18 @@ json camera_node(Builder& b, vec3 cam, double pitch, double znear) {
           {"translation", {cam.x, cam.y, cam.z}}, {"rotation", {q.x, q.y, q.z, q.w}}};
 }
 
+// One particle (r = 1, density tau) at the origin under a node with the
+// properties `node`, seen along its axis from z = 5 (near plane 0.1).
+Scene axis_particle_scene(const std::string& file, double tau, json node = json::object()) {
+  Builder b(scenes::new_doc());
+  Builder::Particles ps{{vec3(0.0)}, {1.0}, {tau}, {0.5}, {}};
+  node["name"] = "p";
+  node["mesh"] = b.add_particles("p", "smoke", 0.0, ps);
+  b.add_node(node);
+  b.add_node(camera_node(b, vec3(0, 0, 5), 0.0, 0.1));
+  return load_gltf(test::write_temp(file, b.finish()));
+}
+
 // Eye inside a particle (r = 3) with the ground inside it: every ground
 // ray still crosses the particle from the near plane to the ground.
 TEST(Exact, EyeInsideAParticleWithASurfaceInsideIt) {
@@ -382,11 +394,7 @@ TEST(Exact, TrianglesFarFromTheOriginKeepDoublePrecision) {
 TEST(Exact, AlphaAndTransmittanceKeepTheirDigits) {
   for (double tau : {1e-16, 1e-12, 1e-8, 1.0, 20.0, 40.0}) {
     SCOPED_TRACE(tau);
-    Builder b(scenes::new_doc());
-    Builder::Particles ps{{vec3(0.0)}, {1.0}, {tau}, {0.5}, {}};
-    b.add_node({{"name", "p"}, {"mesh", b.add_particles("p", "smoke", 0.0, ps)}});
-    b.add_node(camera_node(b, vec3(0, 0, 5), 0.0, 0.1));
-    const Scene s = load_gltf(test::write_temp("tau_range.gltf", b.finish()));
+    const Scene s = axis_particle_scene("tau_range.gltf", tau);
     ReferenceOptions ro;
     ro.density = DensityModel::constant;
     const ChannelImage ref = render_reference(s, 0, 0.0, 9, 9, ro, nullptr);
@@ -421,11 +429,7 @@ TEST(Exact, SurfacesInFrontOfTheNearPlaneAreClippedOnBothSides) {
 // A node with scale 0: no radius-0, infinite-density particles, no NaN;
 // both sides leave them out and `info` names the node.
 TEST(Exact, SingularNodeTransformIsReportedNotRendered) {
-  Builder b(scenes::new_doc());
-  Builder::Particles ps{{vec3(0.0)}, {1.0}, {1.0}, {0.5}, {}};
-  b.add_node({{"name", "flat"}, {"scale", {1.0, 0.0, 1.0}}, {"mesh", b.add_particles("p", "smoke", 0.0, ps)}});
-  b.add_node(camera_node(b, vec3(0, 0, 5), 0.0, 0.1));
-  const Scene s = load_gltf(test::write_temp("flat.gltf", b.finish()));
+  const Scene s = axis_particle_scene("flat.gltf", 1.0, {{"scale", {1.0, 0.0, 1.0}}});
   ReferenceStats rst;
   const ChannelImage ref = render_reference(s, 0, 0.0, 8, 8, ReferenceOptions{}, &rst);
   SplatStats sst;
@@ -445,11 +449,7 @@ TEST(Exact, SingularNodeTransformIsReportedNotRendered) {
 // The renderer's tau channel holds the optical depth the fragments
 // computed, even where their alpha rounds to 0 in float.
 TEST(Exact, RendererTauCountsFragmentsWhoseAlphaRoundsToZero) {
-  Builder b(scenes::new_doc());
-  Builder::Particles ps{{vec3(0.0)}, {1.0}, {1e-8}, {0.5}, {}};
-  b.add_node({{"name", "p"}, {"mesh", b.add_particles("p", "smoke", 0.0, ps)}});
-  b.add_node(camera_node(b, vec3(0, 0, 5), 0.0, 0.1));
-  const Scene s = load_gltf(test::write_temp("thin.gltf", b.finish()));
+  const Scene s = axis_particle_scene("thin.gltf", 1e-8);
   SplatOptions so;
   so.method = SplatMethod::spherical_exact;
   const ChannelImage ras = render_splat(s, 0, 0.0, 9, 9, so, nullptr);
