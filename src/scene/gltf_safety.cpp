@@ -63,6 +63,24 @@ bool read_all(int fd, uint64_t size, std::vector<unsigned char>* out, std::strin
   return true;
 }
 
+// A non-negative integer of at most `max` (integral floats accepted, as some
+// JSON writers emit them, up to 2^53); false for anything else.
+bool as_integer(const json& v, uint64_t max, uint64_t* out) {
+  if (v.is_number_unsigned()) {
+    *out = v.get<uint64_t>();
+  } else if (v.is_number_integer()) {
+    if (v.get<int64_t>() < 0) return false;
+    *out = uint64_t(v.get<int64_t>());
+  } else if (v.is_number_float()) {
+    const double d = v.get<double>();
+    if (!(d >= 0 && d <= 9007199254740992.0 && d == std::floor(d))) return false;
+    *out = uint64_t(d);
+  } else {
+    return false;
+  }
+  return *out <= max;
+}
+
 uint32_t le32(const unsigned char* p) { return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24; }
 
 // Deepest nesting of objects and arrays in JSON text (strings skipped);
@@ -127,13 +145,8 @@ struct Checker {
   uint64_t uint(const json& obj, const char* key, const std::string& ptr, uint64_t def) const {
     if (!obj.is_object() || !obj.contains(key)) return def;
     const json& v = obj[key];
-    if (v.is_number_unsigned()) return v.get<uint64_t>();
-    if (v.is_number_integer()) {
-      if (v.get<int64_t>() >= 0) return uint64_t(v.get<int64_t>());
-    } else if (v.is_number_float()) {
-      const double d = v.get<double>();
-      if (d >= 0 && d <= 9007199254740992.0 && d == std::floor(d)) return uint64_t(d);
-    }
+    uint64_t x = 0;
+    if (as_integer(v, UINT64_MAX, &x)) return x;
     fail(ptr + "/" + key, "expected a non-negative integer, got " + v.dump());
   }
 
@@ -270,17 +283,44 @@ struct Checker {
   };
 
   static bool is_index(const json& v) {
-    if (v.is_number_unsigned()) return v.get<uint64_t>() < (uint64_t(1) << 31);
-    if (v.is_number_integer()) return v.get<int64_t>() >= 0 && v.get<int64_t>() < (int64_t(1) << 31);
-    if (v.is_number_float()) {
-      const double d = v.get<double>();
-      return d >= 0 && d < 2147483648.0 && d == std::floor(d);
+    uint64_t x = 0;
+    return as_integer(v, (uint64_t(1) << 31) - 1, &x);
+  }
+
+  // Whether `v` is a value of a scalar kind (for arrays: of their
+  // elements), and how to say what was expected.
+  static bool matches(const json& v, Kind k) {
+    switch (k) {
+      case Kind::index:
+      case Kind::indices: return is_index(v);
+      case Kind::number:
+      case Kind::numbers: return v.is_number();
+      case Kind::string: return v.is_string();
+      case Kind::boolean: return v.is_boolean();
+      case Kind::object:
+      case Kind::objects: return v.is_object();
+      case Kind::size: return true;  // checked by uint(), with its own message
     }
     return false;
   }
+  static const char* expected(Kind k) {
+    switch (k) {
+      case Kind::index:
+      case Kind::indices:
+      case Kind::size: return "a non-negative integer";
+      case Kind::number:
+      case Kind::numbers: return "a number";
+      case Kind::string: return "a string";
+      case Kind::boolean: return "true or false";
+      case Kind::object:
+      case Kind::objects: return "an object";
+    }
+    return "?";
+  }
+  static std::string brief(const json& v) { return v.dump().substr(0, 40); }
 
   void props(const json& obj, const std::string& ptr, std::initializer_list<Prop> list) const {
-    if (!obj.is_object()) fail(ptr, "expected an object, got " + obj.dump().substr(0, 40));
+    if (!obj.is_object()) fail(ptr, "expected an object, got " + brief(obj));
     for (const Prop& p : list) {
       const std::string at = ptr + "/" + p.name;
       if (!obj.contains(p.name)) {
@@ -288,39 +328,15 @@ struct Checker {
         continue;
       }
       const json& v = obj[p.name];
-      switch (p.kind) {
-        case Kind::index:
-          if (!is_index(v)) fail(at, "expected a non-negative integer, got " + v.dump().substr(0, 40));
-          break;
-        case Kind::size:
-          (void)uint(obj, p.name, ptr, 0);  // non-negative integer below 2^53
-          break;
-        case Kind::number:
-          if (!v.is_number()) fail(at, "expected a number, got " + v.dump().substr(0, 40));
-          break;
-        case Kind::string:
-          if (!v.is_string()) fail(at, "expected a string, got " + v.dump().substr(0, 40));
-          break;
-        case Kind::boolean:
-          if (!v.is_boolean()) fail(at, "expected true or false, got " + v.dump().substr(0, 40));
-          break;
-        case Kind::object:
-          if (!v.is_object()) fail(at, "expected an object, got " + v.dump().substr(0, 40));
-          break;
-        case Kind::objects:
-        case Kind::indices:
-        case Kind::numbers: {
-          if (!v.is_array()) fail(at, "expected an array, got " + v.dump().substr(0, 40));
-          if (p.length && v.size() != p.length) fail(at, "expected " + std::to_string(p.length) + " numbers, got " + std::to_string(v.size()));
-          for (size_t i = 0; i < v.size(); ++i) {
-            const bool ok = p.kind == Kind::objects ? v[i].is_object() : p.kind == Kind::indices ? is_index(v[i]) : v[i].is_number();
-            if (!ok)
-              fail(at + "/" + std::to_string(i), std::string("expected ") +
-                                                     (p.kind == Kind::objects ? "an object" : p.kind == Kind::indices ? "a non-negative integer" : "a number") +
-                                                     ", got " + v[i].dump().substr(0, 40));
-          }
-          break;
-        }
+      if (p.kind == Kind::size) {
+        (void)uint(obj, p.name, ptr, 0);  // non-negative integer below 2^53
+      } else if (p.kind == Kind::objects || p.kind == Kind::indices || p.kind == Kind::numbers) {
+        if (!v.is_array()) fail(at, "expected an array, got " + brief(v));
+        if (p.length && v.size() != p.length) fail(at, "expected " + std::to_string(p.length) + " numbers, got " + std::to_string(v.size()));
+        for (size_t i = 0; i < v.size(); ++i)
+          if (!matches(v[i], p.kind)) fail(at + "/" + std::to_string(i), std::string("expected ") + expected(p.kind) + ", got " + brief(v[i]));
+      } else if (!matches(v, p.kind)) {
+        fail(at, std::string("expected ") + expected(p.kind) + ", got " + brief(v));
       }
     }
   }
@@ -369,7 +385,7 @@ struct Checker {
       props(c, p, {{"type", Kind::string, true}, {"perspective", Kind::object}, {"orthographic", Kind::object}, {"name", Kind::string}});
       const std::string type = c["type"].get<std::string>();
       if (type != "perspective" && type != "orthographic")
-        fail(p + "/type", "expected \"perspective\" or \"orthographic\", got " + c["type"].dump().substr(0, 40));
+        fail(p + "/type", "expected \"perspective\" or \"orthographic\", got " + brief(c["type"]));
       if (!c.contains(type)) fail(p + "/" + type, "missing (required by type \"" + type + "\")");
       if (c.contains("perspective"))
         props(c["perspective"], p + "/perspective",
@@ -407,7 +423,7 @@ struct Checker {
         props(prim, pp, {{"attributes", Kind::object, true}, {"indices", Kind::index}, {"material", Kind::index},
                          {"mode", Kind::index}, {"targets", Kind::objects}});
         for (const auto& [name, v] : prim["attributes"].items())
-          if (!is_index(v)) fail(pp + "/attributes/" + name, "expected an accessor index, got " + v.dump().substr(0, 40));
+          if (!is_index(v)) fail(pp + "/attributes/" + name, "expected an accessor index, got " + brief(v));
       }
     });
     each("nodes", [&](const json& n, const std::string& p) {
