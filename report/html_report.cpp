@@ -1,5 +1,7 @@
 #include "html_report.h"
 
+#include "util/json_path.h"
+
 #include <cmath>
 #include <cstdio>
 
@@ -30,15 +32,6 @@ std::string num(const nlohmann::json& v) {
   return b;
 }
 
-const nlohmann::json& get(const nlohmann::json& j, std::initializer_list<const char*> path) {
-  static const nlohmann::json null_json;
-  const nlohmann::json* cur = &j;
-  for (const char* k : path) {
-    if (!cur->is_object() || !cur->contains(k)) return null_json;
-    cur = &(*cur)[k];
-  }
-  return *cur;
-}
 
 }  // namespace
 
@@ -61,7 +54,7 @@ std::string html_report(const nlohmann::json& r) {
     for (const auto& g : r["gates"]) {
       const bool skipped = g.value("skipped", false), ok = g.value("pass", true);
       h += std::string("<tr class=\"") + (skipped ? "" : ok ? "pass" : "fail") + "\"><td class=l>" + esc(g.value("metric", "")) +
-           "</td><td class=l>" + esc(g.value("method", "")) + "</td><td>" + num(get(g, {"value"})) + "</td><td>" +
+           "</td><td class=l>" + esc(g.value("method", "")) + "</td><td>" + num(json_get(g, "value")) + "</td><td>" +
            (g.value("kind", "max") == "max" ? "&le; " : "&ge; ") + num(g["bound"]) + "</td><td class=l>" +
            (skipped ? "not computed" : ok ? "holds" : "exceeded") + "</td><td class=l>" + esc(g.value("reason", "")) + "</td></tr>\n";
     }
@@ -72,11 +65,11 @@ std::string html_report(const nlohmann::json& r) {
        "<th>radiance PSNR (dB)</th><th>negative &alpha; fragments</th><th>coverage missed</th><th>clipping</th><th>popping</th><th>render s</th></tr>\n";
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
     const auto& f = it.value()["frames"][0];
-    h += "<tr><td class=l>" + esc(it.key()) + "</td><td>" + num(get(f, {"pixel", "alpha", "rmse"})) + "</td><td>" +
-         num(get(f, {"pixel", "alpha", "max"})) + "</td><td>" + num(get(f, {"pixel", "tau", "rmse"})) + "</td><td>" +
-         num(get(f, {"pixel", "radiance", "psnr"})) + "</td><td>" + num(get(f, {"fragment", "negative_alpha"})) + "</td><td>" +
-         num(get(f, {"coverage", "missed_fraction"})) + "</td><td>" + num(get(f, {"clipping", "score"})) + "</td><td>" +
-         num(get(it.value(), {"popping", "score"})) + "</td><td>" + num(get(it.value(), {"render_seconds"})) + "</td></tr>\n";
+    h += "<tr><td class=l>" + esc(it.key()) + "</td><td>" + num(json_get(f, "pixel.alpha.rmse")) + "</td><td>" +
+         num(json_get(f, "pixel.alpha.max")) + "</td><td>" + num(json_get(f, "pixel.tau.rmse")) + "</td><td>" +
+         num(json_get(f, "pixel.radiance.psnr")) + "</td><td>" + num(json_get(f, "fragment.negative_alpha")) + "</td><td>" +
+         num(json_get(f, "coverage.missed_fraction")) + "</td><td>" + num(json_get(f, "clipping.score")) + "</td><td>" +
+         num(json_get(it.value(), "popping.score")) + "</td><td>" + num(json_get(it.value(), "render_seconds")) + "</td></tr>\n";
   }
   h += "</table>\n";
   // Pictures.
@@ -90,7 +83,7 @@ std::string html_report(const nlohmann::json& r) {
   // Error budget.
   bool any_budget = false;
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
-    const auto& b = get(it.value()["frames"][0], {"budget"});
+    const auto& b = json_get(it.value()["frames"][0], "budget");
     if (b.is_null()) continue;
     if (!any_budget) {
       h += "<h2>Error budget (first frame)</h2>\n<p>Each row replaces one approximation by its exact counterpart; <em>share</em> is the "
@@ -108,7 +101,7 @@ std::string html_report(const nlohmann::json& r) {
     }
     h += "</table>\n";
   }
-  const auto& rf = get(r, {"reference", "frames"});
+  const auto& rf = json_get(r, "reference.frames");
   if (rf.is_array() && !rf.empty() && rf[0].contains("density_model")) {
     h += "<h2>Method-independent stages</h2>\n<table><tr><th class=l>stage</th><th>RMSE</th><th>max</th></tr>\n<tr><td class=l>density model "
          "(article &tau;(1&minus;d/r) vs true linear falloff), &alpha;</td><td>" + num(rf[0]["density_model"]["alpha"]["rmse"]) + "</td><td>" +

@@ -26,25 +26,39 @@ Scene cloud(int n) {
       [n](double) { return n > 5000 ? 0.25 : 0.5; }, 0.6, 0.3);
 }
 
-// Args: particles, particle-target scale, method.
-void BM_SplatFrame512(benchmark::State& state) {
+// Args: particles, particle-target scale.
+void BM_SplatFrame512(benchmark::State& state, SplatMethod method) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
   const Scene s = cloud(int(state.range(0)));
   SplatOptions o;
   o.particle_scale = int(state.range(1));
-  o.method = kAllSplatMethods[state.range(2)];
+  o.method = method;
   SplatStats st;
   for (auto _ : state) benchmark::DoNotOptimize(render_splat(s, 0, 0.0, 512, 512, o, &st));
   state.counters["fps"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["Mfrag"] = benchmark::Counter(double(st.fragments) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
   state.SetLabel(to_string(o.method));
 }
-// Frames per second against particle-target size (spherical).
-BENCHMARK(BM_SplatFrame512)->ArgsProduct({{1000, 10000}, {1, 2, 4, 8}, {3}})->UseRealTime()->Unit(benchmark::kMillisecond);
-// Fragment rate of each method at full resolution, 10k particles.
-BENCHMARK(BM_SplatFrame512)->ArgsProduct({{10000}, {1}, {0, 1, 2, 4}})->UseRealTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace sbv
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  using namespace sbv;
+  // Frames per second against particle-target size (spherical).
+  benchmark::RegisterBenchmark("BM_SplatFrame512/spherical", BM_SplatFrame512, splat_method("spherical"))
+      ->ArgsProduct({{1000, 10000}, {1, 2, 4, 8}})
+      ->UseRealTime()
+      ->Unit(benchmark::kMillisecond);
+  // Fragment rate of every method of the table at full resolution, 10k particles.
+  for (const SplatMethodInfo& m : splat_methods())
+    benchmark::RegisterBenchmark(("BM_SplatMethod/" + std::string(m.name)).c_str(), BM_SplatFrame512, &m)
+        ->Args({10000, 1})
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -350,7 +350,7 @@ TEST(Exact, EyeInsideAParticleWithASurfaceInsideIt) {
   EXPECT_GT(a.interior_hits, 100u) << "compared " << a.compared;
   // And spherical-exact, the renderer's exact-ray method, agrees.
   SplatOptions so;
-  so.method = SplatMethod::spherical_exact;
+  so.method = splat_method("spherical-exact");
   const ChannelImage sp = render_splat(s, 0, 0.0, 32, 16, so, nullptr);
   for (int y = 0; y < 16; ++y)
     for (int x = 0; x < 32; ++x) {
@@ -451,7 +451,7 @@ TEST(Exact, SingularNodeTransformIsReportedNotRendered) {
 TEST(Exact, RendererTauCountsFragmentsWhoseAlphaRoundsToZero) {
   const Scene s = axis_particle_scene("thin.gltf", 1e-8);
   SplatOptions so;
-  so.method = SplatMethod::spherical_exact;
+  so.method = splat_method("spherical-exact");
   const ChannelImage ras = render_splat(s, 0, 0.0, 9, 9, so, nullptr);
   EXPECT_EQ(chan(ras, 4, 4, "A"), 0.0f);  // 1 - exp(-2e-8) in float
   EXPECT_NEAR(chan(ras, 4, 4, "tau"), 2e-8, 2e-8 * 1e-3);

@@ -102,8 +102,7 @@ std::map<std::string, std::string> compute() {
     ro.blend = true;
     out[key + "reference"] = hash_image(render_reference(scene, 0, gs.t0, W, H, ro, nullptr));
     for (const char* mname : kGoldenMethods) {
-      SplatMethod m;
-      EXPECT_TRUE(parse_splat_method(mname, &m)) << mname;
+      const SplatMethod m = splat_method(mname);
       for (const Variant& v : kVariants) {
         SplatOptions o;
         o.method = m;
@@ -117,11 +116,7 @@ std::map<std::string, std::string> compute() {
     vo.width = 40;
     vo.height = 32;
     vo.times = gs.t0 == gs.t1 ? std::vector<double>{gs.t0} : std::vector<double>{gs.t0, gs.t1};
-    for (const char* mname : kGoldenMethods) {
-      SplatMethod m;
-      EXPECT_TRUE(parse_splat_method(mname, &m));
-      vo.methods.push_back(m);
-    }
+    for (const char* mname : kGoldenMethods) vo.methods.push_back(splat_method(mname));
     for (int scale : {1, 2}) {
       vo.base.particle_scale = scale;
       ValidateOutput r = run_validation(scene, vo);

@@ -13,6 +13,7 @@
 #include <tbb/global_control.h>
 
 #include <cstring>
+#include <map>
 #include <random>
 
 namespace sbv {
@@ -94,16 +95,12 @@ TEST(Splat, HalfRounding) {
 }
 
 TEST(Splat, ParticleTargetSizeRoundsUp) {
-  int w, h;
-  particle_target_size(101, 51, 2, &w, &h);
-  EXPECT_EQ(w, 51);
-  EXPECT_EQ(h, 26);
-  particle_target_size(512, 512, 8, &w, &h);
-  EXPECT_EQ(w, 64);
-  EXPECT_EQ(h, 64);
-  particle_target_size(101, 51, 8, &w, &h);
-  EXPECT_EQ(w, 13);
-  EXPECT_EQ(h, 7);
+  EXPECT_EQ(particle_target_size(101, 51, 2).width, 51);
+  EXPECT_EQ(particle_target_size(101, 51, 2).height, 26);
+  EXPECT_EQ(particle_target_size(512, 512, 8).width, 64);
+  EXPECT_EQ(particle_target_size(512, 512, 8).height, 64);
+  EXPECT_EQ(particle_target_size(101, 51, 8).width, 13);
+  EXPECT_EQ(particle_target_size(101, 51, 8).height, 7);
   SplatOptions o;
   o.particle_scale = 2;
   SplatStats st;
@@ -117,41 +114,52 @@ TEST(Splat, ParticleTargetSizeRoundsUp) {
 
 // The per-method optical depth at pixel (i, j) of the single-sphere scene
 // (r = 1, tau = 1, centre at distance 5, yfov 0.5, near 0.1, no surface),
-// evaluated by hand in double.
+// evaluated by hand in double along the unit pixel ray v. One row per
+// method of the table (a test checks that none is missing).
+constexpr double kR = 1.0;
+const vec3 kP(0, 0, -5);
+double centre_plane_chord(const vec3& v, double scale) {  // Q where the ray meets the plane z = -5
+  const vec3 Q = v * (5.0 / -v.z);
+  const double d = glm::length(Q - kP);
+  if (d >= kR) return 0;
+  return scale * (1 - d / kR) * 2 * std::sqrt(kR * kR - d * d);
+}
+struct ByHand {
+  const char* method;
+  double (*tau)(const vec3& v);
+};
+const ByHand kByHand[] = {
+    {"planar", [](const vec3& v) { return centre_plane_chord(v, 1.0); }},
+    {"soft", [](const vec3& v) { return centre_plane_chord(v, 1.0); }},  // no surface: the fade is 1
+    {"spherical", [](const vec3& v) { return centre_plane_chord(v, 1.0); }},
+    {"spherical-article", [](const vec3& v) {  // Q on the far quad z = -6, d from xy
+       const vec3 Q = v * (6.0 / -v.z);
+       const double d = std::hypot(Q.x, Q.y);
+       if (d >= kR) return 0.0;
+       const double Ql = glm::length(Q), w = std::sqrt(kR * kR - d * d);
+       return (1 - d / kR) * ((Ql + w) - std::max(0.1 * Ql / -Q.z, Ql - w));
+     }},
+    {"spherical-exact", [](const vec3& v) {
+       const double tc = glm::dot(kP, v), d = glm::length(kP - tc * v);
+       if (d >= kR) return 0.0;
+       return (1 - d / kR) * 2 * std::sqrt(kR * kR - d * d);
+     }},
+};
+const ByHand* by_hand_of(SplatMethod m) {
+  for (const ByHand& b : kByHand)
+    if (m->name == std::string(b.method)) return &b;
+  return nullptr;
+}
 double by_hand(SplatMethod m, int i, int j, int n) {
   const double th = std::tan(0.25);
-  const vec3 v = glm::normalize(vec3((2.0 * (i + 0.5) / n - 1.0) * th, (1.0 - 2.0 * (j + 0.5) / n) * th, -1.0));
-  const vec3 P(0, 0, -5);
-  const double r = 1.0;
-  switch (m) {
-    case SplatMethod::planar:
-    case SplatMethod::soft:
-    case SplatMethod::spherical: {  // Q where the ray meets the plane z = -5
-      const vec3 Q = v * (5.0 / -v.z);
-      const double d = glm::length(Q - P);
-      if (d >= r) return 0;
-      return (1 - d / r) * 2 * std::sqrt(r * r - d * d);
-    }
-    case SplatMethod::spherical_article: {  // Q on the far quad z = -6, d from xy
-      const vec3 Q = v * (6.0 / -v.z);
-      const double d = std::hypot(Q.x, Q.y);
-      if (d >= r) return 0;
-      const double Ql = glm::length(Q), w = std::sqrt(r * r - d * d);
-      return (1 - d / r) * ((Ql + w) - std::max(0.1 * Ql / -Q.z, Ql - w));
-    }
-    case SplatMethod::spherical_exact: {
-      const double tc = glm::dot(P, v), d = glm::length(P - tc * v);
-      if (d >= r) return 0;
-      return (1 - d / r) * 2 * std::sqrt(r * r - d * d);
-    }
-  }
-  return 0;
+  return by_hand_of(m)->tau(glm::normalize(vec3((2.0 * (i + 0.5) / n - 1.0) * th, (1.0 - 2.0 * (j + 0.5) / n) * th, -1.0)));
 }
 
 TEST(Splat, SingleSphereTauOfEachMethodByHand) {
   const Scene s = load_bundled("single-sphere");
   const int n = 64;
-  for (SplatMethod m : kAllSplatMethods) {
+  for (SplatMethod m : test::all_methods()) {
+    ASSERT_TRUE(by_hand_of(m)) << m->name << ": every method of the table needs its formula by hand here";
     const ChannelImage img = render_splat(s, 0, 0.0, n, n, with(m), nullptr);
     int nonzero = 0;
     for (auto [i, j] : {std::pair{32, 32}, {40, 30}, {20, 45}, {44, 44}, {44, 20}, {5, 5}, {33, 52}}) {
@@ -180,10 +188,10 @@ TEST(Splat, ArticleVariantGoesNegativeWhereTheSurfaceIsInFront) {
   // The wall at z = 0.5 cuts the sphere: on the centre pixel Ds = 4.5, the
   // far quad puts |Q| at 6, so F = 5 > Ds: Delta s = 4.5 - 5 = -0.5.
   const Scene s = wall_scene(0.5);
-  const ChannelImage art = render_splat(s, 0, 0.0, 33, 33, with(SplatMethod::spherical_article), nullptr);
+  const ChannelImage art = render_splat(s, 0, 0.0, 33, 33, with(splat_method("spherical-article")), nullptr);
   EXPECT_NEAR(ch(art, 16, 16, "tau"), -0.5, 1e-5);
   EXPECT_GT(ch(art, 16, 16, "transmittance"), 1.0f);  // alpha < 0: kept, not hidden
-  const ChannelImage fixed = render_splat(s, 0, 0.0, 33, 33, with(SplatMethod::spherical), nullptr);
+  const ChannelImage fixed = render_splat(s, 0, 0.0, 33, 33, with(splat_method("spherical")), nullptr);
   EXPECT_NEAR(ch(fixed, 16, 16, "tau"), 0.5, 1e-5);  // [4, 4.5]
 }
 
@@ -264,16 +272,16 @@ TEST(Splat, GroundClipSeamInPlanarNotInSpherical) {
   const ChannelImage ref = render_reference(s, 0, 0.0, n, n, ReferenceOptions{}, nullptr);
   const std::vector<char> mask = surface_cuts_a_chord(s, ref);
   ASSERT_GT(std::count(mask.begin(), mask.end(), 1), 500);
-  double score[5];
-  for (SplatMethod m : kAllSplatMethods) score[int(m)] = excess_jump(render_splat(s, 0, 0.0, n, n, with(m), nullptr), ref, mask);
-  for (SplatMethod m : kAllSplatMethods) RecordProperty(to_string(m), std::to_string(score[int(m)]));
-  const double planar = score[int(SplatMethod::planar)], spherical = score[int(SplatMethod::spherical)];
+  std::map<std::string, double> score;
+  for (SplatMethod m : test::all_methods()) score[m->name] = excess_jump(render_splat(s, 0, 0.0, n, n, with(m), nullptr), ref, mask);
+  for (SplatMethod m : test::all_methods()) RecordProperty(to_string(m), std::to_string(score[m->name]));
+  const double planar = score["planar"], spherical = score["spherical"];
   // Measured: planar 0.79, soft 0.31, spherical 0.045, the residual being
   // the interval-centre approximation's slope near a particle's rim (it
   // halves with the resolution; a seam does not).
   EXPECT_GT(planar, 0.3) << "planar billboards must show the clipping seam";
   EXPECT_LT(spherical, 0.08) << "planar " << planar;
-  EXPECT_LT(score[int(SplatMethod::spherical_exact)], 0.03);
+  EXPECT_LT(score["spherical-exact"], 0.03);
   EXPECT_GT(planar, 10 * spherical);
 }
 
@@ -327,19 +335,19 @@ TEST(Splat, FlythroughNearPlaneCrossingPopsWithPlanarNotSpherical) {
   const int n = 64;
   const ChannelImage r0 = render_reference(one, 0, t0, n, n, ReferenceOptions{}, nullptr);
   const ChannelImage r1 = render_reference(one, 0, t0 + dt, n, n, ReferenceOptions{}, nullptr);
-  double pop[5];
-  for (SplatMethod m : kAllSplatMethods)
-    pop[int(m)] = excess_change(render_splat(one, 0, t0, n, n, with(m), nullptr), render_splat(one, 0, t0 + dt, n, n, with(m), nullptr), r0, r1);
-  for (SplatMethod m : kAllSplatMethods) RecordProperty(to_string(m), std::to_string(pop[int(m)]));
-  EXPECT_GT(pop[int(SplatMethod::planar)], 0.2) << "particle " << particle << " at t " << t0;
-  EXPECT_LT(pop[int(SplatMethod::spherical)], 0.05) << "planar " << pop[int(SplatMethod::planar)];
-  EXPECT_LT(pop[int(SplatMethod::spherical_exact)], 0.02);
-  EXPECT_GT(pop[int(SplatMethod::planar)], 5 * pop[int(SplatMethod::spherical)]);
+  std::map<std::string, double> pop;
+  for (SplatMethod m : test::all_methods())
+    pop[m->name] = excess_change(render_splat(one, 0, t0, n, n, with(m), nullptr), render_splat(one, 0, t0 + dt, n, n, with(m), nullptr), r0, r1);
+  for (SplatMethod m : test::all_methods()) RecordProperty(to_string(m), std::to_string(pop[m->name]));
+  EXPECT_GT(pop["planar"], 0.2) << "particle " << particle << " at t " << t0;
+  EXPECT_LT(pop["spherical"], 0.05) << "planar " << pop["planar"];
+  EXPECT_LT(pop["spherical-exact"], 0.02);
+  EXPECT_GT(pop["planar"], 5 * pop["spherical"]);
 }
 
 TEST(Splat, BitIdenticalWithOneAndTwoThreads) {
   const Scene s = load_bundled("duck-smoke");
-  for (SplatMethod m : kAllSplatMethods) {
+  for (SplatMethod m : test::all_methods()) {
     SplatOptions o = with(m);
     o.particle_scale = 2;
     EXPECT_TRUE(test::same_bits_on_1_and_2_threads([&] { return render_splat(s, 0, 0.0, 150, 100, o, nullptr); })) << to_string(m);

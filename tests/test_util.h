@@ -4,6 +4,7 @@
 #include "util/atomic_file.h"
 #include "util/error.h"
 
+#include "splat/method.h"
 #include "util/image.h"
 
 #include <gtest/gtest.h>
@@ -25,6 +26,13 @@ inline std::string write_temp(const std::string& name, const std::string& text) 
   const std::string path = dir + "/" + name;
   write_file_atomic(path, text);
   return path;
+}
+
+// Every row of the method table.
+inline std::vector<SplatMethod> all_methods() {
+  std::vector<SplatMethod> m;
+  for (const SplatMethodInfo& i : splat_methods()) m.push_back(&i);
+  return m;
 }
 
 // True if render() gives the same bits with 1 and with 2 worker threads.

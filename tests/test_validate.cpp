@@ -43,7 +43,7 @@ TEST(Validate, ExactMethodPassesItsGateAndAOnePixelShiftFails) {
   const Scene s = load_bundled("single-sphere");
   const ChannelImage ref = render_reference(s, 0, 0.0, 128, 128, ReferenceOptions{}, nullptr);
   SplatOptions o;
-  o.method = SplatMethod::spherical_exact;
+  o.method = splat_method("spherical-exact");
   const ChannelImage img = render_splat(s, 0, 0.0, 128, 128, o, nullptr);
   const auto th = thresholds_of("single-sphere");
   EXPECT_EQ(failed_gates(evaluate_gates(as_results(img, ref, "spherical-exact"), th, "t")), 0);
@@ -57,7 +57,7 @@ TEST(Validate, WrongNearPlaneFailsTheGate) {
   Scene wrong = s;
   wrong.cameras[0].znear = 4.5;  // cuts the sphere, whose front is at 4
   SplatOptions o;
-  o.method = SplatMethod::spherical_exact;
+  o.method = splat_method("spherical-exact");
   const ChannelImage img = render_splat(wrong, 0, 0.0, 128, 128, o, nullptr);
   EXPECT_GE(failed_gates(evaluate_gates(as_results(img, ref, "spherical-exact"), thresholds_of("single-sphere"), "t")), 1);
 }
@@ -68,7 +68,7 @@ TEST(Validate, MissingMeshFailsTheGate) {
   Scene no_duck = s;
   no_duck.instances.clear();
   SplatOptions o;
-  o.method = SplatMethod::spherical_exact;
+  o.method = splat_method("spherical-exact");
   const auto th = thresholds_of("duck-smoke");
   EXPECT_EQ(failed_gates(evaluate_gates(as_results(render_splat(s, 0, 0.0, 192, 128, o, nullptr), ref, "spherical-exact"), th, "t")), 0);
   EXPECT_GE(failed_gates(evaluate_gates(as_results(render_splat(no_duck, 0, 0.0, 192, 128, o, nullptr), ref, "spherical-exact"), th, "t")), 1);
@@ -80,7 +80,7 @@ TEST(Validate, UnclampedArticleVariantFailsTheFixedVariantsGate) {
   const Scene s = load_bundled("ground-clip");
   ValidateOptions vo;
   vo.width = vo.height = 256;
-  vo.methods = {SplatMethod::spherical_article};
+  vo.methods = {splat_method("spherical-article")};
   vo.metrics = {"fragment", "pixel"};
   nlohmann::json r = run_validation(s, vo).results;
   EXPECT_GT(r["results"]["spherical-article"]["frames"][0]["fragment"]["negative_alpha"].get<double>(), 1000);
@@ -96,7 +96,7 @@ TEST(Validate, PlanarScoresFarWorseThanSpherical) {
   const Scene s = load_bundled("ground-clip");
   ValidateOptions vo;
   vo.width = vo.height = 128;
-  vo.methods = {SplatMethod::planar, SplatMethod::spherical};
+  vo.methods = {splat_method("planar"), splat_method("spherical")};
   vo.metrics = {"clipping"};
   const nlohmann::json r = run_validation(s, vo).results;
   const double p = r["results"]["planar"]["frames"][0]["clipping"]["score"], sp = r["results"]["spherical"]["frames"][0]["clipping"]["score"];
@@ -106,7 +106,7 @@ TEST(Validate, PlanarScoresFarWorseThanSpherical) {
 TEST(Validate, MetricsNotAskedForAreNotComputed) {
   ValidateOptions vo;
   vo.width = vo.height = 32;
-  vo.methods = {SplatMethod::spherical};
+  vo.methods = {splat_method("spherical")};
   vo.metrics = {"pixel"};
   const nlohmann::json r = run_validation(load_bundled("single-sphere"), vo).results;
   const auto& f = r["results"]["spherical"]["frames"][0];
@@ -119,7 +119,7 @@ TEST(Validate, MetricsNotAskedForAreNotComputed) {
 TEST(Validate, BudgetStagesExplainTheError) {
   ValidateOptions vo;
   vo.width = vo.height = 96;
-  vo.methods = {SplatMethod::spherical};
+  vo.methods = {splat_method("spherical")};
   vo.metrics = {"budget"};
   const nlohmann::json r = run_validation(load_bundled("single-sphere"), vo).results;
   const auto& b = r["results"]["spherical"]["frames"][0]["budget"];

@@ -15,6 +15,7 @@
 #include "trace/stress.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
+#include "util/json_path.h"
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
@@ -220,13 +221,13 @@ void add_splat_options(CLI::App* cmd, RenderArgs* a) {
   cmd->add_option("--upsample", a->upsample, "Particle target upsampling: bilinear (default) or nearest-depth");
   cmd->add_option("--distance-storage", a->distance_storage, "Distance map: float32 (default) or float16");
   cmd->add_option("--target-storage", a->target_storage, "Particle target: float (default) or 8bit");
-  cmd->add_option("--fade", a->fade, "soft: depth-fade distance in scene units (default 0.25)");
+  cmd->add_option("--fade", a->fade, "Fade distance of the fading methods (soft, depth-fade), scene units (default 0.25)");
 }
 
 sbv::SplatOptions splat_options(const RenderArgs& a) {
   sbv::SplatOptions o;
-  if (!sbv::parse_splat_method(a.method, &o.method))
-    throw sbv::Error({"", "--method"}, "expected planar, soft, spherical-article, spherical or spherical-exact, got \"" + a.method + "\"");
+  o.method = sbv::find_splat_method(a.method);
+  if (!o.method) throw sbv::Error({"", "--method"}, "expected " + sbv::splat_method_names() + "; got \"" + a.method + "\"");
   o.particle_scale = a.scale;
   if (a.upsample == "bilinear") o.upsample = sbv::Upsample::bilinear;
   else if (a.upsample == "nearest-depth") o.upsample = sbv::Upsample::nearest_depth;
@@ -305,6 +306,28 @@ int finish_run(nlohmann::json results, const std::vector<sbv::Threshold>& thresh
   return failed ? kExitThreshold : kExitOk;
 }
 
+// The console summary: one row per method, the columns of the metric
+// groups that ran (validation.h: MetricGroup::columns).
+void print_summary(const nlohmann::json& results, const sbv::ValidateOptions& vo) {
+  std::vector<const sbv::ConsoleColumn*> cols;
+  for (const sbv::MetricGroup& g : sbv::metric_groups())
+    for (const sbv::ConsoleColumn& c : g.columns) cols.push_back(&c);
+  std::printf("%-18s", "method");
+  for (const sbv::ConsoleColumn* c : cols) std::printf(" %10s", c->label);
+  std::printf("\n");
+  for (const sbv::SplatMethod m : vo.methods) {
+    const nlohmann::json& r = results["results"][m->name];
+    std::printf("%-18s", m->name);
+    for (const sbv::ConsoleColumn* c : cols) {
+      const nlohmann::json* v = sbv::json_at(c->method_level ? r : r["frames"][0], c->path);
+      char b[32] = "-";
+      if (v && v->is_number()) std::snprintf(b, sizeof b, v->is_number_integer() ? "%.0f" : "%.4g", v->get<double>());
+      std::printf(" %10s", b);
+    }
+    std::printf("\n");
+  }
+}
+
 struct ValidateArgs {
   ViewArgs view;
   std::string frames;
@@ -322,15 +345,15 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   ra.method = "spherical";
   vo.base = splat_options(ra);
   for (const std::string& m : split_list(a.methods)) {
-    sbv::SplatMethod sm;
-    if (!sbv::parse_splat_method(m, &sm))
-      throw sbv::Error({"", "--methods"}, "unknown method \"" + m + "\"; expected planar, soft, spherical-article, spherical, spherical-exact");
+    const sbv::SplatMethod sm = sbv::find_splat_method(m);
+    if (!sm) throw sbv::Error({"", "--methods"}, "unknown method \"" + m + "\"; expected " + sbv::splat_method_names());
     vo.methods.push_back(sm);
   }
-  if (vo.methods.empty()) vo.methods.assign(sbv::kAllSplatMethods, sbv::kAllSplatMethods + 5);
+  if (vo.methods.empty())
+    for (const sbv::SplatMethodInfo& m : sbv::splat_methods()) vo.methods.push_back(&m);
   for (const std::string& g : split_list(a.metrics)) {
-    if (!sbv::is_metric_group(g))
-      throw sbv::Error({"", "--metrics"}, "unknown metric group \"" + g + "\"; expected pixel, fragment, coverage, budget, clipping, popping");
+    if (!sbv::find_metric_group(g))
+      throw sbv::Error({"", "--metrics"}, "unknown metric group \"" + g + "\"; expected " + sbv::metric_group_names());
     vo.metrics.insert(g);
   }
   if (!sbv::parse_density_model(a.density, &vo.density))
@@ -342,7 +365,7 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   vo.width = rv.width;
   vo.height = rv.height;
   vo.times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
-  check_memory(pixels(rv) * (6144.0 + 1024.0 * double(vo.times.size())) * double(vo.methods.size()) / 5.0,
+  check_memory(pixels(rv) * (1229.0 + 205.0 * double(vo.times.size())) * double(vo.methods.size()),
                vo.times.size() > 1 ? "--frames" : "--size",
                "validating " + std::to_string(vo.methods.size()) + " methods at " + std::to_string(rv.width) + "x" +
                    std::to_string(rv.height) + " over " + std::to_string(vo.times.size()) + " frame(s)");
@@ -351,8 +374,6 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   // Pictures and error images, then the results.
   sbv::write_exr(out + "/reference.exr", vr.reference);
   write_preview(out + "/reference.png", vr.reference);
-  std::printf("%-18s %10s %10s %10s %9s %9s %9s %9s\n", "method", "alpha rmse", "alpha max", "tau rmse", "PSNR dB", "neg alpha",
-              "clipping", "popping");
   for (const auto& [name, im] : vr.images) {
     const std::string dir = out + "/" + name;
     sbv::make_dirs(dir);
@@ -367,24 +388,7 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
     }
     sbv::write_heatmap_png(dir + "/alpha_error.png", ae, im.error.width, im.error.height, vmax > 0 ? vmax : 1e-6, "ABS ERROR OF ALPHA");
   }
-  for (const auto& m : vo.methods) {
-    const auto& r = vr.results["results"][sbv::to_string(m)];
-    const auto& f = r["frames"][0];
-    auto val = [&](const nlohmann::json& obj, std::initializer_list<const char*> path) {
-      const nlohmann::json* cur = &obj;
-      for (const char* k : path) {
-        if (!cur->is_object() || !cur->contains(k)) return std::string("-");
-        cur = &(*cur)[k];
-      }
-      char b[32];
-      std::snprintf(b, sizeof b, cur->is_number_integer() ? "%.0f" : "%.4g", cur->get<double>());
-      return std::string(b);
-    };
-    std::printf("%-18s %10s %10s %10s %9s %9s %9s %9s\n", sbv::to_string(m), val(f, {"pixel", "alpha", "rmse"}).c_str(),
-                val(f, {"pixel", "alpha", "max"}).c_str(), val(f, {"pixel", "tau", "rmse"}).c_str(),
-                val(f, {"pixel", "radiance", "psnr"}).c_str(), val(f, {"fragment", "negative_alpha"}).c_str(),
-                val(f, {"clipping", "score"}).c_str(), val(r, {"popping", "score"}).c_str());
-  }
+  print_summary(vr.results, vo);
   return finish_run(vr.results, thresholds, a.thresholds, out, a.out);
 }
 
@@ -452,6 +456,31 @@ int run_stress(bool json) {
   return ok ? kExitOk : kExitThreshold;
 }
 
+// The method table (splat/method.h) as text, the README's Markdown table, or JSON.
+int run_methods(const std::string& format) {
+  if (format == "json") {
+    nlohmann::json rows = nlohmann::json::array();
+    for (const sbv::SplatMethodInfo& m : sbv::splat_methods()) {
+      nlohmann::json absent = nlohmann::json::object();
+      for (const sbv::AbsentStage& a : m.absent)
+        if (a.stage) absent[a.stage] = a.note;
+      rows.push_back({{"name", m.name}, {"quad", sbv::to_string(m.quad)}, {"interval", m.has_interval}, {"coverage", m.coverage},
+                      {"help", m.help}, {"source", m.source}, {"expected_error", m.expected}, {"absent_budget_stages", absent}});
+    }
+    std::printf("%s\n", rows.dump(1).c_str());
+  } else if (format == "markdown") {
+    std::printf("| method | quad | coverage | interval | what it is | source | expected to get wrong |\n|---|---|---|---|---|---|---|\n");
+    for (const sbv::SplatMethodInfo& m : sbv::splat_methods())
+      std::printf("| `%s` | %s | %s | %s | %s | %s | %s |\n", m.name, sbv::to_string(m.quad), m.coverage, m.has_interval ? "clipped" : "full chord",
+                  m.help, m.source, m.expected);
+  } else {
+    for (const sbv::SplatMethodInfo& m : sbv::splat_methods())
+      std::printf("%-18s %s\n%-18s quad: %s; coverage: %s; %s\n%-18s source: %s\n%-18s expected error: %s\n", m.name, m.help, "",
+                  sbv::to_string(m.quad), m.coverage, m.has_interval ? "clipped interval" : "full chord", "", m.source, "", m.expected);
+  }
+  return kExitOk;
+}
+
 int main(int argc, char** argv) {
   CLI::App app{"sbv - how wrong is a particle-splatting renderer, where, and at what cost"};
   app.require_subcommand(1);
@@ -474,7 +503,7 @@ int main(int argc, char** argv) {
   CLI::App* render_cmd = app.add_subcommand("render", "Splatting renderer: writes DIR/render.exr and .png (or render_NNNN.* per frame)");
   add_view_options(render_cmd, &rnd.view);
   render_cmd->add_option("--frames", rnd.frames, "Render times START:END:STEP (seconds) instead of --time");
-  render_cmd->add_option("--method", rnd.method, "planar, soft, spherical-article, spherical (default) or spherical-exact");
+  render_cmd->add_option("--method", rnd.method, "Fragment method (default spherical): " + sbv::splat_method_names() + "; `sbv methods` describes them");
   add_splat_options(render_cmd, &rnd);
   render_cmd->add_option("--out", rnd.out, "Output folder (created if missing)")->required();
   render_cmd->add_flag("--json", rnd.json, "Print JSON statistics per frame");
@@ -483,9 +512,9 @@ int main(int argc, char** argv) {
   CLI::App* val_cmd = app.add_subcommand("validate", "Exact reference once per camera and time, every method rendered and measured; results.json, report.html, error images");
   add_view_options(val_cmd, &val.view);
   val_cmd->add_option("--frames", val.frames, "Times START:END:STEP (seconds) instead of --time; popping needs two or more");
-  val_cmd->add_option("--methods", val.methods, "Comma-separated methods (default: planar,soft,spherical-article,spherical,spherical-exact)");
+  val_cmd->add_option("--methods", val.methods, "Comma-separated methods (default all): " + sbv::splat_method_names());
   val_cmd->add_option("--thresholds", val.thresholds, "Thresholds file (JSON, README: Thresholds); exit 1 if a bound is exceeded");
-  val_cmd->add_option("--metrics", val.metrics, "Comma-separated metric groups (default all): pixel,fragment,coverage,budget,clipping,popping");
+  val_cmd->add_option("--metrics", val.metrics, "Comma-separated metric groups (default all): " + sbv::metric_group_names());
   val_cmd->add_option("--density", val.density, "Reference density model: article (default), constant or linear");
   add_splat_options(val_cmd, &val.render);
   val_cmd->add_option("--out", val.out, "Output folder (created if missing)")->required();
@@ -496,6 +525,11 @@ int main(int argc, char** argv) {
   chk_cmd->add_option("--candidate", chk.candidate, "The EXR to check")->required();
   chk_cmd->add_option("--thresholds", chk.thresholds, "Thresholds file (default bounds: README)");
   chk_cmd->add_option("--out", chk.out, "Output folder (created if missing)")->required();
+
+  std::string methods_format = "text";
+  CLI::App* methods_cmd = app.add_subcommand("methods", "The splatting methods' table: quad, coverage, interval, source, what each gets wrong");
+  methods_cmd->add_option("--format", methods_format, "text (default), markdown (the README's table) or json")
+      ->check(CLI::IsMember({"text", "markdown", "json"}));
 
   bool stress_json = false;
   CLI::App* stress_cmd = app.add_subcommand("stress", "Numerical stress table of the exact reference: worst relative error per case against long double, and its bound; exit 1 if one is exceeded");
@@ -531,8 +565,16 @@ int main(int argc, char** argv) {
     if (*val_cmd) return staged(val.out, [&](const std::string& o) { return run_validate(val, o); });
     if (*chk_cmd) return staged(chk.out, [&](const std::string& o) { return run_check(chk, o); });
     if (*stress_cmd) return run_stress(stress_json);
+    if (*methods_cmd) return run_methods(methods_format);
   } catch (const sbv::Error& e) {
-    std::fprintf(stderr, "sbv: error: %s\n", sbv::printable(e.what()).c_str());
+    // Library errors name the field; the front end names the option.
+    static const std::pair<const char*, const char*> kOptionOf[] = {
+        {"particle_scale", "--particle-scale"}, {"fade", "--fade"}, {"method", "--method"}, {"size", "--size"}};
+    std::string msg = e.what();
+    if (e.where().file.empty())
+      for (const auto& [field, option] : kOptionOf)
+        if (e.where().path == field) msg = sbv::format_error({"", option}, e.detail());
+    std::fprintf(stderr, "sbv: error: %s\n", sbv::printable(msg).c_str());
     return e.kind() == sbv::ErrorKind::output ? kExitOutput : kExitBadInput;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "sbv: error: out of memory; use a smaller --size, fewer --frames or fewer methods\n");

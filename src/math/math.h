@@ -47,14 +47,12 @@ inline Bounds3 merge(Bounds3 a, const Bounds3& b) {
 inline vec3 transform_point(const mat4& m, const vec3& p) { return vec3(m * vec4(p, 1.0)); }
 inline vec3 transform_vector(const mat4& m, const vec3& v) { return vec3(m * vec4(v, 0.0)); }
 
+// The matrix that takes object normals to world normals: the inverse
+// transpose of the linear part.
+inline mat3 normal_matrix(const mat4& m) { return glm::transpose(glm::inverse(mat3(m))); }
+
 // Determinant of the linear part of an affine matrix (sign: handedness).
 inline double linear_det(const mat4& m) { return glm::determinant(mat3(m)); }
-
-// Ray with origin o and unit direction d; points o + t d.
-struct Ray {
-  vec3 o{0.0};
-  vec3 d{0.0, 0.0, -1.0};
-};
 
 inline double sqr(double x) { return x * x; }
 

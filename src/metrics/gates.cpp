@@ -2,6 +2,7 @@
 
 #include "util/atomic_file.h"
 #include "util/error.h"
+#include "util/json_path.h"
 
 #include <algorithm>
 #include <cmath>
@@ -46,22 +47,6 @@ std::vector<Threshold> load_thresholds(const std::string& path) {
   return out;
 }
 
-namespace {
-// The value at a dotted path, or nullptr.
-const nlohmann::json* at_path(const nlohmann::json& j, const std::string& path) {
-  const nlohmann::json* cur = &j;
-  size_t start = 0;
-  while (start <= path.size()) {
-    const size_t dot = path.find('.', start);
-    const std::string key = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (!cur->is_object() || !cur->contains(key)) return nullptr;
-    cur = &(*cur)[key];
-    if (dot == std::string::npos) break;
-    start = dot + 1;
-  }
-  return cur;
-}
-}  // namespace
 
 nlohmann::json evaluate_gates(const nlohmann::json& results, const std::vector<Threshold>& thresholds, const std::string& file) {
   nlohmann::json gates = nlohmann::json::array();
@@ -86,7 +71,7 @@ nlohmann::json evaluate_gates(const nlohmann::json& results, const std::vector<T
       double worst = th.kind == "max" ? -INFINITY : INFINITY;
       nlohmann::json where = nullptr;
       auto consider = [&](const nlohmann::json& obj, const nlohmann::json& time) {
-        const nlohmann::json* v = at_path(obj, th.metric);
+        const nlohmann::json* v = json_at(obj, th.metric);
         if (!v) return;
         found = true;
         const double x = v->is_number() ? v->get<double>() : NAN;
@@ -94,8 +79,8 @@ nlohmann::json evaluate_gates(const nlohmann::json& results, const std::vector<T
         if (worse || where.is_null()) {
           worst = std::isnan(x) ? NAN : x;
           const std::string base = th.metric.substr(0, th.metric.rfind('.'));
-          const nlohmann::json* px = at_path(obj, base + ".max_pixel");
-          if (!px) px = at_path(obj, base + ".pixel");
+          const nlohmann::json* px = json_at(obj, base + ".max_pixel");
+          if (!px) px = json_at(obj, base + ".pixel");
           where = {{"time", time}, {"pixel", px ? *px : nlohmann::json(nullptr)}};
         }
       };

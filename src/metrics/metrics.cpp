@@ -93,11 +93,10 @@ std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double 
   const auto ps = view_particles(scene, world_from_nodes(scene, t), view, nullptr);
   std::vector<ExactPair> out;
   for (const ViewParticle& p : ps) {
-    int x0 = 0, y0 = 0, x1 = view.width, y1 = view.height;
-    sphere_raster_bounds(view, p.p, p.r, &x0, &y0, &x1, &y1);
+    const PixelRect bounds = sphere_raster_bounds(view, p.p, p.r);
     const int id = flat_particle_id(scene, p.system, p.index);
-    for (int y = y0; y < y1; ++y)
-      for (int x = x0; x < x1; ++x) {
+    for (int y = bounds.y0; y < bounds.y1; ++y)
+      for (int x = bounds.x0; x < bounds.x1; ++x) {
         const vec3 v = camera_ray_direction(view, x + 0.5, y + 0.5);
         SphereChord ch;
         if (!ray_sphere_chord(p.p, p.r, v, &ch)) continue;

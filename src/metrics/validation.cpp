@@ -1,5 +1,6 @@
 #include "metrics/validation.h"
 
+#include "metrics/budget.h"
 #include "trace/reference.h"
 #include "util/error.h"
 
@@ -7,16 +8,9 @@
 
 #include <chrono>
 #include <mutex>
+#include <optional>
 
 namespace sbv {
-
-const char* const kMetricGroups[] = {"pixel", "fragment", "coverage", "budget", "clipping", "popping"};
-
-bool is_metric_group(const std::string& g) {
-  for (const char* m : kMetricGroups)
-    if (g == m) return true;
-  return false;
-}
 
 namespace {
 
@@ -31,17 +25,6 @@ std::vector<float> channel_plane(const ChannelImage& img, const char* name) {
     for (int x = 0; x < img.width; ++x) v[size_t(y) * size_t(img.width) + size_t(x)] = img.at(x, y, c);
   return v;
 }
-
-double rmse_of(const std::vector<double>& e) { return error_stats(e, 0).rmse; }
-
-// The reference of one frame with what every method shares.
-struct Frame {
-  double t = 0;
-  ChannelImage ref;              // chosen density model
-  std::vector<float> distance;   // exact distance map
-  std::vector<ExactPair> exact;  // exact (pixel, particle) pairs, output resolution
-  std::vector<char> cut_mask;    // pixels where the surface cuts a chord
-};
 
 }  // namespace
 
@@ -109,225 +92,344 @@ nlohmann::json candidate_metrics(const ChannelImage& c, const ChannelImage& ref,
   return px;
 }
 
-ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
-  auto want = [&](const char* g) { return opt.metrics.empty() || opt.metrics.count(g) > 0; };
-  auto say = [&](const std::string& s) {
-    if (opt.progress) opt.progress(s);
+// ---- what a frame shares, what a method's frame computes -------------------
+
+// The reference of one frame and what every method shares, each computed
+// once (by the metric groups' prepare hooks, before the methods run).
+struct FrameRef {
+  const Scene& scene;
+  const ValidateOptions& opt;
+  double t = 0;
+  ChannelImage ref;             // the chosen density model, output resolution
+  std::vector<float> distance;  // exact distance map
+  nlohmann::json reference_stages;  // its time and the method-independent budget stages
+
+  const std::vector<ExactPair>& exact() {  // exact (pixel, particle) pairs, output resolution
+    if (!exact_) exact_ = exact_pairs(scene, make_view(scene, opt.camera, t, opt.width, opt.height), t, distance);
+    return *exact_;
+  }
+  const std::vector<char>& cut_mask() {  // pixels where the surface cuts a chord
+    if (!cut_) cut_ = surface_cut_mask(exact(), opt.width, opt.height, distance);
+    return *cut_;
+  }
+  // The exact pairs at the particle target's resolution (the same for every
+  // method: they share the particle scale).
+  const std::vector<ExactPair>& target_exact() {
+    if (!target_exact_) {
+      const TargetSize ts = particle_target_size(opt.width, opt.height, opt.base.particle_scale);
+      if (ts.width == opt.width && ts.height == opt.height) {
+        target_exact_ = exact();
+      } else {
+        ReferenceOptions ro;
+        ro.density = opt.density;
+        ro.blend = false;  // only the distance map is read
+        const ChannelImage tref = render_reference(scene, opt.camera, t, ts.width, ts.height, ro, nullptr);
+        target_exact_ = exact_pairs(scene, make_view(scene, opt.camera, t, ts.width, ts.height), t, channel_plane(tref, "distance"));
+      }
+    }
+    return *target_exact_;
+  }
+  const std::vector<ExactPair>& target_exact() const { return *target_exact_; }
+  const std::vector<char>& cut_mask() const { return *cut_; }
+
+  std::optional<std::vector<ExactPair>> exact_, target_exact_;
+  std::optional<std::vector<char>> cut_;
+};
+
+// One method on one frame: its render, and what metrics derive from it,
+// each computed on first use.
+struct MethodFrame {
+  const Scene& scene;
+  const ValidateOptions& opt;
+  const FrameRef& frame;
+  SplatOptions so;  // the method's options
+  ChannelImage img;
+  SplatStats stats;
+  std::vector<SplatFragment> log;  // when a group needs it
+
+  ChannelImage render(const SplatOptions& o) const { return render_splat(scene, opt.camera, frame.t, opt.width, opt.height, o, nullptr); }
+  // The coverage-exact render: the budget's coverage stage, and the artifact
+  // scores are taken on it so that quad-edge coverage error (scored on its
+  // own) does not count as clipping or popping.
+  const ChannelImage& coverage_render() {
+    if (!cov_) {
+      SplatOptions o = so;
+      o.exact_coverage = true;
+      cov_ = render(o);
+    }
+    return *cov_;
+  }
+  // Per-fragment figures at the particle target's resolution.
+  const FragmentMetrics& fragments() {
+    if (!fm_) {
+      const TargetSize ts = particle_target_size(opt.width, opt.height, so.particle_scale);
+      fm_ = fragment_metrics(scene, make_view(scene, opt.camera, frame.t, ts.width, ts.height), log, frame.target_exact());
+    }
+    return *fm_;
+  }
+  ChannelImage take_coverage_render() { return cov_ ? std::move(*cov_) : ChannelImage(); }
+
+  std::optional<ChannelImage> cov_;
+  std::optional<FragmentMetrics> fm_;
+};
+
+// What a method carries from frame to frame (popping).
+struct Sequence {
+  ChannelImage prev_cov;                 // the previous frame's coverage-exact render
+  const ChannelImage* prev_ref = nullptr;  // and its reference
+  double pop = 0;
+  nlohmann::json pop_where = nullptr;
+};
+
+namespace {
+
+// ---- the metric groups ------------------------------------------------------
+
+void pixel_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
+  const ChannelImage& img = m.img;
+  const ChannelImage& ref = m.frame.ref;
+  const int W = img.width;
+  nlohmann::json px;
+  px["tau"] = to_json(error_stats(channel_error(img, "tau", ref, "tau"), W));
+  px["transmittance"] = to_json(error_stats(channel_error(img, "transmittance", ref, "transmittance"), W));
+  px["alpha"] = to_json(error_stats(channel_error(img, "A", ref, "A"), W));
+  const ErrorStats rs = error_stats(radiance_error(img, ref), W);
+  px["radiance"] = to_json(rs);
+  px["radiance"]["psnr"] = std::isfinite(psnr(rs.rmse)) ? nlohmann::json(psnr(rs.rmse)) : nlohmann::json(999.0);
+  std::vector<double> drel = channel_error(img, "distance", ref, "distance");
+  for (size_t p = 0; p < drel.size(); ++p)
+    if (std::isfinite(m.frame.distance[p]) && m.frame.distance[p] > 0) drel[p] /= m.frame.distance[p];
+  px["distance_rel"] = to_json(error_stats(drel, W));
+  fj["pixel"] = px;
+}
+
+void fragment_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
+  const nlohmann::json all = to_json(m.fragments());
+  fj["fragment"] = {{"fragments", all["fragments"]}, {"ds_abs", all["ds_abs"]}, {"ds_rel", all["ds_rel"]},
+                    {"alpha", all["alpha"]}, {"negative_alpha", all["negative_alpha"]}};
+}
+
+void coverage_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
+  const nlohmann::json all = to_json(m.fragments());
+  fj["coverage"] = {{"missed_pairs", all["coverage_missed_pairs"]}, {"missed_pixels", all["coverage_missed_pixels"]},
+                    {"missed_fraction", all["coverage_missed_fraction"]}, {"exact_pairs", all["exact_pairs"]},
+                    {"extra_fragments", all["extra_fragments"]}};
+}
+
+double rmse_alpha(const ChannelImage& img, const ChannelImage& ref) { return error_stats(channel_error(img, "A", ref, "A"), 0).rmse; }
+double rmse_radiance(const ChannelImage& img, const ChannelImage& ref) { return error_stats(radiance_error(img, ref), 0).rmse; }
+
+// Each stage of kBudgetStages made exact on its own, then all together.
+void budget_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
+  const ChannelImage& ref = m.frame.ref;
+  const double total_a = rmse_alpha(m.img, ref), total_r = rmse_radiance(m.img, ref);
+  nlohmann::json stages = nlohmann::json::array();
+  auto measured = [&](const char* label, const ChannelImage& e) {
+    const double a = rmse_alpha(e, ref);
+    stages.push_back({{"stage", label}, {"alpha_rmse", a}, {"radiance_rmse", rmse_radiance(e, ref)},
+                      {"share", total_a > 0 ? (total_a - a) / total_a : 0.0}});
   };
-  const int W = opt.width, H = opt.height;
-  ValidateOutput out;
-  nlohmann::json& res = out.results;
+  // A stage the method does not have changes nothing: reported, not rendered.
+  auto unchanged = [&](const char* label, const char* note) {
+    stages.push_back({{"stage", label}, {"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"share", 0.0}, {"note", note}});
+  };
+  for (const BudgetStage& st : budget_stages()) {
+    if (st.present && !st.present(m.so)) continue;
+    if (const char* note = m.so.method->absent_note(st.label)) unchanged(st.label, note);
+    else if (!st.make_exact) unchanged(st.label, st.note);
+    else if (st.is_coverage_render) measured(st.label, m.coverage_render());
+    else {
+      SplatOptions o = m.so;
+      st.make_exact(o, &m.frame.distance);
+      measured(st.label, m.render(o));
+    }
+  }
+  measured("all of the above", m.render(all_exact(m.so, &m.frame.distance)));
+  fj["budget"] = {{"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"stages", stages}, {"reference_stages", m.frame.reference_stages}};
+}
+
+// Method-independent stages: the density model (article heuristic against
+// the true linear falloff) and compositing (sorted blend of exact alphas
+// against exact integration).
+void budget_prepare(FrameRef& f) {
+  const int W = f.opt.width, H = f.opt.height;
+  ReferenceOptions lin;
+  lin.density = DensityModel::linear;
+  lin.blend = false;
+  ReferenceOptions art;
+  art.density = DensityModel::article;
+  const ChannelImage a = f.opt.density == DensityModel::article ? f.ref : render_reference(f.scene, f.opt.camera, f.t, W, H, art, nullptr);
+  const ChannelImage l = f.opt.density == DensityModel::linear ? f.ref : render_reference(f.scene, f.opt.camera, f.t, W, H, lin, nullptr);
+  f.reference_stages["density_model"] = {{"alpha", to_json(error_stats(channel_error(a, "A", l, "A"), W))},
+                                         {"tau", to_json(error_stats(channel_error(a, "tau", l, "tau"), W))}};
+  f.reference_stages["compositing"] = {{"radiance", to_json(error_stats(radiance_error(f.ref, f.ref, "blend."), W))}};
+}
+
+void clipping_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
+  int x, y;
+  const double c = clipping_score(m.coverage_render(), m.frame.ref, m.frame.cut_mask(), &x, &y);
+  fj["clipping"] = {{"score", c}, {"pixel", {x, y}}};
+}
+
+void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json&) {
+  const ChannelImage& cov = m.coverage_render();
+  if (seq.prev_ref) {
+    int x, y;
+    const double p = popping_score(seq.prev_cov, cov, *seq.prev_ref, m.frame.ref, &x, &y);
+    if (seq.pop_where.is_null() || p > seq.pop) {
+      seq.pop = p;
+      seq.pop_where = {{"time", m.frame.t}, {"pixel", {x, y}}};
+    }
+  }
+  seq.prev_cov = m.take_coverage_render();
+  seq.prev_ref = &m.frame.ref;
+}
+
+void popping_sequence(const Sequence& seq, nlohmann::json& mj) { mj["popping"] = {{"score", seq.pop}, {"where", seq.pop_where}}; }
+
+void cut_prepare(FrameRef& f) { f.cut_mask(); }
+void target_prepare(FrameRef& f) { f.target_exact(); }
+
+const std::vector<MetricGroup>& table() {
+  static const std::vector<MetricGroup> kMetricGroups = {
+      {"pixel", "per-pixel errors of A, tau, transmittance, radiance and distance", 1, false, nullptr, pixel_frame, nullptr,
+       {{"alpha rmse", "pixel.alpha.rmse", false}, {"alpha max", "pixel.alpha.max", false}, {"tau rmse", "pixel.tau.rmse", false},
+        {"PSNR dB", "pixel.radiance.psnr", false}}},
+      {"fragment", "per-fragment Delta s and alpha against the exact pairs", 1, true, target_prepare, fragment_frame, nullptr,
+       {{"neg alpha", "fragment.negative_alpha", false}}},
+      {"coverage", "exact (pixel, particle) pairs no fragment covers", 1, true, target_prepare, coverage_frame, nullptr, {}},
+      {"budget", "the error budget: each approximation made exact in turn", 1, false, budget_prepare, budget_frame, nullptr, {}},
+      {"clipping", "A jumps where a surface cuts particles, beyond the reference's", 1, false, cut_prepare, clipping_frame, nullptr,
+       {{"clipping", "clipping.score", false}}},
+      {"popping", "A changes between frames, beyond the reference's", 2, false, nullptr, popping_frame, popping_sequence,
+       {{"popping", "popping.score", true}}},
+  };
+  return kMetricGroups;
+}
+
+// The metric groups of a run, in table order.
+std::vector<const MetricGroup*> groups_of(const ValidateOptions& opt) {
+  std::vector<const MetricGroup*> g;
+  for (const MetricGroup& m : table())
+    if ((opt.metrics.empty() || opt.metrics.count(m.name)) && opt.times.size() >= size_t(m.min_frames)) g.push_back(&m);
+  return g;
+}
+
+// ---- the pipeline's stages --------------------------------------------------
+
+nlohmann::json run_header(const Scene& scene, const ValidateOptions& opt, const std::vector<const MetricGroup*>& groups) {
+  nlohmann::json res;
   res["schema"] = "sbv-results/1";
   res["scene"] = scene.path;
   res["camera"] = scene.cameras[size_t(opt.camera)].name;
-  res["size"] = {W, H};
+  res["size"] = {opt.width, opt.height};
   res["times"] = opt.times;
   res["density"] = to_string(opt.density);
   res["particle_scale"] = opt.base.particle_scale;
-  nlohmann::json metrics = nlohmann::json::array();
-  for (const char* g : kMetricGroups)
-    if (want(g) && !(std::string(g) == "popping" && opt.times.size() < 2)) metrics.push_back(g);
-  res["metrics"] = metrics;
+  res["metrics"] = nlohmann::json::array();
+  for (const MetricGroup* g : groups) res["metrics"].push_back(g->name);
+  return res;
+}
 
-  // 1. The exact reference, once per time, shared by all methods.
-  const auto t_ref = std::chrono::steady_clock::now();
-  std::vector<Frame> frames;
+// The exact reference of every frame, once, with what the groups share.
+std::vector<FrameRef> reference_frames(const Scene& scene, const ValidateOptions& opt, const std::vector<const MetricGroup*>& groups,
+                                       bool want_budget) {
   ReferenceOptions ro;
   ro.density = opt.density;
-  ro.blend = want("budget");  // only the compositing stage reads blend.*
-  nlohmann::json ref_frames = nlohmann::json::array();
-  const bool need_pairs = want("fragment") || want("coverage") || want("clipping");
+  ro.blend = want_budget;  // only the compositing stage reads blend.*
+  std::vector<FrameRef> frames;
+  frames.reserve(opt.times.size());
   for (double t : opt.times) {
-    say("reference t=" + std::to_string(t));
-    Frame f;
-    f.t = t;
-    f.ref = render_reference(scene, opt.camera, t, W, H, ro, nullptr);
+    if (opt.progress) opt.progress("reference t=" + std::to_string(t));
+    FrameRef f{scene, opt, t, render_reference(scene, opt.camera, t, opt.width, opt.height, ro, nullptr), {}, nlohmann::json::object(), {}, {}, {}};
     f.distance = channel_plane(f.ref, "distance");
-    const View view = make_view(scene, opt.camera, t, W, H);
-    if (need_pairs) f.exact = exact_pairs(scene, view, t, f.distance);
-    if (want("clipping")) f.cut_mask = surface_cut_mask(f.exact, W, H, f.distance);
-    nlohmann::json rf = {{"time", t}};
-    if (want("budget")) {
-      // Method-independent stages: the density model (article heuristic
-      // against the true linear falloff) and compositing (sorted blend of
-      // exact alphas against exact integration).
-      ReferenceOptions lin = ro;
-      lin.density = DensityModel::linear;
-      lin.blend = false;
-      ReferenceOptions art = ro;
-      art.density = DensityModel::article;
-      const ChannelImage a = opt.density == DensityModel::article ? f.ref : render_reference(scene, opt.camera, t, W, H, art, nullptr);
-      const ChannelImage l = opt.density == DensityModel::linear ? f.ref : render_reference(scene, opt.camera, t, W, H, lin, nullptr);
-      rf["density_model"] = {{"alpha", to_json(error_stats(channel_error(a, "A", l, "A"), W))},
-                             {"tau", to_json(error_stats(channel_error(a, "tau", l, "tau"), W))}};
-      rf["compositing"] = {{"radiance", to_json(error_stats(radiance_error(f.ref, f.ref, "blend."), W))}};
-    }
-    ref_frames.push_back(rf);
+    f.reference_stages["time"] = t;
+    for (const MetricGroup* g : groups)
+      if (g->prepare) g->prepare(f);
     frames.push_back(std::move(f));
   }
-  res["reference"] = {{"seconds", seconds_since(t_ref)}, {"frames", ref_frames}};
+  return frames;
+}
+
+struct MethodRun {
+  nlohmann::json results;
+  MethodImages images;
+};
+
+// One method over every frame: render, then each group's per-frame
+// function, then the sequence functions.
+MethodRun run_method(const Scene& scene, const ValidateOptions& opt, SplatMethod method, const std::vector<FrameRef>& frames,
+                     const std::vector<const MetricGroup*>& groups) {
+  bool need_log = false;
+  for (const MetricGroup* g : groups) need_log |= g->needs_fragment_log;
+  MethodRun out;
+  out.results = {{"frames", nlohmann::json::array()}};
+  SplatOptions so = opt.base;
+  so.method = method;
+  Sequence seq;
+  double render_seconds = 0;
+  for (size_t fi = 0; fi < frames.size(); ++fi) {
+    const auto t0 = std::chrono::steady_clock::now();
+    MethodFrame m{scene, opt, frames[fi], so, {}, {}, {}, {}, {}};
+    m.img = render_splat(scene, opt.camera, frames[fi].t, opt.width, opt.height, so, &m.stats, need_log ? &m.log : nullptr);
+    render_seconds += seconds_since(t0);
+    nlohmann::json fj = {{"time", frames[fi].t}, {"render_seconds", m.stats.seconds}, {"fragments", m.stats.fragments}};
+    for (const MetricGroup* g : groups) g->frame(m, seq, fj);
+    if (fi == 0) out.images = MethodImages{m.img, error_image(m.img, frames[fi].ref)};
+    out.results["frames"].push_back(fj);
+  }
+  for (const MetricGroup* g : groups)
+    if (g->sequence) g->sequence(seq, out.results);
+  out.results["render_seconds"] = render_seconds;
+  return out;
+}
+
+}  // namespace
+
+const std::vector<MetricGroup>& metric_groups() { return table(); }
+
+const MetricGroup* find_metric_group(const std::string& name) {
+  for (const MetricGroup& m : table())
+    if (name == m.name) return &m;
+  return nullptr;
+}
+
+std::string metric_group_names() {
+  std::string s;
+  for (const MetricGroup& m : table()) s += (s.empty() ? "" : ", ") + std::string(m.name);
+  return s;
+}
+
+ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
+  const std::vector<const MetricGroup*> groups = groups_of(opt);
+  const bool want_budget = opt.metrics.empty() || opt.metrics.count("budget");
+  ValidateOutput out;
+  out.results = run_header(scene, opt, groups);
+
+  const auto t_ref = std::chrono::steady_clock::now();
+  const std::vector<FrameRef> frames = reference_frames(scene, opt, groups, want_budget);
+  nlohmann::json ref_frames = nlohmann::json::array();
+  for (const FrameRef& f : frames) ref_frames.push_back(f.reference_stages);
+  out.results["reference"] = {{"seconds", seconds_since(t_ref)}, {"frames", ref_frames}};
   out.reference = frames.front().ref;
 
-  // 2. Each method, as parallel tasks (their renders nest their own
-  // parallelism); results are kept by method index, so the output does not
-  // depend on the schedule.
-  std::vector<nlohmann::json> method_results(opt.methods.size());
-  std::vector<MethodImages> method_images(opt.methods.size());
-  std::mutex say_mutex;
+  // Methods as parallel tasks (their renders nest their own parallelism);
+  // results are kept by method index, so nothing depends on the schedule.
+  std::vector<MethodRun> runs(opt.methods.size());
+  std::mutex say;
   tbb::parallel_for(size_t(0), opt.methods.size(), [&](size_t mi) {
-    const SplatMethod method = opt.methods[mi];
-    const std::string name = to_string(method);
-    {
-      std::lock_guard<std::mutex> lock(say_mutex);
-      say(name + " (" + std::to_string(mi + 1) + "/" + std::to_string(opt.methods.size()) + ")");
+    if (opt.progress) {
+      std::lock_guard<std::mutex> lock(say);
+      opt.progress(std::string(opt.methods[mi]->name) + " (" + std::to_string(mi + 1) + "/" + std::to_string(opt.methods.size()) + ")");
     }
-    SplatOptions so = opt.base;
-    so.method = method;
-    nlohmann::json mj = {{"frames", nlohmann::json::array()}};
-    double render_seconds = 0;
-    ChannelImage prev_cov;
-    double pop = 0;
-    nlohmann::json pop_where = nullptr;
-    for (size_t fi = 0; fi < frames.size(); ++fi) {
-      const Frame& f = frames[fi];
-      const auto t0 = std::chrono::steady_clock::now();
-      std::vector<SplatFragment> log;
-      SplatStats st;
-      const ChannelImage img = render_splat(scene, opt.camera, f.t, W, H, so, &st, (want("fragment") || want("coverage")) ? &log : nullptr);
-      render_seconds += seconds_since(t0);
-      nlohmann::json fj = {{"time", f.t}, {"render_seconds", st.seconds}, {"fragments", st.fragments}};
-      if (want("pixel")) {
-        nlohmann::json px;
-        px["tau"] = to_json(error_stats(channel_error(img, "tau", f.ref, "tau"), W));
-        px["transmittance"] = to_json(error_stats(channel_error(img, "transmittance", f.ref, "transmittance"), W));
-        px["alpha"] = to_json(error_stats(channel_error(img, "A", f.ref, "A"), W));
-        const ErrorStats rs = error_stats(radiance_error(img, f.ref), W);
-        px["radiance"] = to_json(rs);
-        px["radiance"]["psnr"] = std::isfinite(psnr(rs.rmse)) ? nlohmann::json(psnr(rs.rmse)) : nlohmann::json(999.0);
-        std::vector<double> drel = channel_error(img, "distance", f.ref, "distance");
-        for (size_t p = 0; p < drel.size(); ++p)
-          if (std::isfinite(f.distance[p]) && f.distance[p] > 0) drel[p] /= f.distance[p];
-        px["distance_rel"] = to_json(error_stats(drel, W));
-        fj["pixel"] = px;
-      }
-      if (want("fragment") || want("coverage")) {
-        // Per-fragment figures at the particle target's resolution.
-        int tw, th;
-        particle_target_size(W, H, so.particle_scale, &tw, &th);
-        const View tview = make_view(scene, opt.camera, f.t, tw, th);
-        std::vector<ExactPair> texact;
-        if (tw == W && th == H) {
-          texact = f.exact;
-        } else {
-          const ChannelImage tref = render_reference(scene, opt.camera, f.t, tw, th, ro, nullptr);
-          texact = exact_pairs(scene, tview, f.t, channel_plane(tref, "distance"));
-        }
-        const FragmentMetrics fm = fragment_metrics(scene, tview, log, texact);
-        const nlohmann::json all = to_json(fm);
-        if (want("fragment"))
-          fj["fragment"] = {{"fragments", all["fragments"]}, {"ds_abs", all["ds_abs"]}, {"ds_rel", all["ds_rel"]},
-                            {"alpha", all["alpha"]}, {"negative_alpha", all["negative_alpha"]}};
-        if (want("coverage"))
-          fj["coverage"] = {{"missed_pairs", all["coverage_missed_pairs"]}, {"missed_pixels", all["coverage_missed_pixels"]},
-                            {"missed_fraction", all["coverage_missed_fraction"]}, {"exact_pairs", all["exact_pairs"]},
-                            {"extra_fragments", all["extra_fragments"]}};
-      }
-      // The coverage-exact render: the budget's coverage stage, and the
-      // artifact scores are taken on it so that quad-edge coverage error
-      // (scored on its own) does not count as clipping or popping.
-      ChannelImage cov;
-      if (want("clipping") || (want("popping") && frames.size() > 1) || want("budget")) {
-        SplatOptions s2 = so;
-        s2.exact_coverage = true;
-        cov = render_splat(scene, opt.camera, f.t, W, H, s2, nullptr);
-      }
-      if (want("budget")) {
-        // Replace one approximation at a time by its exact counterpart.
-        const double total_a = rmse_of(channel_error(img, "A", f.ref, "A"));
-        const double total_r = rmse_of(radiance_error(img, f.ref));
-        nlohmann::json stages = nlohmann::json::array();
-        auto stage = [&](const char* label, SplatOptions s2, const char* note, const ChannelImage* done = nullptr) {
-          const ChannelImage e = done ? *done : render_splat(scene, opt.camera, f.t, W, H, s2, nullptr);
-          const double a = rmse_of(channel_error(e, "A", f.ref, "A")), r = rmse_of(radiance_error(e, f.ref));
-          nlohmann::json sj = {{"stage", label}, {"alpha_rmse", a}, {"radiance_rmse", r},
-                               {"share", total_a > 0 ? (total_a - a) / total_a : 0.0}};
-          if (note) sj["note"] = note;
-          stages.push_back(sj);
-        };
-        // A stage the method does not have changes nothing: reported, not rendered.
-        auto same = [&](const char* label, const char* note) {
-          stages.push_back({{"stage", label}, {"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"share", 0.0}, {"note", note}});
-        };
-        const bool exact_geometry = method == SplatMethod::spherical_exact;
-        const bool full_chord = method == SplatMethod::planar || method == SplatMethod::soft;
-        SplatOptions s2 = so;
-        s2.exact_d = true;
-        if (exact_geometry) same("ray-centre distance", "exact already: d from the pixel ray");
-        else stage("ray-centre distance", s2, nullptr);
-        s2 = so;
-        s2.exact_centre = true;
-        if (exact_geometry) same("interval centre", "exact already: the closest point t_c");
-        else if (full_chord) same("interval centre", "planar methods use the full chord: no interval");
-        else stage("interval centre", s2, nullptr);
-        same("near clip", "exact already: Fmin = f |Q| / -Q.z with Q on the pixel ray is f / -v.z");
-        s2 = so;
-        s2.distance_map = &f.distance;
-        stage("distance map", s2, nullptr);
-        if (exact_geometry) same("coverage", "exact already: quads cover the silhouette");
-        else stage("coverage", so, nullptr, &cov);  // the coverage-exact render made above
-        if (so.particle_scale > 1) {
-          s2 = so;
-          s2.particle_scale = 1;
-          stage("particle target", s2, nullptr);
-        }
-        if (so.distance_half || so.target_8bit) {
-          s2 = so;
-          s2.distance_half = false;
-          s2.target_8bit = false;
-          stage("storage", s2, nullptr);
-        }
-        s2 = so;
-        s2.phase_table = false;
-        stage("tables", s2, nullptr);
-        s2 = so;
-        s2.exact_d = s2.exact_centre = s2.exact_coverage = true;
-        s2.distance_map = &f.distance;
-        s2.particle_scale = 1;
-        s2.distance_half = s2.target_8bit = false;
-        s2.phase_table = false;
-        stage("all of the above", s2, nullptr);
-        fj["budget"] = {{"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"stages", stages},
-                        {"reference_stages", ref_frames[fi]}};
-      }
-      if (want("clipping")) {
-        int x, y;
-        const double c = clipping_score(cov, f.ref, f.cut_mask, &x, &y);
-        fj["clipping"] = {{"score", c}, {"pixel", {x, y}}};
-      }
-      if (want("popping") && frames.size() > 1) {
-        if (fi > 0) {
-          int x, y;
-          const double p = popping_score(prev_cov, cov, frames[fi - 1].ref, f.ref, &x, &y);
-          if (pop_where.is_null() || p > pop) {
-            pop = p;
-            pop_where = {{"time", f.t}, {"pixel", {x, y}}};
-          }
-        }
-        prev_cov = std::move(cov);
-      }
-      if (fi == 0) method_images[mi] = MethodImages{img, error_image(img, f.ref)};
-      mj["frames"].push_back(fj);
-    }
-    if (want("popping") && frames.size() > 1) mj["popping"] = {{"score", pop}, {"where", pop_where}};
-    mj["render_seconds"] = render_seconds;
-    method_results[mi] = std::move(mj);
+    runs[mi] = run_method(scene, opt, opt.methods[mi], frames, groups);
   });
   nlohmann::json per_method = nlohmann::json::object();
   for (size_t mi = 0; mi < opt.methods.size(); ++mi) {
-    per_method[to_string(opt.methods[mi])] = std::move(method_results[mi]);
-    out.images[to_string(opt.methods[mi])] = std::move(method_images[mi]);
+    per_method[opt.methods[mi]->name] = std::move(runs[mi].results);
+    out.images[opt.methods[mi]->name] = std::move(runs[mi].images);
   }
-  res["results"] = per_method;
+  out.results["results"] = per_method;
   return out;
 }
 

@@ -14,9 +14,34 @@
 
 namespace sbv {
 
-// Metric groups that can be asked for (`--metrics`).
-extern const char* const kMetricGroups[];  // pixel fragment coverage budget clipping popping
-bool is_metric_group(const std::string& g);
+struct FrameRef;     // one frame's exact reference and what methods share
+struct MethodFrame;  // one method's render of one frame and what derives from it
+struct Sequence;     // what a method carries from frame to frame
+
+// A column of the console summary: a dotted path into a method's first
+// frame, or into its method-level results.
+struct ConsoleColumn {
+  const char* label;
+  const char* path;
+  bool method_level;
+};
+
+// A metric group (`--metrics`): one row of the registry in validation.cpp.
+struct MetricGroup {
+  const char* name;
+  const char* help;
+  int min_frames;           // frames it needs (popping: 2)
+  bool needs_fragment_log;  // renders record every fragment
+  void (*prepare)(FrameRef&);                                  // per frame, shared by methods; may be nullptr
+  void (*frame)(MethodFrame&, Sequence&, nlohmann::json& frame_results);  // per method and frame
+  void (*sequence)(const Sequence&, nlohmann::json& method_results);      // after the last frame; may be nullptr
+  std::vector<ConsoleColumn> columns;
+};
+
+// Every group, in table order (the order of results.json's "metrics").
+const std::vector<MetricGroup>& metric_groups();
+const MetricGroup* find_metric_group(const std::string& name);  // nullptr if unknown
+std::string metric_group_names();                               // "pixel, fragment, ..."
 
 struct ValidateOptions {
   int camera = 0;

@@ -17,7 +17,7 @@ View make_view(const Scene& scene, int camera, double t, int width, int height) 
     throw Error({scene.path, "/cameras/" + std::to_string(camera)},
                 "camera '" + cam.name + "' is orthographic; sbv renders perspective cameras only");
   if (width <= 0 || height <= 0 || width > 16384 || height > 16384)
-    throw Error({"", "--size"}, "image size must be between 1x1 and 16384x16384, got " +
+    throw Error({"", "size"}, "image size must be between 1x1 and 16384x16384, got " +
                                     std::to_string(width) + "x" + std::to_string(height));
   View v;
   v.width = width;
@@ -147,9 +147,9 @@ std::vector<ViewParticle> view_particles(const Scene& scene, const std::vector<m
   return out;
 }
 
-bool sphere_raster_bounds(const View& v, const vec3& p, double r, int* x0, int* y0, int* x1, int* y1) {
+PixelRect sphere_raster_bounds(const View& v, const vec3& p, double r) {
   const double depth = -p.z;
-  if (depth - r <= 1e-9 * (depth + r)) return false;
+  if (depth - r <= 1e-9 * (depth + r)) return {0, 0, v.width, v.height, false};
   // In the (x, depth) plane the sphere is a disc; the tangent lines from the
   // eye bound x / depth. Same for y.
   auto range = [&](double q, double* lo, double* hi) {
@@ -164,11 +164,12 @@ bool sphere_raster_bounds(const View& v, const vec3& p, double r, int* x0, int* 
   // Slopes -> raster; one extra pixel on each side for rounding.
   const double fx0 = (xl / v.tan_half_x + 1.0) * 0.5 * v.width, fx1 = (xh / v.tan_half_x + 1.0) * 0.5 * v.width;
   const double fy0 = (1.0 - yh / v.tan_half_y) * 0.5 * v.height, fy1 = (1.0 - yl / v.tan_half_y) * 0.5 * v.height;
-  *x0 = int(std::clamp(std::floor(fx0) - 1.0, 0.0, double(v.width)));
-  *x1 = int(std::clamp(std::ceil(fx1) + 1.0, 0.0, double(v.width)));
-  *y0 = int(std::clamp(std::floor(fy0) - 1.0, 0.0, double(v.height)));
-  *y1 = int(std::clamp(std::ceil(fy1) + 1.0, 0.0, double(v.height)));
-  return true;
+  PixelRect b;
+  b.x0 = int(std::clamp(std::floor(fx0) - 1.0, 0.0, double(v.width)));
+  b.x1 = int(std::clamp(std::ceil(fx1) + 1.0, 0.0, double(v.width)));
+  b.y0 = int(std::clamp(std::floor(fy0) - 1.0, 0.0, double(v.height)));
+  b.y1 = int(std::clamp(std::ceil(fy1) + 1.0, 0.0, double(v.height)));
+  return b;
 }
 
 }  // namespace sbv

@@ -86,9 +86,15 @@ struct ParticleCull {
 std::vector<ViewParticle> view_particles(const Scene& scene, const std::vector<mat4>& world, const View& view,
                                          ParticleCull* cull);
 
-// Conservative raster bounds [x0, x1) x [y0, y1) of a camera-space sphere's
-// projection, clamped to the image; false if the sphere crosses the eye
-// plane (treat it as covering everything).
-bool sphere_raster_bounds(const View& view, const vec3& p, double r, int* x0, int* y0, int* x1, int* y1);
+// Pixels [x0, x1) x [y0, y1) of the image.
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool bounded = true;  // false: the whole image (a sphere crossing the eye plane)
+};
+
+// Conservative raster bounds of a camera-space sphere's projection, clamped
+// to the image; the whole image, not bounded, if the sphere crosses the eye
+// plane.
+PixelRect sphere_raster_bounds(const View& view, const vec3& p, double r);
 
 }  // namespace sbv

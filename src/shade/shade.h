@@ -74,6 +74,28 @@ vec3 shade_surface(const Lighting& light, const vec3& base_color, vec3 n, const 
 // uv1 (bilinear, sRGB decoded, KHR_texture_transform applied).
 vec3 material_base_color(const Scene& scene, int material, const vec2& uv0, const vec2& uv1);
 
+// A surface point given by barycentrics (b1, b2) of triangle `tri` (three
+// vertex indices) of `mesh`, as both renderers shade it: the material's
+// base colour at the interpolated texture coordinates.
+inline vec3 surface_base_color(const Scene& scene, const Mesh& mesh, const uint32_t* tri, double b1, double b2) {
+  const double b0 = 1.0 - b1 - b2;
+  auto uv = [&](const std::vector<vec2f>& tc) {
+    return tc.empty() ? vec2(0.0) : b0 * vec2(tc[tri[0]]) + b1 * vec2(tc[tri[1]]) + b2 * vec2(tc[tri[2]]);
+  };
+  return material_base_color(scene, mesh.material, uv(mesh.texcoords0), uv(mesh.texcoords1));
+}
+
+// Its shading normal (world orientation, not normalised): the interpolated
+// vertex normal times `normal_from_object` (normal_matrix of the node), or,
+// for a mesh without normals, geometric(): the cross product of two edges,
+// which only the caller knows in its own space.
+template <class Geometric>
+vec3 surface_normal(const Mesh& mesh, const uint32_t* tri, double b1, double b2, const mat3& normal_from_object, Geometric&& geometric) {
+  if (mesh.normals.empty()) return geometric();
+  const double b0 = 1.0 - b1 - b2;
+  return normal_from_object * (b0 * vec3(mesh.normals[tri[0]]) + b1 * vec3(mesh.normals[tri[1]]) + b2 * vec3(mesh.normals[tri[2]]));
+}
+
 // Emitted radiance Le of a particle: the black body at `kelvin` for fire
 // (scaled by light.emission_scale), zero for smoke and dust. Evaluate once
 // per particle and view, not per ray.

@@ -1,11 +1,12 @@
 // The splatting renderer under test, on the CPU and deterministic: an
 // opaque pass (software rasterizer: colour and a distance map), a particle
-// pass (camera-facing quads sorted back to front, one of five fragment
-// methods), a particle target at 1/s of the output resolution, and
+// pass (camera-facing quads sorted back to front, one of the fragment
+// methods of splat/method.h), a particle target at 1/s of the output resolution, and
 // composition (DESIGN §3, §5). Output channels match `sbv reference`.
 #pragma once
 
 #include "scene/camera.h"
+#include "splat/method.h"
 #include "util/image.h"
 
 #include <cstdint>
@@ -14,30 +15,15 @@
 
 namespace sbv {
 
-enum class SplatMethod {
-  // Quads are parallel to the image plane, half-size r, sorted far to near
-  // by centre distance.
-  planar,             // quad through the centre, depth-tested, full-chord alpha
-  soft,               // planar times the depth fade saturate((Ds - |Q|) / fade)
-  spherical_article,  // the article's code as printed: far quad, Q on it, no clamp
-  spherical,          // far quad rasterised, Q on the centre plane, Delta s clamped
-  spherical_exact,    // exact per-ray d and interval, quad covering the silhouette
-};
-
-const char* to_string(SplatMethod m);
-bool parse_splat_method(const std::string& s, SplatMethod* out);
-// All five, in the order above.
-extern const SplatMethod kAllSplatMethods[5];
-
 enum class Upsample { bilinear, nearest_depth };
 
 struct SplatOptions {
-  SplatMethod method = SplatMethod::spherical;
+  SplatMethod method = find_splat_method("spherical");
   int particle_scale = 1;         // particle target at 1/s of the output: 1, 2, 4 or 8
   Upsample upsample = Upsample::bilinear;
   bool distance_half = false;     // store the distance map as float16
   bool target_8bit = false;       // particle target 8 bits per channel (else float)
-  double soft_fade = 0.25;        // `soft`: fade distance, scene units
+  double soft_fade = 0.25;        // the fading methods' fade distance, scene units (> 0)
   bool phase_table = true;        // phase function from a 256-entry table (the article's texture); false: analytic
 
   // Error-budget switches: each replaces one approximation by its exact
@@ -75,7 +61,10 @@ struct SplatStats {
 
 // Size of the particle target for an output of width x height at 1/scale:
 // ceil(width / scale) x ceil(height / scale), the same view frustum.
-void particle_target_size(int width, int height, int scale, int* tw, int* th);
+struct TargetSize {
+  int width = 0, height = 0;
+};
+TargetSize particle_target_size(int width, int height, int scale);
 
 // Rounds to the nearest float16 value (round to nearest even), as a
 // half-float render target stores it.

@@ -1,5 +1,7 @@
 #include "trace/embree_scene.h"
 
+#include "shade/shade.h"
+
 #include "util/error.h"
 
 #include <embree3/rtcore.h>
@@ -76,7 +78,7 @@ TriangleBvh::TriangleBvh(const EmbreeDevice& device, const Scene& scene, const s
     // Translation applied last, in double: world point first, then -origin.
     eye_from_object_.push_back(m);
     eye_from_object_.back()[3] = vec4(vec3(m[3]) - origin, 1.0);
-    normal_from_object_.push_back(glm::transpose(glm::inverse(mat3(m))));
+    normal_from_object_.push_back(normal_matrix(m));
     GeometryRef geom{rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE)};
     RTCGeometry g = geom.g;
     auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
@@ -142,12 +144,8 @@ bool TriangleBvh::intersect(const vec3& d, double tnear, SurfaceHit* hit) const 
   hit->triangle = tri;
   hit->b1 = b1;
   hit->b2 = b2;
-  if (!mesh.normals.empty()) {
-    const vec3 n = (1.0 - b1 - b2) * vec3(mesh.normals[i0]) + b1 * vec3(mesh.normals[i1]) + b2 * vec3(mesh.normals[i2]);
-    hit->normal = normal_from_object_[size_t(inst)] * n;
-  } else {
-    hit->normal = glm::cross(e1, e2);
-  }
+  hit->normal = surface_normal(mesh, &mesh.indices[3 * size_t(tri)], b1, b2, normal_from_object_[size_t(inst)],
+                               [&] { return glm::cross(e1, e2); });
   return true;
 }
 

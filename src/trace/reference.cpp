@@ -3,6 +3,7 @@
 #include "scene/animation.h"
 #include "shade/shade.h"
 #include "trace/embree_scene.h"
+#include "util/plane.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -89,17 +90,16 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
   }
   // Coverage: pixels some particle's projection may touch (difference array
   // over rows, then prefix sums). Rays elsewhere do no particle query.
-  std::vector<int> cover(size_t(width + 1) * size_t(height), 0);
+  Plane<int> cover(width + 1, height, 0);
   for (const ViewParticle& p : particles) {
-    int x0 = 0, y0 = 0, x1 = width, y1 = height;
-    sphere_raster_bounds(view, p.p, p.r, &x0, &y0, &x1, &y1);
-    for (int y = y0; y < y1; ++y) {
-      cover[size_t(y) * size_t(width + 1) + size_t(x0)] += 1;
-      cover[size_t(y) * size_t(width + 1) + size_t(x1)] -= 1;
+    const PixelRect b = sphere_raster_bounds(view, p.p, p.r);
+    for (int y = b.y0; y < b.y1; ++y) {
+      cover(b.x0, y) += 1;
+      cover(b.x1, y) -= 1;
     }
   }
   for (int y = 0; y < height; ++y)
-    for (int x = 1; x <= width; ++x) cover[size_t(y) * size_t(width + 1) + size_t(x)] += cover[size_t(y) * size_t(width + 1) + size_t(x - 1)];
+    for (int x = 1; x <= width; ++x) cover(x, y) += cover(x - 1, y);
 
   const mat3 world_from_camera3(view.world_from_camera);
   const int spp = std::max(1, opt.spp);
@@ -118,12 +118,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
         out.distance = hit.t;
         const MeshInstance& inst = scene.instances[hit.instance];
         const Mesh& mesh = scene.meshes[inst.mesh];
-        const uint32_t* tri = &mesh.indices[3 * size_t(hit.triangle)];
-        auto uv = [&](const std::vector<vec2f>& tc) {
-          if (tc.empty()) return vec2(0.0);
-          return (1.0 - hit.b1 - hit.b2) * vec2(tc[tri[0]]) + hit.b1 * vec2(tc[tri[1]]) + hit.b2 * vec2(tc[tri[2]]);
-        };
-        const vec3 base = material_base_color(scene, mesh.material, uv(mesh.texcoords0), uv(mesh.texcoords1));
+        const vec3 base = surface_base_color(scene, mesh, &mesh.indices[3 * size_t(hit.triangle)], hit.b1, hit.b2);
         background = shade_surface(lighting, base, hit.normal, dir_world);
       }
     }
@@ -194,7 +189,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     for (int y = range.begin(); y != range.end(); ++y) {
       RowStats& rs = row_stats[size_t(y)];
       for (int x = 0; x < width; ++x) {
-        const bool covered = cover[size_t(y) * size_t(width + 1) + size_t(x)] > 0;
+        const bool covered = cover(x, y) > 0;
         // The pixel-centre ray gives distance and hits; samples average the rest.
         const SampleResult centre = trace(camera_ray_direction(view, x + 0.5, y + 0.5), covered, sc, rs);
         SampleResult sum;

@@ -1,0 +1,27 @@
+#include "metrics/budget.h"
+
+namespace sbv {
+
+const std::vector<BudgetStage>& budget_stages() {
+  static const std::vector<BudgetStage> kBudgetStages = {
+      {"ray-centre distance", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_d = true; }, nullptr, false},
+      {"interval centre", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_centre = true; }, nullptr, false},
+      {"near clip", nullptr, nullptr, "exact already: Fmin = f |Q| / -Q.z with Q on the pixel ray is f / -v.z", false},
+      {"distance map", nullptr, [](SplatOptions& so, const std::vector<float>* d) { so.distance_map = d; }, nullptr, false},
+      {"coverage", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_coverage = true; }, nullptr, true},
+      {"particle target", [](const SplatOptions& so) { return so.particle_scale > 1; },
+       [](SplatOptions& so, const std::vector<float>*) { so.particle_scale = 1; }, nullptr, false},
+      {"storage", [](const SplatOptions& so) { return so.distance_half || so.target_8bit; },
+       [](SplatOptions& so, const std::vector<float>*) { so.distance_half = so.target_8bit = false; }, nullptr, false},
+      {"tables", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.phase_table = false; }, nullptr, false},
+  };
+  return kBudgetStages;
+}
+
+SplatOptions all_exact(SplatOptions so, const std::vector<float>* exact_distance) {
+  for (const BudgetStage& s : budget_stages())
+    if (s.make_exact) s.make_exact(so, exact_distance);
+  return so;
+}
+
+}  // namespace sbv

@@ -1,0 +1,32 @@
+// The error budget's stages as a table (README: "Error budget"): each
+// replaces one approximation of the renderer by its exact counterpart, so
+// the validator can tell how much of the error it causes. A method names
+// the stages it has no approximation for in its own row (splat/method.h).
+#pragma once
+
+#include "splat/splat.h"
+
+#include <vector>
+
+namespace sbv {
+
+struct BudgetStage {
+  const char* label;
+  // Whether the run has this approximation at all (the particle target only
+  // below full resolution); nullptr: always.
+  bool (*present)(const SplatOptions& so);
+  // Makes it exact. nullptr: nothing to render (the stage is exact in every
+  // method; `note` says why).
+  void (*make_exact)(SplatOptions& so, const std::vector<float>* exact_distance);
+  const char* note;
+  // The coverage-exact render the artifact scores use is this stage's render.
+  bool is_coverage_render;
+};
+
+// In report order; the budget ends with "all of the above" (every stage exact).
+const std::vector<BudgetStage>& budget_stages();
+
+// `so` with every stage made exact.
+SplatOptions all_exact(SplatOptions so, const std::vector<float>* exact_distance);
+
+}  // namespace sbv

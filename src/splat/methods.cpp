@@ -1,0 +1,91 @@
+// The splatting methods' table: one row per method. To add a method, write
+// its fragment function in methods/NAME.h, include it here and add its row;
+// nothing else in sbv names methods.
+#include "splat/method.h"
+
+#include "splat/methods/planar.h"
+#include "splat/methods/soft.h"
+#include "splat/methods/spherical.h"
+#include "splat/methods/spherical_article.h"
+#include "splat/methods/spherical_exact.h"
+#include "splat/passes.h"
+#include "util/error.h"
+
+namespace sbv {
+
+namespace {
+
+const char* const kFullChordNote = "planar methods use the full chord: no interval";
+
+// A function-local static: rows exist before any SplatOptions is made.
+const std::vector<SplatMethodInfo>& table() {
+  static const std::vector<SplatMethodInfo> kSplatMethods = {
+    {"planar", QuadPlacement::centre, false, "the quad's disc of radius r",
+     "classic camera-facing billboard: full chord 2 sqrt(r^2 - d^2), depth-tested quad",
+     "article, Fig. 5.1.3 (the artifact it fixes)",
+     "clips where the quad meets a surface and pops when particles reorder: no interval",
+     {{"interval centre", kFullChordNote}}, planar_fragment, shade_band<planar_fragment>},
+    {"soft", QuadPlacement::centre, false, "the quad's disc of radius r",
+     "planar times the distance fade saturate((Ds - |Q|) / fade)",
+     "soft particles (Lorach, NVIDIA 2007)",
+     "hides the clipping seam by fading, at the cost of opacity near surfaces; still pops",
+     {{"interval centre", kFullChordNote}}, soft_fragment, shade_band<soft_fragment>},
+    {"spherical-article", QuadPlacement::far, true, "the far quad's disc",
+     "the article's shader as printed: far quad, Q on it, Delta s unclamped",
+     "article, \"Spherical Billboards\" shader code",
+     "d measured on the far quad, Fmin's slip and negative Delta s where a surface is in front",
+     {}, spherical_article_fragment, shade_band<spherical_article_fragment>},
+    {"spherical", QuadPlacement::far, true, "the far quad's disc",
+     "spherical billboard, fixed: Q at the centre's depth, near plane f sec, Delta s >= 0",
+     "article with DESIGN.md section 3's corrections",
+     "d in the quad plane instead of to the ray, the interval centred at |Q|, quad-edge coverage",
+     {}, spherical_fragment, shade_band<spherical_fragment>},
+    {"spherical-exact", QuadPlacement::silhouette, true, "the sphere's perspective silhouette",
+     "exact per-ray d and interval in float, quad covering the silhouette",
+     "DESIGN.md section 4 (the reference's geometry, in float)",
+     "only float rounding, the distance map and the target's storage and resolution",
+     {{"ray-centre distance", "exact already: d from the pixel ray"},
+      {"interval centre", "exact already: the closest point t_c"},
+      {"coverage", "exact already: quads cover the silhouette"}},
+     spherical_exact_fragment, shade_band<spherical_exact_fragment>},
+  };
+  return kSplatMethods;
+}
+
+}  // namespace
+
+const char* to_string(QuadPlacement q) {
+  switch (q) {
+    case QuadPlacement::centre: return "centre";
+    case QuadPlacement::far: return "far";
+    case QuadPlacement::silhouette: return "silhouette";
+  }
+  return "?";
+}
+
+const char* SplatMethodInfo::absent_note(const std::string& stage) const {
+  for (const AbsentStage& a : absent)
+    if (a.stage && stage == a.stage) return a.note;
+  return nullptr;
+}
+
+const std::vector<SplatMethodInfo>& splat_methods() { return table(); }
+
+SplatMethod find_splat_method(const std::string& name) {
+  for (const SplatMethodInfo& m : table())
+    if (name == m.name) return &m;
+  return nullptr;
+}
+
+std::string splat_method_names() {
+  std::string s;
+  for (const SplatMethodInfo& m : table()) s += (s.empty() ? "" : ", ") + std::string(m.name);
+  return s;
+}
+
+SplatMethod splat_method(const std::string& name) {
+  if (SplatMethod m = find_splat_method(name)) return m;
+  throw Error({"", "method"}, "unknown method \"" + name + "\"; expected one of " + splat_method_names());
+}
+
+}  // namespace sbv

@@ -1,0 +1,25 @@
+// spherical: the article's method with its slips fixed (DESIGN §3). The
+// far quad is rasterised so near clipping keeps it, Q is the ray's point
+// at the centre's view depth, the near plane is f sec along the ray, and
+// Delta s is clamped at 0.
+#pragma once
+
+#include "splat/method.h"
+
+#include <algorithm>
+
+namespace sbv {
+
+inline FragmentOut spherical_fragment(const FragmentIn& f) {
+  const float zq = -f.p.z;
+  const float d2 = f.exact_d ? fragment::true_ray(f).d2 : fragment::quad_d2(f, zq);
+  if (d2 >= f.r * f.r) return {true};
+  const float d = std::sqrt(d2);
+  const float Ql = f.exact_centre ? fragment::true_ray(f).tc : zq * f.sec;
+  const float w = std::sqrt(f.r * f.r - d2);
+  const float ds = std::max(0.0f, std::min(f.Ds, Ql + w) - std::max(f.znear * f.sec, Ql - w));
+  const float depth = fragment::article_depth(f, d, ds);
+  return {false, ds, fragment::opacity(depth), depth};
+}
+
+}  // namespace sbv

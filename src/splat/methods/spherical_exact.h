@@ -1,0 +1,23 @@
+// spherical-exact: the exact per-ray geometry in float: d and the interval
+// from the true pixel ray's closest point, on a screen rectangle covering
+// the sphere's silhouette. What is left against the reference is float
+// rounding, the distance map and the target's storage and resolution.
+#pragma once
+
+#include "splat/method.h"
+
+#include <algorithm>
+
+namespace sbv {
+
+inline FragmentOut spherical_exact_fragment(const FragmentIn& f) {
+  const fragment::RayCentre c = fragment::true_ray(f);
+  if (c.d2 >= f.r * f.r) return {true};
+  const float d = std::sqrt(c.d2);
+  const float w = std::sqrt((f.r - d) * (f.r + d));
+  const float ds = std::max(0.0f, std::min(f.Ds, c.tc + w) - std::max(f.znear * f.sec, c.tc - w));
+  const float depth = fragment::article_depth(f, d, ds);
+  return {false, ds, fragment::opacity(depth), depth};
+}
+
+}  // namespace sbv

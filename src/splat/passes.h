@@ -1,0 +1,128 @@
+// The renderer's internal pass data (splat.cpp builds them, methods.cpp
+// instantiates the band loop on each fragment function) and the band loop
+// itself, written once.
+#pragma once
+
+#include "shade/shade.h"
+#include "splat/method.h"
+#include "splat/raster.h"
+#include "splat/splat.h"
+#include "util/plane.h"
+
+#include <algorithm>
+#include <vector>
+
+namespace sbv {
+
+// What a fragment needs of its pixel ray, computed once per target pixel:
+// slopes (the ray is (sx, sy, -1) / sec in camera space), sec = |(sx, sy, 1)|,
+// and the phase function's cos(theta).
+struct PixelRay {
+  float sx = 0, sy = 0, sec = 1, cos_theta = 0;
+};
+
+// A particle ready to splat: float copies of what the fragment shader reads,
+// and the rasterised geometry.
+struct Splat {
+  vec3f p;          // centre, camera space
+  float r, inv_r, tau, albedo, g;
+  vec3f scatter;    // S = scatter * phase + base: albedo x light radiance
+  vec3f base;       // albedo x ambient + (1 - albedo) x emission
+  int phase = 0;    // index of its phase table
+  int system = -1, index = -1;
+  int ntri = 0;     // raster triangles (fan of the clipped quad)
+  vec2 tri[6][3];
+  bool rect = false;  // QuadPlacement::silhouette: a screen rectangle instead
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // rows/cols it may cover
+};
+
+// One texel of the particle target.
+struct Texel {
+  vec3f L{0.0f};      // premultiplied radiance
+  float T = 1.0f;     // transmittance
+  float tau = 0.0f;   // summed optical depth the fragments used
+  float hits = 0.0f;  // contributing fragments
+  float frags = 0.0f; // fragments generated (quads covering the texel)
+  float dist = float(inf);  // distance map sampled at the target
+};
+
+// What every band of the particle pass reads and writes.
+struct BandContext {
+  const std::vector<Splat>& splats;  // sorted far to near
+  Plane<Texel>& target;
+  const Plane<PixelRay>& rays;
+  const std::vector<PhaseTable>& phase_tables;
+  const SplatOptions& opt;
+  float znear;  // the target view's near plane
+  bool log;  // record every fragment
+};
+
+struct BandResult {
+  uint64_t fragments = 0, contributing = 0;
+  std::vector<SplatFragment> log;
+  BandResult& operator+=(const BandResult& b) {
+    fragments += b.fragments;
+    contributing += b.contributing;
+    log.insert(log.end(), b.log.begin(), b.log.end());
+    return *this;
+  }
+};
+
+inline float quantize8(float v) { return std::nearbyint(std::clamp(v, 0.0f, 1.0f) * 255.0f) / 255.0f; }
+
+// Rows [y0, y1) of the target: every splat in sorted order, so each texel
+// sees the same sequence of blends whatever the thread count.
+template <FragmentFn Method>
+void shade_band(const BandContext& c, int y0, int y1, BandResult& out) {
+  const SplatOptions& opt = c.opt;
+  Plane<Texel>& tg = c.target;
+  FragmentIn in;
+  in.znear = c.znear;
+  in.fade = float(opt.soft_fade);
+  in.exact_d = opt.exact_d;
+  in.exact_centre = opt.exact_centre;
+  for (const Splat& sp : c.splats) {
+    if (sp.y1 <= y0 || sp.y0 >= y1) continue;
+    in.p = sp.p;
+    in.r = sp.r;
+    in.inv_r = sp.inv_r;
+    in.tau = sp.tau;
+    auto shade = [&](int x, int y) {
+      ++out.fragments;
+      Texel& tx = tg(x, y);
+      tx.frags += 1.0f;
+      const PixelRay& pr = c.rays(x, y);
+      in.sx = pr.sx;
+      in.sy = pr.sy;
+      in.sec = pr.sec;
+      in.Ds = tx.dist;
+      const FragmentOut f = Method(in);
+      if (f.discard) return;
+      if (c.log) out.log.push_back(SplatFragment{x, y, sp.system, sp.index, f.ds, f.alpha});
+      // The optical depth the fragment computed counts even where its
+      // alpha rounds to 0 in float (tau ~ 1e-8 particles).
+      tx.tau += f.depth;
+      if (f.alpha == 0.0f) return;
+      ++out.contributing;
+      const float phase = opt.phase_table ? c.phase_tables[size_t(sp.phase)].lookup(pr.cos_theta)
+                                          : float(phase_cornette_shanks(pr.cos_theta, sp.g));
+      const vec3f S = sp.scatter * phase + sp.base;
+      for (int k = 0; k < 3; ++k) tx.L[k] = tx.L[k] * (1.0f - f.alpha) + f.alpha * S[k];
+      tx.T *= 1.0f - f.alpha;
+      if (opt.target_8bit) {
+        for (int k = 0; k < 3; ++k) tx.L[k] = quantize8(tx.L[k]);
+        tx.T = quantize8(tx.T);
+      }
+      tx.hits += 1.0f;
+    };
+    if (sp.rect) {
+      for (int y = std::max(y0, sp.y0); y < std::min(y1, sp.y1); ++y)
+        for (int x = sp.x0; x < sp.x1; ++x) shade(x, y);
+    } else {
+      for (int k = 0; k < sp.ntri; ++k)
+        raster_triangle(sp.tri[k][0], sp.tri[k][1], sp.tri[k][2], tg.width, y0, y1, [&](const Fragment& fr) { shade(fr.x, fr.y); });
+    }
+  }
+}
+
+}  // namespace sbv
