@@ -396,7 +396,7 @@ TEST(Exact, AlphaAndTransmittanceKeepTheirDigits) {
     SCOPED_TRACE(tau);
     const Scene s = axis_particle_scene("tau_range.gltf", tau);
     ReferenceOptions ro;
-    ro.density = DensityModel::constant;
+    ro.density = density_model("constant");
     const ChannelImage ref = render_reference(s, 0, 0.0, 9, 9, ro, nullptr);
     // The centre pixel's ray goes through the centre: depth = tau * 2.
     const long double depth = (long double)(float(tau)) * 2.0L;

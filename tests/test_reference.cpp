@@ -45,7 +45,7 @@ Scene sphere_scene(double r, double cam_z, double znear, double wall_z = std::na
 
 ReferenceOptions constant_density() {
   ReferenceOptions o;
-  o.density = DensityModel::constant;
+  o.density = density_model("constant");
   return o;
 }
 
@@ -134,7 +134,7 @@ TEST(Reference, TinySphereFarFromTheOriginOnTheDoublePath) {
     const long double lx = px - tc * v.x, ly = py - tc * v.y, lz = pz - tc * v.z;
     const long double d2 = lx * lx + ly * ly + lz * lz, r = ps_view[0].r;  // the stored float radius
     if (!(d2 < r * r * 0.99)) continue;
-    ASSERT_TRUE(ray_sphere_chord(ps_view[0].p, ps_view[0].r, v, &ch));
+    ASSERT_TRUE((ch = ray_sphere_chord(ps_view[0].p, ps_view[0].r, v)).hit);
     const double exact = double(2 * std::sqrt(r * r - d2));
     EXPECT_NEAR(2 * ch.w, exact, 1e-9 * exact) << k;
     ++tested;
@@ -165,12 +165,12 @@ TEST(Reference, EmbreeReportsExactlyTheBruteForceSet) {
     std::vector<unsigned> embree_set, brute;
     for (unsigned id : ids) {
       SphereChord ch;
-      if (ray_sphere_chord(ps[id].p, ps[id].r, v, &ch)) embree_set.push_back(id);
+      if ((ch = ray_sphere_chord(ps[id].p, ps[id].r, v)).hit) embree_set.push_back(id);
       else ++false_candidates;
     }
     for (unsigned i = 0; i < ps.size(); ++i) {
       SphereChord ch;
-      if (ray_sphere_chord(ps[i].p, ps[i].r, v, &ch)) brute.push_back(i);
+      if ((ch = ray_sphere_chord(ps[i].p, ps[i].r, v)).hit) brute.push_back(i);
     }
     ASSERT_EQ(embree_set, brute) << "ray " << k;
     total += brute.size();
@@ -259,7 +259,7 @@ TEST(Reference, StratifiedSamplesAverage) {
   for (int sy = 0; sy < 3; ++sy)
     for (int sx = 0; sx < 3; ++sx) {
       SphereChord ch;
-      if (ray_sphere_chord(vec3(0, 0, -5), 1.0, camera_ray_direction(v, 5 + (sx + 0.5) / 3, 7 + (sy + 0.5) / 3), &ch)) sum += 2 * ch.w;
+      if ((ch = ray_sphere_chord(vec3(0, 0, -5), 1.0, camera_ray_direction(v, 5 + (sx + 0.5) / 3, 7 + (sy + 0.5) / 3))).hit) sum += 2 * ch.w;
     }
   EXPECT_NEAR(channel(img, 5, 7, "tau"), sum / 9, kFloat * 2);
 }

@@ -241,7 +241,7 @@ std::vector<char> surface_cuts_a_chord(const Scene& s, const ChannelImage& ref) 
       const vec3 d = camera_ray_direction(v, x + 0.5, y + 0.5);
       for (const auto& p : ps) {
         SphereChord c;
-        if (ray_sphere_chord(p.p, p.r, d, &c) && c.tc - c.w < D && D < c.tc + c.w) mask[size_t(y) * size_t(ref.width) + size_t(x)] = 1;
+        if ((c = ray_sphere_chord(p.p, p.r, d)).hit && c.tc - c.w < D && D < c.tc + c.w) mask[size_t(y) * size_t(ref.width) + size_t(x)] = 1;
       }
     }
   return mask;

@@ -54,17 +54,15 @@ TEST(Chord, SingleSphereEveryPixelMatchesClosedForm) {
       const vec3 v = glm::normalize(vec3(x, y, -1.0));
       const LongChord e = axis_chord(L, r, x, y);
       SphereChord ch;
-      const bool hit = ray_sphere_chord(vec3(0, 0, -L), r, v, &ch);
+      const bool hit = (ch = ray_sphere_chord(vec3(0, 0, -L), r, v)).hit;
       ASSERT_EQ(hit, e.d < r) << i << "," << j;
       if (!hit) continue;
       ++hits;
       EXPECT_NEAR(ch.d, double(e.d), kTight * double(e.d) + 1e-15) << i << "," << j;
       EXPECT_NEAR(ch.tc, double(e.tc), kTight * double(e.tc));
       EXPECT_NEAR(2 * ch.w, double(2 * e.w), kTight * double(2 * e.w)) << "delta s at " << i << "," << j;
-      double t0, t1;
-      chord_roots(vec3(0, 0, -L), r, ch, &t0, &t1);
-      EXPECT_NEAR(t0, double(e.tc - e.w), kTight * L);
-      EXPECT_NEAR(t1, double(e.tc + e.w), kTight * L);
+      EXPECT_NEAR(ch.tc - ch.w, double(e.tc - e.w), kTight * L);
+      EXPECT_NEAR(ch.tc + ch.w, double(e.tc + e.w), kTight * L);
     }
   EXPECT_GT(hits, 1000);
 }
@@ -78,14 +76,14 @@ TEST(Chord, TangentRaysKeepRelativePrecision) {
     const long double s = d / L, c = std::sqrt(1.0L - s * s);
     const vec3 v(double(s), 0.0, double(-c));
     SphereChord ch;
-    ASSERT_TRUE(ray_sphere_chord(vec3(0, 0, -L), r, v, &ch)) << eps;
+    ASSERT_TRUE((ch = ray_sphere_chord(vec3(0, 0, -L), r, v)).hit) << eps;
     const long double w = std::sqrt(r * r - d * d);
     // The direction itself is rounded to double: d carries ~L * 1e-16 of
     // absolute error, so w's relative error is about L * 1e-16 / (r - d).
     EXPECT_NEAR(ch.w, double(w), double(w) * (1e-12 + 5.0 * L * 2.3e-16 / eps)) << eps;
   }
   SphereChord ch;
-  EXPECT_FALSE(ray_sphere_chord(vec3(0, 0, -5), 1.0, glm::normalize(vec3(0.21, 0, -1)), &ch));  // d = 1.02...
+  EXPECT_FALSE((ch = ray_sphere_chord(vec3(0, 0, -5), 1.0, glm::normalize(vec3(0.21, 0, -1)))).hit);  // d = 1.02...
 }
 
 TEST(Chord, TinySphereFarFromTheOrigin) {
@@ -99,7 +97,7 @@ TEST(Chord, TinySphereFarFromTheOrigin) {
     const LongChord e = axis_chord(L, r, x, y);
     if (!(e.d < r * 0.999)) continue;
     SphereChord ch;
-    ASSERT_TRUE(ray_sphere_chord(vec3(0, 0, -L), r, v, &ch));
+    ASSERT_TRUE((ch = ray_sphere_chord(vec3(0, 0, -L), r, v)).hit);
     // The unit direction is rounded to double (~1e-16 rad, i.e. 1e-11 units
     // at 1e5): that bounds d, and so w, near the rim.
     EXPECT_NEAR(2 * ch.w, double(2 * e.w), 1e-9 * double(2 * e.w)) << k;
@@ -116,29 +114,25 @@ TEST(Chord, HugeSphereAroundTheCamera) {
   for (int k = 0; k < 1000; ++k) {
     const vec3 v = glm::normalize(vec3(u(rng), u(rng), -1.0));
     SphereChord ch;
-    ASSERT_TRUE(ray_sphere_chord(P, r, v, &ch));
+    ASSERT_TRUE((ch = ray_sphere_chord(P, r, v)).hit);
     const long double tc = (long double)P.z * v.z;  // P.x = P.y = 0
     const long double d2 = 25.0L - tc * tc;
     const long double exit = tc + std::sqrt((long double)r * r - d2);
     EXPECT_NEAR(ch.tc + ch.w, double(exit), 1e-12 * r) << k;
-    double t0, t1;
-    chord_roots(P, r, ch, &t0, &t1);
-    EXPECT_LT(t0, 0.0);  // the entry is behind the eye
-    EXPECT_NEAR(t1, double(exit), 1e-12 * r);
-    double a, b;
-    EXPECT_NEAR(clipped_length(ch, 0.1 / -v.z, inf, &a, &b), double(exit) - 0.1 / -v.z, 1e-12 * r);
+    EXPECT_LT(ch.tc - ch.w, 0.0);  // the entry is behind the eye
+    EXPECT_NEAR(clip_chord(ch, 0.1 / -v.z, inf).length, double(exit) - 0.1 / -v.z, 1e-12 * r);
   }
 }
 
 TEST(Chord, ClippedLength) {
   SphereChord ch{10.0, 0.0, 2.0};  // [8, 12]
-  double a, b;
-  EXPECT_DOUBLE_EQ(clipped_length(ch, 0.1, inf, &a, &b), 4.0);
-  EXPECT_DOUBLE_EQ(clipped_length(ch, 9.0, inf, &a, &b), 3.0);  // near plane inside
-  EXPECT_DOUBLE_EQ(a, 9.0);
-  EXPECT_DOUBLE_EQ(clipped_length(ch, 0.1, 11.5, &a, &b), 3.5);  // surface inside
-  EXPECT_DOUBLE_EQ(clipped_length(ch, 0.1, 7.0, &a, &b), 0.0);   // surface in front of the sphere
-  EXPECT_DOUBLE_EQ(clipped_length(ch, 13.0, inf, &a, &b), 0.0);  // sphere in front of the near plane
+  EXPECT_DOUBLE_EQ(clip_chord(ch, 0.1, inf).length, 4.0);
+  EXPECT_DOUBLE_EQ(clip_chord(ch, 9.0, inf).length, 3.0);  // near plane inside
+  EXPECT_DOUBLE_EQ(clip_chord(ch, 9.0, inf).a, 9.0);
+  EXPECT_DOUBLE_EQ(clip_chord(ch, 0.1, 11.5).length, 3.5);  // surface inside
+  EXPECT_DOUBLE_EQ(clip_chord(ch, 0.1, 11.5).b, 11.5);
+  EXPECT_DOUBLE_EQ(clip_chord(ch, 0.1, 7.0).length, 0.0);   // surface in front of the sphere
+  EXPECT_DOUBLE_EQ(clip_chord(ch, 13.0, inf).length, 0.0);  // sphere in front of the near plane
 }
 
 TEST(OpticalDepth, ModelsAgainstClosedFormsAndQuadrature) {
@@ -156,9 +150,9 @@ TEST(OpticalDepth, ModelsAgainstClosedFormsAndQuadrature) {
       b = ch.tc - ch.w + 2 * ch.w * std::max(p, q);
     }
     if (!(b > a)) continue;
-    EXPECT_NEAR(optical_depth(DensityModel::constant, tau, r, ch, a, b), tau * (b - a), 1e-14 * tau * r);
-    EXPECT_NEAR(optical_depth(DensityModel::article, tau, r, ch, a, b), tau * (1 - d / r) * (b - a), 1e-14 * tau * r);
-    const double lin = optical_depth(DensityModel::linear, tau, r, ch, a, b);
+    EXPECT_NEAR(optical_depth(density_model("constant"), tau, r, ch, a, b), tau * (b - a), 1e-14 * tau * r);
+    EXPECT_NEAR(optical_depth(density_model("article"), tau, r, ch, a, b), tau * (1 - d / r) * (b - a), 1e-14 * tau * r);
+    const double lin = optical_depth(density_model("linear"), tau, r, ch, a, b);
     const double quad = adaptive_simpson(
         [&](double t) {
           const double s = t - ch.tc;
@@ -174,14 +168,14 @@ TEST(OpticalDepth, LinearFullChordClosedFormAndArticleRatio) {
     const double r = 2.0, tau = 1.3, d = f * r;
     const double w = std::sqrt((r - d) * (r + d));
     SphereChord ch{5.0, d, w};
-    const double lin = optical_depth(DensityModel::linear, tau, r, ch, 5.0 - w, 5.0 + w);
+    const double lin = optical_depth(density_model("linear"), tau, r, ch, 5.0 - w, 5.0 + w);
     // DESIGN §3.5: tau (w - (d^2 / r) ln((r + w) / d)), in long double (it
     // cancels near tangency).
     const long double dl = (long double)d, rl = r, wl = std::sqrt((rl - dl) * (rl + dl));
     const double closed = double(tau * (wl - dl * dl / rl * std::log((rl + wl) / dl)));
     EXPECT_NEAR(lin, closed, 1e-10 * closed) << f;
     // The article's form is 1.5-2x larger.
-    const double art = optical_depth(DensityModel::article, tau, r, ch, 5.0 - w, 5.0 + w);
+    const double art = optical_depth(density_model("article"), tau, r, ch, 5.0 - w, 5.0 + w);
     EXPECT_GE(art / lin, 1.5 - 1e-6) << f;
     EXPECT_LE(art / lin, 2.0 + 1e-6) << f;
   }
@@ -215,7 +209,7 @@ TEST(Integrate, DisjointEqualsSortedBlend) {
       t = b;
     }
     std::shuffle(segs.begin(), segs.end(), rng);
-    const RayIntegral e = integrate_exact(segs, DensityModel::constant, &scratch);
+    const RayIntegral e = integrate_exact(segs, density_model("constant"), &scratch);
     const RayIntegral s = blend_sorted(segs, &scratch);
     EXPECT_NEAR(glm::length(e.radiance - s.radiance), 0.0, 1e-12);
     EXPECT_NEAR(e.transmittance, s.transmittance, 1e-12);
@@ -229,7 +223,7 @@ TEST(Integrate, TwoOverlappingParticlesByHand) {
   std::vector<RaySegment> segs = {segment(2, 4, 2.0, b, 3.0), segment(1, 3, 1.0, a, 2.0)};
   segs[1].id = 1;
   IntegrateScratch scratch;
-  const RayIntegral e = integrate_exact(segs, DensityModel::constant, &scratch);
+  const RayIntegral e = integrate_exact(segs, density_model("constant"), &scratch);
   // [1,2]: A alone; [2,3]: sigma 3, mean source (a + 2b)/3; [3,4]: B alone.
   double T = 1.0;
   vec3 L = a * (1 - std::exp(-1.0));
@@ -258,9 +252,9 @@ TEST(Integrate, OrderIndependentBitForBit) {
       segs.push_back(segment(a, b, 2 * u(rng), vec3(u(rng), u(rng), u(rng)), a));
       segs.back().id = i;
     }
-    const RayIntegral first = integrate_exact(segs, DensityModel::constant, &scratch);
+    const RayIntegral first = integrate_exact(segs, density_model("constant"), &scratch);
     std::shuffle(segs.begin(), segs.end(), rng);
-    const RayIntegral second = integrate_exact(segs, DensityModel::constant, &scratch);
+    const RayIntegral second = integrate_exact(segs, density_model("constant"), &scratch);
     EXPECT_EQ(first.radiance, second.radiance);
     EXPECT_EQ(first.transmittance, second.transmittance);
   }
@@ -278,12 +272,12 @@ TEST(Integrate, LinearOverlapConvergesToTheTransferEquation) {
     s.r = r;
     s.source = src;
     s.id = id;
-    set_depth(&s, optical_depth(DensityModel::linear, tau, r, s.chord, s.a, s.b));
+    set_depth(&s, optical_depth(density_model("linear"), tau, r, s.chord, s.a, s.b));
     return s;
   };
   const std::vector<RaySegment> segs = {make(5.0, 0.3, 1.0, 1.5, vec3(1, 0, 0), 0), make(5.8, 0.1, 0.8, 2.5, vec3(0, 1, 0), 1)};
   IntegrateScratch scratch;
-  const RayIntegral e = integrate_exact(segs, DensityModel::linear, &scratch);
+  const RayIntegral e = integrate_exact(segs, density_model("linear"), &scratch);
   // March: transmittance-weighted emission, midpoint rule, 2e6 steps.
   const int n = 2000000;
   const double t0 = 3.5, t1 = 7.0, dt = (t1 - t0) / n;
@@ -295,7 +289,7 @@ TEST(Integrate, LinearOverlapConvergesToTheTransferEquation) {
     vec3 ws(0.0);
     for (const auto& s : segs) {
       if (t < s.a || t > s.b) continue;
-      const double x = extinction_at(DensityModel::linear, s.tau, s.r, s.chord, t);
+      const double x = extinction_at(density_model("linear"), s.tau, s.r, s.chord, t);
       sigma += x;
       ws += x * s.source;
     }

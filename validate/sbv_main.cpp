@@ -154,8 +154,8 @@ struct ReferenceArgs {
 int run_reference(const ReferenceArgs& a, const std::string& out) {
   sbv::ReferenceOptions opt;
   opt.spp = a.spp;
-  if (!sbv::parse_density_model(a.density, &opt.density))
-    throw sbv::Error({"", "--density"}, "expected article, constant or linear, got \"" + a.density + "\"");
+  if (!(opt.density = sbv::find_density_model(a.density)))
+    throw sbv::Error({"", "--density"}, "expected " + sbv::density_model_names() + "; got \"" + a.density + "\"");
   if (a.spp < 1 || a.spp > 16) throw sbv::Error({"", "--spp"}, "expected 1..16 samples per pixel side");
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
@@ -356,8 +356,8 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
       throw sbv::Error({"", "--metrics"}, "unknown metric group \"" + g + "\"; expected " + sbv::metric_group_names());
     vo.metrics.insert(g);
   }
-  if (!sbv::parse_density_model(a.density, &vo.density))
-    throw sbv::Error({"", "--density"}, "expected article, constant or linear, got \"" + a.density + "\"");
+  if (!(vo.density = sbv::find_density_model(a.density)))
+    throw sbv::Error({"", "--density"}, "expected " + sbv::density_model_names() + "; got \"" + a.density + "\"");
   const std::vector<sbv::Threshold> thresholds = a.thresholds.empty() ? std::vector<sbv::Threshold>{} : sbv::load_thresholds(a.thresholds);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
@@ -456,6 +456,13 @@ int run_stress(bool json) {
   return ok ? kExitOk : kExitThreshold;
 }
 
+// The density models' table (shade/volume.h) for --help.
+std::string density_help() {
+  std::string s;
+  for (const sbv::DensityModelInfo& m : sbv::density_models()) s += (s.empty() ? "" : "; ") + std::string(m.name) + ": " + m.help;
+  return s;
+}
+
 // The method table (splat/method.h) as text, the README's Markdown table, or JSON.
 int run_methods(const std::string& format) {
   if (format == "json") {
@@ -495,7 +502,7 @@ int main(int argc, char** argv) {
   CLI::App* ref_cmd = app.add_subcommand("reference", "Exact reference on Embree: writes DIR/reference.exr and DIR/reference.png");
   add_view_options(ref_cmd, &ref.view);
   ref_cmd->add_option("--spp", ref.spp, "N: N x N stratified samples per pixel (default 1: the pixel centre)");
-  ref_cmd->add_option("--density", ref.density, "Density model: article (tau (1 - d/r) per unit length), constant, linear (true radial falloff)");
+  ref_cmd->add_option("--density", ref.density, "Density model (default article): " + density_help());
   ref_cmd->add_option("--out", ref.out, "Output folder (created if missing)")->required();
   ref_cmd->add_flag("--json", ref.json, "Print a JSON summary (time, rays, hits per ray, what was skipped)");
 
@@ -515,7 +522,7 @@ int main(int argc, char** argv) {
   val_cmd->add_option("--methods", val.methods, "Comma-separated methods (default all): " + sbv::splat_method_names());
   val_cmd->add_option("--thresholds", val.thresholds, "Thresholds file (JSON, README: Thresholds); exit 1 if a bound is exceeded");
   val_cmd->add_option("--metrics", val.metrics, "Comma-separated metric groups (default all): " + sbv::metric_group_names());
-  val_cmd->add_option("--density", val.density, "Reference density model: article (default), constant or linear");
+  val_cmd->add_option("--density", val.density, "Reference density model (default article): " + density_help());
   add_splat_options(val_cmd, &val.render);
   val_cmd->add_option("--out", val.out, "Output folder (created if missing)")->required();
 

@@ -9,13 +9,17 @@
 
 namespace sbv {
 
-ErrorStats error_stats(const std::vector<double>& values, int width, const std::vector<int>* where) {
+namespace {
+
+// Stats of n values, value(i) and the pixel of value i from `at(i)`.
+template <class Value, class At>
+ErrorStats stats_of(size_t n, Value&& value, At&& at) {
   ErrorStats s;
   std::vector<double> finite;
-  finite.reserve(values.size());
+  finite.reserve(n);
   double sum = 0, sum2 = 0;
-  for (size_t i = 0; i < values.size(); ++i) {
-    const double v = values[i];
+  for (size_t i = 0; i < n; ++i) {
+    const double v = value(i);
     if (std::isnan(v)) { ++s.nan; continue; }
     if (std::isinf(v)) { ++s.inf; continue; }
     finite.push_back(v);
@@ -23,9 +27,9 @@ ErrorStats error_stats(const std::vector<double>& values, int width, const std::
     sum2 += v * v;
     if (v > s.max || s.max_x < 0) {
       s.max = v;
-      if (where) { s.max_x = (*where)[2 * i]; s.max_y = (*where)[2 * i + 1]; }
-      else if (width > 0) { s.max_x = int(i % size_t(width)); s.max_y = int(i / size_t(width)); }
-      else { s.max_x = 0; s.max_y = 0; }
+      const PixelXY p = at(i);
+      s.max_x = p.x;
+      s.max_y = p.y;
     }
   }
   s.count = finite.size();
@@ -43,6 +47,17 @@ ErrorStats error_stats(const std::vector<double>& values, int width, const std::
   return s;
 }
 
+}  // namespace
+
+ErrorStats error_stats(const Plane<double>& e) {
+  const size_t w = size_t(std::max(1, e.width));
+  return stats_of(e.size(), [&](size_t i) { return e.data[i]; }, [&](size_t i) { return PixelXY{int(i % w), int(i / w)}; });
+}
+
+ErrorStats error_stats(const std::vector<double>& values, const std::vector<PixelXY>& where) {
+  return stats_of(values.size(), [&](size_t i) { return values[i]; }, [&](size_t i) { return where[i]; });
+}
+
 nlohmann::json to_json(const ErrorStats& s) {
   return {{"count", s.count}, {"nan", s.nan}, {"inf", s.inf}, {"nonfinite", s.nan + s.inf}, {"mean", s.mean},
           {"rmse", s.rmse}, {"max", s.max}, {"max_pixel", {s.max_x, s.max_y}}, {"p50", s.p50}, {"p95", s.p95}, {"p99", s.p99}};
@@ -56,29 +71,37 @@ int need_channel(const ChannelImage& img, const char* name) {
 }
 }  // namespace
 
-std::vector<double> channel_error(const ChannelImage& m, const char* name, const ChannelImage& ref, const char* ref_name) {
+Plane<double> channel_error(const ChannelImage& m, const char* name, const ChannelImage& ref, const char* ref_name) {
   const int cm = need_channel(m, name), cr = need_channel(ref, ref_name);
-  std::vector<double> e(size_t(m.width) * size_t(m.height));
+  Plane<double> e(m.width, m.height);
   for (int y = 0; y < m.height; ++y)
     for (int x = 0; x < m.width; ++x) {
       const double a = m.at(x, y, cm), b = ref.at(x, y, cr);
       // Both infinite the same way (no surface in either) is agreement.
-      e[size_t(y) * size_t(m.width) + size_t(x)] = (std::isinf(a) && a == b) ? 0.0 : std::abs(a - b);
+      e(x, y) = (std::isinf(a) && a == b) ? 0.0 : std::abs(a - b);
     }
   return e;
 }
 
-std::vector<double> radiance_error(const ChannelImage& m, const ChannelImage& ref, const char* ref_prefix) {
+Plane<double> radiance_error(const ChannelImage& m, const ChannelImage& ref, const char* ref_prefix) {
   const std::string p(ref_prefix);
   const int r = need_channel(m, "R"), g = need_channel(m, "G"), b = need_channel(m, "B");
   const int rr = need_channel(ref, (p + "R").c_str()), rg = need_channel(ref, (p + "G").c_str()), rb = need_channel(ref, (p + "B").c_str());
-  std::vector<double> e(size_t(m.width) * size_t(m.height));
+  Plane<double> e(m.width, m.height);
   for (int y = 0; y < m.height; ++y)
     for (int x = 0; x < m.width; ++x) {
       const double dr = m.at(x, y, r) - ref.at(x, y, rr), dg = m.at(x, y, g) - ref.at(x, y, rg), db = m.at(x, y, b) - ref.at(x, y, rb);
-      e[size_t(y) * size_t(m.width) + size_t(x)] = std::sqrt((dr * dr + dg * dg + db * db) / 3.0);
+      e(x, y) = std::sqrt((dr * dr + dg * dg + db * db) / 3.0);
     }
   return e;
+}
+
+Plane<float> channel_plane(const ChannelImage& img, const char* name) {
+  const int c = need_channel(img, name);
+  Plane<float> p(img.width, img.height);
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) p(x, y) = img.at(x, y, c);
+  return p;
 }
 
 double psnr(double rmse, double peak) { return rmse > 0 ? 20.0 * std::log10(peak / rmse) : inf; }
@@ -89,7 +112,7 @@ int flat_particle_id(const Scene& scene, int system, int index) {
   return off + index;
 }
 
-std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double t, const std::vector<float>& distance) {
+std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double t, const Plane<float>& distance) {
   const auto ps = view_particles(scene, world_from_nodes(scene, t), view, nullptr);
   std::vector<ExactPair> out;
   for (const ViewParticle& p : ps) {
@@ -98,13 +121,12 @@ std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double 
     for (int y = bounds.y0; y < bounds.y1; ++y)
       for (int x = bounds.x0; x < bounds.x1; ++x) {
         const vec3 v = camera_ray_direction(view, x + 0.5, y + 0.5);
-        SphereChord ch;
-        if (!ray_sphere_chord(p.p, p.r, v, &ch)) continue;
+        const SphereChord ch = ray_sphere_chord(p.p, p.r, v);
+        if (!ch.hit) continue;
         const double t_near = view.znear / -v.z;
         if (!(ch.tc + ch.w > t_near)) continue;  // wholly in front of the near plane on this ray
-        double a, b;
-        const double D = distance[size_t(y) * size_t(view.width) + size_t(x)];
-        const double ds = clipped_length(ch, t_near, std::isfinite(D) ? D : inf, &a, &b);
+        const double D = distance(x, y);
+        const double ds = clip_chord(ch, t_near, std::isfinite(D) ? D : inf).length;
         out.push_back(ExactPair{x, y, id, ds, -std::expm1(-p.tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
       }
   }
@@ -126,7 +148,7 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
   for (size_t i = 0; i < log.size(); ++i) logged.push_back({key(log[i].x, log[i].y, flat_particle_id(scene, log[i].system, log[i].index)), i});
   std::sort(logged.begin(), logged.end());
   std::vector<double> ds_abs, ds_rel, al;
-  std::vector<int> w_abs, w_rel, w_al;
+  std::vector<PixelXY> w_abs, w_rel, w_al;
   std::vector<char> matched(log.size(), 0);
   int last_missed_x = -1, last_missed_y = -1;
   for (const ExactPair& e : exact) {
@@ -146,21 +168,21 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
     const SplatFragment& f = log[it->second];
     matched[it->second] = 1;
     ds_abs.push_back(std::abs(double(f.ds) - e.ds));
-    w_abs.insert(w_abs.end(), {e.x, e.y});
+    w_abs.push_back({e.x, e.y});
     if (e.ds > 0) {
       ds_rel.push_back(std::abs(double(f.ds) - e.ds) / e.ds);
-      w_rel.insert(w_rel.end(), {e.x, e.y});
+      w_rel.push_back({e.x, e.y});
     }
     al.push_back(std::abs(double(f.alpha) - e.alpha));
-    w_al.insert(w_al.end(), {e.x, e.y});
+    w_al.push_back({e.x, e.y});
   }
   for (size_t i = 0; i < log.size(); ++i) {
     if (log[i].alpha < 0) ++fm.negative_alpha;
     if (!matched[i] && log[i].alpha != 0.0f) ++fm.extra_fragments;  // the exact ray misses this sphere
   }
-  fm.ds_abs = error_stats(ds_abs, 0, &w_abs);
-  fm.ds_rel = error_stats(ds_rel, 0, &w_rel);
-  fm.alpha = error_stats(al, 0, &w_al);
+  fm.ds_abs = error_stats(ds_abs, w_abs);
+  fm.ds_rel = error_stats(ds_rel, w_rel);
+  fm.alpha = error_stats(al, w_al);
   return fm;
 }
 
@@ -172,45 +194,41 @@ nlohmann::json to_json(const FragmentMetrics& f) {
           {"extra_fragments", f.extra_fragments}};
 }
 
-std::vector<char> surface_cut_mask(const std::vector<ExactPair>& exact, int width, int height, const std::vector<float>& distance) {
+Plane<char> surface_cut_mask(const std::vector<ExactPair>& exact, const Plane<float>& distance) {
   // A pair's chord is cut by the surface where D lies inside it.
-  std::vector<char> mask(size_t(width) * size_t(height), 0);
+  Plane<char> mask(distance.width, distance.height, 0);
   for (const ExactPair& e : exact) {
-    const size_t px = size_t(e.y) * size_t(width) + size_t(e.x);
-    const double D = distance[px];
-    if (std::isfinite(D) && e.t0 < D && D < e.t1) mask[px] = 1;
+    const double D = distance(e.x, e.y);
+    if (std::isfinite(D) && e.t0 < D && D < e.t1) mask(e.x, e.y) = 1;
   }
   return mask;
 }
 
-double clipping_score(const ChannelImage& m, const ChannelImage& ref, const std::vector<char>& mask, int* wx, int* wy) {
+Worst clipping_score(const ChannelImage& m, const ChannelImage& ref, const Plane<char>& mask) {
   const int cm = need_channel(m, "A"), cr = need_channel(ref, "A");
-  double worst = 0;
-  *wx = *wy = -1;
+  Worst w;
   for (int y = 0; y < m.height; ++y)
     for (int x = 0; x < m.width; ++x)
       for (int k = 0; k < 2; ++k) {
         const int x2 = x + (k == 0), y2 = y + (k == 1);
         if (x2 >= m.width || y2 >= m.height) continue;
-        if (!mask[size_t(y) * size_t(m.width) + size_t(x)] || !mask[size_t(y2) * size_t(m.width) + size_t(x2)]) continue;
+        if (!mask(x, y) || !mask(x2, y2)) continue;
         const double jm = std::abs(double(m.at(x, y, cm)) - m.at(x2, y2, cm));
         const double jr = std::abs(double(ref.at(x, y, cr)) - ref.at(x2, y2, cr));
-        if (jm - jr > worst) { worst = jm - jr; *wx = x; *wy = y; }
+        if (jm - jr > w.score) w = Worst{jm - jr, {x, y}};
       }
-  return worst;
+  return w;
 }
 
-double popping_score(const ChannelImage& m0, const ChannelImage& m1, const ChannelImage& r0, const ChannelImage& r1, int* wx,
-                     int* wy) {
+Worst popping_score(const ChannelImage& m0, const ChannelImage& m1, const ChannelImage& r0, const ChannelImage& r1) {
   const int cm = need_channel(m0, "A"), cr = need_channel(r0, "A");
-  double worst = 0;
-  *wx = *wy = -1;
+  Worst w;
   for (int y = 0; y < m0.height; ++y)
     for (int x = 0; x < m0.width; ++x) {
       const double e = std::abs(double(m1.at(x, y, cm)) - m0.at(x, y, cm)) - std::abs(double(r1.at(x, y, cr)) - r0.at(x, y, cr));
-      if (e > worst) { worst = e; *wx = x; *wy = y; }
+      if (e > w.score) w = Worst{e, {x, y}};
     }
-  return worst;
+  return w;
 }
 
 }  // namespace sbv

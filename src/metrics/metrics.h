@@ -7,6 +7,7 @@
 #include "scene/camera.h"
 #include "splat/splat.h"
 #include "util/image.h"
+#include "util/plane.h"
 
 #include <nlohmann/json.hpp>
 
@@ -24,15 +25,25 @@ struct ErrorStats {
   double p50 = 0, p95 = 0, p99 = 0;
 };
 
-// Stats of `values`; value i sits at pixel (i % width, i / width) when
-// width > 0 (else `where` gives the pixel of each value, 2 ints per value).
-ErrorStats error_stats(const std::vector<double>& values, int width, const std::vector<int>* where = nullptr);
+// A pixel position.
+struct PixelXY {
+  int x = -1, y = -1;
+};
+
+// Stats of per-pixel errors; max_x/max_y is the first pixel (row-major)
+// with the largest finite value.
+ErrorStats error_stats(const Plane<double>& errors);
+// Stats of values located at `where` (one pixel per value: fragments).
+ErrorStats error_stats(const std::vector<double>& values, const std::vector<PixelXY>& where);
 nlohmann::json to_json(const ErrorStats& s);
 
-// |m[name] - ref[ref_name]| per pixel. Both images must have the same size.
-std::vector<double> channel_error(const ChannelImage& m, const char* name, const ChannelImage& ref, const char* ref_name);
+// |m[name] - ref[ref_name]| per pixel (0 where both are the same infinity:
+// no surface in either). Both images must have the same size.
+Plane<double> channel_error(const ChannelImage& m, const char* name, const ChannelImage& ref, const char* ref_name);
 // sqrt(mean over R, G, B of the squared difference) per pixel.
-std::vector<double> radiance_error(const ChannelImage& m, const ChannelImage& ref, const char* ref_prefix = "");
+Plane<double> radiance_error(const ChannelImage& m, const ChannelImage& ref, const char* ref_prefix = "");
+// One channel of an image as a plane.
+Plane<float> channel_plane(const ChannelImage& img, const char* name);
 // PSNR in dB for a peak value (infinite for rmse 0).
 double psnr(double rmse, double peak = 1.0);
 
@@ -47,8 +58,8 @@ struct ExactPair {
   double d = 0.0;
   double t0 = 0.0, t1 = 0.0;  // the unclipped chord [tc - w, tc + w]
 };
-// `distance`: the exact distance map of this view (w x h, row-major).
-std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double t, const std::vector<float>& distance);
+// `distance`: the exact distance map of this view.
+std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double t, const Plane<float>& distance);
 // Flat id of particle `index` of system `system`.
 int flat_particle_id(const Scene& scene, int system, int index);
 
@@ -68,16 +79,22 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
 nlohmann::json to_json(const FragmentMetrics& f);
 
 // Pixels whose pixel ray has a particle chord cut by the opaque surface.
-// `distance` is the exact distance map (width x height) the pairs were made with.
-std::vector<char> surface_cut_mask(const std::vector<ExactPair>& exact, int width, int height, const std::vector<float>& distance);
+// `distance` is the exact distance map the pairs were made with.
+Plane<char> surface_cut_mask(const std::vector<ExactPair>& exact, const Plane<float>& distance);
+
+// An artifact score and the pixel where it is reached ((-1, -1): score 0,
+// nowhere).
+struct Worst {
+  double score = 0;
+  PixelXY at;
+};
 
 // Clipping score (DESIGN §6): the largest jump of A between 4-neighbours,
-// both in `mask`, beyond the reference's jump there. *where gets the pixel.
-double clipping_score(const ChannelImage& m, const ChannelImage& ref, const std::vector<char>& mask, int* wx, int* wy);
+// both in `mask`, beyond the reference's jump there.
+Worst clipping_score(const ChannelImage& m, const ChannelImage& ref, const Plane<char>& mask);
 
 // Popping score of one frame pair: the largest per-pixel change of A
 // beyond the reference's change.
-double popping_score(const ChannelImage& m0, const ChannelImage& m1, const ChannelImage& r0, const ChannelImage& r1, int* wx,
-                     int* wy);
+Worst popping_score(const ChannelImage& m0, const ChannelImage& m1, const ChannelImage& r0, const ChannelImage& r1);
 
 }  // namespace sbv

@@ -18,13 +18,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-std::vector<float> channel_plane(const ChannelImage& img, const char* name) {
-  const int c = img.channel(name);
-  std::vector<float> v(size_t(img.width) * size_t(img.height));
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x) v[size_t(y) * size_t(img.width) + size_t(x)] = img.at(x, y, c);
-  return v;
-}
 
 }  // namespace
 
@@ -36,13 +29,13 @@ ChannelImage error_image(const ChannelImage& m, const ChannelImage& ref) {
   e.data.assign(size_t(m.width) * size_t(m.height) * 3, 0.0f);
   const int ma = m.channel("A"), ra = ref.channel("A"), mt = m.channel("tau"), rt = ref.channel("tau");
   const bool rgb = m.channel("R") >= 0;
-  const std::vector<double> rad = rgb ? radiance_error(m, ref) : std::vector<double>();
+  const Plane<double> rad = rgb ? radiance_error(m, ref) : Plane<double>();
   for (int y = 0; y < m.height; ++y)
     for (int x = 0; x < m.width; ++x) {
-      float* o = &e.data[(size_t(y) * size_t(m.width) + size_t(x)) * 3];
+      float* o = &e.at(x, y, 0);
       o[0] = ma >= 0 ? m.at(x, y, ma) - ref.at(x, y, ra) : 0.0f;
       o[1] = mt >= 0 ? m.at(x, y, mt) - ref.at(x, y, rt) : 0.0f;
-      o[2] = rgb ? float(rad[size_t(y) * size_t(m.width) + size_t(x)]) : 0.0f;
+      o[2] = rgb ? float(rad(x, y)) : 0.0f;
     }
   return e;
 }
@@ -70,24 +63,24 @@ nlohmann::json candidate_metrics(const ChannelImage& c, const ChannelImage& ref,
     }
   }
   nlohmann::json px;
-  px["alpha"] = to_json(error_stats(channel_error(a, "A", ref, "A"), a.width));
-  px["transmittance"] = to_json(error_stats(channel_error(a, "transmittance", ref, "transmittance"), a.width));
-  if (a.channel("tau") >= 0) px["tau"] = to_json(error_stats(channel_error(a, "tau", ref, "tau"), a.width));
+  px["alpha"] = to_json(error_stats(channel_error(a, "A", ref, "A")));
+  px["transmittance"] = to_json(error_stats(channel_error(a, "transmittance", ref, "transmittance")));
+  if (a.channel("tau") >= 0) px["tau"] = to_json(error_stats(channel_error(a, "tau", ref, "tau")));
   if (a.channel("R") >= 0 && a.channel("G") >= 0 && a.channel("B") >= 0) {
-    const ErrorStats rs = error_stats(radiance_error(a, ref), a.width);
+    const ErrorStats rs = error_stats(radiance_error(a, ref));
     px["radiance"] = to_json(rs);
     px["radiance"]["psnr"] = std::isfinite(psnr(rs.rmse)) ? nlohmann::json(psnr(rs.rmse)) : nlohmann::json(999.0);
   }
   if (a.channel("distance") >= 0) {
-    std::vector<double> rel = channel_error(a, "distance", ref, "distance");
+    Plane<double> rel = channel_error(a, "distance", ref, "distance");
     const int cd = ref.channel("distance");
     for (int y = 0; y < a.height; ++y)
       for (int x = 0; x < a.width; ++x) {
         const double d = ref.at(x, y, cd);
-        double& e = rel[size_t(y) * size_t(a.width) + size_t(x)];
+        double& e = rel(x, y);
         if (std::isfinite(d) && d > 0) e /= d;
       }
-    px["distance_rel"] = to_json(error_stats(rel, a.width));
+    px["distance_rel"] = to_json(error_stats(rel));
   }
   return px;
 }
@@ -101,15 +94,15 @@ struct FrameRef {
   const ValidateOptions& opt;
   double t = 0;
   ChannelImage ref;             // the chosen density model, output resolution
-  std::vector<float> distance;  // exact distance map
+  Plane<float> distance;  // exact distance map
   nlohmann::json reference_stages;  // its time and the method-independent budget stages
 
   const std::vector<ExactPair>& exact() {  // exact (pixel, particle) pairs, output resolution
     if (!exact_) exact_ = exact_pairs(scene, make_view(scene, opt.camera, t, opt.width, opt.height), t, distance);
     return *exact_;
   }
-  const std::vector<char>& cut_mask() {  // pixels where the surface cuts a chord
-    if (!cut_) cut_ = surface_cut_mask(exact(), opt.width, opt.height, distance);
+  const Plane<char>& cut_mask() {  // pixels where the surface cuts a chord
+    if (!cut_) cut_ = surface_cut_mask(exact(), distance);
     return *cut_;
   }
   // The exact pairs at the particle target's resolution (the same for every
@@ -130,10 +123,10 @@ struct FrameRef {
     return *target_exact_;
   }
   const std::vector<ExactPair>& target_exact() const { return *target_exact_; }
-  const std::vector<char>& cut_mask() const { return *cut_; }
+  const Plane<char>& cut_mask() const { return *cut_; }
 
   std::optional<std::vector<ExactPair>> exact_, target_exact_;
-  std::optional<std::vector<char>> cut_;
+  std::optional<Plane<char>> cut_;
 };
 
 // One method on one frame: its render, and what metrics derive from it,
@@ -188,18 +181,17 @@ namespace {
 void pixel_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
   const ChannelImage& img = m.img;
   const ChannelImage& ref = m.frame.ref;
-  const int W = img.width;
   nlohmann::json px;
-  px["tau"] = to_json(error_stats(channel_error(img, "tau", ref, "tau"), W));
-  px["transmittance"] = to_json(error_stats(channel_error(img, "transmittance", ref, "transmittance"), W));
-  px["alpha"] = to_json(error_stats(channel_error(img, "A", ref, "A"), W));
-  const ErrorStats rs = error_stats(radiance_error(img, ref), W);
+  px["tau"] = to_json(error_stats(channel_error(img, "tau", ref, "tau")));
+  px["transmittance"] = to_json(error_stats(channel_error(img, "transmittance", ref, "transmittance")));
+  px["alpha"] = to_json(error_stats(channel_error(img, "A", ref, "A")));
+  const ErrorStats rs = error_stats(radiance_error(img, ref));
   px["radiance"] = to_json(rs);
   px["radiance"]["psnr"] = std::isfinite(psnr(rs.rmse)) ? nlohmann::json(psnr(rs.rmse)) : nlohmann::json(999.0);
-  std::vector<double> drel = channel_error(img, "distance", ref, "distance");
+  Plane<double> drel = channel_error(img, "distance", ref, "distance");
   for (size_t p = 0; p < drel.size(); ++p)
-    if (std::isfinite(m.frame.distance[p]) && m.frame.distance[p] > 0) drel[p] /= m.frame.distance[p];
-  px["distance_rel"] = to_json(error_stats(drel, W));
+    if (std::isfinite(m.frame.distance.data[p]) && m.frame.distance.data[p] > 0) drel.data[p] /= m.frame.distance.data[p];
+  px["distance_rel"] = to_json(error_stats(drel));
   fj["pixel"] = px;
 }
 
@@ -216,8 +208,8 @@ void coverage_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
                     {"extra_fragments", all["extra_fragments"]}};
 }
 
-double rmse_alpha(const ChannelImage& img, const ChannelImage& ref) { return error_stats(channel_error(img, "A", ref, "A"), 0).rmse; }
-double rmse_radiance(const ChannelImage& img, const ChannelImage& ref) { return error_stats(radiance_error(img, ref), 0).rmse; }
+double rmse_alpha(const ChannelImage& img, const ChannelImage& ref) { return error_stats(channel_error(img, "A", ref, "A")).rmse; }
+double rmse_radiance(const ChannelImage& img, const ChannelImage& ref) { return error_stats(radiance_error(img, ref)).rmse; }
 
 // Each stage of kBudgetStages made exact on its own, then all together.
 void budget_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
@@ -240,11 +232,11 @@ void budget_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
     else if (st.is_coverage_render) measured(st.label, m.coverage_render());
     else {
       SplatOptions o = m.so;
-      st.make_exact(o, &m.frame.distance);
+      st.make_exact(o, &m.frame.distance.data);
       measured(st.label, m.render(o));
     }
   }
-  measured("all of the above", m.render(all_exact(m.so, &m.frame.distance)));
+  measured("all of the above", m.render(all_exact(m.so, &m.frame.distance.data)));
   fj["budget"] = {{"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"stages", stages}, {"reference_stages", m.frame.reference_stages}};
 }
 
@@ -254,31 +246,29 @@ void budget_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
 void budget_prepare(FrameRef& f) {
   const int W = f.opt.width, H = f.opt.height;
   ReferenceOptions lin;
-  lin.density = DensityModel::linear;
+  lin.density = density_model("linear");
   lin.blend = false;
   ReferenceOptions art;
-  art.density = DensityModel::article;
-  const ChannelImage a = f.opt.density == DensityModel::article ? f.ref : render_reference(f.scene, f.opt.camera, f.t, W, H, art, nullptr);
-  const ChannelImage l = f.opt.density == DensityModel::linear ? f.ref : render_reference(f.scene, f.opt.camera, f.t, W, H, lin, nullptr);
-  f.reference_stages["density_model"] = {{"alpha", to_json(error_stats(channel_error(a, "A", l, "A"), W))},
-                                         {"tau", to_json(error_stats(channel_error(a, "tau", l, "tau"), W))}};
-  f.reference_stages["compositing"] = {{"radiance", to_json(error_stats(radiance_error(f.ref, f.ref, "blend."), W))}};
+  art.density = density_model("article");
+  const ChannelImage a = f.opt.density == density_model("article") ? f.ref : render_reference(f.scene, f.opt.camera, f.t, W, H, art, nullptr);
+  const ChannelImage l = f.opt.density == density_model("linear") ? f.ref : render_reference(f.scene, f.opt.camera, f.t, W, H, lin, nullptr);
+  f.reference_stages["density_model"] = {{"alpha", to_json(error_stats(channel_error(a, "A", l, "A")))},
+                                         {"tau", to_json(error_stats(channel_error(a, "tau", l, "tau")))}};
+  f.reference_stages["compositing"] = {{"radiance", to_json(error_stats(radiance_error(f.ref, f.ref, "blend.")))}};
 }
 
 void clipping_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
-  int x, y;
-  const double c = clipping_score(m.coverage_render(), m.frame.ref, m.frame.cut_mask(), &x, &y);
-  fj["clipping"] = {{"score", c}, {"pixel", {x, y}}};
+  const Worst c = clipping_score(m.coverage_render(), m.frame.ref, m.frame.cut_mask());
+  fj["clipping"] = {{"score", c.score}, {"pixel", {c.at.x, c.at.y}}};
 }
 
 void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json&) {
   const ChannelImage& cov = m.coverage_render();
   if (seq.prev_ref) {
-    int x, y;
-    const double p = popping_score(seq.prev_cov, cov, *seq.prev_ref, m.frame.ref, &x, &y);
-    if (seq.pop_where.is_null() || p > seq.pop) {
-      seq.pop = p;
-      seq.pop_where = {{"time", m.frame.t}, {"pixel", {x, y}}};
+    const Worst p = popping_score(seq.prev_cov, cov, *seq.prev_ref, m.frame.ref);
+    if (seq.pop_where.is_null() || p.score > seq.pop) {
+      seq.pop = p.score;
+      seq.pop_where = {{"time", m.frame.t}, {"pixel", {p.at.x, p.at.y}}};
     }
   }
   seq.prev_cov = m.take_coverage_render();

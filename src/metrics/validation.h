@@ -50,7 +50,7 @@ struct ValidateOptions {
   std::vector<SplatMethod> methods;
   std::set<std::string> metrics;  // empty: all
   SplatOptions base;              // particle scale, storage, upsampling, fade (method is overridden)
-  DensityModel density = DensityModel::article;
+  DensityModel density = density_model("article");
   std::function<void(const std::string&)> progress;
 };
 

@@ -1,26 +1,11 @@
 #include "shade/volume.h"
 
+#include "util/error.h"
+
 #include <algorithm>
 #include <string>
 
 namespace sbv {
-
-const char* to_string(DensityModel m) {
-  switch (m) {
-    case DensityModel::article: return "article";
-    case DensityModel::constant: return "constant";
-    case DensityModel::linear: return "linear";
-  }
-  return "?";
-}
-
-bool parse_density_model(const std::string& s, DensityModel* out) {
-  if (s == "article") *out = DensityModel::article;
-  else if (s == "constant") *out = DensityModel::constant;
-  else if (s == "linear") *out = DensityModel::linear;
-  else return false;
-  return true;
-}
 
 namespace {
 
@@ -43,39 +28,65 @@ double linear_profile(double s, double d, double r) {
 constexpr double kGLx[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267, 0.9602898564975363};
 constexpr double kGLw[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763};
 
-}  // namespace
+double constant_depth(double tau, double, const SphereChord&, double a, double b) {
+  const double len = b - a;
+  return len > 0.0 ? tau * len : 0.0;
+}
+double constant_extinction(double tau, double, const SphereChord&, double) { return tau; }
 
-double optical_depth(DensityModel model, double tau, double r, const SphereChord& ch, double a, double b) {
+double article_depth(double tau, double r, const SphereChord& ch, double a, double b) {
+  const double len = b - a;
+  return len > 0.0 ? tau * ((r - ch.d) / r) * len : 0.0;
+}
+double article_extinction(double tau, double r, const SphereChord& ch, double) { return tau * (r - ch.d) / r; }
+
+double linear_depth(double tau, double r, const SphereChord& ch, double a, double b) {
   const double len = b - a;
   if (!(len > 0.0)) return 0.0;
-  switch (model) {
-    case DensityModel::constant: return tau * len;
-    case DensityModel::article: return tau * ((r - ch.d) / r) * len;
-    case DensityModel::linear: {
-      const double s1 = a - ch.tc, s2 = b - ch.tc;
-      // Short pieces (near tangency, or thin clips): the closed form loses
-      // digits to cancellation; the integrand is smooth there and 8-point
-      // Gauss-Legendre is exact to rounding.
-      if (len < 0.125 * r) {
-        const double m = 0.5 * (s1 + s2), h = 0.5 * len;
-        double sum = 0.0;
-        for (int i = 0; i < 4; ++i)
-          sum += kGLw[i] * (linear_profile(m - h * kGLx[i], ch.d, r) + linear_profile(m + h * kGLx[i], ch.d, r));
-        return tau * h * sum;
-      }
-      return tau * (len - (G(s2, ch.d) - G(s1, ch.d)) / r);
-    }
+  const double s1 = a - ch.tc, s2 = b - ch.tc;
+  // Short pieces (near tangency, or thin clips): the closed form loses
+  // digits to cancellation; the integrand is smooth there and 8-point
+  // Gauss-Legendre is exact to rounding.
+  if (len < 0.125 * r) {
+    const double m = 0.5 * (s1 + s2), h = 0.5 * len;
+    double sum = 0.0;
+    for (int i = 0; i < 4; ++i)
+      sum += kGLw[i] * (linear_profile(m - h * kGLx[i], ch.d, r) + linear_profile(m + h * kGLx[i], ch.d, r));
+    return tau * h * sum;
   }
-  return 0.0;
+  return tau * (len - (G(s2, ch.d) - G(s1, ch.d)) / r);
+}
+double linear_extinction(double tau, double r, const SphereChord& ch, double t) {
+  return tau * std::max(0.0, linear_profile(t - ch.tc, ch.d, r));
 }
 
-double extinction_at(DensityModel model, double tau, double r, const SphereChord& ch, double t) {
-  switch (model) {
-    case DensityModel::constant: return tau;
-    case DensityModel::article: return tau * (r - ch.d) / r;
-    case DensityModel::linear: return tau * std::max(0.0, linear_profile(t - ch.tc, ch.d, r));
-  }
-  return 0.0;
+}  // namespace
+
+const std::vector<DensityModelInfo>& density_models() {
+  static const std::vector<DensityModelInfo> kDensityModels = {
+      {"article", "the article's heuristic: tau (1 - d/r) per unit length, d the ray's distance to the centre", false,
+       article_depth, article_extinction},
+      {"constant", "tau everywhere inside the sphere", false, constant_depth, constant_extinction},
+      {"linear", "true radial falloff rho(x) = tau (1 - |x - P| / r)", true, linear_depth, linear_extinction},
+  };
+  return kDensityModels;
+}
+
+DensityModel find_density_model(const std::string& name) {
+  for (const DensityModelInfo& m : density_models())
+    if (name == m.name) return &m;
+  return nullptr;
+}
+
+std::string density_model_names() {
+  std::string s;
+  for (const DensityModelInfo& m : density_models()) s += (s.empty() ? "" : ", ") + std::string(m.name);
+  return s;
+}
+
+DensityModel density_model(const std::string& name) {
+  if (DensityModel m = find_density_model(name)) return m;
+  throw Error({"", "density"}, "unknown density model \"" + name + "\"; expected one of " + density_model_names());
 }
 
 RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch) {
@@ -113,20 +124,21 @@ RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel mo
     const double next_exit = act.empty() ? inf : segs[act.front()].b;
     const double t_next = std::min(next_entry, next_exit);
     if (!act.empty() && t_next > t) {
-      if (model == DensityModel::linear && act.size() > 1) {
-        // Overlapping linear-falloff particles: extinction varies along the
-        // piece, so integrate T(t) sum_j sigma_j(t) S_j with 8-point
-        // Gauss-Legendre on sub-pieces split at each active closest point
-        // (where sigma_j has its kink); depths stay in closed form.
-        double cuts[66];
-        int nc = 0;
-        cuts[nc++] = t;
+      if (model->varies_along_ray && act.size() > 1) {
+        // Overlapping particles whose extinction varies along the piece:
+        // integrate T(t) sum_j sigma_j(t) S_j with 8-point Gauss-Legendre on
+        // sub-pieces split at every active closest point (where sigma_j has
+        // its kink); depths stay in closed form.
+        auto& cuts = scratch->cuts;
+        cuts.clear();
+        cuts.push_back(t);
         for (int j : act) {
           const double tc = segs[size_t(j)].chord.tc;
-          if (tc > t && tc < t_next && nc < 65) cuts[nc++] = tc;
+          if (tc > t && tc < t_next) cuts.push_back(tc);
         }
-        std::sort(cuts + 1, cuts + nc);
-        cuts[nc++] = t_next;
+        std::sort(cuts.begin() + 1, cuts.end());
+        cuts.push_back(t_next);
+        const int nc = int(cuts.size());
         for (int c = 0; c + 1 < nc; ++c) {
           const double a = cuts[c], b = cuts[c + 1];
           if (!(b > a)) continue;
@@ -160,7 +172,7 @@ RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel mo
         T *= std::exp(-s.depth);
         tau_sum += s.depth;
       } else {
-        // Extinction constant along the piece (article and constant models,
+        // Extinction constant along the piece (a model without varies_along_ray,
         // or one linear particle alone, where only the total depth matters).
         double depth = 0.0;
         vec3 weighted(0.0);

@@ -11,17 +11,6 @@
 
 namespace sbv {
 
-// How density varies inside a particle of extinction tau and radius r.
-enum class DensityModel {
-  article,   // the article's heuristic: tau (1 - d/r) per unit length along the ray
-  constant,  // tau
-  linear,    // true radial falloff rho(x) = tau (1 - |x - P| / r)
-};
-
-const char* to_string(DensityModel m);
-// Parses "article", "constant" or "linear"; returns false otherwise.
-bool parse_density_model(const std::string& s, DensityModel* out);
-
 // A ray's passage through a sphere: closest-point parameter tc = P.v, its
 // distance d to the centre, half chord w = sqrt(r^2 - d^2). The chord is
 // [tc - w, tc + w].
@@ -29,61 +18,72 @@ struct SphereChord {
   double tc = 0.0;
   double d = 0.0;
   double w = 0.0;
+  bool hit = true;  // false: the ray misses (d >= r); tc, d, w are 0
 };
 
 // Exact chord of the ray t v (origin at the eye, |v| = 1) through the
 // sphere (P, r), in double. The discriminant comes from the perpendicular
 // vector l = P - tc v (Ray Tracing Gems ch. 7), so it keeps its precision
-// for small spheres far away. Returns false if the ray misses (d >= r).
-inline bool ray_sphere_chord(const vec3& P, double r, const vec3& v, SphereChord* out) {
+// for small spheres far away.
+inline SphereChord ray_sphere_chord(const vec3& P, double r, const vec3& v) {
   const double tc = glm::dot(P, v);
   const vec3 l = P - tc * v;
   const double d2 = glm::dot(l, l);
   // r^2 - d^2 = (r - d)(r + d): no cancellation near tangency.
   const double d = std::sqrt(d2);
   const double disc = (r - d) * (r + d);
-  if (!(disc > 0.0)) return false;
-  out->tc = tc;
-  out->d = d;
-  out->w = std::sqrt(disc);
-  return true;
+  if (!(disc > 0.0)) return SphereChord{0.0, 0.0, 0.0, false};
+  return SphereChord{tc, d, std::sqrt(disc), true};
 }
 
-// The chord's entry and exit by the stable quadratic roots
-// q = b + sign(b) sqrt(disc), t0 = c / q, t1 = q (b = tc,
-// c = |P|^2 - r^2 computed as (|P| - r)(|P| + r)); sorted.
-inline void chord_roots(const vec3& P, double r, const SphereChord& ch, double* t0, double* t1) {
-  const double len = glm::length(P);
-  const double c = (len - r) * (len + r);
-  const double q = ch.tc + std::copysign(ch.w, ch.tc);
-  double a = q != 0.0 ? c / q : -ch.w, b = q;
-  if (a > b) std::swap(a, b);
-  *t0 = a;
-  *t1 = b;
-}
-
-// Length of the chord inside [lo, hi] (the near plane and the surface):
-// 2w when unclipped, so a tiny sphere far away keeps full precision.
-inline double clipped_length(const SphereChord& ch, double lo, double hi, double* a, double* b) {
+// The part [a, b] of the chord inside [lo, hi] (the near plane and the
+// surface) and its length: 2w when unclipped, so a tiny sphere far away
+// keeps full precision; 0 when nothing is left.
+struct ChordPiece {
+  double a = 0.0, b = 0.0, length = 0.0;
+};
+inline ChordPiece clip_chord(const SphereChord& ch, double lo, double hi) {
   const double t0 = ch.tc - ch.w, t1 = ch.tc + ch.w;
-  *a = std::max(t0, lo);
-  *b = std::min(t1, hi);
-  if (!(*b > *a)) return 0.0;
-  if (t0 >= lo && t1 <= hi) return 2.0 * ch.w;
-  return *b - *a;
+  ChordPiece p{std::max(t0, lo), std::min(t1, hi), 0.0};
+  if (!(p.b > p.a)) return p;
+  p.length = (t0 >= lo && t1 <= hi) ? 2.0 * ch.w : p.b - p.a;
+  return p;
 }
+
+// How density varies inside a particle of extinction tau and radius r: one
+// row of the table in volume.cpp (`--density`).
+struct DensityModelInfo {
+  const char* name;
+  const char* help;
+  // Extinction changes along a chord: where particles overlap, the source
+  // integral needs quadrature (else it is constant on every piece).
+  bool varies_along_ray;
+  // Optical depth over [a, b] of a chord (ray distances inside it).
+  double (*depth)(double tau, double r, const SphereChord& ch, double a, double b);
+  // Extinction per unit length at ray distance t.
+  double (*extinction)(double tau, double r, const SphereChord& ch, double t);
+};
+using DensityModel = const DensityModelInfo*;
+
+const std::vector<DensityModelInfo>& density_models();
+DensityModel find_density_model(const std::string& name);  // nullptr if unknown
+DensityModel density_model(const std::string& name);       // throws sbv::Error if unknown
+std::string density_model_names();                          // "article, constant, linear"
+inline const char* to_string(DensityModel m) { return m->name; }
 
 // Optical depth of one particle along [a, b] of its chord (a, b ray
 // distances inside [tc - w, tc + w]) under `model`. For `linear` this is
 // tau [(s2 - s1) - (G(s2) - G(s1)) / r], s = t - tc,
 // G(s) = (s sqrt(s^2 + d^2) + d^2 asinh(s / d)) / 2 (DESIGN §3.5), with a
 // cancellation-free quadrature on short pieces.
-double optical_depth(DensityModel model, double tau, double r, const SphereChord& ch, double a, double b);
+inline double optical_depth(DensityModel model, double tau, double r, const SphereChord& ch, double a, double b) {
+  return model->depth(tau, r, ch, a, b);
+}
 
-// Extinction coefficient per unit length along the ray, for models where
-// it is constant along the chord (article, constant); for `linear`, the
-// value at parameter t.
-double extinction_at(DensityModel model, double tau, double r, const SphereChord& ch, double t);
+// Extinction coefficient per unit length at ray distance t.
+inline double extinction_at(DensityModel model, double tau, double r, const SphereChord& ch, double t) {
+  return model->extinction(tau, r, ch, t);
+}
 
 // One particle's clipped passage along a ray, ready to integrate.
 struct RaySegment {
@@ -120,14 +120,16 @@ struct RayIntegral {
 struct IntegrateScratch {
   std::vector<int> order;
   std::vector<int> active;
+  std::vector<double> cuts;  // piece boundaries of a varying-extinction overlap
 };
 
 // Exact emission-absorption integral along the ray (DESIGN §4): splits at
 // every segment end point; inside a piece each particle's extinction is
-// constant (article, constant), so L_out = L_in e^{-sigma l} + S (1 - e^{-sigma l})
-// with S the extinction-weighted mean source. For `linear`, where
-// particles overlap, the source integral is taken by Gauss-Legendre on
-// pieces split at each closest point, depths in closed form. The result does not depend on the order
+// constant (a model without varies_along_ray), so
+// L_out = L_in e^{-sigma l} + S (1 - e^{-sigma l}) with S the
+// extinction-weighted mean source. Where extinction varies along the ray
+// and particles overlap, the source integral is taken by Gauss-Legendre on
+// pieces split at every active closest point, depths in closed form. The result does not depend on the order
 // of `segs` (ties are broken by id); O(n log n + pieces x overlap).
 RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch);
 

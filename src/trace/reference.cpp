@@ -130,10 +130,13 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
       double phase_g = std::nan(""), phase = 0.0;
       auto consider = [&](unsigned id) {
         const Hot& p = hot[id];
-        SphereChord ch;
-        if (!ray_sphere_chord(p.p, p.r, v, &ch)) return;
+        const SphereChord ch = ray_sphere_chord(p.p, p.r, v);
+        if (!ch.hit) return;
+        const ChordPiece piece = clip_chord(ch, t_near, out.distance);
+        if (!(piece.length > 0.0)) return;
         RaySegment s;
-        if (!(clipped_length(ch, t_near, out.distance, &s.a, &s.b) > 0.0)) return;
+        s.a = piece.a;
+        s.b = piece.b;
         s.tau = p.tau;
         s.r = p.r;
         s.chord = ch;

@@ -16,7 +16,7 @@ namespace sbv {
 
 struct ReferenceOptions {
   int spp = 1;  // N: N x N stratified samples per pixel (stratum centres)
-  DensityModel density = DensityModel::article;
+  DensityModel density = density_model("article");
   bool brute_force = false;  // test every particle on every ray (no BVH): for tests and benchmarks
   bool blend = true;         // also the article's sorted blend (channels blend.R/G/B); off: those channels are 0
 };

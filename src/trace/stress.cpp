@@ -77,7 +77,7 @@ Scene build(const StressScene& s) {
 
 constexpr int kSide = 17;
 
-ChannelImage render(const Scene& sc, DensityModel model = DensityModel::constant) {
+ChannelImage render(const Scene& sc, DensityModel model = density_model("constant")) {
   ReferenceOptions ro;
   ro.density = model;
   ro.blend = false;
@@ -211,8 +211,8 @@ StressResult grazing() {
     const double r = 1.0, dist = 10.0;
     const vec3 P(0.0, r * (1.0 - gap), -dist);
     const vec3 v(0.0, 0.0, -1.0);
-    SphereChord ch;
-    if (!ray_sphere_chord(P, r, v, &ch)) {
+    const SphereChord ch = ray_sphere_chord(P, r, v);
+    if (!ch.hit) {
       out.worst = 1;
       continue;
     }
