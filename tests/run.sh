@@ -23,7 +23,7 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSBV_SANITIZE=ON -DS
   -DSBV_GLTF_VALIDATOR_DIR="$(pwd)/build/npm/node_modules"
 cmake --build build-asan -j"$jobs"
 ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE slow
+  ctest --test-dir build-asan --output-on-failure -j"$jobs"
 
 echo "== Loader fuzzing (clang, libFuzzer + ASan + UBSan, ${SBV_FUZZ_SECONDS:-60} s)"
 cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSBV_FUZZ=ON \

@@ -2,6 +2,7 @@
 // the distance map against the exact reference, the two artifacts, and
 // determinism.
 #include "gltf_builder.h"
+#include "metrics/metrics.h"
 #include "scene/animation.h"
 #include "scene/gltf_load.h"
 #include "shade/volume.h"
@@ -247,23 +248,12 @@ std::vector<char> surface_cuts_a_chord(const Scene& s, const ChannelImage& ref) 
   return mask;
 }
 
-// Largest jump of A between 4-neighbours, both in `mask` and covered by
-// the same number of quads (a quad's edge is the coverage error, scored
-// apart), beyond the reference's jump at the same place (DESIGN §6, the
-// clipping score).
-double excess_jump(const ChannelImage& m, const ChannelImage& ref, const std::vector<char>& mask) {
-  const int cm = m.channel("A"), cr = ref.channel("A"), cf = m.channel("fragments");
-  double worst = 0;
-  for (int y = 0; y + 1 < m.height; ++y)
-    for (int x = 0; x + 1 < m.width; ++x)
-      for (auto [dx, dy] : {std::pair{1, 0}, {0, 1}}) {
-        if (!mask[size_t(y) * size_t(m.width) + size_t(x)] || !mask[size_t(y + dy) * size_t(m.width) + size_t(x + dx)]) continue;
-        if (m.at(x, y, cf) != m.at(x + dx, y + dy, cf)) continue;
-        const double jm = std::abs(m.at(x, y, cm) - m.at(x + dx, y + dy, cm));
-        const double jr = std::abs(ref.at(x, y, cr) - ref.at(x + dx, y + dy, cr));
-        worst = std::max(worst, jm - jr);
-      }
-  return worst;
+// The method's render with coverage made exact (quad-edge coverage error
+// is scored on its own), as the validator scores artifacts on.
+ChannelImage coverage_exact(const Scene& s, SplatMethod m, double t, int n) {
+  SplatOptions o = with(m);
+  o.exact_coverage = true;
+  return render_splat(s, 0, t, n, n, o, nullptr);
 }
 
 TEST(Splat, GroundClipSeamInPlanarNotInSpherical) {
@@ -272,13 +262,16 @@ TEST(Splat, GroundClipSeamInPlanarNotInSpherical) {
   const ChannelImage ref = render_reference(s, 0, 0.0, n, n, ReferenceOptions{}, nullptr);
   const std::vector<char> mask = surface_cuts_a_chord(s, ref);
   ASSERT_GT(std::count(mask.begin(), mask.end(), 1), 500);
+  // The library's mask from the exact pairs is this independent loop's.
+  Plane<char> lib = surface_cut_mask(exact_pairs(s, make_view(s, 0, 0.0, n, n), 0.0, channel_plane(ref, "distance")), channel_plane(ref, "distance"));
+  ASSERT_EQ(lib.data, mask);
   std::map<std::string, double> score;
-  for (SplatMethod m : test::all_methods()) score[m->name] = excess_jump(render_splat(s, 0, 0.0, n, n, with(m), nullptr), ref, mask);
+  for (SplatMethod m : test::all_methods()) score[m->name] = clipping_score(coverage_exact(s, m, 0.0, n), ref, lib).score;
   for (SplatMethod m : test::all_methods()) RecordProperty(to_string(m), std::to_string(score[m->name]));
   const double planar = score["planar"], spherical = score["spherical"];
-  // Measured: planar 0.79, soft 0.31, spherical 0.045, the residual being
-  // the interval-centre approximation's slope near a particle's rim (it
-  // halves with the resolution; a seam does not).
+  // Measured (coverage-exact renders, 160x160): planar 0.79, soft 0.31,
+  // spherical 0.018, the residual being the interval-centre approximation's
+  // slope near a particle's rim (it halves with the resolution; a seam does not).
   EXPECT_GT(planar, 0.3) << "planar billboards must show the clipping seam";
   EXPECT_LT(spherical, 0.08) << "planar " << planar;
   EXPECT_LT(score["spherical-exact"], 0.03);
@@ -298,16 +291,6 @@ Scene only_particle(const Scene& s, int index) {
   keep(ps.albedo);
   keep(ps.temperature);
   return one;
-}
-
-// Largest per-pixel change of A between two frames beyond the reference's.
-double excess_change(const ChannelImage& m0, const ChannelImage& m1, const ChannelImage& r0, const ChannelImage& r1) {
-  const int cm = m0.channel("A"), cr = r0.channel("A");
-  double worst = 0;
-  for (int y = 0; y < m0.height; ++y)
-    for (int x = 0; x < m0.width; ++x)
-      worst = std::max(worst, std::abs(m1.at(x, y, cm) - m0.at(x, y, cm)) - double(std::abs(r1.at(x, y, cr) - r0.at(x, y, cr))));
-  return worst;
 }
 
 TEST(Splat, FlythroughNearPlaneCrossingPopsWithPlanarNotSpherical) {
@@ -337,7 +320,7 @@ TEST(Splat, FlythroughNearPlaneCrossingPopsWithPlanarNotSpherical) {
   const ChannelImage r1 = render_reference(one, 0, t0 + dt, n, n, ReferenceOptions{}, nullptr);
   std::map<std::string, double> pop;
   for (SplatMethod m : test::all_methods())
-    pop[m->name] = excess_change(render_splat(one, 0, t0, n, n, with(m), nullptr), render_splat(one, 0, t0 + dt, n, n, with(m), nullptr), r0, r1);
+    pop[m->name] = popping_score(coverage_exact(one, m, t0, n), coverage_exact(one, m, t0 + dt, n), r0, r1).score;
   for (SplatMethod m : test::all_methods()) RecordProperty(to_string(m), std::to_string(pop[m->name]));
   EXPECT_GT(pop["planar"], 0.2) << "particle " << particle << " at t " << t0;
   EXPECT_LT(pop["spherical"], 0.05) << "planar " << pop["planar"];

@@ -3,6 +3,7 @@
 #include "shade/cie1931.h"
 #include "shade/shade.h"
 #include "shade/volume.h"
+#include "util/error.h"
 
 #include <gtest/gtest.h>
 
@@ -260,27 +261,24 @@ TEST(Integrate, OrderIndependentBitForBit) {
   }
 }
 
-// Reference for overlapping linear-falloff particles: the transfer equation
-// dL/dt = -sigma(t) (L - S(t)) marched front to back in tiny steps.
-TEST(Integrate, LinearOverlapConvergesToTheTransferEquation) {
-  auto make = [](double tc, double d, double r, double tau, vec3 src, int id) {
-    RaySegment s;
-    s.chord = SphereChord{tc, d, std::sqrt((r - d) * (r + d))};
-    s.a = tc - s.chord.w;
-    s.b = tc + s.chord.w;
-    s.tau = tau;
-    s.r = r;
-    s.source = src;
-    s.id = id;
-    set_depth(&s, optical_depth(density_model("linear"), tau, r, s.chord, s.a, s.b));
-    return s;
-  };
-  const std::vector<RaySegment> segs = {make(5.0, 0.3, 1.0, 1.5, vec3(1, 0, 0), 0), make(5.8, 0.1, 0.8, 2.5, vec3(0, 1, 0), 1)};
-  IntegrateScratch scratch;
-  const RayIntegral e = integrate_exact(segs, density_model("linear"), &scratch);
-  // March: transmittance-weighted emission, midpoint rule, 2e6 steps.
-  const int n = 2000000;
-  const double t0 = 3.5, t1 = 7.0, dt = (t1 - t0) / n;
+// A whole-chord segment of a linear-falloff particle along the ray.
+RaySegment linear_segment(double tc, double d, double r, double tau, vec3 src, int id) {
+  RaySegment s;
+  s.chord = SphereChord{tc, d, std::sqrt((r - d) * (r + d))};
+  s.a = tc - s.chord.w;
+  s.b = tc + s.chord.w;
+  s.tau = tau;
+  s.r = r;
+  s.source = src;
+  s.id = id;
+  set_depth(&s, optical_depth(density_model("linear"), tau, r, s.chord, s.a, s.b));
+  return s;
+}
+
+// Reference for overlapping particles: the transfer equation
+// dL/dt = -sigma(t) (L - S(t)) marched front to back in n midpoint steps.
+RayIntegral march(const std::vector<RaySegment>& segs, DensityModel model, double t0, double t1, int n) {
+  const double dt = (t1 - t0) / n;
   double T = 1.0;
   vec3 L(0.0);
   for (int i = 0; i < n; ++i) {
@@ -289,7 +287,7 @@ TEST(Integrate, LinearOverlapConvergesToTheTransferEquation) {
     vec3 ws(0.0);
     for (const auto& s : segs) {
       if (t < s.a || t > s.b) continue;
-      const double x = extinction_at(density_model("linear"), s.tau, s.r, s.chord, t);
+      const double x = extinction_at(model, s.tau, s.r, s.chord, t);
       sigma += x;
       ws += x * s.source;
     }
@@ -298,10 +296,55 @@ TEST(Integrate, LinearOverlapConvergesToTheTransferEquation) {
     L += T * ws / sigma * (1 - Ti);
     T *= Ti;
   }
-  EXPECT_NEAR(e.transmittance, T, 1e-9);
+  RayIntegral out;
+  out.radiance = L;
+  out.transmittance = T;
+  return out;
+}
+
+TEST(Integrate, LinearOverlapConvergesToTheTransferEquation) {
+  const std::vector<RaySegment> segs = {linear_segment(5.0, 0.3, 1.0, 1.5, vec3(1, 0, 0), 0),
+                                        linear_segment(5.8, 0.1, 0.8, 2.5, vec3(0, 1, 0), 1)};
+  IntegrateScratch scratch;
+  const RayIntegral e = integrate_exact(segs, density_model("linear"), &scratch);
+  const RayIntegral m = march(segs, density_model("linear"), 3.5, 7.0, 2000000);
+  EXPECT_NEAR(e.transmittance, m.transmittance, 1e-9);
   // The march itself is good to about 1e-7; 16 uniform sub-pieces with
   // depth-weighted mixing were off by 4e-4.
-  EXPECT_NEAR(glm::length(e.radiance - L), 0.0, 1e-6) << "quadrature of overlapping linear particles";
+  EXPECT_NEAR(glm::length(e.radiance - m.radiance), 0.0, 1e-6) << "quadrature of overlapping linear particles";
+}
+
+TEST(Integrate, ManyOverlappingParticlesHaveNoCapOnCuts) {
+  // 100 particles whose chords all overlap [9.9, 10.1], each with its kink
+  // (closest point) inside it: every one must split the quadrature.
+  std::vector<RaySegment> segs;
+  for (int k = 0; k < 100; ++k)
+    segs.push_back(linear_segment(9.9 + 0.002 * k, 0.05 * (k % 7), 1.0, 0.02, vec3(k % 3 == 0, k % 3 == 1, k % 3 == 2), k));
+  IntegrateScratch scratch;
+  const RayIntegral e = integrate_exact(segs, density_model("linear"), &scratch);
+  const RayIntegral m = march(segs, density_model("linear"), 8.5, 11.5, 1000000);
+  EXPECT_NEAR(e.transmittance, m.transmittance, 1e-9);
+  EXPECT_NEAR(glm::length(e.radiance - m.radiance), 0.0, 1e-6);
+}
+
+TEST(Density, TheTableSaysWhichModelsVaryAlongTheRay) {
+  // A chord with d = 0.4 of r = 1: extinction sampled along it is constant
+  // exactly for the rows that say so, and integrates to the row's depth.
+  const SphereChord ch{5.0, 0.4, std::sqrt(1.0 - 0.16)};
+  for (const DensityModelInfo& m : density_models()) {
+    double lo = inf, hi = -inf;
+    for (int i = 0; i <= 20; ++i) {
+      const double x = m.extinction(2.0, 1.0, ch, ch.tc - ch.w + 2 * ch.w * i / 20.0);
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+    EXPECT_EQ(hi > lo, m.varies_along_ray) << m.name;
+    const double q = adaptive_simpson([&](double t) { return m.extinction(2.0, 1.0, ch, t); }, ch.tc - ch.w, ch.tc + ch.w, 1e-13);
+    EXPECT_NEAR(m.depth(2.0, 1.0, ch, ch.tc - ch.w, ch.tc + ch.w), q, 1e-10) << m.name;
+    EXPECT_EQ(find_density_model(m.name), &m);
+  }
+  EXPECT_EQ(find_density_model("gaussian"), nullptr);
+  EXPECT_THROW(density_model("gaussian"), Error);
 }
 
 TEST(Phase, NormalisedForwardPeakAndMeanCosine) {
