@@ -50,6 +50,11 @@ foreach(spec "single-sphere|--size;128x128" "ground-clip|--size;256x256" "duck-s
             --thresholds ${PROJECT_SOURCE_DIR}/scenes/${name}/thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/gate-${name})
 endforeach()
 
+# The README's method table is the method table's own print.
+add_test(NAME readme.methods
+  COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;methods;--format;markdown" -DREADME=${PROJECT_SOURCE_DIR}/README.md
+          "-DMARKER=sbv methods --format markdown" -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_block.cmake)
+
 # The command-line front end: exit codes and messages.
 function(sbv_cli_test name expect stderr_has)
   add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;${ARGN}" -DEXPECT=${expect}

@@ -476,10 +476,15 @@ int run_methods(const std::string& format) {
     }
     std::printf("%s\n", rows.dump(1).c_str());
   } else if (format == "markdown") {
-    std::printf("| method | quad | coverage | interval | what it is | source | expected to get wrong |\n|---|---|---|---|---|---|---|\n");
+    auto cell = [](const char* s) {  // a table cell: '|' escaped
+      std::string o;
+      for (const char* c = s; *c; ++c) o += *c == '|' ? std::string("\\|") : std::string(1, *c);
+      return o;
+    };
+    std::printf("| method | quad | coverage | Δs | per fragment | source | expected to get wrong |\n|---|---|---|---|---|---|---|\n");
     for (const sbv::SplatMethodInfo& m : sbv::splat_methods())
-      std::printf("| `%s` | %s | %s | %s | %s | %s | %s |\n", m.name, sbv::to_string(m.quad), m.coverage, m.has_interval ? "clipped" : "full chord",
-                  m.help, m.source, m.expected);
+      std::printf("| `%s` | %s | %s | %s | %s | %s | %s |\n", m.name, sbv::to_string(m.quad), cell(m.coverage).c_str(),
+                  m.has_interval ? "clipped interval" : "full chord", cell(m.help).c_str(), cell(m.source).c_str(), cell(m.expected).c_str());
   } else {
     for (const sbv::SplatMethodInfo& m : sbv::splat_methods())
       std::printf("%-18s %s\n%-18s quad: %s; coverage: %s; %s\n%-18s source: %s\n%-18s expected error: %s\n", m.name, m.help, "",
