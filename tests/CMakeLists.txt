@@ -79,7 +79,7 @@ sbv_cli_test(time_nan 2 "--time: expected a finite number" reference ${PROJECT_S
 sbv_cli_test(time_inf 2 "--time: expected a finite number" render ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --time inf --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(info_outside_uri 2 "/buffers/0/uri: refers to a file outside the scene's folder" info ${PROJECT_SOURCE_DIR}/tests/data/hostile/sec_buffer_etc_passwd.gltf)
 sbv_cli_test(info_escapes_names 0 "" info ${PROJECT_SOURCE_DIR}/tests/data/hostile/xss_names.gltf)
-sbv_cli_test(validate_memory_refused 2 "--frames: validating 5 methods at 16384x16384 over 100000 frame.s. needs about" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --size 16384x16384 --frames 0:99999:1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
+sbv_cli_test(validate_memory_refused 2 "--frames: validating 7 methods at 16384x16384 over 100000 frame.s. needs about" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --size 16384x16384 --frames 0:99999:1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(reference_memory_limit 2 "--size: the reference at 4096x4096 needs about 1.0 GiB, more than the limit of 0.5 GiB" --max-memory 0.5 reference ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --size 4096x4096 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(reference_ok 0 "" reference ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --size 32x32 --json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_ref)
 

@@ -145,6 +145,10 @@ const ByHand kByHand[] = {
        if (d >= kR) return 0.0;
        return (1 - d / kR) * 2 * std::sqrt(kR * kR - d * d);
      }},
+    // No surface and w - r - near = 3.9 > r: no fade; 2^-x opacity is
+    // e^-(x ln 2), so the depth it reports is ln 2 times the article's.
+    {"unreal", [](const vec3& v) { return centre_plane_chord(v, std::log(2.0)); }},
+    {"depth-fade", [](const vec3& v) { return centre_plane_chord(v, 1.0); }},  // no surface: the fade is 1
 };
 const ByHand* by_hand_of(SplatMethod m) {
   for (const ByHand& b : kByHand)
@@ -194,6 +198,54 @@ TEST(Splat, ArticleVariantGoesNegativeWhereTheSurfaceIsInFront) {
   EXPECT_GT(ch(art, 16, 16, "transmittance"), 1.0f);  // alpha < 0: kept, not hidden
   const ChannelImage fixed = render_splat(s, 0, 0.0, 33, 33, with(splat_method("spherical")), nullptr);
   EXPECT_NEAR(ch(fixed, 16, 16, "tau"), 0.5, 1e-5);  // [4, 4.5]
+}
+
+// Sphere (r 1, tau 1) on the axis at view depth w from a camera at z = 5,
+// optionally with a wall at z = wall_z.
+Scene sphere_at_depth(double w, double wall_z = std::nan("")) {
+  Builder b(scenes::new_doc());
+  Builder::Particles ps{{vec3(0.0, 0.0, 5.0 - w)}, {1.0}, {1.0}, {0.5}, {}};
+  b.add_node({{"name", "sphere"}, {"mesh", b.add_particles("s", "smoke", 0.0, ps)}});
+  if (!std::isnan(wall_z)) {
+    const int mat = b.add_material("wall", vec3(0.5));
+    b.add_node({{"name", "wall"}, {"mesh", b.add_quad("wall", vec3(0, 0, wall_z), vec3(10, 0, 0), vec3(0, 10, 0), mat)}});
+  }
+  b.add_node({{"name", "cam"}, {"translation", {0.0, 0.0, 5.0}}, {"camera", b.add_camera("cam", 0.5, 1.0, 0.1, 0.0)}});
+  static int k = 0;
+  return load_gltf(test::write_temp("depth" + std::to_string(k++) + ".gltf", b.finish()));
+}
+
+TEST(Splat, UnrealFadesOverOneRadiusBeforeTheNearPlane) {
+  // Centre pixel of an odd image: d = 0, h = r = 1, Delta s = 2,
+  // alpha = 1 - 2^-2 = 0.75 times saturate((w - r - near) / r).
+  for (double w : {5.0, 1.6, 1.35, 1.05}) {
+    const ChannelImage img = render_splat(sphere_at_depth(w), 0, 0.0, 33, 33, with(splat_method("unreal")), nullptr);
+    EXPECT_NEAR(ch(img, 16, 16, "A"), 0.75 * std::clamp(w - 1.0 - 0.1, 0.0, 1.0), 1e-6) << "w " << w;
+  }
+  // A wall at view depth 4.5 cuts the view-depth interval [4, 6] to 0.5.
+  const ChannelImage cut = render_splat(sphere_at_depth(5.0, 0.5), 0, 0.0, 33, 33, with(splat_method("unreal")), nullptr);
+  EXPECT_NEAR(ch(cut, 16, 16, "A"), 1.0 - std::exp2(-0.5), 1e-6);
+}
+
+TEST(Splat, DepthFadeFadesOnViewDepthSoftOnRayDistance) {
+  // Wall 0.5 behind the centre (view depth 5.5), fade 2: depth-fade scales
+  // planar's alpha by smoothstep(0.25) = 0.15625 on every pixel; soft by
+  // (Ds - |Q|) / 2 = 0.25 sec, which grows off-axis.
+  const Scene s = sphere_at_depth(5.0, -0.5);
+  auto render = [&](const char* m) {
+    SplatOptions o = with(splat_method(m));
+    o.soft_fade = 2.0;
+    return render_splat(s, 0, 0.0, 33, 33, o, nullptr);
+  };
+  const ChannelImage planar = render("planar"), fade = render("depth-fade"), soft = render("soft");
+  const double th = std::tan(0.25);
+  for (auto [i, j] : {std::pair{16, 16}, {20, 16}, {16, 11}, {12, 20}}) {
+    const double sx = (2.0 * (i + 0.5) / 33 - 1.0) * th, sy = (1.0 - 2.0 * (j + 0.5) / 33) * th;
+    const double sec = std::sqrt(1 + sx * sx + sy * sy);
+    ASSERT_GT(ch(planar, i, j, "A"), 0.1f);
+    EXPECT_NEAR(ch(fade, i, j, "A") / ch(planar, i, j, "A"), 0.15625, 1e-5) << i << "," << j;
+    EXPECT_NEAR(ch(soft, i, j, "A") / ch(planar, i, j, "A"), 0.25 * sec, 1e-5) << i << "," << j;
+  }
 }
 
 TEST(Splat, SkipsWhatTheSceneDoesNotNeed) {
@@ -276,6 +328,11 @@ TEST(Splat, GroundClipSeamInPlanarNotInSpherical) {
   EXPECT_LT(spherical, 0.08) << "planar " << planar;
   EXPECT_LT(score["spherical-exact"], 0.03);
   EXPECT_GT(planar, 10 * spherical);
+  // The engine methods: unreal's interval is clipped by scene depth, so no
+  // seam; depth-fade only fades it (0.46 measured, its smoothstep is steeper
+  // than soft's ramp).
+  EXPECT_LT(score["unreal"], 0.08);
+  EXPECT_GT(score["depth-fade"], 0.3);
 }
 
 // A copy of `s` whose particles are only particle `index` of system 0.
@@ -326,6 +383,10 @@ TEST(Splat, FlythroughNearPlaneCrossingPopsWithPlanarNotSpherical) {
   EXPECT_LT(pop["spherical"], 0.05) << "planar " << pop["planar"];
   EXPECT_LT(pop["spherical-exact"], 0.02);
   EXPECT_GT(pop["planar"], 5 * pop["spherical"]);
+  // unreal fades to 0 over one radius before the near plane: nothing to pop;
+  // depth-fade pops as planar does.
+  EXPECT_LT(pop["unreal"], 0.05);
+  EXPECT_GT(pop["depth-fade"], 0.2);
 }
 
 TEST(Splat, BitIdenticalWithOneAndTwoThreads) {

@@ -3,11 +3,13 @@
 // nothing else in sbv names methods.
 #include "splat/method.h"
 
+#include "splat/methods/depth_fade.h"
 #include "splat/methods/planar.h"
 #include "splat/methods/soft.h"
 #include "splat/methods/spherical.h"
 #include "splat/methods/spherical_article.h"
 #include "splat/methods/spherical_exact.h"
+#include "splat/methods/unreal.h"
 #include "splat/passes.h"
 #include "util/error.h"
 
@@ -48,6 +50,20 @@ const std::vector<SplatMethodInfo>& table() {
       {"interval centre", "exact already: the closest point t_c"},
       {"coverage", "exact already: quads cover the silhouette"}},
      spherical_exact_fragment, shade_band<spherical_exact_fragment>},
+    {"unreal", QuadPlacement::centre, true, "the quad's disc of radius r",
+     "Unreal Engine's spherical-particle opacity: chord along view depth clipped by scene depth, alpha = 1 - 2^(-tau (1 - d/r) Delta s), "
+     "times a fade over one radius before the near plane",
+     "Unreal Engine, material function SphericalParticleOpacity (cites this article)",
+     "base 2 instead of e (opacity of ln 2 times the depth), the interval along view depth instead of the ray (grows off-axis), "
+     "quad-plane d, and a fade instead of a near clip",
+     {{"interval centre", "the chord is along view depth, centred at the quad's depth: no ray interval to centre"},
+      {"near clip", "no near-plane clamp: its own fade saturate((w - r - near) / r) instead, part of its formula"}},
+     unreal_fragment, shade_band<unreal_fragment>},
+    {"depth-fade", QuadPlacement::centre, false, "the quad's disc of radius r",
+     "planar times smoothstep((scene z - fragment z) / fade) on view depth",
+     "Godot's proximity fade (BaseMaterial3D) and most engines' soft particles",
+     "as soft, with a fade that does not grow towards the image edges; still pops at the near plane",
+     {{"interval centre", "full chord with a depth fade: no interval"}}, depth_fade_fragment, shade_band<depth_fade_fragment>},
   };
   return kSplatMethods;
 }

@@ -1,0 +1,32 @@
+// unreal: Unreal Engine's spherical-particle opacity (the material function
+// SphericalParticleOpacity, which cites this article). The chord is taken
+// along view depth, not along the ray: with w the view depth of the quad
+// point (a quad through the centre) and h = sqrt(R^2 - d^2), the interval
+// is [w - h, min(scene depth, w + h)] in view depth, and
+// alpha = saturate(1 - 2^(-(density / R)(1 - d/R) Delta s)). The engine's
+// Density is unitless; sbv passes density = tau R, so density / R is the
+// particle's tau and the only change of units is the base 2. There is no
+// near-plane clamp: alpha is multiplied by saturate((w - R - near) / R), a
+// fade over one radius as the particle reaches the camera.
+#pragma once
+
+#include "splat/method.h"
+
+#include <algorithm>
+
+namespace sbv {
+
+inline FragmentOut unreal_fragment(const FragmentIn& f) {
+  const float w = -f.p.z;  // view depth of the quad point
+  const float d2 = f.exact_d ? fragment::true_ray(f).d2 : fragment::quad_d2(f, w);
+  if (d2 >= f.r * f.r) return {true};
+  const float d = std::sqrt(d2), h = std::sqrt(f.r * f.r - d2);
+  const float scene_depth = f.Ds / f.sec;  // view depth of the opaque surface (+inf: none)
+  const float ds = std::max(0.0f, std::min(scene_depth, w + h) - (w - h));
+  const float density_over_r = f.tau;  // Density / R with Density = tau R
+  float alpha = std::clamp(1.0f - std::exp2(-density_over_r * (1.0f - d * f.inv_r) * ds), 0.0f, 1.0f);
+  alpha *= std::clamp((w - f.r - f.znear) * f.inv_r, 0.0f, 1.0f);
+  return {false, ds, alpha, fragment::depth_of(alpha)};
+}
+
+}  // namespace sbv
