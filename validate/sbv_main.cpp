@@ -45,7 +45,7 @@ double g_max_memory_gib = 0.0;
 // Refuses, before any work, a run whose estimated peak memory exceeds the
 // limit. The estimates are per pixel, measured on the bundled scenes with
 // headroom (README: Bad input): reference 64 B, render 256 B, validate
-// 6 KiB per pixel for all five methods plus 1 KiB per pixel per frame.
+// 1.2 KiB per pixel per method plus 0.2 KiB per pixel per frame per method.
 void check_memory(double bytes, const std::string& option, const std::string& what) {
   double limit = g_max_memory_gib * 1073741824.0;
   if (!(limit > 0)) limit = 0.8 * double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
