@@ -10,11 +10,13 @@ add_library(sbv_util STATIC
   util/error.cpp
   util/atomic_file.cpp)
 target_link_libraries(sbv_util PUBLIC sbv_math PRIVATE sbv_warnings)
+target_compile_definitions(sbv_util PUBLIC SBV_VERSION="${PROJECT_VERSION}")
 
 add_library(sbv_scene STATIC
   scene/scene.cpp
   scene/animation.cpp
   scene/camera.cpp
+  scene/camera_export.cpp
   scene/gltf_load.cpp
   scene/gltf_safety.cpp
   scene/scene_info.cpp)
@@ -47,5 +49,5 @@ target_link_libraries(sbv_splat PUBLIC sbv_shade PRIVATE TBB::tbb sbv_warnings)
 add_library(sbv_metrics STATIC
   metrics/metrics.cpp)
 target_link_libraries(sbv_metrics PUBLIC sbv_splat nlohmann_json::nlohmann_json PRIVATE sbv_warnings)
-target_sources(sbv_metrics PRIVATE metrics/budget.cpp metrics/gates.cpp metrics/validation.cpp)
-target_link_libraries(sbv_metrics PUBLIC sbv_trace sbv_util PRIVATE TBB::tbb)
+target_sources(sbv_metrics PRIVATE metrics/budget.cpp metrics/check.cpp metrics/gates.cpp metrics/validation.cpp)
+target_link_libraries(sbv_metrics PUBLIC sbv_trace sbv_util PRIVATE sbv_io TBB::tbb)

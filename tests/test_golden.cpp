@@ -55,11 +55,13 @@ std::string hash_log(const std::vector<SplatFragment>& log) {
   return h.hex();
 }
 
-// Drops what may differ between runs and checkouts: timings and the path.
+// Drops what may differ between runs and checkouts (timings, the path) and
+// the run's metadata (its options, recorded since), keeping every measured
+// value.
 void strip(nlohmann::json& j) {
   if (j.is_object()) {
     for (auto it = j.begin(); it != j.end();) {
-      if (it.key().find("seconds") != std::string::npos || it.key() == "scene") it = j.erase(it);
+      if (it.key().find("seconds") != std::string::npos || it.key() == "scene" || it.key() == "options") it = j.erase(it);
       else strip(*it++);
     }
   } else if (j.is_array()) {

@@ -8,6 +8,7 @@
 #include "test_util.h"
 #include "trace/reference.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -16,13 +17,23 @@ namespace sbv {
 namespace {
 
 Scene load_bundled(const std::string& name) { return load_gltf(test::source_path("scenes/" + name + "/" + name + ".gltf")); }
-std::vector<Threshold> thresholds_of(const std::string& name) {
-  return load_thresholds(test::source_path("scenes/" + name + "/thresholds.json"));
+// A bundled scene's thresholds; with `method`, only its pixel gates and the
+// "*" ones (what a candidate presented as that method can be held to).
+ThresholdsFile thresholds_of(const std::string& name, const std::string& method = "") {
+  ThresholdsFile t = load_thresholds(test::source_path("scenes/" + name + "/thresholds.json"), validate_gate_catalog());
+  if (!method.empty())
+    t.thresholds.erase(std::remove_if(t.thresholds.begin(), t.thresholds.end(),
+                                      [&](const Threshold& th) {
+                                        return (th.method != method && th.method != "*") || th.metric.rfind("pixel.", 0) != 0;
+                                      }),
+                       t.thresholds.end());
+  return t;
 }
 
 // Pixel results of a candidate image presented as method `method`.
 nlohmann::json as_results(const ChannelImage& candidate, const ChannelImage& ref, const std::string& method) {
-  return {{"metrics", {"pixel"}}, {"results", {{method, {{"frames", {{{"time", 0.0}, {"pixel", candidate_metrics(candidate, ref, "candidate")}}}}}}}}};
+  return {{"metrics", {"pixel"}}, {"times", {0.0}},
+          {"results", {{method, {{"frames", {{{"time", 0.0}, {"pixel", candidate_metrics(candidate, ref, "candidate", true)}}}}}}}}};
 }
 
 int failed_gates(const nlohmann::json& gates) {
@@ -45,9 +56,10 @@ TEST(Validate, ExactMethodPassesItsGateAndAOnePixelShiftFails) {
   SplatOptions o;
   o.method = splat_method("spherical-exact");
   const ChannelImage img = render_splat(s, 0, 0.0, 128, 128, o, nullptr);
-  const auto th = thresholds_of("single-sphere");
-  EXPECT_EQ(failed_gates(evaluate_gates(as_results(img, ref, "spherical-exact"), th, "t")), 0);
-  const nlohmann::json bad = evaluate_gates(as_results(shifted(img, 1), ref, "spherical-exact"), th, "t");
+  const auto th = thresholds_of("single-sphere", "spherical-exact");
+  ASSERT_GE(th.thresholds.size(), 2u);
+  EXPECT_EQ(failed_gates(evaluate_gates(as_results(img, ref, "spherical-exact"), th)), 0);
+  const nlohmann::json bad = evaluate_gates(as_results(shifted(img, 1), ref, "spherical-exact"), th);
   EXPECT_GE(failed_gates(bad), 1) << bad.dump(1);
 }
 
@@ -59,7 +71,7 @@ TEST(Validate, WrongNearPlaneFailsTheGate) {
   SplatOptions o;
   o.method = splat_method("spherical-exact");
   const ChannelImage img = render_splat(wrong, 0, 0.0, 128, 128, o, nullptr);
-  EXPECT_GE(failed_gates(evaluate_gates(as_results(img, ref, "spherical-exact"), thresholds_of("single-sphere"), "t")), 1);
+  EXPECT_GE(failed_gates(evaluate_gates(as_results(img, ref, "spherical-exact"), thresholds_of("single-sphere", "spherical-exact"))), 1);
 }
 
 TEST(Validate, MissingMeshFailsTheGate) {
@@ -69,9 +81,9 @@ TEST(Validate, MissingMeshFailsTheGate) {
   no_duck.instances.clear();
   SplatOptions o;
   o.method = splat_method("spherical-exact");
-  const auto th = thresholds_of("duck-smoke");
-  EXPECT_EQ(failed_gates(evaluate_gates(as_results(render_splat(s, 0, 0.0, 192, 128, o, nullptr), ref, "spherical-exact"), th, "t")), 0);
-  EXPECT_GE(failed_gates(evaluate_gates(as_results(render_splat(no_duck, 0, 0.0, 192, 128, o, nullptr), ref, "spherical-exact"), th, "t")), 1);
+  const auto th = thresholds_of("duck-smoke", "spherical-exact");
+  EXPECT_EQ(failed_gates(evaluate_gates(as_results(render_splat(s, 0, 0.0, 192, 128, o, nullptr), ref, "spherical-exact"), th)), 0);
+  EXPECT_GE(failed_gates(evaluate_gates(as_results(render_splat(no_duck, 0, 0.0, 192, 128, o, nullptr), ref, "spherical-exact"), th)), 1);
 }
 
 TEST(Validate, UnclampedArticleVariantFailsTheFixedVariantsGate) {
@@ -86,7 +98,7 @@ TEST(Validate, UnclampedArticleVariantFailsTheFixedVariantsGate) {
   EXPECT_GT(r["results"]["spherical-article"]["frames"][0]["fragment"]["negative_alpha"].get<double>(), 1000);
   r["results"]["spherical"] = r["results"]["spherical-article"];
   r["results"].erase("spherical-article");
-  const nlohmann::json gates = evaluate_gates(r, thresholds_of("ground-clip"), "t");
+  const nlohmann::json gates = evaluate_gates(r, thresholds_of("ground-clip"));
   bool negative_alpha_failed = false;
   for (const auto& g : gates) negative_alpha_failed |= g["metric"] == "fragment.negative_alpha" && !g["pass"].get<bool>();
   EXPECT_TRUE(negative_alpha_failed) << gates.dump(1);
@@ -142,7 +154,7 @@ TEST(Validate, ThresholdsFileErrorsNameTheField) {
   auto expect_path = [&](const std::string& text, const std::string& path) {
     write_text(f, text);
     try {
-      load_thresholds(f);
+      load_thresholds(f, validate_gate_catalog());
       ADD_FAILURE() << text;
     } catch (const Error& e) {
       EXPECT_EQ(e.where().path, path) << e.what();
@@ -151,11 +163,118 @@ TEST(Validate, ThresholdsFileErrorsNameTheField) {
   expect_path(R"({"thresholds": [{"metric": "pixel.alpha.max", "bound": "x", "reason": "r"}]})", "/thresholds/0/bound");
   expect_path(R"({"thresholds": [{"metric": "pixel.alpha.max", "bound": 1}]})", "/thresholds/0/reason");
   expect_path(R"({"thresholds": [{"bound": 1, "reason": "r"}]})", "/thresholds/0/metric");
-  expect_path(R"({"thresholds": [{"metric": "m", "bound": 1, "reason": "r", "kind": "avg"}]})", "/thresholds/0/kind");
+  expect_path(R"({"thresholds": [{"metric": "pixel.alpha.max", "bound": 1, "reason": "r", "kind": "avg"}]})", "/thresholds/0/kind");
   expect_path(R"({"limits": []})", "/thresholds");
-  write_text(f, R"({"thresholds": [{"metric": "pixel.alpah.max", "bound": 1, "reason": "typo"}]})");
-  const nlohmann::json r = {{"metrics", {"pixel"}}, {"results", {{"m", {{"frames", {{{"time", 0}, {"pixel", {{"alpha", {{"max", 0.1}}}}}}}}}}}}};
-  EXPECT_THROW(evaluate_gates(r, load_thresholds(f), f), Error);
+  // Checked before any work: metric paths, methods, fields, run options.
+  expect_path(R"({"thresholds": [{"metric": "pixel.alpah.max", "bound": 1, "reason": "typo"}]})", "/thresholds/0/metric");
+  expect_path(R"({"thresholds": [{"metric": "pixels.alpha.max", "bound": 1, "reason": "typo"}]})", "/thresholds/0/metric");
+  expect_path(R"({"thresholds": [{"metric": "pixel.alpha.max", "method": "spherica", "bound": 1, "reason": "r"}]})", "/thresholds/0/method");
+  expect_path(R"({"thresholds": [{"metric": "pixel.alpha.max", "bound": 1, "reason": "r", "bnd": 2}]})", "/thresholds/0/bnd");
+  expect_path(R"({"thresholds": [{"metric": "pixel.alpha", "kind": "fraction", "bound": 1, "reason": "r"}]})", "/thresholds/0/above");
+  expect_path(R"({"thresholds": [{"metric": "clipping.score", "kind": "fraction", "above": 0.1, "bound": 1, "reason": "r"}]})", "/thresholds/0/metric");
+  expect_path(R"({"thresholds": [{"metric": "pixel.alpha", "kind": "fraction", "above": 0.1, "bound": 101, "reason": "r"}]})", "/thresholds/0/bound");
+  expect_path(R"({"thresholds": [{"metric": "pixel.alpha.max", "bound": 1, "reason": "r", "optional": "yes"}]})", "/thresholds/0/optional");
+  expect_path(R"({"run": {"sise": [1, 1]}, "thresholds": []})", "/run/sise");
+}
+
+// Results of one method, one or two frames, with the given pixel stats.
+nlohmann::json results_with(const nlohmann::json& pixel, int frames = 1, const char* group = "pixel") {
+  nlohmann::json fr = nlohmann::json::array();
+  for (int i = 0; i < frames; ++i) fr.push_back({{"time", double(i)}, {"pixel", pixel}});
+  return {{"metrics", {group}}, {"times", frames == 1 ? nlohmann::json({0.0}) : nlohmann::json({0.0, 1.0})},
+          {"results", {{"spherical", {{"frames", fr}}}}}};
+}
+
+ThresholdsFile thresholds_text(const std::string& text) {
+  const std::string f = test::write_temp("gates.json", text);
+  return load_thresholds(f, validate_gate_catalog());
+}
+
+TEST(Gates, NotComputedFailsUnlessOptional) {
+  const nlohmann::json r = results_with({{"alpha", {{"max", 0.1}, {"nonfinite", 0}}}});
+  // popping on one frame, a group not asked for, a method not run: each fails, saying why.
+  const nlohmann::json g = evaluate_gates(r, thresholds_text(R"({"thresholds": [
+    {"metric": "popping.score", "method": "spherical", "bound": 1, "reason": "r"},
+    {"metric": "clipping.score", "method": "spherical", "bound": 1, "reason": "r"},
+    {"metric": "pixel.alpha.max", "method": "planar", "bound": 1, "reason": "r"},
+    {"metric": "clipping.score", "method": "spherical", "bound": 1, "reason": "r", "optional": true}]})"));
+  ASSERT_EQ(g.size(), 4u);
+  EXPECT_EQ(g[0]["status"], "failed");
+  EXPECT_NE(g[0]["why"].get<std::string>().find("two or more frames"), std::string::npos) << g[0];
+  EXPECT_EQ(g[1]["status"], "failed");
+  EXPECT_NE(g[1]["why"].get<std::string>().find("clipping was not computed"), std::string::npos);
+  EXPECT_EQ(g[2]["status"], "failed");
+  EXPECT_NE(g[2]["why"].get<std::string>().find("planar was not run"), std::string::npos);
+  EXPECT_EQ(g[3]["status"], "skipped");
+  const GateSummary s = summarize(g);
+  EXPECT_EQ(s.failed, 3);
+  EXPECT_EQ(s.skipped, 1);
+  EXPECT_EQ(s.held, 0);
+}
+
+TEST(Gates, NonFiniteValuesFailUnlessAllowed) {
+  // All pixels infinite: max is 0 over no finite value, yet the gate fails.
+  const nlohmann::json r = results_with({{"distance_rel", {{"max", 0.0}, {"count", 0}, {"nonfinite", 4096}}}});
+  const nlohmann::json g = evaluate_gates(r, thresholds_text(R"({"thresholds": [
+    {"metric": "pixel.distance_rel.max", "bound": 1e-4, "reason": "r"},
+    {"metric": "pixel.distance_rel.max", "bound": 1e-4, "reason": "r", "allow_nonfinite": true}]})"));
+  EXPECT_EQ(g[0]["status"], "failed");
+  EXPECT_EQ(g[0]["nonfinite"], 4096);
+  EXPECT_EQ(g[1]["status"], "held");
+}
+
+TEST(Gates, WarningBoundWarnsAndSummaryCountsEachStatus) {
+  const nlohmann::json r = results_with({{"alpha", {{"rmse", 0.02}, {"max", 0.5}, {"nonfinite", 0}}}});
+  const nlohmann::json g = evaluate_gates(r, thresholds_text(R"({"thresholds": [
+    {"metric": "pixel.alpha.rmse", "bound": 0.05, "warn": 0.01, "reason": "r"},
+    {"metric": "pixel.alpha.rmse", "bound": 0.05, "warn": 0.03, "reason": "r"},
+    {"metric": "pixel.alpha.max", "bound": 0.1, "reason": "r"},
+    {"metric": "pixel.alpha.max", "kind": "min", "bound": 0.4, "reason": "r"}]})"));
+  EXPECT_EQ(g[0]["status"], "warned");
+  EXPECT_EQ(g[1]["status"], "held");
+  EXPECT_EQ(g[2]["status"], "failed");
+  EXPECT_EQ(g[3]["status"], "held");
+  const GateSummary s = summarize(g);
+  EXPECT_EQ(s.held, 2);
+  EXPECT_EQ(s.warned, 1);
+  EXPECT_EQ(s.failed, 1);
+  // JUnit: one testcase per gate, the failure and the warning shown.
+  const std::string x = junit_xml(g, {"size: thresholds set for [1,1], this run has [2,2]"}, "sbv");
+  EXPECT_NE(x.find("tests=\"5\" failures=\"1\""), std::string::npos) << x;
+  EXPECT_NE(x.find("<failure"), std::string::npos);
+  EXPECT_NE(x.find("warning: size"), std::string::npos);
+}
+
+TEST(Gates, PixelFractionGates) {
+  // 100 pixels, one with error 0.5 (a silhouette pixel), one NaN.
+  Plane<double> e(10, 10, 0.001);
+  e(3, 4) = 0.5;
+  e(7, 7) = std::nan("");
+  const ThresholdsFile t = thresholds_text(R"({"thresholds": [
+    {"metric": "pixel.alpha", "kind": "fraction", "above": 0.01, "bound": 2, "reason": "two in a hundred may be off"},
+    {"metric": "pixel.alpha", "kind": "fraction", "above": 0.01, "bound": 1.5, "reason": "r"},
+    {"metric": "pixel.alpha", "kind": "fraction", "above": 0.01, "per": "pixels", "bound": 1, "reason": "r"},
+    {"metric": "pixel.alpha", "kind": "fraction", "above": 1.0, "per": "pixels", "bound": 1, "reason": "r"}]})");
+  const nlohmann::json stats = pixel_stats_json(e, "pixel.alpha", fraction_requests(t));
+  ASSERT_EQ(stats["above"].size(), 2u);
+  const nlohmann::json g = evaluate_gates(results_with({{"alpha", stats}}), t);
+  EXPECT_EQ(g[0]["status"], "held") << g[0] << stats;  // 2 % (the NaN counts)
+  EXPECT_EQ(g[0]["value"], 2.0);
+  EXPECT_EQ(g[1]["status"], "failed");
+  EXPECT_EQ(g[2]["status"], "failed");  // 2 pixels > 1
+  EXPECT_EQ(g[3]["status"], "held");    // only the NaN is above 1.0
+  EXPECT_EQ(g[3]["value"], 1.0);
+}
+
+TEST(Gates, RunDifferencesAreListed) {
+  nlohmann::json r = results_with({{"alpha", {{"max", 0.0}, {"nonfinite", 0}}}});
+  r["options"] = {{"size", {128, 128}}, {"particle_scale", 1}};
+  const ThresholdsFile t = thresholds_text(R"({"run": {"size": [256, 256], "particle_scale": 1}, "thresholds": []})");
+  const std::vector<std::string> d = run_differences(r, t);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_NE(d[0].find("size"), std::string::npos);
+  r["options"]["size"] = {256, 256};
+  EXPECT_TRUE(run_differences(r, t).empty());
 }
 
 // Runs the sbv binary; returns its exit code.
@@ -174,9 +293,9 @@ TEST(Check, ReferencePassesShiftFailsRenderEndToEnd) {
   EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/ref/reference.exr --out " + dir + "/c1"), 0);
   const nlohmann::json r1 = nlohmann::json::parse(read_file(dir + "/c1/results.json"));
   EXPECT_TRUE(r1["pass"].get<bool>());
-  // Shifted by one pixel, it fails them (exit 1), and results.json says why.
+  // Shifted by one pixel, it fails them (exit 2), and results.json says why.
   write_exr(dir + "/shifted.exr", shifted(read_image(dir + "/ref/reference.exr"), 1));
-  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/shifted.exr --out " + dir + "/c2"), 1);
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/shifted.exr --out " + dir + "/c2"), 2);
   const nlohmann::json r2 = nlohmann::json::parse(read_file(dir + "/c2/results.json"));
   EXPECT_FALSE(r2["pass"].get<bool>());
   // The path an outside renderer takes: sbv render writes an EXR, check reads it.
@@ -184,11 +303,16 @@ TEST(Check, ReferencePassesShiftFailsRenderEndToEnd) {
   write_text(dir + "/loose.json", R"({"thresholds": [{"metric": "pixel.alpha.max", "bound": 1e-3, "reason": "exact method"}]})");
   EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/r/render.exr --thresholds " + dir + "/loose.json --out " + dir + "/c3"), 0);
   ASSERT_EQ(sbv("render " + scene + " --size 96x64 --method planar --out " + dir + "/p"), 0);
-  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/p/render.exr --thresholds " + dir + "/loose.json --out " + dir + "/c4"), 1);
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/p/render.exr --thresholds " + dir + "/loose.json --out " + dir + "/c4"), 2);
+  // --junit writes the gates for CI.
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/p/render.exr --thresholds " + dir + "/loose.json --junit " + dir +
+                "/junit.xml --out " + dir + "/c5"), 2);
+  EXPECT_NE(read_file(dir + "/junit.xml").find("<failure"), std::string::npos);
 }
 
 TEST(Check, BadCandidatesAreRefused) {
   const std::string dir = ::testing::TempDir() + "sbv_check_bad";
+  std::filesystem::remove_all(dir);
   make_dirs(dir);
   const std::string scene = test::source_path("scenes/duck-smoke/duck-smoke.gltf");
   ChannelImage img;
@@ -197,17 +321,22 @@ TEST(Check, BadCandidatesAreRefused) {
   img.names = {"R", "G", "B"};
   img.data.assign(96 * 64 * 3, 0.5f);
   write_exr(dir + "/no_alpha.exr", img);
-  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/no_alpha.exr --out " + dir + "/o"), 2);  // missing channel
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/no_alpha.exr --out " + dir + "/o"), 4);  // missing channel
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/missing.exr --out " + dir + "/o"), 4);   // unreadable
   img.names = {"A"};
-  img.data.assign(96 * 64, 0.1f);
-  img.data[100] = std::nanf("");
-  write_exr(dir + "/nan.exr", img);
-  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/nan.exr --out " + dir + "/o"), 2);  // non-finite
   img.width = 64;
   img.data.assign(64 * 64, 0.1f);
   write_exr(dir + "/square.exr", img);
-  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/square.exr --out " + dir + "/o"), 2);  // the Duck's camera is 1.5:1
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/square.exr --out " + dir + "/o"), 3);  // the Duck's camera is 1.5:1
   EXPECT_FALSE(std::ifstream(dir + "/o/results.json").good()) << "no results for a refused candidate";
+  // A renderer's NaN is a failure of the render (exit 2), counted in the results.
+  img.width = 96;
+  img.data.assign(96 * 64, 0.1f);
+  img.data[100] = std::nanf("");
+  write_exr(dir + "/nan.exr", img);
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/nan.exr --out " + dir + "/o"), 2);
+  const nlohmann::json r = nlohmann::json::parse(read_file(dir + "/o/results.json"));
+  EXPECT_EQ(r["results"]["candidate"]["frames"][0]["pixel"]["alpha"]["nan"], 1);
 }
 
 TEST(Validate, FailedRunKeepsThePreviousResults) {
@@ -215,7 +344,7 @@ TEST(Validate, FailedRunKeepsThePreviousResults) {
   const std::string scene = test::source_path("scenes/single-sphere/single-sphere.gltf");
   ASSERT_EQ(sbv("validate " + scene + " --size 32x32 --metrics pixel --out " + dir), 0);
   const std::string before = read_file(dir + "/results.json");
-  EXPECT_EQ(sbv("validate " + scene + " --size 32x32 --metrics pixel --thresholds /nonexistent.json --out " + dir), 2);
+  EXPECT_EQ(sbv("validate " + scene + " --size 32x32 --metrics pixel --thresholds /nonexistent.json --out " + dir), 4);
   EXPECT_EQ(read_file(dir + "/results.json"), before);
   EXPECT_NO_THROW(nlohmann::json::parse(before));
 }
@@ -245,7 +374,7 @@ TEST(Output, RunsAreStagedAndLeftoversOfKilledRunsCleaned) {
   EXPECT_EQ(entries, 1u);
   // A failed run (bad input after the output was prepared) changes nothing.
   const std::string before = read_file(dir + "/reference.exr");
-  EXPECT_EQ(sbv("reference " + scene + " --size 16x16 --camera nope --out " + dir), 2);
+  EXPECT_EQ(sbv("reference " + scene + " --size 16x16 --camera nope --out " + dir), 4);
   EXPECT_EQ(read_file(dir + "/reference.exr"), before);
   for (const auto& e : std::filesystem::directory_iterator(root)) EXPECT_EQ(e.path().filename(), "out");
   // The output path cannot be a folder: exit 5, nothing rendered.

@@ -1,13 +1,16 @@
 // sbv: validate particle-splatting renderers against an exact reference.
 // Thin front end: parse the command line, call the library, map the
-// outcome to an exit code (0 ok, 1 a threshold exceeded, 2 bad input or
-// usage, 3 internal error, 5 the output cannot be written).
+// outcome to an exit code, as OpenImageIO's idiff does: 0 pass, 1 warning,
+// 2 failure, 3 size mismatch, 4 file or usage error; 5 the output cannot be
+// written, 6 internal error (README: Commands).
 #include "html_report.h"
 #include "io/heatmap.h"
 #include "io/image_io.h"
 #include "metrics/gates.h"
 #include "metrics/validation.h"
+#include "metrics/check.h"
 #include "scene/camera.h"
+#include "scene/camera_export.h"
 #include "scene/gltf_load.h"
 #include "scene/scene_info.h"
 #include "splat/splat.h"
@@ -16,6 +19,7 @@
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_path.h"
+#include "util/version.h"
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
@@ -31,10 +35,16 @@
 namespace {
 
 constexpr int kExitOk = 0;
-constexpr int kExitThreshold = 1;
-constexpr int kExitBadInput = 2;
-constexpr int kExitInternal = 3;
-constexpr int kExitOutput = 5;  // the output cannot be written (permissions, disk full)
+constexpr int kExitWarning = 1;   // a warning bound exceeded, or the run differs from the thresholds' run
+constexpr int kExitFailure = 2;   // a bound exceeded, or a gate not computed
+constexpr int kExitSize = 3;      // the candidate's size does not match the view
+constexpr int kExitBadInput = 4;  // unreadable scene or image, bad option, bad thresholds file
+constexpr int kExitOutput = 5;    // the output cannot be written (permissions, disk full)
+constexpr int kExitInternal = 6;  // a bug, or out of memory despite the estimate
+
+// The command line, recorded in results.json; and without what never
+// changes an image (--out, --threads, --junit, --json), in every EXR.
+std::string g_command_line, g_image_options;
 
 // What a scene file may make sbv read and allocate (--allow-outside-uris).
 sbv::LoadLimits g_load_limits;
@@ -112,6 +122,26 @@ void write_preview(const std::string& path, const sbv::ChannelImage& img) {
   sbv::write_png_srgb(path, img.width, img.height, rgb);
 }
 
+// Provenance of an image sbv writes: the view's matrices, scene, camera,
+// time, version and the command line.
+sbv::ExrProvenance provenance(const sbv::Scene& scene, int camera, double t, int width, int height) {
+  const sbv::View v = sbv::make_view(scene, camera, t, width, height);
+  sbv::ExrProvenance p;
+  const sbv::mat4 ndc = sbv::projection_gl(v) * v.camera_from_world;
+  // glm's column-major storage is Imath's row-vector row-major layout.
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) {
+      p.world_to_camera[4 * c + r] = v.camera_from_world[c][r];
+      p.world_to_ndc[4 * c + r] = ndc[c][r];
+    }
+  p.scene = scene.path;
+  p.camera = scene.cameras[size_t(camera)].name;
+  p.time = t;
+  p.version = sbv::sbv_version();
+  p.options = g_image_options;
+  return p;
+}
+
 struct ViewArgs {
   std::string scene;
   std::string camera;
@@ -163,7 +193,8 @@ int run_reference(const ReferenceArgs& a, const std::string& out) {
   sbv::ReferenceStats st;
   const sbv::ChannelImage img =
       sbv::render_reference(scene, rv.camera, a.view.time, rv.width, rv.height, opt, &st, progress_line("reference"));
-  sbv::write_exr(out + "/reference.exr", img);
+  const sbv::ExrProvenance prov = provenance(scene, rv.camera, a.view.time, rv.width, rv.height);
+  sbv::write_exr(out + "/reference.exr", img, &prov);
   write_preview(out + "/reference.png", img);
   const double mrays = st.seconds > 0 ? st.rays / st.seconds * 1e-6 : 0.0;
   if (a.json) {
@@ -253,7 +284,8 @@ int run_render(const RenderArgs& a, const std::string& out) {
     char name[64];
     if (a.frames.empty()) std::snprintf(name, sizeof name, "render");
     else std::snprintf(name, sizeof name, "render_%04zu", f);
-    sbv::write_exr(out + "/" + name + ".exr", img);
+    const sbv::ExrProvenance prov = provenance(scene, rv.camera, times[f], rv.width, rv.height);
+    sbv::write_exr(out + "/" + name + ".exr", img, &prov);
     write_preview(out + "/" + name + ".png", img);
     frames.push_back({{"time", times[f]}, {"exr", a.out + "/" + name + ".exr"}, {"seconds", st.seconds},
                       {"opaque_pass", st.opaque_pass}, {"triangles", st.triangles}, {"particles", st.particles},
@@ -285,25 +317,43 @@ std::vector<std::string> split_list(const std::string& s) {
   return out;
 }
 
-// Writes results.json (last, atomically) and report.html; prints the gate
-// summary; returns the exit code.
-int finish_run(nlohmann::json results, const std::vector<sbv::Threshold>& thresholds, const std::string& thresholds_file,
-               const std::string& out, const std::string& shown) {
-  results["gates"] = sbv::evaluate_gates(results, thresholds, thresholds_file);
-  results["pass"] = sbv::gates_pass(results["gates"]);
-  int failed = 0;
+// Writes results.json (last, atomically), report.html and, with --junit,
+// JUnit XML; prints failures, warnings and the gate summary; returns the
+// exit code: 2 if a gate failed, 1 if one warned or the run differs from
+// the one the thresholds were set for, else 0.
+int finish_run(nlohmann::json results, const sbv::ThresholdsFile& thresholds, const std::string& out, const std::string& shown,
+               const std::string& junit) {
+  results["sbv_version"] = sbv::sbv_version();
+  results["command_line"] = g_command_line;
+  results["gates"] = sbv::evaluate_gates(results, thresholds);
+  const std::vector<std::string> diffs = sbv::run_differences(results, thresholds);
+  results["run_differences"] = diffs;
+  const sbv::GateSummary sum = sbv::summarize(results["gates"]);
+  results["gate_summary"] = {{"held", sum.held}, {"failed", sum.failed}, {"warned", sum.warned}, {"skipped", sum.skipped}};
+  results["pass"] = sum.failed == 0;
   for (const auto& g : results["gates"]) {
-    if (g.value("pass", true)) continue;
-    ++failed;
-    std::printf("FAIL  %s  %s = %s, bound %s %g (%s); worst at t = %s, pixel %s\n", g["method"].get<std::string>().c_str(),
-                g["metric"].get<std::string>().c_str(), g["value"].dump().c_str(), g["kind"] == "max" ? "<=" : ">=",
-                g["bound"].get<double>(), g["reason"].get<std::string>().c_str(), g["worst"]["time"].dump().c_str(),
-                g["worst"]["pixel"].dump().c_str());
+    const std::string st = g.value("status", "failed");
+    if (st != "failed" && st != "warned") continue;
+    std::printf("%s  %s  %s = %s, bound %s %s (%s)%s%s\n", st == "failed" ? "FAIL" : "WARN", g["method"].get<std::string>().c_str(),
+                g["metric"].get<std::string>().c_str(), g.value("value", nlohmann::json(nullptr)).dump().c_str(),
+                g["kind"] == "min" ? ">=" : "<=", (st == "warned" && g.contains("warn") ? g["warn"] : g["bound"]).dump().c_str(),
+                g["reason"].get<std::string>().c_str(), g.contains("why") ? ("; " + g["why"].get<std::string>()).c_str() : "",
+                g.contains("worst") ? ("; worst at t = " + g["worst"]["time"].dump() + ", pixel " + g["worst"]["pixel"].dump()).c_str() : "");
   }
+  for (const std::string& d : diffs) std::printf("WARN  run differs from the thresholds' run: %s\n", d.c_str());
   sbv::write_file_atomic(out + "/report.html", sbv::html_report(results));
+  if (!junit.empty()) sbv::write_file_atomic(junit, sbv::junit_xml(results["gates"], diffs, "sbv"));
   sbv::write_file_atomic(out + "/results.json", results.dump(1) + "\n");
-  std::printf("%zu gates, %d failed; wrote %s/results.json and %s/report.html\n", results["gates"].size(), failed, shown.c_str(), shown.c_str());
-  return failed ? kExitThreshold : kExitOk;
+  std::printf("%zu gates: %d held, %d failed, %d warned, %d skipped; wrote %s/results.json and %s/report.html\n", results["gates"].size(),
+              sum.held, sum.failed, sum.warned, sum.skipped, shown.c_str(), shown.c_str());
+  if (sum.failed) return kExitFailure;
+  return sum.warned || !diffs.empty() ? kExitWarning : kExitOk;
+}
+
+// A thresholds file checked against what the run can gate on, before any
+// work; no file: no gates.
+sbv::ThresholdsFile thresholds_of(const std::string& path, const sbv::GateCatalog& catalog) {
+  return path.empty() ? sbv::ThresholdsFile{} : sbv::load_thresholds(path, catalog);
 }
 
 // The console summary: one row per method, the columns of the metric
@@ -337,10 +387,33 @@ struct ValidateArgs {
   std::string density = "article";
   RenderArgs render;  // particle scale, storage, upsampling, fade
   std::string out;
+  std::string junit;
 };
 
+// One method's (or a candidate's) pictures: render.exr/.png, error.exr and
+// alpha_error.png, the |alpha error| colour-mapped with its scale.
+void write_method_images(const std::string& dir, const sbv::ChannelImage& render, const sbv::ChannelImage& error,
+                         const sbv::ExrProvenance& prov) {
+  sbv::make_dirs(dir);
+  sbv::write_exr(dir + "/render.exr", render, &prov);
+  write_preview(dir + "/render.png", render);
+  sbv::write_exr(dir + "/error.exr", error, &prov);
+  std::vector<double> ae(size_t(error.width) * size_t(error.height));
+  double vmax = 0;
+  const int ca = error.channel("A_error");
+  for (int y = 0; y < error.height; ++y)
+    for (int x = 0; x < error.width; ++x) {
+      double& e = ae[size_t(y) * size_t(error.width) + size_t(x)];
+      e = std::abs(error.at(x, y, ca));
+      if (std::isfinite(e)) vmax = std::max(vmax, e);
+    }
+  sbv::write_heatmap_png(dir + "/alpha_error.png", ae, error.width, error.height, vmax > 0 ? vmax : 1e-6, "ABS ERROR OF ALPHA");
+}
+
 int run_validate(const ValidateArgs& a, const std::string& out) {
+  const sbv::ThresholdsFile thresholds = thresholds_of(a.thresholds, sbv::validate_gate_catalog());
   sbv::ValidateOptions vo;
+  vo.fraction = sbv::fraction_requests(thresholds);
   RenderArgs ra = a.render;
   ra.method = "spherical";
   vo.base = splat_options(ra);
@@ -358,7 +431,6 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   }
   if (!(vo.density = sbv::find_density_model(a.density)))
     throw sbv::Error({"", "--density"}, "expected " + sbv::density_model_names() + "; got \"" + a.density + "\"");
-  const std::vector<sbv::Threshold> thresholds = a.thresholds.empty() ? std::vector<sbv::Threshold>{} : sbv::load_thresholds(a.thresholds);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
   vo.camera = rv.camera;
@@ -372,67 +444,117 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   vo.progress = [](const std::string& s) { std::fprintf(stderr, "validate: %s\n", s.c_str()); };
   const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
   // Pictures and error images, then the results.
-  sbv::write_exr(out + "/reference.exr", vr.reference);
+  const sbv::ExrProvenance prov = provenance(scene, vo.camera, vo.times.front(), vo.width, vo.height);
+  sbv::write_exr(out + "/reference.exr", vr.reference, &prov);
   write_preview(out + "/reference.png", vr.reference);
-  for (const auto& [name, im] : vr.images) {
-    const std::string dir = out + "/" + name;
-    sbv::make_dirs(dir);
-    sbv::write_exr(dir + "/render.exr", im.render);
-    write_preview(dir + "/render.png", im.render);
-    sbv::write_exr(dir + "/error.exr", im.error);
-    std::vector<double> ae(size_t(im.error.width) * size_t(im.error.height));
-    double vmax = 0;
-    for (size_t p = 0; p < ae.size(); ++p) {
-      ae[p] = std::abs(im.error.data[p * 3]);
-      if (std::isfinite(ae[p])) vmax = std::max(vmax, ae[p]);
-    }
-    sbv::write_heatmap_png(dir + "/alpha_error.png", ae, im.error.width, im.error.height, vmax > 0 ? vmax : 1e-6, "ABS ERROR OF ALPHA");
-  }
+  for (const auto& [name, im] : vr.images) write_method_images(out + "/" + name, im.render, im.error, prov);
   print_summary(vr.results, vo);
-  return finish_run(vr.results, thresholds, a.thresholds, out, a.out);
+  return finish_run(vr.results, thresholds, out, a.out, a.junit);
 }
 
 struct CheckArgs {
   ViewArgs view;
   std::string candidate;
+  std::string frames;
   std::string thresholds;
   std::string out;
+  std::string junit;
+  bool flip_y = false;
+  std::string depth = "euclidean";
+  std::vector<std::string> channels;  // CONTRACT=FILE_CHANNEL
+  std::string density = "article";
+  int spp = 1;
+  bool radiance = false;
 };
 
+// The defaults (README: Checking your own renderer): tight enough that the
+// exact reference passes and the same image shifted by one pixel fails;
+// radiance only with --radiance.
+sbv::ThresholdsFile default_check_thresholds(bool radiance) {
+  sbv::ThresholdsFile t;
+  auto add = [&](const char* metric, double bound, const char* reason, bool optional) {
+    sbv::Threshold th;
+    th.metric = metric;
+    th.bound = bound;
+    th.reason = reason;
+    th.optional = optional;  // a channel the candidate may not have
+    th.pointer = "default";
+    t.thresholds.push_back(th);
+  };
+  add("pixel.alpha.max", 1e-3, "default: alpha within 1e-3 of the exact reference everywhere", false);
+  add("pixel.transmittance.max", 1e-3, "default: transmittance within 1e-3 everywhere", false);
+  add("pixel.tau.rmse", 1e-3, "default: optical depth RMSE within 1e-3 (when the candidate has tau)", true);
+  add("pixel.distance_rel.max", 1e-4, "default: distance map within 1e-4 relative (when the candidate has distance)", true);
+  if (radiance) add("pixel.radiance.rmse", 1e-3, "default: radiance RMSE within 1e-3 (--radiance)", false);
+  return t;
+}
+
 int run_check(const CheckArgs& a, const std::string& out) {
-  const std::vector<sbv::Threshold> user = a.thresholds.empty() ? std::vector<sbv::Threshold>{} : sbv::load_thresholds(a.thresholds);
-  const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
-  const int cam = sbv::find_camera(scene, a.view.camera);
-  const sbv::ChannelImage cand = sbv::read_image(a.candidate);
-  const double aspect = scene.cameras[size_t(cam)].aspect;
-  if (aspect > 0 && std::abs(double(cand.width) / cand.height - aspect) > 0.01 * aspect)
-    throw sbv::Error({a.candidate, "size"}, std::to_string(cand.width) + "x" + std::to_string(cand.height) +
-                                                " does not have the aspect ratio of camera '" + scene.cameras[size_t(cam)].name +
-                                                "' (" + std::to_string(aspect) + ")");
-  sbv::ReferenceOptions ro;
-  ro.blend = false;  // a candidate is compared with the exact integral only
-  check_memory(double(cand.width) * double(cand.height) * 256.0, "--candidate",
-               "checking a " + std::to_string(cand.width) + "x" + std::to_string(cand.height) + " candidate");
-  const sbv::ChannelImage ref = sbv::render_reference(scene, cam, a.view.time, cand.width, cand.height, ro, nullptr);
-  nlohmann::json results = {{"schema", "sbv-results/1"}, {"scene", a.view.scene}, {"camera", scene.cameras[size_t(cam)].name},
-                            {"size", {cand.width, cand.height}}, {"times", {a.view.time}}, {"density", "article"},
-                            {"particle_scale", 1}, {"metrics", {"pixel"}}, {"candidate", a.candidate}};
-  const nlohmann::json px = sbv::candidate_metrics(cand, ref, a.candidate);
-  results["results"] = {{"candidate", {{"frames", {{{"time", a.view.time}, {"pixel", px}}}}}}};
-  std::vector<sbv::Threshold> th = user;
-  if (a.thresholds.empty()) {
-    // Defaults (README): tight enough that the exact reference passes and
-    // the same image shifted by one pixel fails.
-    th.push_back({"pixel.alpha.max", "*", "max", 1e-3, "default: alpha within 1e-3 of the exact reference everywhere"});
-    th.push_back({"pixel.transmittance.max", "*", "max", 1e-3, "default: transmittance within 1e-3 everywhere"});
-    if (px.contains("tau")) th.push_back({"pixel.tau.rmse", "*", "max", 1e-3, "default: optical depth RMSE within 1e-3"});
-    if (px.contains("radiance")) th.push_back({"pixel.radiance.rmse", "*", "max", 1e-3, "default: radiance RMSE within 1e-3"});
-    if (px.contains("distance_rel")) th.push_back({"pixel.distance_rel.max", "*", "max", 1e-4, "default: distance map within 1e-4 relative"});
+  const sbv::ThresholdsFile thresholds =
+      a.thresholds.empty() ? default_check_thresholds(a.radiance) : thresholds_of(a.thresholds, sbv::check_gate_catalog());
+  sbv::CheckOptions co;
+  co.fraction = sbv::fraction_requests(thresholds);
+  co.radiance = a.radiance;
+  co.spp = a.spp;
+  if (a.spp < 1 || a.spp > 16) throw sbv::Error({"", "--spp"}, "expected 1..16 samples per pixel side");
+  if (!(co.density = sbv::find_density_model(a.density)))
+    throw sbv::Error({"", "--density"}, "expected " + sbv::density_model_names() + "; got \"" + a.density + "\"");
+  co.conventions.flip_y = a.flip_y;
+  if (!(co.conventions.depth = sbv::find_depth_convention(a.depth)))
+    throw sbv::Error({"", "--depth"}, "expected " + sbv::depth_convention_names() + "; got \"" + a.depth + "\"");
+  for (const std::string& m : a.channels) {
+    const size_t eq = m.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == m.size())
+      throw sbv::Error({"", "--channel"}, "expected CHANNEL=NAME_IN_FILE (for example A=ViewLayer.Combined.A), got \"" + m + "\"");
+    co.conventions.channels[m.substr(0, eq)] = m.substr(eq + 1);
   }
-  sbv::write_exr(out + "/reference.exr", ref);
-  sbv::write_exr(out + "/error.exr", sbv::error_image(cand, ref));
-  std::printf("candidate %s: alpha rmse %.4g max %.4g\n", a.candidate.c_str(), px["alpha"]["rmse"].get<double>(), px["alpha"]["max"].get<double>());
-  return finish_run(results, th, a.thresholds, out, a.out);
+  co.times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
+  if (a.frames.empty() && a.candidate.find('%') != std::string::npos)
+    throw sbv::Error({"", "--candidate"}, "a file name pattern needs --frames");
+  for (size_t i = 0; i < co.times.size(); ++i) co.files.push_back(sbv::candidate_file(a.candidate, int(i)));
+  const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
+  co.camera = sbv::find_camera(scene, a.view.camera);
+  const sbv::ChannelImage first = sbv::read_image(co.files.front());
+  check_memory(double(first.width) * double(first.height) * 256.0, "--candidate",
+               "checking a " + std::to_string(first.width) + "x" + std::to_string(first.height) + " candidate");
+  const sbv::CheckOutput r = sbv::run_check(scene, co);
+  const sbv::ExrProvenance prov = provenance(scene, co.camera, co.times.front(), first.width, first.height);
+  sbv::write_exr(out + "/reference.exr", r.reference, &prov);
+  write_preview(out + "/reference.png", r.reference);
+  write_method_images(out + "/candidate", r.candidate, r.error, prov);
+  const auto& px = r.results["results"]["candidate"]["frames"][0]["pixel"];
+  std::printf("candidate %s: alpha rmse %.4g max %.4g (non-finite %s)", co.files.front().c_str(), px["alpha"]["rmse"].get<double>(),
+              px["alpha"]["max"].get<double>(), px["alpha"]["nonfinite"].dump().c_str());
+  if (!r.results["ignored_channels"].empty()) std::printf("; channels not checked: %s", r.results["ignored_channels"].dump().c_str());
+  std::printf("\n");
+  return finish_run(r.results, thresholds, out, a.out, a.junit);
+}
+
+struct CameraArgs {
+  ViewArgs view;
+  bool json = false;
+  std::string particles;  // FILE.json or FILE.bin
+};
+
+// `sbv camera`: the view as sbv renders it, for another renderer.
+int run_camera(const CameraArgs& a) {
+  const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
+  const ResolvedView rv = resolve_view(scene, a.view);
+  const nlohmann::json cam = sbv::camera_json(scene, rv.camera, a.view.time, rv.width, rv.height);
+  if (!a.particles.empty()) {
+    const bool bin = a.particles.size() > 4 && a.particles.compare(a.particles.size() - 4, 4, ".bin") == 0;
+    sbv::write_file_atomic(a.particles, bin ? sbv::particles_blob(scene, rv.camera, a.view.time, rv.width, rv.height)
+                                            : sbv::particles_json(scene, rv.camera, a.view.time, rv.width, rv.height).dump(1) + "\n");
+  }
+  if (a.json) {
+    std::cout << cam.dump(2) << "\n";
+  } else {
+    std::printf("camera %s at t = %g, %dx%d: yfov %.6g rad, aspect %.6g, near %g, far %s\n", cam["camera"].get<std::string>().c_str(),
+                a.view.time, rv.width, rv.height, cam["yfov"].get<double>(), cam["aspect"].get<double>(), cam["near"].get<double>(),
+                cam["far"].dump().c_str());
+    std::printf("%s\n(--json prints the matrices)\n", cam["conventions"].get<std::string>().c_str());
+  }
+  return kExitOk;
 }
 
 }  // namespace
@@ -453,13 +575,20 @@ int run_stress(bool json) {
       std::printf("%-22s %12.3g %10.3g %8zu  %s%s\n", c.name, r.worst, c.bound, r.samples, c.what, pass ? "" : "  EXCEEDED");
   }
   if (json) std::printf("%s\n", rows.dump(1).c_str());
-  return ok ? kExitOk : kExitThreshold;
+  return ok ? kExitOk : kExitFailure;
 }
 
 // The density models' table (shade/volume.h) for --help.
 std::string density_help() {
   std::string s;
   for (const sbv::DensityModelInfo& m : sbv::density_models()) s += (s.empty() ? "" : "; ") + std::string(m.name) + ": " + m.help;
+  return s;
+}
+
+// The depth conventions' table (metrics/check.h) for --help.
+std::string depth_help() {
+  std::string s;
+  for (const sbv::DepthConvention& d : sbv::depth_conventions()) s += (s.empty() ? "" : "; ") + std::string(d.name) + ": " + d.help;
   return s;
 }
 
@@ -529,14 +658,29 @@ int main(int argc, char** argv) {
   val_cmd->add_option("--metrics", val.metrics, "Comma-separated metric groups (default all): " + sbv::metric_group_names());
   val_cmd->add_option("--density", val.density, "Reference density model (default article): " + density_help());
   add_splat_options(val_cmd, &val.render);
+  val_cmd->add_option("--junit", val.junit, "Also write the gates as JUnit XML to this file");
   val_cmd->add_option("--out", val.out, "Output folder (created if missing)")->required();
 
   CheckArgs chk;
-  CLI::App* chk_cmd = app.add_subcommand("check", "Check another renderer's EXR (channels A or transmittance; optional tau, R G B, distance) against the exact reference");
+  CLI::App* chk_cmd = app.add_subcommand("check", "Check another renderer's EXR (channels A or transmittance; optional tau, distance, R G B) against the exact reference");
   add_view_options(chk_cmd, &chk.view, false);  // the size is the candidate's
-  chk_cmd->add_option("--candidate", chk.candidate, "The EXR to check")->required();
+  chk_cmd->add_option("--candidate", chk.candidate, "The EXR to check, or a pattern with one %d conversion (dir/frame_%04d.exr, frame 0 first) with --frames")->required();
+  chk_cmd->add_option("--frames", chk.frames, "Times START:END:STEP of the candidate's frames (popping and per-frame errors)");
+  chk_cmd->add_flag("--flip-y", chk.flip_y, "The candidate's rows are bottom-up (OpenGL read-back order)");
+  chk_cmd->add_option("--depth", chk.depth, "How the distance channel is encoded (default euclidean): " + depth_help());
+  chk_cmd->add_option("--channel", chk.channels, "CHANNEL=NAME: take sbv's CHANNEL (A, transmittance, tau, distance, R, G, B) from the file's channel NAME; parts of a multi-part EXR are PART.CHANNEL (repeatable)");
+  chk_cmd->add_option("--density", chk.density, "Reference density model (default article): " + density_help());
+  chk_cmd->add_option("--spp", chk.spp, "Reference samples per pixel: N x N stratified (default 1: the pixel centre)");
+  chk_cmd->add_flag("--radiance", chk.radiance, "Also check R G B (they can only match sbv's own shading model; off by default)");
   chk_cmd->add_option("--thresholds", chk.thresholds, "Thresholds file (default bounds: README)");
+  chk_cmd->add_option("--junit", chk.junit, "Also write the gates as JUnit XML to this file");
   chk_cmd->add_option("--out", chk.out, "Output folder (created if missing)")->required();
+
+  CameraArgs cam;
+  CLI::App* cam_cmd = app.add_subcommand("camera", "The view as sbv renders it: matrices (OpenGL and zero-to-one), fov, near/far, pixel-centre rule; optionally the visible particles");
+  add_view_options(cam_cmd, &cam.view);
+  cam_cmd->add_flag("--json", cam.json, "Print JSON (the matrices) instead of a summary");
+  cam_cmd->add_option("--particles", cam.particles, "Write the view's particles in camera space to FILE.json, or FILE.bin (binary, layout in README)");
 
   std::string methods_format = "text";
   CLI::App* methods_cmd = app.add_subcommand("methods", "The splatting methods' table: quad, coverage, interval, source, what each gets wrong");
@@ -554,11 +698,22 @@ int main(int argc, char** argv) {
   int threads = 0;
   app.add_option("--threads", threads, "Worker threads (default: all cores); output is the same for any count");
 
+  for (int i = 0; i < argc; ++i) {
+    const std::string arg = argv[i];
+    g_command_line += (i ? " " : "") + arg;
+    if (arg == "--out" || arg == "--threads" || arg == "--junit") {
+      ++i;
+      if (i < argc) g_command_line += " " + std::string(argv[i]);
+      continue;
+    }
+    if (arg == "--json" || arg.rfind("--out=", 0) == 0 || arg.rfind("--threads=", 0) == 0 || arg.rfind("--junit=", 0) == 0) continue;
+    g_image_options += (g_image_options.empty() ? "" : " ") + arg;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
-    return rc == 0 ? kExitOk : kExitBadInput;
+    return rc == 0 ? kExitOk : kExitBadInput;  // CLI11 printed the usage error
   }
   std::unique_ptr<tbb::global_control> thread_limit;
   if (threads > 0) thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
@@ -569,13 +724,14 @@ int main(int argc, char** argv) {
     auto staged = [](const std::string& dir, const auto& run) {
       sbv::OutputRun out(dir);
       const int rc = run(out.path());
-      if (rc == kExitOk || rc == kExitThreshold) out.commit();
+      if (rc == kExitOk || rc == kExitWarning || rc == kExitFailure) out.commit();
       return rc;
     };
     if (*ref_cmd) return staged(ref.out, [&](const std::string& o) { return run_reference(ref, o); });
     if (*render_cmd) return staged(rnd.out, [&](const std::string& o) { return run_render(rnd, o); });
     if (*val_cmd) return staged(val.out, [&](const std::string& o) { return run_validate(val, o); });
     if (*chk_cmd) return staged(chk.out, [&](const std::string& o) { return run_check(chk, o); });
+    if (*cam_cmd) return run_camera(cam);
     if (*stress_cmd) return run_stress(stress_json);
     if (*methods_cmd) return run_methods(methods_format);
   } catch (const sbv::Error& e) {
@@ -587,6 +743,7 @@ int main(int argc, char** argv) {
       for (const auto& [field, option] : kOptionOf)
         if (e.where().path == field) msg = sbv::format_error({"", option}, e.detail());
     std::fprintf(stderr, "sbv: error: %s\n", sbv::printable(msg).c_str());
+    if (e.kind() == sbv::ErrorKind::size) return kExitSize;
     return e.kind() == sbv::ErrorKind::output ? kExitOutput : kExitBadInput;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "sbv: error: out of memory; use a smaller --size, fewer --frames or fewer methods\n");

@@ -11,7 +11,7 @@
 
 namespace sbv {
 
-void write_exr(const std::string& path, const ChannelImage& img) {
+void write_exr(const std::string& path, const ChannelImage& img, const ExrProvenance* prov) {
   write_atomic_with(path, [&](const std::string& tmp) {
     auto out = OIIO::ImageOutput::create(tmp);
     if (!out) throw Error({path, ""}, "cannot create an EXR writer: " + OIIO::geterror());
@@ -21,8 +21,25 @@ void write_exr(const std::string& path, const ChannelImage& img) {
     for (size_t i = 0; i < img.names.size(); ++i)
       if (img.names[i] == "A") spec.alpha_channel = int(i);
     spec.attribute("compression", "zip");
-    spec.attribute("Software", "sbv");
+    spec.attribute("Software", prov ? "sbv " + prov->version : std::string("sbv"));
     spec.attribute("DateTime", "");  // no timestamp: same inputs, same bytes
+    if (prov) {
+      // OpenEXR's standard worldToCamera and worldToNDC (row vectors, as
+      // Imath's M44f stores them: the transpose of the column-major glm
+      // matrices), and what made the image.
+      float w2c[16], w2n[16];
+      for (int i = 0; i < 16; ++i) {
+        w2c[i] = prov->world_to_camera[i];
+        w2n[i] = prov->world_to_ndc[i];
+      }
+      spec.attribute("worldtocamera", OIIO::TypeMatrix, w2c);
+      spec.attribute("worldtoscreen", OIIO::TypeMatrix, w2n);
+      spec.attribute("sbv:scene", prov->scene);
+      spec.attribute("sbv:camera", prov->camera);
+      spec.attribute("sbv:time", float(prov->time));
+      spec.attribute("sbv:version", prov->version);
+      spec.attribute("sbv:options", prov->options);
+    }
     if (!out->open(tmp, spec)) throw Error({path, ""}, "cannot open for writing: " + out->geterror());
     if (!out->write_image(OIIO::TypeDesc::FLOAT, img.data.data())) throw Error({path, ""}, "write failed: " + out->geterror());
     if (!out->close()) throw Error({path, ""}, "close failed: " + out->geterror());
@@ -32,17 +49,39 @@ void write_exr(const std::string& path, const ChannelImage& img) {
 ChannelImage read_image(const std::string& path) {
   auto in = OIIO::ImageInput::open(path);
   if (!in) throw Error({path, ""}, "cannot read image: " + OIIO::geterror());
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.width > 65536 || spec.height > 65536)
-    throw Error({path, ""}, "image size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " is not supported");
   ChannelImage img;
-  img.width = spec.width;
-  img.height = spec.height;
-  img.names = spec.channelnames;
-  img.data.resize(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data.data()))
-    throw Error({path, ""}, "cannot decode image: " + in->geterror());
+  // Every part (subimage) of a multi-part file; their channels are named
+  // PART.CHANNEL, PART the part's name (or "partN" without one).
+  std::vector<std::vector<float>> parts;
+  int nparts = 0;
+  while (in->seek_subimage(nparts, 0)) ++nparts;
+  for (int part = 0; part < nparts; ++part) {
+    if (!in->seek_subimage(part, 0)) throw Error({path, ""}, "cannot read part " + std::to_string(part) + ": " + in->geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.width > 65536 || spec.height > 65536)
+      throw Error({path, ""}, "image size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " is not supported");
+    if (part == 0) {
+      img.width = spec.width;
+      img.height = spec.height;
+    } else if (spec.width != img.width || spec.height != img.height) {
+      throw Error({path, "part " + std::to_string(part)}, "its size differs from the first part's");
+    }
+    const std::string pname = spec.get_string_attribute("oiio:subimagename", "part" + std::to_string(part));
+    for (const std::string& c : spec.channelnames) img.names.push_back(nparts > 1 ? pname + "." + c : c);
+    parts.emplace_back(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
+    if (!in->read_image(part, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, parts.back().data()))
+      throw Error({path, ""}, "cannot decode image: " + in->geterror());
+  }
   in->close();
+  const size_t n = size_t(img.width) * size_t(img.height), nch = img.names.size();
+  img.data.resize(n * nch);
+  size_t c0 = 0;
+  for (const auto& p : parts) {
+    const size_t pc = p.size() / n;
+    for (size_t i = 0; i < n; ++i)
+      for (size_t c = 0; c < pc; ++c) img.data[i * nch + c0 + c] = p[i * pc + c];
+    c0 += pc;
+  }
   return img;
 }
 

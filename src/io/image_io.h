@@ -9,11 +9,23 @@
 
 namespace sbv {
 
-// Writes a float EXR (zip compression, deterministic), atomically.
-void write_exr(const std::string& path, const ChannelImage& img);
+// Where an image came from, written into its EXR header: the standard
+// worldToCamera and worldToNDC matrices (row-major, row vectors: p' = p M,
+// as OpenEXR stores them) and sbv's own attributes sbv:scene, sbv:camera,
+// sbv:time, sbv:version, sbv:options.
+struct ExrProvenance {
+  double world_to_camera[16] = {};
+  double world_to_ndc[16] = {};
+  std::string scene, camera, version, options;
+  double time = 0.0;
+};
 
-// Reads any image OpenImageIO can read as float channels with their names.
-// Throws sbv::Error naming the file.
+// Writes a float EXR (zip compression, deterministic), atomically.
+void write_exr(const std::string& path, const ChannelImage& img, const ExrProvenance* provenance = nullptr);
+
+// Reads any image OpenImageIO can read as float channels with their names;
+// the parts of a multi-part EXR become channels PART.CHANNEL. Throws
+// sbv::Error naming the file.
 ChannelImage read_image(const std::string& path);
 
 // Writes an 8-bit sRGB PNG from linear RGB (3 floats per pixel), atomically.

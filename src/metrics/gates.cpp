@@ -9,7 +9,88 @@
 
 namespace sbv {
 
-std::vector<Threshold> load_thresholds(const std::string& path) {
+namespace {
+
+const std::set<std::string> kThresholdKeys = {"metric", "method", "kind", "bound", "warn", "above", "per", "optional", "allow_nonfinite", "reason"};
+const std::set<std::string> kFileKeys = {"version", "run", "thresholds", "$schema", "description"};
+
+std::string join(const std::set<std::string>& s) {
+  std::string o;
+  for (const std::string& x : s) o += (o.empty() ? "" : ", ") + x;
+  return o;
+}
+
+double finite_number(const nlohmann::json& t, const char* key, const std::string& path, const std::string& p, const char* what) {
+  const auto& v = t[key];
+  if (!v.is_number() || !std::isfinite(v.get<double>())) throw Error({path, p + "/" + key}, std::string("expected ") + what);
+  return v.get<double>();
+}
+
+bool boolean(const nlohmann::json& t, const char* key, const std::string& path, const std::string& p) {
+  if (!t.contains(key)) return false;
+  if (!t[key].is_boolean()) throw Error({path, p + "/" + key}, "expected true or false");
+  return t[key].get<bool>();
+}
+
+Threshold parse_threshold(const nlohmann::json& t, const std::string& path, const std::string& p, const GateCatalog& cat) {
+  if (!t.is_object()) throw Error({path, p}, "expected an object");
+  for (auto it = t.begin(); it != t.end(); ++it)
+    if (!kThresholdKeys.count(it.key())) throw Error({path, p + "/" + it.key()}, "unknown field; expected one of " + join(kThresholdKeys));
+  Threshold th;
+  th.pointer = p;
+  if (!t.contains("metric") || !t["metric"].is_string()) throw Error({path, p + "/metric"}, "expected a metric path (string)");
+  th.metric = t["metric"];
+  if (t.contains("method")) {
+    if (!t["method"].is_string()) throw Error({path, p + "/method"}, "expected a method name or \"*\"");
+    th.method = t["method"];
+    if (th.method != "*" && !cat.methods.count(th.method))
+      throw Error({path, p + "/method"}, "unknown method \"" + th.method + "\"; expected \"*\" or one of " + join(cat.methods));
+  }
+  if (t.contains("kind")) {
+    if (t["kind"] != "max" && t["kind"] != "min" && t["kind"] != "fraction")
+      throw Error({path, p + "/kind"}, "expected \"max\", \"min\" or \"fraction\"");
+    th.kind = t["kind"];
+  }
+  if (th.kind == "fraction") {
+    if (!cat.fraction_stats.count(th.metric))
+      throw Error({path, p + "/metric"}, "a fraction gate needs a per-pixel statistic; expected one of " + join(cat.fraction_stats));
+    if (!t.contains("above")) throw Error({path, p + "/above"}, "a fraction gate needs \"above\": the per-pixel error threshold");
+    th.above = finite_number(t, "above", path, p, "a finite error threshold >= 0");
+    if (th.above < 0) throw Error({path, p + "/above"}, "expected a finite error threshold >= 0");
+    if (t.contains("per")) {
+      if (t["per"] != "percent" && t["per"] != "pixels") throw Error({path, p + "/per"}, "expected \"percent\" or \"pixels\"");
+      th.per = t["per"];
+    }
+  } else {
+    if (t.contains("above") || t.contains("per")) throw Error({path, p + "/kind"}, "\"above\" and \"per\" belong to kind \"fraction\"");
+    const std::string group = th.metric.substr(0, th.metric.find('.'));
+    const auto g = cat.paths.find(group);
+    if (g == cat.paths.end()) {
+      std::set<std::string> groups;
+      for (const auto& [name, paths] : cat.paths) groups.insert(name);
+      throw Error({path, p + "/metric"}, "unknown metric group \"" + group + "\"; expected one of " + join(groups));
+    }
+    if (!g->second.count(th.metric))
+      throw Error({path, p + "/metric"}, "unknown metric \"" + th.metric + "\" (group " + group + " has " + join(g->second) + ")");
+  }
+  if (t.contains("bound")) th.bound = finite_number(t, "bound", path, p, "a finite number");
+  if (t.contains("warn")) th.warn = finite_number(t, "warn", path, p, "a finite number");
+  if (std::isnan(th.bound) && std::isnan(th.warn)) throw Error({path, p + "/bound"}, "expected a finite number (or a \"warn\" bound)");
+  if (th.kind == "fraction")
+    for (double b : {th.bound, th.warn})
+      if (!std::isnan(b) && (b < 0 || (th.per == "percent" && b > 100)))
+        throw Error({path, p + "/bound"}, th.per == "percent" ? "expected a percentage in [0, 100]" : "expected a pixel count >= 0");
+  th.optional = boolean(t, "optional", path, p);
+  th.allow_nonfinite = boolean(t, "allow_nonfinite", path, p);
+  if (!t.contains("reason") || !t["reason"].is_string() || t["reason"].get<std::string>().empty())
+    throw Error({path, p + "/reason"}, "expected a one-line reason for the bound");
+  th.reason = t["reason"];
+  return th;
+}
+
+}  // namespace
+
+ThresholdsFile load_thresholds(const std::string& path, const GateCatalog& cat) {
   const std::string text = read_file(path);
   nlohmann::json j;
   try {
@@ -19,100 +100,219 @@ std::vector<Threshold> load_thresholds(const std::string& path) {
   }
   if (!j.is_object() || !j.contains("thresholds") || !j["thresholds"].is_array())
     throw Error({path, "/thresholds"}, "expected an object with a \"thresholds\" array");
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (!kFileKeys.count(it.key())) throw Error({path, "/" + it.key()}, "unknown field; expected one of " + join(kFileKeys));
   if (j.contains("version") && j["version"] != 1) throw Error({path, "/version"}, "expected version 1");
-  std::vector<Threshold> out;
-  for (size_t i = 0; i < j["thresholds"].size(); ++i) {
-    const auto& t = j["thresholds"][i];
-    const std::string p = "/thresholds/" + std::to_string(i);
-    if (!t.is_object()) throw Error({path, p}, "expected an object");
-    Threshold th;
-    if (!t.contains("metric") || !t["metric"].is_string()) throw Error({path, p + "/metric"}, "expected a metric name (string)");
-    th.metric = t["metric"];
-    if (t.contains("method")) {
-      if (!t["method"].is_string()) throw Error({path, p + "/method"}, "expected a method name or \"*\"");
-      th.method = t["method"];
+  ThresholdsFile out;
+  out.path = path;
+  if (j.contains("run")) {
+    const auto& r = j["run"];
+    if (r.is_object()) {
+      for (auto it = r.begin(); it != r.end(); ++it)
+        if (it.key() != "command" && !cat.run_keys.count(it.key()))
+          throw Error({path, "/run/" + it.key()}, "unknown run option; expected \"command\" or one of " + join(cat.run_keys));
+      out.run = r;
+    } else if (!r.is_string()) {
+      throw Error({path, "/run"}, "expected the options the bounds were set for (an object) or the command (a string)");
     }
-    if (t.contains("kind")) {
-      if (t["kind"] != "max" && t["kind"] != "min") throw Error({path, p + "/kind"}, "expected \"max\" or \"min\"");
-      th.kind = t["kind"];
-    }
-    if (!t.contains("bound") || !t["bound"].is_number() || !std::isfinite(t["bound"].get<double>()))
-      throw Error({path, p + "/bound"}, "expected a finite number");
-    th.bound = t["bound"];
-    if (!t.contains("reason") || !t["reason"].is_string() || t["reason"].get<std::string>().empty())
-      throw Error({path, p + "/reason"}, "expected a one-line reason for the bound");
-    th.reason = t["reason"];
-    out.push_back(th);
   }
+  for (size_t i = 0; i < j["thresholds"].size(); ++i)
+    out.thresholds.push_back(parse_threshold(j["thresholds"][i], path, "/thresholds/" + std::to_string(i), cat));
   return out;
 }
 
+std::map<std::string, std::set<double>> fraction_requests(const ThresholdsFile& t) {
+  std::map<std::string, std::set<double>> r;
+  for (const Threshold& th : t.thresholds)
+    if (th.kind == "fraction") r[th.metric].insert(th.above);
+  return r;
+}
 
-nlohmann::json evaluate_gates(const nlohmann::json& results, const std::vector<Threshold>& thresholds, const std::string& file) {
+namespace {
+
+bool within(const std::string& kind, double v, double b) { return std::isnan(b) || (kind == "min" ? v >= b : v <= b); }
+
+nlohmann::json number_or_word(double x) {
+  if (std::isfinite(x)) return x;
+  return std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
+}
+
+// The gate's value in one results object (a frame or the method level),
+// and the non-finite count of its statistic; false if absent.
+bool gate_value(const nlohmann::json& obj, const Threshold& th, double* value, uint64_t* nonfinite, nlohmann::json* pixel) {
+  if (th.kind == "fraction") {
+    const nlohmann::json* stat = json_at(obj, th.metric);
+    if (!stat || !stat->contains("above")) return false;
+    for (const auto& a : (*stat)["above"])
+      if (a.value("epsilon", double(NAN)) == th.above) {
+        *value = a.value(th.per == "pixels" ? "pixels" : "percent", double(NAN));
+        *nonfinite = 0;  // non-finite pixels are counted as above
+        *pixel = stat->value("max_pixel", nlohmann::json(nullptr));
+        return true;
+      }
+    return false;
+  }
+  const nlohmann::json* v = json_at(obj, th.metric);
+  if (!v) return false;
+  *value = v->is_number() ? v->get<double>() : NAN;
+  const std::string base = th.metric.substr(0, th.metric.rfind('.'));
+  const nlohmann::json* stat = json_at(obj, base);
+  *nonfinite = stat && stat->is_object() && stat->contains("nonfinite") && (*stat)["nonfinite"].is_number() ? uint64_t((*stat)["nonfinite"].get<double>()) : 0;
+  const nlohmann::json* px = json_at(obj, base + ".max_pixel");
+  if (!px) px = json_at(obj, base + ".pixel");
+  *pixel = px ? *px : nlohmann::json(nullptr);
+  return true;
+}
+
+// Why a gate on `th` for `method` has nothing to evaluate, or "".
+std::string not_computed(const nlohmann::json& results, const Threshold& th, const std::string& method) {
+  if (!results["results"].contains(method)) return "method " + method + " was not run (--methods)";
+  const std::string group = th.metric.substr(0, th.metric.find('.'));
+  const auto& computed = results["metrics"];
+  if (std::find(computed.begin(), computed.end(), group) == computed.end()) {
+    if (group == "popping" && results["times"].size() < 2)
+      return "popping needs two or more frames; this run has " + std::to_string(results["times"].size());
+    return "metric group " + group + " was not computed (--metrics)";
+  }
+  return "";
+}
+
+}  // namespace
+
+nlohmann::json evaluate_gates(const nlohmann::json& results, const ThresholdsFile& file) {
   nlohmann::json gates = nlohmann::json::array();
   const auto& per_method = results["results"];
-  for (size_t i = 0; i < thresholds.size(); ++i) {
-    const Threshold& th = thresholds[i];
-    bool any_method = false;
-    for (auto it = per_method.begin(); it != per_method.end(); ++it) {
-      if (th.method != "*" && th.method != it.key()) continue;
-      any_method = true;
-      const std::string group = th.metric.substr(0, th.metric.find('.'));
-      nlohmann::json g = {{"metric", th.metric}, {"method", it.key()}, {"bound", th.bound}, {"kind", th.kind}, {"reason", th.reason}};
-      const auto& computed = results["metrics"];
-      if (std::find(computed.begin(), computed.end(), group) == computed.end()) {
-        g["skipped"] = true;
-        g["pass"] = true;
+  for (const Threshold& th : file.thresholds) {
+    std::vector<std::string> methods;
+    if (th.method == "*") {
+      for (auto it = per_method.begin(); it != per_method.end(); ++it) methods.push_back(it.key());
+    } else {
+      methods.push_back(th.method);
+    }
+    for (const std::string& method : methods) {
+      nlohmann::json g = {{"metric", th.metric}, {"method", method}, {"kind", th.kind}, {"bound", number_or_word(th.bound)},
+                          {"reason", th.reason}, {"threshold", th.pointer}};
+      if (std::isnan(th.bound)) g["bound"] = nullptr;
+      if (!std::isnan(th.warn)) g["warn"] = th.warn;
+      if (th.kind == "fraction") {
+        g["above"] = th.above;
+        g["per"] = th.per;
+      }
+      if (th.optional) g["optional"] = true;
+      auto finish = [&](const char* status, const std::string& why) {
+        g["status"] = status;
+        g["pass"] = std::string(status) != "failed";
+        if (!why.empty()) g["why"] = why;
         gates.push_back(g);
+      };
+      std::string why = not_computed(results, th, method);
+      // The worst value over frames (or the method-level value).
+      bool found = false;
+      double worst = 0;
+      uint64_t nonfinite = 0;
+      nlohmann::json where = nullptr;
+      if (why.empty()) {
+        const auto& mr = per_method[method];
+        auto consider = [&](const nlohmann::json& obj, const nlohmann::json& time) {
+          double v;
+          uint64_t nf;
+          nlohmann::json px;
+          if (!gate_value(obj, th, &v, &nf, &px)) return;
+          nonfinite += nf;
+          const bool worse = std::isnan(v) || !found || (th.kind == "min" ? v < worst : v > worst);
+          if (worse && !(found && std::isnan(worst))) {
+            worst = v;
+            where = {{"time", time}, {"pixel", px}};
+          }
+          found = true;
+        };
+        if (mr.contains("frames"))
+          for (const auto& f : mr["frames"]) consider(f, f.value("time", nlohmann::json(nullptr)));
+        consider(mr, nullptr);
+        if (!found) why = "\"" + th.metric + "\" is not in this run's results for " + method + " (a channel the candidate lacks?)";
+      }
+      if (!why.empty()) {
+        finish(th.optional ? "skipped" : "failed", th.optional ? why : "not computed: " + why);
         continue;
       }
-      // Worst value over frames (or the method-level value).
-      bool found = false;
-      double worst = th.kind == "max" ? -INFINITY : INFINITY;
-      nlohmann::json where = nullptr;
-      auto consider = [&](const nlohmann::json& obj, const nlohmann::json& time) {
-        const nlohmann::json* v = json_at(obj, th.metric);
-        if (!v) return;
-        found = true;
-        const double x = v->is_number() ? v->get<double>() : NAN;
-        const bool worse = std::isnan(x) || (th.kind == "max" ? x > worst : x < worst);
-        if (worse || where.is_null()) {
-          worst = std::isnan(x) ? NAN : x;
-          const std::string base = th.metric.substr(0, th.metric.rfind('.'));
-          const nlohmann::json* px = json_at(obj, base + ".max_pixel");
-          if (!px) px = json_at(obj, base + ".pixel");
-          where = {{"time", time}, {"pixel", px ? *px : nlohmann::json(nullptr)}};
-        }
-      };
-      for (const auto& f : it.value()["frames"]) consider(f, f["time"]);
-      consider(it.value(), nullptr);
-      if (!found) {
-        if (th.metric.rfind("popping", 0) == 0) {  // one frame: nothing to pop
-          g["skipped"] = true;
-          g["pass"] = true;
-          gates.push_back(g);
-          continue;
-        }
-        throw Error({file, "/thresholds/" + std::to_string(i) + "/metric"}, "unknown metric \"" + th.metric + "\" for method " + it.key());
-      }
-      const bool pass = !std::isnan(worst) && (th.kind == "max" ? worst <= th.bound : worst >= th.bound);
-      g["value"] = std::isfinite(worst) ? nlohmann::json(worst) : nlohmann::json(std::isnan(worst) ? "nan" : (worst > 0 ? "inf" : "-inf"));
-      g["pass"] = pass;
+      g["value"] = number_or_word(worst);
       g["worst"] = where;
-      gates.push_back(g);
-    }
-    if (!any_method && th.method != "*") {
-      gates.push_back({{"metric", th.metric}, {"method", th.method}, {"bound", th.bound}, {"kind", th.kind}, {"reason", th.reason},
-                       {"skipped", true}, {"pass", true}, {"note", "method not validated in this run"}});
+      if (nonfinite > 0) g["nonfinite"] = nonfinite;
+      if (nonfinite > 0 && !th.allow_nonfinite)
+        finish("failed", std::to_string(nonfinite) + " non-finite value(s) in the statistic (allow with \"allow_nonfinite\": true)");
+      else if (std::isnan(worst) || !within(th.kind == "fraction" ? "max" : th.kind, worst, th.bound))
+        finish("failed", "");
+      else if (!within(th.kind == "fraction" ? "max" : th.kind, worst, th.warn))
+        finish("warned", "beyond the warning bound");
+      else
+        finish("held", "");
     }
   }
   return gates;
 }
 
-bool gates_pass(const nlohmann::json& gates) {
-  for (const auto& g : gates)
-    if (!g.value("pass", true)) return false;
-  return true;
+std::vector<std::string> run_differences(const nlohmann::json& results, const ThresholdsFile& t) {
+  std::vector<std::string> out;
+  if (!t.run.is_object() || !results.contains("options")) return out;
+  const auto& opt = results["options"];
+  for (auto it = t.run.begin(); it != t.run.end(); ++it) {
+    if (it.key() == "command") continue;
+    const nlohmann::json have = opt.value(it.key(), nlohmann::json(nullptr));
+    if (have != it.value())
+      out.push_back(it.key() + ": thresholds set for " + it.value().dump() + ", this run has " + have.dump());
+  }
+  return out;
+}
+
+GateSummary summarize(const nlohmann::json& gates) {
+  GateSummary s;
+  for (const auto& g : gates) {
+    const std::string st = g.value("status", "failed");
+    if (st == "held") ++s.held;
+    else if (st == "warned") ++s.warned;
+    else if (st == "skipped") ++s.skipped;
+    else ++s.failed;
+  }
+  return s;
+}
+
+namespace {
+std::string xml_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '&': o += "&amp;"; break;
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '"': o += "&quot;"; break;
+      default: o += (static_cast<unsigned char>(c) < 0x20 && c != '\n' && c != '\t') ? '?' : c;
+    }
+  }
+  return o;
+}
+}  // namespace
+
+std::string junit_xml(const nlohmann::json& gates, const std::vector<std::string>& diffs, const std::string& suite) {
+  const GateSummary s = summarize(gates);
+  std::string x = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
+  x += "<testsuites>\n<testsuite name=\"" + xml_escape(suite) + "\" tests=\"" + std::to_string(gates.size() + diffs.size()) +
+       "\" failures=\"" + std::to_string(s.failed) + "\" errors=\"0\" skipped=\"" + std::to_string(s.skipped) + "\">\n";
+  for (const auto& g : gates) {
+    const std::string name = g.value("metric", "") + " " + g.value("kind", "") + " " + g["bound"].dump();
+    x += "  <testcase classname=\"" + xml_escape(suite + "." + g.value("method", "")) + "\" name=\"" + xml_escape(name) + "\">\n";
+    const std::string st = g.value("status", "failed");
+    const std::string detail = "value " + g.value("value", nlohmann::json(nullptr)).dump() + "; " + g.value("why", std::string()) +
+                               (g.contains("worst") ? "; worst " + g["worst"].dump() : "") + "; reason: " + g.value("reason", "");
+    if (st == "failed") x += "    <failure message=\"" + xml_escape(detail) + "\"/>\n";
+    else if (st == "skipped") x += "    <skipped message=\"" + xml_escape(g.value("why", "")) + "\"/>\n";
+    else if (st == "warned") x += "    <system-out>warning: " + xml_escape(detail) + "</system-out>\n";
+    x += "  </testcase>\n";
+  }
+  for (const std::string& d : diffs)
+    x += "  <testcase classname=\"" + xml_escape(suite) + ".run\" name=\"" + xml_escape(d.substr(0, d.find(':'))) +
+         "\">\n    <system-out>warning: " + xml_escape(d) + "</system-out>\n  </testcase>\n";
+  x += "</testsuite>\n</testsuites>\n";
+  return x;
 }
 
 }  // namespace sbv

@@ -40,17 +40,55 @@ ChannelImage error_image(const ChannelImage& m, const ChannelImage& ref) {
   return e;
 }
 
-nlohmann::json candidate_metrics(const ChannelImage& c, const ChannelImage& ref, const std::string& file) {
+nlohmann::json pixel_stats_json(const Plane<double>& errors, const std::string& path,
+                                const std::map<std::string, std::set<double>>& fraction) {
+  nlohmann::json j = to_json(error_stats(errors));
+  const auto it = fraction.find(path);
+  if (it == fraction.end()) return j;
+  j["above"] = nlohmann::json::array();
+  for (double eps : it->second) {
+    uint64_t n = 0;
+    for (double e : errors.data) n += !(e <= eps);  // NaN and Inf count as above
+    j["above"].push_back({{"epsilon", eps}, {"pixels", n}, {"percent", errors.size() ? 100.0 * double(n) / double(errors.size()) : 0.0}});
+  }
+  return j;
+}
+
+namespace {
+
+// The pixel group: per-pixel errors of every contract channel the image
+// has (A and transmittance always; tau, distance and, if asked, R G B).
+nlohmann::json pixel_metrics(const ChannelImage& a, const ChannelImage& ref, bool radiance,
+                             const std::map<std::string, std::set<double>>& fraction) {
+  nlohmann::json px;
+  px["alpha"] = pixel_stats_json(channel_error(a, "A", ref, "A"), "pixel.alpha", fraction);
+  px["transmittance"] = pixel_stats_json(channel_error(a, "transmittance", ref, "transmittance"), "pixel.transmittance", fraction);
+  if (a.channel("tau") >= 0) px["tau"] = pixel_stats_json(channel_error(a, "tau", ref, "tau"), "pixel.tau", fraction);
+  if (radiance && a.channel("R") >= 0 && a.channel("G") >= 0 && a.channel("B") >= 0) {
+    const Plane<double> re = radiance_error(a, ref);
+    px["radiance"] = pixel_stats_json(re, "pixel.radiance", fraction);
+    const double rmse = px["radiance"]["rmse"].get<double>();
+    px["radiance"]["psnr"] = std::isfinite(psnr(rmse)) ? nlohmann::json(psnr(rmse)) : nlohmann::json(999.0);
+  }
+  if (a.channel("distance") >= 0) {
+    Plane<double> rel = channel_error(a, "distance", ref, "distance");
+    const int cd = ref.channel("distance");
+    for (int y = 0; y < a.height; ++y)
+      for (int x = 0; x < a.width; ++x) {
+        const double d = ref.at(x, y, cd);
+        if (std::isfinite(d) && d > 0) rel(x, y) /= d;
+      }
+    px["distance_rel"] = pixel_stats_json(rel, "pixel.distance_rel", fraction);
+  }
+  return px;
+}
+
+}  // namespace
+
+nlohmann::json candidate_metrics(const ChannelImage& c, const ChannelImage& ref, const std::string& file, bool radiance,
+                                 const std::map<std::string, std::set<double>>& fraction) {
   const bool has_a = c.channel("A") >= 0, has_t = c.channel("transmittance") >= 0;
   if (!has_a && !has_t) throw Error({file, "channels"}, "the candidate needs an A or a transmittance channel");
-  for (size_t k = 0; k < c.names.size(); ++k) {
-    const std::string& n = c.names[k];
-    if (n == "distance") continue;  // +inf means "no surface"
-    for (int y = 0; y < c.height; ++y)
-      for (int x = 0; x < c.width; ++x)
-        if (!std::isfinite(c.at(x, y, int(k))))
-          throw Error({file, "channel " + n}, "non-finite value at pixel (" + std::to_string(x) + ", " + std::to_string(y) + ")");
-  }
   ChannelImage a = c;  // make sure both A and transmittance exist
   if (!has_a || !has_t) {
     a.names.push_back(has_a ? "transmittance" : "A");
@@ -62,27 +100,9 @@ nlohmann::json candidate_metrics(const ChannelImage& c, const ChannelImage& ref,
       a.data[p * (n0 + 1) + n0] = 1.0f - c.data[p * n0 + size_t(src)];
     }
   }
-  nlohmann::json px;
-  px["alpha"] = to_json(error_stats(channel_error(a, "A", ref, "A")));
-  px["transmittance"] = to_json(error_stats(channel_error(a, "transmittance", ref, "transmittance")));
-  if (a.channel("tau") >= 0) px["tau"] = to_json(error_stats(channel_error(a, "tau", ref, "tau")));
-  if (a.channel("R") >= 0 && a.channel("G") >= 0 && a.channel("B") >= 0) {
-    const ErrorStats rs = error_stats(radiance_error(a, ref));
-    px["radiance"] = to_json(rs);
-    px["radiance"]["psnr"] = std::isfinite(psnr(rs.rmse)) ? nlohmann::json(psnr(rs.rmse)) : nlohmann::json(999.0);
-  }
-  if (a.channel("distance") >= 0) {
-    Plane<double> rel = channel_error(a, "distance", ref, "distance");
-    const int cd = ref.channel("distance");
-    for (int y = 0; y < a.height; ++y)
-      for (int x = 0; x < a.width; ++x) {
-        const double d = ref.at(x, y, cd);
-        double& e = rel(x, y);
-        if (std::isfinite(d) && d > 0) e /= d;
-      }
-    px["distance_rel"] = to_json(error_stats(rel));
-  }
-  return px;
+  // A renderer's NaN or Inf is an error of the render, not bad input: it
+  // is counted by the statistics (nonfinite) and fails their gates.
+  return pixel_metrics(a, ref, radiance, fraction);
 }
 
 // ---- what a frame shares, what a method's frame computes -------------------
@@ -178,22 +198,7 @@ namespace {
 
 // ---- the metric groups ------------------------------------------------------
 
-void pixel_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
-  const ChannelImage& img = m.img;
-  const ChannelImage& ref = m.frame.ref;
-  nlohmann::json px;
-  px["tau"] = to_json(error_stats(channel_error(img, "tau", ref, "tau")));
-  px["transmittance"] = to_json(error_stats(channel_error(img, "transmittance", ref, "transmittance")));
-  px["alpha"] = to_json(error_stats(channel_error(img, "A", ref, "A")));
-  const ErrorStats rs = error_stats(radiance_error(img, ref));
-  px["radiance"] = to_json(rs);
-  px["radiance"]["psnr"] = std::isfinite(psnr(rs.rmse)) ? nlohmann::json(psnr(rs.rmse)) : nlohmann::json(999.0);
-  Plane<double> drel = channel_error(img, "distance", ref, "distance");
-  for (size_t p = 0; p < drel.size(); ++p)
-    if (std::isfinite(m.frame.distance.data[p]) && m.frame.distance.data[p] > 0) drel.data[p] /= m.frame.distance.data[p];
-  px["distance_rel"] = to_json(error_stats(drel));
-  fj["pixel"] = px;
-}
+void pixel_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) { fj["pixel"] = pixel_metrics(m.img, m.frame.ref, true, m.opt.fraction); }
 
 void fragment_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
   const nlohmann::json all = to_json(m.fragments());
@@ -284,15 +289,20 @@ const std::vector<MetricGroup>& table() {
   static const std::vector<MetricGroup> kMetricGroups = {
       {"pixel", "per-pixel errors of A, tau, transmittance, radiance and distance", 1, false, nullptr, pixel_frame, nullptr,
        {{"alpha rmse", "pixel.alpha.rmse", false}, {"alpha max", "pixel.alpha.max", false}, {"tau rmse", "pixel.tau.rmse", false},
-        {"PSNR dB", "pixel.radiance.psnr", false}}},
+        {"PSNR dB", "pixel.radiance.psnr", false}},
+       {"pixel.alpha", "pixel.transmittance", "pixel.tau", "pixel.radiance", "pixel.distance_rel"}, {"pixel.radiance.psnr"}, true},
       {"fragment", "per-fragment Delta s and alpha against the exact pairs", 1, true, target_prepare, fragment_frame, nullptr,
-       {{"neg alpha", "fragment.negative_alpha", false}}},
-      {"coverage", "exact (pixel, particle) pairs no fragment covers", 1, true, target_prepare, coverage_frame, nullptr, {}},
-      {"budget", "the error budget: each approximation made exact in turn", 1, false, budget_prepare, budget_frame, nullptr, {}},
+       {{"neg alpha", "fragment.negative_alpha", false}},
+       {"fragment.ds_abs", "fragment.ds_rel", "fragment.alpha"}, {"fragment.fragments", "fragment.negative_alpha"}, false},
+      {"coverage", "exact (pixel, particle) pairs no fragment covers", 1, true, target_prepare, coverage_frame, nullptr, {}, {},
+       {"coverage.missed_pairs", "coverage.missed_pixels", "coverage.missed_fraction", "coverage.exact_pairs", "coverage.extra_fragments"},
+       false},
+      {"budget", "the error budget: each approximation made exact in turn", 1, false, budget_prepare, budget_frame, nullptr, {}, {},
+       {"budget.alpha_rmse", "budget.radiance_rmse"}, false},
       {"clipping", "A jumps where a surface cuts particles, beyond the reference's", 1, false, cut_prepare, clipping_frame, nullptr,
-       {{"clipping", "clipping.score", false}}},
+       {{"clipping", "clipping.score", false}}, {}, {"clipping.score"}, false},
       {"popping", "A changes between frames, beyond the reference's", 2, false, nullptr, popping_frame, popping_sequence,
-       {{"popping", "popping.score", true}}},
+       {{"popping", "popping.score", true}}, {}, {"popping.score"}, false},
   };
   return kMetricGroups;
 }
@@ -316,6 +326,7 @@ nlohmann::json run_header(const Scene& scene, const ValidateOptions& opt, const 
   res["times"] = opt.times;
   res["density"] = to_string(opt.density);
   res["particle_scale"] = opt.base.particle_scale;
+  res["options"] = options_json(scene, opt);
   res["metrics"] = nlohmann::json::array();
   for (const MetricGroup* g : groups) res["metrics"].push_back(g->name);
   return res;
@@ -382,6 +393,57 @@ const MetricGroup* find_metric_group(const std::string& name) {
   for (const MetricGroup& m : table())
     if (name == m.name) return &m;
   return nullptr;
+}
+
+namespace {
+
+const char* const kStatFields[] = {"count", "nan", "inf", "nonfinite", "mean", "rmse", "max", "p50", "p95", "p99"};
+
+// The catalog of some groups' paths.
+void add_group(GateCatalog& c, const MetricGroup& g) {
+  std::set<std::string>& paths = c.paths[g.name];
+  for (const char* st : g.stats) {
+    for (const char* f : kStatFields) paths.insert(std::string(st) + "." + f);
+    if (g.per_pixel) c.fraction_stats.insert(st);
+  }
+  for (const char* sc : g.scalars) paths.insert(sc);
+}
+
+}  // namespace
+
+GateCatalog validate_gate_catalog() {
+  GateCatalog c;
+  for (const SplatMethodInfo& m : splat_methods()) c.methods.insert(m.name);
+  for (const MetricGroup& g : table()) add_group(c, g);
+  c.run_keys = {"size", "camera", "times", "methods", "metrics", "density", "particle_scale", "upsample", "distance_storage",
+                "target_storage", "fade"};
+  return c;
+}
+
+GateCatalog check_gate_catalog() {
+  GateCatalog c;
+  c.methods = {"candidate"};
+  add_group(c, *find_metric_group("pixel"));
+  c.paths["popping"] = {"popping.score"};
+  c.run_keys = {"size", "camera", "times", "density", "spp", "depth", "flip_y", "radiance", "channels"};
+  return c;
+}
+
+nlohmann::json options_json(const Scene& scene, const ValidateOptions& opt) {
+  nlohmann::json methods = nlohmann::json::array(), metrics = nlohmann::json::array();
+  for (SplatMethod m : opt.methods) methods.push_back(m->name);
+  for (const MetricGroup* g : groups_of(opt)) metrics.push_back(g->name);
+  return {{"size", {opt.width, opt.height}},
+          {"camera", scene.cameras[size_t(opt.camera)].name},
+          {"times", opt.times},
+          {"methods", methods},
+          {"metrics", metrics},
+          {"density", opt.density->name},
+          {"particle_scale", opt.base.particle_scale},
+          {"upsample", opt.base.upsample == Upsample::nearest_depth ? "nearest-depth" : "bilinear"},
+          {"distance_storage", opt.base.distance_half ? "float16" : "float32"},
+          {"target_storage", opt.base.target_8bit ? "8bit" : "float"},
+          {"fade", opt.base.soft_fade}};
 }
 
 std::string metric_group_names() {

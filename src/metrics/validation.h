@@ -4,6 +4,7 @@
 // as JSON (schema "sbv-results/1", README) and error images.
 #pragma once
 
+#include "metrics/gates.h"
 #include "metrics/metrics.h"
 #include "shade/volume.h"
 
@@ -36,12 +37,29 @@ struct MetricGroup {
   void (*frame)(MethodFrame&, Sequence&, nlohmann::json& frame_results);  // per method and frame
   void (*sequence)(const Sequence&, nlohmann::json& method_results);      // after the last frame; may be nullptr
   std::vector<ConsoleColumn> columns;
+  // What gates may name: statistics (each with count nan inf nonfinite mean
+  // rmse max p50 p95 p99) and plain numbers, as dotted paths.
+  std::vector<const char*> stats;
+  std::vector<const char*> scalars;
+  bool per_pixel = false;  // its statistics are per pixel: fraction gates may use them
 };
 
 // Every group, in table order (the order of results.json's "metrics").
 const std::vector<MetricGroup>& metric_groups();
 const MetricGroup* find_metric_group(const std::string& name);  // nullptr if unknown
 std::string metric_group_names();                               // "pixel, fragment, ..."
+
+// What thresholds may name in a `validate` run: every method of the table
+// and every group's paths; and in a `check` run: method "candidate" and
+// the pixel group.
+GateCatalog validate_gate_catalog();
+GateCatalog check_gate_catalog();
+
+// The per-pixel error statistic of `errors` as JSON, with, for each
+// epsilon requested for `path` (a fraction gate), the pixels whose error
+// is above it or not finite: "above": [{"epsilon", "pixels", "percent"}].
+nlohmann::json pixel_stats_json(const Plane<double>& errors, const std::string& path,
+                                const std::map<std::string, std::set<double>>& fraction);
 
 struct ValidateOptions {
   int camera = 0;
@@ -52,7 +70,14 @@ struct ValidateOptions {
   SplatOptions base;              // particle scale, storage, upsampling, fade (method is overridden)
   DensityModel density = density_model("article");
   std::function<void(const std::string&)> progress;
+  // Fraction gates' per-pixel error thresholds (gates.h: fraction_requests).
+  std::map<std::string, std::set<double>> fraction;
 };
+
+// The run's options as results.json records them ("options"): size,
+// camera, times, methods, metrics, density, particle_scale, upsample,
+// distance_storage, target_storage, fade.
+nlohmann::json options_json(const Scene& scene, const ValidateOptions& opt);
 
 // Per method, what people look at: the first frame's render and errors.
 struct MethodImages {
@@ -70,9 +95,12 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt);
 
 // Pixel metrics of any candidate image against a reference image of the
 // same size, over the channels the candidate has (A or transmittance
-// required; tau, R G B, distance optional). Throws sbv::Error naming a
-// missing channel or a non-finite value (`file` names the candidate).
-nlohmann::json candidate_metrics(const ChannelImage& candidate, const ChannelImage& reference, const std::string& file);
+// required; tau, distance optional; R G B only with `radiance`, since
+// radiance can only match sbv's own shading model). Non-finite values are
+// counted by the statistics, not refused. Throws sbv::Error (`file` names
+// the candidate) when neither A nor transmittance is there.
+nlohmann::json candidate_metrics(const ChannelImage& candidate, const ChannelImage& reference, const std::string& file,
+                                 bool radiance = false, const std::map<std::string, std::set<double>>& fraction = {});
 
 // The error image of m against ref: A_error, tau_error (m - ref), radiance_error.
 ChannelImage error_image(const ChannelImage& m, const ChannelImage& ref);

@@ -15,9 +15,10 @@ struct Location {
   std::string path;
 };
 
-// What went wrong: the input (a file, an option) or writing the output
+// What went wrong: the input (a file, an option), an image whose size does
+// not match the view it is checked against, or writing the output
 // (permissions, a full disk). main() gives them different exit codes.
-enum class ErrorKind { input, output };
+enum class ErrorKind { input, size, output };
 
 class Error : public std::runtime_error {
  public:

@@ -1,0 +1,203 @@
+#include "metrics/check.h"
+
+#include "io/image_io.h"
+#include "trace/reference.h"
+#include "util/error.h"
+
+#include <algorithm>
+#include <cctype>
+
+namespace sbv {
+
+const char* const kContractChannels[7] = {"A", "transmittance", "tau", "distance", "R", "G", "B"};
+
+const std::vector<DepthConvention>& depth_conventions() {
+  static const std::vector<DepthConvention> kDepth = {
+      {"euclidean", "distance from the eye along the pixel-centre ray (sbv's own)", [](double v, double, double) { return v; }, true},
+      {"view-z", "view depth: distance from the eye plane, positive in front",
+       [](double v, double, double) { return v; }, false},
+      {"ndc-gl", "OpenGL NDC z in [-1, 1] (-1 at near; a [0, 1] depth buffer d is 2d - 1)",
+       [](double z, double n, double f) {
+         if (z >= 1.0) return inf;
+         return std::isinf(f) ? 2.0 * n / (1.0 - z) : 2.0 * f * n / ((f + n) - z * (f - n));
+       },
+       false},
+      {"ndc-zo", "zero-to-one depth (D3D, Vulkan, glClipControl): 0 at near, 1 at far",
+       [](double d, double n, double f) {
+         if (d >= 1.0) return inf;
+         return std::isinf(f) ? n / (1.0 - d) : f * n / (f - d * (f - n));
+       },
+       false},
+      {"ndc-zo-reversed", "reversed-Z zero-to-one depth: 1 at near, 0 at far (or infinity)",
+       [](double d, double n, double f) {
+         if (d <= 0.0) return inf;
+         return std::isinf(f) ? n / d : f * n / (n + d * (f - n));
+       },
+       false},
+  };
+  return kDepth;
+}
+
+const DepthConvention* find_depth_convention(const std::string& name) {
+  for (const DepthConvention& d : depth_conventions())
+    if (name == d.name) return &d;
+  return nullptr;
+}
+
+std::string depth_convention_names() {
+  std::string s;
+  for (const DepthConvention& d : depth_conventions()) s += (s.empty() ? "" : ", ") + std::string(d.name);
+  return s;
+}
+
+std::string candidate_file(const std::string& pattern, int index) {
+  const size_t pc = pattern.find('%');
+  if (pc == std::string::npos) return pattern;
+  size_t i = pc + 1;
+  bool zero = false;
+  if (i < pattern.size() && pattern[i] == '0') {
+    zero = true;
+    ++i;
+  }
+  int width = 0;
+  while (i < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[i])) && width < 100) width = width * 10 + (pattern[i++] - '0');
+  if (i >= pattern.size() || pattern[i] != 'd' || pattern.find('%', i + 1) != std::string::npos)
+    throw Error({"", "--candidate"}, "expected one integer conversion such as %04d in \"" + pattern + "\"");
+  std::string num = std::to_string(index);
+  if (int(num.size()) < width) num = std::string(size_t(width) - num.size(), zero ? '0' : ' ') + num;
+  return pattern.substr(0, pc) + num + pattern.substr(i + 1);
+}
+
+Candidate adapt_candidate(const ChannelImage& in, const std::string& file, const CandidateConventions& conv, const View& view) {
+  // Which file channel each contract channel comes from.
+  std::map<std::string, std::string> source;
+  for (const char* c : kContractChannels)
+    if (in.channel(c) >= 0) source[c] = c;
+  for (const auto& [contract, name] : conv.channels) {
+    if (std::find_if(std::begin(kContractChannels), std::end(kContractChannels), [&](const char* c) { return contract == c; }) ==
+        std::end(kContractChannels))
+      throw Error({"", "--channel"}, "\"" + contract + "\" is not a channel sbv checks; expected A, transmittance, tau, distance, R, G or B");
+    if (in.channel(name) < 0) {
+      std::string have;
+      for (const std::string& n : in.names) have += (have.empty() ? "" : ", ") + n;
+      throw Error({file, "channels"}, "no channel \"" + name + "\" for " + contract + "; the file has " + have);
+    }
+    source[contract] = name;
+  }
+  Candidate out;
+  ChannelImage& img = out.image;
+  img.width = in.width;
+  img.height = in.height;
+  for (const char* c : kContractChannels)
+    if (source.count(c)) img.names.push_back(c);
+  for (const std::string& n : in.names) {
+    bool used = false;
+    for (const auto& [contract, name] : source) used |= name == n;
+    if (!used) out.ignored.push_back(n);
+  }
+  const size_t nch = img.names.size();
+  img.data.assign(size_t(in.width) * size_t(in.height) * nch, 0.0f);
+  const DepthConvention* depth = conv.depth ? conv.depth : &depth_conventions()[0];
+  for (size_t k = 0; k < nch; ++k) {
+    const int src = in.channel(source[img.names[k]]);
+    const bool is_distance = img.names[k] == "distance";
+    for (int y = 0; y < in.height; ++y) {
+      const int sy = conv.flip_y ? in.height - 1 - y : y;
+      for (int x = 0; x < in.width; ++x) {
+        double v = in.at(x, sy, src);
+        if (is_distance && !depth->is_distance) {
+          const double tx = (2.0 * (x + 0.5) / in.width - 1.0) * view.tan_half_x;
+          const double ty = (1.0 - 2.0 * (y + 0.5) / in.height) * view.tan_half_y;
+          v = depth->view_depth(v, view.znear, view.zfar) * std::sqrt(1.0 + tx * tx + ty * ty);
+        }
+        img.at(x, y, int(k)) = float(v);
+      }
+    }
+  }
+  return out;
+}
+
+CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
+  CheckOutput out;
+  nlohmann::json& res = out.results;
+  const Camera& cam = scene.cameras[size_t(opt.camera)];
+  res["schema"] = "sbv-results/1";
+  res["scene"] = scene.path;
+  res["camera"] = cam.name;
+  res["times"] = opt.times;
+  res["density"] = opt.density->name;
+  res["particle_scale"] = 1;
+  res["candidates"] = opt.files;
+  ReferenceOptions ro;
+  ro.blend = false;  // a candidate is compared with the exact integral only
+  ro.density = opt.density;
+  ro.spp = opt.spp;
+  nlohmann::json frames = nlohmann::json::array();
+  ChannelImage prev_cand, prev_ref;
+  double pop = 0;
+  nlohmann::json pop_where = nullptr;
+  int width = 0, height = 0;
+  std::vector<std::string> ignored;
+  for (size_t fi = 0; fi < opt.times.size(); ++fi) {
+    const std::string& file = opt.files[fi];
+    const ChannelImage raw = read_image(file);
+    if (fi == 0) {
+      width = raw.width;
+      height = raw.height;
+      if (cam.aspect > 0 && std::abs(double(width) / height - cam.aspect) > 0.01 * cam.aspect)
+        throw Error({file, "size"}, std::to_string(width) + "x" + std::to_string(height) + " does not have the aspect ratio of camera '" +
+                                        cam.name + "' (" + std::to_string(cam.aspect) + ")",
+                    ErrorKind::size);
+    } else if (raw.width != width || raw.height != height) {
+      throw Error({file, "size"}, std::to_string(raw.width) + "x" + std::to_string(raw.height) + " differs from the first frame's " +
+                                      std::to_string(width) + "x" + std::to_string(height),
+                  ErrorKind::size);
+    }
+    const View view = make_view(scene, opt.camera, opt.times[fi], width, height);
+    Candidate cand = adapt_candidate(raw, file, opt.conventions, view);
+    if (fi == 0) ignored = cand.ignored;
+    ChannelImage ref = render_reference(scene, opt.camera, opt.times[fi], width, height, ro, nullptr);
+    nlohmann::json fj = {{"time", opt.times[fi]}, {"file", file}, {"pixel", candidate_metrics(cand.image, ref, file, opt.radiance, opt.fraction)}};
+    frames.push_back(fj);
+    const int ca = cand.image.channel("A") >= 0 ? cand.image.channel("A") : -1;
+    if (ca < 0) {  // A from transmittance, for popping and the error image
+      cand.image.names.push_back("A");
+      const int ct = cand.image.channel("transmittance");
+      const size_t n0 = cand.image.names.size() - 1;
+      std::vector<float> d(size_t(width) * size_t(height) * (n0 + 1));
+      for (size_t p = 0; p < size_t(width) * size_t(height); ++p) {
+        for (size_t k = 0; k < n0; ++k) d[p * (n0 + 1) + k] = cand.image.data[p * n0 + k];
+        d[p * (n0 + 1) + n0] = 1.0f - cand.image.data[p * n0 + size_t(ct)];
+      }
+      cand.image.data = std::move(d);
+    }
+    if (fi > 0) {
+      const Worst p = popping_score(prev_cand, cand.image, prev_ref, ref);
+      if (pop_where.is_null() || p.score > pop) {
+        pop = p.score;
+        pop_where = {{"time", opt.times[fi]}, {"pixel", {p.at.x, p.at.y}}};
+      }
+    }
+    if (fi == 0) {
+      out.error = error_image(cand.image, ref);
+      out.candidate = cand.image;
+      out.reference = ref;
+    }
+    prev_cand = std::move(cand.image);
+    prev_ref = std::move(ref);
+  }
+  res["size"] = {width, height};
+  res["ignored_channels"] = ignored;
+  res["metrics"] = opt.times.size() > 1 ? nlohmann::json({"pixel", "popping"}) : nlohmann::json({"pixel"});
+  nlohmann::json cj = {{"frames", frames}};
+  if (opt.times.size() > 1) cj["popping"] = {{"score", pop}, {"where", pop_where}};
+  res["results"] = {{"candidate", cj}};
+  nlohmann::json channels = nlohmann::json::object();
+  for (const auto& [k, v] : opt.conventions.channels) channels[k] = v;
+  res["options"] = {{"size", {width, height}}, {"camera", cam.name}, {"times", opt.times}, {"density", opt.density->name},
+                    {"spp", opt.spp}, {"depth", opt.conventions.depth ? opt.conventions.depth->name : "euclidean"},
+                    {"flip_y", opt.conventions.flip_y}, {"radiance", opt.radiance}, {"channels", channels}};
+  return out;
+}
+
+}  // namespace sbv

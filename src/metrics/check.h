@@ -1,0 +1,72 @@
+// `sbv check`: another renderer's EXRs against the exact reference, read
+// in the conventions engines write (row order, depth encoding, channel
+// names, multi-part files), one frame or a sequence (README: "Checking
+// your own renderer").
+#pragma once
+
+#include "metrics/validation.h"
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace sbv {
+
+// How a candidate's depth channel encodes the surface, one row each: the
+// conversion to sbv's distance (Euclidean, along the pixel-centre ray)
+// from the value, the view's near and far planes and the pixel's sec
+// (|(sx, sy, 1)|, distance = view depth x sec).
+struct DepthConvention {
+  const char* name;
+  const char* help;
+  double (*view_depth)(double value, double znear, double zfar);  // +inf: no surface
+  bool is_distance;  // the value is already the Euclidean distance
+};
+const std::vector<DepthConvention>& depth_conventions();
+const DepthConvention* find_depth_convention(const std::string& name);
+std::string depth_convention_names();
+
+// The contract channels a candidate may have: A or transmittance, and
+// optionally tau, distance, R G B.
+extern const char* const kContractChannels[7];
+
+struct CandidateConventions {
+  bool flip_y = false;  // rows bottom-up (OpenGL read-back order)
+  const DepthConvention* depth = nullptr;  // nullptr: euclidean
+  std::map<std::string, std::string> channels;  // contract channel -> the file's channel
+};
+
+// A candidate in sbv's conventions: contract channels only, rows top-down,
+// distance Euclidean; and the file's channels it did not use.
+struct Candidate {
+  ChannelImage image;
+  std::vector<std::string> ignored;
+};
+Candidate adapt_candidate(const ChannelImage& file_image, const std::string& file, const CandidateConventions& conv, const View& view);
+
+// The file of frame `index` for a candidate name: NAME itself, or NAME
+// with its one printf-style integer conversion (%d, %4d, %04d) replaced.
+// Throws sbv::Error for any other '%'.
+std::string candidate_file(const std::string& pattern, int index);
+
+struct CheckOptions {
+  int camera = 0;
+  std::vector<double> times{0.0};
+  std::vector<std::string> files;  // one per time
+  CandidateConventions conventions;
+  DensityModel density = density_model("article");
+  int spp = 1;
+  bool radiance = false;  // also R G B against sbv's own shading
+  std::map<std::string, std::set<double>> fraction;
+};
+
+struct CheckOutput {
+  nlohmann::json results;  // schema sbv-results/1, method "candidate"
+  ChannelImage reference;  // first frame
+  ChannelImage candidate;  // first frame, adapted
+  ChannelImage error;      // first frame
+};
+
+CheckOutput run_check(const Scene& scene, const CheckOptions& opt);
+
+}  // namespace sbv
