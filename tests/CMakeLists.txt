@@ -13,7 +13,8 @@ add_executable(sbv_tests
   test_exact.cpp
   test_hostile.cpp
   test_golden.cpp
-  test_metrics.cpp)
+  test_metrics.cpp
+  test_check.cpp)
 target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
@@ -49,6 +50,14 @@ foreach(spec "single-sphere|--size;128x128" "ground-clip|--size;256x256" "duck-s
     COMMAND sbv validate ${PROJECT_SOURCE_DIR}/scenes/${name}/${name}.gltf ${parts}
             --thresholds ${PROJECT_SOURCE_DIR}/scenes/${name}/thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/gate-${name})
 endforeach()
+
+# Every results.json sbv writes and every thresholds file conform to the
+# JSON Schemas (python3 with jsonschema; the README's test command installs
+# Debian's python3-jsonschema).
+find_package(Python3 COMPONENTS Interpreter)
+add_test(NAME schemas.outputs
+  COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DPY=${Python3_EXECUTABLE} -DSRC=${PROJECT_SOURCE_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/schemas -P ${CMAKE_CURRENT_SOURCE_DIR}/schemas.cmake)
 
 # The README's method table is the method table's own print.
 add_test(NAME readme.methods

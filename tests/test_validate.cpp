@@ -30,10 +30,11 @@ ThresholdsFile thresholds_of(const std::string& name, const std::string& method 
   return t;
 }
 
-// Pixel results of a candidate image presented as method `method`.
-nlohmann::json as_results(const ChannelImage& candidate, const ChannelImage& ref, const std::string& method) {
-  return {{"metrics", {"pixel"}}, {"times", {0.0}},
-          {"results", {{method, {{"frames", {{{"time", 0.0}, {"pixel", candidate_metrics(candidate, ref, "candidate", true)}}}}}}}}};
+// Pixel results of a candidate image presented as method `method`, with
+// what the fraction gates of `t` need.
+nlohmann::json as_results(const ChannelImage& candidate, const ChannelImage& ref, const std::string& method, const ThresholdsFile& t) {
+  const nlohmann::json px = candidate_metrics(candidate, ref, "candidate", true, fraction_requests(t));
+  return {{"metrics", {"pixel"}}, {"times", {0.0}}, {"results", {{method, {{"frames", {{{"time", 0.0}, {"pixel", px}}}}}}}}};
 }
 
 int failed_gates(const nlohmann::json& gates) {
@@ -58,8 +59,8 @@ TEST(Validate, ExactMethodPassesItsGateAndAOnePixelShiftFails) {
   const ChannelImage img = render_splat(s, 0, 0.0, 128, 128, o, nullptr);
   const auto th = thresholds_of("single-sphere", "spherical-exact");
   ASSERT_GE(th.thresholds.size(), 2u);
-  EXPECT_EQ(failed_gates(evaluate_gates(as_results(img, ref, "spherical-exact"), th)), 0);
-  const nlohmann::json bad = evaluate_gates(as_results(shifted(img, 1), ref, "spherical-exact"), th);
+  EXPECT_EQ(failed_gates(evaluate_gates(as_results(img, ref, "spherical-exact", th), th)), 0);
+  const nlohmann::json bad = evaluate_gates(as_results(shifted(img, 1), ref, "spherical-exact", th), th);
   EXPECT_GE(failed_gates(bad), 1) << bad.dump(1);
 }
 
@@ -71,7 +72,8 @@ TEST(Validate, WrongNearPlaneFailsTheGate) {
   SplatOptions o;
   o.method = splat_method("spherical-exact");
   const ChannelImage img = render_splat(wrong, 0, 0.0, 128, 128, o, nullptr);
-  EXPECT_GE(failed_gates(evaluate_gates(as_results(img, ref, "spherical-exact"), thresholds_of("single-sphere", "spherical-exact"))), 1);
+  const auto th = thresholds_of("single-sphere", "spherical-exact");
+  EXPECT_GE(failed_gates(evaluate_gates(as_results(img, ref, "spherical-exact", th), th)), 1);
 }
 
 TEST(Validate, MissingMeshFailsTheGate) {
@@ -82,8 +84,8 @@ TEST(Validate, MissingMeshFailsTheGate) {
   SplatOptions o;
   o.method = splat_method("spherical-exact");
   const auto th = thresholds_of("duck-smoke", "spherical-exact");
-  EXPECT_EQ(failed_gates(evaluate_gates(as_results(render_splat(s, 0, 0.0, 192, 128, o, nullptr), ref, "spherical-exact"), th)), 0);
-  EXPECT_GE(failed_gates(evaluate_gates(as_results(render_splat(no_duck, 0, 0.0, 192, 128, o, nullptr), ref, "spherical-exact"), th)), 1);
+  EXPECT_EQ(failed_gates(evaluate_gates(as_results(render_splat(s, 0, 0.0, 192, 128, o, nullptr), ref, "spherical-exact", th), th)), 0);
+  EXPECT_GE(failed_gates(evaluate_gates(as_results(render_splat(no_duck, 0, 0.0, 192, 128, o, nullptr), ref, "spherical-exact", th), th)), 1);
 }
 
 TEST(Validate, UnclampedArticleVariantFailsTheFixedVariantsGate) {

@@ -33,7 +33,7 @@ void write_exr(const std::string& path, const ChannelImage& img, const ExrProven
         w2n[i] = prov->world_to_ndc[i];
       }
       spec.attribute("worldtocamera", OIIO::TypeMatrix, w2c);
-      spec.attribute("worldtoscreen", OIIO::TypeMatrix, w2n);
+      spec.attribute("worldToNDC", OIIO::TypeMatrix, w2n);
       spec.attribute("sbv:scene", prov->scene);
       spec.attribute("sbv:camera", prov->camera);
       spec.attribute("sbv:time", float(prov->time));
@@ -46,12 +46,36 @@ void write_exr(const std::string& path, const ChannelImage& img, const ExrProven
   });
 }
 
+void write_exr_parts(const std::string& path, const std::vector<std::pair<std::string, ChannelImage>>& parts) {
+  write_atomic_with(path, [&](const std::string& tmp) {
+    auto out = OIIO::ImageOutput::create(tmp);
+    if (!out || !out->supports("multiimage")) throw Error({path, ""}, "cannot create a multi-part EXR writer: " + OIIO::geterror());
+    std::vector<OIIO::ImageSpec> specs;
+    for (const auto& [name, img] : parts) {
+      OIIO::ImageSpec spec(img.width, img.height, int(img.names.size()), OIIO::TypeDesc::FLOAT);
+      spec.channelnames = img.names;
+      spec.alpha_channel = -1;
+      spec.attribute("oiio:subimagename", name);
+      spec.attribute("compression", "zip");
+      spec.attribute("DateTime", "");
+      specs.push_back(spec);
+    }
+    if (!out->open(tmp, int(specs.size()), specs.data())) throw Error({path, ""}, "cannot open for writing: " + out->geterror());
+    for (size_t i = 0; i < parts.size(); ++i) {
+      if (i > 0 && !out->open(tmp, specs[i], OIIO::ImageOutput::AppendSubimage))
+        throw Error({path, ""}, "cannot append part: " + out->geterror());
+      if (!out->write_image(OIIO::TypeDesc::FLOAT, parts[i].second.data.data())) throw Error({path, ""}, "write failed: " + out->geterror());
+    }
+    if (!out->close()) throw Error({path, ""}, "close failed: " + out->geterror());
+  });
+}
+
 ChannelImage read_image(const std::string& path) {
   auto in = OIIO::ImageInput::open(path);
   if (!in) throw Error({path, ""}, "cannot read image: " + OIIO::geterror());
   ChannelImage img;
-  // Every part (subimage) of a multi-part file; their channels are named
-  // PART.CHANNEL, PART the part's name (or "partN" without one).
+  // Every part (subimage) of a multi-part file; the channels of a named
+  // part are PART.CHANNEL (an unnamed part of several is "partN").
   std::vector<std::vector<float>> parts;
   int nparts = 0;
   while (in->seek_subimage(nparts, 0)) ++nparts;
@@ -66,8 +90,8 @@ ChannelImage read_image(const std::string& path) {
     } else if (spec.width != img.width || spec.height != img.height) {
       throw Error({path, "part " + std::to_string(part)}, "its size differs from the first part's");
     }
-    const std::string pname = spec.get_string_attribute("oiio:subimagename", "part" + std::to_string(part));
-    for (const std::string& c : spec.channelnames) img.names.push_back(nparts > 1 ? pname + "." + c : c);
+    const std::string pname = spec.get_string_attribute("oiio:subimagename", nparts > 1 ? "part" + std::to_string(part) : "");
+    for (const std::string& c : spec.channelnames) img.names.push_back(pname.empty() ? c : pname + "." + c);
     parts.emplace_back(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
     if (!in->read_image(part, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, parts.back().data()))
       throw Error({path, ""}, "cannot decode image: " + in->geterror());

@@ -5,6 +5,7 @@
 #include "util/image.h"
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace sbv {
@@ -23,8 +24,12 @@ struct ExrProvenance {
 // Writes a float EXR (zip compression, deterministic), atomically.
 void write_exr(const std::string& path, const ChannelImage& img, const ExrProvenance* provenance = nullptr);
 
+// Writes a multi-part EXR, one part per (name, image), as compositors and
+// Blender write them; atomically.
+void write_exr_parts(const std::string& path, const std::vector<std::pair<std::string, ChannelImage>>& parts);
+
 // Reads any image OpenImageIO can read as float channels with their names;
-// the parts of a multi-part EXR become channels PART.CHANNEL. Throws
+// the channels of a named part (multi-part EXR) are PART.CHANNEL. Throws
 // sbv::Error naming the file.
 ChannelImage read_image(const std::string& path);
 

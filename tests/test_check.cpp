@@ -1,0 +1,232 @@
+// `sbv check` as a harness for outside renderers: every method's render,
+// rewritten in each depth convention and as a y-flipped, Blender-named
+// multi-part EXR, passes with the matching options and fails with each
+// wrong one; the camera export reproduces sbv's own rays.
+#include "io/image_io.h"
+#include "metrics/check.h"
+#include "scene/camera_export.h"
+#include "scene/gltf_load.h"
+#include "splat/splat.h"
+#include "test_util.h"
+
+#include <cstdlib>
+#include <filesystem>
+
+namespace sbv {
+namespace {
+
+const int kW = 96, kH = 64;
+
+std::string dir() {
+  static const std::string d = [] {
+    const std::string p = ::testing::TempDir() + "sbv_conventions";
+    std::filesystem::remove_all(p);
+    make_dirs(p);
+    return p;
+  }();
+  return d;
+}
+
+// The candidate's distance channel rewritten in convention `conv`.
+ChannelImage with_depth(const ChannelImage& img, const View& v, const std::string& conv) {
+  ChannelImage o = img;
+  const int cd = o.channel("distance");
+  const mat4 gl = projection_gl(v), zo = projection_zo(v), rz = projection_reversed(v);
+  auto ndc = [](const mat4& p, double z) {  // camera-space depth z > 0 to NDC z
+    const vec4 c = p * vec4(0.0, 0.0, -z, 1.0);
+    return c.z / c.w;
+  };
+  for (int y = 0; y < o.height; ++y)
+    for (int x = 0; x < o.width; ++x) {
+      const double d = o.at(x, y, cd);
+      const vec3 ray = camera_ray_direction(v, x + 0.5, y + 0.5);
+      const double z = std::isinf(d) ? inf : d * -ray.z;  // view depth
+      double out = z;
+      if (conv == "ndc-gl") out = std::isinf(z) ? 1.0 : ndc(gl, z);
+      else if (conv == "ndc-zo") out = std::isinf(z) ? 1.0 : ndc(zo, z);
+      else if (conv == "ndc-zo-reversed") out = std::isinf(z) ? 0.0 : ndc(rz, z);
+      o.at(x, y, cd) = float(out);
+    }
+  return o;
+}
+
+ChannelImage flipped(const ChannelImage& img) {
+  ChannelImage o = img;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x)
+      for (size_t c = 0; c < img.names.size(); ++c) o.at(x, img.height - 1 - y, int(c)) = img.at(x, y, int(c));
+  return o;
+}
+
+// Channels `names` of img, renamed.
+ChannelImage part(const ChannelImage& img, const std::vector<std::pair<const char*, const char*>>& names) {
+  ChannelImage o;
+  o.width = img.width;
+  o.height = img.height;
+  for (auto [from, to] : names) o.names.push_back(to);
+  o.data.resize(size_t(img.width) * size_t(img.height) * names.size());
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x)
+      for (size_t k = 0; k < names.size(); ++k) o.at(x, y, int(k)) = img.at(x, y, img.channel(names[k].first));
+  return o;
+}
+
+// Bounds a faithful reading of the file must meet: the plain check's own
+// values (up to float rounding of the conversions) and a distance map
+// within 1e-4 relative.
+ThresholdsFile bounds_of(const nlohmann::json& px) {
+  ThresholdsFile t;
+  auto add = [&](const char* metric, double bound) {
+    Threshold th;
+    th.metric = metric;
+    th.bound = bound;
+    th.reason = "as read directly";
+    t.thresholds.push_back(th);
+  };
+  add("pixel.alpha.max", px["alpha"]["max"].get<double>() * (1 + 1e-6) + 1e-7);
+  add("pixel.transmittance.max", px["transmittance"]["max"].get<double>() * (1 + 1e-6) + 1e-7);
+  add("pixel.tau.rmse", px["tau"]["rmse"].get<double>() * (1 + 1e-6) + 1e-7);
+  add("pixel.distance_rel.max", 1e-4);
+  return t;
+}
+
+int failed(const nlohmann::json& results, const ThresholdsFile& t) { return summarize(evaluate_gates(results, t)).failed; }
+
+TEST(Conventions, EveryMethodInEveryConventionPassesOnlyWithMatchingOptions) {
+  const Scene scene = load_gltf(test::source_path("scenes/duck-smoke/duck-smoke.gltf"));
+  const View view = make_view(scene, 0, 0.0, kW, kH);
+  for (SplatMethod m : test::all_methods()) {
+    SplatOptions so;
+    so.method = m;
+    const ChannelImage img = render_splat(scene, 0, 0.0, kW, kH, so, nullptr);
+    const std::string base = dir() + "/" + m->name;
+    write_exr(base + ".exr", img);
+    CheckOptions plain;
+    plain.files = {base + ".exr"};
+    const nlohmann::json direct = run_check(scene, plain).results;
+    const ThresholdsFile t = bounds_of(direct["results"]["candidate"]["frames"][0]["pixel"]);
+    ASSERT_EQ(failed(direct, t), 0) << m->name;
+    ASSERT_GT(direct["results"]["candidate"]["frames"][0]["pixel"]["distance_rel"]["count"].get<double>(), 1000);
+    // Each depth convention: passes read as such, fails read as euclidean.
+    for (const char* conv : {"view-z", "ndc-gl", "ndc-zo", "ndc-zo-reversed"}) {
+      const std::string f = base + "." + conv + ".exr";
+      write_exr(f, with_depth(img, view, conv));
+      CheckOptions o = plain;
+      o.files = {f};
+      o.conventions.depth = find_depth_convention(conv);
+      EXPECT_EQ(failed(run_check(scene, o).results, t), 0) << m->name << " " << conv;
+      o.conventions.depth = find_depth_convention("euclidean");
+      EXPECT_GE(failed(run_check(scene, o).results, t), 1) << m->name << " " << conv << " read as euclidean must fail";
+    }
+    // Blender-style: rows bottom-up, a multi-part file, view-z depth,
+    // channels named by pass.
+    const std::string bf = base + ".blender.exr";
+    const ChannelImage up = flipped(with_depth(img, view, "view-z"));
+    write_exr_parts(bf, {{"ViewLayer", part(up, {{"R", "Combined.R"}, {"G", "Combined.G"}, {"B", "Combined.B"}, {"A", "Combined.A"}, {"distance", "Depth.Z"}})},
+                         {"sbv", part(up, {{"tau", "tau"}, {"transmittance", "transmittance"}})}});
+    CheckOptions o = plain;
+    o.files = {bf};
+    o.conventions.flip_y = true;
+    o.conventions.depth = find_depth_convention("view-z");
+    o.conventions.channels = {{"A", "ViewLayer.Combined.A"}, {"distance", "ViewLayer.Depth.Z"}, {"tau", "sbv.tau"},
+                              {"transmittance", "sbv.transmittance"}};
+    const CheckOutput good = run_check(scene, o);
+    EXPECT_EQ(failed(good.results, t), 0) << m->name << " blender";
+    EXPECT_EQ(good.results["ignored_channels"].size(), 3u) << good.results["ignored_channels"];  // Combined.R G B
+    o.conventions.flip_y = false;
+    EXPECT_GE(failed(run_check(scene, o).results, t), 1) << m->name << " blender without --flip-y must fail";
+    o.conventions.flip_y = true;
+    o.conventions.depth = find_depth_convention("ndc-zo");
+    EXPECT_GE(failed(run_check(scene, o).results, t), 1) << m->name << " blender with the wrong depth must fail";
+    o.conventions.depth = find_depth_convention("view-z");
+    o.conventions.channels.erase("A");
+    o.conventions.channels.erase("transmittance");
+    EXPECT_THROW(run_check(scene, o), Error) << "no A or transmittance channel without the mapping";
+  }
+}
+
+int sbv(const std::string& args) {
+  const std::string cmd = std::string(SBV_BINARY) + " " + args + " > /dev/null 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+TEST(Conventions, TheCommandLineTakesTheSameOptions) {
+  // The exact method's Blender-style file passes the default bounds with
+  // the flags, and fails (or is refused) without each.
+  const Scene scene = load_gltf(test::source_path("scenes/duck-smoke/duck-smoke.gltf"));
+  const View view = make_view(scene, 0, 0.0, kW, kH);
+  SplatOptions so;
+  so.method = splat_method("spherical-exact");
+  const ChannelImage up = flipped(with_depth(render_splat(scene, 0, 0.0, kW, kH, so, nullptr), view, "ndc-zo-reversed"));
+  const std::string f = dir() + "/cli.blender.exr";
+  write_exr_parts(f, {{"ViewLayer", part(up, {{"A", "Combined.A"}, {"distance", "Depth.Z"}})}});
+  const std::string scene_path = test::source_path("scenes/duck-smoke/duck-smoke.gltf");
+  const std::string ok = "check " + scene_path + " --candidate " + f + " --channel A=ViewLayer.Combined.A --channel distance=ViewLayer.Depth.Z";
+  EXPECT_EQ(sbv(ok + " --flip-y --depth ndc-zo-reversed --out " + dir() + "/o1"), 0);
+  EXPECT_EQ(sbv(ok + " --depth ndc-zo-reversed --out " + dir() + "/o2"), 2);
+  EXPECT_EQ(sbv(ok + " --flip-y --out " + dir() + "/o3"), 2);
+  EXPECT_EQ(sbv("check " + scene_path + " --candidate " + f + " --flip-y --depth ndc-zo-reversed --out " + dir() + "/o4"), 4);
+  EXPECT_EQ(sbv(ok + " --flip-y --depth ndc-zo-reversd --out " + dir() + "/o5"), 4);
+  // The report's pictures exist.
+  for (const char* p : {"/o1/reference.png", "/o1/candidate/render.png", "/o1/candidate/alpha_error.png", "/o1/report.html"})
+    EXPECT_TRUE(std::filesystem::exists(dir() + p)) << p;
+}
+
+TEST(Conventions, SequencesScorePoppingOfAnOutsideRenderer) {
+  // sbv render writes render_0000.exr ...; check reads them back as a sequence.
+  const std::string scene = test::source_path("scenes/flythrough/flythrough.gltf");
+  ASSERT_EQ(sbv("render " + scene + " --size 48x48 --method planar --frames 1.5:1.6:0.02 --out " + dir() + "/seq"), 0);
+  const std::string th = test::write_temp("seq.json", R"({"thresholds": [
+    {"metric": "popping.score", "kind": "min", "bound": 0.0, "reason": "computed"},
+    {"metric": "pixel.alpha.max", "bound": 1, "reason": "computed on every frame"}]})");
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir() + "/seq/render_%04d.exr --frames 1.5:1.6:0.02 --thresholds " + th + " --out " +
+                dir() + "/seqc"),
+            0);
+  const nlohmann::json r = nlohmann::json::parse(read_file(dir() + "/seqc/results.json"));
+  EXPECT_EQ(r["results"]["candidate"]["frames"].size(), 6u);
+  EXPECT_TRUE(r["results"]["candidate"].contains("popping"));
+  EXPECT_EQ(candidate_file("a/f_%04d.exr", 7), "a/f_0007.exr");
+  EXPECT_EQ(candidate_file("f%d.exr", 12), "f12.exr");
+  EXPECT_THROW(candidate_file("f%s.exr", 1), Error);
+}
+
+TEST(Conventions, CameraExportReproducesSbvsRays) {
+  // Every pixel centre of the exported projection maps back to the ray sbv
+  // traces: NDC (2 (i + 0.5) / W - 1, 1 - 2 (j + 0.5) / H) unprojected.
+  const Scene scene = load_gltf(test::source_path("scenes/duck-smoke/duck-smoke.gltf"));
+  const View v = make_view(scene, 0, 0.0, kW, kH);
+  const nlohmann::json j = camera_json(scene, 0, 0.0, kW, kH);
+  for (const char* p : {"gl", "zero_to_one", "reversed_z"}) {
+    mat4 P(0.0);
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) P[c][r] = j["projection"][p][r][c].get<double>();
+    const mat4 inv = glm::inverse(P);
+    for (auto [i, jj] : {std::pair{0, 0}, {47, 31}, {95, 63}, {10, 50}}) {
+      const vec4 ndc((2.0 * (i + 0.5) / kW - 1.0), (1.0 - 2.0 * (jj + 0.5) / kH), 0.5, 1.0);
+      vec4 c = inv * ndc;
+      const vec3 dir = glm::normalize(vec3(c) / c.w);
+      const vec3 sbv_dir = camera_ray_direction(v, i + 0.5, jj + 0.5);
+      EXPECT_LT(glm::length(dir - sbv_dir), 1e-12) << p << " " << i << "," << jj;
+    }
+  }
+  // Near maps to the convention's near value.
+  auto z_ndc = [&](const mat4& P, double z) {
+    const vec4 c = P * vec4(0, 0, -z, 1);
+    return c.z / c.w;
+  };
+  EXPECT_NEAR(z_ndc(projection_gl(v), v.znear), -1.0, 1e-12);
+  EXPECT_NEAR(z_ndc(projection_zo(v), v.znear), 0.0, 1e-12);
+  EXPECT_NEAR(z_ndc(projection_reversed(v), v.znear), 1.0, 1e-12);
+  EXPECT_EQ(j["synthesized_default"], false);
+  // The particle blob: header and one 40-byte record per particle in view.
+  const std::string b = particles_blob(scene, 0, 0.0, kW, kH);
+  ASSERT_GE(b.size(), 12u);
+  EXPECT_EQ(b.substr(0, 4), "SBVP");
+  const uint32_t n = uint32_t(uint8_t(b[8])) | uint32_t(uint8_t(b[9])) << 8 | uint32_t(uint8_t(b[10])) << 16 | uint32_t(uint8_t(b[11])) << 24;
+  EXPECT_EQ(b.size(), 12u + 40u * n);
+  EXPECT_EQ(particles_json(scene, 0, 0.0, kW, kH).size(), n);
+}
+
+}  // namespace
+}  // namespace sbv
