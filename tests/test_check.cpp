@@ -17,9 +17,10 @@ namespace {
 
 const int kW = 96, kH = 64;
 
+// A fresh scratch folder per test (ctest runs tests in parallel processes).
 std::string dir() {
   static const std::string d = [] {
-    const std::string p = ::testing::TempDir() + "sbv_conventions";
+    const std::string p = ::testing::TempDir() + "sbv_conventions_" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
     std::filesystem::remove_all(p);
     make_dirs(p);
     return p;
