@@ -64,6 +64,11 @@ add_test(NAME readme.methods
   COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;methods;--format;markdown" -DREADME=${PROJECT_SOURCE_DIR}/README.md
           "-DMARKER=sbv methods --format markdown" -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_block.cmake)
 
+# The README's walkthrough for outside renderers works as written.
+add_test(NAME readme.walkthrough
+  COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DREADME=${PROJECT_SOURCE_DIR}/README.md -DSRC=${PROJECT_SOURCE_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/walkthrough -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_walkthrough.cmake)
+
 # The command-line front end: exit codes and messages.
 function(sbv_cli_test name expect stderr_has)
   add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;${ARGN}" -DEXPECT=${expect}

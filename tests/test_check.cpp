@@ -192,6 +192,33 @@ TEST(Conventions, SequencesScorePoppingOfAnOutsideRenderer) {
   EXPECT_THROW(candidate_file("f%s.exr", 1), Error);
 }
 
+TEST(Conventions, EveryExrCarriesItsProvenance) {
+  const std::string scene = test::source_path("scenes/duck-smoke/duck-smoke.gltf");
+  ASSERT_EQ(sbv("reference " + scene + " --size 48x32 --time 0.25 --out " + dir() + "/ref"), 0);
+  ASSERT_EQ(sbv("render " + scene + " --size 48x32 --time 0.25 --out " + dir() + "/ren"), 0);
+  const Scene s = load_gltf(scene);
+  const View v = make_view(s, 0, 0.25, 48, 32);
+  for (const char* f : {"/ref/reference.exr", "/ren/render.exr"}) {
+    const std::string path = dir() + f;
+    EXPECT_EQ(image_attribute(path, "sbv:camera"), "\"camera0\"") << f;
+    EXPECT_NE(image_attribute(path, "sbv:options").find("--size 48x32 --time 0.25"), std::string::npos) << f;
+    EXPECT_EQ(image_attribute(path, "sbv:options").find("--out"), std::string::npos) << "the output folder never changes an image";
+    EXPECT_FALSE(image_attribute(path, "sbv:version").empty());
+    // worldToCamera: row vectors (p' = p M), so the translation is the last row.
+    const std::string w2c = image_attribute(path, "worldToCamera");
+    std::vector<double> m;
+    for (size_t i = 0; i < w2c.size();) {
+      size_t n = 0;
+      m.push_back(std::stod(w2c.substr(i), &n));
+      i += n;
+      while (i < w2c.size() && (w2c[i] == ',' || w2c[i] == ' ')) ++i;
+    }
+    ASSERT_EQ(m.size(), 16u) << w2c;
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(m[size_t(12 + c)], v.camera_from_world[3][c], 1e-5) << f;
+    EXPECT_FALSE(image_attribute(path, "worldToNDC").empty());
+  }
+}
+
 TEST(Conventions, CameraExportReproducesSbvsRays) {
   // Every pixel centre of the exported projection maps back to the ray sbv
   // traces: NDC (2 (i + 0.5) / W - 1, 1 - 2 (j + 0.5) / H) unprojected.

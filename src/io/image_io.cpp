@@ -109,6 +109,13 @@ ChannelImage read_image(const std::string& path) {
   return img;
 }
 
+std::string image_attribute(const std::string& path, const std::string& name) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) throw Error({path, ""}, "cannot read image: " + OIIO::geterror());
+  const OIIO::ParamValue* p = in->spec().find_attribute(name);
+  return p ? in->spec().metadata_val(*p) : std::string();
+}
+
 float linear_to_srgb(float c) {
   if (!(c > 0.0f)) return 0.0f;
   return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;

@@ -33,6 +33,10 @@ void write_exr_parts(const std::string& path, const std::vector<std::pair<std::s
 // sbv::Error naming the file.
 ChannelImage read_image(const std::string& path);
 
+// The value of header attribute `name` as text ("" if absent): strings
+// quoted, matrices as 16 comma-separated numbers.
+std::string image_attribute(const std::string& path, const std::string& name);
+
 // Writes an 8-bit sRGB PNG from linear RGB (3 floats per pixel), atomically.
 // Values are clamped to [0, 1] after encoding.
 void write_png_srgb(const std::string& path, int width, int height, const std::vector<float>& rgb);

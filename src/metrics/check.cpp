@@ -155,7 +155,12 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
     }
     const View view = make_view(scene, opt.camera, opt.times[fi], width, height);
     Candidate cand = adapt_candidate(raw, file, opt.conventions, view);
-    if (fi == 0) ignored = cand.ignored;
+    if (fi == 0) {
+      ignored = cand.ignored;
+      if (!opt.radiance)
+        for (const char* c : {"R", "G", "B"})
+          if (cand.image.channel(c) >= 0) ignored.push_back(std::string(c) + " (radiance: --radiance)");
+    }
     ChannelImage ref = render_reference(scene, opt.camera, opt.times[fi], width, height, ro, nullptr);
     nlohmann::json fj = {{"time", opt.times[fi]}, {"file", file}, {"pixel", candidate_metrics(cand.image, ref, file, opt.radiance, opt.fraction)}};
     frames.push_back(fj);
