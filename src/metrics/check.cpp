@@ -3,6 +3,7 @@
 #include "io/image_io.h"
 #include "trace/reference.h"
 #include "util/error.h"
+#include "util/table.h"
 
 #include <algorithm>
 #include <cctype>
@@ -38,17 +39,9 @@ const std::vector<DepthConvention>& depth_conventions() {
   return kDepth;
 }
 
-const DepthConvention* find_depth_convention(const std::string& name) {
-  for (const DepthConvention& d : depth_conventions())
-    if (name == d.name) return &d;
-  return nullptr;
-}
+const DepthConvention* find_depth_convention(const std::string& name) { return find_row(depth_conventions(), name); }
 
-std::string depth_convention_names() {
-  std::string s;
-  for (const DepthConvention& d : depth_conventions()) s += (s.empty() ? "" : ", ") + std::string(d.name);
-  return s;
-}
+std::string depth_convention_names() { return row_names(depth_conventions()); }
 
 std::string candidate_file(const std::string& pattern, int index) {
   const size_t pc = pattern.find('%');

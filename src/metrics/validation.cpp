@@ -3,6 +3,7 @@
 #include "metrics/budget.h"
 #include "trace/reference.h"
 #include "util/error.h"
+#include "util/table.h"
 
 #include <tbb/parallel_for.h>
 
@@ -389,11 +390,7 @@ MethodRun run_method(const Scene& scene, const ValidateOptions& opt, SplatMethod
 
 const std::vector<MetricGroup>& metric_groups() { return table(); }
 
-const MetricGroup* find_metric_group(const std::string& name) {
-  for (const MetricGroup& m : table())
-    if (name == m.name) return &m;
-  return nullptr;
-}
+const MetricGroup* find_metric_group(const std::string& name) { return find_row(table(), name); }
 
 namespace {
 
@@ -446,11 +443,7 @@ nlohmann::json options_json(const Scene& scene, const ValidateOptions& opt) {
           {"fade", opt.base.soft_fade}};
 }
 
-std::string metric_group_names() {
-  std::string s;
-  for (const MetricGroup& m : table()) s += (s.empty() ? "" : ", ") + std::string(m.name);
-  return s;
-}
+std::string metric_group_names() { return row_names(table()); }
 
 ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   const std::vector<const MetricGroup*> groups = groups_of(opt);

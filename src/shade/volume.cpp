@@ -1,6 +1,7 @@
 #include "shade/volume.h"
 
 #include "util/error.h"
+#include "util/table.h"
 
 #include <algorithm>
 #include <string>
@@ -72,17 +73,9 @@ const std::vector<DensityModelInfo>& density_models() {
   return kDensityModels;
 }
 
-DensityModel find_density_model(const std::string& name) {
-  for (const DensityModelInfo& m : density_models())
-    if (name == m.name) return &m;
-  return nullptr;
-}
+DensityModel find_density_model(const std::string& name) { return find_row(density_models(), name); }
 
-std::string density_model_names() {
-  std::string s;
-  for (const DensityModelInfo& m : density_models()) s += (s.empty() ? "" : ", ") + std::string(m.name);
-  return s;
-}
+std::string density_model_names() { return row_names(density_models()); }
 
 DensityModel density_model(const std::string& name) {
   if (DensityModel m = find_density_model(name)) return m;

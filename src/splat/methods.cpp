@@ -12,6 +12,7 @@
 #include "splat/methods/unreal.h"
 #include "splat/passes.h"
 #include "util/error.h"
+#include "util/table.h"
 
 namespace sbv {
 
@@ -87,17 +88,9 @@ const char* SplatMethodInfo::absent_note(const std::string& stage) const {
 
 const std::vector<SplatMethodInfo>& splat_methods() { return table(); }
 
-SplatMethod find_splat_method(const std::string& name) {
-  for (const SplatMethodInfo& m : table())
-    if (name == m.name) return &m;
-  return nullptr;
-}
+SplatMethod find_splat_method(const std::string& name) { return find_row(table(), name); }
 
-std::string splat_method_names() {
-  std::string s;
-  for (const SplatMethodInfo& m : table()) s += (s.empty() ? "" : ", ") + std::string(m.name);
-  return s;
-}
+std::string splat_method_names() { return row_names(table()); }
 
 SplatMethod splat_method(const std::string& name) {
   if (SplatMethod m = find_splat_method(name)) return m;
