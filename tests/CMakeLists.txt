@@ -14,7 +14,8 @@ add_executable(sbv_tests
   test_hostile.cpp
   test_golden.cpp
   test_metrics.cpp
-  test_check.cpp)
+  test_check.cpp
+  test_flip.cpp)
 target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")

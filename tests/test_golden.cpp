@@ -118,6 +118,7 @@ std::map<std::string, std::string> compute() {
     vo.width = 40;
     vo.height = 32;
     vo.times = gs.t0 == gs.t1 ? std::vector<double>{gs.t0} : std::vector<double>{gs.t0, gs.t1};
+    vo.metrics = {"pixel", "fragment", "coverage", "budget", "clipping", "popping"};  // the groups of the golden run
     for (const char* mname : kGoldenMethods) vo.methods.push_back(splat_method(mname));
     for (int scale : {1, 2}) {
       vo.base.particle_scale = scale;

@@ -386,17 +386,31 @@ struct ValidateArgs {
   std::string metrics;
   std::string density = "article";
   RenderArgs render;  // particle scale, storage, upsampling, fade
+  double ppd = 0;     // flip: pixels per degree (0: the papers' monitor)
   std::string out;
   std::string junit;
 };
 
 // One method's (or a candidate's) pictures: render.exr/.png, error.exr and
 // alpha_error.png, the |alpha error| colour-mapped with its scale.
-void write_method_images(const std::string& dir, const sbv::ChannelImage& render, const sbv::ChannelImage& error,
-                         const sbv::ExrProvenance& prov) {
+void write_method_images(const std::string& dir, const sbv::ChannelImage& render, sbv::ChannelImage error,
+                         const sbv::ExrProvenance& prov, const sbv::Plane<float>& flip = {}) {
   sbv::make_dirs(dir);
   sbv::write_exr(dir + "/render.exr", render, &prov);
   write_preview(dir + "/render.png", render);
+  if (flip.size() == size_t(error.width) * size_t(error.height) && flip.size() > 0) {
+    // HDR-FLIP: a channel of error.exr and a magma map with its legend.
+    sbv::ChannelImage e = error;
+    e.names.push_back("flip");
+    e.data.resize(0);
+    for (size_t p = 0; p < flip.size(); ++p) {
+      for (size_t c = 0; c < error.names.size(); ++c) e.data.push_back(error.data[p * error.names.size() + c]);
+      e.data.push_back(flip.data[p]);
+    }
+    error = std::move(e);
+    const std::vector<double> fv(flip.data.begin(), flip.data.end());
+    sbv::write_heatmap_png(dir + "/flip.png", fv, flip.width, flip.height, 1.0, "HDR-FLIP (0 TO 1)", sbv::ColourMap::magma);
+  }
   sbv::write_exr(dir + "/error.exr", error, &prov);
   std::vector<double> ae(size_t(error.width) * size_t(error.height));
   double vmax = 0;
@@ -414,6 +428,7 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   const sbv::ThresholdsFile thresholds = thresholds_of(a.thresholds, sbv::validate_gate_catalog());
   sbv::ValidateOptions vo;
   vo.fraction = sbv::fraction_requests(thresholds);
+  vo.flip_viewing.ppd_override = a.ppd;
   RenderArgs ra = a.render;
   ra.method = "spherical";
   vo.base = splat_options(ra);
@@ -447,7 +462,7 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   const sbv::ExrProvenance prov = provenance(scene, vo.camera, vo.times.front(), vo.width, vo.height);
   sbv::write_exr(out + "/reference.exr", vr.reference, &prov);
   write_preview(out + "/reference.png", vr.reference);
-  for (const auto& [name, im] : vr.images) write_method_images(out + "/" + name, im.render, im.error, prov);
+  for (const auto& [name, im] : vr.images) write_method_images(out + "/" + name, im.render, im.error, prov, im.flip);
   print_summary(vr.results, vo);
   return finish_run(vr.results, thresholds, out, a.out, a.junit);
 }
@@ -521,7 +536,7 @@ int run_check(const CheckArgs& a, const std::string& out) {
   const sbv::ExrProvenance prov = provenance(scene, co.camera, co.times.front(), first.width, first.height);
   sbv::write_exr(out + "/reference.exr", r.reference, &prov);
   write_preview(out + "/reference.png", r.reference);
-  write_method_images(out + "/candidate", r.candidate, r.error, prov);
+  write_method_images(out + "/candidate", r.candidate, r.error, prov, r.flip);
   const auto& px = r.results["results"]["candidate"]["frames"][0]["pixel"];
   std::printf("candidate %s: alpha rmse %.4g max %.4g (non-finite %s)", co.files.front().c_str(), px["alpha"]["rmse"].get<double>(),
               px["alpha"]["max"].get<double>(), px["alpha"]["nonfinite"].dump().c_str());
@@ -658,6 +673,8 @@ int main(int argc, char** argv) {
   val_cmd->add_option("--metrics", val.metrics, "Comma-separated metric groups (default all): " + sbv::metric_group_names());
   val_cmd->add_option("--density", val.density, "Reference density model (default article): " + density_help());
   add_splat_options(val_cmd, &val.render);
+  val_cmd->add_option("--ppd", val.ppd, "flip: pixels per degree of the observer (default 67.02: a 0.7 m wide 3840-pixel monitor at 0.7 m)")
+      ->check(CLI::PositiveNumber);
   val_cmd->add_option("--junit", val.junit, "Also write the gates as JUnit XML to this file");
   val_cmd->add_option("--out", val.out, "Output folder (created if missing)")->required();
 

@@ -1,8 +1,11 @@
 #include "io/heatmap.h"
 
+
 #include "util/atomic_file.h"
 #include "util/error.h"
 
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -30,7 +33,32 @@ constexpr Glyph kFont[] = {
     {':', {0, 2, 0, 2, 0}}, {'(', {1, 2, 2, 2, 1}}, {')', {4, 2, 2, 2, 4}}, {'%', {5, 1, 2, 4, 5}}, {' ', {0, 0, 0, 0, 0}},
 };
 
-void colour(double t, uint8_t* rgb) {
+// OpenImageIO's magma (ImageBufAlgo::color_map), sampled once at 256 levels.
+const std::vector<uint8_t>& magma_lut() {
+  static const std::vector<uint8_t> lut = [] {
+    OIIO::ImageBuf ramp(OIIO::ImageSpec(256, 1, 1, OIIO::TypeDesc::FLOAT));
+    for (int i = 0; i < 256; ++i) {
+      const float v = float(i) / 255.0f;
+      ramp.setpixel(i, 0, &v);
+    }
+    const OIIO::ImageBuf mapped = OIIO::ImageBufAlgo::color_map(ramp, 0, "magma");
+    std::vector<uint8_t> out(256 * 3);
+    for (int i = 0; i < 256; ++i) {
+      float c[3] = {0, 0, 0};
+      mapped.getpixel(i, 0, c, 3);
+      for (int k = 0; k < 3; ++k) out[size_t(i) * 3 + size_t(k)] = uint8_t(std::lround(std::clamp(c[k], 0.0f, 1.0f) * 255.0f));
+    }
+    return out;
+  }();
+  return lut;
+}
+
+void colour(double t, uint8_t* rgb, ColourMap map) {
+  if (map == ColourMap::magma) {
+    const size_t i = size_t(std::lround(std::clamp(t, 0.0, 1.0) * 255.0));
+    for (int c = 0; c < 3; ++c) rgb[c] = magma_lut()[i * 3 + size_t(c)];
+    return;
+  }
   // Inferno-like, 6 stops (black -> purple -> red -> orange -> yellow -> white).
   static const double stops[6][3] = {{0, 0, 4}, {87, 16, 110}, {188, 55, 84}, {249, 142, 9}, {245, 219, 76}, {252, 255, 164}};
   t = std::clamp(t, 0.0, 1.0) * 5.0;
@@ -62,7 +90,7 @@ void text(std::vector<uint8_t>& px, int w, int h, int x, int y, const std::strin
 }  // namespace
 
 void write_heatmap_png(const std::string& path, const std::vector<double>& values, int w, int h, double vmax,
-                       const std::string& label) {
+                       const std::string& label, ColourMap map) {
   const int legend = 28, W = std::max(w, 160), H = h + legend;
   std::vector<uint8_t> px(size_t(W) * size_t(H) * 3, 40);
   if (!(vmax > 0)) vmax = 1.0;
@@ -71,12 +99,12 @@ void write_heatmap_png(const std::string& path, const std::vector<double>& value
       const double v = values[size_t(y) * size_t(w) + size_t(x)];
       uint8_t* p = &px[(size_t(y) * size_t(W) + size_t(x)) * 3];
       if (!std::isfinite(v)) { p[0] = 255; p[1] = 0; p[2] = 255; continue; }
-      colour(v / vmax, p);
+      colour(v / vmax, p, map);
     }
   // Legend: bar over the width, the scale at its ends, the label above.
   const int bar_y = h + 16, bar_x0 = 4, bar_x1 = W - 4;
   for (int y = bar_y; y < bar_y + 8 && y < H; ++y)
-    for (int x = bar_x0; x < bar_x1; ++x) colour(double(x - bar_x0) / double(bar_x1 - bar_x0 - 1), &px[(size_t(y) * size_t(W) + size_t(x)) * 3]);
+    for (int x = bar_x0; x < bar_x1; ++x) colour(double(x - bar_x0) / double(bar_x1 - bar_x0 - 1), &px[(size_t(y) * size_t(W) + size_t(x)) * 3], map);
   char hi[32];
   std::snprintf(hi, sizeof hi, "%.3g", vmax);
   text(px, W, H, 4, h + 4, "0", 2);

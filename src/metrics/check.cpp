@@ -156,6 +156,22 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
     }
     ChannelImage ref = render_reference(scene, opt.camera, opt.times[fi], width, height, ro, nullptr);
     nlohmann::json fj = {{"time", opt.times[fi]}, {"file", file}, {"pixel", candidate_metrics(cand.image, ref, file, opt.radiance, opt.fraction)}};
+    if (opt.radiance && cand.image.channel("R") >= 0 && cand.image.channel("G") >= 0 && cand.image.channel("B") >= 0) {
+      // ꟻLIP of the radiance (opt-in: it depends on sbv's shading).
+      const double ppd = pixels_per_degree(opt.flip_viewing);
+      auto rgb = [](const ChannelImage& img) {
+        Plane<vec3f> p(img.width, img.height);
+        const int r = img.channel("R"), g = img.channel("G"), b = img.channel("B");
+        for (int y = 0; y < img.height; ++y)
+          for (int x = 0; x < img.width; ++x) p(x, y) = vec3f(img.at(x, y, r), img.at(x, y, g), img.at(x, y, b));
+        return p;
+      };
+      ExposureRange e;
+      const Plane<float> hdr = hdr_flip(rgb(ref), rgb(cand.image), ppd, &e);
+      fj["flip"] = {{"ppd", ppd}, {"hdr", to_json(pool_flip(hdr))}, {"ldr", to_json(pool_flip(ldr_flip(rgb(ref), rgb(cand.image), ppd)))},
+                    {"exposures", {{"start", e.start}, {"stop", e.stop}, {"count", e.count}}}};
+      if (fi == 0) out.flip = hdr;
+    }
     frames.push_back(fj);
     const int ca = cand.image.channel("A") >= 0 ? cand.image.channel("A") : -1;
     if (ca < 0) {  // A from transmittance, for popping and the error image
@@ -186,7 +202,9 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
   }
   res["size"] = {width, height};
   res["ignored_channels"] = ignored;
-  res["metrics"] = opt.times.size() > 1 ? nlohmann::json({"pixel", "popping"}) : nlohmann::json({"pixel"});
+  res["metrics"] = {"pixel"};
+  if (opt.times.size() > 1) res["metrics"].push_back("popping");
+  if (opt.radiance) res["metrics"].push_back("flip");
   nlohmann::json cj = {{"frames", frames}};
   if (opt.times.size() > 1) cj["popping"] = {{"score", pop}, {"where", pop_where}};
   res["results"] = {{"candidate", cj}};

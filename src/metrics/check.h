@@ -56,7 +56,8 @@ struct CheckOptions {
   CandidateConventions conventions;
   DensityModel density = density_model("article");
   int spp = 1;
-  bool radiance = false;  // also R G B against sbv's own shading
+  bool radiance = false;  // also R G B against sbv's own shading, and their FLIP
+  FlipViewing flip_viewing;
   std::map<std::string, std::set<double>> fraction;
 };
 
@@ -65,6 +66,7 @@ struct CheckOutput {
   ChannelImage reference;  // first frame
   ChannelImage candidate;  // first frame, adapted
   ChannelImage error;      // first frame
+  Plane<float> flip;       // first frame's HDR-FLIP (with radiance), else empty
 };
 
 CheckOutput run_check(const Scene& scene, const CheckOptions& opt);

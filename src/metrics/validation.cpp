@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <mutex>
+#include <deque>
 #include <optional>
 
 namespace sbv {
@@ -148,6 +149,9 @@ struct FrameRef {
 
   std::optional<std::vector<ExactPair>> exact_, target_exact_;
   std::optional<Plane<char>> cut_;
+  // The reference's own frame-to-frame LDR-FLIP (mean) with the frame n
+  // before, for the temporal FLIP of each method (flip group).
+  std::map<int, double> ref_temporal_flip;
 };
 
 // One method on one frame: its render, and what metrics derive from it,
@@ -160,6 +164,7 @@ struct MethodFrame {
   ChannelImage img;
   SplatStats stats;
   std::vector<SplatFragment> log;  // when a group needs it
+  Plane<float> flip_map;           // HDR-FLIP of this frame (flip group)
 
   ChannelImage render(const SplatOptions& o) const { return render_splat(scene, opt.camera, frame.t, opt.width, opt.height, o, nullptr); }
   // The coverage-exact render: the budget's coverage stage, and the artifact
@@ -193,6 +198,8 @@ struct Sequence {
   const ChannelImage* prev_ref = nullptr;  // and its reference
   double pop = 0;
   nlohmann::json pop_where = nullptr;
+  std::deque<Plane<vec3f>> past_radiance;  // the method's last frames, newest last (temporal FLIP)
+  std::map<int, std::pair<double, int>> temporal;  // gap n -> (sum of per-pair differences, pairs)
 };
 
 namespace {
@@ -284,6 +291,53 @@ void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json&) {
 void popping_sequence(const Sequence& seq, nlohmann::json& mj) { mj["popping"] = {{"score", seq.pop}, {"where", seq.pop_where}}; }
 
 void cut_prepare(FrameRef& f) { f.cut_mask(); }
+
+// The gaps n of temporal FLIP (frames n apart), as StopThePop reports.
+constexpr int kTemporalGaps[] = {1, 7};
+
+Plane<vec3f> radiance_plane(const ChannelImage& img) {
+  const int r = img.channel("R"), g = img.channel("G"), b = img.channel("B");
+  Plane<vec3f> p(img.width, img.height);
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) p(x, y) = vec3f(img.at(x, y, r), img.at(x, y, g), img.at(x, y, b));
+  return p;
+}
+
+double mean_of(const Plane<float>& p) {
+  double s = 0;
+  for (float v : p.data) s += v;
+  return p.size() ? s / double(p.size()) : 0.0;
+}
+
+// ꟻLIP of the method's radiance against the reference's: HDR-ꟻLIP (the
+// exposure range from the reference) and LDR-ꟻLIP (radiance clamped to
+// [0, 1]); and the temporal ꟻLIP: the method's own frame-to-frame LDR-ꟻLIP
+// n frames apart minus the reference's, per frame pair.
+void flip_frame(MethodFrame& m, Sequence& seq, nlohmann::json& fj) {
+  const double ppd = pixels_per_degree(m.opt.flip_viewing);
+  const Plane<vec3f> ref = radiance_plane(m.frame.ref), img = radiance_plane(m.img);
+  ExposureRange e;
+  m.flip_map = hdr_flip(ref, img, ppd, &e);
+  fj["flip"] = {{"ppd", ppd},
+                {"hdr", to_json(pool_flip(m.flip_map))},
+                {"ldr", to_json(pool_flip(ldr_flip(ref, img, ppd)))},
+                {"exposures", {{"start", e.start}, {"stop", e.stop}, {"count", e.count}}}};
+  for (int n : kTemporalGaps) {
+    if (int(seq.past_radiance.size()) < n) continue;
+    const Plane<vec3f>& before = seq.past_radiance[seq.past_radiance.size() - size_t(n)];
+    auto& t = seq.temporal[n];
+    t.first += mean_of(ldr_flip(before, img, ppd)) - m.frame.ref_temporal_flip.at(n);
+    t.second += 1;
+  }
+  seq.past_radiance.push_back(img);
+  if (seq.past_radiance.size() > 7) seq.past_radiance.pop_front();
+}
+
+void flip_sequence(const Sequence& seq, nlohmann::json& mj) {
+  nlohmann::json t = nlohmann::json::object();
+  for (const auto& [n, sum] : seq.temporal) t["n" + std::to_string(n)] = sum.second ? sum.first / sum.second : 0.0;
+  if (!t.empty()) mj["flip"] = {{"temporal", t}};
+}
 void target_prepare(FrameRef& f) { f.target_exact(); }
 
 const std::vector<MetricGroup>& table() {
@@ -304,6 +358,10 @@ const std::vector<MetricGroup>& table() {
        {{"clipping", "clipping.score", false}}, {}, {"clipping.score"}, false},
       {"popping", "A changes between frames, beyond the reference's", 2, false, nullptr, popping_frame, popping_sequence,
        {{"popping", "popping.score", true}}, {}, {"popping.score"}, false},
+      {"flip", "HDR- and LDR-FLIP of the radiance, and temporal FLIP (frames 1 and 7 apart) beyond the reference's", 1, false,
+       nullptr, flip_frame, flip_sequence, {{"HDR-FLIP", "flip.hdr.mean", false}},
+       {}, {"flip.hdr.mean", "flip.hdr.weighted_median", "flip.hdr.max", "flip.ldr.mean", "flip.ldr.weighted_median", "flip.ldr.max",
+            "flip.temporal.n1", "flip.temporal.n7"}, false},
   };
   return kMetricGroups;
 }
@@ -343,12 +401,20 @@ std::vector<FrameRef> reference_frames(const Scene& scene, const ValidateOptions
   frames.reserve(opt.times.size());
   for (double t : opt.times) {
     if (opt.progress) opt.progress("reference t=" + std::to_string(t));
-    FrameRef f{scene, opt, t, render_reference(scene, opt.camera, t, opt.width, opt.height, ro, nullptr), {}, nlohmann::json::object(), {}, {}, {}};
+    FrameRef f{scene, opt, t, render_reference(scene, opt.camera, t, opt.width, opt.height, ro, nullptr), {}, nlohmann::json::object(), {}, {}, {}, {}};
     f.distance = channel_plane(f.ref, "distance");
     f.reference_stages["time"] = t;
     for (const MetricGroup* g : groups)
       if (g->prepare) g->prepare(f);
     frames.push_back(std::move(f));
+  }
+  // The reference's own frame-to-frame FLIP, once, for every method's temporal FLIP.
+  if (std::any_of(groups.begin(), groups.end(), [](const MetricGroup* g) { return std::string(g->name) == "flip"; })) {
+    const double ppd = pixels_per_degree(opt.flip_viewing);
+    for (size_t i = 0; i < frames.size(); ++i)
+      for (int n : kTemporalGaps)
+        if (i >= size_t(n))
+          frames[i].ref_temporal_flip[n] = mean_of(ldr_flip(radiance_plane(frames[i - size_t(n)].ref), radiance_plane(frames[i].ref), ppd));
   }
   return frames;
 }
@@ -372,12 +438,12 @@ MethodRun run_method(const Scene& scene, const ValidateOptions& opt, SplatMethod
   double render_seconds = 0;
   for (size_t fi = 0; fi < frames.size(); ++fi) {
     const auto t0 = std::chrono::steady_clock::now();
-    MethodFrame m{scene, opt, frames[fi], so, {}, {}, {}, {}, {}};
+    MethodFrame m{scene, opt, frames[fi], so, {}, {}, {}, {}, {}, {}};
     m.img = render_splat(scene, opt.camera, frames[fi].t, opt.width, opt.height, so, &m.stats, need_log ? &m.log : nullptr);
     render_seconds += seconds_since(t0);
     nlohmann::json fj = {{"time", frames[fi].t}, {"render_seconds", m.stats.seconds}, {"fragments", m.stats.fragments}};
     for (const MetricGroup* g : groups) g->frame(m, seq, fj);
-    if (fi == 0) out.images = MethodImages{m.img, error_image(m.img, frames[fi].ref)};
+    if (fi == 0) out.images = MethodImages{m.img, error_image(m.img, frames[fi].ref), std::move(m.flip_map)};
     out.results["frames"].push_back(fj);
   }
   for (const MetricGroup* g : groups)
@@ -421,6 +487,7 @@ GateCatalog check_gate_catalog() {
   GateCatalog c;
   c.methods = {"candidate"};
   add_group(c, *find_metric_group("pixel"));
+  add_group(c, *find_metric_group("flip"));
   c.paths["popping"] = {"popping.score"};
   c.run_keys = {"size", "camera", "times", "density", "spp", "depth", "flip_y", "radiance", "channels"};
   return c;

@@ -4,6 +4,7 @@
 // as JSON (schema "sbv-results/1", README) and error images.
 #pragma once
 
+#include "metrics/flip.h"
 #include "metrics/gates.h"
 #include "metrics/metrics.h"
 #include "shade/volume.h"
@@ -70,6 +71,7 @@ struct ValidateOptions {
   SplatOptions base;              // particle scale, storage, upsampling, fade (method is overridden)
   DensityModel density = density_model("article");
   std::function<void(const std::string&)> progress;
+  FlipViewing flip_viewing;  // the observer of the flip group (--ppd)
   // Fraction gates' per-pixel error thresholds (gates.h: fraction_requests).
   std::map<std::string, std::set<double>> fraction;
 };
@@ -83,6 +85,7 @@ nlohmann::json options_json(const Scene& scene, const ValidateOptions& opt);
 struct MethodImages {
   ChannelImage render;
   ChannelImage error;  // A_error (signed), tau_error (signed), radiance_error
+  Plane<float> flip;   // HDR-FLIP of the radiance (metric group flip), else empty
 };
 
 struct ValidateOutput {

@@ -1,0 +1,79 @@
+// ꟻLIP, implemented from the papers: LDR-ꟻLIP (Andersson et al., "FLIP: A
+// Difference Evaluator for Alternating Images", HPG 2020) and HDR-ꟻLIP
+// (Andersson et al., "Visualizing Errors in Rendered High Dynamic Range
+// Images", Eurographics 2021), with NVIDIA's defaults: qc = 0.7, qf = 0.5,
+// pc = 0.4, pt = 0.95, replicate padding, ACES tone mapping with
+// t_max = t_min = 0.85 for the exposure range taken from the reference.
+// Inputs are linear RGB radiance (sbv's R G B).
+#pragma once
+
+#include "math/math.h"
+#include "util/plane.h"
+
+#include <nlohmann/json.hpp>
+
+#include <vector>
+
+namespace sbv {
+
+// The observer: pixels per degree of visual angle for a monitor of
+// `width_m` metres and `resolution_x` pixels seen from `distance_m`
+// (the papers' default: 0.7 m, 0.7 m wide, 3840 px: 67.02 ppd).
+struct FlipViewing {
+  double distance_m = 0.7, width_m = 0.7, resolution_x = 3840;
+  double ppd_override = 0;  // > 0: use this instead (--ppd)
+};
+double pixels_per_degree(const FlipViewing& v);
+
+// The colour pipeline's transforms (D65, the sRGB primaries), exposed for
+// tests: linear RGB <-> YCxCz (the linearised L*a*b* opponent space),
+// linear RGB -> L*a*b*, Hunt's adjustment (a, b scaled by 0.01 L), HyAB.
+vec3 linrgb_to_ycxcz(const vec3& rgb);
+vec3 ycxcz_to_linrgb(const vec3& ycc);
+vec3 linrgb_to_lab(const vec3& rgb);
+vec3 hunt_adjust(const vec3& lab);
+double hyab(const vec3& a, const vec3& b);
+
+// A separable filter: the 2D kernel is sum_k weight_k x(i) y(j).
+struct SeparableKernel {
+  int radius = 0;
+  struct Term {
+    double weight;
+    std::vector<double> x, y;  // 2 radius + 1 taps each
+  };
+  std::vector<Term> terms;
+  double at(int i, int j) const;  // the 2D kernel's tap (i, j), |i|, |j| <= radius
+};
+// The contrast-sensitivity filter of channel 0 (achromatic), 1
+// (red-green) or 2 (blue-yellow), normalised to sum 1; radius from the
+// widest of the three.
+SeparableKernel csf_kernel(double ppd, int channel);
+// The edge (first derivative of a Gaussian) or point (second derivative)
+// detector along x, positive taps summing to 1 and negative to -1; its y
+// version is the transpose.
+SeparableKernel feature_kernel(double ppd, bool point);
+
+// Per-pixel ꟻLIP in [0, 1] between reference and test (same size).
+// LDR: the inputs clamped to [0, 1]. HDR: the maximum of LDR-ꟻLIP over
+// exposures from start to stop (ACES tone-mapped); `exposures` receives
+// start, stop and their count.
+Plane<float> ldr_flip(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd);
+struct ExposureRange {
+  double start = 0, stop = 0;
+  int count = 0;
+};
+ExposureRange flip_exposures(const Plane<vec3f>& reference);
+Plane<float> hdr_flip(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd, ExposureRange* exposures = nullptr);
+
+// Pooled like NVIDIA's tool: mean, weighted median and quartiles (each
+// pixel weighted by its own error), min, max, and a 20-bin histogram over
+// [0, 1] of pixel counts and of error-weighted counts.
+struct FlipPool {
+  double mean = 0, weighted_median = 0, weighted_q1 = 0, weighted_q3 = 0, min = 0, max = 0;
+  std::vector<uint64_t> histogram;
+  std::vector<double> weighted_histogram;
+};
+FlipPool pool_flip(const Plane<float>& flip);
+nlohmann::json to_json(const FlipPool& p);
+
+}  // namespace sbv

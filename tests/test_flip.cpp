@@ -1,0 +1,154 @@
+// ꟻLIP against published numbers and the papers' stated properties: the
+// colour pipeline on the sRGB primaries' CIE L*a*b* values, filters that
+// integrate to 1, detectors that respond where they should, zero error for
+// identical images, and an edge shifted by one pixel.
+#include "metrics/flip.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace sbv {
+namespace {
+
+Plane<vec3f> constant(int w, int h, float v) { return Plane<vec3f>(w, h, vec3f(v)); }
+
+// A vertical step edge between grey levels lo and hi at column x0.
+Plane<vec3f> step(int w, int h, int x0, float lo, float hi) {
+  Plane<vec3f> p(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) p(x, y) = vec3f(x < x0 ? lo : hi);
+  return p;
+}
+
+TEST(Flip, DefaultViewingIs67PixelsPerDegree) {
+  EXPECT_NEAR(pixels_per_degree(FlipViewing{}), 67.0206, 1e-4);  // the papers' 0.7 m, 0.7 m wide, 3840 px
+  FlipViewing v;
+  v.ppd_override = 30;
+  EXPECT_EQ(pixels_per_degree(v), 30);
+}
+
+TEST(Flip, ColourPipelineMatchesPublishedLabOfTheSrgbPrimaries) {
+  // CIE L*a*b* (D65) of the sRGB primaries and white, as tabulated (e.g.
+  // Lindbloom's calculator): the pipeline's linear RGB -> XYZ -> L*a*b*.
+  struct Case {
+    vec3 rgb, lab;
+  };
+  const Case cases[] = {{vec3(1, 0, 0), vec3(53.2408, 80.0925, 67.2032)},
+                        {vec3(0, 1, 0), vec3(87.7347, -86.1827, 83.1793)},
+                        {vec3(0, 0, 1), vec3(32.2970, 79.1875, -107.8602)},
+                        {vec3(1, 1, 1), vec3(100, 0, 0)}};
+  for (const Case& c : cases) {
+    const vec3 lab = linrgb_to_lab(c.rgb);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(lab[k], c.lab[k], 0.01) << c.rgb.x << c.rgb.y << c.rgb.z << " component " << k;
+  }
+  // YCxCz is L*a*b* without the cube root: white is (100, 0, 0), and the
+  // transform inverts.
+  const vec3 w = linrgb_to_ycxcz(vec3(1));
+  EXPECT_NEAR(w.x, 100, 1e-6);
+  EXPECT_NEAR(w.y, 0, 1e-6);
+  EXPECT_NEAR(w.z, 0, 1e-6);
+  for (const vec3& c : {vec3(0.2, 0.5, 0.9), vec3(1, 0, 0), vec3(0.01, 0.02, 0.0)})
+    EXPECT_LT(glm::length(ycxcz_to_linrgb(linrgb_to_ycxcz(c)) - c), 2e-7);  // the inverse matrix has 10 digits, as in the papers' code
+  // Hunt's adjustment scales a and b by L / 100; HyAB is |dL| + |d(a, b)|.
+  const vec3 h = hunt_adjust(vec3(50, 20, -10));
+  EXPECT_DOUBLE_EQ(h.y, 10);
+  EXPECT_DOUBLE_EQ(h.z, -5);
+  EXPECT_DOUBLE_EQ(hyab(vec3(50, 10, -5), vec3(40, 13, -1)), 15.0);
+}
+
+TEST(Flip, FiltersIntegrateToOneAndDetectorsToPlusMinusOne) {
+  const double ppd = pixels_per_degree(FlipViewing{});
+  for (int c = 0; c < 3; ++c) {
+    const SeparableKernel k = csf_kernel(ppd, c);
+    EXPECT_EQ(k.radius, 10);  // ceil(3 sqrt(0.04 / (2 pi^2)) 67.02)
+    double s = 0;
+    for (int j = -k.radius; j <= k.radius; ++j)
+      for (int i = -k.radius; i <= k.radius; ++i) s += k.at(i, j);
+    EXPECT_NEAR(s, 1.0, 1e-12) << "channel " << c;
+    EXPECT_GT(k.at(0, 0), k.at(3, 0));  // peaked at the centre
+  }
+  for (bool point : {false, true}) {
+    const SeparableKernel k = feature_kernel(ppd, point);
+    double pos = 0, neg = 0;
+    for (int j = -k.radius; j <= k.radius; ++j)
+      for (int i = -k.radius; i <= k.radius; ++i) (k.at(i, j) > 0 ? pos : neg) += k.at(i, j);
+    EXPECT_NEAR(pos, 1.0, 1e-12);
+    EXPECT_NEAR(neg, -1.0, 1e-12);
+  }
+}
+
+TEST(Flip, IdenticalImagesGiveZeroEverywhere) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(0.0f, 4.0f);
+  Plane<vec3f> img(40, 30);
+  for (vec3f& c : img.data) c = vec3f(u(rng), u(rng), u(rng));
+  const double ppd = 67.02;
+  for (const Plane<float>& f : {ldr_flip(img, img, ppd), hdr_flip(img, img, ppd)})
+    for (float v : f.data) ASSERT_EQ(v, 0.0f);
+}
+
+TEST(Flip, EdgeShiftedByOnePixel) {
+  // A black-to-white edge shifted by one pixel: error along the edge, none
+  // far from it; a low-contrast edge shifted the same way errs less.
+  const int W = 64, H = 16;
+  const double ppd = 67.02;
+  const Plane<float> hi = ldr_flip(step(W, H, 32, 0.0f, 1.0f), step(W, H, 33, 0.0f, 1.0f), ppd);
+  const Plane<float> lo = ldr_flip(step(W, H, 32, 0.4f, 0.5f), step(W, H, 33, 0.4f, 0.5f), ppd);
+  EXPECT_GT(hi(32, 8), 0.5f) << "the pixel that changed from black to white";
+  EXPECT_LT(hi(2, 8), 1e-3f);
+  EXPECT_LT(hi(62, 8), 1e-3f);
+  EXPECT_GT(hi(32, 8), 2.0f * lo(32, 8));
+  EXPECT_GT(lo(32, 8), 0.0f);
+}
+
+TEST(Flip, DetectorsRespondToEdgesAndPoints) {
+  // Applied by hand (replicate padding) to a unit step and to a dot.
+  const double ppd = 67.02;
+  auto respond = [](const SeparableKernel& k, auto&& img, int x, int y) {
+    double s = 0;
+    for (int j = -k.radius; j <= k.radius; ++j)
+      for (int i = -k.radius; i <= k.radius; ++i) s += k.at(i, j) * img(x + i, y + j);
+    return s;
+  };
+  auto unit_step = [](int x, int) { return x >= 0 ? 1.0 : 0.0; };
+  auto dot = [](int x, int y) { return x == 0 && y == 0 ? 1.0 : 0.0; };
+  const SeparableKernel edge = feature_kernel(ppd, false), point = feature_kernel(ppd, true);
+  EXPECT_EQ(edge.radius, 9);  // 3 sd, sd = 0.5 x 0.082 x ppd = 2.75
+  const double at_edge = std::abs(respond(edge, unit_step, 0, 0)), flat = std::abs(respond(edge, unit_step, 30, 0));
+  EXPECT_GT(at_edge, 0.4);
+  EXPECT_LT(flat, 1e-12);
+  for (int x : {-6, -3, 3, 6}) EXPECT_GT(at_edge, std::abs(respond(edge, unit_step, x, 0)));
+  const double on_dot = std::abs(respond(point, dot, 0, 0));
+  for (auto [x, y] : {std::pair{2, 0}, {0, 2}, {5, 5}, {12, 0}}) EXPECT_GT(on_dot, std::abs(respond(point, dot, x, y))) << x << "," << y;
+}
+
+TEST(Flip, PoolingLikeNvidiasTool) {
+  Plane<float> f(4, 1);
+  f.data = {0.0f, 0.2f, 0.2f, 0.6f};
+  const FlipPool p = pool_flip(f);
+  EXPECT_NEAR(p.mean, 0.25, 1e-7);
+  EXPECT_EQ(p.min, 0.0);
+  EXPECT_NEAR(p.max, 0.6, 1e-7);
+  // Weighted by the error itself: cumulative 0, 0.2, 0.4, 1.0 of 1.0.
+  EXPECT_NEAR(p.weighted_q1, 0.2, 1e-7);
+  EXPECT_NEAR(p.weighted_median, 0.6, 1e-7);
+  EXPECT_NEAR(p.weighted_q3, 0.6, 1e-7);
+  EXPECT_EQ(p.histogram[0], 1u);
+  EXPECT_EQ(p.histogram[4], 2u);
+  EXPECT_EQ(p.histogram[12], 1u);
+}
+
+TEST(Flip, HdrExposuresComeFromTheReference) {
+  // Luminance max 8, median 0.5: start log2(x / 8), stop log2(x / 0.5),
+  // x where ACES reaches 0.85; at least two exposures.
+  Plane<vec3f> img = constant(4, 1, 0.5f);
+  img(3, 0) = vec3f(8.0f);
+  const ExposureRange e = flip_exposures(img);
+  EXPECT_NEAR(e.stop - e.start, 4.0, 1e-6);
+  EXPECT_EQ(e.count, 4);
+  EXPECT_EQ(flip_exposures(constant(4, 4, 0.0f)).count, 2) << "black: no infinite stop";
+}
+
+}  // namespace
+}  // namespace sbv
