@@ -3,6 +3,7 @@
 #include "util/json_path.h"
 
 #include <cmath>
+#include <map>
 #include <cstdio>
 
 namespace sbv {
@@ -80,7 +81,45 @@ std::string html_report(const nlohmann::json& r) {
          " render</figcaption></figure><figure><img src=\"" + m + "/alpha_error.png\" alt=\"" + m +
          " alpha error\"><figcaption>|&alpha; &minus; &alpha;<sub>exact</sub>|, legend in the image</figcaption></figure></div>\n";
   }
-  // Error budget.
+  // The budget that adds up: one stacked bar per method (Shapley shares of
+  // the alpha MSE, plus the residual), as inline SVG.
+  {
+    static const char* const kColours[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f", "#edc948", "#b07aa1", "#ff9da7", "#9c755f"};
+    std::string bars;
+    std::map<std::string, int> colour_of;
+    int row = 0;
+    for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
+      const auto& sh = json_get(it.value()["frames"][0], "budget.shapley");
+      if (sh.is_null()) continue;
+      const double total = sh.value("total", 0.0);
+      double x = 0;
+      const int y = 22 * row++;
+      bars += "<text x=\"0\" y=\"" + std::to_string(y + 14) + "\" font-size=\"12\">" + esc(it.key()) + "</text>";
+      auto segment = [&](const std::string& stage, double value) {
+        if (!(total > 0) || !(value > 0)) return;
+        if (!colour_of.count(stage)) colour_of[stage] = int(colour_of.size());
+        const double w = 400.0 * value / total;
+        char rect[256];
+        std::snprintf(rect, sizeof rect, "<rect x=\"%.2f\" y=\"%d\" width=\"%.2f\" height=\"16\" fill=\"%s\"><title>", 140 + x, y + 2, w,
+                      kColours[colour_of[stage] % 9]);
+        bars += rect + esc(stage) + ": " + num(value / total) + "</title></rect>";
+        x += w;
+      };
+      for (const auto& st : sh["stages"]) segment(st.value("stage", ""), st.value("alpha_mse", 0.0));
+      segment("residual (float rounding)", sh.value("residual", 0.0));
+      bars += "<text x=\"548\" y=\"" + std::to_string(y + 14) + "\" font-size=\"12\">MSE " + num(sh["total"]) + "</text>";
+    }
+    if (row > 0) {
+      h += "<h2>Error budget that adds up (first frame)</h2>\n<p>Shapley shares of each method's &alpha; MSE: every stage's average "
+           "reduction over all orders in which the stages are made exact; the shares and the residual sum to the total.</p>\n"
+           "<svg id=\"budget-bars\" width=\"640\" height=\"" + std::to_string(22 * row + 4) + "\">" + bars + "</svg>\n<p>";
+      for (const auto& [stage, c] : colour_of)
+        h += "<span style=\"display:inline-block;width:10px;height:10px;background:" + std::string(kColours[c % 9]) + "\"></span> " +
+             esc(stage) + " &nbsp; ";
+      h += "</p>\n";
+    }
+  }
+  // Error budget, one stage at a time.
   bool any_budget = false;
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
     const auto& b = json_get(it.value()["frames"][0], "budget");

@@ -145,6 +145,32 @@ TEST(Validate, BudgetStagesExplainTheError) {
   EXPECT_LT(all, 1e-5) << "with every stage exact, only float rounding is left";
 }
 
+TEST(Budget, ShapleySharesAddUpOnEveryBundledScene) {
+  // On every bundled scene and method: the stage contributions and the
+  // residual sum to the alpha MSE; spherical-exact has nothing to share;
+  // planar's error is its intrinsic approximation (full chord, depth test).
+  for (const char* name : {"single-sphere", "ground-clip", "duck-smoke", "flythrough"}) {
+    ValidateOptions vo;
+    vo.width = 64;
+    vo.height = 48;
+    vo.times = {std::string(name) == "flythrough" ? 1.5 : 0.0};
+    vo.metrics = {"budget"};
+    vo.methods = test::all_methods();
+    const nlohmann::json r = run_validation(load_bundled(name), vo).results;
+    for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
+      const auto& sh = it.value()["frames"][0]["budget"]["shapley"];
+      double sum = sh["residual"].get<double>();
+      for (const auto& st : sh["stages"]) sum += st["alpha_mse"].get<double>();
+      const double total = sh["total"].get<double>();
+      EXPECT_NEAR(sum, total, 1e-9 * std::max(total, 1e-30)) << name << " " << it.key();
+      EXPECT_NEAR(total, std::pow(it.value()["frames"][0]["budget"]["alpha_rmse"].get<double>(), 2), 1e-12 * std::max(total, 1e-30));
+      if (it.key() == "spherical-exact")
+        for (const auto& st : sh["stages"]) EXPECT_LT(std::abs(st["alpha_mse"].get<double>()), 1e-12) << name << " " << st;
+    }
+    if (std::string(name) == "ground-clip") EXPECT_EQ(r["results"]["planar"]["frames"][0]["budget"]["shapley"]["top"], "intrinsic approximation");
+  }
+}
+
 void write_text(const std::string& path, const std::string& text) {
   std::ofstream(path) << text;
 }

@@ -14,6 +14,7 @@ const std::vector<BudgetStage>& budget_stages() {
       {"storage", [](const SplatOptions& so) { return so.distance_half || so.target_8bit; },
        [](SplatOptions& so, const std::vector<float>*) { so.distance_half = so.target_8bit = false; }, nullptr, false},
       {"tables", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.phase_table = false; }, nullptr, false},
+      {"intrinsic approximation", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_fragment = true; }, nullptr, false},
   };
   return kBudgetStages;
 }

@@ -224,6 +224,64 @@ void coverage_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
 double rmse_alpha(const ChannelImage& img, const ChannelImage& ref) { return error_stats(channel_error(img, "A", ref, "A")).rmse; }
 double rmse_radiance(const ChannelImage& img, const ChannelImage& ref) { return error_stats(radiance_error(img, ref)).rmse; }
 
+double alpha_mse(const ChannelImage& img, const ChannelImage& ref) {
+  const double r = rmse_alpha(img, ref);
+  return r * r;
+}
+
+// The budget that adds up: the alpha MSE split over the method's stages by
+// Shapley values, each stage's average marginal reduction over every order
+// in which the stages are made exact (all 2^k subsets rendered, k <= 8
+// here), plus what is left with every stage exact (float rounding). The
+// contributions and the residual sum to the total.
+nlohmann::json shapley_budget(MethodFrame& m) {
+  std::vector<const BudgetStage*> active;
+  for (const BudgetStage& st : budget_stages())
+    if ((!st.present || st.present(m.so)) && st.make_exact && !m.so.method->absent_note(st.label)) active.push_back(&st);
+  const int k = int(active.size());
+  std::vector<double> mse(size_t(1) << k);
+  for (size_t mask = 0; mask < mse.size(); ++mask) {
+    if (mask == 0) {
+      mse[0] = alpha_mse(m.img, m.frame.ref);
+      continue;
+    }
+    SplatOptions o = m.so;
+    for (int i = 0; i < k; ++i)
+      if (mask & (size_t(1) << i)) active[size_t(i)]->make_exact(o, &m.frame.distance.data);
+    mse[mask] = alpha_mse(m.render(o), m.frame.ref);
+  }
+  // w(s) = s! (k - s - 1)! / k!
+  auto weight = [&](int s) {
+    double w = 1.0;
+    for (int j = 1; j <= s; ++j) w *= double(j);
+    for (int j = 1; j <= k - s - 1; ++j) w *= double(j);
+    for (int j = 1; j <= k; ++j) w /= double(j);
+    return w;
+  };
+  nlohmann::json contributions = nlohmann::json::array();
+  const double total = mse[0], residual = mse.back();
+  std::string top;
+  double top_value = -inf;
+  for (int i = 0; i < k; ++i) {
+    double phi = 0;
+    for (size_t mask = 0; mask < mse.size(); ++mask) {
+      if (mask & (size_t(1) << i)) continue;
+      int bits = 0;
+      for (size_t b = mask; b; b >>= 1) bits += int(b & 1);
+      phi += weight(bits) * (mse[mask] - mse[mask | (size_t(1) << i)]);
+    }
+    contributions.push_back({{"stage", active[size_t(i)]->label}, {"alpha_mse", phi}, {"fraction", total > 0 ? phi / total : 0.0}});
+    if (phi > top_value) {
+      top_value = phi;
+      top = active[size_t(i)]->label;
+    }
+  }
+  if (residual > top_value) top = "residual";
+  return {{"measure", "alpha_mse"}, {"total", total}, {"stages", contributions}, {"residual", residual},
+          {"residual_fraction", total > 0 ? residual / total : 0.0}, {"renders", mse.size() - 1},
+          {"top", total > 0 ? nlohmann::json(top) : nlohmann::json(nullptr)}};
+}
+
 // Each stage of kBudgetStages made exact on its own, then all together.
 void budget_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
   const ChannelImage& ref = m.frame.ref;
@@ -250,7 +308,8 @@ void budget_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
     }
   }
   measured("all of the above", m.render(all_exact(m.so, &m.frame.distance.data)));
-  fj["budget"] = {{"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"stages", stages}, {"reference_stages", m.frame.reference_stages}};
+  fj["budget"] = {{"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"stages", stages}, {"reference_stages", m.frame.reference_stages},
+                  {"shapley", shapley_budget(m)}};
 }
 
 // Method-independent stages: the density model (article heuristic against

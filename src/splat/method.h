@@ -70,7 +70,8 @@ struct SplatMethodInfo {
   const char* help;          // one line for --help and the README
   const char* source;        // where the formula comes from
   const char* expected;      // what it is expected to get wrong
-  AbsentStage absent[3];     // budget stages it does not have (unused entries: nullptr)
+  const char* intrinsic;     // its own approximation beyond the shared stages (the budget's "intrinsic approximation"), or nullptr
+  AbsentStage absent[4];     // budget stages it does not have (unused entries: nullptr)
   FragmentFn fragment;
   BandShader shade_band;
 

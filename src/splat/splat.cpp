@@ -321,8 +321,9 @@ void shade_particles(const SplatList& sl, ParticleTarget& tg, const View& tview,
                      SplatStats& st, std::vector<SplatFragment>* fragment_log) {
   const Plane<PixelRay> rays = pixel_rays(tview, lighting);
   const BandContext ctx{sl.splats, tg.texels, rays, sl.phase_tables, opt, float(tview.znear), fragment_log != nullptr};
+  const BandShader shade = opt.exact_fragment ? splat_method("spherical-exact")->shade_band : opt.method->shade_band;
   BandResult r = parallel_rows<BandResult>(tg.texels.height, kBand, [&](int y0, int y1, BandResult& band) {
-    opt.method->shade_band(ctx, y0, y1, band);
+    shade(ctx, y0, y1, band);
   });
   st.fragments += r.fragments;
   st.fragments_contributing += r.contributing;

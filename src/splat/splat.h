@@ -31,6 +31,7 @@ struct SplatOptions {
   bool exact_d = false;           // ray-centre distance d from the true pixel ray
   bool exact_centre = false;      // interval centred at the closest point t_c (not |Q|)
   bool exact_coverage = false;    // quads cover the sphere's perspective silhouette
+  bool exact_fragment = false;    // the exact fragment (spherical-exact's) instead of the method's own formula
   // Exact distance map (output resolution, row-major) used instead of the
   // rasterised one; the opaque colour is still rasterised. Not owned.
   const std::vector<float>* distance_map = nullptr;
