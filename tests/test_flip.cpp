@@ -3,6 +3,9 @@
 // integrate to 1, detectors that respond where they should, zero error for
 // identical images, and an edge shifted by one pixel.
 #include "metrics/flip.h"
+#include "metrics/validation.h"
+#include "scene/gltf_load.h"
+#include "test_util.h"
 
 #include <gtest/gtest.h>
 
@@ -148,6 +151,30 @@ TEST(Flip, HdrExposuresComeFromTheReference) {
   EXPECT_NEAR(e.stop - e.start, 4.0, 1e-6);
   EXPECT_EQ(e.count, 4);
   EXPECT_EQ(flip_exposures(constant(4, 4, 0.0f)).count, 2) << "black: no infinite stop";
+}
+
+TEST(Flip, ValidateRunsTheFlipGroupOnEveryBundledScene) {
+  for (const char* name : {"single-sphere", "ground-clip", "duck-smoke", "flythrough"}) {
+    ValidateOptions vo;
+    vo.width = 48;
+    vo.height = 32;
+    vo.times = {1.5, 1.52};
+    vo.metrics = {"flip"};
+    vo.methods = {splat_method("planar"), splat_method("spherical-exact")};
+    const nlohmann::json r = run_validation(load_gltf(test::source_path(std::string("scenes/") + name + "/" + name + ".gltf")), vo).results;
+    for (const char* m : {"planar", "spherical-exact"}) {
+      const auto& f = r["results"][m]["frames"][1]["flip"];
+      for (const char* k : {"hdr", "ldr"}) {
+        EXPECT_GE(f[k]["mean"].get<double>(), 0.0) << name << " " << m;
+        EXPECT_LE(f[k]["max"].get<double>(), 1.0) << name << " " << m;
+      }
+      EXPECT_TRUE(r["results"][m]["flip"]["temporal"].contains("n1")) << name;
+    }
+    // The exact geometry's FLIP is float rounding; planar's is not smaller.
+    EXPECT_LT(r["results"]["spherical-exact"]["frames"][0]["flip"]["hdr"]["mean"].get<double>(), 1e-3) << name;
+    EXPECT_GE(r["results"]["planar"]["frames"][0]["flip"]["hdr"]["mean"].get<double>(),
+              r["results"]["spherical-exact"]["frames"][0]["flip"]["hdr"]["mean"].get<double>()) << name;
+  }
 }
 
 }  // namespace
