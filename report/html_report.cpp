@@ -119,6 +119,29 @@ std::string html_report(const nlohmann::json& r) {
       h += "</p>\n";
     }
   }
+  // FLIP histograms (first frame, HDR-FLIP, error-weighted), inline SVG.
+  {
+    std::string plots;
+    for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
+      const auto& wh = json_get(it.value()["frames"][0], "flip.hdr.weighted_histogram");
+      if (!wh.is_array() || wh.empty()) continue;
+      double top = 0;
+      for (const auto& v : wh) top = std::max(top, v.get<double>());
+      std::string bars;
+      for (size_t b = 0; b < wh.size(); ++b) {
+        const double hgt = top > 0 ? 60.0 * wh[b].get<double>() / top : 0.0;
+        char rect[160];
+        std::snprintf(rect, sizeof rect, "<rect x=\"%zu\" y=\"%.2f\" width=\"9\" height=\"%.2f\" fill=\"#7a5cc7\"/>", 10 * b, 64 - hgt, hgt);
+        bars += rect;
+      }
+      plots += "<figure><svg class=\"flip-histogram\" width=\"200\" height=\"80\">" + bars +
+               "<text x=\"0\" y=\"78\" font-size=\"10\">0</text><text x=\"190\" y=\"78\" font-size=\"10\">1</text></svg><figcaption>" +
+               esc(it.key()) + ": HDR-&#42763;LIP mean " + num(json_get(it.value()["frames"][0], "flip.hdr.mean")) + "</figcaption></figure>";
+    }
+    if (!plots.empty())
+      h += "<h2>&#42763;LIP (first frame)</h2>\n<p>Error-weighted histograms of HDR-&#42763;LIP over [0, 1] (20 bins), as NVIDIA's tool "
+           "shows them; the maps are <code>METHOD/flip.png</code>.</p>\n<div>" + plots + "</div>\n";
+  }
   // Error budget, one stage at a time.
   bool any_budget = false;
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {

@@ -108,16 +108,16 @@ std::function<void(double)> progress_line(const std::string& label) {
   };
 }
 
-// Writes img's R G B as an sRGB PNG.
+// Writes img's R G B as an sRGB PNG; an image without them (a candidate
+// with only A or transmittance) shows its opacity in grey.
 void write_preview(const std::string& path, const sbv::ChannelImage& img) {
-  std::vector<float> rgb(size_t(img.width) * size_t(img.height) * 3);
-  const int r = img.channel("R"), g = img.channel("G"), b = img.channel("B");
+  std::vector<float> rgb(size_t(img.width) * size_t(img.height) * 3, 0.0f);
+  int ch[3] = {img.channel("R"), img.channel("G"), img.channel("B")};
+  if (ch[0] < 0 || ch[1] < 0 || ch[2] < 0) ch[0] = ch[1] = ch[2] = img.channel("A");
   for (int y = 0; y < img.height; ++y)
     for (int x = 0; x < img.width; ++x) {
       float* o = &rgb[(size_t(y) * size_t(img.width) + size_t(x)) * 3];
-      o[0] = img.at(x, y, r);
-      o[1] = img.at(x, y, g);
-      o[2] = img.at(x, y, b);
+      for (int c = 0; c < 3; ++c) o[c] = ch[c] >= 0 ? img.at(x, y, ch[c]) : 0.0f;
     }
   sbv::write_png_srgb(path, img.width, img.height, rgb);
 }
