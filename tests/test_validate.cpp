@@ -13,6 +13,11 @@
 #include <filesystem>
 #include <fstream>
 
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 namespace sbv {
 namespace {
 
@@ -164,11 +169,49 @@ TEST(Budget, ShapleySharesAddUpOnEveryBundledScene) {
       const double total = sh["total"].get<double>();
       EXPECT_NEAR(sum, total, 1e-9 * std::max(total, 1e-30)) << name << " " << it.key();
       EXPECT_NEAR(total, std::pow(it.value()["frames"][0]["budget"]["alpha_rmse"].get<double>(), 2), 1e-12 * std::max(total, 1e-30));
-      if (it.key() == "spherical-exact")
+      if (it.key() == "spherical-exact") {
         for (const auto& st : sh["stages"]) EXPECT_LT(std::abs(st["alpha_mse"].get<double>()), 1e-12) << name << " " << st;
+      }
     }
-    if (std::string(name) == "ground-clip") EXPECT_EQ(r["results"]["planar"]["frames"][0]["budget"]["shapley"]["top"], "intrinsic approximation");
+    if (std::string(name) == "ground-clip") {
+      EXPECT_EQ(r["results"]["planar"]["frames"][0]["budget"]["shapley"]["top"], "intrinsic approximation");
+    }
   }
+}
+
+// Peak resident memory (KiB) of `sbv ARGS...` run as a child.
+long peak_kib(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    std::string bin = SBV_BINARY;
+    argv.push_back(bin.data());
+    std::vector<std::string> a = args;
+    for (std::string& x : a) argv.push_back(x.data());
+    argv.push_back(nullptr);
+    const int null = open("/dev/null", O_WRONLY);
+    dup2(null, 1);
+    dup2(null, 2);
+    execv(bin.c_str(), argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  struct rusage ru {};
+  wait4(pid, &status, 0, &ru);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  return ru.ru_maxrss;
+}
+
+TEST(Validate, PeakMemoryDoesNotGrowWithFrames) {
+  // Frames are streamed: 30 frames need what 3 need (measured 155 and 164
+  // MiB at 64x64 with every group, most of it the process itself; the
+  // budget's 2^k renders per frame are left out to keep the test short).
+  const std::string scene = test::source_path("scenes/flythrough/flythrough.gltf");
+  const std::string out = ::testing::TempDir() + "sbv_memory";
+  const std::string metrics = "pixel,fragment,coverage,clipping,popping,flip";
+  const long three = peak_kib({"validate", scene, "--size", "64x64", "--metrics", metrics, "--frames", "1.5:1.54:0.02", "--out", out});
+  const long thirty = peak_kib({"validate", scene, "--size", "64x64", "--metrics", metrics, "--frames", "1.5:2.08:0.02", "--out", out});
+  EXPECT_LT(double(thirty), 1.2 * double(three)) << three << " KiB for 3 frames, " << thirty << " KiB for 30";
 }
 
 void write_text(const std::string& path, const std::string& text) {

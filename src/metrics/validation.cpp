@@ -8,7 +8,6 @@
 #include <tbb/parallel_for.h>
 
 #include <chrono>
-#include <mutex>
 #include <deque>
 #include <optional>
 
@@ -194,8 +193,9 @@ struct MethodFrame {
 
 // What a method carries from frame to frame (popping).
 struct Sequence {
-  ChannelImage prev_cov;                 // the previous frame's coverage-exact render
-  const ChannelImage* prev_ref = nullptr;  // and its reference
+  ChannelImage prev_cov;  // the previous frame's coverage-exact render
+  ChannelImage prev_ref;  // and its reference (frames are not kept)
+  bool has_prev = false;
   double pop = 0;
   nlohmann::json pop_where = nullptr;
   std::deque<Plane<vec3f>> past_radiance;  // the method's last frames, newest last (temporal FLIP)
@@ -336,15 +336,16 @@ void clipping_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
 
 void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json&) {
   const ChannelImage& cov = m.coverage_render();
-  if (seq.prev_ref) {
-    const Worst p = popping_score(seq.prev_cov, cov, *seq.prev_ref, m.frame.ref);
+  if (seq.has_prev) {
+    const Worst p = popping_score(seq.prev_cov, cov, seq.prev_ref, m.frame.ref);
     if (seq.pop_where.is_null() || p.score > seq.pop) {
       seq.pop = p.score;
       seq.pop_where = {{"time", m.frame.t}, {"pixel", {p.at.x, p.at.y}}};
     }
   }
   seq.prev_cov = m.take_coverage_render();
-  seq.prev_ref = &m.frame.ref;
+  seq.prev_ref = m.frame.ref;
+  seq.has_prev = true;
 }
 
 void popping_sequence(const Sequence& seq, nlohmann::json& mj) { mj["popping"] = {{"score", seq.pop}, {"where", seq.pop_where}}; }
@@ -450,65 +451,49 @@ nlohmann::json run_header(const Scene& scene, const ValidateOptions& opt, const 
   return res;
 }
 
-// The exact reference of every frame, once, with what the groups share.
-std::vector<FrameRef> reference_frames(const Scene& scene, const ValidateOptions& opt, const std::vector<const MetricGroup*>& groups,
-                                       bool want_budget) {
-  ReferenceOptions ro;
-  ro.density = opt.density;
-  ro.blend = want_budget;  // only the compositing stage reads blend.*
-  std::vector<FrameRef> frames;
-  frames.reserve(opt.times.size());
-  for (double t : opt.times) {
-    if (opt.progress) opt.progress("reference t=" + std::to_string(t));
-    FrameRef f{scene, opt, t, render_reference(scene, opt.camera, t, opt.width, opt.height, ro, nullptr), {}, nlohmann::json::object(), {}, {}, {}, {}};
-    f.distance = channel_plane(f.ref, "distance");
-    f.reference_stages["time"] = t;
-    for (const MetricGroup* g : groups)
-      if (g->prepare) g->prepare(f);
-    frames.push_back(std::move(f));
-  }
-  // The reference's own frame-to-frame FLIP, once, for every method's temporal FLIP.
+// One frame's exact reference with what the groups share. `previous`
+// holds the references' radiance of the frames before (newest last), for
+// the reference's own frame-to-frame FLIP.
+FrameRef reference_frame(const Scene& scene, const ValidateOptions& opt, const std::vector<const MetricGroup*>& groups,
+                         const ReferenceOptions& ro, double t, std::deque<Plane<vec3f>>& previous) {
+  FrameRef f{scene, opt, t, render_reference(scene, opt.camera, t, opt.width, opt.height, ro, nullptr), {}, nlohmann::json::object(), {}, {}, {}, {}};
+  f.distance = channel_plane(f.ref, "distance");
+  f.reference_stages["time"] = t;
+  for (const MetricGroup* g : groups)
+    if (g->prepare) g->prepare(f);
   if (std::any_of(groups.begin(), groups.end(), [](const MetricGroup* g) { return std::string(g->name) == "flip"; })) {
     const double ppd = pixels_per_degree(opt.flip_viewing);
-    for (size_t i = 0; i < frames.size(); ++i)
-      for (int n : kTemporalGaps)
-        if (i >= size_t(n))
-          frames[i].ref_temporal_flip[n] = mean_of(ldr_flip(radiance_plane(frames[i - size_t(n)].ref), radiance_plane(frames[i].ref), ppd));
+    Plane<vec3f> now = radiance_plane(f.ref);
+    for (int n : kTemporalGaps)
+      if (int(previous.size()) >= n) f.ref_temporal_flip[n] = mean_of(ldr_flip(previous[previous.size() - size_t(n)], now, ppd));
+    previous.push_back(std::move(now));
+    if (previous.size() > 7) previous.pop_front();
   }
-  return frames;
+  return f;
 }
 
+// One method across the frames: its results so far and what it carries.
 struct MethodRun {
-  nlohmann::json results;
+  SplatOptions so;
+  nlohmann::json results = {{"frames", nlohmann::json::array()}};
   MethodImages images;
-};
-
-// One method over every frame: render, then each group's per-frame
-// function, then the sequence functions.
-MethodRun run_method(const Scene& scene, const ValidateOptions& opt, SplatMethod method, const std::vector<FrameRef>& frames,
-                     const std::vector<const MetricGroup*>& groups) {
-  bool need_log = false;
-  for (const MetricGroup* g : groups) need_log |= g->needs_fragment_log;
-  MethodRun out;
-  out.results = {{"frames", nlohmann::json::array()}};
-  SplatOptions so = opt.base;
-  so.method = method;
   Sequence seq;
   double render_seconds = 0;
-  for (size_t fi = 0; fi < frames.size(); ++fi) {
-    const auto t0 = std::chrono::steady_clock::now();
-    MethodFrame m{scene, opt, frames[fi], so, {}, {}, {}, {}, {}, {}};
-    m.img = render_splat(scene, opt.camera, frames[fi].t, opt.width, opt.height, so, &m.stats, need_log ? &m.log : nullptr);
-    render_seconds += seconds_since(t0);
-    nlohmann::json fj = {{"time", frames[fi].t}, {"render_seconds", m.stats.seconds}, {"fragments", m.stats.fragments}};
-    for (const MetricGroup* g : groups) g->frame(m, seq, fj);
-    if (fi == 0) out.images = MethodImages{m.img, error_image(m.img, frames[fi].ref), std::move(m.flip_map)};
-    out.results["frames"].push_back(fj);
-  }
-  for (const MetricGroup* g : groups)
-    if (g->sequence) g->sequence(seq, out.results);
-  out.results["render_seconds"] = render_seconds;
-  return out;
+};
+
+// One method on one frame: render, then each group's per-frame function.
+void method_frame(const Scene& scene, const ValidateOptions& opt, const FrameRef& f, const std::vector<const MetricGroup*>& groups,
+                  bool first, MethodRun& run) {
+  bool need_log = false;
+  for (const MetricGroup* g : groups) need_log |= g->needs_fragment_log;
+  const auto t0 = std::chrono::steady_clock::now();
+  MethodFrame m{scene, opt, f, run.so, {}, {}, {}, {}, {}, {}};
+  m.img = render_splat(scene, opt.camera, f.t, opt.width, opt.height, run.so, &m.stats, need_log ? &m.log : nullptr);
+  run.render_seconds += seconds_since(t0);
+  nlohmann::json fj = {{"time", f.t}, {"render_seconds", m.stats.seconds}, {"fragments", m.stats.fragments}};
+  for (const MetricGroup* g : groups) g->frame(m, run.seq, fj);
+  if (first) run.images = MethodImages{m.img, error_image(m.img, f.ref), std::move(m.flip_map)};
+  run.results["frames"].push_back(fj);
 }
 
 }  // namespace
@@ -573,30 +558,39 @@ std::string metric_group_names() { return row_names(table()); }
 
 ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   const std::vector<const MetricGroup*> groups = groups_of(opt);
-  const bool want_budget = opt.metrics.empty() || opt.metrics.count("budget");
   ValidateOutput out;
   out.results = run_header(scene, opt, groups);
-
-  const auto t_ref = std::chrono::steady_clock::now();
-  const std::vector<FrameRef> frames = reference_frames(scene, opt, groups, want_budget);
-  nlohmann::json ref_frames = nlohmann::json::array();
-  for (const FrameRef& f : frames) ref_frames.push_back(f.reference_stages);
-  out.results["reference"] = {{"seconds", seconds_since(t_ref)}, {"frames", ref_frames}};
-  out.reference = frames.front().ref;
-
-  // Methods as parallel tasks (their renders nest their own parallelism);
-  // results are kept by method index, so nothing depends on the schedule.
+  ReferenceOptions ro;
+  ro.density = opt.density;
+  ro.blend = opt.metrics.empty() || opt.metrics.count("budget");  // only the compositing stage reads blend.*
   std::vector<MethodRun> runs(opt.methods.size());
-  std::mutex say;
-  tbb::parallel_for(size_t(0), opt.methods.size(), [&](size_t mi) {
-    if (opt.progress) {
-      std::lock_guard<std::mutex> lock(say);
-      opt.progress(std::string(opt.methods[mi]->name) + " (" + std::to_string(mi + 1) + "/" + std::to_string(opt.methods.size()) + ")");
-    }
-    runs[mi] = run_method(scene, opt, opt.methods[mi], frames, groups);
-  });
+  for (size_t mi = 0; mi < runs.size(); ++mi) {
+    runs[mi].so = opt.base;
+    runs[mi].so.method = opt.methods[mi];
+  }
+
+  // Frames one at a time (memory does not grow with their number): the
+  // exact reference once, then every method as a parallel task (renders
+  // nest their own parallelism; results are kept by method index).
+  nlohmann::json ref_frames = nlohmann::json::array();
+  std::deque<Plane<vec3f>> previous;
+  double ref_seconds = 0;
+  for (size_t fi = 0; fi < opt.times.size(); ++fi) {
+    if (opt.progress)
+      opt.progress("frame " + std::to_string(fi + 1) + "/" + std::to_string(opt.times.size()) + " (t = " + std::to_string(opt.times[fi]) + ")");
+    const auto t0 = std::chrono::steady_clock::now();
+    const FrameRef f = reference_frame(scene, opt, groups, ro, opt.times[fi], previous);
+    ref_seconds += seconds_since(t0);
+    ref_frames.push_back(f.reference_stages);
+    if (fi == 0) out.reference = f.ref;
+    tbb::parallel_for(size_t(0), runs.size(), [&](size_t mi) { method_frame(scene, opt, f, groups, fi == 0, runs[mi]); });
+  }
+  out.results["reference"] = {{"seconds", ref_seconds}, {"frames", ref_frames}};
   nlohmann::json per_method = nlohmann::json::object();
-  for (size_t mi = 0; mi < opt.methods.size(); ++mi) {
+  for (size_t mi = 0; mi < runs.size(); ++mi) {
+    for (const MetricGroup* g : groups)
+      if (g->sequence) g->sequence(runs[mi].seq, runs[mi].results);
+    runs[mi].results["render_seconds"] = runs[mi].render_seconds;
     per_method[opt.methods[mi]->name] = std::move(runs[mi].results);
     out.images[opt.methods[mi]->name] = std::move(runs[mi].images);
   }
