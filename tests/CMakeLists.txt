@@ -94,7 +94,8 @@ sbv_cli_test(time_nan 4 "--time: expected a finite number" reference ${PROJECT_S
 sbv_cli_test(time_inf 4 "--time: expected a finite number" render ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --time inf --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(info_outside_uri 4 "/buffers/0/uri: refers to a file outside the scene's folder" info ${PROJECT_SOURCE_DIR}/tests/data/hostile/sec_buffer_etc_passwd.gltf)
 sbv_cli_test(info_escapes_names 0 "" info ${PROJECT_SOURCE_DIR}/tests/data/hostile/xss_names.gltf)
-sbv_cli_test(validate_memory_refused 4 "--frames: validating 7 methods at 16384x16384 over 100000 frame.s. needs about" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --size 16384x16384 --frames 0:99999:1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
+sbv_cli_test(validate_memory_refused 4 "--size: validating 7 methods at 16384x16384 over 1 frame.s. needs about" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --size 16384x16384 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
+sbv_cli_test(validate_frames_refused 4 "--frames: validating 7 methods at 64x64 over 100000 frame.s. needs about" --max-memory 1 validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --size 64x64 --frames 0:99999:1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(reference_memory_limit 4 "--size: the reference at 4096x4096 needs about 1.0 GiB, more than the limit of 0.5 GiB" --max-memory 0.5 reference ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --size 4096x4096 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 # Thresholds are checked before any work: a run that would take minutes
 # refuses a bad file at once (the timeout proves it).

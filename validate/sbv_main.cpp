@@ -55,7 +55,7 @@ double g_max_memory_gib = 0.0;
 // Refuses, before any work, a run whose estimated peak memory exceeds the
 // limit. The estimates are per pixel, measured on the bundled scenes with
 // headroom (README: Bad input): reference 64 B, render 256 B, validate
-// 1.2 KiB per pixel per method plus 0.2 KiB per pixel per frame per method.
+// 1.4 KiB per pixel per method (frames are streamed) plus 64 KiB of results per frame and method.
 void check_memory(double bytes, const std::string& option, const std::string& what) {
   double limit = g_max_memory_gib * 1073741824.0;
   if (!(limit > 0)) limit = 0.8 * double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
@@ -452,8 +452,11 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   vo.width = rv.width;
   vo.height = rv.height;
   vo.times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
-  check_memory(pixels(rv) * (1229.0 + 205.0 * double(vo.times.size())) * double(vo.methods.size()),
-               vo.times.size() > 1 ? "--frames" : "--size",
+  // Frames are streamed: images cost per pixel and method once; each frame
+  // adds only its results (about 64 KiB per method).
+  const double image_bytes = pixels(rv) * 1434.0 * double(vo.methods.size());
+  const double results_bytes = 65536.0 * double(vo.times.size()) * double(vo.methods.size());
+  check_memory(image_bytes + results_bytes, results_bytes > image_bytes ? "--frames" : "--size",
                "validating " + std::to_string(vo.methods.size()) + " methods at " + std::to_string(rv.width) + "x" +
                    std::to_string(rv.height) + " over " + std::to_string(vo.times.size()) + " frame(s)");
   vo.progress = [](const std::string& s) { std::fprintf(stderr, "validate: %s\n", s.c_str()); };
