@@ -578,7 +578,7 @@ int run_camera(const CameraArgs& a) {
 }  // namespace
 
 // The numerical stress table: every row of kStressCases, its worst error
-// and its bound; exit 1 if a row exceeds its bound.
+// and its bound; exit 2 (failure) if a row exceeds its bound.
 int run_stress(bool json) {
   nlohmann::json rows = nlohmann::json::array();
   bool ok = true;
@@ -672,7 +672,7 @@ int main(int argc, char** argv) {
   add_view_options(val_cmd, &val.view);
   val_cmd->add_option("--frames", val.frames, "Times START:END:STEP (seconds) instead of --time; popping needs two or more");
   val_cmd->add_option("--methods", val.methods, "Comma-separated methods (default all): " + sbv::splat_method_names());
-  val_cmd->add_option("--thresholds", val.thresholds, "Thresholds file (JSON, README: Thresholds); exit 1 if a bound is exceeded");
+  val_cmd->add_option("--thresholds", val.thresholds, "Thresholds file (JSON, README: Thresholds); exit 2 if a bound is exceeded, 1 if only a warning bound is");
   val_cmd->add_option("--metrics", val.metrics, "Comma-separated metric groups (default all): " + sbv::metric_group_names());
   val_cmd->add_option("--density", val.density, "Reference density model (default article): " + density_help());
   add_splat_options(val_cmd, &val.render);
@@ -708,7 +708,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"text", "markdown", "json"}));
 
   bool stress_json = false;
-  CLI::App* stress_cmd = app.add_subcommand("stress", "Numerical stress table of the exact reference: worst relative error per case against long double, and its bound; exit 1 if one is exceeded");
+  CLI::App* stress_cmd = app.add_subcommand("stress", "Numerical stress table of the exact reference: worst relative error per case against long double, and its bound; exit 2 if one is exceeded");
   stress_cmd->add_flag("--json", stress_json, "Print JSON rows instead of the table");
 
   app.add_option("--max-memory", g_max_memory_gib, "Refuse runs estimated to need more than this many GiB (default: 80% of physical memory)")
