@@ -10,6 +10,7 @@
 
 #include "math/math.h"
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -59,8 +60,10 @@ struct AbsentStage {
 
 struct BandContext;  // splat/passes.h
 struct BandResult;
-// The band loop instantiated on one fragment function (passes.h).
-using BandShader = void (*)(const BandContext&, int y0, int y1, BandResult&);
+// The band loop instantiated on one fragment function (passes.h): rows
+// [y0, y1) of the target, drawing the splats `ids` (indices into the
+// sorted splats that may cover those rows, in order).
+using BandShader = void (*)(const BandContext&, int y0, int y1, const std::vector<uint32_t>& ids, BandResult&);
 
 struct SplatMethodInfo {
   const char* name;

@@ -70,10 +70,10 @@ struct BandResult {
 
 inline float quantize8(float v) { return std::nearbyint(std::clamp(v, 0.0f, 1.0f) * 255.0f) / 255.0f; }
 
-// Rows [y0, y1) of the target: every splat in sorted order, so each texel
-// sees the same sequence of blends whatever the thread count.
+// Rows [y0, y1) of the target: the splats binned to them, in sorted order,
+// so each texel sees the same sequence of blends whatever the thread count.
 template <FragmentFn Method>
-void shade_band(const BandContext& c, int y0, int y1, BandResult& out) {
+void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t>& ids, BandResult& out) {
   const SplatOptions& opt = c.opt;
   Plane<Texel>& tg = c.target;
   FragmentIn in;
@@ -81,8 +81,8 @@ void shade_band(const BandContext& c, int y0, int y1, BandResult& out) {
   in.fade = float(opt.soft_fade);
   in.exact_d = opt.exact_d;
   in.exact_centre = opt.exact_centre;
-  for (const Splat& sp : c.splats) {
-    if (sp.y1 <= y0 || sp.y0 >= y1) continue;
+  for (const uint32_t id : ids) {
+    const Splat& sp = c.splats[id];
     in.p = sp.p;
     in.r = sp.r;
     in.inv_r = sp.inv_r;

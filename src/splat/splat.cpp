@@ -322,8 +322,17 @@ void shade_particles(const SplatList& sl, ParticleTarget& tg, const View& tview,
   const Plane<PixelRay> rays = pixel_rays(tview, lighting);
   const BandContext ctx{sl.splats, tg.texels, rays, sl.phase_tables, opt, float(tview.znear), fragment_log != nullptr};
   const BandShader shade = opt.exact_fragment ? splat_method("spherical-exact")->shade_band : opt.method->shade_band;
+  // Each splat binned once to the bands its rows cover, in sorted order: a
+  // band visits only its own splats.
+  const int bands = (tg.texels.height + kBand - 1) / kBand;
+  std::vector<std::vector<uint32_t>> bins(static_cast<size_t>(bands));
+  for (size_t i = 0; i < sl.splats.size(); ++i) {
+    const Splat& sp = sl.splats[i];
+    if (sp.y1 <= sp.y0) continue;
+    for (int b = std::max(0, sp.y0 / kBand); b <= std::min(bands - 1, (sp.y1 - 1) / kBand); ++b) bins[size_t(b)].push_back(uint32_t(i));
+  }
   BandResult r = parallel_rows<BandResult>(tg.texels.height, kBand, [&](int y0, int y1, BandResult& band) {
-    shade(ctx, y0, y1, band);
+    shade(ctx, y0, y1, bins[size_t(y0 / kBand)], band);
   });
   st.fragments += r.fragments;
   st.fragments_contributing += r.contributing;
