@@ -19,6 +19,7 @@
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_path.h"
+#include "util/table.h"
 #include "util/version.h"
 
 #include <CLI/CLI.hpp>
@@ -597,18 +598,10 @@ int run_stress(bool json) {
 }
 
 // The density models' table (shade/volume.h) for --help.
-std::string density_help() {
-  std::string s;
-  for (const sbv::DensityModelInfo& m : sbv::density_models()) s += (s.empty() ? "" : "; ") + std::string(m.name) + ": " + m.help;
-  return s;
-}
+std::string density_help() { return sbv::row_help(sbv::density_models()); }
 
 // The depth conventions' table (metrics/check.h) for --help.
-std::string depth_help() {
-  std::string s;
-  for (const sbv::DepthConvention& d : sbv::depth_conventions()) s += (s.empty() ? "" : "; ") + std::string(d.name) + ": " + d.help;
-  return s;
-}
+std::string depth_help() { return sbv::row_help(sbv::depth_conventions()); }
 
 // The method table (splat/method.h) as text, the README's Markdown table, or JSON.
 int run_methods(const std::string& format) {

@@ -158,33 +158,13 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
     nlohmann::json fj = {{"time", opt.times[fi]}, {"file", file}, {"pixel", candidate_metrics(cand.image, ref, file, opt.radiance, opt.fraction)}};
     if (opt.radiance && cand.image.channel("R") >= 0 && cand.image.channel("G") >= 0 && cand.image.channel("B") >= 0) {
       // ꟻLIP of the radiance (opt-in: it depends on sbv's shading).
-      const double ppd = pixels_per_degree(opt.flip_viewing);
-      auto rgb = [](const ChannelImage& img) {
-        Plane<vec3f> p(img.width, img.height);
-        const int r = img.channel("R"), g = img.channel("G"), b = img.channel("B");
-        for (int y = 0; y < img.height; ++y)
-          for (int x = 0; x < img.width; ++x) p(x, y) = vec3f(img.at(x, y, r), img.at(x, y, g), img.at(x, y, b));
-        return p;
-      };
-      ExposureRange e;
-      const Plane<float> hdr = hdr_flip(rgb(ref), rgb(cand.image), ppd, &e);
-      fj["flip"] = {{"ppd", ppd}, {"hdr", to_json(pool_flip(hdr))}, {"ldr", to_json(pool_flip(ldr_flip(rgb(ref), rgb(cand.image), ppd)))},
-                    {"exposures", {{"start", e.start}, {"stop", e.stop}, {"count", e.count}}}};
-      if (fi == 0) out.flip = hdr;
+      Plane<float> hdr;
+      fj["flip"] = flip_metrics(rgb_plane(ref), rgb_plane(cand.image), pixels_per_degree(opt.flip_viewing), &hdr);
+      if (fi == 0) out.flip = std::move(hdr);
     }
     frames.push_back(fj);
-    const int ca = cand.image.channel("A") >= 0 ? cand.image.channel("A") : -1;
-    if (ca < 0) {  // A from transmittance, for popping and the error image
-      cand.image.names.push_back("A");
-      const int ct = cand.image.channel("transmittance");
-      const size_t n0 = cand.image.names.size() - 1;
-      std::vector<float> d(size_t(width) * size_t(height) * (n0 + 1));
-      for (size_t p = 0; p < size_t(width) * size_t(height); ++p) {
-        for (size_t k = 0; k < n0; ++k) d[p * (n0 + 1) + k] = cand.image.data[p * n0 + k];
-        d[p * (n0 + 1) + n0] = 1.0f - cand.image.data[p * n0 + size_t(ct)];
-      }
-      cand.image.data = std::move(d);
-    }
+    // A from transmittance, for popping and the error image.
+    if (cand.image.channel("A") < 0) cand.image = with_alpha_and_transmittance(cand.image, file);
     if (fi > 0) {
       const Worst p = popping_score(prev_cand, cand.image, prev_ref, ref);
       if (pop_where.is_null() || p.score > pop) {

@@ -291,6 +291,15 @@ FlipPool pool_flip(const Plane<float>& flip) {
   return p;
 }
 
+nlohmann::json flip_metrics(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd, Plane<float>* hdr_map) {
+  ExposureRange e;
+  *hdr_map = hdr_flip(reference, test, ppd, &e);
+  return {{"ppd", ppd},
+          {"hdr", to_json(pool_flip(*hdr_map))},
+          {"ldr", to_json(pool_flip(ldr_flip(reference, test, ppd)))},
+          {"exposures", {{"start", e.start}, {"stop", e.stop}, {"count", e.count}}}};
+}
+
 nlohmann::json to_json(const FlipPool& p) {
   return {{"mean", p.mean}, {"weighted_median", p.weighted_median}, {"weighted_q1", p.weighted_q1}, {"weighted_q3", p.weighted_q3},
           {"min", p.min}, {"max", p.max}, {"histogram", p.histogram}, {"weighted_histogram", p.weighted_histogram}};

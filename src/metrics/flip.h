@@ -65,6 +65,10 @@ struct ExposureRange {
 ExposureRange flip_exposures(const Plane<vec3f>& reference);
 Plane<float> hdr_flip(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd, ExposureRange* exposures = nullptr);
 
+// The flip group's results for one frame: ppd, HDR- and LDR-ꟻLIP pooled,
+// the exposure range; *hdr_map receives the HDR-ꟻLIP map.
+nlohmann::json flip_metrics(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd, Plane<float>* hdr_map);
+
 // Pooled like NVIDIA's tool: mean, weighted median and quartiles (each
 // pixel weighted by its own error), min, max, and a 20-bin histogram over
 // [0, 1] of pixel counts and of error-weighted counts.

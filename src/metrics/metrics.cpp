@@ -96,6 +96,14 @@ Plane<double> radiance_error(const ChannelImage& m, const ChannelImage& ref, con
   return e;
 }
 
+Plane<vec3f> rgb_plane(const ChannelImage& img) {
+  const int r = need_channel(img, "R"), g = need_channel(img, "G"), b = need_channel(img, "B");
+  Plane<vec3f> p(img.width, img.height);
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) p(x, y) = vec3f(img.at(x, y, r), img.at(x, y, g), img.at(x, y, b));
+  return p;
+}
+
 Plane<float> channel_plane(const ChannelImage& img, const char* name) {
   const int c = need_channel(img, name);
   Plane<float> p(img.width, img.height);

@@ -42,8 +42,9 @@ nlohmann::json to_json(const ErrorStats& s);
 Plane<double> channel_error(const ChannelImage& m, const char* name, const ChannelImage& ref, const char* ref_name);
 // sqrt(mean over R, G, B of the squared difference) per pixel.
 Plane<double> radiance_error(const ChannelImage& m, const ChannelImage& ref, const char* ref_prefix = "");
-// One channel of an image as a plane.
+// One channel of an image as a plane; its R G B as one.
 Plane<float> channel_plane(const ChannelImage& img, const char* name);
+Plane<vec3f> rgb_plane(const ChannelImage& img);
 // PSNR in dB for a peak value (infinite for rmse 0).
 double psnr(double rmse, double peak = 1.0);
 

@@ -86,11 +86,10 @@ nlohmann::json pixel_metrics(const ChannelImage& a, const ChannelImage& ref, boo
 
 }  // namespace
 
-nlohmann::json candidate_metrics(const ChannelImage& c, const ChannelImage& ref, const std::string& file, bool radiance,
-                                 const std::map<std::string, std::set<double>>& fraction) {
+ChannelImage with_alpha_and_transmittance(const ChannelImage& c, const std::string& file) {
   const bool has_a = c.channel("A") >= 0, has_t = c.channel("transmittance") >= 0;
   if (!has_a && !has_t) throw Error({file, "channels"}, "the candidate needs an A or a transmittance channel");
-  ChannelImage a = c;  // make sure both A and transmittance exist
+  ChannelImage a = c;
   if (!has_a || !has_t) {
     a.names.push_back(has_a ? "transmittance" : "A");
     const int src = has_a ? c.channel("A") : c.channel("transmittance");
@@ -101,9 +100,14 @@ nlohmann::json candidate_metrics(const ChannelImage& c, const ChannelImage& ref,
       a.data[p * (n0 + 1) + n0] = 1.0f - c.data[p * n0 + size_t(src)];
     }
   }
+  return a;
+}
+
+nlohmann::json candidate_metrics(const ChannelImage& c, const ChannelImage& ref, const std::string& file, bool radiance,
+                                 const std::map<std::string, std::set<double>>& fraction) {
   // A renderer's NaN or Inf is an error of the render, not bad input: it
   // is counted by the statistics (nonfinite) and fails their gates.
-  return pixel_metrics(a, ref, radiance, fraction);
+  return pixel_metrics(with_alpha_and_transmittance(c, file), ref, radiance, fraction);
 }
 
 // ---- what a frame shares, what a method's frame computes -------------------
@@ -233,8 +237,9 @@ double alpha_mse(const ChannelImage& img, const ChannelImage& ref) {
 // Shapley values, each stage's average marginal reduction over every order
 // in which the stages are made exact (all 2^k subsets rendered, k <= 8
 // here), plus what is left with every stage exact (float rounding). The
-// contributions and the residual sum to the total.
-nlohmann::json shapley_budget(MethodFrame& m) {
+// contributions and the residual sum to the total. `single` holds the
+// alpha MSE of the one-stage renders the budget already made, by label.
+nlohmann::json shapley_budget(MethodFrame& m, const std::map<std::string, double>& single) {
   std::vector<const BudgetStage*> active;
   for (const BudgetStage& st : budget_stages())
     if ((!st.present || st.present(m.so)) && st.make_exact && !m.so.method->absent_note(st.label)) active.push_back(&st);
@@ -244,6 +249,15 @@ nlohmann::json shapley_budget(MethodFrame& m) {
     if (mask == 0) {
       mse[0] = alpha_mse(m.img, m.frame.ref);
       continue;
+    }
+    if ((mask & (mask - 1)) == 0) {  // one stage: rendered already, one at a time
+      int i = 0;
+      while (!(mask & (size_t(1) << i))) ++i;
+      const auto it = single.find(active[size_t(i)]->label);
+      if (it != single.end()) {
+        mse[mask] = it->second;
+        continue;
+      }
     }
     SplatOptions o = m.so;
     for (int i = 0; i < k; ++i)
@@ -287,8 +301,10 @@ void budget_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
   const ChannelImage& ref = m.frame.ref;
   const double total_a = rmse_alpha(m.img, ref), total_r = rmse_radiance(m.img, ref);
   nlohmann::json stages = nlohmann::json::array();
+  std::map<std::string, double> single;  // alpha MSE of each one-stage render, for the Shapley split
   auto measured = [&](const char* label, const ChannelImage& e) {
     const double a = rmse_alpha(e, ref);
+    single[label] = a * a;
     stages.push_back({{"stage", label}, {"alpha_rmse", a}, {"radiance_rmse", rmse_radiance(e, ref)},
                       {"share", total_a > 0 ? (total_a - a) / total_a : 0.0}});
   };
@@ -309,7 +325,7 @@ void budget_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
   }
   measured("all of the above", m.render(all_exact(m.so, &m.frame.distance.data)));
   fj["budget"] = {{"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"stages", stages}, {"reference_stages", m.frame.reference_stages},
-                  {"shapley", shapley_budget(m)}};
+                  {"shapley", shapley_budget(m, single)}};
 }
 
 // Method-independent stages: the density model (article heuristic against
@@ -355,14 +371,6 @@ void cut_prepare(FrameRef& f) { f.cut_mask(); }
 // The gaps n of temporal FLIP (frames n apart), as StopThePop reports.
 constexpr int kTemporalGaps[] = {1, 7};
 
-Plane<vec3f> radiance_plane(const ChannelImage& img) {
-  const int r = img.channel("R"), g = img.channel("G"), b = img.channel("B");
-  Plane<vec3f> p(img.width, img.height);
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x) p(x, y) = vec3f(img.at(x, y, r), img.at(x, y, g), img.at(x, y, b));
-  return p;
-}
-
 double mean_of(const Plane<float>& p) {
   double s = 0;
   for (float v : p.data) s += v;
@@ -375,13 +383,8 @@ double mean_of(const Plane<float>& p) {
 // n frames apart minus the reference's, per frame pair.
 void flip_frame(MethodFrame& m, Sequence& seq, nlohmann::json& fj) {
   const double ppd = pixels_per_degree(m.opt.flip_viewing);
-  const Plane<vec3f> ref = radiance_plane(m.frame.ref), img = radiance_plane(m.img);
-  ExposureRange e;
-  m.flip_map = hdr_flip(ref, img, ppd, &e);
-  fj["flip"] = {{"ppd", ppd},
-                {"hdr", to_json(pool_flip(m.flip_map))},
-                {"ldr", to_json(pool_flip(ldr_flip(ref, img, ppd)))},
-                {"exposures", {{"start", e.start}, {"stop", e.stop}, {"count", e.count}}}};
+  const Plane<vec3f> ref = rgb_plane(m.frame.ref), img = rgb_plane(m.img);
+  fj["flip"] = flip_metrics(ref, img, ppd, &m.flip_map);
   for (int n : kTemporalGaps) {
     if (int(seq.past_radiance.size()) < n) continue;
     const Plane<vec3f>& before = seq.past_radiance[seq.past_radiance.size() - size_t(n)];
@@ -463,7 +466,7 @@ FrameRef reference_frame(const Scene& scene, const ValidateOptions& opt, const s
     if (g->prepare) g->prepare(f);
   if (std::any_of(groups.begin(), groups.end(), [](const MetricGroup* g) { return std::string(g->name) == "flip"; })) {
     const double ppd = pixels_per_degree(opt.flip_viewing);
-    Plane<vec3f> now = radiance_plane(f.ref);
+    Plane<vec3f> now = rgb_plane(f.ref);
     for (int n : kTemporalGaps)
       if (int(previous.size()) >= n) f.ref_temporal_flip[n] = mean_of(ldr_flip(previous[previous.size() - size_t(n)], now, ppd));
     previous.push_back(std::move(now));

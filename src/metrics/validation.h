@@ -96,6 +96,10 @@ struct ValidateOutput {
 
 ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt);
 
+// `c` with both A and transmittance (the missing one as 1 minus the
+// other); throws sbv::Error naming `file` when it has neither.
+ChannelImage with_alpha_and_transmittance(const ChannelImage& c, const std::string& file);
+
 // Pixel metrics of any candidate image against a reference image of the
 // same size, over the channels the candidate has (A or transmittance
 // required; tau, distance optional; R G B only with `radiance`, since

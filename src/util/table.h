@@ -24,4 +24,12 @@ std::string row_names(const std::vector<Row>& table) {
   return s;
 }
 
+// "a: help of a; b: help of b": the rows' names and help texts, for --help.
+template <class Row>
+std::string row_help(const std::vector<Row>& table) {
+  std::string s;
+  for (const Row& r : table) s += (s.empty() ? "" : "; ") + std::string(r.name) + ": " + r.help;
+  return s;
+}
+
 }  // namespace sbv
