@@ -177,29 +177,6 @@ TEST(Splat, SingleSphereTauOfEachMethodByHand) {
   }
 }
 
-// Sphere (r 1, tau 1) at the origin, camera at z = 5, a wall at z = wall_z.
-Scene wall_scene(double wall_z) {
-  Builder b(scenes::new_doc());
-  Builder::Particles ps{{vec3(0.0)}, {1.0}, {1.0}, {0.5}, {}};
-  b.add_node({{"name", "sphere"}, {"mesh", b.add_particles("s", "smoke", 0.0, ps)}});
-  const int mat = b.add_material("wall", vec3(0.5));
-  b.add_node({{"name", "wall"}, {"mesh", b.add_quad("wall", vec3(0, 0, wall_z), vec3(10, 0, 0), vec3(0, 10, 0), mat)}});
-  b.add_node({{"name", "cam"}, {"translation", {0.0, 0.0, 5.0}}, {"camera", b.add_camera("cam", 0.5, 1.0, 0.1, 0.0)}});
-  static int k = 0;
-  return load_gltf(test::write_temp("wall" + std::to_string(k++) + ".gltf", b.finish()));
-}
-
-TEST(Splat, ArticleVariantGoesNegativeWhereTheSurfaceIsInFront) {
-  // The wall at z = 0.5 cuts the sphere: on the centre pixel Ds = 4.5, the
-  // far quad puts |Q| at 6, so F = 5 > Ds: Delta s = 4.5 - 5 = -0.5.
-  const Scene s = wall_scene(0.5);
-  const ChannelImage art = render_splat(s, 0, 0.0, 33, 33, with(splat_method("spherical-article")), nullptr);
-  EXPECT_NEAR(ch(art, 16, 16, "tau"), -0.5, 1e-5);
-  EXPECT_GT(ch(art, 16, 16, "transmittance"), 1.0f);  // alpha < 0: kept, not hidden
-  const ChannelImage fixed = render_splat(s, 0, 0.0, 33, 33, with(splat_method("spherical")), nullptr);
-  EXPECT_NEAR(ch(fixed, 16, 16, "tau"), 0.5, 1e-5);  // [4, 4.5]
-}
-
 // Sphere (r 1, tau 1) on the axis at view depth w from a camera at z = 5,
 // optionally with a wall at z = wall_z.
 Scene sphere_at_depth(double w, double wall_z = std::nan("")) {
@@ -213,6 +190,20 @@ Scene sphere_at_depth(double w, double wall_z = std::nan("")) {
   b.add_node({{"name", "cam"}, {"translation", {0.0, 0.0, 5.0}}, {"camera", b.add_camera("cam", 0.5, 1.0, 0.1, 0.0)}});
   static int k = 0;
   return load_gltf(test::write_temp("depth" + std::to_string(k++) + ".gltf", b.finish()));
+}
+
+// The sphere at the origin (view depth 5) with a wall at z = wall_z.
+Scene wall_scene(double wall_z) { return sphere_at_depth(5.0, wall_z); }
+
+TEST(Splat, ArticleVariantGoesNegativeWhereTheSurfaceIsInFront) {
+  // The wall at z = 0.5 cuts the sphere: on the centre pixel Ds = 4.5, the
+  // far quad puts |Q| at 6, so F = 5 > Ds: Delta s = 4.5 - 5 = -0.5.
+  const Scene s = wall_scene(0.5);
+  const ChannelImage art = render_splat(s, 0, 0.0, 33, 33, with(splat_method("spherical-article")), nullptr);
+  EXPECT_NEAR(ch(art, 16, 16, "tau"), -0.5, 1e-5);
+  EXPECT_GT(ch(art, 16, 16, "transmittance"), 1.0f);  // alpha < 0: kept, not hidden
+  const ChannelImage fixed = render_splat(s, 0, 0.0, 33, 33, with(splat_method("spherical")), nullptr);
+  EXPECT_NEAR(ch(fixed, 16, 16, "tau"), 0.5, 1e-5);  // [4, 4.5]
 }
 
 TEST(Splat, UnrealFadesOverOneRadiusBeforeTheNearPlane) {
