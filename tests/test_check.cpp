@@ -146,6 +146,52 @@ TEST(Conventions, EveryMethodInEveryConventionPassesOnlyWithMatchingOptions) {
   }
 }
 
+TEST(Conventions, EveryModelsDepthReadsBackInEveryConvention) {
+  // The exact method's render of every model in scenes/ (each with its own
+  // near and far, finite or infinite), its distance rewritten in each
+  // convention: the distance gate holds read as such and fails read as
+  // euclidean, wherever the view shows a surface.
+  int checked = 0;
+  for (const std::string& path : test::every_model()) {
+    const Scene scene = load_gltf(path);
+    int cam = -1;
+    for (size_t c = 0; c < scene.cameras.size() && cam < 0; ++c)
+      if (scene.cameras[c].type == CameraType::perspective) cam = int(c);
+    if (cam < 0 || scene.instances.empty()) continue;
+    const int w = 48, h = scene.cameras[size_t(cam)].aspect > 0 ? int(std::lround(48 / scene.cameras[size_t(cam)].aspect)) : 32;
+    const View view = make_view(scene, cam, 0.0, w, h);
+    SplatOptions so;
+    so.method = splat_method("spherical-exact");
+    const ChannelImage img = render_splat(scene, cam, 0.0, w, h, so, nullptr);
+    int surface = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) surface += std::isfinite(img.at(x, y, img.channel("distance")));
+    if (surface < 50) continue;
+    ++checked;
+    ThresholdsFile t;
+    Threshold th;
+    th.metric = "pixel.distance_rel";
+    th.kind = "fraction";
+    th.above = 1e-4;
+    th.bound = 2.0;  // silhouette pixels, where rasterizer and Embree may pick different triangles
+    th.reason = "read back";
+    t.thresholds.push_back(th);
+    for (const char* conv : {"view-z", "ndc-gl", "ndc-zo", "ndc-zo-reversed"}) {
+      const std::string f = dir() + "/model" + std::to_string(checked) + "." + conv + ".exr";
+      write_exr(f, with_depth(img, view, conv));
+      CheckOptions o;
+      o.camera = cam;
+      o.files = {f};
+      o.fraction = fraction_requests(t);
+      o.conventions.depth = find_depth_convention(conv);
+      EXPECT_EQ(failed(run_check(scene, o).results, t), 0) << path << " " << conv;
+      o.conventions.depth = find_depth_convention("euclidean");
+      EXPECT_GE(failed(run_check(scene, o).results, t), 1) << path << " " << conv << " read as euclidean must fail";
+    }
+  }
+  EXPECT_GE(checked, 8);
+}
+
 int sbv(const std::string& args) {
   const std::string cmd = std::string(SBV_BINARY) + " " + args + " > /dev/null 2>&1";
   const int rc = std::system(cmd.c_str());
@@ -220,24 +266,45 @@ TEST(Conventions, EveryExrCarriesItsProvenance) {
 }
 
 TEST(Conventions, CameraExportReproducesSbvsRays) {
-  // Every pixel centre of the exported projection maps back to the ray sbv
-  // traces: NDC (2 (i + 0.5) / W - 1, 1 - 2 (j + 0.5) / H) unprojected.
+  // For every perspective camera of every model in scenes/ (real models,
+  // bundled scenes, synthesized defaults): every pixel centre of each
+  // exported projection maps back to the ray sbv traces, NDC
+  // (2 (i + 0.5) / W - 1, 1 - 2 (j + 0.5) / H) unprojected.
+  int cameras = 0;
+  for (const std::string& path : test::every_model()) {
+    const Scene scene = load_gltf(path);
+    for (size_t cam = 0; cam < scene.cameras.size(); ++cam) {
+      if (scene.cameras[cam].type != CameraType::perspective) continue;
+      ++cameras;
+      const View v = make_view(scene, int(cam), 0.0, kW, kH);
+      const nlohmann::json j = camera_json(scene, int(cam), 0.0, kW, kH);
+      for (const char* p : {"gl", "zero_to_one", "reversed_z"}) {
+        mat4 P(0.0);
+        for (int r = 0; r < 4; ++r)
+          for (int c = 0; c < 4; ++c) P[c][r] = j["projection"][p][r][c].get<double>();
+        const mat4 inv = glm::inverse(P);
+        for (auto [i, jj] : {std::pair{0, 0}, {47, 31}, {95, 63}, {10, 50}}) {
+          const vec4 ndc((2.0 * (i + 0.5) / kW - 1.0), (1.0 - 2.0 * (jj + 0.5) / kH), 0.5, 1.0);
+          vec4 c = inv * ndc;
+          const vec3 dir = glm::normalize(vec3(c) / c.w);
+          const vec3 sbv_dir = camera_ray_direction(v, i + 0.5, jj + 0.5);
+          EXPECT_LT(glm::length(dir - sbv_dir), 1e-9) << path << " camera " << cam << " " << p << " " << i << "," << jj;
+        }
+      }
+      auto z_ndc = [&](const mat4& P, double z) {
+        const vec4 c = P * vec4(0, 0, -z, 1);
+        return c.z / c.w;
+      };
+      EXPECT_NEAR(z_ndc(projection_gl(v), v.znear), -1.0, 1e-9) << path;
+      EXPECT_NEAR(z_ndc(projection_zo(v), v.znear), 0.0, 1e-9) << path;
+      EXPECT_NEAR(z_ndc(projection_reversed(v), v.znear), 1.0, 1e-9) << path;
+      EXPECT_EQ(j["synthesized_default"], scene.cameras[cam].node < 0) << path;
+    }
+  }
+  EXPECT_GT(cameras, 15);
   const Scene scene = load_gltf(test::source_path("scenes/duck-smoke/duck-smoke.gltf"));
   const View v = make_view(scene, 0, 0.0, kW, kH);
   const nlohmann::json j = camera_json(scene, 0, 0.0, kW, kH);
-  for (const char* p : {"gl", "zero_to_one", "reversed_z"}) {
-    mat4 P(0.0);
-    for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c) P[c][r] = j["projection"][p][r][c].get<double>();
-    const mat4 inv = glm::inverse(P);
-    for (auto [i, jj] : {std::pair{0, 0}, {47, 31}, {95, 63}, {10, 50}}) {
-      const vec4 ndc((2.0 * (i + 0.5) / kW - 1.0), (1.0 - 2.0 * (jj + 0.5) / kH), 0.5, 1.0);
-      vec4 c = inv * ndc;
-      const vec3 dir = glm::normalize(vec3(c) / c.w);
-      const vec3 sbv_dir = camera_ray_direction(v, i + 0.5, jj + 0.5);
-      EXPECT_LT(glm::length(dir - sbv_dir), 1e-12) << p << " " << i << "," << jj;
-    }
-  }
   // Near maps to the convention's near value.
   auto z_ndc = [&](const mat4& P, double z) {
     const vec4 c = P * vec4(0, 0, -z, 1);

@@ -24,16 +24,7 @@ using nlohmann::json;
 
 float chan(const ChannelImage& img, int x, int y, const char* name) { return img.at(x, y, img.channel(name)); }
 
-// Every glTF and GLB under scenes/ (real models and bundled scenes).
-std::vector<std::string> every_model() {
-  std::vector<std::string> out;
-  for (const auto& e : std::filesystem::recursive_directory_iterator(test::source_path("scenes"))) {
-    const std::string ext = e.path().extension().string();
-    if (e.is_regular_file() && (ext == ".gltf" || ext == ".glb")) out.push_back(e.path().string());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
+using test::every_model;
 
 // First perspective camera, or -1.
 int perspective_camera(const Scene& s) {

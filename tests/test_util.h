@@ -10,7 +10,10 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cstring>
+#include <filesystem>
+#include <vector>
 #include <functional>
 #include <string>
 
@@ -26,6 +29,17 @@ inline std::string write_temp(const std::string& name, const std::string& text) 
   const std::string path = dir + "/" + name;
   write_file_atomic(path, text);
   return path;
+}
+
+// Every glTF and GLB under scenes/ (real models and bundled scenes), sorted.
+inline std::vector<std::string> every_model() {
+  std::vector<std::string> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(source_path("scenes"))) {
+    const std::string ext = e.path().extension().string();
+    if (e.is_regular_file() && (ext == ".gltf" || ext == ".glb")) out.push_back(e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 // Every row of the method table.
