@@ -34,7 +34,9 @@ void BM_SplatFrame512(benchmark::State& state, SplatMethod method) {
   o.particle_scale = int(state.range(1));
   o.method = method;
   SplatStats st;
-  for (auto _ : state) benchmark::DoNotOptimize(render_splat(s, 0, 0.0, 512, 512, o, &st));
+  // One renderer for every frame, as a real-time renderer keeps its targets.
+  SplatRenderer renderer;
+  for (auto _ : state) benchmark::DoNotOptimize(renderer.render(s, 0, 0.0, 512, 512, o, &st));
   state.counters["fps"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["Mfrag"] = benchmark::Counter(double(st.fragments) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
   state.SetLabel(to_string(o.method));

@@ -10,12 +10,14 @@
 #include "test_util.h"
 #include "trace/reference.h"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <tuple>
 
 namespace sbv {
 namespace {
@@ -44,7 +46,12 @@ std::string hash_image(const ChannelImage& img) {
   return h.hex();
 }
 
-std::string hash_log(const std::vector<SplatFragment>& log) {
+// The fragment log as a set: sorted by pixel and particle, since the order
+// in which a band draws a splat's pixels (spans or triangles) is free.
+std::string hash_log(std::vector<SplatFragment> log) {
+  std::sort(log.begin(), log.end(), [](const SplatFragment& a, const SplatFragment& b) {
+    return std::tie(a.y, a.x, a.system, a.index) < std::tie(b.y, b.x, b.system, b.index);
+  });
   Hash h;
   for (const SplatFragment& f : log) {
     const int i[4] = {f.x, f.y, f.system, f.index};

@@ -109,6 +109,14 @@ namespace sbv {
 std::vector<ViewParticle> view_particles(const Scene& scene, const std::vector<mat4>& world, const View& view,
                                          ParticleCull* cull) {
   std::vector<ViewParticle> out;
+  view_particles(scene, world, view, cull, out);
+  return out;
+}
+
+void view_particles(const Scene& scene, const std::vector<mat4>& world, const View& view, ParticleCull* cull,
+                    std::vector<ViewParticle>& out) {
+  out.clear();
+  out.reserve(particle_count(scene));
   ParticleCull c;
   // Side planes of the frustum through the eye, outward unit normals.
   const vec3 planes[4] = {glm::normalize(vec3(1.0, 0.0, view.tan_half_x)), glm::normalize(vec3(-1.0, 0.0, view.tan_half_x)),
@@ -144,7 +152,6 @@ std::vector<ViewParticle> view_particles(const Scene& scene, const std::vector<m
     }
   }
   if (cull) *cull = c;
-  return out;
 }
 
 PixelRect sphere_raster_bounds(const View& v, const vec3& p, double r) {

@@ -85,6 +85,9 @@ struct ParticleCull {
 // conservative: a kept particle may still miss every ray.
 std::vector<ViewParticle> view_particles(const Scene& scene, const std::vector<mat4>& world, const View& view,
                                          ParticleCull* cull);
+// The same into `out` (cleared first), reusing its storage.
+void view_particles(const Scene& scene, const std::vector<mat4>& world, const View& view, ParticleCull* cull,
+                    std::vector<ViewParticle>& out);
 
 // Pixels [x0, x1) x [y0, y1) of the image.
 struct PixelRect {

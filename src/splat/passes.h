@@ -87,11 +87,9 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
     in.r = sp.r;
     in.inv_r = sp.inv_r;
     in.tau = sp.tau;
-    auto shade = [&](int x, int y) {
+    auto shade_texel = [&](Texel& tx, const PixelRay& pr, int x, int y) {
       ++out.fragments;
-      Texel& tx = tg(x, y);
       tx.frags += 1.0f;
-      const PixelRay& pr = c.rays(x, y);
       in.sx = pr.sx;
       in.sy = pr.sy;
       in.sec = pr.sec;
@@ -115,12 +113,16 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
       }
       tx.hits += 1.0f;
     };
-    if (sp.rect) {
-      for (int y = std::max(y0, sp.y0); y < std::min(y1, sp.y1); ++y)
-        for (int x = sp.x0; x < sp.x1; ++x) shade(x, y);
+    if (sp.rect) {  // spans of a screen rectangle
+      for (int y = std::max(y0, sp.y0); y < std::min(y1, sp.y1); ++y) {
+        Texel* trow = tg.row(y);
+        const PixelRay* rrow = c.rays.row(y);
+        for (int x = sp.x0; x < sp.x1; ++x) shade_texel(trow[x], rrow[x], x, y);
+      }
     } else {
       for (int k = 0; k < sp.ntri; ++k)
-        raster_triangle(sp.tri[k][0], sp.tri[k][1], sp.tri[k][2], tg.width, y0, y1, [&](const Fragment& fr) { shade(fr.x, fr.y); });
+        raster_triangle(sp.tri[k][0], sp.tri[k][1], sp.tri[k][2], tg.width, y0, y1,
+                        [&](const Fragment& fr) { shade_texel(tg(fr.x, fr.y), c.rays(fr.x, fr.y), fr.x, fr.y); });
     }
   }
 }

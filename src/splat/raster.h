@@ -28,6 +28,19 @@ struct Fragment {
 template <class F>
 void raster_triangle(const vec2& p0, const vec2& p1, const vec2& p2, int width, int row0, int row1, F&& frag);
 
+// The pixels of an axis-aligned screen rectangle: [x0, x1) x [y0, y1).
+struct PixelBox {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
+// If the four raster points q (in order around) snap to an axis-aligned
+// rectangle, writes to `box` exactly the pixels that raster_triangle draws
+// for the fan (q0, q1, q2), (q0, q2, q3), clamped to [0, width) x
+// [0, height), and returns true: a pixel centre on the left or top edge is
+// in, one on the right or bottom edge is out (the top-left rule). Lets a
+// camera-facing quad be drawn as spans, with the same fragments.
+bool snapped_box(const vec2 q[4], int width, int height, PixelBox* box);
+
 // A camera-space polygon vertex carrying up to 8 floats of attributes that
 // are interpolated linearly in camera space when clipping.
 struct ClipVertex {

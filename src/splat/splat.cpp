@@ -101,9 +101,9 @@ std::vector<RasterTri> project_triangles(const Scene& scene, const View& view, c
 // Fragment stage, in bands of rows: depth test on the exact distance to
 // the triangle's plane along the pixel ray; the nearest triangle wins
 // (ties: the first submitted).
-Plane<Winner> depth_test(const Scene& scene, const View& view, const std::vector<RasterTri>& tris,
-                         const std::vector<std::vector<vec3>>& cam, SplatStats* st) {
-  Plane<Winner> win(view.width, view.height);
+void depth_test(const Scene& scene, const View& view, const std::vector<RasterTri>& tris,
+                const std::vector<std::vector<vec3>>& cam, SplatStats* st, Plane<Winner>& win) {
+  win.reset(view.width, view.height);
   st->opaque_fragments += parallel_rows<FragmentCount>(view.height, kBand, [&](int y0, int y1, FragmentCount& frags) {
     for (const RasterTri& rt : tris) {
       if (rt.row1 <= y0 || rt.row0 >= y1) continue;
@@ -121,13 +121,13 @@ Plane<Winner> depth_test(const Scene& scene, const View& view, const std::vector
       });
     }
   }).n;
-  return win;
 }
 
 // Deferred shading of the winners with the shared module.
-Opaque shade_surfaces(const Scene& scene, const View& view, const std::vector<mat4>& world, const Lighting& lighting,
-                      const Plane<Winner>& win, bool distance_half) {
-  Opaque out{Plane<float>(view.width, view.height, float(inf)), Plane<vec3f>(view.width, view.height, vec3f(0.0f))};
+void shade_surfaces(const Scene& scene, const View& view, const std::vector<mat4>& world, const Lighting& lighting,
+                    const Plane<Winner>& win, bool distance_half, Opaque& out) {
+  out.distance.reset(view.width, view.height, float(inf));
+  out.rgb.reset(view.width, view.height, vec3f(0.0f));
   std::vector<mat3> normal_from_object(scene.instances.size());  // world normals, once per instance
   for (size_t i = 0; i < scene.instances.size(); ++i) normal_from_object[i] = normal_matrix(world[scene.instances[i].node]);
   const mat3 world_from_camera3(view.world_from_camera);
@@ -149,17 +149,25 @@ Opaque shade_surfaces(const Scene& scene, const View& view, const std::vector<ma
         out.rgb(x, y) = vec3f(shade_surface(lighting, surface_base_color(scene, mesh, tri, w.b1, w.b2), n, dir_world));
       }
   });
-  return out;
 }
 
-Opaque opaque_pass(const Scene& scene, const View& view, const std::vector<mat4>& world, const Lighting& lighting,
-                   bool distance_half, SplatStats* st) {
-  if (scene.instances.empty())
-    return Opaque{Plane<float>(view.width, view.height, float(inf)), Plane<vec3f>(view.width, view.height, vec3f(0.0f))};
+// What the opaque pass keeps between frames.
+struct OpaqueScratch {
+  std::vector<std::vector<vec3>> cam;  // camera-space vertices per instance
+  Plane<Winner> winners;
+};
+
+void opaque_pass(const Scene& scene, const View& view, const std::vector<mat4>& world, const Lighting& lighting,
+                 bool distance_half, SplatStats* st, OpaqueScratch& scratch, Opaque& out) {
+  if (scene.instances.empty()) {
+    out.distance.reset(view.width, view.height, float(inf));
+    out.rgb.reset(view.width, view.height, vec3f(0.0f));
+    return;
+  }
   st->opaque_pass = true;
-  std::vector<std::vector<vec3>> cam;
-  const std::vector<RasterTri> tris = project_triangles(scene, view, world, cam, st);
-  return shade_surfaces(scene, view, world, lighting, depth_test(scene, view, tris, cam, st), distance_half);
+  const std::vector<RasterTri> tris = project_triangles(scene, view, world, scratch.cam, st);
+  depth_test(scene, view, tris, scratch.cam, st, scratch.winners);
+  shade_surfaces(scene, view, world, lighting, scratch.winners, distance_half, out);
 }
 
 // ---- 2. the particle target ---------------------------------------------
@@ -173,9 +181,10 @@ struct ParticleTarget {
 
 // The target and its distance map: the minimum (nearest surface) over the
 // output pixels each texel covers; and tile maxima of that map.
-ParticleTarget make_target(const Plane<float>& distance, int s) {
+void make_target(const Plane<float>& distance, int s, ParticleTarget& tg) {
   const TargetSize ts = particle_target_size(distance.width, distance.height, s);
-  ParticleTarget tg{Plane<Texel>(ts.width, ts.height), Plane<float>((ts.width + kTile - 1) / kTile, (ts.height + kTile - 1) / kTile, 0.0f)};
+  tg.texels.reset(ts.width, ts.height);
+  tg.tile_max.reset((ts.width + kTile - 1) / kTile, (ts.height + kTile - 1) / kTile, 0.0f);
   for (int y = 0; y < ts.height; ++y)
     for (int x = 0; x < ts.width; ++x) {
       float m = float(inf);
@@ -185,7 +194,6 @@ ParticleTarget make_target(const Plane<float>& distance, int s) {
       float& tm = tg.tile_max(x / kTile, y / kTile);
       tm = std::max(tm, m);
     }
-  return tg;
 }
 
 // ---- 3. splats: cull, sort, quads -----------------------------------------
@@ -193,6 +201,10 @@ ParticleTarget make_target(const Plane<float>& distance, int s) {
 struct SplatList {
   std::vector<Splat> splats;  // far to near
   std::vector<PhaseTable> phase_tables;
+  // Scratch kept between frames.
+  std::vector<ViewParticle> view;
+  std::vector<int> order;
+  std::vector<double> phase_g;  // distinct g values, one phase table each
 };
 
 // Particles wholly behind the visible surface: conservatively, the nearest
@@ -208,7 +220,8 @@ bool behind_surfaces(const ViewParticle& vp, const PixelRect& b, const Plane<flo
 
 // The particle's shading constants; its phase table is shared by every
 // particle of the same g.
-Splat shading_constants(const ViewParticle& vp, const Lighting& lighting, std::vector<double>& phase_g, SplatList& out) {
+Splat shading_constants(const ViewParticle& vp, const Lighting& lighting, SplatList& out) {
+  std::vector<double>& phase_g = out.phase_g;
   Splat sp;
   sp.p = vec3f(vp.p);
   sp.r = float(vp.r);
@@ -258,6 +271,14 @@ bool place_quad(const ViewParticle& vp, const PixelRect& bounds, QuadPlacement q
     ylo = std::min(ylo, rp[k].y); yhi = std::max(yhi, rp[k].y);
     xlo = std::min(xlo, rp[k].x); xhi = std::max(xhi, rp[k].x);
   }
+  PixelBox box;
+  if (m == 4 && snapped_box(rp, tview.width, tview.height, &box)) {
+    // Unclipped, the quad is a screen rectangle: drawn as spans, the same
+    // fragments as its two triangles.
+    sp.rect = true;
+    sp.x0 = box.x0; sp.x1 = box.x1; sp.y0 = box.y0; sp.y1 = box.y1;
+    return sp.y1 > sp.y0 && sp.x1 > sp.x0;
+  }
   for (int k = 1; k + 1 < m; ++k) {
     sp.tri[sp.ntri][0] = rp[0];
     sp.tri[sp.ntri][1] = rp[k];
@@ -272,17 +293,20 @@ bool place_quad(const ViewParticle& vp, const PixelRect& bounds, QuadPlacement q
 }
 
 // Vertex stage: cull, sort back to front by centre distance, build quads.
-SplatList build_splats(const Scene& scene, const std::vector<mat4>& world, const View& tview, const Lighting& lighting,
-                       const ParticleTarget& tg, const SplatOptions& opt, SplatStats& st) {
-  std::vector<ViewParticle> vps = view_particles(scene, world, tview, &st.culled);
-  std::vector<int> order(vps.size());
+void build_splats(const Scene& scene, const std::vector<mat4>& world, const View& tview, const Lighting& lighting,
+                  const ParticleTarget& tg, const SplatOptions& opt, SplatStats& st, SplatList& out) {
+  std::vector<ViewParticle>& vps = out.view;
+  view_particles(scene, world, tview, &st.culled, vps);
+  std::vector<int>& order = out.order;
+  order.resize(vps.size());
   for (size_t i = 0; i < vps.size(); ++i) order[i] = int(i);
   std::sort(order.begin(), order.end(), [&](int a, int b) {
     if (vps[a].distance != vps[b].distance) return vps[a].distance > vps[b].distance;
     return a < b;
   });
-  SplatList out;
-  std::vector<double> phase_g;  // distinct g values, one phase table each
+  out.splats.clear();
+  out.phase_tables.clear();
+  out.phase_g.clear();
   out.splats.reserve(vps.size());
   for (int i : order) {
     const ViewParticle& vp = vps[size_t(i)];
@@ -291,18 +315,17 @@ SplatList build_splats(const Scene& scene, const std::vector<mat4>& world, const
       ++st.culled_behind;
       continue;
     }
-    Splat sp = shading_constants(vp, lighting, phase_g, out);
+    Splat sp = shading_constants(vp, lighting, out);
     if (place_quad(vp, bounds, opt.method->quad, opt.exact_coverage, tview, sp)) out.splats.push_back(sp);
   }
   st.particles_drawn = out.splats.size();
-  return out;
 }
 
 // ---- 4. fragments and blending -------------------------------------------
 
 // Per target pixel, once: the ray slopes and the phase function's cos(theta).
-Plane<PixelRay> pixel_rays(const View& tview, const Lighting& lighting) {
-  Plane<PixelRay> rays(tview.width, tview.height);
+void pixel_rays(const View& tview, const Lighting& lighting, Plane<PixelRay>& rays) {
+  rays.resize(tview.width, tview.height);
   const mat3 world_from_camera3(tview.world_from_camera);
   for (int y = 0; y < tview.height; ++y)
     for (int x = 0; x < tview.width; ++x) {
@@ -312,20 +335,27 @@ Plane<PixelRay> pixel_rays(const View& tview, const Lighting& lighting) {
       pr.sec = std::sqrt(1.0f + pr.sx * pr.sx + pr.sy * pr.sy);
       pr.cos_theta = float(phase_cosine(lighting, world_from_camera3 * camera_ray_direction(tview, x + 0.5, y + 0.5)));
     }
-  return rays;
 }
+
+// What the particle pass keeps between frames.
+struct ParticleScratch {
+  Plane<PixelRay> rays;
+  std::vector<std::vector<uint32_t>> bins;  // per band: the splats that may cover it
+};
 
 // Bands of target rows in parallel, the method's band loop in each; the
 // fragment log comes out in band order, the same for any thread count.
 void shade_particles(const SplatList& sl, ParticleTarget& tg, const View& tview, const Lighting& lighting, const SplatOptions& opt,
-                     SplatStats& st, std::vector<SplatFragment>* fragment_log) {
-  const Plane<PixelRay> rays = pixel_rays(tview, lighting);
-  const BandContext ctx{sl.splats, tg.texels, rays, sl.phase_tables, opt, float(tview.znear), fragment_log != nullptr};
+                     SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log) {
+  pixel_rays(tview, lighting, scratch.rays);
+  const BandContext ctx{sl.splats, tg.texels, scratch.rays, sl.phase_tables, opt, float(tview.znear), fragment_log != nullptr};
   const BandShader shade = opt.exact_fragment ? splat_method("spherical-exact")->shade_band : opt.method->shade_band;
   // Each splat binned once to the bands its rows cover, in sorted order: a
   // band visits only its own splats.
   const int bands = (tg.texels.height + kBand - 1) / kBand;
-  std::vector<std::vector<uint32_t>> bins(static_cast<size_t>(bands));
+  std::vector<std::vector<uint32_t>>& bins = scratch.bins;
+  bins.resize(static_cast<size_t>(bands));
+  for (std::vector<uint32_t>& b : bins) b.clear();
   for (size_t i = 0; i < sl.splats.size(); ++i) {
     const Splat& sp = sl.splats[i];
     if (sp.y1 <= sp.y0) continue;
@@ -396,14 +426,15 @@ Upsampled upsample(const Plane<Texel>& tg, const Tap& a, const Tap& b, float d, 
 }
 
 // The particle target over the opaque image.
-ChannelImage compose(const Opaque& opaque, const Plane<Texel>& tg, int s, Upsample mode) {
+// Every channel of every pixel is written.
+void compose(const Opaque& opaque, const Plane<Texel>& tg, int s, Upsample mode, ChannelImage& img) {
   const int width = opaque.distance.width, height = opaque.distance.height;
-  ChannelImage img;
   img.width = width;
   img.height = height;
-  img.names = {"R", "G", "B", "A", "distance", "tau", "transmittance", "hits", "fragments"};
+  static const std::vector<std::string> kChannels = {"R", "G", "B", "A", "distance", "tau", "transmittance", "hits", "fragments"};
+  img.names = kChannels;
   const size_t nch = img.names.size();
-  img.data.assign(size_t(width) * size_t(height) * nch, 0.0f);
+  img.data.resize(size_t(width) * size_t(height) * nch);
   const std::vector<Tap> tx = taps(width, tg.width, s), ty = taps(height, tg.height, s);
   parallel_rows(height, 8, [&](int y0, int y1) {
     for (int y = y0; y < y1; ++y)
@@ -426,7 +457,6 @@ ChannelImage compose(const Opaque& opaque, const Plane<Texel>& tg, int s, Upsamp
         o[8] = u.frags;
       }
   });
-  return img;
 }
 
 void check_options(const SplatOptions& opt) {
@@ -438,32 +468,57 @@ void check_options(const SplatOptions& opt) {
 
 }  // namespace
 
-ChannelImage render_splat(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
-                          SplatStats* stats_out, std::vector<SplatFragment>* fragment_log) {
+// Everything a frame writes, kept for the next one.
+struct SplatRenderer::Frame {
+  Opaque opaque;
+  OpaqueScratch opaque_scratch;
+  ParticleTarget target;
+  SplatList splats;
+  ParticleScratch particle_scratch;
+  ChannelImage image;
+};
+
+SplatRenderer::SplatRenderer() : frame_(std::make_unique<Frame>()) {}
+SplatRenderer::~SplatRenderer() = default;
+SplatRenderer::SplatRenderer(SplatRenderer&&) noexcept = default;
+SplatRenderer& SplatRenderer::operator=(SplatRenderer&&) noexcept = default;
+
+const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
+                                          SplatStats* stats_out, std::vector<SplatFragment>* fragment_log) {
   const auto start = std::chrono::steady_clock::now();
   check_options(opt);
+  Frame& f = *frame_;
   SplatStats st;
   st.particles = particle_count(scene);
   const View view = make_view(scene, camera, t, width, height);
   const std::vector<mat4> world = world_from_nodes(scene, t);
   const Lighting lighting = scene_lighting(scene, t);
 
-  Opaque opaque = opaque_pass(scene, view, world, lighting, opt.distance_half, &st);
+  opaque_pass(scene, view, world, lighting, opt.distance_half, &st, f.opaque_scratch, f.opaque);
   if (opt.distance_map) {
-    if (opt.distance_map->size() != opaque.distance.size()) throw Error({"", "distance_map"}, "exact distance map has the wrong size");
-    opaque.distance.data = *opt.distance_map;
+    if (opt.distance_map->size() != f.opaque.distance.size()) throw Error({"", "distance_map"}, "exact distance map has the wrong size");
+    f.opaque.distance.data = *opt.distance_map;
   }
-  ParticleTarget tg = make_target(opaque.distance, opt.particle_scale);
-  const View tview = make_view(scene, camera, t, tg.texels.width, tg.texels.height);
+  make_target(f.opaque.distance, opt.particle_scale, f.target);
+  const View tview = make_view(scene, camera, t, f.target.texels.width, f.target.texels.height);
   st.target_width = tview.width;
   st.target_height = tview.height;
-  const SplatList splats = build_splats(scene, world, tview, lighting, tg, opt, st);
-  shade_particles(splats, tg, tview, lighting, opt, st, fragment_log);
-  ChannelImage img = compose(opaque, tg.texels, opt.particle_scale, opt.upsample);
+  build_splats(scene, world, tview, lighting, f.target, opt, st, f.splats);
+  shade_particles(f.splats, f.target, tview, lighting, opt, st, f.particle_scratch, fragment_log);
+  compose(f.opaque, f.target.texels, opt.particle_scale, opt.upsample, f.image);
 
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (stats_out) *stats_out = st;
-  return img;
+  return f.image;
+}
+
+ChannelImage SplatRenderer::take_image() { return std::move(frame_->image); }
+
+ChannelImage render_splat(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
+                          SplatStats* stats_out, std::vector<SplatFragment>* fragment_log) {
+  SplatRenderer r;
+  r.render(scene, camera, t, width, height, opt, stats_out, fragment_log);
+  return r.take_image();
 }
 
 }  // namespace sbv

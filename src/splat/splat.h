@@ -10,6 +10,7 @@
 #include "util/image.h"
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -77,5 +78,27 @@ float round_to_half(float x);
 // deterministic order.
 ChannelImage render_splat(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
                           SplatStats* stats, std::vector<SplatFragment>* fragments = nullptr);
+
+// The same renderer keeping its targets and scratch from frame to frame, as
+// a GPU keeps its render targets: a frame of the size and particle count of
+// the last one allocates nothing. The image is the same as render_splat's.
+// One per thread.
+class SplatRenderer {
+ public:
+  SplatRenderer();
+  ~SplatRenderer();
+  SplatRenderer(SplatRenderer&&) noexcept;
+  SplatRenderer& operator=(SplatRenderer&&) noexcept;
+
+  // The frame; the reference stays valid until the next render().
+  const ChannelImage& render(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
+                             SplatStats* stats, std::vector<SplatFragment>* fragments = nullptr);
+  // Moves the last frame out (the next render allocates its image anew).
+  ChannelImage take_image();
+
+ private:
+  struct Frame;
+  std::unique_ptr<Frame> frame_;
+};
 
 }  // namespace sbv

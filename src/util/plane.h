@@ -20,6 +20,21 @@ struct Plane {
   Plane() = default;
   Plane(int w, int h, const T& fill = T()) : width(w), height(h), data(size_t(w) * size_t(h), fill) {}
 
+  // Resizes to w x h and fills, reusing the storage it already holds (a
+  // renderer's targets are kept from frame to frame: no fresh pages).
+  void reset(int w, int h, const T& fill = T()) {
+    width = w;
+    height = h;
+    data.assign(size_t(w) * size_t(h), fill);
+  }
+  // Resizes without filling where the size is unchanged: for planes whose
+  // every element the caller writes.
+  void resize(int w, int h) {
+    width = w;
+    height = h;
+    data.resize(size_t(w) * size_t(h));
+  }
+
   size_t size() const { return data.size(); }
   size_t index(int x, int y) const { return size_t(y) * size_t(width) + size_t(x); }
   T& operator()(int x, int y) { return data[index(x, y)]; }
