@@ -28,6 +28,11 @@ include(cmake/sbv_deps.cmake)
 # Warnings for our own targets, in one place.
 add_library(sbv_warnings INTERFACE)
 target_compile_options(sbv_warnings INTERFACE -Wall -Wextra)
+# Floating point the same on every build: no fused multiply-adds the
+# compiler chooses (a vector and a scalar lane round alike); no errno for
+# sqrt and no trapping compares, so branch-free loops of them vectorise.
+# None of these changes a result.
+target_compile_options(sbv_warnings INTERFACE -ffp-contract=off -fno-math-errno -fno-trapping-math)
 if(SBV_SANITIZE)
   target_compile_options(sbv_warnings INTERFACE
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)

@@ -62,6 +62,42 @@ TEST(Raster, JitteredGridCoversEveryPixelExactlyOnce) {
   for (int k = 0; k < W * H; ++k) ASSERT_EQ(count[size_t(k)], 1) << "pixel " << k % W << "," << k / W;
 }
 
+// A camera-facing quad drawn as spans covers exactly the pixels of its two
+// triangles: random rectangles, many with edges on pixel centres (x.5) or
+// corners, some off the image, each compared pixel by pixel.
+TEST(Raster, SnappedBoxIsTheQuadsTwoTriangles) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-6.0, 22.0);
+  std::uniform_int_distribution<int> half(-12, 44);
+  const int W = 16, H = 12;
+  int tested = 0, nonempty = 0;
+  for (int iter = 0; iter < 4000; ++iter) {
+    auto coord = [&]() { return iter % 2 ? u(rng) : 0.5 * half(rng); };
+    double xa = coord(), xb = coord(), ya = coord(), yb = coord();
+    // Quad order of place_quad: (x0,y1) (x1,y1) (x1,y0) (x0,y0) in raster
+    // coordinates, both windings.
+    if (iter % 3 == 0) std::swap(xa, xb);
+    const vec2 q[4] = {{xa, yb}, {xb, yb}, {xb, ya}, {xa, ya}};
+    PixelBox box;
+    ASSERT_TRUE(snapped_box(q, W, H, &box));
+    std::vector<int> tri(W * H, 0);
+    raster_triangle(q[0], q[1], q[2], W, 0, H, [&](const Fragment& f) { ++tri[size_t(f.y * W + f.x)]; });
+    raster_triangle(q[0], q[2], q[3], W, 0, H, [&](const Fragment& f) { ++tri[size_t(f.y * W + f.x)]; });
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        const int in_box = x >= box.x0 && x < box.x1 && y >= box.y0 && y < box.y1;
+        ASSERT_EQ(tri[size_t(y * W + x)], in_box) << "rect " << xa << "," << ya << " - " << xb << "," << yb << " pixel " << x << "," << y;
+        nonempty += in_box;
+      }
+    ++tested;
+  }
+  EXPECT_GT(nonempty, 10000);  // the boxes were not all empty
+  // Not a rectangle: refused.
+  const vec2 skew[4] = {{1, 1}, {5, 1.2}, {5, 5}, {1, 5}};
+  PixelBox box;
+  EXPECT_FALSE(snapped_box(skew, W, H, &box));
+}
+
 TEST(Raster, BandsPartitionTheRows) {
   std::vector<int> whole(64 * 64, 0), banded(64 * 64, 0);
   const vec2 a(3.3, 1.7), b(60.2, 20.9), c(10.1, 63.4);
@@ -387,6 +423,30 @@ TEST(Splat, BitIdenticalWithOneAndTwoThreads) {
     o.particle_scale = 2;
     EXPECT_TRUE(test::same_bits_on_1_and_2_threads([&] { return render_splat(s, 0, 0.0, 150, 100, o, nullptr); })) << to_string(m);
   }
+}
+
+// A renderer kept across frames (its targets reused, stale contents from
+// the last frame, sizes and methods changing) gives the one-shot image,
+// bit for bit, and the same fragment log.
+TEST(Splat, RendererKeptAcrossFramesMatchesOneShot) {
+  const Scene s = load_bundled("flythrough");
+  SplatRenderer r;
+  const struct {
+    int w, h, scale;
+    double t;
+  } frames[] = {{64, 48, 1, 0.0}, {64, 48, 1, 1.5}, {40, 30, 2, 1.5}, {80, 60, 1, 3.0}, {64, 48, 4, 0.5}};
+  for (SplatMethod m : test::all_methods())
+    for (const auto& f : frames) {
+      SplatOptions o = with(m);
+      o.particle_scale = f.scale;
+      std::vector<SplatFragment> log_kept, log_fresh;
+      const ChannelImage& kept = r.render(s, 0, f.t, f.w, f.h, o, nullptr, &log_kept);
+      const ChannelImage fresh = render_splat(s, 0, f.t, f.w, f.h, o, nullptr, &log_fresh);
+      ASSERT_EQ(kept.names, fresh.names);
+      ASSERT_EQ(kept.data.size(), fresh.data.size());
+      EXPECT_EQ(std::memcmp(kept.data.data(), fresh.data.data(), kept.data.size() * sizeof(float)), 0) << to_string(m) << " t " << f.t;
+      EXPECT_EQ(log_kept.size(), log_fresh.size());
+    }
 }
 
 TEST(Splat, StorageOptionsChangeTheResultOnlyByTheirPrecision) {

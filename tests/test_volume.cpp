@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 #include <random>
 
@@ -433,3 +434,28 @@ TEST(Shade, BlackBodyChromaticityFromTheCie1931Table) {
 
 }  // namespace
 }  // namespace sbv
+
+// The shader's exp against double over the whole float range it serves:
+// under 1.2e-7 relative (one float ulp), exact at 0 (a fragment of zero
+// depth has alpha exactly 0), saturating at the ends, NaN kept.
+TEST(ShaderExp, WithinAnUlpOfDoubleEverywhere) {
+  double worst = 0.0;
+  for (int i = 0; i <= 2000000; ++i) {
+    const float x = -87.3f + 175.3f * float(i) / 2000000.0f;
+    const double e = std::exp(double(x));
+    worst = std::max(worst, std::abs(double(sbv::shader_exp(x)) - e) / e);
+  }
+  EXPECT_LT(worst, 1.2e-7);
+  EXPECT_GT(worst, 0.0);  // it is an approximation: this loop measures it
+  EXPECT_EQ(sbv::shader_exp(0.0f), 1.0f);
+  EXPECT_NEAR(sbv::shader_exp(-std::numeric_limits<float>::infinity()) / std::numeric_limits<float>::min(), 1.0, 1e-5);
+  EXPECT_NEAR(sbv::shader_exp(std::numeric_limits<float>::infinity()) / std::exp(88.0), 1.0, 1e-6);
+  EXPECT_TRUE(std::isnan(sbv::shader_exp(std::nanf(""))));
+  // Monotone where an opacity reads it: exp(-depth), depth in [0, 20].
+  float last = 2.0f;
+  for (int i = 0; i <= 200000; ++i) {
+    const float v = sbv::shader_exp(-20.0f * float(i) / 200000.0f);
+    ASSERT_LE(v, last);
+    last = v;
+  }
+}

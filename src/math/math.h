@@ -9,6 +9,8 @@
 #include <glm/gtx/quaternion.hpp>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 namespace sbv {
@@ -55,6 +57,36 @@ inline mat3 normal_matrix(const mat4& m) { return glm::transpose(glm::inverse(ma
 inline double linear_det(const mat4& m) { return glm::determinant(mat3(m)); }
 
 inline double sqr(double x) { return x * x; }
+
+// e^x in float as a shader computes it, written out so that it is the same
+// bits on every C library and in every SIMD lane: Cody-Waite reduction
+// x = n ln 2 + r, |r| <= ln 2 / 2, Cephes' degree-7 minimax polynomial for
+// e^r, and 2^n put in the exponent bits. Relative error under 1.2e-7 (under
+// 1 ulp; tests/test_volume.cpp checks it against double). exp(0) = 1
+// exactly. Saturates: x < -87.33 gives about 2^-126 (the smallest normal float),
+// x > 88 gives e^88. NaN gives NaN. Branch-free, so loops of it vectorise.
+inline float shader_exp(float x) {
+  const float xc = std::min(std::max(x, -87.33654f), 88.0f);
+  const float shifter = 12582912.0f;  // 1.5 * 2^23: adding it rounds to an integer
+  const float t = xc * 1.44269504088896341f + shifter;
+  const float n = t - shifter;
+  float r = xc - n * 0.693359375f;
+  r = r - n * -2.12194440e-4f;
+  float p = 1.9875691500e-4f;
+  p = p * r + 1.3981999507e-3f;
+  p = p * r + 8.3334519073e-3f;
+  p = p * r + 4.1665795894e-2f;
+  p = p * r + 1.6666665459e-1f;
+  p = p * r + 5.0000001201e-1f;
+  const float er = p * r * r + r + 1.0f;
+  // n in [-126, 127]: its biased exponent n + 127 in bits 23..30.
+  uint32_t tb;
+  std::memcpy(&tb, &t, 4);
+  const uint32_t bits = (tb - 0x4B400000u + 127u) << 23;
+  float scale;
+  std::memcpy(&scale, &bits, 4);
+  return x != x ? x : er * scale;
+}
 
 // Moller-Trumbore in double for the ray o + t d and the triangle
 // p0 + b1 e1 + b2 e2, given s = o - p0: the distance t to the triangle's

@@ -122,8 +122,9 @@ inline RayCentre true_ray(const FragmentIn& f) {
 // Optical depth of the article's density tau (1 - d/r) over a length ds.
 inline float article_depth(const FragmentIn& f, float d, float ds) { return f.tau * (1.0f - d * f.inv_r) * ds; }
 
-// Opacity as a shader computes it: exp, not expm1.
-inline float opacity(float depth) { return 1.0f - std::exp(-depth); }
+// Opacity as a shader computes it: exp, not expm1 (shader_exp: the same
+// bits on every machine and in every SIMD lane).
+inline float opacity(float depth) { return 1.0f - shader_exp(-depth); }
 
 // The optical depth of a faded opacity, for the tau channel.
 inline float depth_of(float alpha) { return -std::log1p(-std::min(alpha, 0.999999f)); }

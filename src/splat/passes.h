@@ -10,6 +10,7 @@
 #include "util/plane.h"
 
 #include <algorithm>
+#include <type_traits>
 #include <vector>
 
 namespace sbv {
@@ -43,13 +44,13 @@ struct Texel {
   float tau = 0.0f;   // summed optical depth the fragments used
   float hits = 0.0f;  // contributing fragments
   float frags = 0.0f; // fragments generated (quads covering the texel)
-  float dist = float(inf);  // distance map sampled at the target
 };
 
 // What every band of the particle pass reads and writes.
 struct BandContext {
   const std::vector<Splat>& splats;  // sorted far to near
   Plane<Texel>& target;
+  const Plane<float>& dist;  // the distance map sampled at the target
   const Plane<PixelRay>& rays;
   const std::vector<PhaseTable>& phase_tables;
   const SplatOptions& opt;
@@ -72,6 +73,8 @@ inline float quantize8(float v) { return std::nearbyint(std::clamp(v, 0.0f, 1.0f
 
 // Rows [y0, y1) of the target: the splats binned to them, in sorted order,
 // so each texel sees the same sequence of blends whatever the thread count.
+constexpr int kSpan = 64;  // pixels of a row evaluated before they are blended
+
 template <FragmentFn Method>
 void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t>& ids, BandResult& out) {
   const SplatOptions& opt = c.opt;
@@ -87,14 +90,11 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
     in.r = sp.r;
     in.inv_r = sp.inv_r;
     in.tau = sp.tau;
-    auto shade_texel = [&](Texel& tx, const PixelRay& pr, int x, int y) {
+    const PhaseTable* table = opt.phase_table ? &c.phase_tables[size_t(sp.phase)] : nullptr;
+    // The blend of one evaluated fragment into its texel.
+    auto blend = [&](Texel& tx, const PixelRay& pr, const FragmentOut& f, int x, int y) {
       ++out.fragments;
       tx.frags += 1.0f;
-      in.sx = pr.sx;
-      in.sy = pr.sy;
-      in.sec = pr.sec;
-      in.Ds = tx.dist;
-      const FragmentOut f = Method(in);
       if (f.discard) return;
       if (c.log) out.log.push_back(SplatFragment{x, y, sp.system, sp.index, f.ds, f.alpha});
       // The optical depth the fragment computed counts even where its
@@ -102,8 +102,7 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
       tx.tau += f.depth;
       if (f.alpha == 0.0f) return;
       ++out.contributing;
-      const float phase = opt.phase_table ? c.phase_tables[size_t(sp.phase)].lookup(pr.cos_theta)
-                                          : float(phase_cornette_shanks(pr.cos_theta, sp.g));
+      const float phase = table ? table->lookup(pr.cos_theta) : float(phase_cornette_shanks(pr.cos_theta, sp.g));
       const vec3f S = sp.scatter * phase + sp.base;
       for (int k = 0; k < 3; ++k) tx.L[k] = tx.L[k] * (1.0f - f.alpha) + f.alpha * S[k];
       tx.T *= 1.0f - f.alpha;
@@ -113,16 +112,52 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
       }
       tx.hits += 1.0f;
     };
-    if (sp.rect) {  // spans of a screen rectangle
+    // `plain`: std::true_type where no budget switch is on, so the method's
+    // switch branches fold away and a run of it has no control flow.
+    auto evaluate = [&](float Ds, const PixelRay& pr, auto plain) {
+      FragmentIn f = in;
+      f.sx = pr.sx;
+      f.sy = pr.sy;
+      f.sec = pr.sec;
+      f.Ds = Ds;
+      if constexpr (decltype(plain)::value) f.exact_d = f.exact_centre = false;
+      return Method(f);
+    };
+    const bool plain = !in.exact_d && !in.exact_centre;
+    if (sp.rect) {
+      // Spans of a screen rectangle: a run of fragments evaluated (a loop
+      // without calls, which the compiler may vectorise), then blended in
+      // order.
+      float ds[kSpan], alpha[kSpan], depth[kSpan];
+      int discard[kSpan];
       for (int y = std::max(y0, sp.y0); y < std::min(y1, sp.y1); ++y) {
         Texel* trow = tg.row(y);
         const PixelRay* rrow = c.rays.row(y);
-        for (int x = sp.x0; x < sp.x1; ++x) shade_texel(trow[x], rrow[x], x, y);
+        const float* drow = c.dist.row(y);
+        for (int xa = sp.x0; xa < sp.x1; xa += kSpan) {
+          const int n = std::min(kSpan, sp.x1 - xa);
+          auto run = [&](auto plain_type) {
+            for (int i = 0; i < n; ++i) {
+              const FragmentOut f = evaluate(drow[xa + i], rrow[xa + i], plain_type);
+              ds[i] = f.ds;
+              alpha[i] = f.alpha;
+              depth[i] = f.depth;
+              discard[i] = f.discard;
+            }
+          };
+          if (plain) run(std::true_type{});
+          else run(std::false_type{});
+          for (int i = 0; i < n; ++i)
+            blend(trow[xa + i], rrow[xa + i], FragmentOut{discard[i] != 0, ds[i], alpha[i], depth[i]}, xa + i, y);
+        }
       }
     } else {
       for (int k = 0; k < sp.ntri; ++k)
-        raster_triangle(sp.tri[k][0], sp.tri[k][1], sp.tri[k][2], tg.width, y0, y1,
-                        [&](const Fragment& fr) { shade_texel(tg(fr.x, fr.y), c.rays(fr.x, fr.y), fr.x, fr.y); });
+        raster_triangle(sp.tri[k][0], sp.tri[k][1], sp.tri[k][2], tg.width, y0, y1, [&](const Fragment& fr) {
+          Texel& tx = tg(fr.x, fr.y);
+          const PixelRay& pr = c.rays(fr.x, fr.y);
+          blend(tx, pr, evaluate(c.dist(fr.x, fr.y), pr, std::false_type{}), fr.x, fr.y);
+        });
     }
   }
 }

@@ -176,6 +176,7 @@ constexpr int kTile = 8;  // tiles of the target for culling particles behind su
 
 struct ParticleTarget {
   Plane<Texel> texels;
+  Plane<float> dist;      // the distance map at the target: per texel, the nearest surface it covers
   Plane<float> tile_max;  // the farthest surface in each kTile x kTile tile
 };
 
@@ -184,13 +185,14 @@ struct ParticleTarget {
 void make_target(const Plane<float>& distance, int s, ParticleTarget& tg) {
   const TargetSize ts = particle_target_size(distance.width, distance.height, s);
   tg.texels.reset(ts.width, ts.height);
+  tg.dist.resize(ts.width, ts.height);
   tg.tile_max.reset((ts.width + kTile - 1) / kTile, (ts.height + kTile - 1) / kTile, 0.0f);
   for (int y = 0; y < ts.height; ++y)
     for (int x = 0; x < ts.width; ++x) {
       float m = float(inf);
       for (int yy = y * s; yy < std::min(distance.height, (y + 1) * s); ++yy)
         for (int xx = x * s; xx < std::min(distance.width, (x + 1) * s); ++xx) m = std::min(m, distance(xx, yy));
-      tg.texels(x, y).dist = m;
+      tg.dist(x, y) = m;
       float& tm = tg.tile_max(x / kTile, y / kTile);
       tm = std::max(tm, m);
     }
@@ -348,7 +350,7 @@ struct ParticleScratch {
 void shade_particles(const SplatList& sl, ParticleTarget& tg, const View& tview, const Lighting& lighting, const SplatOptions& opt,
                      SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log) {
   pixel_rays(tview, lighting, scratch.rays);
-  const BandContext ctx{sl.splats, tg.texels, scratch.rays, sl.phase_tables, opt, float(tview.znear), fragment_log != nullptr};
+  const BandContext ctx{sl.splats, tg.texels, tg.dist, scratch.rays, sl.phase_tables, opt, float(tview.znear), fragment_log != nullptr};
   const BandShader shade = opt.exact_fragment ? splat_method("spherical-exact")->shade_band : opt.method->shade_band;
   // Each splat binned once to the bands its rows cover, in sorted order: a
   // band visits only its own splats.
@@ -397,15 +399,17 @@ struct Upsampled {
 // Bilinear weights of four texels; nearest-depth (Cantlay, GPU Gems 3,
 // ch. 23): where the four texels' distances disagree with this pixel's by
 // more than 1%, the texel whose distance is nearest takes all the weight.
-Upsampled upsample(const Plane<Texel>& tg, const Tap& a, const Tap& b, float d, Upsample mode) {
+Upsampled upsample(const ParticleTarget& target, const Tap& a, const Tap& b, float d, Upsample mode) {
+  const Plane<Texel>& tg = target.texels;
   const Texel* t[4] = {&tg(a.i0, b.i0), &tg(a.i1, b.i0), &tg(a.i0, b.i1), &tg(a.i1, b.i1)};
+  const float dist[4] = {target.dist(a.i0, b.i0), target.dist(a.i1, b.i0), target.dist(a.i0, b.i1), target.dist(a.i1, b.i1)};
   const float fx = a.f, fy = b.f;
   float w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
   if (mode == Upsample::nearest_depth) {
     float worst = 0.0f, best = inf;
     int pick = 0;
     for (int k = 0; k < 4; ++k) {
-      const float dk = t[k]->dist;
+      const float dk = dist[k];
       const float diff = (std::isinf(d) && std::isinf(dk)) ? 0.0f : std::fabs(dk - d);
       worst = std::max(worst, std::isfinite(diff) ? diff : float(inf));
       if (diff < best) { best = diff; pick = k; }
@@ -427,7 +431,8 @@ Upsampled upsample(const Plane<Texel>& tg, const Tap& a, const Tap& b, float d, 
 
 // The particle target over the opaque image.
 // Every channel of every pixel is written.
-void compose(const Opaque& opaque, const Plane<Texel>& tg, int s, Upsample mode, ChannelImage& img) {
+void compose(const Opaque& opaque, const ParticleTarget& target, int s, Upsample mode, ChannelImage& img) {
+  const Plane<Texel>& tg = target.texels;
   const int width = opaque.distance.width, height = opaque.distance.height;
   img.width = width;
   img.height = height;
@@ -444,7 +449,7 @@ void compose(const Opaque& opaque, const Plane<Texel>& tg, int s, Upsample mode,
           const Texel& t = tg(x, y);
           u = Upsampled{t.L, t.T, t.tau, t.hits, t.frags};
         } else {
-          u = upsample(tg, tx[size_t(x)], ty[size_t(y)], opaque.distance(x, y), mode);
+          u = upsample(target, tx[size_t(x)], ty[size_t(y)], opaque.distance(x, y), mode);
         }
         float* o = &img.at(x, y, 0);
         const vec3f& bg = opaque.rgb(x, y);
@@ -505,7 +510,7 @@ const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double
   st.target_height = tview.height;
   build_splats(scene, world, tview, lighting, f.target, opt, st, f.splats);
   shade_particles(f.splats, f.target, tview, lighting, opt, st, f.particle_scratch, fragment_log);
-  compose(f.opaque, f.target.texels, opt.particle_scale, opt.upsample, f.image);
+  compose(f.opaque, f.target, opt.particle_scale, opt.upsample, f.image);
 
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (stats_out) *stats_out = st;
