@@ -14,14 +14,17 @@ namespace sbv {
 inline FragmentOut spherical_article_fragment(const FragmentIn& f) {
   const float zq = -f.p.z + f.r;
   const float d2 = f.exact_d ? fragment::true_ray(f).d2 : fragment::quad_d2(f, zq);
-  if (d2 >= f.r * f.r) return {true};
-  const float d = std::sqrt(d2);
+  // Branch-free, as spherical: outside the disc computed at d = r, dropped.
+  const float r2 = f.r * f.r;
+  const bool discard = d2 >= r2;
+  const float d2c = std::min(d2, r2);
+  const float d = std::sqrt(d2c);
   const float Ql = f.exact_centre ? fragment::true_ray(f).tc : zq * f.sec;
   const float fmin = f.znear * (zq * f.sec) / zq;
-  const float w = std::sqrt(f.r * f.r - d2);
+  const float w = std::sqrt(r2 - d2c);
   const float ds = std::min(f.Ds, Ql + w) - std::max(fmin, Ql - w);  // not clamped: may be negative
   const float depth = fragment::article_depth(f, d, ds);
-  return {false, ds, fragment::opacity(depth), depth};
+  return {discard, ds, fragment::opacity(depth), depth};
 }
 
 }  // namespace sbv

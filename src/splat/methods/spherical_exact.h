@@ -12,12 +12,13 @@ namespace sbv {
 
 inline FragmentOut spherical_exact_fragment(const FragmentIn& f) {
   const fragment::RayCentre c = fragment::true_ray(f);
-  if (c.d2 >= f.r * f.r) return {true};
-  const float d = std::sqrt(c.d2);
+  // Branch-free, as spherical: outside the disc computed at d = r, dropped.
+  const bool discard = c.d2 >= f.r * f.r;
+  const float d = std::sqrt(std::min(c.d2, f.r * f.r));
   const float w = std::sqrt((f.r - d) * (f.r + d));
   const float ds = std::max(0.0f, std::min(f.Ds, c.tc + w) - std::max(f.znear * f.sec, c.tc - w));
   const float depth = fragment::article_depth(f, d, ds);
-  return {false, ds, fragment::opacity(depth), depth};
+  return {discard, ds, fragment::opacity(depth), depth};
 }
 
 }  // namespace sbv
