@@ -28,10 +28,19 @@ add_library(sbv_shade STATIC
   shade/volume.cpp)
 target_link_libraries(sbv_shade PUBLIC sbv_scene PRIVATE sbv_warnings)
 
+# OpenImageIO lives in a module that sbv_io loads on the first image it
+# reads or writes (io/image_backend.h): commands that touch no image start
+# without OpenImageIO's few hundred libraries.
+add_library(sbv_oiio MODULE io/oiio_module.cpp)
+target_link_libraries(sbv_oiio PRIVATE sbv_util OpenImageIO::OpenImageIO sbv_warnings)
+set_target_properties(sbv_util PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 add_library(sbv_io STATIC
   io/image_io.cpp
   io/heatmap.cpp)
-target_link_libraries(sbv_io PUBLIC sbv_util PRIVATE OpenImageIO::OpenImageIO sbv_warnings)
+target_link_libraries(sbv_io PUBLIC sbv_util PRIVATE ${CMAKE_DL_LIBS} sbv_warnings)
+target_compile_definitions(sbv_io PRIVATE SBV_OIIO_MODULE_BUILD_PATH="$<TARGET_FILE:sbv_oiio>")
+add_dependencies(sbv_io sbv_oiio)
 
 
 add_library(sbv_trace STATIC

@@ -65,6 +65,11 @@ add_test(NAME readme.methods
   COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;methods;--format;markdown" -DREADME=${PROJECT_SOURCE_DIR}/README.md
           "-DMARKER=sbv methods --format markdown" -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_block.cmake)
 
+# Start-up: OpenImageIO is loaded only by commands that read or write images.
+add_test(NAME cli.lazy_image_io
+  COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DSCENE=${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/lazy_image_io -P ${CMAKE_CURRENT_SOURCE_DIR}/lazy_oiio.cmake)
+
 # The README's walkthrough for outside renderers works as written.
 add_test(NAME readme.walkthrough
   COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DREADME=${PROJECT_SOURCE_DIR}/README.md -DSRC=${PROJECT_SOURCE_DIR}

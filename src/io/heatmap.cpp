@@ -1,12 +1,8 @@
 #include "io/heatmap.h"
 
 
-#include "util/atomic_file.h"
+#include "io/image_backend.h"
 #include "util/error.h"
-
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
 
 #include <algorithm>
 #include <cmath>
@@ -35,21 +31,7 @@ constexpr Glyph kFont[] = {
 
 // OpenImageIO's magma (ImageBufAlgo::color_map), sampled once at 256 levels.
 const std::vector<uint8_t>& magma_lut() {
-  static const std::vector<uint8_t> lut = [] {
-    OIIO::ImageBuf ramp(OIIO::ImageSpec(256, 1, 1, OIIO::TypeDesc::FLOAT));
-    for (int i = 0; i < 256; ++i) {
-      const float v = float(i) / 255.0f;
-      ramp.setpixel(i, 0, &v);
-    }
-    const OIIO::ImageBuf mapped = OIIO::ImageBufAlgo::color_map(ramp, 0, "magma");
-    std::vector<uint8_t> out(256 * 3);
-    for (int i = 0; i < 256; ++i) {
-      float c[3] = {0, 0, 0};
-      mapped.getpixel(i, 0, c, 3);
-      for (int k = 0; k < 3; ++k) out[size_t(i) * 3 + size_t(k)] = uint8_t(std::lround(std::clamp(c[k], 0.0f, 1.0f) * 255.0f));
-    }
-    return out;
-  }();
+  static const std::vector<uint8_t> lut = image_backend().magma_lut();
   return lut;
 }
 
@@ -110,14 +92,7 @@ void write_heatmap_png(const std::string& path, const std::vector<double>& value
   text(px, W, H, 4, h + 4, "0", 2);
   text(px, W, H, W - 4 - 8 * int(std::string(hi).size()), h + 4, hi, 2);
   text(px, W, H, 16, h + 6, label, 1);
-  write_atomic_with(path, [&](const std::string& tmp) {
-    auto out = OIIO::ImageOutput::create(tmp);
-    if (!out) throw Error({path, ""}, "cannot create a PNG writer");
-    OIIO::ImageSpec spec(W, H, 3, OIIO::TypeDesc::UINT8);
-    spec.attribute("png:compressionLevel", 1);  // fast over small
-    if (!out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close())
-      throw Error({path, ""}, "cannot write PNG: " + out->geterror());
-  });
+  image_backend().write_png_rgb8(path, W, H, px);
 }
 
 }  // namespace sbv

@@ -1,120 +1,76 @@
 #include "io/image_io.h"
 
-#include "util/atomic_file.h"
+#include "io/image_backend.h"
 #include "util/error.h"
 
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 
 namespace sbv {
 
-void write_exr(const std::string& path, const ChannelImage& img, const ExrProvenance* prov) {
-  write_atomic_with(path, [&](const std::string& tmp) {
-    auto out = OIIO::ImageOutput::create(tmp);
-    if (!out) throw Error({path, ""}, "cannot create an EXR writer: " + OIIO::geterror());
-    OIIO::ImageSpec spec(img.width, img.height, int(img.names.size()), OIIO::TypeDesc::FLOAT);
-    spec.channelnames = img.names;
-    spec.alpha_channel = -1;
-    for (size_t i = 0; i < img.names.size(); ++i)
-      if (img.names[i] == "A") spec.alpha_channel = int(i);
-    spec.attribute("compression", "zip");
-    spec.attribute("Software", prov ? "sbv " + prov->version : std::string("sbv"));
-    spec.attribute("DateTime", "");  // no timestamp: same inputs, same bytes
-    if (prov) {
-      // OpenEXR's standard worldToCamera and worldToNDC (row vectors, as
-      // Imath's M44f stores them: the transpose of the column-major glm
-      // matrices), and what made the image.
-      float w2c[16], w2n[16];
-      for (int i = 0; i < 16; ++i) {
-        w2c[i] = prov->world_to_camera[i];
-        w2n[i] = prov->world_to_ndc[i];
-      }
-      spec.attribute("worldtocamera", OIIO::TypeMatrix, w2c);
-      spec.attribute("worldToNDC", OIIO::TypeMatrix, w2n);
-      spec.attribute("sbv:scene", prov->scene);
-      spec.attribute("sbv:camera", prov->camera);
-      spec.attribute("sbv:time", float(prov->time));
-      spec.attribute("sbv:version", prov->version);
-      spec.attribute("sbv:options", prov->options);
+namespace {
+
+std::string executable_dir() {
+  char buf[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return ".";
+  std::string p(buf, size_t(n));
+  const size_t slash = p.rfind('/');
+  return slash == std::string::npos ? "." : p.substr(0, slash);
+}
+
+const ImageBackend* load_backend() {
+  std::vector<std::string> tried;
+  std::string errors;
+  auto attempt = [&](const std::string& path) -> const ImageBackend* {
+    tried.push_back(path);
+    void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!h) {
+      const char* e = dlerror();
+      errors += std::string("\n  ") + (e ? e : path);
+      return nullptr;
     }
-    if (!out->open(tmp, spec)) throw Error({path, ""}, "cannot open for writing: " + out->geterror());
-    if (!out->write_image(OIIO::TypeDesc::FLOAT, img.data.data())) throw Error({path, ""}, "write failed: " + out->geterror());
-    if (!out->close()) throw Error({path, ""}, "close failed: " + out->geterror());
-  });
+    using Entry = const ImageBackend* (*)();
+    const auto entry = reinterpret_cast<Entry>(dlsym(h, "sbv_image_backend"));
+    const ImageBackend* b = entry ? entry() : nullptr;
+    if (!b || b->version != kImageBackendVersion) {
+      errors += "\n  " + path + ": not an sbv image module of version " + std::to_string(kImageBackendVersion);
+      return nullptr;
+    }
+    return b;  // never closed: the process keeps it
+  };
+  if (const char* env = std::getenv("SBV_OIIO_MODULE"))
+    if (const ImageBackend* b = attempt(env)) return b;
+  const std::string dir = executable_dir();
+  for (const std::string& p : {dir + "/libsbv_oiio.so", dir + "/../lib/sbv/libsbv_oiio.so", std::string(SBV_OIIO_MODULE_BUILD_PATH)})
+    if (const ImageBackend* b = attempt(p)) return b;
+  throw Error({"libsbv_oiio.so", ""}, "cannot load sbv's image module (OpenImageIO); tried:" + errors);
+}
+
+}  // namespace
+
+const ImageBackend& image_backend() {
+  static const ImageBackend* b = load_backend();
+  return *b;
+}
+
+void write_exr(const std::string& path, const ChannelImage& img, const ExrProvenance* provenance) {
+  image_backend().write_exr(path, img, provenance);
 }
 
 void write_exr_parts(const std::string& path, const std::vector<std::pair<std::string, ChannelImage>>& parts) {
-  write_atomic_with(path, [&](const std::string& tmp) {
-    auto out = OIIO::ImageOutput::create(tmp);
-    if (!out || !out->supports("multiimage")) throw Error({path, ""}, "cannot create a multi-part EXR writer: " + OIIO::geterror());
-    std::vector<OIIO::ImageSpec> specs;
-    for (const auto& [name, img] : parts) {
-      OIIO::ImageSpec spec(img.width, img.height, int(img.names.size()), OIIO::TypeDesc::FLOAT);
-      spec.channelnames = img.names;
-      spec.alpha_channel = -1;
-      spec.attribute("oiio:subimagename", name);
-      spec.attribute("compression", "zip");
-      spec.attribute("DateTime", "");
-      specs.push_back(spec);
-    }
-    if (!out->open(tmp, int(specs.size()), specs.data())) throw Error({path, ""}, "cannot open for writing: " + out->geterror());
-    for (size_t i = 0; i < parts.size(); ++i) {
-      if (i > 0 && !out->open(tmp, specs[i], OIIO::ImageOutput::AppendSubimage))
-        throw Error({path, ""}, "cannot append part: " + out->geterror());
-      if (!out->write_image(OIIO::TypeDesc::FLOAT, parts[i].second.data.data())) throw Error({path, ""}, "write failed: " + out->geterror());
-    }
-    if (!out->close()) throw Error({path, ""}, "close failed: " + out->geterror());
-  });
+  image_backend().write_exr_parts(path, parts);
 }
 
-ChannelImage read_image(const std::string& path) {
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) throw Error({path, ""}, "cannot read image: " + OIIO::geterror());
-  ChannelImage img;
-  // Every part (subimage) of a multi-part file; the channels of a named
-  // part are PART.CHANNEL (an unnamed part of several is "partN").
-  std::vector<std::vector<float>> parts;
-  int nparts = 0;
-  while (in->seek_subimage(nparts, 0)) ++nparts;
-  for (int part = 0; part < nparts; ++part) {
-    if (!in->seek_subimage(part, 0)) throw Error({path, ""}, "cannot read part " + std::to_string(part) + ": " + in->geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.width > 65536 || spec.height > 65536)
-      throw Error({path, ""}, "image size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " is not supported");
-    if (part == 0) {
-      img.width = spec.width;
-      img.height = spec.height;
-    } else if (spec.width != img.width || spec.height != img.height) {
-      throw Error({path, "part " + std::to_string(part)}, "its size differs from the first part's");
-    }
-    const std::string pname = spec.get_string_attribute("oiio:subimagename", nparts > 1 ? "part" + std::to_string(part) : "");
-    for (const std::string& c : spec.channelnames) img.names.push_back(pname.empty() ? c : pname + "." + c);
-    parts.emplace_back(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
-    if (!in->read_image(part, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, parts.back().data()))
-      throw Error({path, ""}, "cannot decode image: " + in->geterror());
-  }
-  in->close();
-  const size_t n = size_t(img.width) * size_t(img.height), nch = img.names.size();
-  img.data.resize(n * nch);
-  size_t c0 = 0;
-  for (const auto& p : parts) {
-    const size_t pc = p.size() / n;
-    for (size_t i = 0; i < n; ++i)
-      for (size_t c = 0; c < pc; ++c) img.data[i * nch + c0 + c] = p[i * pc + c];
-    c0 += pc;
-  }
-  return img;
-}
+ChannelImage read_image(const std::string& path) { return image_backend().read_image(path); }
 
-std::string image_attribute(const std::string& path, const std::string& name) {
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) throw Error({path, ""}, "cannot read image: " + OIIO::geterror());
-  const OIIO::ParamValue* p = in->spec().find_attribute(name);
-  return p ? in->spec().metadata_val(*p) : std::string();
-}
+std::string image_attribute(const std::string& path, const std::string& name) { return image_backend().image_attribute(path, name); }
 
 float linear_to_srgb(float c) {
   if (!(c > 0.0f)) return 0.0f;
@@ -127,14 +83,7 @@ void write_png_srgb(const std::string& path, int width, int height, const std::v
     const float e = std::clamp(linear_to_srgb(rgb[i]), 0.0f, 1.0f);
     px[i] = uint8_t(std::lround(e * 255.0f));
   }
-  write_atomic_with(path, [&](const std::string& tmp) {
-    auto out = OIIO::ImageOutput::create(tmp);
-    if (!out) throw Error({path, ""}, "cannot create a PNG writer: " + OIIO::geterror());
-    OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
-    spec.attribute("png:compressionLevel", 1);  // previews: fast over small
-    if (!out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close())
-      throw Error({path, ""}, "cannot write PNG: " + out->geterror());
-  });
+  image_backend().write_png_rgb8(path, width, height, px);
 }
 
 }  // namespace sbv
