@@ -31,8 +31,9 @@ target_compile_options(sbv_warnings INTERFACE -Wall -Wextra)
 # Floating point the same on every build: no fused multiply-adds the
 # compiler chooses (a vector and a scalar lane round alike); no errno for
 # sqrt and no trapping compares, so branch-free loops of them vectorise.
-# None of these changes a result.
-target_compile_options(sbv_warnings INTERFACE -ffp-contract=off -fno-math-errno -fno-trapping-math)
+# None of these changes a result. -fopenmp-simd honours `#pragma omp simd`
+# on loops whose lanes are independent (no OpenMP runtime, no threads).
+target_compile_options(sbv_warnings INTERFACE -ffp-contract=off -fno-math-errno -fno-trapping-math -fopenmp-simd)
 if(SBV_SANITIZE)
   target_compile_options(sbv_warnings INTERFACE
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)

@@ -37,7 +37,7 @@ struct Splat {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // rows/cols it may cover
 };
 
-// One texel of the particle target.
+// One texel of the particle target, as a value.
 struct Texel {
   vec3f L{0.0f};      // premultiplied radiance
   float T = 1.0f;     // transmittance
@@ -46,13 +46,36 @@ struct Texel {
   float frags = 0.0f; // fragments generated (quads covering the texel)
 };
 
+// The particle target, one plane per quantity (so a run of blends reads
+// and writes contiguous floats and vectorises).
+struct TexelPlanes {
+  int width = 0, height = 0;
+  Plane<float> L[3], T, tau, hits, frags;
+  void reset(int w, int h) {
+    width = w;
+    height = h;
+    for (Plane<float>& p : L) p.reset(w, h, 0.0f);
+    T.reset(w, h, 1.0f);
+    tau.reset(w, h, 0.0f);
+    hits.reset(w, h, 0.0f);
+    frags.reset(w, h, 0.0f);
+  }
+  Texel at(int x, int y) const {
+    const size_t i = T.index(x, y);
+    return Texel{vec3f(L[0].data[i], L[1].data[i], L[2].data[i]), T.data[i], tau.data[i], hits.data[i], frags.data[i]};
+  }
+};
+
 // What every band of the particle pass reads and writes.
 struct BandContext {
   const std::vector<Splat>& splats;  // sorted far to near
-  Plane<Texel>& target;
+  TexelPlanes& target;
   const Plane<float>& dist;  // the distance map sampled at the target
   const Plane<PixelRay>& rays;
   const std::vector<PhaseTable>& phase_tables;
+  // Per phase table (distinct g), the phase of every target pixel; empty
+  // where there are too many tables to keep (then looked up per fragment).
+  const std::vector<Plane<float>>& phase_planes;
   const SplatOptions& opt;
   float znear;  // the target view's near plane
   bool log;  // record every fragment
@@ -78,12 +101,15 @@ constexpr int kSpan = 64;  // pixels of a row evaluated before they are blended
 template <FragmentFn Method>
 void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t>& ids, BandResult& out) {
   const SplatOptions& opt = c.opt;
-  Plane<Texel>& tg = c.target;
+  TexelPlanes& tg = c.target;
   FragmentIn in;
   in.znear = c.znear;
   in.fade = float(opt.soft_fade);
   in.exact_d = opt.exact_d;
   in.exact_centre = opt.exact_centre;
+  // Spans blend in a branch-free run unless a fragment log or the 8-bit
+  // target needs the per-fragment path.
+  const bool fast_blend = !c.log && !opt.target_8bit;
   for (const uint32_t id : ids) {
     const Splat& sp = c.splats[id];
     in.p = sp.p;
@@ -91,26 +117,29 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
     in.inv_r = sp.inv_r;
     in.tau = sp.tau;
     const PhaseTable* table = opt.phase_table ? &c.phase_tables[size_t(sp.phase)] : nullptr;
-    // The blend of one evaluated fragment into its texel.
-    auto blend = [&](Texel& tx, const PixelRay& pr, const FragmentOut& f, int x, int y) {
+    auto phase_of = [&](const PixelRay& pr) {
+      return table ? table->lookup(pr.cos_theta) : float(phase_cornette_shanks(pr.cos_theta, sp.g));
+    };
+    const Plane<float>* phase_plane = c.phase_planes.empty() ? nullptr : &c.phase_planes[size_t(sp.phase)];
+    // The blend of one evaluated fragment into texel i (row-major index).
+    auto blend = [&](size_t i, const PixelRay& pr, const FragmentOut& f, int x, int y) {
       ++out.fragments;
-      tx.frags += 1.0f;
+      tg.frags.data[i] += 1.0f;
       if (f.discard) return;
       if (c.log) out.log.push_back(SplatFragment{x, y, sp.system, sp.index, f.ds, f.alpha});
       // The optical depth the fragment computed counts even where its
       // alpha rounds to 0 in float (tau ~ 1e-8 particles).
-      tx.tau += f.depth;
+      tg.tau.data[i] += f.depth;
       if (f.alpha == 0.0f) return;
       ++out.contributing;
-      const float phase = table ? table->lookup(pr.cos_theta) : float(phase_cornette_shanks(pr.cos_theta, sp.g));
-      const vec3f S = sp.scatter * phase + sp.base;
-      for (int k = 0; k < 3; ++k) tx.L[k] = tx.L[k] * (1.0f - f.alpha) + f.alpha * S[k];
-      tx.T *= 1.0f - f.alpha;
+      const vec3f S = sp.scatter * phase_of(pr) + sp.base;
+      for (int k = 0; k < 3; ++k) tg.L[k].data[i] = tg.L[k].data[i] * (1.0f - f.alpha) + f.alpha * S[k];
+      tg.T.data[i] *= 1.0f - f.alpha;
       if (opt.target_8bit) {
-        for (int k = 0; k < 3; ++k) tx.L[k] = quantize8(tx.L[k]);
-        tx.T = quantize8(tx.T);
+        for (int k = 0; k < 3; ++k) tg.L[k].data[i] = quantize8(tg.L[k].data[i]);
+        tg.T.data[i] = quantize8(tg.T.data[i]);
       }
-      tx.hits += 1.0f;
+      tg.hits.data[i] += 1.0f;
     };
     // `plain`: std::true_type where no budget switch is on, so the method's
     // switch branches fold away and a run of it has no control flow.
@@ -125,15 +154,20 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
     };
     const bool plain = !in.exact_d && !in.exact_centre;
     if (sp.rect) {
-      // Spans of a screen rectangle: a run of fragments evaluated (a loop
-      // without calls, which the compiler may vectorise), then blended in
-      // order.
-      float ds[kSpan], alpha[kSpan], depth[kSpan];
+      // Spans of a screen rectangle: a run of fragments evaluated, then
+      // blended in order; both runs are loops without calls or branches,
+      // which the compiler vectorises. The run's blend is the per-fragment
+      // one written with selects: a discarded fragment or one of alpha 0
+      // blends alpha 0 (L (1 - 0) + 0 S = L, T (1 - 0) = T exactly), so the
+      // bits are the same.
+      float ds[kSpan], alpha[kSpan], depth[kSpan], phase[kSpan];
       int discard[kSpan];
+      const float sr = sp.scatter.x, sg = sp.scatter.y, sb = sp.scatter.z;
+      const float br = sp.base.x, bg = sp.base.y, bb = sp.base.z;
       for (int y = std::max(y0, sp.y0); y < std::min(y1, sp.y1); ++y) {
-        Texel* trow = tg.row(y);
         const PixelRay* rrow = c.rays.row(y);
         const float* drow = c.dist.row(y);
+        const size_t row = tg.T.index(0, y);
         for (int xa = sp.x0; xa < sp.x1; xa += kSpan) {
           const int n = std::min(kSpan, sp.x1 - xa);
           auto run = [&](auto plain_type) {
@@ -147,16 +181,55 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
           };
           if (plain) run(std::true_type{});
           else run(std::false_type{});
-          for (int i = 0; i < n; ++i)
-            blend(trow[xa + i], rrow[xa + i], FragmentOut{discard[i] != 0, ds[i], alpha[i], depth[i]}, xa + i, y);
+          if (!fast_blend) {
+            for (int i = 0; i < n; ++i)
+              blend(row + size_t(xa + i), rrow[xa + i], FragmentOut{discard[i] != 0, ds[i], alpha[i], depth[i]}, xa + i, y);
+            continue;
+          }
+          const float* ph = phase;
+          if (phase_plane) ph = phase_plane->row(y) + xa;
+          else
+            for (int i = 0; i < n; ++i) phase[i] = phase_of(rrow[xa + i]);
+          float* __restrict Lr = tg.L[0].data.data() + row + xa;
+          float* __restrict Lg = tg.L[1].data.data() + row + xa;
+          float* __restrict Lb = tg.L[2].data.data() + row + xa;
+          float* __restrict T = tg.T.data.data() + row + xa;
+          float* __restrict tau = tg.tau.data.data() + row + xa;
+          float* __restrict hits = tg.hits.data.data() + row + xa;
+          float* __restrict frags = tg.frags.data.data() + row + xa;
+          float* __restrict alpha_in = alpha;
+          float* __restrict depth_in = depth;
+          int* __restrict discard_in = discard;
+          const float* __restrict phase_in = ph;
+          int contributing = 0;
+          // Lanes are independent texels; the one reduction is an integer
+          // count, so the vector loop's bits are the scalar loop's.
+#pragma omp simd reduction(+ : contributing)
+          for (int i = 0; i < n; ++i) {
+            const bool keep = discard_in[i] == 0;
+            const float al = alpha_in[i], dep = depth_in[i];  // loaded unconditionally: selects, not branches
+            const float a = keep ? al : 0.0f;
+            tau[i] += keep ? dep : 0.0f;
+            const float one_minus = 1.0f - a;
+            const float p = phase_in[i];
+            Lr[i] = Lr[i] * one_minus + a * (sr * p + br);
+            Lg[i] = Lg[i] * one_minus + a * (sg * p + bg);
+            Lb[i] = Lb[i] * one_minus + a * (sb * p + bb);
+            T[i] *= one_minus;
+            const int hit = a != 0.0f ? 1 : 0;
+            hits[i] += float(hit);
+            frags[i] += 1.0f;
+            contributing += hit;
+          }
+          out.fragments += uint64_t(n);
+          out.contributing += uint64_t(contributing);
         }
       }
     } else {
       for (int k = 0; k < sp.ntri; ++k)
         raster_triangle(sp.tri[k][0], sp.tri[k][1], sp.tri[k][2], tg.width, y0, y1, [&](const Fragment& fr) {
-          Texel& tx = tg(fr.x, fr.y);
           const PixelRay& pr = c.rays(fr.x, fr.y);
-          blend(tx, pr, evaluate(c.dist(fr.x, fr.y), pr, std::false_type{}), fr.x, fr.y);
+          blend(tg.T.index(fr.x, fr.y), pr, evaluate(c.dist(fr.x, fr.y), pr, std::false_type{}), fr.x, fr.y);
         });
     }
   }

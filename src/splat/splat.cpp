@@ -175,7 +175,7 @@ void opaque_pass(const Scene& scene, const View& view, const std::vector<mat4>& 
 constexpr int kTile = 8;  // tiles of the target for culling particles behind surfaces
 
 struct ParticleTarget {
-  Plane<Texel> texels;
+  TexelPlanes texels;
   Plane<float> dist;      // the distance map at the target: per texel, the nearest surface it covers
   Plane<float> tile_max;  // the farthest surface in each kTile x kTile tile
 };
@@ -342,6 +342,7 @@ void pixel_rays(const View& tview, const Lighting& lighting, Plane<PixelRay>& ra
 // What the particle pass keeps between frames.
 struct ParticleScratch {
   Plane<PixelRay> rays;
+  std::vector<Plane<float>> phase_planes;  // per phase table: the phase of each target pixel
   std::vector<std::vector<uint32_t>> bins;  // per band: the splats that may cover it
 };
 
@@ -350,7 +351,23 @@ struct ParticleScratch {
 void shade_particles(const SplatList& sl, ParticleTarget& tg, const View& tview, const Lighting& lighting, const SplatOptions& opt,
                      SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log) {
   pixel_rays(tview, lighting, scratch.rays);
-  const BandContext ctx{sl.splats, tg.texels, tg.dist, scratch.rays, sl.phase_tables, opt, float(tview.znear), fragment_log != nullptr};
+  // The phase of every pixel, once per distinct g (the particles' shared
+  // tables): a fragment reads it instead of looking it up. The same value
+  // as the lookup. Too many distinct g: looked up per fragment.
+  constexpr size_t kMaxPhasePlanes = 8;
+  const size_t np = sl.phase_tables.size() <= kMaxPhasePlanes ? sl.phase_tables.size() : 0;
+  scratch.phase_planes.resize(np);
+  for (size_t k = 0; k < np; ++k) {
+    Plane<float>& pp = scratch.phase_planes[k];
+    pp.resize(tview.width, tview.height);
+    const PhaseTable& table = sl.phase_tables[k];
+    for (size_t i = 0; i < pp.data.size(); ++i) {
+      const float c = scratch.rays.data[i].cos_theta;
+      pp.data[i] = opt.phase_table ? table.lookup(c) : float(phase_cornette_shanks(c, float(table.g)));  // g as the splat holds it
+    }
+  }
+  const BandContext ctx{sl.splats, tg.texels, tg.dist, scratch.rays, sl.phase_tables, scratch.phase_planes, opt, float(tview.znear),
+                        fragment_log != nullptr};
   const BandShader shade = opt.exact_fragment ? splat_method("spherical-exact")->shade_band : opt.method->shade_band;
   // Each splat binned once to the bands its rows cover, in sorted order: a
   // band visits only its own splats.
@@ -400,8 +417,9 @@ struct Upsampled {
 // ch. 23): where the four texels' distances disagree with this pixel's by
 // more than 1%, the texel whose distance is nearest takes all the weight.
 Upsampled upsample(const ParticleTarget& target, const Tap& a, const Tap& b, float d, Upsample mode) {
-  const Plane<Texel>& tg = target.texels;
-  const Texel* t[4] = {&tg(a.i0, b.i0), &tg(a.i1, b.i0), &tg(a.i0, b.i1), &tg(a.i1, b.i1)};
+  const TexelPlanes& tg = target.texels;
+  const Texel tv[4] = {tg.at(a.i0, b.i0), tg.at(a.i1, b.i0), tg.at(a.i0, b.i1), tg.at(a.i1, b.i1)};
+  const Texel* t[4] = {&tv[0], &tv[1], &tv[2], &tv[3]};
   const float dist[4] = {target.dist(a.i0, b.i0), target.dist(a.i1, b.i0), target.dist(a.i0, b.i1), target.dist(a.i1, b.i1)};
   const float fx = a.f, fy = b.f;
   float w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
@@ -423,7 +441,7 @@ Upsampled upsample(const ParticleTarget& target, const Tap& a, const Tap& b, flo
   for (int c = 0; c < 3; ++c) u.L[c] = w[0] * t[0]->L[c] + w[1] * t[1]->L[c] + w[2] * t[2]->L[c] + w[3] * t[3]->L[c];
   u.T = w[0] * t[0]->T + w[1] * t[1]->T + w[2] * t[2]->T + w[3] * t[3]->T;
   u.tau = w[0] * t[0]->tau + w[1] * t[1]->tau + w[2] * t[2]->tau + w[3] * t[3]->tau;
-  const Texel& n = tg(a.nearest, b.nearest);
+  const Texel n = tg.at(a.nearest, b.nearest);
   u.hits = n.hits;
   u.frags = n.frags;
   return u;
@@ -432,7 +450,7 @@ Upsampled upsample(const ParticleTarget& target, const Tap& a, const Tap& b, flo
 // The particle target over the opaque image.
 // Every channel of every pixel is written.
 void compose(const Opaque& opaque, const ParticleTarget& target, int s, Upsample mode, ChannelImage& img) {
-  const Plane<Texel>& tg = target.texels;
+  const TexelPlanes& tg = target.texels;
   const int width = opaque.distance.width, height = opaque.distance.height;
   img.width = width;
   img.height = height;
@@ -446,7 +464,7 @@ void compose(const Opaque& opaque, const ParticleTarget& target, int s, Upsample
       for (int x = 0; x < width; ++x) {
         Upsampled u;
         if (s == 1) {
-          const Texel& t = tg(x, y);
+          const Texel t = tg.at(x, y);
           u = Upsampled{t.L, t.T, t.tau, t.hits, t.frags};
         } else {
           u = upsample(target, tx[size_t(x)], ty[size_t(y)], opaque.distance(x, y), mode);
