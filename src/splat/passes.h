@@ -31,10 +31,16 @@ struct Splat {
   vec3f base;       // albedo x ambient + (1 - albedo) x emission
   int phase = 0;    // index of its phase table
   int system = -1, index = -1;
-  int ntri = 0;     // raster triangles (fan of the clipped quad)
-  vec2 tri[6][3];
-  bool rect = false;  // QuadPlacement::silhouette: a screen rectangle instead
+  int tris = -1;      // index of its triangles (SplatTris) where not a rectangle
+  bool rect = false;  // a screen rectangle: an unclipped quad, or a silhouette
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // rows/cols it may cover
+};
+
+// The raster triangles of a quad that near clipping cut (a fan of at most
+// six), kept apart from the Splat so that the common rectangle stays small.
+struct SplatTris {
+  int n = 0;
+  vec2 t[6][3];
 };
 
 // One texel of the particle target, as a value.
@@ -69,6 +75,7 @@ struct TexelPlanes {
 // What every band of the particle pass reads and writes.
 struct BandContext {
   const std::vector<Splat>& splats;  // sorted far to near
+  const std::vector<SplatTris>& tris;
   TexelPlanes& target;
   const Plane<float>& dist;  // the distance map sampled at the target
   const Plane<PixelRay>& rays;
@@ -226,8 +233,9 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
         }
       }
     } else {
-      for (int k = 0; k < sp.ntri; ++k)
-        raster_triangle(sp.tri[k][0], sp.tri[k][1], sp.tri[k][2], tg.width, y0, y1, [&](const Fragment& fr) {
+      const SplatTris& st = c.tris[size_t(sp.tris)];
+      for (int k = 0; k < st.n; ++k)
+        raster_triangle(st.t[k][0], st.t[k][1], st.t[k][2], tg.width, y0, y1, [&](const Fragment& fr) {
           const PixelRay& pr = c.rays(fr.x, fr.y);
           blend(tg.T.index(fr.x, fr.y), pr, evaluate(c.dist(fr.x, fr.y), pr, std::false_type{}), fr.x, fr.y);
         });

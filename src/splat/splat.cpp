@@ -202,10 +202,18 @@ void make_target(const Plane<float>& distance, int s, ParticleTarget& tg) {
 
 struct SplatList {
   std::vector<Splat> splats;  // far to near
+  std::vector<SplatTris> tris;  // of the splats that are not rectangles
   std::vector<PhaseTable> phase_tables;
   // Scratch kept between frames.
   std::vector<ViewParticle> view;
-  std::vector<int> order;
+  std::vector<std::pair<double, int>> order;  // (distance, particle), far to near
+  // Per sorted particle: its splat and triangles, and what became of it.
+  struct Candidate {
+    Splat sp;
+    SplatTris tris;
+    enum : uint8_t { behind, unplaced, placed } state = behind;
+  };
+  std::vector<Candidate> candidates;
   std::vector<double> phase_g;  // distinct g values, one phase table each
 };
 
@@ -222,8 +230,7 @@ bool behind_surfaces(const ViewParticle& vp, const PixelRect& b, const Plane<flo
 
 // The particle's shading constants; its phase table is shared by every
 // particle of the same g.
-Splat shading_constants(const ViewParticle& vp, const Lighting& lighting, SplatList& out) {
-  std::vector<double>& phase_g = out.phase_g;
+Splat shading_constants(const ViewParticle& vp, const Lighting& lighting) {
   Splat sp;
   sp.p = vec3f(vp.p);
   sp.r = float(vp.r);
@@ -237,21 +244,23 @@ Splat shading_constants(const ViewParticle& vp, const Lighting& lighting, SplatL
   // the same expression as particle_source_from_phase().
   sp.scatter = vec3f(vp.albedo * lighting.light_radiance);
   sp.base = vec3f(vp.albedo * lighting.ambient + (1.0 - vp.albedo) * particle_emission(lighting, vp.kind, vp.kelvin));
-  sp.phase = -1;
-  for (size_t k = 0; k < phase_g.size(); ++k)
-    if (phase_g[k] == vp.g) sp.phase = int(k);
-  if (sp.phase < 0) {
-    phase_g.push_back(vp.g);
-    out.phase_tables.push_back(make_phase_table(vp.g));
-    sp.phase = int(phase_g.size()) - 1;
-  }
   return sp;
+}
+
+// The index of the phase table of g, made on first use.
+int phase_index(double g, SplatList& out) {
+  for (size_t k = 0; k < out.phase_g.size(); ++k)
+    if (out.phase_g[k] == g) return int(k);
+  out.phase_g.push_back(g);
+  out.phase_tables.push_back(make_phase_table(g));
+  return int(out.phase_g.size()) - 1;
 }
 
 // The splat's raster geometry. Quads are parallel to the image plane, as
 // the article's shader assumes (its d = |P.xy - Q.xy| is the distance
 // within such a quad). False: nothing left after near clipping.
-bool place_quad(const ViewParticle& vp, const PixelRect& bounds, QuadPlacement quad, bool exact_coverage, const View& tview, Splat& sp) {
+bool place_quad(const ViewParticle& vp, const PixelRect& bounds, QuadPlacement quad, bool exact_coverage, const View& tview, Splat& sp,
+                SplatTris& tris) {
   if (quad == QuadPlacement::silhouette || exact_coverage) {
     // The quad's plane is at one view depth, so near clipping drops it whole.
     if (quad != QuadPlacement::silhouette && -vp.p.z + (quad == QuadPlacement::far ? vp.r : 0.0) < tview.znear) return false;
@@ -281,11 +290,12 @@ bool place_quad(const ViewParticle& vp, const PixelRect& bounds, QuadPlacement q
     sp.x0 = box.x0; sp.x1 = box.x1; sp.y0 = box.y0; sp.y1 = box.y1;
     return sp.y1 > sp.y0 && sp.x1 > sp.x0;
   }
+  tris.n = 0;
   for (int k = 1; k + 1 < m; ++k) {
-    sp.tri[sp.ntri][0] = rp[0];
-    sp.tri[sp.ntri][1] = rp[k];
-    sp.tri[sp.ntri][2] = rp[k + 1];
-    ++sp.ntri;
+    tris.t[tris.n][0] = rp[0];
+    tris.t[tris.n][1] = rp[k];
+    tris.t[tris.n][2] = rp[k + 1];
+    ++tris.n;
   }
   sp.y0 = int(std::clamp(std::floor(ylo - 1), 0.0, double(tview.height)));
   sp.y1 = int(std::clamp(std::ceil(yhi + 1), 0.0, double(tview.height)));
@@ -299,26 +309,50 @@ void build_splats(const Scene& scene, const std::vector<mat4>& world, const View
                   const ParticleTarget& tg, const SplatOptions& opt, SplatStats& st, SplatList& out) {
   std::vector<ViewParticle>& vps = out.view;
   view_particles(scene, world, tview, &st.culled, vps);
-  std::vector<int>& order = out.order;
+  // Far to near by centre distance; ties by particle order.
+  auto& order = out.order;
   order.resize(vps.size());
-  for (size_t i = 0; i < vps.size(); ++i) order[i] = int(i);
-  std::sort(order.begin(), order.end(), [&](int a, int b) {
-    if (vps[a].distance != vps[b].distance) return vps[a].distance > vps[b].distance;
-    return a < b;
+  for (size_t i = 0; i < vps.size(); ++i) order[i] = {vps[i].distance, int(i)};
+  std::sort(order.begin(), order.end(), [](const std::pair<double, int>& a, const std::pair<double, int>& b) {
+    if (a.first != b.first) return a.first > b.first;
+    return a.second < b.second;
   });
+  // Each particle's splat, in parallel (nothing shared is written) ...
+  auto& cand = out.candidates;
+  cand.resize(order.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, order.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t k = r.begin(); k != r.end(); ++k) {
+      const ViewParticle& vp = vps[size_t(order[k].second)];
+      SplatList::Candidate& c = cand[k];
+      const PixelRect bounds = sphere_raster_bounds(tview, vp.p, vp.r);
+      if (behind_surfaces(vp, bounds, tg.tile_max)) {
+        c.state = SplatList::Candidate::behind;
+        continue;
+      }
+      c.sp = shading_constants(vp, lighting);
+      c.state = place_quad(vp, bounds, opt.method->quad, opt.exact_coverage, tview, c.sp, c.tris) ? SplatList::Candidate::placed
+                                                                                                 : SplatList::Candidate::unplaced;
+    }
+  });
+  // ... then gathered in sorted order, phase tables numbered by first use.
   out.splats.clear();
+  out.tris.clear();
   out.phase_tables.clear();
   out.phase_g.clear();
   out.splats.reserve(vps.size());
-  for (int i : order) {
-    const ViewParticle& vp = vps[size_t(i)];
-    const PixelRect bounds = sphere_raster_bounds(tview, vp.p, vp.r);
-    if (behind_surfaces(vp, bounds, tg.tile_max)) {
+  for (size_t k = 0; k < cand.size(); ++k) {
+    SplatList::Candidate& c = cand[k];
+    if (c.state == SplatList::Candidate::behind) {
       ++st.culled_behind;
       continue;
     }
-    Splat sp = shading_constants(vp, lighting, out);
-    if (place_quad(vp, bounds, opt.method->quad, opt.exact_coverage, tview, sp)) out.splats.push_back(sp);
+    c.sp.phase = phase_index(vps[size_t(order[k].second)].g, out);
+    if (c.state != SplatList::Candidate::placed) continue;
+    if (!c.sp.rect) {
+      c.sp.tris = int(out.tris.size());
+      out.tris.push_back(c.tris);
+    }
+    out.splats.push_back(c.sp);
   }
   st.particles_drawn = out.splats.size();
 }
@@ -366,7 +400,7 @@ void shade_particles(const SplatList& sl, ParticleTarget& tg, const View& tview,
       pp.data[i] = opt.phase_table ? table.lookup(c) : float(phase_cornette_shanks(c, float(table.g)));  // g as the splat holds it
     }
   }
-  const BandContext ctx{sl.splats, tg.texels, tg.dist, scratch.rays, sl.phase_tables, scratch.phase_planes, opt, float(tview.znear),
+  const BandContext ctx{sl.splats, sl.tris, tg.texels, tg.dist, scratch.rays, sl.phase_tables, scratch.phase_planes, opt, float(tview.znear),
                         fragment_log != nullptr};
   const BandShader shade = opt.exact_fragment ? splat_method("spherical-exact")->shade_band : opt.method->shade_band;
   // Each splat binned once to the bands its rows cover, in sorted order: a
@@ -418,16 +452,14 @@ struct Upsampled {
 // more than 1%, the texel whose distance is nearest takes all the weight.
 Upsampled upsample(const ParticleTarget& target, const Tap& a, const Tap& b, float d, Upsample mode) {
   const TexelPlanes& tg = target.texels;
-  const Texel tv[4] = {tg.at(a.i0, b.i0), tg.at(a.i1, b.i0), tg.at(a.i0, b.i1), tg.at(a.i1, b.i1)};
-  const Texel* t[4] = {&tv[0], &tv[1], &tv[2], &tv[3]};
-  const float dist[4] = {target.dist(a.i0, b.i0), target.dist(a.i1, b.i0), target.dist(a.i0, b.i1), target.dist(a.i1, b.i1)};
+  const size_t idx[4] = {tg.T.index(a.i0, b.i0), tg.T.index(a.i1, b.i0), tg.T.index(a.i0, b.i1), tg.T.index(a.i1, b.i1)};
   const float fx = a.f, fy = b.f;
   float w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
   if (mode == Upsample::nearest_depth) {
     float worst = 0.0f, best = inf;
     int pick = 0;
     for (int k = 0; k < 4; ++k) {
-      const float dk = dist[k];
+      const float dk = target.dist.data[idx[k]];
       const float diff = (std::isinf(d) && std::isinf(dk)) ? 0.0f : std::fabs(dk - d);
       worst = std::max(worst, std::isfinite(diff) ? diff : float(inf));
       if (diff < best) { best = diff; pick = k; }
@@ -437,13 +469,17 @@ Upsampled upsample(const ParticleTarget& target, const Tap& a, const Tap& b, flo
       w[pick] = 1.0f;
     }
   }
+  // Read straight from the planes, only what is blended.
+  auto lerp = [&](const Plane<float>& p) {
+    return w[0] * p.data[idx[0]] + w[1] * p.data[idx[1]] + w[2] * p.data[idx[2]] + w[3] * p.data[idx[3]];
+  };
   Upsampled u;
-  for (int c = 0; c < 3; ++c) u.L[c] = w[0] * t[0]->L[c] + w[1] * t[1]->L[c] + w[2] * t[2]->L[c] + w[3] * t[3]->L[c];
-  u.T = w[0] * t[0]->T + w[1] * t[1]->T + w[2] * t[2]->T + w[3] * t[3]->T;
-  u.tau = w[0] * t[0]->tau + w[1] * t[1]->tau + w[2] * t[2]->tau + w[3] * t[3]->tau;
-  const Texel n = tg.at(a.nearest, b.nearest);
-  u.hits = n.hits;
-  u.frags = n.frags;
+  for (int c = 0; c < 3; ++c) u.L[c] = lerp(tg.L[c]);
+  u.T = lerp(tg.T);
+  u.tau = lerp(tg.tau);
+  const size_t n = tg.T.index(a.nearest, b.nearest);
+  u.hits = tg.hits.data[n];
+  u.frags = tg.frags.data[n];
   return u;
 }
 
