@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include <atomic>
+#include <chrono>
 #include <random>
 
 namespace sbv {
@@ -120,6 +121,43 @@ void BM_ReferencePipelineNoBlend(benchmark::State& state) {
   set_rate(state, size_t(kSide) * kSide);
 }
 BENCHMARK(BM_ReferencePipelineNoBlend)->ArgsProduct({{1000, 10000, 100000}, {2}})->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The pipeline's speed as a fraction of raw traversal, both timed in each
+// iteration on the same rays (2 threads). "Raw" is rtcIntersect1 over the
+// sphere BVH with the filter that collects every hit once, the BVH built
+// beforehand; the pipeline is render_reference without the sorted blend:
+// view setup, BVH build, traversal, exact chords, optical depths, the sorted
+// sweep of exact integration and the image. Counter `ratio` = raw time /
+// pipeline time (the goal: >= 0.85).
+void BM_ReferenceVsRaw(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
+  const Scene s = particle_cloud(int(state.range(0)));
+  const View v = make_view(s, 0, 0.0, kSide, kSide);
+  const std::vector<ViewParticle> ps = view_particles(s, world_from_nodes(s, 0.0), v, nullptr);
+  EmbreeDevice dev;
+  SphereBvh bvh(dev, ps);
+  const std::vector<vec3> rays = camera_rays(v);
+  tbb::enumerable_thread_specific<SphereBvh::Query> queries([&] { return bvh.query(); });
+  ReferenceOptions o;
+  o.blend = false;
+  double raw = 0, pipeline = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+      SphereBvh::Query& q = queries.local();
+      for (size_t i = r.begin(); i != r.end(); ++i) bvh.candidates(rays[i], inf, &q);
+    });
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(render_reference(s, 0, 0.0, kSide, kSide, o, nullptr));
+    const auto t2 = std::chrono::steady_clock::now();
+    raw += std::chrono::duration<double>(t1 - t0).count();
+    pipeline += std::chrono::duration<double>(t2 - t1).count();
+  }
+  state.counters["ratio"] = raw / pipeline;
+  state.counters["raw_ms"] = 1e3 * raw / double(state.iterations());
+  state.counters["pipeline_ms"] = 1e3 * pipeline / double(state.iterations());
+}
+BENCHMARK(BM_ReferenceVsRaw)->Arg(1000)->Arg(10000)->Arg(100000)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // The same image without a BVH: every particle tested on every ray.
 void BM_ReferenceBruteForce(benchmark::State& state) {

@@ -8,8 +8,11 @@
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <random>
+#include <vector>
 
 namespace sbv {
 namespace {
@@ -42,6 +45,67 @@ void BM_SplatFrame512(benchmark::State& state, SplatMethod method) {
   state.SetLabel(to_string(o.method));
 }
 
+// ---- the roofline of this machine, measured in the same run ---------------
+//
+// The spherical fragment (spherical.h + shader_exp + the span blend in
+// passes.h) in float operations, counting each add, multiply, compare,
+// select, min, max and sqrt as one: quad distance 7, disc test and clamp 2,
+// two square roots and their operands 4, the clipped interval 7, the
+// density 4, the exponential 30, the blend 25: about 80 per fragment. It
+// reads 24 bytes (ray slopes and cosine, distance map, phase) and reads and
+// writes the texel's 7 floats (56 bytes): 80 bytes, from L2 (a band of 16
+// target rows is 16 x 512 x 28 bytes = 229 KiB).
+constexpr double kFlopsPerFragment = 80.0;
+constexpr double kBytesPerFragment = 80.0;
+
+// Peak float operations per second of `threads` cores on 4-wide vectors
+// (the width the renderer is compiled for): eight independent chains of
+// a = a * m + c (a multiply and an add, not fused), 2 flops per lane.
+void BM_RooflineFlops(benchmark::State& state) {
+  using v4 = float __attribute__((vector_size(16)));
+  const int threads = int(state.range(0));
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
+  constexpr int kIters = 1 << 22;
+  for (auto _ : state) {
+    tbb::parallel_for(0, threads, [&](int) {
+      v4 a[8], m = {0.999999f, 0.999999f, 0.999999f, 0.999999f}, c = {1e-7f, 1e-7f, 1e-7f, 1e-7f};
+      for (int k = 0; k < 8; ++k) a[k] = v4{1.0f, 2.0f, 3.0f, float(k)};
+      for (int i = 0; i < kIters; ++i)
+        for (int k = 0; k < 8; ++k) a[k] = a[k] * m + c;
+      float sum = 0;
+      for (int k = 0; k < 8; ++k) sum += a[k][0] + a[k][3];
+      benchmark::DoNotOptimize(sum);
+    });
+  }
+  state.counters["Gflops"] = benchmark::Counter(double(threads) * kIters * 8 * 4 * 2 * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["Mfrag_roof"] =
+      benchmark::Counter(double(threads) * kIters * 8 * 4 * 2 / kFlopsPerFragment * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// Bandwidth of `threads` cores reading and writing a working set of
+// state.range(1) KiB each (a += b * s, 12 bytes a float): 229 KiB is a
+// band of the target (L2), 64 MiB is memory.
+void BM_RooflineBytes(benchmark::State& state) {
+  const int threads = int(state.range(0));
+  const size_t n = size_t(state.range(1)) * 1024 / 12;
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
+  std::vector<std::vector<float>> a(size_t(threads), std::vector<float>(n, 1.0f)), b(size_t(threads), std::vector<float>(n, 2.0f));
+  const size_t reps = std::max<size_t>(1, (size_t(64) << 20) / (12 * n));
+  for (auto _ : state) {
+    tbb::parallel_for(0, threads, [&](int t) {
+      float* x = a[size_t(t)].data();
+      const float* y = b[size_t(t)].data();
+      for (size_t r = 0; r < reps; ++r) {
+        for (size_t i = 0; i < n; ++i) x[i] += y[i] * 0.5f;
+        benchmark::ClobberMemory();
+      }
+    });
+  }
+  const double bytes = double(threads) * double(reps) * double(n) * 12.0;
+  state.counters["GBps"] = benchmark::Counter(bytes * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["Mfrag_roof"] = benchmark::Counter(bytes / kBytesPerFragment * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+}
+
 }  // namespace
 }  // namespace sbv
 
@@ -58,6 +122,13 @@ int main(int argc, char** argv) {
         ->Args({10000, 1})
         ->UseRealTime()
         ->Unit(benchmark::kMillisecond);
+  // The roofline: compute and bandwidth ceilings in fragments per second,
+  // to read beside BM_SplatFrame512's Mfrag.
+  benchmark::RegisterBenchmark("BM_RooflineFlops", BM_RooflineFlops)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_RooflineBytes", BM_RooflineBytes)
+      ->ArgsProduct({{2}, {229, 65536}})
+      ->UseRealTime()
+      ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
