@@ -70,18 +70,19 @@ void BM_Triangles(benchmark::State& state, const char* model) {
 BENCHMARK_CAPTURE(BM_Triangles, duck, "scenes/real/Duck/glTF/Duck.gltf")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Triangles, flight_helmet, "scenes/real/FlightHelmet/glTF/FlightHelmet.gltf")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
-// Raw Embree all-hit traversal over the spheres (the filter collects each once).
-void BM_SpheresRawAllHits(benchmark::State& state) {
-  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, size_t(state.range(1)));
-  const Scene s = particle_cloud(int(state.range(0)));
-  const View v = make_view(s, 0, 0.0, kSide, kSide);
-  const std::vector<ViewParticle> ps = view_particles(s, world_from_nodes(s, 0.0), v, nullptr);
-  EmbreeDevice dev;
-  SphereBvh bvh(dev, ps);
-  const std::vector<vec3> rays = camera_rays(v);
-  size_t hits = 0;
-  tbb::enumerable_thread_specific<SphereBvh::Query> queries([&] { return bvh.query(); });
-  for (auto _ : state) {
+// The cloud of n spheres, its BVH and the camera rays: what raw traversal
+// needs, built before any timing.
+struct RawCloud {
+  explicit RawCloud(int n)
+      : scene(particle_cloud(n)),
+        view(make_view(scene, 0, 0.0, kSide, kSide)),
+        particles(view_particles(scene, world_from_nodes(scene, 0.0), view, nullptr)),
+        bvh(dev, particles),
+        rays(camera_rays(view)),
+        queries([this] { return bvh.query(); }) {}
+  // Raw Embree all-hit traversal of every ray (the filter collects each
+  // sphere once); returns the number of hits.
+  size_t traverse() {
     std::atomic<size_t> total{0};
     tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
       SphereBvh::Query& q = queries.local();
@@ -92,10 +93,24 @@ void BM_SpheresRawAllHits(benchmark::State& state) {
       }
       total += local;
     });
-    hits = total;
+    return total;
   }
-  set_rate(state, rays.size());
-  state.counters["hits/ray"] = double(hits) / double(rays.size());
+  Scene scene;
+  View view;
+  std::vector<ViewParticle> particles;
+  EmbreeDevice dev;
+  SphereBvh bvh;
+  std::vector<vec3> rays;
+  tbb::enumerable_thread_specific<SphereBvh::Query> queries;
+};
+
+void BM_SpheresRawAllHits(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, size_t(state.range(1)));
+  RawCloud cloud(int(state.range(0)));
+  size_t hits = 0;
+  for (auto _ : state) hits = cloud.traverse();
+  set_rate(state, cloud.rays.size());
+  state.counters["hits/ray"] = double(hits) / double(cloud.rays.size());
 }
 BENCHMARK(BM_SpheresRawAllHits)->ArgsProduct({{1000, 10000, 100000}, {1, 2}})->UseRealTime()->Unit(benchmark::kMillisecond);
 
@@ -131,24 +146,15 @@ BENCHMARK(BM_ReferencePipelineNoBlend)->ArgsProduct({{1000, 10000, 100000}, {2}}
 // pipeline time (the goal: >= 0.85).
 void BM_ReferenceVsRaw(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
-  const Scene s = particle_cloud(int(state.range(0)));
-  const View v = make_view(s, 0, 0.0, kSide, kSide);
-  const std::vector<ViewParticle> ps = view_particles(s, world_from_nodes(s, 0.0), v, nullptr);
-  EmbreeDevice dev;
-  SphereBvh bvh(dev, ps);
-  const std::vector<vec3> rays = camera_rays(v);
-  tbb::enumerable_thread_specific<SphereBvh::Query> queries([&] { return bvh.query(); });
+  RawCloud cloud(int(state.range(0)));
   ReferenceOptions o;
   o.blend = false;
   double raw = 0, pipeline = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
-      SphereBvh::Query& q = queries.local();
-      for (size_t i = r.begin(); i != r.end(); ++i) bvh.candidates(rays[i], inf, &q);
-    });
+    benchmark::DoNotOptimize(cloud.traverse());
     const auto t1 = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(render_reference(s, 0, 0.0, kSide, kSide, o, nullptr));
+    benchmark::DoNotOptimize(render_reference(cloud.scene, 0, 0.0, kSide, kSide, o, nullptr));
     const auto t2 = std::chrono::steady_clock::now();
     raw += std::chrono::duration<double>(t1 - t0).count();
     pipeline += std::chrono::duration<double>(t2 - t1).count();
