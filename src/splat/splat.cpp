@@ -7,6 +7,8 @@
 #include "util/plane.h"
 #include "util/error.h"
 
+#include <tbb/parallel_sort.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstring>
@@ -273,12 +275,16 @@ bool place_quad(const ViewParticle& vp, const PixelRect& bounds, QuadPlacement q
   const vec3 u(vp.r, 0.0, 0.0), w(0.0, vp.r, 0.0);
   ClipVertex q[4], clipped[5];
   q[0].p = c - u - w; q[1].p = c + u - w; q[2].p = c + u + w; q[3].p = c - u + w;
-  const int m = clip_near(q, 4, tview.znear, clipped);
+  // The quad lies at one view depth: wholly in front of the near plane it
+  // is its own clipped polygon (what clip_near returns for it).
+  const bool in_front = -c.z >= tview.znear;
+  const int m = in_front ? 4 : clip_near(q, 4, tview.znear, clipped);
   if (m < 3) return false;
+  const ClipVertex* poly = in_front ? q : clipped;
   vec2 rp[5];
   double ylo = inf, yhi = -inf, xlo = inf, xhi = -inf;
   for (int k = 0; k < m; ++k) {
-    rp[k] = camera_to_raster(tview, clipped[k].p);
+    rp[k] = camera_to_raster(tview, poly[k].p);
     ylo = std::min(ylo, rp[k].y); yhi = std::max(yhi, rp[k].y);
     xlo = std::min(xlo, rp[k].x); xhi = std::max(xhi, rp[k].x);
   }
@@ -313,7 +319,8 @@ void build_splats(const Scene& scene, const std::vector<mat4>& world, const View
   auto& order = out.order;
   order.resize(vps.size());
   for (size_t i = 0; i < vps.size(); ++i) order[i] = {vps[i].distance, int(i)};
-  std::sort(order.begin(), order.end(), [](const std::pair<double, int>& a, const std::pair<double, int>& b) {
+  // A total order (indices are distinct), so the parallel sort's result is unique.
+  tbb::parallel_sort(order.begin(), order.end(), [](const std::pair<double, int>& a, const std::pair<double, int>& b) {
     if (a.first != b.first) return a.first > b.first;
     return a.second < b.second;
   });
@@ -495,6 +502,44 @@ void compose(const Opaque& opaque, const ParticleTarget& target, int s, Upsample
   const size_t nch = img.names.size();
   img.data.resize(size_t(width) * size_t(height) * nch);
   const std::vector<Tap> tx = taps(width, tg.width, s), ty = taps(height, tg.height, s);
+  // A pixel: the particle target's value u over the opaque colour.
+  auto put = [&](int x, int y, const Upsampled& u) {
+    float* o = &img.at(x, y, 0);
+    const vec3f& bg = opaque.rgb(x, y);
+    for (int c = 0; c < 3; ++c) o[c] = bg[c] * u.T + u.L[c];
+    o[3] = 1.0f - u.T;
+    o[4] = opaque.distance(x, y);
+    o[5] = u.tau;
+    o[6] = u.T;
+    o[7] = u.hits;
+    o[8] = u.frags;
+  };
+  if (s > 1 && mode == Upsample::bilinear) {
+    // upsample()'s bilinear case with the rows of its taps hoisted: the
+    // same weights and sums, in the same order.
+    parallel_rows(height, 8, [&](int y0, int y1) {
+      for (int y = y0; y < y1; ++y) {
+        const Tap& b = ty[size_t(y)];
+        const size_t r0 = tg.T.index(0, b.i0), r1 = tg.T.index(0, b.i1), rn = tg.T.index(0, b.nearest);
+        const float fy = b.f;
+        for (int x = 0; x < width; ++x) {
+          const Tap& a = tx[size_t(x)];
+          const float fx = a.f;
+          const float w0 = (1 - fx) * (1 - fy), w1 = fx * (1 - fy), w2 = (1 - fx) * fy, w3 = fx * fy;
+          const size_t i00 = r0 + size_t(a.i0), i10 = r0 + size_t(a.i1), i01 = r1 + size_t(a.i0), i11 = r1 + size_t(a.i1);
+          auto lerp = [&](const Plane<float>& p) { return w0 * p.data[i00] + w1 * p.data[i10] + w2 * p.data[i01] + w3 * p.data[i11]; };
+          Upsampled u;
+          for (int c = 0; c < 3; ++c) u.L[c] = lerp(tg.L[c]);
+          u.T = lerp(tg.T);
+          u.tau = lerp(tg.tau);
+          u.hits = tg.hits.data[rn + size_t(a.nearest)];
+          u.frags = tg.frags.data[rn + size_t(a.nearest)];
+          put(x, y, u);
+        }
+      }
+    });
+    return;
+  }
   parallel_rows(height, 8, [&](int y0, int y1) {
     for (int y = y0; y < y1; ++y)
       for (int x = 0; x < width; ++x) {
@@ -505,15 +550,7 @@ void compose(const Opaque& opaque, const ParticleTarget& target, int s, Upsample
         } else {
           u = upsample(target, tx[size_t(x)], ty[size_t(y)], opaque.distance(x, y), mode);
         }
-        float* o = &img.at(x, y, 0);
-        const vec3f& bg = opaque.rgb(x, y);
-        for (int c = 0; c < 3; ++c) o[c] = bg[c] * u.T + u.L[c];
-        o[3] = 1.0f - u.T;
-        o[4] = opaque.distance(x, y);
-        o[5] = u.tau;
-        o[6] = u.T;
-        o[7] = u.hits;
-        o[8] = u.frags;
+        put(x, y, u);
       }
   });
 }
