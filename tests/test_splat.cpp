@@ -447,6 +447,19 @@ TEST(Splat, RendererKeptAcrossFramesMatchesOneShot) {
       EXPECT_EQ(std::memcmp(kept.data.data(), fresh.data.data(), kept.data.size() * sizeof(float)), 0) << to_string(m) << " t " << f.t;
       EXPECT_EQ(log_kept.size(), log_fresh.size());
     }
+  // Without meshes the empty opaque planes are kept between frames, unless
+  // an exact distance map overwrote them in between.
+  Scene bare = s;
+  bare.instances.clear();
+  std::vector<float> wall(64 * 48, 6.0f);
+  for (int k = 0; k < 6; ++k) {
+    SplatOptions o;
+    if (k % 3 == 1) o.distance_map = &wall;
+    const ChannelImage& kept = r.render(bare, 0, 1.5, 64, 48, o, nullptr);
+    const ChannelImage fresh = render_splat(bare, 0, 1.5, 64, 48, o, nullptr);
+    ASSERT_EQ(kept.data.size(), fresh.data.size());
+    EXPECT_EQ(std::memcmp(kept.data.data(), fresh.data.data(), kept.data.size() * sizeof(float)), 0) << "frame " << k;
+  }
 }
 
 TEST(Splat, StorageOptionsChangeTheResultOnlyByTheirPrecision) {

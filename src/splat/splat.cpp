@@ -157,15 +157,21 @@ void shade_surfaces(const Scene& scene, const View& view, const std::vector<mat4
 struct OpaqueScratch {
   std::vector<std::vector<vec3>> cam;  // camera-space vertices per instance
   Plane<Winner> winners;
+  bool empty = false;  // the output holds the empty scene's planes (inf, black) already
 };
 
 void opaque_pass(const Scene& scene, const View& view, const std::vector<mat4>& world, const Lighting& lighting,
                  bool distance_half, SplatStats* st, OpaqueScratch& scratch, Opaque& out) {
   if (scene.instances.empty()) {
-    out.distance.reset(view.width, view.height, float(inf));
-    out.rgb.reset(view.width, view.height, vec3f(0.0f));
+    // No meshes: no distance, black; kept from the last such frame.
+    if (!scratch.empty || out.distance.width != view.width || out.distance.height != view.height) {
+      out.distance.reset(view.width, view.height, float(inf));
+      out.rgb.reset(view.width, view.height, vec3f(0.0f));
+      scratch.empty = true;
+    }
     return;
   }
+  scratch.empty = false;
   st->opaque_pass = true;
   const std::vector<RasterTri> tris = project_triangles(scene, view, world, scratch.cam, st);
   depth_test(scene, view, tris, scratch.cam, st, scratch.winners);
@@ -594,6 +600,7 @@ const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double
   if (opt.distance_map) {
     if (opt.distance_map->size() != f.opaque.distance.size()) throw Error({"", "distance_map"}, "exact distance map has the wrong size");
     f.opaque.distance.data = *opt.distance_map;
+    f.opaque_scratch.empty = false;  // the planes no longer hold the empty scene's
   }
   make_target(f.opaque.distance, opt.particle_scale, f.target);
   const View tview = make_view(scene, camera, t, f.target.texels.width, f.target.texels.height);
