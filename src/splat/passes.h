@@ -101,10 +101,10 @@ struct BandResult {
 
 inline float quantize8(float v) { return std::nearbyint(std::clamp(v, 0.0f, 1.0f) * 255.0f) / 255.0f; }
 
-// Rows [y0, y1) of the target: the splats binned to them, in sorted order,
-// so each texel sees the same sequence of blends whatever the thread count.
 constexpr int kSpan = 64;  // pixels of a row evaluated before they are blended
 
+// Rows [y0, y1) of the target: the splats binned to them, in sorted order,
+// so each texel sees the same sequence of blends whatever the thread count.
 template <FragmentFn Method>
 void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t>& ids, BandResult& out) {
   const SplatOptions& opt = c.opt;
@@ -204,21 +204,17 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
           float* __restrict tau = tg.tau.data.data() + row + xa;
           float* __restrict hits = tg.hits.data.data() + row + xa;
           float* __restrict frags = tg.frags.data.data() + row + xa;
-          float* __restrict alpha_in = alpha;
-          float* __restrict depth_in = depth;
-          int* __restrict discard_in = discard;
-          const float* __restrict phase_in = ph;
           int contributing = 0;
           // Lanes are independent texels; the one reduction is an integer
           // count, so the vector loop's bits are the scalar loop's.
 #pragma omp simd reduction(+ : contributing)
           for (int i = 0; i < n; ++i) {
-            const bool keep = discard_in[i] == 0;
-            const float al = alpha_in[i], dep = depth_in[i];  // loaded unconditionally: selects, not branches
+            const bool keep = discard[i] == 0;
+            const float al = alpha[i], dep = depth[i];  // loaded unconditionally: selects, not branches
             const float a = keep ? al : 0.0f;
             tau[i] += keep ? dep : 0.0f;
             const float one_minus = 1.0f - a;
-            const float p = phase_in[i];
+            const float p = ph[i];
             Lr[i] = Lr[i] * one_minus + a * (sr * p + br);
             Lg[i] = Lg[i] * one_minus + a * (sg * p + bg);
             Lb[i] = Lb[i] * one_minus + a * (sb * p + bb);
