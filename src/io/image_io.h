@@ -1,5 +1,6 @@
 // Image files: float EXR with named channels (the contract between sbv
-// and other renderers) and sRGB PNG previews. OpenImageIO stays in the .cpp.
+// and other renderers) and sRGB PNG previews. OpenImageIO stays in the
+// module libsbv_oiio.so (io/oiio_module.cpp), loaded on first use.
 #pragma once
 
 #include "util/image.h"
