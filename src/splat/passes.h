@@ -66,6 +66,14 @@ struct TexelPlanes {
     hits.reset(w, h, 0.0f);
     frags.reset(w, h, 0.0f);
   }
+  // Pointers to the texels from row-major index i on, one per plane.
+  struct Run {
+    float *L[3], *T, *tau, *hits, *frags;
+  };
+  Run run(size_t i) {
+    return Run{{L[0].data.data() + i, L[1].data.data() + i, L[2].data.data() + i}, T.data.data() + i, tau.data.data() + i,
+               hits.data.data() + i, frags.data.data() + i};
+  }
   Texel at(int x, int y) const {
     const size_t i = T.index(x, y);
     return Texel{vec3f(L[0].data[i], L[1].data[i], L[2].data[i]), T.data[i], tau.data[i], hits.data[i], frags.data[i]};
@@ -103,6 +111,29 @@ inline float quantize8(float v) { return std::nearbyint(std::clamp(v, 0.0f, 1.0f
 
 constexpr int kSpan = 64;  // pixels of a row evaluated before they are blended
 
+// One evaluated fragment blended into texel i; returns 1 where it
+// contributes (alpha != 0). Written with selects so that a run of it
+// vectorises: a discarded fragment (keep false) or one of alpha 0 blends
+// alpha 0, and L (1 - 0) + 0 S = L, T (1 - 0) = T exactly, so the bits are
+// those of skipping it. The optical depth counts even where alpha rounds
+// to 0 in float (tau ~ 1e-8 particles). The 8-bit target rounds what a
+// contributing fragment wrote.
+inline int blend_texel(const TexelPlanes::Run& t, int i, bool keep, float alpha, float depth, float phase, const Splat& sp, bool eight_bit) {
+  const float a = keep ? alpha : 0.0f;
+  t.tau[i] += keep ? depth : 0.0f;
+  const float one_minus = 1.0f - a;
+  for (int k = 0; k < 3; ++k) t.L[k][i] = t.L[k][i] * one_minus + a * (sp.scatter[k] * phase + sp.base[k]);
+  t.T[i] *= one_minus;
+  const int hit = a != 0.0f ? 1 : 0;
+  if (eight_bit && hit) {
+    for (int k = 0; k < 3; ++k) t.L[k][i] = quantize8(t.L[k][i]);
+    t.T[i] = quantize8(t.T[i]);
+  }
+  t.hits[i] += float(hit);
+  t.frags[i] += 1.0f;
+  return hit;
+}
+
 // Rows [y0, y1) of the target: the splats binned to them, in sorted order,
 // so each texel sees the same sequence of blends whatever the thread count.
 template <FragmentFn Method>
@@ -128,25 +159,11 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
       return table ? table->lookup(pr.cos_theta) : float(phase_cornette_shanks(pr.cos_theta, sp.g));
     };
     const Plane<float>* phase_plane = c.phase_planes.empty() ? nullptr : &c.phase_planes[size_t(sp.phase)];
-    // The blend of one evaluated fragment into texel i (row-major index).
+    // One fragment at a time (triangles, a logged run, the 8-bit target).
     auto blend = [&](size_t i, const PixelRay& pr, const FragmentOut& f, int x, int y) {
       ++out.fragments;
-      tg.frags.data[i] += 1.0f;
-      if (f.discard) return;
-      if (c.log) out.log.push_back(SplatFragment{x, y, sp.system, sp.index, f.ds, f.alpha});
-      // The optical depth the fragment computed counts even where its
-      // alpha rounds to 0 in float (tau ~ 1e-8 particles).
-      tg.tau.data[i] += f.depth;
-      if (f.alpha == 0.0f) return;
-      ++out.contributing;
-      const vec3f S = sp.scatter * phase_of(pr) + sp.base;
-      for (int k = 0; k < 3; ++k) tg.L[k].data[i] = tg.L[k].data[i] * (1.0f - f.alpha) + f.alpha * S[k];
-      tg.T.data[i] *= 1.0f - f.alpha;
-      if (opt.target_8bit) {
-        for (int k = 0; k < 3; ++k) tg.L[k].data[i] = quantize8(tg.L[k].data[i]);
-        tg.T.data[i] = quantize8(tg.T.data[i]);
-      }
-      tg.hits.data[i] += 1.0f;
+      if (c.log && !f.discard) out.log.push_back(SplatFragment{x, y, sp.system, sp.index, f.ds, f.alpha});
+      out.contributing += uint64_t(blend_texel(tg.run(i), 0, !f.discard, f.alpha, f.depth, phase_of(pr), sp, opt.target_8bit));
     };
     // `plain`: std::true_type where no budget switch is on, so the method's
     // switch branches fold away and a run of it has no control flow.
@@ -163,14 +180,10 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
     if (sp.rect) {
       // Spans of a screen rectangle: a run of fragments evaluated, then
       // blended in order; both runs are loops without calls or branches,
-      // which the compiler vectorises. The run's blend is the per-fragment
-      // one written with selects: a discarded fragment or one of alpha 0
-      // blends alpha 0 (L (1 - 0) + 0 S = L, T (1 - 0) = T exactly), so the
-      // bits are the same.
+      // which the compiler vectorises (blend_texel is the per-fragment
+      // blend too).
       float ds[kSpan], alpha[kSpan], depth[kSpan], phase[kSpan];
       int discard[kSpan];
-      const float sr = sp.scatter.x, sg = sp.scatter.y, sb = sp.scatter.z;
-      const float br = sp.base.x, bg = sp.base.y, bb = sp.base.z;
       for (int y = std::max(y0, sp.y0); y < std::min(y1, sp.y1); ++y) {
         const PixelRay* rrow = c.rays.row(y);
         const float* drow = c.dist.row(y);
@@ -197,33 +210,12 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
           if (phase_plane) ph = phase_plane->row(y) + xa;
           else
             for (int i = 0; i < n; ++i) phase[i] = phase_of(rrow[xa + i]);
-          float* __restrict Lr = tg.L[0].data.data() + row + xa;
-          float* __restrict Lg = tg.L[1].data.data() + row + xa;
-          float* __restrict Lb = tg.L[2].data.data() + row + xa;
-          float* __restrict T = tg.T.data.data() + row + xa;
-          float* __restrict tau = tg.tau.data.data() + row + xa;
-          float* __restrict hits = tg.hits.data.data() + row + xa;
-          float* __restrict frags = tg.frags.data.data() + row + xa;
+          const TexelPlanes::Run texels = tg.run(row + size_t(xa));
           int contributing = 0;
           // Lanes are independent texels; the one reduction is an integer
           // count, so the vector loop's bits are the scalar loop's.
 #pragma omp simd reduction(+ : contributing)
-          for (int i = 0; i < n; ++i) {
-            const bool keep = discard[i] == 0;
-            const float al = alpha[i], dep = depth[i];  // loaded unconditionally: selects, not branches
-            const float a = keep ? al : 0.0f;
-            tau[i] += keep ? dep : 0.0f;
-            const float one_minus = 1.0f - a;
-            const float p = ph[i];
-            Lr[i] = Lr[i] * one_minus + a * (sr * p + br);
-            Lg[i] = Lg[i] * one_minus + a * (sg * p + bg);
-            Lb[i] = Lb[i] * one_minus + a * (sb * p + bb);
-            T[i] *= one_minus;
-            const int hit = a != 0.0f ? 1 : 0;
-            hits[i] += float(hit);
-            frags[i] += 1.0f;
-            contributing += hit;
-          }
+          for (int i = 0; i < n; ++i) contributing += blend_texel(texels, i, discard[i] == 0, alpha[i], depth[i], ph[i], sp, false);
           out.fragments += uint64_t(n);
           out.contributing += uint64_t(contributing);
         }
