@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <type_traits>
 
 namespace sbv {
 
@@ -460,28 +461,34 @@ struct Upsampled {
   float T = 1, tau = 0, hits = 0, frags = 0;
 };
 
-// Bilinear weights of four texels; nearest-depth (Cantlay, GPU Gems 3,
-// ch. 23): where the four texels' distances disagree with this pixel's by
-// more than 1%, the texel whose distance is nearest takes all the weight.
-Upsampled upsample(const ParticleTarget& target, const Tap& a, const Tap& b, float d, Upsample mode) {
-  const TexelPlanes& tg = target.texels;
-  const size_t idx[4] = {tg.T.index(a.i0, b.i0), tg.T.index(a.i1, b.i0), tg.T.index(a.i0, b.i1), tg.T.index(a.i1, b.i1)};
-  const float fx = a.f, fy = b.f;
-  float w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
-  if (mode == Upsample::nearest_depth) {
-    float worst = 0.0f, best = inf;
-    int pick = 0;
-    for (int k = 0; k < 4; ++k) {
-      const float dk = target.dist.data[idx[k]];
-      const float diff = (std::isinf(d) && std::isinf(dk)) ? 0.0f : std::fabs(dk - d);
-      worst = std::max(worst, std::isfinite(diff) ? diff : float(inf));
-      if (diff < best) { best = diff; pick = k; }
-    }
-    if (!(worst <= 0.01f * (std::isfinite(d) ? d : 0.0f))) {
-      for (int k = 0; k < 4; ++k) w[k] = 0.0f;
-      w[pick] = 1.0f;
-    }
+// Nearest-depth upsampling (Cantlay, GPU Gems 3, ch. 23): where the four
+// texels' distances disagree with this pixel's distance d by more than 1%,
+// the texel whose distance is nearest takes all the weight.
+void nearest_depth_weights(const Plane<float>& dist, const size_t idx[4], float d, float w[4]) {
+  float worst = 0.0f, best = inf;
+  int pick = 0;
+  for (int k = 0; k < 4; ++k) {
+    const float dk = dist.data[idx[k]];
+    const float diff = (std::isinf(d) && std::isinf(dk)) ? 0.0f : std::fabs(dk - d);
+    worst = std::max(worst, std::isfinite(diff) ? diff : float(inf));
+    if (diff < best) { best = diff; pick = k; }
   }
+  if (!(worst <= 0.01f * (std::isfinite(d) ? d : 0.0f))) {
+    for (int k = 0; k < 4; ++k) w[k] = 0.0f;
+    w[pick] = 1.0f;
+  }
+}
+
+// The target at an output pixel from four texels: bilinear weights, or
+// nearest-depth ones (Nearest: std::true_type). r0, r1 and rn: the
+// row-major starts of the vertical tap's rows i0, i1 and nearest.
+template <class Nearest>
+Upsampled upsample(const ParticleTarget& target, const Tap& a, float fy, size_t r0, size_t r1, size_t rn, float d) {
+  const TexelPlanes& tg = target.texels;
+  const size_t idx[4] = {r0 + size_t(a.i0), r0 + size_t(a.i1), r1 + size_t(a.i0), r1 + size_t(a.i1)};
+  const float fx = a.f;
+  float w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+  if constexpr (Nearest::value) nearest_depth_weights(target.dist, idx, d, w);
   // Read straight from the planes, only what is blended.
   auto lerp = [&](const Plane<float>& p) {
     return w[0] * p.data[idx[0]] + w[1] * p.data[idx[1]] + w[2] * p.data[idx[2]] + w[3] * p.data[idx[3]];
@@ -490,7 +497,7 @@ Upsampled upsample(const ParticleTarget& target, const Tap& a, const Tap& b, flo
   for (int c = 0; c < 3; ++c) u.L[c] = lerp(tg.L[c]);
   u.T = lerp(tg.T);
   u.tau = lerp(tg.tau);
-  const size_t n = tg.T.index(a.nearest, b.nearest);
+  const size_t n = rn + size_t(a.nearest);
   u.hits = tg.hits.data[n];
   u.frags = tg.frags.data[n];
   return u;
@@ -520,45 +527,29 @@ void compose(const Opaque& opaque, const ParticleTarget& target, int s, Upsample
     o[7] = u.hits;
     o[8] = u.frags;
   };
-  if (s > 1 && mode == Upsample::bilinear) {
-    // upsample()'s bilinear case with the rows of its taps hoisted: the
-    // same weights and sums, in the same order.
+  if (s == 1) {
+    parallel_rows(height, 8, [&](int y0, int y1) {
+      for (int y = y0; y < y1; ++y)
+        for (int x = 0; x < width; ++x) {
+          const Texel t = tg.at(x, y);
+          put(x, y, Upsampled{t.L, t.T, t.tau, t.hits, t.frags});
+        }
+    });
+    return;
+  }
+  // The mode chosen once, outside the loops.
+  auto upsampled = [&](auto nearest) {
     parallel_rows(height, 8, [&](int y0, int y1) {
       for (int y = y0; y < y1; ++y) {
         const Tap& b = ty[size_t(y)];
         const size_t r0 = tg.T.index(0, b.i0), r1 = tg.T.index(0, b.i1), rn = tg.T.index(0, b.nearest);
-        const float fy = b.f;
-        for (int x = 0; x < width; ++x) {
-          const Tap& a = tx[size_t(x)];
-          const float fx = a.f;
-          const float w0 = (1 - fx) * (1 - fy), w1 = fx * (1 - fy), w2 = (1 - fx) * fy, w3 = fx * fy;
-          const size_t i00 = r0 + size_t(a.i0), i10 = r0 + size_t(a.i1), i01 = r1 + size_t(a.i0), i11 = r1 + size_t(a.i1);
-          auto lerp = [&](const Plane<float>& p) { return w0 * p.data[i00] + w1 * p.data[i10] + w2 * p.data[i01] + w3 * p.data[i11]; };
-          Upsampled u;
-          for (int c = 0; c < 3; ++c) u.L[c] = lerp(tg.L[c]);
-          u.T = lerp(tg.T);
-          u.tau = lerp(tg.tau);
-          u.hits = tg.hits.data[rn + size_t(a.nearest)];
-          u.frags = tg.frags.data[rn + size_t(a.nearest)];
-          put(x, y, u);
-        }
+        for (int x = 0; x < width; ++x)
+          put(x, y, upsample<decltype(nearest)>(target, tx[size_t(x)], b.f, r0, r1, rn, opaque.distance(x, y)));
       }
     });
-    return;
-  }
-  parallel_rows(height, 8, [&](int y0, int y1) {
-    for (int y = y0; y < y1; ++y)
-      for (int x = 0; x < width; ++x) {
-        Upsampled u;
-        if (s == 1) {
-          const Texel t = tg.at(x, y);
-          u = Upsampled{t.L, t.T, t.tau, t.hits, t.frags};
-        } else {
-          u = upsample(target, tx[size_t(x)], ty[size_t(y)], opaque.distance(x, y), mode);
-        }
-        put(x, y, u);
-      }
-  });
+  };
+  if (mode == Upsample::nearest_depth) upsampled(std::true_type{});
+  else upsampled(std::false_type{});
 }
 
 void check_options(const SplatOptions& opt) {
