@@ -55,11 +55,10 @@ struct Texel {
 // The particle target, one plane per quantity (so a run of blends reads
 // and writes contiguous floats and vectorises).
 struct TexelPlanes {
-  int width = 0, height = 0;
   Plane<float> L[3], T, tau, hits, frags;
+  int width() const { return T.width; }
+  int height() const { return T.height; }
   void reset(int w, int h) {
-    width = w;
-    height = h;
     for (Plane<float>& p : L) p.reset(w, h, 0.0f);
     T.reset(w, h, 1.0f);
     tau.reset(w, h, 0.0f);
@@ -223,7 +222,7 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
     } else {
       const SplatTris& st = c.tris[size_t(sp.tris)];
       for (int k = 0; k < st.n; ++k)
-        raster_triangle(st.t[k][0], st.t[k][1], st.t[k][2], tg.width, y0, y1, [&](const Fragment& fr) {
+        raster_triangle(st.t[k][0], st.t[k][1], st.t[k][2], tg.width(), y0, y1, [&](const Fragment& fr) {
           const PixelRay& pr = c.rays(fr.x, fr.y);
           blend(tg.T.index(fr.x, fr.y), pr, evaluate(c.dist(fr.x, fr.y), pr, std::false_type{}), fr.x, fr.y);
         });

@@ -419,7 +419,7 @@ void shade_particles(const SplatList& sl, ParticleTarget& tg, const View& tview,
   const BandShader shade = opt.exact_fragment ? splat_method("spherical-exact")->shade_band : opt.method->shade_band;
   // Each splat binned once to the bands its rows cover, in sorted order: a
   // band visits only its own splats.
-  const int bands = (tg.texels.height + kBand - 1) / kBand;
+  const int bands = (tg.texels.height() + kBand - 1) / kBand;
   std::vector<std::vector<uint32_t>>& bins = scratch.bins;
   bins.resize(static_cast<size_t>(bands));
   for (std::vector<uint32_t>& b : bins) b.clear();
@@ -428,7 +428,7 @@ void shade_particles(const SplatList& sl, ParticleTarget& tg, const View& tview,
     if (sp.y1 <= sp.y0) continue;
     for (int b = std::max(0, sp.y0 / kBand); b <= std::min(bands - 1, (sp.y1 - 1) / kBand); ++b) bins[size_t(b)].push_back(uint32_t(i));
   }
-  BandResult r = parallel_rows<BandResult>(tg.texels.height, kBand, [&](int y0, int y1, BandResult& band) {
+  BandResult r = parallel_rows<BandResult>(tg.texels.height(), kBand, [&](int y0, int y1, BandResult& band) {
     shade(ctx, y0, y1, bins[size_t(y0 / kBand)], band);
   });
   st.fragments += r.fragments;
@@ -514,7 +514,7 @@ void compose(const Opaque& opaque, const ParticleTarget& target, int s, Upsample
   img.names = kChannels;
   const size_t nch = img.names.size();
   img.data.resize(size_t(width) * size_t(height) * nch);
-  const std::vector<Tap> tx = taps(width, tg.width, s), ty = taps(height, tg.height, s);
+  const std::vector<Tap> tx = taps(width, tg.width(), s), ty = taps(height, tg.height(), s);
   // A pixel: the particle target's value u over the opaque colour.
   auto put = [&](int x, int y, const Upsampled& u) {
     float* o = &img.at(x, y, 0);
@@ -594,7 +594,7 @@ const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double
     f.opaque_scratch.empty = false;  // the planes no longer hold the empty scene's
   }
   make_target(f.opaque.distance, opt.particle_scale, f.target);
-  const View tview = make_view(scene, camera, t, f.target.texels.width, f.target.texels.height);
+  const View tview = make_view(scene, camera, t, f.target.texels.width(), f.target.texels.height());
   st.target_width = tview.width;
   st.target_height = tview.height;
   build_splats(scene, world, tview, lighting, f.target, opt, st, f.splats);
