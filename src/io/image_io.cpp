@@ -26,10 +26,8 @@ std::string executable_dir() {
 }
 
 const ImageBackend* load_backend() {
-  std::vector<std::string> tried;
-  std::string errors;
+  std::string errors;  // one line per path tried
   auto attempt = [&](const std::string& path) -> const ImageBackend* {
-    tried.push_back(path);
     void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
     if (!h) {
       const char* e = dlerror();
