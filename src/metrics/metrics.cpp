@@ -54,6 +54,17 @@ ErrorStats error_stats(const Plane<double>& e) {
   return stats_of(e.size(), [&](size_t i) { return e.data[i]; }, [&](size_t i) { return PixelXY{int(i % w), int(i / w)}; });
 }
 
+double finite_rmse(const Plane<double>& errors) {
+  double sum2 = 0;
+  size_t count = 0;
+  for (const double v : errors.data) {
+    if (!std::isfinite(v)) continue;
+    sum2 += v * v;
+    ++count;
+  }
+  return count ? std::sqrt(sum2 / double(count)) : 0.0;
+}
+
 ErrorStats error_stats(const std::vector<double>& values, const std::vector<PixelXY>& where) {
   return stats_of(values.size(), [&](size_t i) { return values[i]; }, [&](size_t i) { return where[i]; });
 }

@@ -33,6 +33,8 @@ struct PixelXY {
 // Stats of per-pixel errors; max_x/max_y is the first pixel (row-major)
 // with the largest finite value.
 ErrorStats error_stats(const Plane<double>& errors);
+// error_stats(errors).rmse alone (the same bits), without the percentiles' sort.
+double finite_rmse(const Plane<double>& errors);
 // Stats of values located at `where` (one pixel per value: fragments).
 ErrorStats error_stats(const std::vector<double>& values, const std::vector<PixelXY>& where);
 nlohmann::json to_json(const ErrorStats& s);

@@ -168,8 +168,10 @@ struct MethodFrame {
   SplatStats stats;
   std::vector<SplatFragment> log;  // when a group needs it
   Plane<float> flip_map;           // HDR-FLIP of this frame (flip group)
+  SplatRenderer renderer;          // every render of this method and frame, its targets reused
 
-  ChannelImage render(const SplatOptions& o) const { return render_splat(scene, opt.camera, frame.t, opt.width, opt.height, o, nullptr); }
+  // The frame rendered with options o (valid until the next render).
+  const ChannelImage& render(const SplatOptions& o) { return renderer.render(scene, opt.camera, frame.t, opt.width, opt.height, o, nullptr); }
   // The coverage-exact render: the budget's coverage stage, and the artifact
   // scores are taken on it so that quad-edge coverage error (scored on its
   // own) does not count as clipping or popping.
@@ -225,8 +227,8 @@ void coverage_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
                     {"extra_fragments", all["extra_fragments"]}};
 }
 
-double rmse_alpha(const ChannelImage& img, const ChannelImage& ref) { return error_stats(channel_error(img, "A", ref, "A")).rmse; }
-double rmse_radiance(const ChannelImage& img, const ChannelImage& ref) { return error_stats(radiance_error(img, ref)).rmse; }
+double rmse_alpha(const ChannelImage& img, const ChannelImage& ref) { return finite_rmse(channel_error(img, "A", ref, "A")); }
+double rmse_radiance(const ChannelImage& img, const ChannelImage& ref) { return finite_rmse(radiance_error(img, ref)); }
 
 double alpha_mse(const ChannelImage& img, const ChannelImage& ref) {
   const double r = rmse_alpha(img, ref);
@@ -490,8 +492,8 @@ void method_frame(const Scene& scene, const ValidateOptions& opt, const FrameRef
   bool need_log = false;
   for (const MetricGroup* g : groups) need_log |= g->needs_fragment_log;
   const auto t0 = std::chrono::steady_clock::now();
-  MethodFrame m{scene, opt, f, run.so, {}, {}, {}, {}, {}, {}};
-  m.img = render_splat(scene, opt.camera, f.t, opt.width, opt.height, run.so, &m.stats, need_log ? &m.log : nullptr);
+  MethodFrame m{scene, opt, f, run.so, {}, {}, {}, {}, {}, {}, {}};
+  m.img = m.renderer.render(scene, opt.camera, f.t, opt.width, opt.height, run.so, &m.stats, need_log ? &m.log : nullptr);
   run.render_seconds += seconds_since(t0);
   nlohmann::json fj = {{"time", f.t}, {"render_seconds", m.stats.seconds}, {"fragments", m.stats.fragments}};
   for (const MetricGroup* g : groups) g->frame(m, run.seq, fj);
