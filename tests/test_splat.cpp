@@ -70,7 +70,7 @@ TEST(Raster, SnappedBoxIsTheQuadsTwoTriangles) {
   std::uniform_real_distribution<double> u(-6.0, 22.0);
   std::uniform_int_distribution<int> half(-12, 44);
   const int W = 16, H = 12;
-  int tested = 0, nonempty = 0;
+  int nonempty = 0;
   for (int iter = 0; iter < 4000; ++iter) {
     auto coord = [&]() { return iter % 2 ? u(rng) : 0.5 * half(rng); };
     double xa = coord(), xb = coord(), ya = coord(), yb = coord();
@@ -89,7 +89,6 @@ TEST(Raster, SnappedBoxIsTheQuadsTwoTriangles) {
         ASSERT_EQ(tri[size_t(y * W + x)], in_box) << "rect " << xa << "," << ya << " - " << xb << "," << yb << " pixel " << x << "," << y;
         nonempty += in_box;
       }
-    ++tested;
   }
   EXPECT_GT(nonempty, 10000);  // the boxes were not all empty
   // Not a rectangle: refused.
@@ -447,6 +446,28 @@ TEST(Splat, RendererKeptAcrossFramesMatchesOneShot) {
       EXPECT_EQ(std::memcmp(kept.data.data(), fresh.data.data(), kept.data.size() * sizeof(float)), 0) << to_string(m) << " t " << f.t;
       EXPECT_EQ(log_kept.size(), log_fresh.size());
     }
+  // One renderer through every model in scenes/ (meshes or none, any
+  // particle count, two sizes): each frame starts from the last model's
+  // targets and must still give the one-shot image.
+  int models = 0;
+  for (const std::string& path : test::every_model()) {
+    const Scene scene = load_gltf(path);
+    int cam = -1;
+    for (size_t c = 0; c < scene.cameras.size() && cam < 0; ++c)
+      if (scene.cameras[c].type == CameraType::perspective) cam = int(c);
+    if (cam < 0) continue;
+    ++models;
+    for (const char* name : {"spherical", "planar"})
+      for (const int w : {40, 56}) {
+        SplatOptions o = with(splat_method(name));
+        o.particle_scale = w == 40 ? 1 : 2;
+        const ChannelImage& kept = r.render(scene, cam, 0.0, w, 32, o, nullptr);
+        const ChannelImage fresh = render_splat(scene, cam, 0.0, w, 32, o, nullptr);
+        ASSERT_EQ(kept.data.size(), fresh.data.size());
+        EXPECT_EQ(std::memcmp(kept.data.data(), fresh.data.data(), kept.data.size() * sizeof(float)), 0) << path << " " << name << " " << w;
+      }
+  }
+  EXPECT_GT(models, 5);
   // Without meshes the empty opaque planes are kept between frames, unless
   // an exact distance map overwrote them in between.
   Scene bare = s;
