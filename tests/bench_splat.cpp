@@ -47,7 +47,7 @@ void BM_SplatFrame512(benchmark::State& state, SplatMethod method) {
 
 // ---- the roofline of this machine, measured in the same run ---------------
 //
-// The spherical fragment (spherical.h + shader_exp + the span blend in
+// The spherical fragment (spherical.h + shader_exp + blend_texel in
 // passes.h) in float operations, counting each add, multiply, compare,
 // select, min, max and sqrt as one: quad distance 7, disc test and clamp 2,
 // two square roots and their operands 4, the clipped interval 7, the
@@ -77,9 +77,9 @@ void BM_RooflineFlops(benchmark::State& state) {
       benchmark::DoNotOptimize(sum);
     });
   }
-  state.counters["Gflops"] = benchmark::Counter(double(threads) * kIters * 8 * 4 * 2 * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["Mfrag_roof"] =
-      benchmark::Counter(double(threads) * kIters * 8 * 4 * 2 / kFlopsPerFragment * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+  const double flops = double(threads) * kIters * 8 * 4 * 2;  // per iteration
+  state.counters["Gflops"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["Mfrag_roof"] = benchmark::Counter(flops / kFlopsPerFragment * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 // Bandwidth of `threads` cores reading and writing a working set of
