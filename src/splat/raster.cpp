@@ -41,9 +41,7 @@ bool snapped_box(const vec2 q[4], int width, int height, PixelBox* box) {
   box->x0 = int(std::clamp<int64_t>(first_at_or_after(X0), 0, width));
   box->x1 = int(std::clamp<int64_t>(first_at_or_after(X1), 0, width));
   box->y0 = int(std::clamp<int64_t>(first_at_or_after(Y0), 0, height));
-  box->y1 = int(std::clamp<int64_t>(first_at_or_after(Y1), 0, height));
-  if (box->x1 < box->x0) box->x1 = box->x0;
-  if (box->y1 < box->y0) box->y1 = box->y0;
+  box->y1 = int(std::clamp<int64_t>(first_at_or_after(Y1), 0, height));  // X0 <= X1, Y0 <= Y1: never inverted
   return true;
 }
 
