@@ -152,7 +152,11 @@ std::string html_report(const nlohmann::json& r) {
            "fraction of the method's &alpha; RMSE that goes away. Shares need not add up to 1: stages interact.</p>\n";
       any_budget = true;
     }
-    h += "<h3>" + esc(it.key()) + ": &alpha; RMSE " + num(b["alpha_rmse"]) + ", radiance RMSE " + num(b["radiance_rmse"]) +
+    // The budget may run at a fraction of the output (--budget-scale).
+    const std::string at = b.contains("size") && b["size"] != r["size"]
+                               ? " at " + std::to_string(b["size"][0].get<int>()) + "&times;" + std::to_string(b["size"][1].get<int>())
+                               : std::string();
+    h += "<h3>" + esc(it.key()) + ": &alpha; RMSE " + num(b["alpha_rmse"]) + ", radiance RMSE " + num(b["radiance_rmse"]) + at +
          "</h3>\n<table><tr><th class=l>stage made exact</th><th>&alpha; RMSE</th><th>radiance RMSE</th><th>share</th><th class=l></th><th class=l>note</th></tr>\n";
     for (const auto& s : b["stages"]) {
       const double share = s.value("share", 0.0);

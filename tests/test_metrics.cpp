@@ -3,9 +3,13 @@
 // the clipping and popping scores (including the negative cases that must
 // score 0).
 #include "metrics/metrics.h"
+#include "scene/animation.h"
+#include "scene/gltf_load.h"
+#include "shade/volume.h"
 #include "test_util.h"
 
 #include <cmath>
+#include <random>
 
 namespace sbv {
 namespace {
@@ -120,6 +124,139 @@ TEST(Metrics, FragmentMetricsMatchFragmentsToExactPairs) {
   EXPECT_DOUBLE_EQ(fm.ds_rel.max, 0.2);
   EXPECT_DOUBLE_EQ(fm.alpha.max, 0.25);
   EXPECT_EQ(fm.alpha.max_x, 1);
+}
+
+// exact_pairs against the plain loop it replaces: every pixel, every view
+// particle in id order, in (y, x, particle) order, the same bits. On every
+// model under scenes/ (particles at band edges, cut by the near plane,
+// behind surfaces) and a size whose rows are not a multiple of the bands'.
+TEST(Metrics, ExactPairsAreThePlainLoopsOnEveryModel) {
+  size_t models_with_pairs = 0;
+  for (const std::string& path : test::every_model()) {
+    const Scene scene = load_gltf(path);
+    if (scene.cameras.empty()) continue;
+    const int W = 37, H = 29;
+    const View view = make_view(scene, 0, 0.0, W, H);
+    Plane<float> distance(W, H, std::numeric_limits<float>::infinity());
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x)
+        if ((x * 7 + y * 3) % 5 == 0) distance(x, y) = 0.5f + 0.1f * float(x);  // some chords cut
+    const auto ps = view_particles(scene, world_from_nodes(scene, 0.0), view, nullptr);
+    std::vector<ExactPair> plain;
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x)
+        for (const ViewParticle& p : ps) {
+          const PixelRect b = sphere_raster_bounds(view, p.p, p.r);
+          if (x < b.x0 || x >= b.x1 || y < b.y0 || y >= b.y1) continue;
+          const vec3 v = camera_ray_direction(view, x + 0.5, y + 0.5);
+          const SphereChord ch = ray_sphere_chord(p.p, p.r, v);
+          if (!ch.hit) continue;
+          const double t_near = view.znear / -v.z;
+          if (!(ch.tc + ch.w > t_near)) continue;
+          const double D = distance(x, y);
+          const double ds = clip_chord(ch, t_near, std::isfinite(D) ? D : inf).length;
+          plain.push_back(ExactPair{x, y, flat_particle_id(scene, p.system, p.index), ds,
+                                    -std::expm1(-p.tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
+        }
+    const std::vector<ExactPair> got = exact_pairs(scene, view, 0.0, distance);
+    ASSERT_EQ(got.size(), plain.size()) << path;
+    for (size_t i = 0; i < got.size(); ++i) {
+      const ExactPair &a = got[i], &b = plain[i];
+      ASSERT_TRUE(a.x == b.x && a.y == b.y && a.particle == b.particle && a.ds == b.ds && a.alpha == b.alpha && a.t0 == b.t0 &&
+                  a.t1 == b.t1)
+          << path << " pair " << i;
+    }
+    models_with_pairs += !plain.empty();
+  }
+  EXPECT_GE(models_with_pairs, 4u);  // the bundled particle scenes at least
+}
+
+// fragment_metrics against plain matching (each pair takes the first logged
+// fragment of its pixel and particle, by scanning the whole log), on random
+// logs with repeated and stray fragments and random pairs.
+TEST(Metrics, FragmentMetricsAreThePlainMatchOnRandomLogs) {
+  std::mt19937 rng(7);
+  for (int round = 0; round < 20; ++round) {
+    Scene scene;
+    scene.particles.resize(3);
+    for (auto& ps : scene.particles) ps.positions.assign(size_t(1 + rng() % 5), vec3(0.0));
+    const int ids = int(flat_particle_id(scene, 2, 0) + int(scene.particles[2].positions.size()));
+    View view;
+    view.width = 1 + int(rng() % 9);
+    view.height = 1 + int(rng() % 7);
+    auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+    std::vector<SplatFragment> log;
+    for (int i = int(rng() % 120); i > 0; --i) {
+      const int s = int(rng() % 3), k = int(rng() % scene.particles[size_t(s)].positions.size());
+      log.push_back({int(rng() % unsigned(view.width)), int(rng() % unsigned(view.height)), s, k, float(uni(0, 2)),
+                     float(uni(-0.2, 1)) * float(rng() % 4 != 0)});
+    }
+    std::vector<ExactPair> exact;
+    for (int y = 0; y < view.height; ++y)
+      for (int x = 0; x < view.width; ++x)
+        for (int id = 0; id < ids; ++id)
+          if (rng() % 3 == 0) exact.push_back({x, y, id, rng() % 5 ? uni(0, 2) : 0.0, uni(0, 1), 0, 0, 0});
+    // The plain match.
+    FragmentMetrics want;
+    std::vector<char> matched(log.size(), 0);
+    std::vector<double> ds_abs, ds_rel, al;
+    std::set<std::pair<int, int>> missed_at;
+    for (const ExactPair& e : exact) {
+      want.exact_pairs += e.ds > 0;
+      size_t hit = log.size();
+      for (size_t i = 0; i < log.size() && hit == log.size(); ++i)
+        if (log[i].x == e.x && log[i].y == e.y && flat_particle_id(scene, log[i].system, log[i].index) == e.particle) hit = i;
+      if (hit == log.size()) {
+        if (e.ds > 0) {
+          ++want.missed_pairs;
+          missed_at.insert({e.y, e.x});
+        }
+        continue;
+      }
+      matched[hit] = 1;
+      ds_abs.push_back(std::abs(double(log[hit].ds) - e.ds));
+      if (e.ds > 0) ds_rel.push_back(std::abs(double(log[hit].ds) - e.ds) / e.ds);
+      al.push_back(std::abs(double(log[hit].alpha) - e.alpha));
+    }
+    for (size_t i = 0; i < log.size(); ++i) {
+      want.negative_alpha += log[i].alpha < 0;
+      want.extra_fragments += !matched[i] && log[i].alpha != 0.0f;
+    }
+    const FragmentMetrics got = fragment_metrics(scene, view, log, exact);
+    EXPECT_EQ(got.fragments, log.size());
+    EXPECT_EQ(got.exact_pairs, want.exact_pairs);
+    EXPECT_EQ(got.missed_pairs, want.missed_pairs);
+    EXPECT_EQ(got.missed_pixels, missed_at.size());  // the pairs come in pixel order
+    EXPECT_EQ(got.negative_alpha, want.negative_alpha);
+    EXPECT_EQ(got.extra_fragments, want.extra_fragments);
+    EXPECT_EQ(got.ds_abs.count, ds_abs.size());
+    EXPECT_EQ(got.ds_rel.count, ds_rel.size());
+    EXPECT_EQ(got.alpha.count, al.size());
+    auto max_of = [](const std::vector<double>& v) { return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()); };
+    EXPECT_EQ(got.ds_abs.max, max_of(ds_abs));
+    EXPECT_EQ(got.alpha.max, max_of(al));
+  }
+}
+
+// Percentiles are order statistics of the finite values: checked against a
+// full sort on random data with repeats, NaN and Inf.
+TEST(Metrics, PercentilesAreTheSortedValues) {
+  std::mt19937 rng(11);
+  for (int round = 0; round < 50; ++round) {
+    std::vector<double> v(size_t(1 + rng() % 300));
+    for (double& x : v) x = double(rng() % 40) / 8.0;
+    if (round % 3 == 0) v[0] = std::nan("");
+    if (round % 4 == 0) v.back() = inf;
+    const ErrorStats s = error_stats(v, std::vector<PixelXY>(v.size()));
+    std::vector<double> f;
+    for (double x : v)
+      if (std::isfinite(x)) f.push_back(x);
+    std::sort(f.begin(), f.end());
+    auto at = [&](double p) { return f[std::min(f.size() - 1, size_t(std::floor(p * double(f.size() - 1) + 0.5)))]; };
+    ASSERT_EQ(s.p50, at(0.50)) << round;
+    ASSERT_EQ(s.p95, at(0.95)) << round;
+    ASSERT_EQ(s.p99, at(0.99)) << round;
+  }
 }
 
 }  // namespace

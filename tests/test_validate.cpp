@@ -179,6 +179,58 @@ TEST(Budget, ShapleySharesAddUpOnEveryBundledScene) {
   }
 }
 
+// The budget at 1/S of the output: its renders, reference and stages at
+// that size, and everything else at the output's; automatic S keeps at most
+// kBudgetAutoRows rows; other scales are refused.
+TEST(Budget, RunsAtItsOwnScale) {
+  const Scene scene = load_bundled("ground-clip");
+  auto budget_of = [&](int scale) {
+    ValidateOptions vo;
+    vo.width = 64;
+    vo.height = 48;
+    vo.metrics = {"pixel", "budget"};
+    vo.methods = {splat_method("planar"), splat_method("spherical")};
+    vo.budget_scale = scale;
+    return run_validation(scene, vo).results;
+  };
+  const nlohmann::json full = budget_of(1), half = budget_of(2);
+  EXPECT_EQ(half["options"]["budget_scale"], 2);
+  for (const char* m : {"planar", "spherical"}) {
+    const auto& fb = full["results"][m]["frames"][0];
+    const auto& hb = half["results"][m]["frames"][0];
+    EXPECT_EQ(fb["budget"]["size"], nlohmann::json({64, 48}));
+    EXPECT_EQ(hb["budget"]["size"], nlohmann::json({32, 24}));
+    EXPECT_EQ(hb["budget"]["reference_stages"]["size"], nlohmann::json({32, 24}));
+    // At full size the budget's total is the frame's alpha RMSE; at half
+    // size it is its own (a render of 32 x 24), and the output's pixel
+    // metrics do not move.
+    EXPECT_EQ(fb["budget"]["alpha_rmse"], fb["pixel"]["alpha"]["rmse"]);
+    EXPECT_NE(hb["budget"]["alpha_rmse"], hb["pixel"]["alpha"]["rmse"]);
+    EXPECT_EQ(hb["pixel"], fb["pixel"]);
+    const auto& sh = hb["budget"]["shapley"];
+    double sum = sh["residual"].get<double>();
+    for (const auto& st : sh["stages"]) sum += st["alpha_mse"].get<double>();
+    EXPECT_NEAR(sum, sh["total"].get<double>(), 1e-9 * sh["total"].get<double>()) << m;
+    EXPECT_NEAR(sh["total"].get<double>(), std::pow(hb["budget"]["alpha_rmse"].get<double>(), 2), 1e-12) << m;
+  }
+  EXPECT_EQ(full["results"]["planar"]["frames"][0]["budget"]["shapley"]["top"], "intrinsic approximation");
+  EXPECT_EQ(half["results"]["planar"]["frames"][0]["budget"]["shapley"]["top"], "intrinsic approximation");
+
+  ValidateOptions vo;
+  vo.width = 900;
+  for (const auto& [h, s] : std::vector<std::pair<int, int>>{{256, 1}, {257, 2}, {512, 2}, {600, 4}, {1080, 8}, {4000, 8}}) {
+    vo.height = h;
+    EXPECT_EQ(budget_scale(vo), s) << h;
+  }
+  vo.budget_scale = 3;
+  try {
+    budget_scale(vo);
+    ADD_FAILURE() << "scale 3 accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where().path, "budget_scale");
+  }
+}
+
 // Peak resident memory (KiB) of `sbv ARGS...` run as a child.
 long peak_kib(const std::vector<std::string>& args) {
   const pid_t pid = fork();

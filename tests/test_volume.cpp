@@ -459,3 +459,45 @@ TEST(ShaderExp, WithinAnUlpOfDoubleEverywhere) {
     last = v;
   }
 }
+
+TEST(ShaderExp2, WithinAnUlpOfDoubleEverywhere) {
+  double worst = 0.0;
+  for (int i = 0; i <= 2000000; ++i) {
+    const float x = -126.0f + 253.4f * float(i) / 2000000.0f;
+    const double e = std::exp2(double(x));
+    worst = std::max(worst, std::abs(double(sbv::shader_exp2(x)) - e) / e);
+  }
+  EXPECT_LT(worst, 1.2e-7);
+  EXPECT_GT(worst, 0.0);
+  for (int n = -126; n <= 127; ++n) ASSERT_EQ(sbv::shader_exp2(float(n)), std::ldexp(1.0f, n)) << n;
+  EXPECT_EQ(sbv::shader_exp2(-std::numeric_limits<float>::infinity()), std::numeric_limits<float>::min());
+  EXPECT_TRUE(std::isnan(sbv::shader_exp2(std::nanf(""))));
+}
+
+TEST(ShaderLog1p, WithinThreeUlpsOfDoubleEverywhere) {
+  // Where depth_of reads it, x in [-0.999999, 0], and beyond: up to 1e6,
+  // and tiny |x| (where u = 1 + x rounds to 1 and x is the answer).
+  double worst = 0.0;
+  auto check = [&](float x) {
+    const double e = std::log1p(double(x));
+    const double got = double(sbv::shader_log1p(x));
+    if (e != 0.0) worst = std::max(worst, std::abs(got - e) / std::abs(e));
+    else EXPECT_EQ(got, 0.0);
+  };
+  for (int i = 0; i <= 2000000; ++i) check(-0.999999f + 0.999999f * float(i) / 2000000.0f);
+  for (int i = 0; i <= 200000; ++i) check(std::pow(10.0f, -30.0f + 36.0f * float(i) / 200000.0f));
+  for (int i = 0; i <= 200000; ++i) check(-std::pow(10.0f, -30.0f + 29.9f * float(i) / 200000.0f));
+  EXPECT_LT(worst, 3e-7);
+  EXPECT_GT(worst, 0.0);
+  EXPECT_EQ(sbv::shader_log1p(0.0f), 0.0f);
+  EXPECT_EQ(sbv::shader_log1p(1e-30f), 1e-30f);
+  EXPECT_EQ(sbv::shader_log1p(std::numeric_limits<float>::infinity()), std::numeric_limits<float>::infinity());
+  EXPECT_TRUE(std::isnan(sbv::shader_log1p(std::nanf(""))));
+  // Monotone where depth_of reads it.
+  float last = -std::numeric_limits<float>::infinity();
+  for (int i = 0; i <= 200000; ++i) {
+    const float v = sbv::shader_log1p(-0.999999f + 0.999999f * float(i) / 200000.0f);
+    ASSERT_GE(v, last) << i;
+    last = v;
+  }
+}

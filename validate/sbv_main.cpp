@@ -29,6 +29,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <limits>
+#include <malloc.h>
 #include <memory>
 #include <new>
 #include <unistd.h>
@@ -388,6 +390,7 @@ struct ValidateArgs {
   std::string density = "article";
   RenderArgs render;  // particle scale, storage, upsampling, fade
   double ppd = 0;     // flip: pixels per degree (0: the papers' monitor)
+  std::string budget_scale = "auto";
   std::string out;
   std::string junit;
 };
@@ -430,6 +433,11 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   sbv::ValidateOptions vo;
   vo.fraction = sbv::fraction_requests(thresholds);
   vo.flip_viewing.ppd_override = a.ppd;
+  if (a.budget_scale != "auto") {
+    const std::string& b = a.budget_scale;
+    if (b != "1" && b != "2" && b != "4" && b != "8") throw sbv::Error({"", "--budget-scale"}, "expected auto, 1, 2, 4 or 8; got \"" + b + "\"");
+    vo.budget_scale = std::stoi(b);
+  }
   RenderArgs ra = a.render;
   ra.method = "spherical";
   vo.base = splat_options(ra);
@@ -633,7 +641,19 @@ int run_methods(const std::string& format) {
   return kExitOk;
 }
 
+// Freed memory stays with the process for the next frame and render:
+// the planes of an image (megabytes each) are allocated and freed many
+// times per frame, and a page handed back to the system costs a fault
+// (microseconds on virtual machines) when it comes back. Blocks up to
+// 32 MiB come from the heap, and the heap is not trimmed; the peak is
+// what the run needs at once either way.
+void keep_freed_memory() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+}
+
 int main(int argc, char** argv) {
+  keep_freed_memory();
   CLI::App app{"sbv - how wrong is a particle-splatting renderer, where, and at what cost"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "sbv 0.1.0");
@@ -671,6 +691,9 @@ int main(int argc, char** argv) {
   add_splat_options(val_cmd, &val.render);
   val_cmd->add_option("--ppd", val.ppd, "flip: pixels per degree of the observer (default 67.02: a 0.7 m wide 3840-pixel monitor at 0.7 m)")
       ->check(CLI::PositiveNumber);
+  val_cmd->add_option("--budget-scale", val.budget_scale,
+                      "budget: its renders at 1/S of the output: auto (default: the least S giving at most " +
+                          std::to_string(sbv::kBudgetAutoRows) + " rows), 1, 2, 4 or 8");
   val_cmd->add_option("--junit", val.junit, "Also write the gates as JUnit XML to this file");
   val_cmd->add_option("--out", val.out, "Output folder (created if missing)")->required();
 
@@ -750,7 +773,7 @@ int main(int argc, char** argv) {
   } catch (const sbv::Error& e) {
     // Library errors name the field; the front end names the option.
     static const std::pair<const char*, const char*> kOptionOf[] = {
-        {"particle_scale", "--particle-scale"}, {"fade", "--fade"}, {"method", "--method"}, {"size", "--size"}};
+        {"particle_scale", "--particle-scale"}, {"budget_scale", "--budget-scale"}, {"fade", "--fade"}, {"method", "--method"}, {"size", "--size"}};
     std::string msg = e.what();
     if (e.where().file.empty())
       for (const auto& [field, option] : kOptionOf)

@@ -88,6 +88,68 @@ inline float shader_exp(float x) {
   return x != x ? x : er * scale;
 }
 
+// 2^x in float, as shader_exp: the reduction x = n + f, |f| <= 1/2, is
+// exact, then e^(f ln 2) by the same polynomial. Relative error under
+// 1.2e-7; exp2(0) = 1 and exp2 of an integer in [-126, 127] exact.
+// Saturates at 2^-126 and 2^127.5 (just under); NaN gives NaN. Branch-free.
+inline float shader_exp2(float x) {
+  const float xc = std::min(std::max(x, -126.0f), 127.49998f);  // n <= 127
+  const float shifter = 12582912.0f;  // 1.5 * 2^23
+  const float t = xc + shifter;
+  const float n = t - shifter;
+  const float r = (xc - n) * 0.693147180559945309f;
+  float p = 1.9875691500e-4f;
+  p = p * r + 1.3981999507e-3f;
+  p = p * r + 8.3334519073e-3f;
+  p = p * r + 4.1665795894e-2f;
+  p = p * r + 1.6666665459e-1f;
+  p = p * r + 5.0000001201e-1f;
+  const float er = p * r * r + r + 1.0f;
+  uint32_t tb;
+  std::memcpy(&tb, &t, 4);
+  const uint32_t bits = (tb - 0x4B400000u + 127u) << 23;
+  float scale;
+  std::memcpy(&scale, &bits, 4);
+  return x != x ? x : er * scale;
+}
+
+// log(1 + x) in float, x > -1, the same bits everywhere and branch-free:
+// u = 1 + x rounded, log u from its exponent and Cephes' degree-9
+// polynomial on the mantissa in [sqrt(1/2), sqrt(2)), then Kahan's
+// correction log(u) x / (u - 1) for the rounding of u (x itself where u is
+// 1). Relative error under 3e-7 (tests/test_volume.cpp). +inf gives +inf,
+// NaN gives NaN.
+inline float shader_log1p(float x) {
+  const float u = 1.0f + x;
+  uint32_t ub;
+  std::memcpy(&ub, &u, 4);
+  // u = 2^e m, m in [1/2, 1); then m in [sqrt(1/2), sqrt(2)) by moving a factor 2.
+  float e = float(int((ub >> 23) & 0xffu) - 126);
+  const uint32_t mb = (ub & 0x807fffffu) | 0x3f000000u;
+  float m;
+  std::memcpy(&m, &mb, 4);
+  const bool low = m < 0.707106781186547524f;
+  e = low ? e - 1.0f : e;
+  m = low ? m + m - 1.0f : m - 1.0f;
+  const float z = m * m;
+  float y = 7.0376836292e-2f;
+  y = y * m - 1.1514610310e-1f;
+  y = y * m + 1.1676998740e-1f;
+  y = y * m - 1.2420140846e-1f;
+  y = y * m + 1.4249322787e-1f;
+  y = y * m - 1.6668057665e-1f;
+  y = y * m + 2.0000714765e-1f;
+  y = y * m - 2.4999993993e-1f;
+  y = y * m + 3.3333331174e-1f;
+  y = y * m * z;
+  y = y + e * -2.12194440e-4f;
+  y = y - 0.5f * z;
+  const float log_u = (m + y) + e * 0.693359375f;
+  const float corrected = log_u * (x / (u - 1.0f));
+  const bool pass = u == 1.0f || x != x || x == std::numeric_limits<float>::infinity();
+  return pass ? x : corrected;
+}
+
 // Moller-Trumbore in double for the ray o + t d and the triangle
 // p0 + b1 e1 + b2 e2, given s = o - p0: the distance t to the triangle's
 // plane and the barycentrics of vertices 1 and 2, whether or not they lie

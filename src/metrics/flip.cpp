@@ -25,27 +25,41 @@ vec3 xyz_to_linrgb(const vec3& c) {
 // One channel of an image, as doubles.
 using Channel = Plane<double>;
 
-// Separable convolution with replicate padding.
+// Separable convolution with replicate padding. Each output is the sum
+// over taps in tap order, s = 0 then s += w_i v_i (i = -r..r), then
+// weighted into the output term by term; the loops run over x innermost
+// (a padded row, whole rows of the first pass) so that they vectorise,
+// with every sum in that order.
 Channel convolve(const Channel& in, const SeparableKernel& k) {
   const int W = in.width, H = in.height, r = k.radius;
   Channel out(W, H, 0.0);
   for (const SeparableKernel::Term& t : k.terms) {
     Channel tmp(W, H, 0.0);
     parallel_rows(H, 16, [&](int y0, int y1) {
-      for (int y = y0; y < y1; ++y)
-        for (int x = 0; x < W; ++x) {
-          double s = 0;
-          for (int i = -r; i <= r; ++i) s += t.x[size_t(i + r)] * in(std::clamp(x + i, 0, W - 1), y);
-          tmp(x, y) = s;
+      std::vector<double> pad(size_t(W + 2 * r));
+      for (int y = y0; y < y1; ++y) {
+        const double* row = in.row(y);
+        for (int i = 0; i < W + 2 * r; ++i) pad[size_t(i)] = row[std::clamp(i - r, 0, W - 1)];
+        double* acc = tmp.row(y);
+        for (int i = 0; i <= 2 * r; ++i) {
+          const double w = t.x[size_t(i)];
+          const double* src = pad.data() + i;
+          for (int x = 0; x < W; ++x) acc[x] += w * src[x];
         }
+      }
     });
     parallel_rows(H, 16, [&](int y0, int y1) {
-      for (int y = y0; y < y1; ++y)
-        for (int x = 0; x < W; ++x) {
-          double s = 0;
-          for (int j = -r; j <= r; ++j) s += t.y[size_t(j + r)] * tmp(x, std::clamp(y + j, 0, H - 1));
-          out(x, y) += t.weight * s;
+      std::vector<double> acc(static_cast<size_t>(W));
+      for (int y = y0; y < y1; ++y) {
+        std::fill(acc.begin(), acc.end(), 0.0);
+        for (int j = 0; j <= 2 * r; ++j) {
+          const double w = t.y[size_t(j)];
+          const double* src = tmp.row(std::clamp(y + j - r, 0, H - 1));
+          for (int x = 0; x < W; ++x) acc[size_t(x)] += w * src[x];
         }
+        double* o = out.row(y);
+        for (int x = 0; x < W; ++x) o[x] += t.weight * acc[size_t(x)];
+      }
     });
   }
   return out;
@@ -159,58 +173,63 @@ SeparableKernel feature_kernel(double ppd, bool point) {
   return k;
 }
 
-Plane<float> ldr_flip(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd) {
-  const int W = reference.width, H = reference.height;
+FlipSide flip_side(const Plane<vec3f>& img, double ppd) {
+  const int W = img.width, H = img.height;
   // Opponent space, and the normalised achromatic channel for features.
-  auto opponent = [&](const Plane<vec3f>& img, Channel* ch) {
-    for (int c = 0; c < 3; ++c) ch[c] = Channel(W, H);
-    for (int y = 0; y < H; ++y)
-      for (int x = 0; x < W; ++x) {
-        const vec3 o = linrgb_to_ycxcz(glm::clamp(vec3(img(x, y)), 0.0, 1.0));
-        for (int c = 0; c < 3; ++c) ch[c](x, y) = o[c];
-      }
-  };
-  Channel r[3], t[3];
-  opponent(reference, r);
-  opponent(test, t);
-  // Colour pipeline: CSF filtering, back to linear RGB clamped to the unit
-  // cube, Hunt-adjusted L*a*b*, HyAB, compressed and redistributed.
-  Channel rf[3], tf[3];
-  for (int c = 0; c < 3; ++c) {
-    const SeparableKernel k = csf_kernel(ppd, c);
-    rf[c] = convolve(r[c], k);
-    tf[c] = convolve(t[c], k);
-  }
-  // Feature pipeline on (Y + 16) / 116 of the unfiltered images.
-  Channel ry(W, H), ty(W, H);
-  for (size_t i = 0; i < ry.size(); ++i) {
-    ry.data[i] = (r[0].data[i] + 16.0) / 116.0;
-    ty.data[i] = (t[0].data[i] + 16.0) / 116.0;
-  }
+  Channel o[3];
+  for (int c = 0; c < 3; ++c) o[c] = Channel(W, H);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const vec3 v = linrgb_to_ycxcz(glm::clamp(vec3(img(x, y)), 0.0, 1.0));
+      for (int c = 0; c < 3; ++c) o[c](x, y) = v[c];
+    }
+  FlipSide side;
+  side.lab = Plane<vec3>(W, H);
+  side.edge = Channel(W, H);
+  side.point = Channel(W, H);
+  // Colour: CSF filtering, back to linear RGB clamped to the unit cube,
+  // Hunt-adjusted L*a*b*.
+  Channel f[3];
+  for (int c = 0; c < 3; ++c) f[c] = convolve(o[c], csf_kernel(ppd, c));
+  for (size_t i = 0; i < side.lab.size(); ++i)
+    side.lab.data[i] = hunt_adjust(linrgb_to_lab(glm::clamp(ycxcz_to_linrgb(vec3(f[0].data[i], f[1].data[i], f[2].data[i])), 0.0, 1.0)));
+  // Features on (Y + 16) / 116 of the unfiltered image: the edge and point
+  // detectors' magnitudes.
+  Channel y(W, H);
+  for (size_t i = 0; i < y.size(); ++i) y.data[i] = (o[0].data[i] + 16.0) / 116.0;
   const SeparableKernel edge = feature_kernel(ppd, false), point = feature_kernel(ppd, true);
   auto transposed = [](SeparableKernel k) {
     for (auto& term : k.terms) std::swap(term.x, term.y);
     return k;
   };
-  const SeparableKernel edge_y = transposed(edge), point_y = transposed(point);
-  const Channel rex = convolve(ry, edge), rey = convolve(ry, edge_y), rpx = convolve(ry, point), rpy = convolve(ry, point_y);
-  const Channel tex = convolve(ty, edge), tey = convolve(ty, edge_y), tpx = convolve(ty, point), tpy = convolve(ty, point_y);
+  const Channel ex = convolve(y, edge), ey = convolve(y, transposed(edge)), px = convolve(y, point), py = convolve(y, transposed(point));
+  for (size_t i = 0; i < y.size(); ++i) {
+    side.edge.data[i] = std::hypot(ex.data[i], ey.data[i]);
+    side.point.data[i] = std::hypot(px.data[i], py.data[i]);
+  }
+  return side;
+}
+
+Plane<float> ldr_flip(const FlipSide& reference, const FlipSide& test) {
+  const int W = reference.lab.width, H = reference.lab.height;
   const double c_max = cmax();
   Plane<float> out(W, H, 0.0f);
   parallel_rows(H, 16, [&](int y0, int y1) {
     for (int y = y0; y < y1; ++y)
       for (int x = 0; x < W; ++x) {
         const size_t i = out.index(x, y);
-        const vec3 a = hunt_adjust(linrgb_to_lab(glm::clamp(ycxcz_to_linrgb(vec3(rf[0].data[i], rf[1].data[i], rf[2].data[i])), 0.0, 1.0)));
-        const vec3 b = hunt_adjust(linrgb_to_lab(glm::clamp(ycxcz_to_linrgb(vec3(tf[0].data[i], tf[1].data[i], tf[2].data[i])), 0.0, 1.0)));
-        const double dc = redistribute(std::pow(hyab(a, b), kQc), c_max);
-        const double de = std::abs(std::hypot(rex.data[i], rey.data[i]) - std::hypot(tex.data[i], tey.data[i]));
-        const double dp = std::abs(std::hypot(tpx.data[i], tpy.data[i]) - std::hypot(rpx.data[i], rpy.data[i]));
+        const double dc = redistribute(std::pow(hyab(reference.lab.data[i], test.lab.data[i]), kQc), c_max);
+        const double de = std::abs(reference.edge.data[i] - test.edge.data[i]);
+        const double dp = std::abs(test.point.data[i] - reference.point.data[i]);
         const double df = std::pow(std::clamp(std::max(de, dp), 0.0, 1.0) / std::sqrt(2.0), kQf);
         out.data[i] = float(std::pow(dc, 1.0 - df));
       }
   });
   return out;
+}
+
+Plane<float> ldr_flip(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd) {
+  return ldr_flip(flip_side(reference, ppd), flip_side(test, ppd));
 }
 
 ExposureRange flip_exposures(const Plane<vec3f>& reference) {
@@ -238,23 +257,42 @@ ExposureRange flip_exposures(const Plane<vec3f>& reference) {
   return e;
 }
 
-Plane<float> hdr_flip(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd, ExposureRange* used) {
-  const ExposureRange e = flip_exposures(reference);
-  if (used) *used = e;
-  Plane<float> out(reference.width, reference.height, 0.0f);
+namespace {
+
+// The image tone-mapped at exposure k of e.
+Plane<vec3f> tone_mapped(const Plane<vec3f>& img, const ExposureRange& e, int k) {
   const double step = e.count > 1 ? (e.stop - e.start) / (e.count - 1) : 0.0;
-  for (int k = 0; k < e.count; ++k) {
-    const double scale = std::exp2(e.start + k * step);
-    auto tone_map = [&](const Plane<vec3f>& img) {
-      Plane<vec3f> o(img.width, img.height);
-      for (size_t i = 0; i < img.size(); ++i)
-        for (int c = 0; c < 3; ++c) o.data[i][c] = float(aces(scale * std::max(0.0f, img.data[i][c])));
-      return o;
-    };
-    const Plane<float> f = ldr_flip(tone_map(reference), tone_map(test), ppd);
+  const double scale = std::exp2(e.start + k * step);
+  Plane<vec3f> o(img.width, img.height);
+  for (size_t i = 0; i < img.size(); ++i)
+    for (int c = 0; c < 3; ++c) o.data[i][c] = float(aces(scale * std::max(0.0f, img.data[i][c])));
+  return o;
+}
+
+}  // namespace
+
+FlipReference flip_reference(const Plane<vec3f>& reference, double ppd) {
+  FlipReference f;
+  f.ppd = ppd;
+  f.exposures = flip_exposures(reference);
+  for (int k = 0; k < f.exposures.count; ++k) f.hdr.push_back(flip_side(tone_mapped(reference, f.exposures, k), ppd));
+  f.ldr = flip_side(reference, ppd);
+  return f;
+}
+
+Plane<float> hdr_flip(const FlipReference& reference, const Plane<vec3f>& test) {
+  Plane<float> out(test.width, test.height, 0.0f);
+  for (int k = 0; k < reference.exposures.count; ++k) {
+    const Plane<float> f = ldr_flip(reference.hdr[size_t(k)], flip_side(tone_mapped(test, reference.exposures, k), reference.ppd));
     for (size_t i = 0; i < out.size(); ++i) out.data[i] = std::max(out.data[i], f.data[i]);
   }
   return out;
+}
+
+Plane<float> hdr_flip(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd, ExposureRange* used) {
+  const FlipReference f = flip_reference(reference, ppd);
+  if (used) *used = f.exposures;
+  return hdr_flip(f, test);
 }
 
 FlipPool pool_flip(const Plane<float>& flip) {
@@ -291,13 +329,19 @@ FlipPool pool_flip(const Plane<float>& flip) {
   return p;
 }
 
+nlohmann::json flip_metrics(const FlipReference& reference, const Plane<vec3f>& test, Plane<float>* hdr_map, FlipSide* ldr_side) {
+  *hdr_map = hdr_flip(reference, test);
+  FlipSide side = flip_side(test, reference.ppd);
+  const nlohmann::json j = {{"ppd", reference.ppd},
+                            {"hdr", to_json(pool_flip(*hdr_map))},
+                            {"ldr", to_json(pool_flip(ldr_flip(reference.ldr, side)))},
+                            {"exposures", {{"start", reference.exposures.start}, {"stop", reference.exposures.stop}, {"count", reference.exposures.count}}}};
+  if (ldr_side) *ldr_side = std::move(side);
+  return j;
+}
+
 nlohmann::json flip_metrics(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd, Plane<float>* hdr_map) {
-  ExposureRange e;
-  *hdr_map = hdr_flip(reference, test, ppd, &e);
-  return {{"ppd", ppd},
-          {"hdr", to_json(pool_flip(*hdr_map))},
-          {"ldr", to_json(pool_flip(ldr_flip(reference, test, ppd)))},
-          {"exposures", {{"start", e.start}, {"stop", e.stop}, {"count", e.count}}}};
+  return flip_metrics(flip_reference(reference, ppd), test, hdr_map);
 }
 
 nlohmann::json to_json(const FlipPool& p) {

@@ -53,20 +53,44 @@ SeparableKernel csf_kernel(double ppd, int channel);
 // version is the transpose.
 SeparableKernel feature_kernel(double ppd, bool point);
 
+// What LDR-ꟻLIP reads of one image (inputs clamped to [0, 1]): its
+// CSF-filtered colour in Hunt-adjusted L*a*b*, and the magnitudes of its
+// edge and point features. An image compared with many (the reference
+// with every method) is prepared once.
+struct FlipSide {
+  Plane<vec3> lab;
+  Plane<double> edge, point;
+};
+FlipSide flip_side(const Plane<vec3f>& img, double ppd);
+
 // Per-pixel ꟻLIP in [0, 1] between reference and test (same size).
 // LDR: the inputs clamped to [0, 1]. HDR: the maximum of LDR-ꟻLIP over
 // exposures from start to stop (ACES tone-mapped); `exposures` receives
 // start, stop and their count.
+Plane<float> ldr_flip(const FlipSide& reference, const FlipSide& test);
 Plane<float> ldr_flip(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd);
 struct ExposureRange {
   double start = 0, stop = 0;
   int count = 0;
 };
 ExposureRange flip_exposures(const Plane<vec3f>& reference);
+// The reference prepared once for HDR- and LDR-ꟻLIP against any number of
+// test images: its exposure range and its side at each exposure and
+// unexposed.
+struct FlipReference {
+  double ppd = 0;
+  ExposureRange exposures;
+  std::vector<FlipSide> hdr;
+  FlipSide ldr;
+};
+FlipReference flip_reference(const Plane<vec3f>& reference, double ppd);
+Plane<float> hdr_flip(const FlipReference& reference, const Plane<vec3f>& test);
 Plane<float> hdr_flip(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd, ExposureRange* exposures = nullptr);
 
 // The flip group's results for one frame: ppd, HDR- and LDR-ꟻLIP pooled,
-// the exposure range; *hdr_map receives the HDR-ꟻLIP map.
+// the exposure range; *hdr_map receives the HDR-ꟻLIP map, and *ldr_side
+// (if given) the test image's LDR side.
+nlohmann::json flip_metrics(const FlipReference& reference, const Plane<vec3f>& test, Plane<float>* hdr_map, FlipSide* ldr_side = nullptr);
 nlohmann::json flip_metrics(const Plane<vec3f>& reference, const Plane<vec3f>& test, double ppd, Plane<float>* hdr_map);
 
 // Pooled like NVIDIA's tool: mean, weighted median and quartiles (each

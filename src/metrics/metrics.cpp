@@ -4,6 +4,8 @@
 #include "shade/volume.h"
 #include "util/error.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -36,9 +38,13 @@ ErrorStats stats_of(size_t n, Value&& value, At&& at) {
   if (s.count == 0) { s.max_x = s.max_y = -1; return s; }
   s.mean = sum / double(s.count);
   s.rmse = std::sqrt(sum2 / double(s.count));
+  // Percentiles in increasing order, each selected among the values above
+  // the one before (nth_element leaves them to its right): n + n/2 + n/20.
+  size_t from = 0;
   auto pct = [&](double p) {
     const size_t k = std::min(finite.size() - 1, size_t(std::floor(p * double(finite.size() - 1) + 0.5)));
-    std::nth_element(finite.begin(), finite.begin() + ptrdiff_t(k), finite.end());
+    if (k >= from) std::nth_element(finite.begin() + ptrdiff_t(from), finite.begin() + ptrdiff_t(k), finite.end());
+    from = k + 1;
     return finite[k];
   };
   s.p50 = pct(0.50);
@@ -132,27 +138,59 @@ int flat_particle_id(const Scene& scene, int system, int index) {
 }
 
 std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double t, const Plane<float>& distance) {
-  const auto ps = view_particles(scene, world_from_nodes(scene, t), view, nullptr);
-  std::vector<ExactPair> out;
-  for (const ViewParticle& p : ps) {
-    const PixelRect bounds = sphere_raster_bounds(view, p.p, p.r);
-    const int id = flat_particle_id(scene, p.system, p.index);
-    for (int y = bounds.y0; y < bounds.y1; ++y)
-      for (int x = bounds.x0; x < bounds.x1; ++x) {
-        const vec3 v = camera_ray_direction(view, x + 0.5, y + 0.5);
-        const SphereChord ch = ray_sphere_chord(p.p, p.r, v);
-        if (!ch.hit) continue;
-        const double t_near = view.znear / -v.z;
-        if (!(ch.tc + ch.w > t_near)) continue;  // wholly in front of the near plane on this ray
-        const double D = distance(x, y);
-        const double ds = clip_chord(ch, t_near, std::isfinite(D) ? D : inf).length;
-        out.push_back(ExactPair{x, y, id, ds, -std::expm1(-p.tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
-      }
+  const auto ps = view_particles(scene, world_from_nodes(scene, t), view, nullptr);  // in flat-id order
+  // Particles binned by bands of rows; each band makes its pairs row by
+  // row, a row's sorted by x with a stable counting sort (particles stay in
+  // id order within a pixel): (y, x, particle) order with no global sort.
+  constexpr int kBandRows = 8;
+  const int bands = (view.height + kBandRows - 1) / kBandRows;
+  std::vector<PixelRect> bounds(ps.size());
+  std::vector<int> ids(ps.size());
+  std::vector<std::vector<uint32_t>> in_band(size_t(std::max(bands, 0)));
+  for (size_t i = 0; i < ps.size(); ++i) {
+    bounds[i] = sphere_raster_bounds(view, ps[i].p, ps[i].r);
+    ids[i] = flat_particle_id(scene, ps[i].system, ps[i].index);
+    if (bounds[i].y0 >= bounds[i].y1 || bounds[i].x0 >= bounds[i].x1) continue;
+    for (int b = bounds[i].y0 / kBandRows; b <= (bounds[i].y1 - 1) / kBandRows; ++b) in_band[size_t(b)].push_back(uint32_t(i));
   }
-  std::sort(out.begin(), out.end(), [](const ExactPair& a, const ExactPair& b) {
-    if (a.y != b.y) return a.y < b.y;
-    if (a.x != b.x) return a.x < b.x;
-    return a.particle < b.particle;
+  std::vector<std::vector<ExactPair>> per_band(in_band.size());
+  tbb::parallel_for(size_t(0), in_band.size(), [&](size_t b) {
+    std::vector<ExactPair>& out = per_band[b];
+    std::vector<ExactPair> sorted;
+    std::vector<uint32_t> start(size_t(view.width) + 1);
+    const int y1 = std::min(view.height, int(b + 1) * kBandRows);
+    for (int y = int(b) * kBandRows; y < y1; ++y) {
+      const size_t row = out.size();  // the row's pairs are out[row, end): (particle, x) order, then sorted by x
+      for (uint32_t i : in_band[b]) {
+        const PixelRect& r = bounds[i];
+        if (y < r.y0 || y >= r.y1) continue;
+        const ViewParticle& p = ps[i];
+        for (int x = r.x0; x < r.x1; ++x) {
+          const vec3 v = camera_ray_direction(view, x + 0.5, y + 0.5);
+          const SphereChord ch = ray_sphere_chord(p.p, p.r, v);
+          if (!ch.hit) continue;
+          const double t_near = view.znear / -v.z;
+          if (!(ch.tc + ch.w > t_near)) continue;  // wholly in front of the near plane on this ray
+          const double D = distance(x, y);
+          const double ds = clip_chord(ch, t_near, std::isfinite(D) ? D : inf).length;
+          out.push_back(ExactPair{x, y, ids[i], ds, -std::expm1(-p.tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
+        }
+      }
+      std::fill(start.begin(), start.end(), 0u);
+      for (size_t k = row; k < out.size(); ++k) ++start[size_t(out[k].x) + 1];
+      for (size_t x = 1; x < start.size(); ++x) start[x] += start[x - 1];
+      sorted.resize(out.size() - row);
+      for (size_t k = row; k < out.size(); ++k) sorted[start[size_t(out[k].x)]++] = out[k];
+      std::copy(sorted.begin(), sorted.end(), out.begin() + ptrdiff_t(row));
+    }
+  });
+  // The bands concatenated in order, in parallel, each freed once copied.
+  std::vector<size_t> offset(per_band.size() + 1, 0);
+  for (size_t b = 0; b < per_band.size(); ++b) offset[b + 1] = offset[b] + per_band[b].size();
+  std::vector<ExactPair> out(offset.back());
+  tbb::parallel_for(size_t(0), per_band.size(), [&](size_t b) {
+    std::copy(per_band[b].begin(), per_band[b].end(), out.begin() + ptrdiff_t(offset[b]));
+    std::vector<ExactPair>().swap(per_band[b]);
   });
   return out;
 }
@@ -161,19 +199,38 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
                                  const std::vector<ExactPair>& exact) {
   FragmentMetrics fm;
   fm.fragments = log.size();
-  auto key = [&](int x, int y, int id) { return (uint64_t(uint32_t(y)) * uint64_t(view.width) + uint64_t(uint32_t(x))) * 0x100000000ull + uint64_t(uint32_t(id)); };
-  std::vector<std::pair<uint64_t, size_t>> logged;
-  logged.reserve(log.size());
-  for (size_t i = 0; i < log.size(); ++i) logged.push_back({key(log[i].x, log[i].y, flat_particle_id(scene, log[i].system, log[i].index)), i});
-  std::sort(logged.begin(), logged.end());
+  if (log.size() >= size_t(UINT32_MAX)) throw Error({"", "fragment log"}, "more than 2^32 fragments", ErrorKind::size);
+  // The log bucketed by pixel (counting sort), each pixel's fragments in
+  // (particle, log index) order: a pair matches the first fragment of its
+  // particle at its pixel, found by binary search within the pixel.
+  const size_t pixels = size_t(view.width) * size_t(view.height);
+  auto pixel_of = [&](int x, int y) { return size_t(y) * size_t(view.width) + size_t(x); };
+  std::vector<uint32_t> start(pixels + 1, 0);
+  for (const SplatFragment& f : log) {
+    if (f.x < 0 || f.y < 0 || f.x >= view.width || f.y >= view.height) throw Error({"", "fragment log"}, "a fragment outside the particle target", ErrorKind::size);
+    ++start[pixel_of(f.x, f.y) + 1];
+  }
+  for (size_t p = 1; p <= pixels; ++p) start[p] += start[p - 1];
+  std::vector<std::pair<int, uint32_t>> by_pixel(log.size());  // (flat particle id, log index)
+  {
+    std::vector<uint32_t> next(start.begin(), start.end() - 1);
+    for (size_t i = 0; i < log.size(); ++i)
+      by_pixel[next[pixel_of(log[i].x, log[i].y)]++] = {flat_particle_id(scene, log[i].system, log[i].index), uint32_t(i)};
+  }
+  tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
+    if (start[p + 1] - start[p] > 1) std::sort(by_pixel.begin() + start[p], by_pixel.begin() + start[p + 1]);
+  });
   std::vector<double> ds_abs, ds_rel, al;
   std::vector<PixelXY> w_abs, w_rel, w_al;
+  for (auto* v : {&ds_abs, &ds_rel, &al}) v->reserve(std::min(exact.size(), log.size()));
+  for (auto* v : {&w_abs, &w_rel, &w_al}) v->reserve(std::min(exact.size(), log.size()));
   std::vector<char> matched(log.size(), 0);
   int last_missed_x = -1, last_missed_y = -1;
   for (const ExactPair& e : exact) {
-    const uint64_t k = key(e.x, e.y, e.particle);
-    auto it = std::lower_bound(logged.begin(), logged.end(), std::make_pair(k, size_t(0)));
-    const bool found = it != logged.end() && it->first == k;
+    const size_t p = pixel_of(e.x, e.y);
+    const auto first = by_pixel.begin() + start[p], last = by_pixel.begin() + start[p + 1];
+    const auto it = std::lower_bound(first, last, std::make_pair(e.particle, 0u));
+    const bool found = it != last && it->first == e.particle;
     if (e.ds > 0) ++fm.exact_pairs;
     if (!found) {
       if (e.ds > 0) {

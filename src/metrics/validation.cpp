@@ -9,6 +9,8 @@
 
 #include <chrono>
 #include <deque>
+#include <memory>
+#include <mutex>
 #include <optional>
 
 namespace sbv {
@@ -115,12 +117,23 @@ nlohmann::json candidate_metrics(const ChannelImage& c, const ChannelImage& ref,
 // The reference of one frame and what every method shares, each computed
 // once (by the metric groups' prepare hooks, before the methods run).
 struct FrameRef {
+  FrameRef(const Scene& s, const ValidateOptions& o, double time) : scene(s), opt(o), t(time), budget(budget_size(o)) {}
+
   const Scene& scene;
   const ValidateOptions& opt;
   double t = 0;
   ChannelImage ref;             // the chosen density model, output resolution
   Plane<float> distance;  // exact distance map
-  nlohmann::json reference_stages;  // its time and the method-independent budget stages
+  nlohmann::json reference_stages = nlohmann::json::object();  // its time and the method-independent budget stages
+
+  // The budget's view: its size, and where that is smaller than the
+  // output its own reference and exact distance map (budget group).
+  TargetSize budget{0, 0};
+  ChannelImage budget_ref_;
+  Plane<float> budget_distance_;
+  bool budget_scaled() const { return budget.width != opt.width || budget.height != opt.height; }
+  const ChannelImage& budget_ref() const { return budget_scaled() ? budget_ref_ : ref; }
+  const Plane<float>& budget_distance() const { return budget_scaled() ? budget_distance_ : distance; }
 
   const std::vector<ExactPair>& exact() {  // exact (pixel, particle) pairs, output resolution
     if (!exact_) exact_ = exact_pairs(scene, make_view(scene, opt.camera, t, opt.width, opt.height), t, distance);
@@ -133,28 +146,58 @@ struct FrameRef {
   // The exact pairs at the particle target's resolution (the same for every
   // method: they share the particle scale).
   const std::vector<ExactPair>& target_exact() {
-    if (!target_exact_) {
+    if (!target_) {
       const TargetSize ts = particle_target_size(opt.width, opt.height, opt.base.particle_scale);
       if (ts.width == opt.width && ts.height == opt.height) {
-        target_exact_ = exact();
+        target_ = &exact();
       } else {
         ReferenceOptions ro;
         ro.density = opt.density;
         ro.blend = false;  // only the distance map is read
         const ChannelImage tref = render_reference(scene, opt.camera, t, ts.width, ts.height, ro, nullptr);
         target_exact_ = exact_pairs(scene, make_view(scene, opt.camera, t, ts.width, ts.height), t, channel_plane(tref, "distance"));
+        target_ = &*target_exact_;
       }
     }
-    return *target_exact_;
+    return *target_;
   }
-  const std::vector<ExactPair>& target_exact() const { return *target_exact_; }
+  const std::vector<ExactPair>& target_exact() const { return *target_; }
   const Plane<char>& cut_mask() const { return *cut_; }
 
   std::optional<std::vector<ExactPair>> exact_, target_exact_;
+  const std::vector<ExactPair>* target_ = nullptr;  // exact_ or target_exact_
   std::optional<Plane<char>> cut_;
   // The reference's own frame-to-frame LDR-FLIP (mean) with the frame n
-  // before, for the temporal FLIP of each method (flip group).
+  // before, for the temporal FLIP of each method, and the reference
+  // prepared for FLIP once for every method (flip group).
   std::map<int, double> ref_temporal_flip;
+  std::optional<FlipReference> flip;
+};
+
+// A renderer and a fragment log, lent to one method's frame at a time: their
+// storage is kept from one render and frame to the next (fresh pages are
+// dear), and there are only as many as method tasks run at once.
+struct Workspace {
+  SplatRenderer renderer;
+  std::vector<SplatFragment> log;
+};
+class WorkspacePool {
+ public:
+  std::unique_ptr<Workspace> take() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (free_.empty()) return std::make_unique<Workspace>();
+    std::unique_ptr<Workspace> w = std::move(free_.back());
+    free_.pop_back();
+    return w;
+  }
+  void give(std::unique_ptr<Workspace> w) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    free_.push_back(std::move(w));
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<Workspace>> free_;
 };
 
 // One method on one frame: its render, and what metrics derive from it,
@@ -166,12 +209,14 @@ struct MethodFrame {
   SplatOptions so;  // the method's options
   ChannelImage img;
   SplatStats stats;
-  std::vector<SplatFragment> log;  // when a group needs it
-  Plane<float> flip_map;           // HDR-FLIP of this frame (flip group)
-  SplatRenderer renderer;          // every render of this method and frame, its targets reused
+  std::vector<SplatFragment>& log;  // when a group needs it
+  SplatRenderer& renderer;          // every render of this method and frame, its targets reused
+  Plane<float> flip_map;            // HDR-FLIP of this frame (flip group)
 
-  // The frame rendered with options o (valid until the next render).
-  const ChannelImage& render(const SplatOptions& o) { return renderer.render(scene, opt.camera, frame.t, opt.width, opt.height, o, nullptr); }
+  // The frame rendered with options o, at the output's size or w x h
+  // (valid until the next render).
+  const ChannelImage& render(const SplatOptions& o) { return render(o, opt.width, opt.height); }
+  const ChannelImage& render(const SplatOptions& o, int w, int h) { return renderer.render(scene, opt.camera, frame.t, w, h, o, nullptr); }
   // The coverage-exact render: the budget's coverage stage, and the artifact
   // scores are taken on it so that quad-edge coverage error (scored on its
   // own) does not count as clipping or popping.
@@ -241,7 +286,9 @@ double alpha_mse(const ChannelImage& img, const ChannelImage& ref) {
 // here), plus what is left with every stage exact (float rounding). The
 // contributions and the residual sum to the total. `single` holds the
 // alpha MSE of the one-stage renders the budget already made, by label.
-nlohmann::json shapley_budget(MethodFrame& m, const std::map<std::string, double>& single) {
+nlohmann::json shapley_budget(MethodFrame& m, const std::map<std::string, double>& single, const ChannelImage& img) {
+  const FrameRef& f = m.frame;
+  const ChannelImage& ref = f.budget_ref();
   std::vector<const BudgetStage*> active;
   for (const BudgetStage& st : budget_stages())
     if ((!st.present || st.present(m.so)) && st.make_exact && !m.so.method->absent_note(st.label)) active.push_back(&st);
@@ -249,7 +296,7 @@ nlohmann::json shapley_budget(MethodFrame& m, const std::map<std::string, double
   std::vector<double> mse(size_t(1) << k);
   for (size_t mask = 0; mask < mse.size(); ++mask) {
     if (mask == 0) {
-      mse[0] = alpha_mse(m.img, m.frame.ref);
+      mse[0] = alpha_mse(img, ref);
       continue;
     }
     if ((mask & (mask - 1)) == 0) {  // one stage: rendered already, one at a time
@@ -263,8 +310,8 @@ nlohmann::json shapley_budget(MethodFrame& m, const std::map<std::string, double
     }
     SplatOptions o = m.so;
     for (int i = 0; i < k; ++i)
-      if (mask & (size_t(1) << i)) active[size_t(i)]->make_exact(o, &m.frame.distance.data);
-    mse[mask] = alpha_mse(m.render(o), m.frame.ref);
+      if (mask & (size_t(1) << i)) active[size_t(i)]->make_exact(o, &f.budget_distance().data);
+    mse[mask] = alpha_mse(m.render(o, f.budget.width, f.budget.height), ref);
   }
   // w(s) = s! (k - s - 1)! / k!
   auto weight = [&](int s) {
@@ -298,10 +345,15 @@ nlohmann::json shapley_budget(MethodFrame& m, const std::map<std::string, double
           {"top", total > 0 ? nlohmann::json(top) : nlohmann::json(nullptr)}};
 }
 
-// Each stage of kBudgetStages made exact on its own, then all together.
+// Each stage of kBudgetStages made exact on its own, then all together, at
+// the budget's size (the method's frame, or a render of its own).
 void budget_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
-  const ChannelImage& ref = m.frame.ref;
-  const double total_a = rmse_alpha(m.img, ref), total_r = rmse_radiance(m.img, ref);
+  const FrameRef& f = m.frame;
+  const ChannelImage& ref = f.budget_ref();
+  const int W = f.budget.width, H = f.budget.height;
+  const ChannelImage own = f.budget_scaled() ? m.render(m.so, W, H) : ChannelImage();
+  const ChannelImage& img = f.budget_scaled() ? own : m.img;
+  const double total_a = rmse_alpha(img, ref), total_r = rmse_radiance(img, ref);
   nlohmann::json stages = nlohmann::json::array();
   std::map<std::string, double> single;  // alpha MSE of each one-stage render, for the Shapley split
   auto measured = [&](const char* label, const ChannelImage& e) {
@@ -318,33 +370,42 @@ void budget_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
     if (st.present && !st.present(m.so)) continue;
     if (const char* note = m.so.method->absent_note(st.label)) unchanged(st.label, note);
     else if (!st.make_exact) unchanged(st.label, st.note);
-    else if (st.is_coverage_render) measured(st.label, m.coverage_render());
+    else if (st.is_coverage_render && !f.budget_scaled()) measured(st.label, m.coverage_render());
     else {
       SplatOptions o = m.so;
-      st.make_exact(o, &m.frame.distance.data);
-      measured(st.label, m.render(o));
+      st.make_exact(o, &f.budget_distance().data);
+      measured(st.label, m.render(o, W, H));
     }
   }
-  measured("all of the above", m.render(all_exact(m.so, &m.frame.distance.data)));
-  fj["budget"] = {{"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"stages", stages}, {"reference_stages", m.frame.reference_stages},
-                  {"shapley", shapley_budget(m, single)}};
+  measured("all of the above", m.render(all_exact(m.so, &f.budget_distance().data), W, H));
+  fj["budget"] = {{"size", {W, H}}, {"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"stages", stages},
+                  {"reference_stages", f.reference_stages}, {"shapley", shapley_budget(m, single, img)}};
 }
 
 // Method-independent stages: the density model (article heuristic against
 // the true linear falloff) and compositing (sorted blend of exact alphas
 // against exact integration).
 void budget_prepare(FrameRef& f) {
-  const int W = f.opt.width, H = f.opt.height;
+  const int W = f.budget.width, H = f.budget.height;
+  if (f.budget_scaled()) {
+    ReferenceOptions ro;
+    ro.density = f.opt.density;
+    ro.blend = true;  // the compositing stage
+    f.budget_ref_ = render_reference(f.scene, f.opt.camera, f.t, W, H, ro, nullptr);
+    f.budget_distance_ = channel_plane(f.budget_ref_, "distance");
+  }
+  const ChannelImage& ref = f.budget_ref();
   ReferenceOptions lin;
   lin.density = density_model("linear");
   lin.blend = false;
   ReferenceOptions art;
   art.density = density_model("article");
-  const ChannelImage a = f.opt.density == density_model("article") ? f.ref : render_reference(f.scene, f.opt.camera, f.t, W, H, art, nullptr);
-  const ChannelImage l = f.opt.density == density_model("linear") ? f.ref : render_reference(f.scene, f.opt.camera, f.t, W, H, lin, nullptr);
+  const ChannelImage a = f.opt.density == density_model("article") ? ref : render_reference(f.scene, f.opt.camera, f.t, W, H, art, nullptr);
+  const ChannelImage l = f.opt.density == density_model("linear") ? ref : render_reference(f.scene, f.opt.camera, f.t, W, H, lin, nullptr);
+  f.reference_stages["size"] = {W, H};
   f.reference_stages["density_model"] = {{"alpha", to_json(error_stats(channel_error(a, "A", l, "A")))},
                                          {"tau", to_json(error_stats(channel_error(a, "tau", l, "tau")))}};
-  f.reference_stages["compositing"] = {{"radiance", to_json(error_stats(radiance_error(f.ref, f.ref, "blend.")))}};
+  f.reference_stages["compositing"] = {{"radiance", to_json(error_stats(radiance_error(ref, ref, "blend.")))}};
 }
 
 void clipping_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
@@ -384,14 +445,15 @@ double mean_of(const Plane<float>& p) {
 // [0, 1]); and the temporal ꟻLIP: the method's own frame-to-frame LDR-ꟻLIP
 // n frames apart minus the reference's, per frame pair.
 void flip_frame(MethodFrame& m, Sequence& seq, nlohmann::json& fj) {
-  const double ppd = pixels_per_degree(m.opt.flip_viewing);
-  const Plane<vec3f> ref = rgb_plane(m.frame.ref), img = rgb_plane(m.img);
-  fj["flip"] = flip_metrics(ref, img, ppd, &m.flip_map);
+  const double ppd = m.frame.flip->ppd;
+  const Plane<vec3f> img = rgb_plane(m.img);
+  FlipSide now;
+  fj["flip"] = flip_metrics(*m.frame.flip, img, &m.flip_map, &now);
   for (int n : kTemporalGaps) {
     if (int(seq.past_radiance.size()) < n) continue;
     const Plane<vec3f>& before = seq.past_radiance[seq.past_radiance.size() - size_t(n)];
     auto& t = seq.temporal[n];
-    t.first += mean_of(ldr_flip(before, img, ppd)) - m.frame.ref_temporal_flip.at(n);
+    t.first += mean_of(ldr_flip(flip_side(before, ppd), now)) - m.frame.ref_temporal_flip.at(n);
     t.second += 1;
   }
   seq.past_radiance.push_back(img);
@@ -457,21 +519,21 @@ nlohmann::json run_header(const Scene& scene, const ValidateOptions& opt, const 
 }
 
 // One frame's exact reference with what the groups share. `previous`
-// holds the references' radiance of the frames before (newest last), for
+// holds the references' LDR-FLIP sides of the frames before (newest last), for
 // the reference's own frame-to-frame FLIP.
 FrameRef reference_frame(const Scene& scene, const ValidateOptions& opt, const std::vector<const MetricGroup*>& groups,
-                         const ReferenceOptions& ro, double t, std::deque<Plane<vec3f>>& previous) {
-  FrameRef f{scene, opt, t, render_reference(scene, opt.camera, t, opt.width, opt.height, ro, nullptr), {}, nlohmann::json::object(), {}, {}, {}, {}};
+                         const ReferenceOptions& ro, double t, std::deque<FlipSide>& previous) {
+  FrameRef f(scene, opt, t);
+  f.ref = render_reference(scene, opt.camera, t, opt.width, opt.height, ro, nullptr);
   f.distance = channel_plane(f.ref, "distance");
   f.reference_stages["time"] = t;
   for (const MetricGroup* g : groups)
     if (g->prepare) g->prepare(f);
   if (std::any_of(groups.begin(), groups.end(), [](const MetricGroup* g) { return std::string(g->name) == "flip"; })) {
-    const double ppd = pixels_per_degree(opt.flip_viewing);
-    Plane<vec3f> now = rgb_plane(f.ref);
+    f.flip = flip_reference(rgb_plane(f.ref), pixels_per_degree(opt.flip_viewing));
     for (int n : kTemporalGaps)
-      if (int(previous.size()) >= n) f.ref_temporal_flip[n] = mean_of(ldr_flip(previous[previous.size() - size_t(n)], now, ppd));
-    previous.push_back(std::move(now));
+      if (int(previous.size()) >= n) f.ref_temporal_flip[n] = mean_of(ldr_flip(previous[previous.size() - size_t(n)], f.flip->ldr));
+    previous.push_back(f.flip->ldr);
     if (previous.size() > 7) previous.pop_front();
   }
   return f;
@@ -488,17 +550,25 @@ struct MethodRun {
 
 // One method on one frame: render, then each group's per-frame function.
 void method_frame(const Scene& scene, const ValidateOptions& opt, const FrameRef& f, const std::vector<const MetricGroup*>& groups,
-                  bool first, MethodRun& run) {
+                  bool first, MethodRun& run, WorkspacePool& pool) {
   bool need_log = false;
   for (const MetricGroup* g : groups) need_log |= g->needs_fragment_log;
   const auto t0 = std::chrono::steady_clock::now();
-  MethodFrame m{scene, opt, f, run.so, {}, {}, {}, {}, {}, {}, {}};
+  std::unique_ptr<Workspace> ws = pool.take();
+  MethodFrame m{scene, opt, f, run.so, {}, {}, ws->log, ws->renderer, {}, {}, {}};
   m.img = m.renderer.render(scene, opt.camera, f.t, opt.width, opt.height, run.so, &m.stats, need_log ? &m.log : nullptr);
   run.render_seconds += seconds_since(t0);
   nlohmann::json fj = {{"time", f.t}, {"render_seconds", m.stats.seconds}, {"fragments", m.stats.fragments}};
-  for (const MetricGroup* g : groups) g->frame(m, run.seq, fj);
+  nlohmann::json seconds = nlohmann::json::object();
+  for (const MetricGroup* g : groups) {
+    const auto g0 = std::chrono::steady_clock::now();
+    g->frame(m, run.seq, fj);
+    seconds[g->name] = seconds_since(g0);
+  }
+  fj["metric_seconds"] = std::move(seconds);
   if (first) run.images = MethodImages{m.img, error_image(m.img, f.ref), std::move(m.flip_map)};
   run.results["frames"].push_back(fj);
+  pool.give(std::move(ws));
 }
 
 }  // namespace
@@ -528,7 +598,7 @@ GateCatalog validate_gate_catalog() {
   for (const SplatMethodInfo& m : splat_methods()) c.methods.insert(m.name);
   for (const MetricGroup& g : table()) add_group(c, g);
   c.run_keys = {"size", "camera", "times", "methods", "metrics", "density", "particle_scale", "upsample", "distance_storage",
-                "target_storage", "fade"};
+                "target_storage", "fade", "budget_scale"};
   return c;
 }
 
@@ -556,7 +626,24 @@ nlohmann::json options_json(const Scene& scene, const ValidateOptions& opt) {
           {"upsample", opt.base.upsample == Upsample::nearest_depth ? "nearest-depth" : "bilinear"},
           {"distance_storage", opt.base.distance_half ? "float16" : "float32"},
           {"target_storage", opt.base.target_8bit ? "8bit" : "float"},
-          {"fade", opt.base.soft_fade}};
+          {"fade", opt.base.soft_fade},
+          {"budget_scale", budget_scale(opt)}};
+}
+
+int budget_scale(const ValidateOptions& opt) {
+  if (opt.budget_scale == 0) {
+    int s = 1;
+    while (s < 8 && (opt.height + s - 1) / s > kBudgetAutoRows) s *= 2;
+    return s;
+  }
+  if (opt.budget_scale != 1 && opt.budget_scale != 2 && opt.budget_scale != 4 && opt.budget_scale != 8)
+    throw Error({"", "budget_scale"}, "expected auto, 1, 2, 4 or 8; got " + std::to_string(opt.budget_scale));
+  return opt.budget_scale;
+}
+
+TargetSize budget_size(const ValidateOptions& opt) {
+  const int s = budget_scale(opt);
+  return {(opt.width + s - 1) / s, (opt.height + s - 1) / s};
 }
 
 std::string metric_group_names() { return row_names(table()); }
@@ -567,7 +654,9 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   out.results = run_header(scene, opt, groups);
   ReferenceOptions ro;
   ro.density = opt.density;
-  ro.blend = opt.metrics.empty() || opt.metrics.count("budget");  // only the compositing stage reads blend.*
+  // Only the budget's compositing stage reads blend.*, at the budget's size.
+  const TargetSize bs = budget_size(opt);
+  ro.blend = (opt.metrics.empty() || opt.metrics.count("budget")) && bs.width == opt.width && bs.height == opt.height;
   std::vector<MethodRun> runs(opt.methods.size());
   for (size_t mi = 0; mi < runs.size(); ++mi) {
     runs[mi].so = opt.base;
@@ -578,7 +667,8 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   // exact reference once, then every method as a parallel task (renders
   // nest their own parallelism; results are kept by method index).
   nlohmann::json ref_frames = nlohmann::json::array();
-  std::deque<Plane<vec3f>> previous;
+  std::deque<FlipSide> previous;  // the references' LDR-FLIP sides of the frames before, newest last
+  WorkspacePool pool;
   double ref_seconds = 0;
   for (size_t fi = 0; fi < opt.times.size(); ++fi) {
     if (opt.progress)
@@ -588,7 +678,7 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     ref_seconds += seconds_since(t0);
     ref_frames.push_back(f.reference_stages);
     if (fi == 0) out.reference = f.ref;
-    tbb::parallel_for(size_t(0), runs.size(), [&](size_t mi) { method_frame(scene, opt, f, groups, fi == 0, runs[mi]); });
+    tbb::parallel_for(size_t(0), runs.size(), [&](size_t mi) { method_frame(scene, opt, f, groups, fi == 0, runs[mi], pool); });
   }
   out.results["reference"] = {{"seconds", ref_seconds}, {"frames", ref_frames}};
   nlohmann::json per_method = nlohmann::json::object();

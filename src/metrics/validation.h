@@ -74,11 +74,22 @@ struct ValidateOptions {
   FlipViewing flip_viewing;  // the observer of the flip group (--ppd)
   // Fraction gates' per-pixel error thresholds (gates.h: fraction_requests).
   std::map<std::string, std::set<double>> fraction;
+  // The budget group's renders at 1/S of the output (S = 1, 2, 4 or 8);
+  // 0: the least S that gives at most kBudgetAutoRows rows (README: Error
+  // budget).
+  int budget_scale = 0;
 };
+
+// The budget's automatic scale renders at most this many rows.
+constexpr int kBudgetAutoRows = 256;
+// The budget's scale and size for these options (throws sbv::Error on
+// field "budget_scale" for a scale other than 0, 1, 2, 4, 8).
+int budget_scale(const ValidateOptions& opt);
+TargetSize budget_size(const ValidateOptions& opt);
 
 // The run's options as results.json records them ("options"): size,
 // camera, times, methods, metrics, density, particle_scale, upsample,
-// distance_storage, target_storage, fade.
+// distance_storage, target_storage, fade, budget_scale.
 nlohmann::json options_json(const Scene& scene, const ValidateOptions& opt);
 
 // Per method, what people look at: the first frame's render and errors.

@@ -127,13 +127,14 @@ inline float article_depth(const FragmentIn& f, float d, float ds) { return f.ta
 inline float opacity(float depth) { return 1.0f - shader_exp(-depth); }
 
 // The optical depth of a faded opacity, for the tau channel.
-inline float depth_of(float alpha) { return -std::log1p(-std::min(alpha, 0.999999f)); }
+inline float depth_of(float alpha) { return -shader_log1p(-std::min(alpha, 0.999999f)); }
 
 // The full chord at the disc point of a quad through the centre, with the
-// depth test on its quad point: planar, soft, depth-fade.
+// depth test on its quad point: planar, soft, depth-fade. Branch-free, so
+// a run of it vectorises: outside the disc d and ds are those at d = r.
 struct FullChord {
   bool inside = false;   // the disc covers the pixel
-  bool visible = false;  // the quad point is in front of the surface
+  bool visible = false;  // inside, and the quad point is in front of the surface
   float d = 0, ds = 0;   // distance from the centre, full chord 2 sqrt(r^2 - d^2)
   float zq = 0, ql = 0;  // the quad point's view depth and distance
 };
@@ -141,13 +142,13 @@ inline FullChord full_chord(const FragmentIn& f) {
   FullChord c;
   c.zq = -f.p.z;
   const float d2 = f.exact_d ? true_ray(f).d2 : quad_d2(f, c.zq);
+  const float r2 = f.r * f.r;
   c.ql = c.zq * f.sec;
-  if (d2 >= f.r * f.r) return c;
-  c.inside = true;
-  if (c.ql > f.Ds) return c;
-  c.visible = true;
-  c.d = std::sqrt(d2);
-  c.ds = 2.0f * std::sqrt(f.r * f.r - d2);
+  c.inside = d2 < r2;
+  c.visible = c.inside && !(c.ql > f.Ds);
+  const float d2c = std::min(d2, r2);
+  c.d = std::sqrt(d2c);
+  c.ds = 2.0f * std::sqrt(r2 - d2c);
   return c;
 }
 

@@ -97,11 +97,10 @@ struct BandContext {
 
 struct BandResult {
   uint64_t fragments = 0, contributing = 0;
-  std::vector<SplatFragment> log;
+  std::vector<SplatFragment>* log = nullptr;  // the band's own log (the renderer's, kept between frames), when logging
   BandResult& operator+=(const BandResult& b) {
     fragments += b.fragments;
     contributing += b.contributing;
-    log.insert(log.end(), b.log.begin(), b.log.end());
     return *this;
   }
 };
@@ -161,7 +160,7 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
     // One fragment at a time (triangles, a logged run, the 8-bit target).
     auto blend = [&](size_t i, const PixelRay& pr, const FragmentOut& f, int x, int y) {
       ++out.fragments;
-      if (c.log && !f.discard) out.log.push_back(SplatFragment{x, y, sp.system, sp.index, f.ds, f.alpha});
+      if (c.log && !f.discard) out.log->push_back(SplatFragment{x, y, sp.system, sp.index, f.ds, f.alpha});
       out.contributing += uint64_t(blend_texel(tg.run(i), 0, !f.discard, f.alpha, f.depth, phase_of(pr), sp, opt.target_8bit));
     };
     // `plain`: std::true_type where no budget switch is on, so the method's

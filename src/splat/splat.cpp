@@ -392,6 +392,7 @@ struct ParticleScratch {
   Plane<PixelRay> rays;
   std::vector<Plane<float>> phase_planes;  // per phase table: the phase of each target pixel
   std::vector<std::vector<uint32_t>> bins;  // per band: the splats that may cover it
+  std::vector<std::vector<SplatFragment>> band_logs;  // per band: its fragments, when logging
 };
 
 // Bands of target rows in parallel, the method's band loop in each; the
@@ -428,12 +429,23 @@ void shade_particles(const SplatList& sl, ParticleTarget& tg, const View& tview,
     if (sp.y1 <= sp.y0) continue;
     for (int b = std::max(0, sp.y0 / kBand); b <= std::min(bands - 1, (sp.y1 - 1) / kBand); ++b) bins[size_t(b)].push_back(uint32_t(i));
   }
+  if (fragment_log) scratch.band_logs.resize(static_cast<size_t>(bands));
   BandResult r = parallel_rows<BandResult>(tg.texels.height(), kBand, [&](int y0, int y1, BandResult& band) {
+    if (fragment_log) {
+      band.log = &scratch.band_logs[size_t(y0 / kBand)];
+      band.log->clear();
+    }
     shade(ctx, y0, y1, bins[size_t(y0 / kBand)], band);
   });
   st.fragments += r.fragments;
   st.fragments_contributing += r.contributing;
-  if (fragment_log) *fragment_log = std::move(r.log);
+  if (fragment_log) {  // the bands' logs in band order, into the caller's storage
+    size_t n = 0;
+    for (int b = 0; b < bands; ++b) n += scratch.band_logs[size_t(b)].size();
+    fragment_log->clear();
+    fragment_log->reserve(n);
+    for (int b = 0; b < bands; ++b) fragment_log->insert(fragment_log->end(), scratch.band_logs[size_t(b)].begin(), scratch.band_logs[size_t(b)].end());
+  }
 }
 
 // ---- 5. composition ------------------------------------------------------

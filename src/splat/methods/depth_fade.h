@@ -12,12 +12,12 @@
 namespace sbv {
 
 inline FragmentOut depth_fade_fragment(const FragmentIn& f) {
+  // Branch-free (full_chord, selects), so a run of it vectorises.
   const fragment::FullChord c = fragment::full_chord(f);
-  if (!c.inside) return {true};
-  if (!c.visible) return {};
   const float u = std::clamp((f.Ds / f.sec - c.zq) / f.fade, 0.0f, 1.0f);
   const float alpha = fragment::opacity(fragment::article_depth(f, c.d, c.ds)) * (u * u * (3.0f - 2.0f * u));
-  return {false, c.ds, alpha, fragment::depth_of(alpha)};
+  const float depth = fragment::depth_of(alpha);
+  return {!c.inside, c.visible ? c.ds : 0.0f, c.visible ? alpha : 0.0f, c.visible ? depth : 0.0f};
 }
 
 }  // namespace sbv

@@ -9,11 +9,11 @@
 namespace sbv {
 
 inline FragmentOut soft_fragment(const FragmentIn& f) {
+  // Branch-free (full_chord, selects), so a run of it vectorises.
   const fragment::FullChord c = fragment::full_chord(f);
-  if (!c.inside) return {true};
-  if (!c.visible) return {};
   const float alpha = fragment::opacity(fragment::article_depth(f, c.d, c.ds)) * std::clamp((f.Ds - c.ql) / f.fade, 0.0f, 1.0f);
-  return {false, c.ds, alpha, fragment::depth_of(alpha)};
+  const float depth = fragment::depth_of(alpha);
+  return {!c.inside, c.visible ? c.ds : 0.0f, c.visible ? alpha : 0.0f, c.visible ? depth : 0.0f};
 }
 
 }  // namespace sbv

@@ -19,14 +19,21 @@ namespace sbv {
 inline FragmentOut unreal_fragment(const FragmentIn& f) {
   const float w = -f.p.z;  // view depth of the quad point
   const float d2 = f.exact_d ? fragment::true_ray(f).d2 : fragment::quad_d2(f, w);
-  if (d2 >= f.r * f.r) return {true};
-  const float d = std::sqrt(d2), h = std::sqrt(f.r * f.r - d2);
+  // Branch-free, so a run of it vectorises: outside the disc the values
+  // are computed at d = r and dropped.
+  const float r2 = f.r * f.r;
+  const bool discard = d2 >= r2;
+  const float d2c = std::min(d2, r2);
+  const float d = std::sqrt(d2c), h = std::sqrt(r2 - d2c);
   const float scene_depth = f.Ds / f.sec;  // view depth of the opaque surface (+inf: none)
   const float ds = std::max(0.0f, std::min(scene_depth, w + h) - (w - h));
   const float density_over_r = f.tau;  // Density / R with Density = tau R
-  float alpha = std::clamp(1.0f - std::exp2(-density_over_r * (1.0f - d * f.inv_r) * ds), 0.0f, 1.0f);
-  alpha *= std::clamp((w - f.r - f.znear) * f.inv_r, 0.0f, 1.0f);
-  return {false, ds, alpha, fragment::depth_of(alpha)};
+  // The near fade is the same for every fragment of a splat. GCC 12 does
+  // not vectorise a loop around a loop-invariant select, so it is written
+  // per fragment: + 0 ds (ds is finite) leaves its value as it is.
+  const float near_fade = std::clamp((w - f.r - f.znear) * f.inv_r + 0.0f * ds, 0.0f, 1.0f);
+  const float alpha = std::clamp(1.0f - shader_exp2(-density_over_r * (1.0f - d * f.inv_r) * ds), 0.0f, 1.0f) * near_fade;
+  return {discard, ds, alpha, fragment::depth_of(alpha)};
 }
 
 }  // namespace sbv
