@@ -121,22 +121,27 @@ struct Builder {
   struct Particles {
     std::vector<vec3> p;
     std::vector<double> r, tau, albedo, temperature;
+    std::vector<vec3> detail_at;  // _DETAIL: u, v offset, start time (with `detail` extras)
   };
 
-  int add_particles(const std::string& name, const std::string& kind, double g, const Particles& ps) {
-    std::vector<float> pos, rad, den, alb, tem;
+  // `detail`: the primitive's extras.detail (README: Particle schema), or null.
+  int add_particles(const std::string& name, const std::string& kind, double g, const Particles& ps, const json& detail = nullptr) {
+    std::vector<float> pos, rad, den, alb, tem, det;
     for (size_t i = 0; i < ps.p.size(); ++i) {
       pos.insert(pos.end(), {float(ps.p[i].x), float(ps.p[i].y), float(ps.p[i].z)});
       rad.push_back(float(ps.r[i]));
       den.push_back(float(ps.tau[i]));
       if (!ps.albedo.empty()) alb.push_back(float(ps.albedo[i]));
       if (!ps.temperature.empty()) tem.push_back(float(ps.temperature[i]));
+      if (!ps.detail_at.empty()) det.insert(det.end(), {float(ps.detail_at[i].x), float(ps.detail_at[i].y), float(ps.detail_at[i].z)});
     }
     json attrs = {{"POSITION", add_floats(pos, 3)}, {"_RADIUS", add_floats(rad, 1)}, {"_DENSITY", add_floats(den, 1)}};
     if (!alb.empty()) attrs["_ALBEDO"] = add_floats(alb, 1);
     if (!tem.empty()) attrs["_TEMPERATURE"] = add_floats(tem, 1);
-    doc["meshes"].push_back({{"name", name},
-                             {"primitives", {{{"attributes", attrs}, {"mode", 0}, {"extras", {{"kind", kind}, {"g", g}}}}}}});
+    if (!det.empty()) attrs["_DETAIL"] = add_floats(det, 3);
+    json extras = {{"kind", kind}, {"g", g}};
+    if (!detail.is_null()) extras["detail"] = detail;
+    doc["meshes"].push_back({{"name", name}, {"primitives", {{{"attributes", attrs}, {"mode", 0}, {"extras", extras}}}}});
     return int(doc["meshes"].size()) - 1;
   }
 

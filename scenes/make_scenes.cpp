@@ -3,11 +3,13 @@
 // writes OUT_DIR/<name>/<name>.gltf for every scene; the committed files
 // under scenes/ are this program's output (a test regenerates and compares).
 #include "gltf_builder.h"
+#include "png.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -25,7 +27,7 @@ using sbv::scenes::look_at;
 // One smoke particle of radius 1 at the origin, the camera 5 units away on +Z.
 std::string single_sphere() {
   Builder b(sbv::scenes::new_doc());
-  Builder::Particles ps{{vec3(0.0)}, {1.0}, {1.0}, {0.2}, {}};
+  Builder::Particles ps{{vec3(0.0)}, {1.0}, {1.0}, {0.2}, {}, {}};
   const int m = b.add_particles("sphere", "smoke", 0.0, ps);
   b.add_node({{"name", "sphere"}, {"mesh", m}});
   const int cam = b.add_camera("camera", 0.5, 1.0, 0.1, 0.0);
@@ -117,6 +119,137 @@ std::string duck_smoke(const json& duck) {
   return b.finish();
 }
 
+// The detail texture: `frames` frames of size x size texels of smoke- and
+// flame-like noise, tileable in space and looping in time: fractal value
+// noise on a lattice periodic in x, y and t (four octaves, the time period
+// the frame count), turned into billows by its absolute deviation.
+std::vector<uint8_t> detail_atlas(int size, int frames) {
+  const int P = 8;  // lattice cells per tile at the first octave
+  auto hash = [](uint32_t x, uint32_t y, uint32_t z, uint32_t o) {
+    uint32_t h = x * 0x8da6b343u ^ y * 0xd8163841u ^ z * 0xcb1ab31fu ^ o * 0x165667b1u;
+    h ^= h >> 13;
+    h *= 0x5bd1e995u;
+    h ^= h >> 15;
+    return double(h & 0xffffffu) / double(0x1000000);
+  };
+  auto smooth = [](double t) { return t * t * (3.0 - 2.0 * t); };
+  // Value noise at (x, y, t) with periods px, py (cells) and pt (cells).
+  auto noise = [&](double x, double y, double t, int px, int pt, uint32_t octave) {
+    const double fx = std::floor(x), fy = std::floor(y), ft = std::floor(t);
+    const double ax = smooth(x - fx), ay = smooth(y - fy), at = smooth(t - ft);
+    auto lattice = [&](int i, int j, int k) {
+      return hash(uint32_t(((i % px) + px) % px), uint32_t(((j % px) + px) % px), uint32_t(((k % pt) + pt) % pt), octave);
+    };
+    const int i = int(fx), j = int(fy), k = int(ft);
+    double v[2];
+    for (int dk = 0; dk < 2; ++dk) {
+      const double a = lattice(i, j, k + dk), b = lattice(i + 1, j, k + dk), c = lattice(i, j + 1, k + dk), d = lattice(i + 1, j + 1, k + dk);
+      v[dk] = (a + (b - a) * ax) + ((c + (d - c) * ax) - (a + (b - a) * ax)) * ay;
+    }
+    return v[0] + (v[1] - v[0]) * at;
+  };
+  std::vector<uint8_t> out(size_t(size) * size_t(size) * size_t(frames));
+  const int W = size * frames;
+  for (int f = 0; f < frames; ++f)
+    for (int y = 0; y < size; ++y)
+      for (int x = 0; x < size; ++x) {
+        double sum = 0, norm = 0, amp = 1;
+        for (int o = 0; o < 4; ++o) {
+          const int cells = P << o;
+          // Time: each octave loops over the frames, the finer ones faster.
+          const double t = double(f) / double(frames) * double(2 << o);
+          const double n = noise((x + 0.5) / size * cells, (y + 0.5) / size * cells, t, cells, 2 << o, uint32_t(o));
+          sum += amp * std::abs(2.0 * n - 1.0);
+          norm += amp;
+          amp *= 0.5;
+        }
+        const double v = std::clamp(1.6 * sum / norm, 0.0, 1.0);
+        out[size_t(y) * size_t(W) + size_t(f * size + x)] = uint8_t(std::lround(255.0 * v));
+      }
+  return out;
+}
+
+// A box's four side faces (a column): centre c, half-sizes h.
+void add_column(Builder& b, const std::string& name, vec3 c, vec3 h, int material) {
+  const int faces[4] = {b.add_quad(name + "-east", c + vec3(h.x, 0, 0), vec3(0, 0, -h.z), vec3(0, h.y, 0), material),
+                        b.add_quad(name + "-west", c - vec3(h.x, 0, 0), vec3(0, 0, h.z), vec3(0, h.y, 0), material),
+                        b.add_quad(name + "-north", c - vec3(0, 0, h.z), vec3(-h.x, 0, 0), vec3(0, h.y, 0), material),
+                        b.add_quad(name + "-south", c + vec3(0, 0, h.z), vec3(h.x, 0, 0), vec3(0, h.y, 0), material)};
+  for (int k = 0; k < 4; ++k) b.add_node({{"name", name + "-" + std::to_string(k)}, {"mesh", faces[k]}});
+}
+
+// The article's explosion: fire at the core, smoke around it, dust low over
+// the ground, each with the detail texture; a column cuts into it
+// (clipping), the camera moves in through it (popping), and the three
+// systems' nodes scale up over 4 s (the explosion expands and its
+// particles grow; a node's scale leaves optical depth unchanged).
+struct SceneFiles {
+  std::string gltf;
+  std::vector<std::pair<std::string, std::string>> extra;  // file name, bytes
+};
+SceneFiles explosion() {
+  Builder b(sbv::scenes::new_doc());
+  const int grey = b.add_material("ground", vec3(0.3, 0.28, 0.25));
+  const int stone = b.add_material("column", vec3(0.6, 0.58, 0.55));
+  const int ground = b.add_quad("ground", vec3(0, 0, 0), vec3(0, 0, -12), vec3(-12, 0, 0), grey);
+  b.add_node({{"name", "ground"}, {"mesh", ground}});
+  add_column(b, "column", vec3(0.9, 2.0, -0.2), vec3(0.3, 2.0, 0.3), stone);
+  // The detail atlas: 8 frames of 64 x 64, played at 4 frames a second.
+  const int size = 64, frames = 8;
+  b.doc["images"] = {{{"uri", "explosion-detail.png"}, {"name", "detail"}}};
+  auto detail = [&](double scale, double amplitude, double t1) {
+    json d = {{"image", 0}, {"frames", frames}, {"fps", 4.0}, {"scale", scale}, {"amplitude", amplitude}};
+    if (t1 != 0.0) d["T1"] = t1;
+    return d;
+  };
+  Rng rng{0xe7910de5ull};
+  auto system = [&](const char* name, const char* kind, int n, double spread, double lift, double r0, double r1, double tau, double albedo,
+                    double t0, double t1, double scale) {
+    Builder::Particles ps;
+    for (int i = 0; i < n; ++i) {
+      // Uniform in a ball of radius `spread`, flattened by half in y, at
+      // height `lift` (never below the ground: sunk particles are cut by it).
+      vec3 d;
+      do d = vec3(rng.range(-1, 1), rng.range(-1, 1), rng.range(-1, 1));
+      while (glm::dot(d, d) > 1.0);
+      ps.p.push_back(vec3(spread * d.x, std::max(0.05, lift + 0.5 * spread * d.y), spread * d.z));
+      ps.r.push_back(rng.range(r0, r1));
+      ps.tau.push_back(tau);
+      ps.albedo.push_back(albedo);
+      if (t0 > 0) ps.temperature.push_back(rng.range(t0, t0 + 200.0));
+      ps.detail_at.push_back(vec3(rng.uniform(), rng.uniform(), rng.range(0.0, 2.0)));
+    }
+    const int m = b.add_particles(name, kind, 0.0, ps, detail(scale, 0.6, t1));
+    return b.add_node({{"name", name}, {"mesh", m}});
+  };
+  // The article's settings: smoke a 0.2, tau 0.25; dust a 0.95, tau 0.03;
+  // fire a black body (a 0) from 1100-1300 K, perturbed by up to 700 K:
+  // the orange-to-yellow range.
+  const int dust = system("dust", "dust", 90, 2.6, 0.3, 0.5, 0.9, 0.03, 0.95, 0, 0, 0.3);
+  const int smoke = system("smoke", "smoke", 110, 1.8, 1.4, 0.45, 0.8, 0.25, 0.2, 0, 0, 0.25);
+  const int fire = system("fire", "fire", 50, 0.8, 1.0, 0.25, 0.5, 1.5, 0.0, 1100.0, 700.0, 0.2);
+  // Expansion: every system's node scales from 0.7 to 1.3 over 4 s,
+  // quickly at first (LINEAR between keys).
+  const std::vector<float> times = {0.0f, 1.0f, 2.0f, 4.0f};
+  const std::vector<float> scales = {0.7f, 0.7f, 0.7f, 1.0f, 1.0f, 1.0f, 1.15f, 1.15f, 1.15f, 1.3f, 1.3f, 1.3f};
+  const int tin = b.add_floats(times, 1, 0), sout = b.add_floats(scales, 3, 0);
+  json channels = json::array();
+  json samplers = {{{"input", tin}, {"output", sout}, {"interpolation", "LINEAR"}}};
+  for (int node : {dust, smoke, fire}) channels.push_back({{"sampler", 0}, {"target", {{"node", node}, {"path", "scale"}}}});
+  // The camera: from outside, in through the smoke, past the core.
+  const int cam = b.add_camera("camera", 0.8, 1.0, 0.05, 0.0);
+  const vec3 eye(-1.0, 1.6, 7.0);
+  const int cnode = b.add_node({{"name", "camera"}, {"translation", {eye.x, eye.y, eye.z}}, {"rotation", look_at(eye, vec3(0.3, 1.1, 0))},
+                                {"camera", cam}});
+  const std::vector<float> cpos = {-1.0f, 1.6f, 7.0f, -0.9f, 1.55f, 5.5f, -0.7f, 1.5f, 4.2f, -0.5f, 1.45f, 3.0f};
+  const int cout = b.add_floats(cpos, 3, 0);
+  samplers.push_back({{"input", tin}, {"output", cout}, {"interpolation", "LINEAR"}});
+  channels.push_back({{"sampler", 1}, {"target", {{"node", cnode}, {"path", "translation"}}}});
+  b.doc["animations"].push_back({{"name", "explode"}, {"samplers", samplers}, {"channels", channels}});
+  b.add_sun(vec3(-0.3, -1.0, -0.4), 1.0);
+  return {b.finish(), {{"explosion-detail.png", sbv::scenes::png_grey8(size * frames, size, detail_atlas(size, frames))}}};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -136,6 +269,10 @@ int main(int argc, char** argv) {
       sbv::make_dirs(dir);
       sbv::write_file_atomic(dir + "/" + name + ".gltf", text);
     }
+    const SceneFiles ex = explosion();
+    sbv::make_dirs(out + "/explosion");
+    sbv::write_file_atomic(out + "/explosion/explosion.gltf", ex.gltf);
+    for (const auto& [file, bytes] : ex.extra) sbv::write_file_atomic(out + "/explosion/" + file, bytes);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sbv_make_scenes: %s\n", e.what());
     return 2;

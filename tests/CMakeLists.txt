@@ -15,7 +15,8 @@ add_executable(sbv_tests
   test_golden.cpp
   test_metrics.cpp
   test_check.cpp
-  test_flip.cpp)
+  test_flip.cpp
+  test_detail.cpp)
 target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
@@ -44,7 +45,8 @@ endif()
 
 # Regression gates: sbv validate on every bundled scene with its thresholds.
 foreach(spec "single-sphere|--size;128x128" "ground-clip|--size;256x256" "duck-smoke|--size;192x128"
-             "flythrough|--size;64x64;--frames;1.5:4.5:0.02;--metrics;pixel,popping")
+             "flythrough|--size;64x64;--frames;1.5:4.5:0.02;--metrics;pixel,popping"
+             "explosion|--size;96x96;--frames;0.5:0.56:0.02;--metrics;pixel,clipping,popping")
   string(REPLACE "|" ";" parts "${spec}")
   list(POP_FRONT parts name)
   add_test(NAME gate.${name}

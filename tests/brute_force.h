@@ -66,18 +66,22 @@ inline std::vector<mat4> json_world(const nlohmann::json& doc) {
 struct BruteParticle {
   vec3 c;  // world centre
   double r = 0, tau = 0;
+  const ParticleSystem* system = nullptr;  // for its detail texture
+  size_t index = 0;
 };
 
 // World-space triangles and spheres of a scene.
 struct BruteScene {
   std::vector<vec3> tri;  // 3 per triangle
   std::vector<BruteParticle> particles;
+  const Scene* scene = nullptr;
 };
 
 // Places every mesh instance and particle of `scene` with `world`, indexed
 // by each instance's node (sbv's scene model).
 inline BruteScene brute_scene(const Scene& scene, const std::vector<mat4>& world) {
   BruteScene b;
+  b.scene = &scene;
   for (const MeshInstance& inst : scene.instances) {
     const Mesh& m = scene.meshes[size_t(inst.mesh)];
     for (uint32_t i : m.indices) b.tri.push_back(transform_point(world[size_t(inst.node)], vec3(m.positions[i])));
@@ -87,7 +91,7 @@ inline BruteScene brute_scene(const Scene& scene, const std::vector<mat4>& world
     const double rs = std::cbrt(std::abs(glm::determinant(mat3(w))));
     if (!(rs > 0)) continue;
     for (size_t i = 0; i < ps.positions.size(); ++i)
-      b.particles.push_back({transform_point(w, ps.positions[i]), ps.radius[i] * rs, ps.density[i] / rs});
+      b.particles.push_back({transform_point(w, ps.positions[i]), ps.radius[i] * rs, ps.density[i] / rs, &ps, i});
   }
   return b;
 }
@@ -99,9 +103,40 @@ struct BruteHit {
   double tangency = inf;  // smallest |1 - d/r| over the particles on or near the ray
 };
 
+// A particle's detail value on a ray, written out here in world space (the
+// README's definition, not shade/detail.h): the billboard plane through the
+// centre with the camera's back axis as normal, the point's offset along
+// the camera's right and up axes over r, the texture sampled bilinearly in
+// a frame and linearly between frames, repeating.
+inline double brute_detail(const Scene& scene, const BruteParticle& p, const vec3& eye, const vec3& d, const mat3& camera_axes, double time) {
+  const ParticleDetail& pd = p.system->detail;
+  const DetailTexture& tex = scene.details[size_t(pd.texture)];
+  const vec3 right = camera_axes[0], up = camera_axes[1], back = camera_axes[2];
+  const double s = glm::dot(p.c - eye, back) / glm::dot(d, back);
+  const vec3 q = eye + s * d - p.c;
+  const vec3 at = p.system->detail_at[p.index];
+  const double u = at.x + pd.scale * (1.0 + glm::dot(q, right) / p.r) / 2.0;
+  const double v = at.y + pd.scale * (1.0 - glm::dot(q, up) / p.r) / 2.0;
+  auto cell = [](double c, int n, int* i0, int* i1) {
+    const double f = std::floor(c);
+    *i0 = int(((long long)f % n + n) % n);
+    *i1 = (*i0 + 1) % n;
+    return c - f;
+  };
+  int x0, x1, y0, y1, f0, f1;
+  const double ax = cell(u * tex.width - 0.5, tex.width, &x0, &x1), ay = cell(v * tex.height - 0.5, tex.height, &y0, &y1);
+  const double af = cell((at.z + time) * tex.fps, tex.frames, &f0, &f1);
+  auto bilinear = [&](int f) {
+    return (1 - ay) * ((1 - ax) * tex.at(f, x0, y0) + ax * tex.at(f, x1, y0)) + ay * ((1 - ax) * tex.at(f, x0, y1) + ax * tex.at(f, x1, y1));
+  };
+  return (1 - af) * bilinear(f0) + af * bilinear(f1);
+}
+
 // The ray from `eye` along the unit world direction `d`; the near plane is
-// at distance t_near along it.
-inline BruteHit brute_trace(const BruteScene& b, const vec3& eye, const vec3& d, double t_near) {
+// at distance t_near along it. `camera_axes` (world right, up, back) and
+// `time` place detail textures (a scene without them does not read them).
+inline BruteHit brute_trace(const BruteScene& b, const vec3& eye, const vec3& d, double t_near, const mat3& camera_axes = mat3(1.0),
+                            double time = 0.0) {
   BruteHit h;
   for (size_t k = 0; k + 2 < b.tri.size(); k += 3) {
     const vec3 p0 = b.tri[k], e1 = b.tri[k + 1] - p0, e2 = b.tri[k + 2] - p0;
@@ -125,7 +160,10 @@ inline BruteHit brute_trace(const BruteScene& b, const vec3& eye, const vec3& d,
     if (dd >= p.r) continue;
     const double w = std::sqrt(p.r * p.r - dd * dd);
     const double a = std::max(tc - w, t_near), e = std::min(tc + w, h.t);
-    if (e > a) h.tau += p.tau * (1.0 - dd / p.r) * (e - a);
+    const double tau = p.system && p.system->detail.texture >= 0
+                           ? p.tau * (1.0 + p.system->detail.amplitude * (2.0 * brute_detail(*b.scene, p, eye, d, camera_axes, time) - 1.0))
+                           : p.tau;
+    if (e > a) h.tau += tau * (1.0 - dd / p.r) * (e - a);
   }
   return h;
 }

@@ -2,6 +2,7 @@
 // pointer of the offending value. Each case starts from a valid file
 // (checked first) and breaks one thing.
 #include "gltf_builder.h"
+#include "png.h"
 #include "scene/animation.h"
 #include "scene/camera.h"
 #include "scene/gltf_load.h"
@@ -25,7 +26,7 @@ std::string make_file(const std::function<void(Builder&)>& breakit) {
   const int mat = b.add_material("m", vec3(0.5));
   const int quad = b.add_quad("quad", vec3(0.0), vec3(1, 0, 0), vec3(0, 1, 0), mat);
   b.add_node({{"name", "quad"}, {"mesh", quad}});
-  Builder::Particles ps{{vec3(0, 0, 1), vec3(1, 0, 1), vec3(0, 1, 1)}, {0.5, 0.5, 0.5}, {1.0, 1.0, 1.0}, {0.2, 0.3, 0.4}, {}};
+  Builder::Particles ps{{vec3(0, 0, 1), vec3(1, 0, 1), vec3(0, 1, 1)}, {0.5, 0.5, 0.5}, {1.0, 1.0, 1.0}, {0.2, 0.3, 0.4}, {}, {}};
   const int m = b.add_particles("ps", "smoke", 0.0, ps);
   b.add_node({{"name", "ps"}, {"mesh", m}});
   const int cam = b.add_camera("cam", 0.8, 1.0, 0.1, 0.0);
@@ -109,6 +110,61 @@ TEST(BadInput, UnknownOrMissingParticleKind) {
 TEST(BadInput, FireNeedsTemperature) {
   expect_error("fire", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extras"]["kind"] = "fire"; },
                "/meshes/1/primitives/0/attributes", "_TEMPERATURE");
+}
+
+// A detail texture on the particles: a 4-frame 8 x 2 atlas (data URI) and
+// per-particle _DETAIL; each test breaks one part of it.
+void add_detail(Builder& b, int width = 8) {
+  std::vector<uint8_t> grey(size_t(width) * 2, 128);
+  b.doc["images"] = {{{"uri", "data:image/png;base64," + scenes::base64(scenes::png_grey8(width, 2, grey))}}};
+  auto& prim = b.doc["meshes"][1]["primitives"][0];
+  prim["extras"]["detail"] = {{"image", 0}, {"frames", 4}, {"fps", 2.0}};
+  prim["attributes"]["_DETAIL"] = b.add_floats({0.1f, 0.2f, 0.0f, 0.3f, 0.4f, 1.0f, 0.5f, 0.6f, 2.0f}, 3);
+}
+
+TEST(BadInput, DetailTexturesSayWhatIsWrong) {
+  const Scene good = load_gltf(test::write_temp("detail_good.gltf", make_file([](Builder& b) { add_detail(b); })));
+  ASSERT_EQ(good.details.size(), 1u);
+  EXPECT_EQ(good.details[0].width, 2);
+  EXPECT_EQ(good.details[0].frames, 4);
+  EXPECT_EQ(good.particles[0].detail.texture, 0);
+  EXPECT_EQ(good.particles[0].detail_at[2], vec3(0.5f, 0.6f, 2.0f));
+  EXPECT_NEAR(good.details[0].at(3, 1, 1), 128.0 / 255.0, 1e-7);
+  const std::string prim = "/meshes/1/primitives/0";
+  expect_error("detail_noattr", [](Builder& b) {
+    add_detail(b);
+    b.doc["meshes"][1]["primitives"][0]["attributes"].erase("_DETAIL");
+  }, prim + "/attributes", "_DETAIL");
+  expect_error("detail_noextras", [](Builder& b) {
+    add_detail(b);
+    b.doc["meshes"][1]["primitives"][0]["extras"].erase("detail");
+  }, prim + "/attributes/_DETAIL", "extras.detail");
+  expect_error("detail_image", [](Builder& b) {
+    add_detail(b);
+    b.doc["meshes"][1]["primitives"][0]["extras"]["detail"]["image"] = 3;
+  }, prim + "/extras/detail/image", "image");
+  expect_error("detail_frames", [](Builder& b) {
+    add_detail(b, 9);
+    (void)b;
+  }, "/images/0", "divisible");
+  expect_error("detail_t1", [](Builder& b) {
+    add_detail(b);
+    b.doc["meshes"][1]["primitives"][0]["extras"]["detail"]["T1"] = 500.0;
+  }, prim + "/extras/detail/T1", "fire");
+  expect_error("detail_amplitude", [](Builder& b) {
+    add_detail(b);
+    b.doc["meshes"][1]["primitives"][0]["extras"]["detail"]["amplitude"] = 2.0;
+  }, prim + "/extras/detail/amplitude", "[0, 1]");
+  expect_error("detail_count", [](Builder& b) {
+    add_detail(b);
+    b.doc["meshes"][1]["primitives"][0]["attributes"]["_DETAIL"] = b.add_floats({0.1f, 0.2f, 0.0f}, 3);
+  }, prim + "/attributes/_DETAIL", "POSITION has 3");
+  // An image that does not decode fails the file (the glTF reader's
+  // message names the image).
+  expect_error("detail_bad_image", [](Builder& b) {
+    add_detail(b);
+    b.doc["images"][0]["uri"] = "data:image/png;base64,AAAA";
+  }, "", "image[0]");
 }
 
 TEST(BadInput, UnsupportedRequiredExtension) {

@@ -5,6 +5,7 @@
 #include "metrics/metrics.h"
 #include "scene/animation.h"
 #include "scene/gltf_load.h"
+#include "shade/detail.h"
 #include "shade/volume.h"
 #include "test_util.h"
 
@@ -155,8 +156,12 @@ TEST(Metrics, ExactPairsAreThePlainLoopsOnEveryModel) {
           if (!(ch.tc + ch.w > t_near)) continue;
           const double D = distance(x, y);
           const double ds = clip_chord(ch, t_near, std::isfinite(D) ? D : inf).length;
+          // A detail texture scales the density on this ray (the explosion).
+          const double tau = p.detail ? p.tau * detail_density_factor(*p.detail, detail_on_ray<double>(scene, *p.detail, p.detail_at, p.p.x, p.p.y,
+                                                                                                     p.p.z, 1.0 / p.r, v.x / -v.z, v.y / -v.z, 0.0))
+                                      : p.tau;
           plain.push_back(ExactPair{x, y, flat_particle_id(scene, p.system, p.index), ds,
-                                    -std::expm1(-p.tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
+                                    -std::expm1(-tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
         }
     const std::vector<ExactPair> got = exact_pairs(scene, view, 0.0, distance);
     ASSERT_EQ(got.size(), plain.size()) << path;

@@ -1,6 +1,7 @@
 #include "metrics/metrics.h"
 
 #include "scene/animation.h"
+#include "shade/detail.h"
 #include "shade/volume.h"
 #include "util/error.h"
 
@@ -173,7 +174,10 @@ std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double 
           if (!(ch.tc + ch.w > t_near)) continue;  // wholly in front of the near plane on this ray
           const double D = distance(x, y);
           const double ds = clip_chord(ch, t_near, std::isfinite(D) ? D : inf).length;
-          out.push_back(ExactPair{x, y, ids[i], ds, -std::expm1(-p.tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
+          const double tau = p.detail ? p.tau * detail_density_factor(*p.detail, detail_on_ray<double>(scene, *p.detail, p.detail_at, p.p.x, p.p.y, p.p.z,
+                                                                                                      1.0 / p.r, v.x / -v.z, v.y / -v.z, t))
+                                      : p.tau;
+          out.push_back(ExactPair{x, y, ids[i], ds, -std::expm1(-tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
         }
       }
       std::fill(start.begin(), start.end(), 0u);

@@ -147,6 +147,10 @@ void view_particles(const Scene& scene, const std::vector<mat4>& world, const Vi
       vp.kind = ps.kind;
       vp.distance = glm::length(vp.p);
       vp.system = int(s);
+      if (ps.detail.texture >= 0) {
+        vp.detail = &ps.detail;
+        vp.detail_at = ps.detail_at[i];
+      }
       vp.index = int(i);
       out.push_back(vp);
     }

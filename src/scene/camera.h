@@ -71,6 +71,8 @@ struct ViewParticle {
   double distance = 0.0;  // |p|: eye to centre (the article's sort key)
   int system = -1;     // index into Scene::particles
   int index = -1;      // particle within the system
+  const ParticleDetail* detail = nullptr;  // its system's detail texture reading; nullptr: none
+  vec3 detail_at{0.0};                     // its texture offset (u, v) and start time
 };
 
 // Why a particle was left out of a view before any ray or fragment.

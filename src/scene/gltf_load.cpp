@@ -548,7 +548,70 @@ struct Loader {
     }
     if (ps.kind == ParticleKind::fire && ps.temperature.empty())
       fail(path + "/attributes", "fire particles need a _TEMPERATURE attribute (kelvin)");
+    if (ex.Has("detail")) load_detail(ex.Get("detail"), path, count, attr("_DETAIL", true), ps);
+    else if (attr("_DETAIL", false) >= 0) fail(path + "/attributes/_DETAIL", "a _DETAIL attribute needs extras.detail (the texture)");
     scene.particles.push_back(std::move(ps));
+  }
+
+  // extras.detail of a particle primitive: {"image", "frames", "fps",
+  // "scale", "amplitude", "T1"}, and the per-particle _DETAIL (VEC3: u, v
+  // offset in tiles, start time in seconds).
+  void load_detail(const tinygltf::Value& d, const std::string& path, size_t count, int detail_attr, ParticleSystem& ps) {
+    const std::string dpath = path + "/extras/detail";
+    if (!d.IsObject()) fail(dpath, "expected an object {\"image\", \"frames\", \"fps\", ...}");
+    auto number = [&](const char* key, bool required, double fallback, auto&& valid, const char* expected) {
+      if (!d.Has(key)) {
+        if (required) fail(dpath + "/" + key, std::string("missing; expected ") + expected);
+        return fallback;
+      }
+      if (!d.Get(key).IsNumber()) fail(dpath + "/" + key, std::string("expected ") + expected);
+      const double v = d.Get(key).GetNumberAsDouble();
+      if (!valid(v)) fail(dpath + "/" + key, std::string("expected ") + expected + ", got " + std::to_string(v));
+      return v;
+    };
+    auto whole = [](double v) { return std::isfinite(v) && v == std::floor(v); };
+    const double image = number("image", true, 0, [&](double v) { return whole(v) && v >= 0 && v < double(model.images.size()); },
+                                "the index of an image of this file");
+    const double frames = number("frames", true, 0, [&](double v) { return whole(v) && v >= 1 && v <= 4096; }, "a frame count in [1, 4096]");
+    const double fps = number("fps", false, 0.0, [](double v) { return std::isfinite(v) && v >= 0 && v <= 1e4; }, "frames per second in [0, 10000]");
+    ps.detail.scale = number("scale", false, 0.25, [](double v) { return std::isfinite(v) && v > 0 && v <= 1e3; }, "a scale in (0, 1000] tiles");
+    ps.detail.amplitude = number("amplitude", false, 0.5, [](double v) { return v >= 0 && v <= 1; }, "an amplitude in [0, 1]");
+    ps.detail.t1 = number("T1", false, 0.0, [](double v) { return std::isfinite(v) && std::abs(v) <= 1e5; }, "a temperature scale in K, |T1| <= 1e5");
+    if (ps.detail.t1 != 0.0 && ps.kind != ParticleKind::fire) fail(dpath + "/T1", "only fire particles have a temperature to perturb");
+    const int img = int(image), nf = int(frames);
+    // One texture per (image, frames, fps), shared by the systems that read it.
+    for (size_t k = 0; k < scene.details.size(); ++k)
+      if (scene.details[k].image == img && scene.details[k].frames == nf && scene.details[k].fps == fps) ps.detail.texture = int(k);
+    if (ps.detail.texture < 0) {
+      const auto& im = model.images[size_t(img)];
+      const std::string ipath = idx_path("/images", size_t(img));
+      if (!(im.width > 0 && im.height > 0 && im.component > 0) || im.image.empty()) fail(ipath, "the detail image could not be decoded");
+      if (im.width % nf != 0) fail(ipath, "a detail atlas of " + std::to_string(nf) + " frames needs a width divisible by it; got " + std::to_string(im.width));
+      const int bytes = im.bits == 16 ? 2 : 1;
+      const size_t px = size_t(im.width) * size_t(im.height);
+      if (im.image.size() < px * size_t(im.component) * size_t(bytes)) fail(ipath, "decoded image is shorter than its size says");
+      DetailTexture t;
+      t.image = img;
+      t.width = im.width / nf;
+      t.height = im.height;
+      t.frames = nf;
+      t.fps = fps;
+      t.texels.resize(px);
+      // The first channel (grey, or red), most significant byte.
+      for (size_t i = 0; i < px; ++i) t.texels[i] = float(im.image[(i * size_t(im.component)) * size_t(bytes) + size_t(bytes - 1)]) / 255.0f;
+      scene.details.push_back(std::move(t));
+      ps.detail.texture = int(scene.details.size()) - 1;
+    }
+    const std::string apath = path + "/attributes/_DETAIL";
+    int n = 0;
+    const std::vector<double> v = read_accessor(detail_attr, apath, {TINYGLTF_TYPE_VEC3}, &n);
+    if (v.size() != 3 * count) fail(apath, "has " + std::to_string(v.size() / 3) + " values but POSITION has " + std::to_string(count));
+    ps.detail_at.resize(count);
+    for (size_t i = 0; i < count; ++i) {
+      ps.detail_at[i] = vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+      if (!std::isfinite(v[3 * i]) || !std::isfinite(v[3 * i + 1]) || !(std::abs(v[3 * i + 2]) <= 1e6))
+        fail(apath, "particle " + std::to_string(i) + " has a non-finite offset or a start time beyond 1e6 s");
+    }
   }
 
   void load_meshes() {

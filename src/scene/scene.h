@@ -60,6 +60,25 @@ struct MeshInstance {
 
 enum class ParticleKind { smoke, dust, fire };
 
+// An animated greyscale detail texture (README: Particle schema): `frames`
+// frames of width x height texels side by side in one glTF image (a frame
+// atlas), played at `fps` and looping; values in [0, 1].
+struct DetailTexture {
+  int image = -1;  // the glTF image
+  int width = 0, height = 0, frames = 0;
+  double fps = 0.0;
+  std::vector<float> texels;  // row-major atlas, (frames * width) x height
+  float at(int frame, int x, int y) const { return texels[size_t(y) * size_t(frames * width) + size_t(frame * width + x)]; }
+};
+
+// How a particle system reads its detail texture (shade/detail.h).
+struct ParticleDetail {
+  int texture = -1;        // index into Scene::details; -1: no detail
+  double scale = 0.25;     // the side of a particle's square of the texture, in tiles
+  double amplitude = 0.5;  // density x (1 + amplitude (2 detail - 1))
+  double t1 = 0.0;         // fire: temperature = _TEMPERATURE + t1 detail
+};
+
 // A set of spherical particles from one POINTS primitive, object space.
 struct ParticleSystem {
   std::string name;
@@ -73,6 +92,8 @@ struct ParticleSystem {
   std::vector<double> density;      // tau >= 0, per object unit
   std::vector<double> albedo;       // in [0, 1]
   std::vector<double> temperature;  // kelvin; empty unless given
+  ParticleDetail detail;
+  std::vector<vec3> detail_at;      // with a detail texture: per particle u, v offset (tiles) and start time (s)
 };
 
 enum class CameraType { perspective, orthographic };
@@ -146,6 +167,7 @@ struct Scene {
   std::vector<Material> materials;
   std::vector<Texture> textures;
   std::vector<ParticleSystem> particles;
+  std::vector<DetailTexture> details;  // particle detail textures (ParticleSystem::detail)
   std::vector<Camera> cameras;
   std::vector<Light> lights;
   std::vector<Animation> animations;

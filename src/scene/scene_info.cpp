@@ -39,8 +39,14 @@ nlohmann::json scene_info(const Scene& scene) {
                        {"kind", to_string(ps.kind)},
                        {"g", ps.g},
                        {"count", ps.positions.size()}});
+    if (ps.detail.texture >= 0)
+      systems.back()["detail"] = {{"texture", ps.detail.texture}, {"scale", ps.detail.scale}, {"amplitude", ps.detail.amplitude}, {"T1", ps.detail.t1}};
   }
   j["particle_systems"] = systems;
+  json details = json::array();
+  for (const DetailTexture& d : scene.details)
+    details.push_back({{"image", d.image}, {"width", d.width}, {"height", d.height}, {"frames", d.frames}, {"fps", d.fps}});
+  j["detail_textures"] = details;
   j["particles"] = {{"total", particle_count(scene)}, {"smoke", per_kind["smoke"]}, {"dust", per_kind["dust"]}, {"fire", per_kind["fire"]}};
   json cams = json::array();
   for (const auto& c : scene.cameras) {
@@ -106,6 +112,11 @@ std::string scene_info_text(const nlohmann::json& j) {
   std::snprintf(line, sizeof line, "particles   %zu in %zu systems (smoke %zu, dust %zu, fire %zu)", p["total"].get<size_t>(),
                 j["particle_systems"].size(), p["smoke"].get<size_t>(), p["dust"].get<size_t>(), p["fire"].get<size_t>());
   add(line);
+  for (const auto& d : j["detail_textures"]) {
+    std::snprintf(line, sizeof line, "detail      image %d: %d frames of %dx%d at %g fps", d["image"].get<int>(), d["frames"].get<int>(),
+                  d["width"].get<int>(), d["height"].get<int>(), d["fps"].get<double>());
+    add(line);
+  }
   for (const auto& c : j["cameras"]) {
     if (c["type"] == "perspective")
       std::snprintf(line, sizeof line, "camera      '%s' perspective yfov %.2f deg, near %g, far %s%s%s",

@@ -1,5 +1,7 @@
 #include "shade/shade.h"
 
+#include "shade/detail.h"
+
 #include "scene/animation.h"
 #include "shade/cie1931.h"
 
@@ -133,6 +135,16 @@ vec3 particle_emission(const Lighting& light, ParticleKind kind, double kelvin) 
 
 vec3 particle_source(const Lighting& light, double albedo, double g, const vec3& emission, const vec3& view_dir) {
   return particle_source_from_phase(light, albedo, phase_cornette_shanks(phase_cosine(light, view_dir), g), emission);
+}
+
+const BlackBodyTable& blackbody_table() {
+  static const BlackBodyTable table = [] {
+    BlackBodyTable t;
+    t.rgb.resize(2001);
+    for (size_t k = 0; k < t.rgb.size(); ++k) t.rgb[k] = vec3f(blackbody_rgb(double(k) * BlackBodyTable::kStep));
+    return t;
+  }();
+  return table;
 }
 
 }  // namespace sbv

@@ -3,6 +3,7 @@
 // itself, written once.
 #pragma once
 
+#include "shade/detail.h"
 #include "shade/shade.h"
 #include "splat/method.h"
 #include "splat/raster.h"
@@ -34,6 +35,12 @@ struct Splat {
   int tris = -1;      // index of its triangles (SplatTris) where not a rectangle
   bool rect = false;  // a screen rectangle: an unclipped quad, or a silhouette
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // rows/cols it may cover
+  // A detail texture (shade/detail.h): its reading, the particle's offset
+  // and start time; fire: its temperature T0. nullptr: none.
+  const ParticleDetail* detail = nullptr;
+  vec3 detail_at{0.0};
+  float kelvin = 0.0f;
+  bool fire = false;
 };
 
 // The raster triangles of a quad that near clipping cut (a fan of at most
@@ -93,6 +100,9 @@ struct BandContext {
   const SplatOptions& opt;
   float znear;  // the target view's near plane
   bool log;  // record every fragment
+  const Scene& scene;  // its detail textures
+  const Lighting& lighting;
+  float time;  // scene time (detail textures)
 };
 
 struct BandResult {
@@ -116,11 +126,12 @@ constexpr int kSpan = 64;  // pixels of a row evaluated before they are blended
 // those of skipping it. The optical depth counts even where alpha rounds
 // to 0 in float (tau ~ 1e-8 particles). The 8-bit target rounds what a
 // contributing fragment wrote.
-inline int blend_texel(const TexelPlanes::Run& t, int i, bool keep, float alpha, float depth, float phase, const Splat& sp, bool eight_bit) {
+inline int blend_texel(const TexelPlanes::Run& t, int i, bool keep, float alpha, float depth, float phase, const vec3f& scatter,
+                       const vec3f& base, bool eight_bit) {
   const float a = keep ? alpha : 0.0f;
   t.tau[i] += keep ? depth : 0.0f;
   const float one_minus = 1.0f - a;
-  for (int k = 0; k < 3; ++k) t.L[k][i] = t.L[k][i] * one_minus + a * (sp.scatter[k] * phase + sp.base[k]);
+  for (int k = 0; k < 3; ++k) t.L[k][i] = t.L[k][i] * one_minus + a * (scatter[k] * phase + base[k]);
   t.T[i] *= one_minus;
   const int hit = a != 0.0f ? 1 : 0;
   if (eight_bit && hit) {
@@ -157,11 +168,33 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
       return table ? table->lookup(pr.cos_theta) : float(phase_cornette_shanks(pr.cos_theta, sp.g));
     };
     const Plane<float>* phase_plane = c.phase_planes.empty() ? nullptr : &c.phase_planes[size_t(sp.phase)];
-    // One fragment at a time (triangles, a logged run, the 8-bit target).
-    auto blend = [&](size_t i, const PixelRay& pr, const FragmentOut& f, int x, int y) {
+    // One fragment at a time (triangles, a logged run, the 8-bit target,
+    // detail textures); `base`: the source's constant part (a fire
+    // fragment's own with a detail texture).
+    auto blend = [&](size_t i, const PixelRay& pr, const FragmentOut& f, int x, int y, const vec3f& base) {
       ++out.fragments;
       if (c.log && !f.discard) out.log->push_back(SplatFragment{x, y, sp.system, sp.index, f.ds, f.alpha});
-      out.contributing += uint64_t(blend_texel(tg.run(i), 0, !f.discard, f.alpha, f.depth, phase_of(pr), sp, opt.target_8bit));
+      out.contributing += uint64_t(blend_texel(tg.run(i), 0, !f.discard, f.alpha, f.depth, phase_of(pr), sp.scatter, base, opt.target_8bit));
+    };
+    // A fragment with the particle's detail texture: the density scaled by
+    // the detail value at its billboard point; fire's temperature
+    // perturbed, its colour from the black-body table (or exact: the
+    // budget's tables stage).
+    auto shade_detailed = [&](size_t i, float Ds, const PixelRay& pr, int x, int y) {
+      const float dv = detail_on_ray<float>(c.scene, *sp.detail, sp.detail_at, sp.p.x, sp.p.y, sp.p.z, sp.inv_r, pr.sx, pr.sy, c.time);
+      FragmentIn f = in;
+      f.sx = pr.sx;
+      f.sy = pr.sy;
+      f.sec = pr.sec;
+      f.Ds = Ds;
+      f.tau = sp.tau * detail_density_factor(*sp.detail, dv);
+      vec3f base = sp.base;
+      if (sp.fire) {
+        const float kelvin = detail_temperature(*sp.detail, sp.kelvin, dv);
+        const vec3f bb = opt.phase_table ? blackbody_table().lookup(kelvin) : vec3f(blackbody_rgb(double(kelvin)));
+        base = vec3f(double(sp.albedo) * c.lighting.ambient) + (1.0f - sp.albedo) * float(c.lighting.emission_scale) * bb;
+      }
+      blend(i, pr, Method(f), x, y, base);
     };
     // `plain`: std::true_type where no budget switch is on, so the method's
     // switch branches fold away and a run of it has no control flow.
@@ -175,7 +208,10 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
       return Method(f);
     };
     const bool plain = !in.exact_d && !in.exact_centre;
-    if (sp.rect) {
+    if (sp.detail && sp.rect) {
+      for (int y = std::max(y0, sp.y0); y < std::min(y1, sp.y1); ++y)
+        for (int x = sp.x0; x < sp.x1; ++x) shade_detailed(tg.T.index(x, y), c.dist(x, y), c.rays(x, y), x, y);
+    } else if (sp.rect) {
       // Spans of a screen rectangle: a run of fragments evaluated, then
       // blended in order; both runs are loops without calls or branches,
       // which the compiler vectorises (blend_texel is the per-fragment
@@ -201,7 +237,7 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
           else run(std::false_type{});
           if (!fast_blend) {
             for (int i = 0; i < n; ++i)
-              blend(row + size_t(xa + i), rrow[xa + i], FragmentOut{discard[i] != 0, ds[i], alpha[i], depth[i]}, xa + i, y);
+              blend(row + size_t(xa + i), rrow[xa + i], FragmentOut{discard[i] != 0, ds[i], alpha[i], depth[i]}, xa + i, y, sp.base);
             continue;
           }
           const float* ph = phase;
@@ -213,7 +249,8 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
           // Lanes are independent texels; the one reduction is an integer
           // count, so the vector loop's bits are the scalar loop's.
 #pragma omp simd reduction(+ : contributing)
-          for (int i = 0; i < n; ++i) contributing += blend_texel(texels, i, discard[i] == 0, alpha[i], depth[i], ph[i], sp, false);
+          for (int i = 0; i < n; ++i)
+            contributing += blend_texel(texels, i, discard[i] == 0, alpha[i], depth[i], ph[i], sp.scatter, sp.base, false);
           out.fragments += uint64_t(n);
           out.contributing += uint64_t(contributing);
         }
@@ -223,7 +260,8 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
       for (int k = 0; k < st.n; ++k)
         raster_triangle(st.t[k][0], st.t[k][1], st.t[k][2], tg.width(), y0, y1, [&](const Fragment& fr) {
           const PixelRay& pr = c.rays(fr.x, fr.y);
-          blend(tg.T.index(fr.x, fr.y), pr, evaluate(c.dist(fr.x, fr.y), pr, std::false_type{}), fr.x, fr.y);
+          if (sp.detail) shade_detailed(tg.T.index(fr.x, fr.y), c.dist(fr.x, fr.y), pr, fr.x, fr.y);
+          else blend(tg.T.index(fr.x, fr.y), pr, evaluate(c.dist(fr.x, fr.y), pr, std::false_type{}), fr.x, fr.y, sp.base);
         });
     }
   }

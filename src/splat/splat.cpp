@@ -253,6 +253,10 @@ Splat shading_constants(const ViewParticle& vp, const Lighting& lighting) {
   // the same expression as particle_source_from_phase().
   sp.scatter = vec3f(vp.albedo * lighting.light_radiance);
   sp.base = vec3f(vp.albedo * lighting.ambient + (1.0 - vp.albedo) * particle_emission(lighting, vp.kind, vp.kelvin));
+  sp.detail = vp.detail;
+  sp.detail_at = vp.detail_at;
+  sp.kelvin = float(vp.kelvin);
+  sp.fire = vp.kind == ParticleKind::fire;
   return sp;
 }
 
@@ -397,8 +401,8 @@ struct ParticleScratch {
 
 // Bands of target rows in parallel, the method's band loop in each; the
 // fragment log comes out in band order, the same for any thread count.
-void shade_particles(const SplatList& sl, ParticleTarget& tg, const View& tview, const Lighting& lighting, const SplatOptions& opt,
-                     SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log) {
+void shade_particles(const Scene& scene, double t, const SplatList& sl, ParticleTarget& tg, const View& tview, const Lighting& lighting,
+                     const SplatOptions& opt, SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log) {
   pixel_rays(tview, lighting, scratch.rays);
   // The phase of every pixel, once per distinct g (the particles' shared
   // tables): a fragment reads it instead of looking it up. The same value
@@ -416,7 +420,7 @@ void shade_particles(const SplatList& sl, ParticleTarget& tg, const View& tview,
     }
   }
   const BandContext ctx{sl.splats, sl.tris, tg.texels, tg.dist, scratch.rays, sl.phase_tables, scratch.phase_planes, opt, float(tview.znear),
-                        fragment_log != nullptr};
+                        fragment_log != nullptr, scene, lighting, float(t)};
   const BandShader shade = opt.exact_fragment ? splat_method("spherical-exact")->shade_band : opt.method->shade_band;
   // Each splat binned once to the bands its rows cover, in sorted order: a
   // band visits only its own splats.
@@ -610,7 +614,7 @@ const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double
   st.target_width = tview.width;
   st.target_height = tview.height;
   build_splats(scene, world, tview, lighting, f.target, opt, st, f.splats);
-  shade_particles(f.splats, f.target, tview, lighting, opt, st, f.particle_scratch, fragment_log);
+  shade_particles(scene, t, f.splats, f.target, tview, lighting, opt, st, f.particle_scratch, fragment_log);
   compose(f.opaque, f.target, opt.particle_scale, opt.upsample, f.image);
 
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

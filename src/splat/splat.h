@@ -25,7 +25,7 @@ struct SplatOptions {
   bool distance_half = false;     // store the distance map as float16
   bool target_8bit = false;       // particle target 8 bits per channel (else float)
   double soft_fade = 0.25;        // the fading methods' fade distance, scene units (> 0)
-  bool phase_table = true;        // phase function from a 256-entry table (the article's texture); false: analytic
+  bool phase_table = true;        // tables: the phase function from a 256-entry table (the article's texture) and, for detailed fire, the black-body colour from BBRad; false: analytic
 
   // Error-budget switches: each replaces one approximation by its exact
   // counterpart, so the validator can tell how much of the error it causes.

@@ -1,5 +1,7 @@
 #include "trace/reference.h"
 
+#include "shade/detail.h"
+
 #include "scene/animation.h"
 #include "shade/shade.h"
 #include "trace/embree_scene.h"
@@ -140,12 +142,25 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
         s.tau = p.tau;
         s.r = p.r;
         s.chord = ch;
-        set_depth(&s, optical_depth(opt.density, p.tau, p.r, ch, s.a, s.b));
+        const vec3* emitted = emission.empty() ? &no_emission : &emission[id];
+        vec3 detail_emission;
+        if (const ViewParticle& vp = particles[id]; vp.detail) {
+          // The detail texture at the ray's billboard point (shade/detail.h,
+          // in double): the density scaled, fire's temperature perturbed
+          // and its colour exact.
+          const double dv = detail_on_ray<double>(scene, *vp.detail, vp.detail_at, p.p.x, p.p.y, p.p.z, 1.0 / p.r, v.x / -v.z, v.y / -v.z, t);
+          s.tau *= detail_density_factor(*vp.detail, dv);
+          if (vp.kind == ParticleKind::fire) {
+            detail_emission = particle_emission(lighting, vp.kind, detail_temperature(*vp.detail, vp.kelvin, dv));
+            emitted = &detail_emission;
+          }
+        }
+        set_depth(&s, optical_depth(opt.density, s.tau, p.r, ch, s.a, s.b));
         if (p.g != phase_g) {  // one phase evaluation per ray and g
           phase_g = p.g;
           phase = phase_cornette_shanks(cos_theta, p.g);
         }
-        s.source = particle_source_from_phase(lighting, p.albedo, phase, emission.empty() ? no_emission : emission[id]);
+        s.source = particle_source_from_phase(lighting, p.albedo, phase, *emitted);
         s.sort_key = p.distance;
         s.id = int(id);
         sc.segs.push_back(s);
