@@ -90,6 +90,7 @@ sbv_cli_test(info_ok 0 "" info --json ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/du
 sbv_cli_test(help 0 "" --help)
 sbv_cli_test(render_bad_method 4 "--method: expected planar" render ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --method foo --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(render_bad_scale 4 "--particle-scale" render ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --particle-scale 3 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
+sbv_cli_test(render_bad_layers 4 "--layers: expected joint or separate" render ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --layers some --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(validate_bad_budget_scale 4 "--budget-scale: expected auto, 1, 2, 4 or 8" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --budget-scale 3 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(render_bad_frames 4 "--frames" render ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --frames 2:1:0.5 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 sbv_cli_test(render_bad_size 4 "--size" render ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --size 64 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)

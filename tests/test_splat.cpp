@@ -511,3 +511,61 @@ TEST(Splat, StorageOptionsChangeTheResultOnlyByTheirPrecision) {
 
 }  // namespace
 }  // namespace sbv
+
+namespace sbv {
+namespace {
+
+// Two smoke systems of different albedo: `apart` puts one wholly behind
+// the other, else their particles alternate in depth.
+Scene two_systems(bool apart) {
+  Builder b(scenes::new_doc());
+  for (int s = 0; s < 2; ++s) {
+    Builder::Particles ps;
+    for (int i = 0; i < 4; ++i) {
+      const double z = apart ? (s == 0 ? -3.0 : 1.0) + 0.5 * i : -3.0 + 1.0 * i + 0.5 * s;
+      ps.p.push_back(vec3(0.3 * (i - 1.5), 0.2 * s, z));
+      ps.r.push_back(0.9);
+      ps.tau.push_back(1.2);
+      ps.albedo.push_back(s == 0 ? 0.95 : 0.05);
+    }
+    b.add_node({{"name", "s" + std::to_string(s)}, {"mesh", b.add_particles("s" + std::to_string(s), "smoke", 0.0, ps)}});
+  }
+  b.add_node({{"name", "camera"}, {"camera", b.add_camera("cam", 0.7, 1.0, 0.1, 0.0)}, {"translation", {0.0, 0.0, 9.0}}});
+  b.add_sun(vec3(0.3, -1.0, -0.5), 2.0);
+  return load_gltf(test::write_temp(apart ? "layers_apart.gltf" : "layers_mixed.gltf", b.finish()));
+}
+
+double max_channel_difference(const ChannelImage& a, const ChannelImage& b, const char* name) {
+  const int ca = a.channel(name), cb = b.channel(name);
+  double worst = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) worst = std::max(worst, std::abs(double(a.at(x, y, ca)) - double(b.at(x, y, cb))));
+  return worst;
+}
+
+// Separate layers (the article's composition): one system is one layer,
+// the same bits as the joint target; systems apart in depth composite as
+// the joint sort does, to float rounding; interleaved ones do not (the
+// radiance, that is: transmittance is a product, in any order).
+TEST(Splat, SeparateLayersCompositeBackToFront) {
+  SplatOptions joint, separate;
+  separate.separate_layers = true;
+  const Scene one = load_bundled("flythrough");
+  EXPECT_EQ(render_splat(one, 0, 1.5, 48, 48, joint, nullptr).data, render_splat(one, 0, 1.5, 48, 48, separate, nullptr).data);
+  const Scene apart = two_systems(true), mixed = two_systems(false);
+  const ChannelImage aj = render_splat(apart, 0, 0.0, 64, 64, joint, nullptr), as = render_splat(apart, 0, 0.0, 64, 64, separate, nullptr);
+  EXPECT_LT(max_channel_difference(aj, as, "R"), 1e-6);
+  EXPECT_LT(max_channel_difference(aj, as, "A"), 1e-6);
+  const ChannelImage mj = render_splat(mixed, 0, 0.0, 64, 64, joint, nullptr), ms = render_splat(mixed, 0, 0.0, 64, 64, separate, nullptr);
+  EXPECT_LT(max_channel_difference(mj, ms, "A"), 1e-6);
+  EXPECT_GT(max_channel_difference(mj, ms, "R"), 0.02) << "interleaved systems composited as layers must differ";
+  // The fragment log holds every layer's fragments.
+  std::vector<SplatFragment> lj, ls;
+  render_splat(mixed, 0, 0.0, 64, 64, joint, nullptr, &lj);
+  render_splat(mixed, 0, 0.0, 64, 64, separate, nullptr, &ls);
+  EXPECT_EQ(lj.size(), ls.size());
+  EXPECT_GT(ls.size(), 1000u);
+}
+
+}  // namespace
+}  // namespace sbv

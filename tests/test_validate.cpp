@@ -231,6 +231,32 @@ TEST(Budget, RunsAtItsOwnScale) {
   }
 }
 
+// --layers separate on the explosion: the budget's layers stage composites
+// every system in one sorted target again; that changes the radiance (the
+// systems interleave in depth), not alpha (a product in any order).
+TEST(Budget, LayersStageMeasuresSeparateComposition) {
+  ValidateOptions vo;
+  vo.width = vo.height = 40;
+  vo.times = {1.5};
+  vo.metrics = {"budget"};
+  vo.methods = {splat_method("spherical")};
+  vo.base.separate_layers = true;
+  const nlohmann::json r = run_validation(load_bundled("explosion"), vo).results;
+  EXPECT_EQ(r["options"]["layers"], "separate");
+  const auto& b = r["results"]["spherical"]["frames"][0]["budget"];
+  bool found = false;
+  for (const auto& st : b["stages"])
+    if (st["stage"] == "layers") {
+      found = true;
+      EXPECT_NEAR(st["alpha_rmse"].get<double>(), b["alpha_rmse"].get<double>(), 1e-6);
+      EXPECT_LT(st["radiance_rmse"].get<double>(), 0.8 * b["radiance_rmse"].get<double>());
+    }
+  EXPECT_TRUE(found);
+  vo.base.separate_layers = false;  // joint: no such stage
+  const nlohmann::json j = run_validation(load_bundled("explosion"), vo).results;
+  for (const auto& st : j["results"]["spherical"]["frames"][0]["budget"]["stages"]) EXPECT_NE(st["stage"], "layers");
+}
+
 // Peak resident memory (KiB) of `sbv ARGS...` run as a child.
 long peak_kib(const std::vector<std::string>& args) {
   const pid_t pid = fork();

@@ -244,6 +244,7 @@ struct RenderArgs {
   std::string upsample = "bilinear";
   std::string distance_storage = "float32";
   std::string target_storage = "float";
+  std::string layers = "joint";
   double fade = 0.25;
   std::string out;
   bool json = false;
@@ -256,6 +257,8 @@ void add_splat_options(CLI::App* cmd, RenderArgs* a) {
   cmd->add_option("--distance-storage", a->distance_storage, "Distance map: float32 (default) or float16");
   cmd->add_option("--target-storage", a->target_storage, "Particle target: float (default) or 8bit");
   cmd->add_option("--fade", a->fade, "Fade distance of the fading methods (soft, depth-fade), scene units (default 0.25)");
+  cmd->add_option("--layers", a->layers,
+                  "Particle systems: joint (default: one target, every particle sorted) or separate (one target per system, composited back to front, as the article)");
 }
 
 sbv::SplatOptions splat_options(const RenderArgs& a) {
@@ -271,6 +274,8 @@ sbv::SplatOptions splat_options(const RenderArgs& a) {
   if (a.target_storage == "8bit") o.target_8bit = true;
   else if (a.target_storage != "float") throw sbv::Error({"", "--target-storage"}, "expected float or 8bit");
   o.soft_fade = a.fade;
+  if (a.layers == "separate") o.separate_layers = true;
+  else if (a.layers != "joint") throw sbv::Error({"", "--layers"}, "expected joint or separate, got \"" + a.layers + "\"");
   return o;
 }
 

@@ -13,6 +13,8 @@ const std::vector<BudgetStage>& budget_stages() {
        [](SplatOptions& so, const std::vector<float>*) { so.particle_scale = 1; }, nullptr, false},
       {"storage", [](const SplatOptions& so) { return so.distance_half || so.target_8bit; },
        [](SplatOptions& so, const std::vector<float>*) { so.distance_half = so.target_8bit = false; }, nullptr, false},
+      {"layers", [](const SplatOptions& so) { return so.separate_layers; },
+       [](SplatOptions& so, const std::vector<float>*) { so.separate_layers = false; }, nullptr, false},
       {"tables", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.phase_table = false; }, nullptr, false},
       {"intrinsic approximation", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_fragment = true; }, nullptr, false},
   };

@@ -598,7 +598,7 @@ GateCatalog validate_gate_catalog() {
   for (const SplatMethodInfo& m : splat_methods()) c.methods.insert(m.name);
   for (const MetricGroup& g : table()) add_group(c, g);
   c.run_keys = {"size", "camera", "times", "methods", "metrics", "density", "particle_scale", "upsample", "distance_storage",
-                "target_storage", "fade", "budget_scale"};
+                "target_storage", "fade", "layers", "budget_scale"};
   return c;
 }
 
@@ -627,6 +627,7 @@ nlohmann::json options_json(const Scene& scene, const ValidateOptions& opt) {
           {"distance_storage", opt.base.distance_half ? "float16" : "float32"},
           {"target_storage", opt.base.target_8bit ? "8bit" : "float"},
           {"fade", opt.base.soft_fade},
+          {"layers", opt.base.separate_layers ? "separate" : "joint"},
           {"budget_scale", budget_scale(opt)}};
 }
 

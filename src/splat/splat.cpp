@@ -397,12 +397,16 @@ struct ParticleScratch {
   std::vector<Plane<float>> phase_planes;  // per phase table: the phase of each target pixel
   std::vector<std::vector<uint32_t>> bins;  // per band: the splats that may cover it
   std::vector<std::vector<SplatFragment>> band_logs;  // per band: its fragments, when logging
+  TexelPlanes layer;  // one layer's image (separate layers)
 };
 
 // Bands of target rows in parallel, the method's band loop in each; the
 // fragment log comes out in band order, the same for any thread count.
+// `only_system` >= 0: that particle system's splats alone (one layer);
+// its fragments are appended to the log.
 void shade_particles(const Scene& scene, double t, const SplatList& sl, ParticleTarget& tg, const View& tview, const Lighting& lighting,
-                     const SplatOptions& opt, SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log) {
+                     const SplatOptions& opt, SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log,
+                     int only_system = -1) {
   pixel_rays(tview, lighting, scratch.rays);
   // The phase of every pixel, once per distinct g (the particles' shared
   // tables): a fragment reads it instead of looking it up. The same value
@@ -430,7 +434,7 @@ void shade_particles(const Scene& scene, double t, const SplatList& sl, Particle
   for (std::vector<uint32_t>& b : bins) b.clear();
   for (size_t i = 0; i < sl.splats.size(); ++i) {
     const Splat& sp = sl.splats[i];
-    if (sp.y1 <= sp.y0) continue;
+    if (sp.y1 <= sp.y0 || (only_system >= 0 && sp.system != only_system)) continue;
     for (int b = std::max(0, sp.y0 / kBand); b <= std::min(bands - 1, (sp.y1 - 1) / kBand); ++b) bins[size_t(b)].push_back(uint32_t(i));
   }
   if (fragment_log) scratch.band_logs.resize(static_cast<size_t>(bands));
@@ -446,9 +450,46 @@ void shade_particles(const Scene& scene, double t, const SplatList& sl, Particle
   if (fragment_log) {  // the bands' logs in band order, into the caller's storage
     size_t n = 0;
     for (int b = 0; b < bands; ++b) n += scratch.band_logs[size_t(b)].size();
-    fragment_log->clear();
-    fragment_log->reserve(n);
+    if (only_system < 0) fragment_log->clear();
+    fragment_log->reserve(fragment_log->size() + n);
     for (int b = 0; b < bands; ++b) fragment_log->insert(fragment_log->end(), scratch.band_logs[size_t(b)].begin(), scratch.band_logs[size_t(b)].end());
+  }
+}
+
+// Layer composition (the article's): each particle system shaded into a
+// target of its own, then the layers laid over each other back to front,
+// the farthest first by the mean distance of their splats (ties: system
+// order). Particles of different systems that interleave in depth are
+// composited in the wrong order: the budget's "layers" stage measures it.
+void shade_layers(const Scene& scene, double t, const SplatList& sl, ParticleTarget& tg, const View& tview, const Lighting& lighting,
+                  const SplatOptions& opt, SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log) {
+  std::vector<std::pair<double, int>> sum(scene.particles.size(), {0.0, 0});  // per system: summed distance, splats
+  for (const Splat& sp : sl.splats) {
+    sum[size_t(sp.system)].first += double(glm::length(sp.p));
+    sum[size_t(sp.system)].second += 1;
+  }
+  std::vector<std::pair<double, int>> order;  // (-mean distance, system): farthest first
+  for (size_t k = 0; k < sum.size(); ++k)
+    if (sum[k].second) order.push_back({-sum[k].first / sum[k].second, int(k)});
+  std::sort(order.begin(), order.end());
+  if (fragment_log) fragment_log->clear();
+  const int w = tg.texels.width(), h = tg.texels.height();
+  TexelPlanes& layer = scratch.layer;
+  for (const auto& [key, system] : order) {
+    std::swap(tg.texels, layer);
+    tg.texels.reset(w, h);
+    shade_particles(scene, t, sl, tg, tview, lighting, opt, st, scratch, fragment_log, system);
+    std::swap(tg.texels, layer);  // the layer's image in `layer`, what lies behind it in the target
+    // The layer over what is behind it: L = L_layer + T_layer L, T = T_layer T.
+    TexelPlanes& acc = tg.texels;
+    for (size_t i = 0; i < acc.T.data.size(); ++i) {
+      const float tl = layer.T.data[i];
+      for (int c = 0; c < 3; ++c) acc.L[c].data[i] = layer.L[c].data[i] + tl * acc.L[c].data[i];
+      acc.T.data[i] *= tl;
+      acc.tau.data[i] += layer.tau.data[i];
+      acc.hits.data[i] += layer.hits.data[i];
+      acc.frags.data[i] += layer.frags.data[i];
+    }
   }
 }
 
@@ -614,7 +655,8 @@ const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double
   st.target_width = tview.width;
   st.target_height = tview.height;
   build_splats(scene, world, tview, lighting, f.target, opt, st, f.splats);
-  shade_particles(scene, t, f.splats, f.target, tview, lighting, opt, st, f.particle_scratch, fragment_log);
+  if (opt.separate_layers) shade_layers(scene, t, f.splats, f.target, tview, lighting, opt, st, f.particle_scratch, fragment_log);
+  else shade_particles(scene, t, f.splats, f.target, tview, lighting, opt, st, f.particle_scratch, fragment_log);
   compose(f.opaque, f.target, opt.particle_scale, opt.upsample, f.image);
 
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
