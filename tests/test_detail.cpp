@@ -91,12 +91,12 @@ std::string detailed_scene(const std::string& kind, double offset_u, double t1) 
 // The largest |difference| of channel `c` between the method (spherical-
 // exact, exact coverage: the exact interval on every pixel ray) and the
 // reference over pixels whose ray passes within 0.8 r of the centre.
-double interior_difference(const Scene& a, const Scene& b, const char* c, bool tables, double t) {
+double interior_difference(const Scene& a, const Scene& b, const char* c, bool tables, double t) {  // tables: the black-body table
   const int n = 48;
   SplatOptions so;
   so.method = splat_method("spherical-exact");
   so.exact_coverage = true;
-  so.phase_table = tables;
+  so.blackbody_table = tables;
   const ChannelImage img = render_splat(a, 0, t, n, n, so, nullptr);
   const ChannelImage ref = render_reference(b, 0, t, n, n, ReferenceOptions{}, nullptr);
   const View view = make_view(a, 0, t, n, n);
@@ -131,9 +131,9 @@ TEST(Detail, RendererAndReferenceAgreeOnTheSamePerturbation) {
   }
 }
 
-// Fire: T = T0 + T1 detail. Its colour exact (tables off) agrees with the
-// reference to float precision; from the black-body table it does not
-// quite (the tables stage has something to measure); T1 = 0 is the
+// Fire: T = T0 + T1 detail. Its colour exact (no black-body table) agrees
+// with the reference to float precision; from the table it does not quite
+// (the black-body table stage has something to measure); T1 = 0 is the
 // negative control.
 TEST(Detail, FireTemperatureFollowsTheDetail) {
   const Scene fire = load_gltf(test::write_temp("detail_fire.gltf", detailed_scene("fire", 0.1, 600.0)));

@@ -252,9 +252,23 @@ TEST(Budget, LayersStageMeasuresSeparateComposition) {
       EXPECT_LT(st["radiance_rmse"].get<double>(), 0.8 * b["radiance_rmse"].get<double>());
     }
   EXPECT_TRUE(found);
-  vo.base.separate_layers = false;  // joint: no such stage
+  // Its fire reads the black-body table per fragment: a stage of its own,
+  // changing radiance and not alpha.
+  found = false;
+  for (const auto& st : b["stages"])
+    if (st["stage"] == "black-body table") {
+      found = true;
+      EXPECT_NEAR(st["alpha_rmse"].get<double>(), b["alpha_rmse"].get<double>(), 1e-9);
+      EXPECT_NE(st["radiance_rmse"].get<double>(), b["radiance_rmse"].get<double>());
+    }
+  EXPECT_TRUE(found);
+  vo.base.separate_layers = false;  // joint: no layers stage
   const nlohmann::json j = run_validation(load_bundled("explosion"), vo).results;
   for (const auto& st : j["results"]["spherical"]["frames"][0]["budget"]["stages"]) EXPECT_NE(st["stage"], "layers");
+  // No detailed fire, no black-body table stage.
+  vo.times = {0.0};
+  const nlohmann::json g = run_validation(load_bundled("ground-clip"), vo).results;
+  for (const auto& st : g["results"]["spherical"]["frames"][0]["budget"]["stages"]) EXPECT_NE(st["stage"], "black-body table");
 }
 
 // Peak resident memory (KiB) of `sbv ARGS...` run as a child.

@@ -9,13 +9,22 @@ const std::vector<BudgetStage>& budget_stages() {
       {"near clip", nullptr, nullptr, "exact already: Fmin = f |Q| / -Q.z with Q on the pixel ray is f / -v.z", false},
       {"distance map", nullptr, [](SplatOptions& so, const std::vector<float>* d) { so.distance_map = d; }, nullptr, false},
       {"coverage", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_coverage = true; }, nullptr, true},
-      {"particle target", [](const SplatOptions& so) { return so.particle_scale > 1; },
+      {"particle target", [](const Scene&, const SplatOptions& so) { return so.particle_scale > 1; },
        [](SplatOptions& so, const std::vector<float>*) { so.particle_scale = 1; }, nullptr, false},
-      {"storage", [](const SplatOptions& so) { return so.distance_half || so.target_8bit; },
+      {"storage", [](const Scene&, const SplatOptions& so) { return so.distance_half || so.target_8bit; },
        [](SplatOptions& so, const std::vector<float>*) { so.distance_half = so.target_8bit = false; }, nullptr, false},
-      {"layers", [](const SplatOptions& so) { return so.separate_layers; },
+      {"layers", [](const Scene&, const SplatOptions& so) { return so.separate_layers; },
        [](SplatOptions& so, const std::vector<float>*) { so.separate_layers = false; }, nullptr, false},
       {"tables", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.phase_table = false; }, nullptr, false},
+      // The article's BBRad texture: only fire with a detail texture reads
+      // it per fragment (a fire particle's one colour is exact otherwise).
+      {"black-body table",
+       [](const Scene& scene, const SplatOptions&) {
+         for (const ParticleSystem& ps : scene.particles)
+           if (ps.kind == ParticleKind::fire && ps.detail.texture >= 0) return true;
+         return false;
+       },
+       [](SplatOptions& so, const std::vector<float>*) { so.blackbody_table = false; }, nullptr, false},
       {"intrinsic approximation", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_fragment = true; }, nullptr, false},
   };
   return kBudgetStages;

@@ -13,8 +13,9 @@ namespace sbv {
 struct BudgetStage {
   const char* label;
   // Whether the run has this approximation at all (the particle target only
-  // below full resolution); nullptr: always.
-  bool (*present)(const SplatOptions& so);
+  // below full resolution, the black-body table only with detailed fire);
+  // nullptr: always.
+  bool (*present)(const Scene& scene, const SplatOptions& so);
   // Makes it exact. nullptr: nothing to render (the stage is exact in every
   // method; `note` says why).
   void (*make_exact)(SplatOptions& so, const std::vector<float>* exact_distance);

@@ -291,7 +291,7 @@ nlohmann::json shapley_budget(MethodFrame& m, const std::map<std::string, double
   const ChannelImage& ref = f.budget_ref();
   std::vector<const BudgetStage*> active;
   for (const BudgetStage& st : budget_stages())
-    if ((!st.present || st.present(m.so)) && st.make_exact && !m.so.method->absent_note(st.label)) active.push_back(&st);
+    if ((!st.present || st.present(m.scene, m.so)) && st.make_exact && !m.so.method->absent_note(st.label)) active.push_back(&st);
   const int k = int(active.size());
   std::vector<double> mse(size_t(1) << k);
   for (size_t mask = 0; mask < mse.size(); ++mask) {
@@ -367,7 +367,7 @@ void budget_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
     stages.push_back({{"stage", label}, {"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"share", 0.0}, {"note", note}});
   };
   for (const BudgetStage& st : budget_stages()) {
-    if (st.present && !st.present(m.so)) continue;
+    if (st.present && !st.present(m.scene, m.so)) continue;
     if (const char* note = m.so.method->absent_note(st.label)) unchanged(st.label, note);
     else if (!st.make_exact) unchanged(st.label, st.note);
     else if (st.is_coverage_render && !f.budget_scaled()) measured(st.label, m.coverage_render());

@@ -84,7 +84,7 @@ T detail_temperature(const ParticleDetail& pd, T t0, T detail) {
 // The article's BBRad texture: blackbody_rgb at 10 K steps from 0 to
 // 20000 K in float, linear between entries (clamped at the ends). The
 // renderer's fire colour per fragment; the exact colour is blackbody_rgb
-// (the budget's "tables" stage makes it so).
+// (the budget's "black-body table" stage makes it so).
 struct BlackBodyTable {
   static constexpr double kStep = 10.0;
   std::vector<vec3f> rgb;  // entry k: blackbody_rgb(k kStep)

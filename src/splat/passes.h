@@ -179,7 +179,7 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
     // A fragment with the particle's detail texture: the density scaled by
     // the detail value at its billboard point; fire's temperature
     // perturbed, its colour from the black-body table (or exact: the
-    // budget's tables stage).
+    // budget's black-body table stage).
     auto shade_detailed = [&](size_t i, float Ds, const PixelRay& pr, int x, int y) {
       const float dv = detail_on_ray<float>(c.scene, *sp.detail, sp.detail_at, sp.p.x, sp.p.y, sp.p.z, sp.inv_r, pr.sx, pr.sy, c.time);
       FragmentIn f = in;
@@ -191,7 +191,7 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
       vec3f base = sp.base;
       if (sp.fire) {
         const float kelvin = detail_temperature(*sp.detail, sp.kelvin, dv);
-        const vec3f bb = opt.phase_table ? blackbody_table().lookup(kelvin) : vec3f(blackbody_rgb(double(kelvin)));
+        const vec3f bb = opt.blackbody_table ? blackbody_table().lookup(kelvin) : vec3f(blackbody_rgb(double(kelvin)));
         base = vec3f(double(sp.albedo) * c.lighting.ambient) + (1.0f - sp.albedo) * float(c.lighting.emission_scale) * bb;
       }
       blend(i, pr, Method(f), x, y, base);

@@ -26,7 +26,8 @@ struct SplatOptions {
   bool target_8bit = false;       // particle target 8 bits per channel (else float)
   double soft_fade = 0.25;        // the fading methods' fade distance, scene units (> 0)
   bool separate_layers = false;   // each particle system into its own target, layers composited back to front (the article's); false: one sorted target
-  bool phase_table = true;        // tables: the phase function from a 256-entry table (the article's texture) and, for detailed fire, the black-body colour from BBRad; false: analytic
+  bool phase_table = true;        // the phase function from a 256-entry table (the article's texture); false: analytic
+  bool blackbody_table = true;    // detailed fire's colour per fragment from the black-body table (the article's BBRad); false: Planck-CIE
 
   // Error-budget switches: each replaces one approximation by its exact
   // counterpart, so the validator can tell how much of the error it causes.
