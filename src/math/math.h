@@ -58,13 +58,33 @@ inline double linear_det(const mat4& m) { return glm::determinant(mat3(m)); }
 
 inline double sqr(double x) { return x * x; }
 
+// e^r 2^n from the reduced argument r (|r| <= ln 2 / 2) and t = n + 1.5
+// 2^23 (the float whose low mantissa bits hold n in [-126, 127]): Cephes'
+// degree-7 minimax polynomial for e^r, and 2^n put in the exponent bits.
+// The common tail of shader_exp and shader_exp2.
+inline float shader_exp_tail(float r, float t) {
+  float p = 1.9875691500e-4f;
+  p = p * r + 1.3981999507e-3f;
+  p = p * r + 8.3334519073e-3f;
+  p = p * r + 4.1665795894e-2f;
+  p = p * r + 1.6666665459e-1f;
+  p = p * r + 5.0000001201e-1f;
+  const float er = p * r * r + r + 1.0f;
+  uint32_t tb;
+  std::memcpy(&tb, &t, 4);
+  const uint32_t bits = (tb - 0x4B400000u + 127u) << 23;  // the biased exponent n + 127 in bits 23..30
+  float scale;
+  std::memcpy(&scale, &bits, 4);
+  return er * scale;
+}
+
 // e^x in float as a shader computes it, written out so that it is the same
 // bits on every C library and in every SIMD lane: Cody-Waite reduction
-// x = n ln 2 + r, |r| <= ln 2 / 2, Cephes' degree-7 minimax polynomial for
-// e^r, and 2^n put in the exponent bits. Relative error under 1.2e-7 (under
-// 1 ulp; tests/test_volume.cpp checks it against double). exp(0) = 1
-// exactly. Saturates: x < -87.33 gives about 2^-126 (the smallest normal float),
-// x > 88 gives e^88. NaN gives NaN. Branch-free, so loops of it vectorise.
+// x = n ln 2 + r, |r| <= ln 2 / 2, then shader_exp_tail. Relative error
+// under 1.2e-7 (under 1 ulp; tests/test_volume.cpp checks it against
+// double). exp(0) = 1 exactly. Saturates: x < -87.33 gives about 2^-126
+// (the smallest normal float), x > 88 gives e^88. NaN gives NaN.
+// Branch-free, so loops of it vectorise.
 inline float shader_exp(float x) {
   const float xc = std::min(std::max(x, -87.33654f), 88.0f);
   const float shifter = 12582912.0f;  // 1.5 * 2^23: adding it rounds to an integer
@@ -72,45 +92,19 @@ inline float shader_exp(float x) {
   const float n = t - shifter;
   float r = xc - n * 0.693359375f;
   r = r - n * -2.12194440e-4f;
-  float p = 1.9875691500e-4f;
-  p = p * r + 1.3981999507e-3f;
-  p = p * r + 8.3334519073e-3f;
-  p = p * r + 4.1665795894e-2f;
-  p = p * r + 1.6666665459e-1f;
-  p = p * r + 5.0000001201e-1f;
-  const float er = p * r * r + r + 1.0f;
-  // n in [-126, 127]: its biased exponent n + 127 in bits 23..30.
-  uint32_t tb;
-  std::memcpy(&tb, &t, 4);
-  const uint32_t bits = (tb - 0x4B400000u + 127u) << 23;
-  float scale;
-  std::memcpy(&scale, &bits, 4);
-  return x != x ? x : er * scale;
+  return x != x ? x : shader_exp_tail(r, t);
 }
 
 // 2^x in float, as shader_exp: the reduction x = n + f, |f| <= 1/2, is
-// exact, then e^(f ln 2) by the same polynomial. Relative error under
-// 1.2e-7; exp2(0) = 1 and exp2 of an integer in [-126, 127] exact.
-// Saturates at 2^-126 and 2^127.5 (just under); NaN gives NaN. Branch-free.
+// exact, then e^(f ln 2) by the same tail. Relative error under 1.2e-7;
+// exp2(0) = 1 and exp2 of an integer in [-126, 127] exact. Saturates at
+// 2^-126 and 2^127.5 (just under); NaN gives NaN. Branch-free.
 inline float shader_exp2(float x) {
   const float xc = std::min(std::max(x, -126.0f), 127.49998f);  // n <= 127
   const float shifter = 12582912.0f;  // 1.5 * 2^23
   const float t = xc + shifter;
   const float n = t - shifter;
-  const float r = (xc - n) * 0.693147180559945309f;
-  float p = 1.9875691500e-4f;
-  p = p * r + 1.3981999507e-3f;
-  p = p * r + 8.3334519073e-3f;
-  p = p * r + 4.1665795894e-2f;
-  p = p * r + 1.6666665459e-1f;
-  p = p * r + 5.0000001201e-1f;
-  const float er = p * r * r + r + 1.0f;
-  uint32_t tb;
-  std::memcpy(&tb, &t, 4);
-  const uint32_t bits = (tb - 0x4B400000u + 127u) << 23;
-  float scale;
-  std::memcpy(&scale, &bits, 4);
-  return x != x ? x : er * scale;
+  return x != x ? x : shader_exp_tail((xc - n) * 0.693147180559945309f, t);
 }
 
 // log(1 + x) in float, x > -1, the same bits everywhere and branch-free:
