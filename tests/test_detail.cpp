@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 namespace sbv {
@@ -69,6 +70,22 @@ TEST(Detail, TilesInSpaceLoopsInTimeAndHitsTexelCentres) {
       const double u = (x + 0.5) / 8 - 0.5, v = (y + 0.5) / 8 - 0.5;
       ASSERT_NEAR(detail_value<double>(t, pd, u, v, 0.0, {0.0, 0.0}, 1.5), double(t.at(3, x, y)), 1e-12) << x << "," << y;
     }
+}
+
+// Hostile coordinates: infinite or NaN time, huge offsets. The value stays
+// in [0, 1] (1/2 where the coordinates are not finite), never NaN.
+TEST(Detail, HostileCoordinatesGiveAFiniteValue) {
+  const DetailTexture t = random_texture(8, 3, 1e4, 4);
+  ParticleDetail pd;
+  const float big = std::numeric_limits<float>::max(), nan = std::nanf("");
+  for (float time : {0.0f, 1e30f, big, std::numeric_limits<float>::infinity(), nan})
+    for (float off : {0.0f, 1e6f, -1e6f})
+      for (float bx : {0.0f, 1e20f, nan}) {
+        const float f = detail_value<float>(t, pd, off, off, 0.0f, {bx, 0.0f}, time);
+        const double d = detail_value<double>(t, pd, off, off, 0.0, {double(bx), 0.0}, double(time));
+        ASSERT_TRUE(f >= 0.0f && f <= 1.0f) << time << " " << off << " " << bx << ": " << f;
+        ASSERT_TRUE(d >= 0.0 && d <= 1.0) << time << " " << off << " " << bx << ": " << d;
+      }
 }
 
 // One particle of `kind` with a detail texture (random 32 x 32, 4 frames,

@@ -609,8 +609,8 @@ struct Loader {
     ps.detail_at.resize(count);
     for (size_t i = 0; i < count; ++i) {
       ps.detail_at[i] = vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
-      if (!std::isfinite(v[3 * i]) || !std::isfinite(v[3 * i + 1]) || !(std::abs(v[3 * i + 2]) <= 1e6))
-        fail(apath, "particle " + std::to_string(i) + " has a non-finite offset or a start time beyond 1e6 s");
+      if (!(std::abs(v[3 * i]) <= 1e6) || !(std::abs(v[3 * i + 1]) <= 1e6) || !(std::abs(v[3 * i + 2]) <= 1e6))
+        fail(apath, "particle " + std::to_string(i) + " has an offset beyond 1e6 tiles or a start time beyond 1e6 s (or not a number)");
     }
   }
 

@@ -36,12 +36,16 @@ BillboardPoint<T> billboard_point(T px, T py, T pz, T inv_r, T sx, T sy) {
 // v = offset.v + scale (0.5 - 0.5 b.y) in tiles (the texture repeats), the
 // frame (start + time) fps, looping; bilinear within a frame between texel
 // centres, linear between frames (the article's volume texture, trilinear).
+// Non-finite coordinates give 1/2.
 template <class T>
 T detail_value(const DetailTexture& tex, const ParticleDetail& pd, T offset_u, T offset_v, T start, BillboardPoint<T> b, T time) {
   const int W = tex.width, H = tex.height, F = tex.frames;
   const T u = offset_u + T(pd.scale) * (T(0.5) + T(0.5) * b.x);
   const T v = offset_v + T(pd.scale) * (T(0.5) - T(0.5) * b.y);
   const T fx = u * T(W) - T(0.5), fy = v * T(H) - T(0.5), ff = (start + time) * T(tex.fps);
+  // Coordinates beyond what the type holds (a time near its largest value
+  // times fps): the neutral value, not a NaN.
+  if (!std::isfinite(fx) || !std::isfinite(fy) || !std::isfinite(ff)) return T(0.5);
   const T x0f = std::floor(fx), y0f = std::floor(fy), f0f = std::floor(ff);
   const T ax = fx - x0f, ay = fy - y0f, af = ff - f0f;
   auto wrap = [](T i, int n) {
