@@ -4,18 +4,18 @@ namespace sbv {
 
 const std::vector<BudgetStage>& budget_stages() {
   static const std::vector<BudgetStage> kBudgetStages = {
-      {"ray-centre distance", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_d = true; }, nullptr, false},
-      {"interval centre", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_centre = true; }, nullptr, false},
-      {"near clip", nullptr, nullptr, "exact already: Fmin = f |Q| / -Q.z with Q on the pixel ray is f / -v.z", false},
-      {"distance map", nullptr, [](SplatOptions& so, const std::vector<float>* d) { so.distance_map = d; }, nullptr, false},
-      {"coverage", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_coverage = true; }, nullptr, true},
+      {"ray-centre distance", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_d = true; }, nullptr, false, false},
+      {"interval centre", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_centre = true; }, nullptr, false, false},
+      {"near clip", nullptr, nullptr, "exact already: Fmin = f |Q| / -Q.z with Q on the pixel ray is f / -v.z", false, false},
+      {"distance map", nullptr, [](SplatOptions& so, const std::vector<float>* d) { so.distance_map = d; }, nullptr, false, false},
+      {"coverage", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_coverage = true; }, nullptr, true, false},
       {"particle target", [](const Scene&, const SplatOptions& so) { return so.particle_scale > 1; },
-       [](SplatOptions& so, const std::vector<float>*) { so.particle_scale = 1; }, nullptr, false},
+       [](SplatOptions& so, const std::vector<float>*) { so.particle_scale = 1; }, nullptr, false, false},
       {"storage", [](const Scene&, const SplatOptions& so) { return so.distance_half || so.target_8bit; },
-       [](SplatOptions& so, const std::vector<float>*) { so.distance_half = so.target_8bit = false; }, nullptr, false},
+       [](SplatOptions& so, const std::vector<float>*) { so.distance_half = so.target_8bit = false; }, nullptr, false, false},
       {"layers", [](const Scene&, const SplatOptions& so) { return so.separate_layers; },
-       [](SplatOptions& so, const std::vector<float>*) { so.separate_layers = false; }, nullptr, false},
-      {"tables", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.phase_table = false; }, nullptr, false},
+       [](SplatOptions& so, const std::vector<float>*) { so.separate_layers = false; }, nullptr, false, true},
+      {"tables", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.phase_table = false; }, nullptr, false, true},
       // The article's BBRad texture: only fire with a detail texture reads
       // it per fragment (a fire particle's one colour is exact otherwise).
       {"black-body table",
@@ -24,8 +24,8 @@ const std::vector<BudgetStage>& budget_stages() {
            if (ps.kind == ParticleKind::fire && ps.detail.texture >= 0) return true;
          return false;
        },
-       [](SplatOptions& so, const std::vector<float>*) { so.blackbody_table = false; }, nullptr, false},
-      {"intrinsic approximation", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_fragment = true; }, nullptr, false},
+       [](SplatOptions& so, const std::vector<float>*) { so.blackbody_table = false; }, nullptr, false, true},
+      {"intrinsic approximation", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_fragment = true; }, nullptr, false, false},
   };
   return kBudgetStages;
 }

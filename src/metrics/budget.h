@@ -22,6 +22,11 @@ struct BudgetStage {
   const char* note;
   // The coverage-exact render the artifact scores use is this stage's render.
   bool is_coverage_render;
+  // It changes radiance only, never alpha (a phase or colour table, the
+  // order of layers: transmittance is a product in any order). Left out of
+  // the Shapley split of the alpha MSE, where its share is 0 by
+  // construction and each stage doubles the renders.
+  bool radiance_only;
 };
 
 // In report order; the budget ends with "all of the above" (every stage exact).

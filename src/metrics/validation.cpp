@@ -282,16 +282,18 @@ double alpha_mse(const ChannelImage& img, const ChannelImage& ref) {
 
 // The budget that adds up: the alpha MSE split over the method's stages by
 // Shapley values, each stage's average marginal reduction over every order
-// in which the stages are made exact (all 2^k subsets rendered, k <= 8
-// here), plus what is left with every stage exact (float rounding). The
-// contributions and the residual sum to the total. `single` holds the
-// alpha MSE of the one-stage renders the budget already made, by label.
+// in which the stages are made exact (all 2^k subsets rendered, k <= 7:
+// the stages that can change alpha), plus what is left with every such
+// stage exact (float rounding). The contributions and the residual sum to
+// the total. `single` holds the alpha MSE of the one-stage renders the
+// budget already made, by label.
 nlohmann::json shapley_budget(MethodFrame& m, const std::map<std::string, double>& single, const ChannelImage& img) {
   const FrameRef& f = m.frame;
   const ChannelImage& ref = f.budget_ref();
   std::vector<const BudgetStage*> active;
   for (const BudgetStage& st : budget_stages())
-    if ((!st.present || st.present(m.scene, m.so)) && st.make_exact && !m.so.method->absent_note(st.label)) active.push_back(&st);
+    if ((!st.present || st.present(m.scene, m.so)) && st.make_exact && !st.radiance_only && !m.so.method->absent_note(st.label))
+      active.push_back(&st);
   const int k = int(active.size());
   std::vector<double> mse(size_t(1) << k);
   for (size_t mask = 0; mask < mse.size(); ++mask) {
