@@ -400,13 +400,9 @@ struct ParticleScratch {
   TexelPlanes layer;  // one layer's image (separate layers)
 };
 
-// Bands of target rows in parallel, the method's band loop in each; the
-// fragment log comes out in band order, the same for any thread count.
-// `only_system` >= 0: that particle system's splats alone (one layer);
-// its fragments are appended to the log.
-void shade_particles(const Scene& scene, double t, const SplatList& sl, ParticleTarget& tg, const View& tview, const Lighting& lighting,
-                     const SplatOptions& opt, SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log,
-                     int only_system = -1) {
+// What every fragment of the view reads, whatever splat or layer it
+// belongs to: the target's pixel rays, and their phase per table.
+void prepare_particle_pass(const SplatList& sl, const View& tview, const Lighting& lighting, const SplatOptions& opt, ParticleScratch& scratch) {
   pixel_rays(tview, lighting, scratch.rays);
   // The phase of every pixel, once per distinct g (the particles' shared
   // tables): a fragment reads it instead of looking it up. The same value
@@ -423,6 +419,15 @@ void shade_particles(const Scene& scene, double t, const SplatList& sl, Particle
       pp.data[i] = opt.phase_table ? table.lookup(c) : float(phase_cornette_shanks(c, float(table.g)));  // g as the splat holds it
     }
   }
+}
+
+// Bands of target rows in parallel, the method's band loop in each; the
+// fragment log comes out in band order, the same for any thread count.
+// `only_system` >= 0: that particle system's splats alone (one layer);
+// its fragments are appended to the log. prepare_particle_pass() first.
+void shade_particles(const Scene& scene, double t, const SplatList& sl, ParticleTarget& tg, const View& tview, const Lighting& lighting,
+                     const SplatOptions& opt, SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log,
+                     int only_system = -1) {
   const BandContext ctx{sl.splats, sl.tris, tg.texels, tg.dist, scratch.rays, sl.phase_tables, scratch.phase_planes, opt, float(tview.znear),
                         fragment_log != nullptr, scene, lighting, float(t)};
   const BandShader shade = opt.exact_fragment ? splat_method("spherical-exact")->shade_band : opt.method->shade_band;
@@ -655,6 +660,7 @@ const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double
   st.target_width = tview.width;
   st.target_height = tview.height;
   build_splats(scene, world, tview, lighting, f.target, opt, st, f.splats);
+  prepare_particle_pass(f.splats, tview, lighting, opt, f.particle_scratch);
   if (opt.separate_layers) shade_layers(scene, t, f.splats, f.target, tview, lighting, opt, st, f.particle_scratch, fragment_log);
   else shade_particles(scene, t, f.splats, f.target, tview, lighting, opt, st, f.particle_scratch, fragment_log);
   compose(f.opaque, f.target, opt.particle_scale, opt.upsample, f.image);
