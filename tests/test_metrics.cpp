@@ -157,9 +157,7 @@ TEST(Metrics, ExactPairsAreThePlainLoopsOnEveryModel) {
           const double D = distance(x, y);
           const double ds = clip_chord(ch, t_near, std::isfinite(D) ? D : inf).length;
           // A detail texture scales the density on this ray (the explosion).
-          const double tau = p.detail ? p.tau * detail_density_factor(*p.detail, detail_on_ray<double>(scene, *p.detail, p.detail_at, p.p.x, p.p.y,
-                                                                                                     p.p.z, 1.0 / p.r, v.x / -v.z, v.y / -v.z, 0.0))
-                                      : p.tau;
+          const double tau = p.detail ? p.tau * detail_density_factor(*p.detail, detail_on_view_ray(scene, p, v, 0.0)) : p.tau;
           plain.push_back(ExactPair{x, y, flat_particle_id(scene, p.system, p.index), ds,
                                     -std::expm1(-tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
         }

@@ -174,9 +174,7 @@ std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double 
           if (!(ch.tc + ch.w > t_near)) continue;  // wholly in front of the near plane on this ray
           const double D = distance(x, y);
           const double ds = clip_chord(ch, t_near, std::isfinite(D) ? D : inf).length;
-          const double tau = p.detail ? p.tau * detail_density_factor(*p.detail, detail_on_ray<double>(scene, *p.detail, p.detail_at, p.p.x, p.p.y, p.p.z,
-                                                                                                      1.0 / p.r, v.x / -v.z, v.y / -v.z, t))
-                                      : p.tau;
+          const double tau = p.detail ? p.tau * detail_density_factor(*p.detail, detail_on_view_ray(scene, p, v, t)) : p.tau;
           out.push_back(ExactPair{x, y, ids[i], ds, -std::expm1(-tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
         }
       }

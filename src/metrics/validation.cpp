@@ -644,10 +644,7 @@ int budget_scale(const ValidateOptions& opt) {
   return opt.budget_scale;
 }
 
-TargetSize budget_size(const ValidateOptions& opt) {
-  const int s = budget_scale(opt);
-  return {(opt.width + s - 1) / s, (opt.height + s - 1) / s};
-}
+TargetSize budget_size(const ValidateOptions& opt) { return particle_target_size(opt.width, opt.height, budget_scale(opt)); }
 
 std::string metric_group_names() { return row_names(table()); }
 

@@ -8,6 +8,7 @@
 #pragma once
 
 #include "math/math.h"
+#include "scene/camera.h"
 #include "scene/scene.h"
 
 #include <algorithm>
@@ -69,6 +70,12 @@ template <class T>
 T detail_on_ray(const Scene& scene, const ParticleDetail& pd, const vec3& detail_at, T px, T py, T pz, T inv_r, T sx, T sy, T time) {
   return detail_value<T>(scene.details[size_t(pd.texture)], pd, T(detail_at.x), T(detail_at.y), T(detail_at.z),
                          billboard_point<T>(px, py, pz, inv_r, sx, sy), time);
+}
+
+// The same for a view particle on the camera-space ray direction v
+// (v.z < 0), in double: the reference's reading and the exact pairs'.
+inline double detail_on_view_ray(const Scene& scene, const ViewParticle& p, const vec3& v, double time) {
+  return detail_on_ray<double>(scene, *p.detail, p.detail_at, p.p.x, p.p.y, p.p.z, 1.0 / p.r, v.x / -v.z, v.y / -v.z, time);
 }
 
 // The density factor of a detail value: 1 + amplitude (2 detail - 1), so

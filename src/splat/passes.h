@@ -176,17 +176,22 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
       if (c.log && !f.discard) out.log->push_back(SplatFragment{x, y, sp.system, sp.index, f.ds, f.alpha});
       out.contributing += uint64_t(blend_texel(tg.run(i), 0, !f.discard, f.alpha, f.depth, phase_of(pr), sp.scatter, base, opt.target_8bit));
     };
+    // The fragment's input on pixel ray pr with surface distance Ds.
+    auto fragment_in = [&](float Ds, const PixelRay& pr) {
+      FragmentIn f = in;
+      f.sx = pr.sx;
+      f.sy = pr.sy;
+      f.sec = pr.sec;
+      f.Ds = Ds;
+      return f;
+    };
     // A fragment with the particle's detail texture: the density scaled by
     // the detail value at its billboard point; fire's temperature
     // perturbed, its colour from the black-body table (or exact: the
     // budget's black-body table stage).
     auto shade_detailed = [&](size_t i, float Ds, const PixelRay& pr, int x, int y) {
       const float dv = detail_on_ray<float>(c.scene, *sp.detail, sp.detail_at, sp.p.x, sp.p.y, sp.p.z, sp.inv_r, pr.sx, pr.sy, c.time);
-      FragmentIn f = in;
-      f.sx = pr.sx;
-      f.sy = pr.sy;
-      f.sec = pr.sec;
-      f.Ds = Ds;
+      FragmentIn f = fragment_in(Ds, pr);
       f.tau = sp.tau * detail_density_factor(*sp.detail, dv);
       vec3f base = sp.base;
       if (sp.fire) {
@@ -199,11 +204,7 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
     // `plain`: std::true_type where no budget switch is on, so the method's
     // switch branches fold away and a run of it has no control flow.
     auto evaluate = [&](float Ds, const PixelRay& pr, auto plain) {
-      FragmentIn f = in;
-      f.sx = pr.sx;
-      f.sy = pr.sy;
-      f.sec = pr.sec;
-      f.Ds = Ds;
+      FragmentIn f = fragment_in(Ds, pr);
       if constexpr (decltype(plain)::value) f.exact_d = f.exact_centre = false;
       return Method(f);
     };

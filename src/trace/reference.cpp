@@ -148,7 +148,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
           // The detail texture at the ray's billboard point (shade/detail.h,
           // in double): the density scaled, fire's temperature perturbed
           // and its colour exact.
-          const double dv = detail_on_ray<double>(scene, *vp.detail, vp.detail_at, p.p.x, p.p.y, p.p.z, 1.0 / p.r, v.x / -v.z, v.y / -v.z, t);
+          const double dv = detail_on_view_ray(scene, vp, v, t);
           s.tau *= detail_density_factor(*vp.detail, dv);
           if (vp.kind == ParticleKind::fire) {
             detail_emission = particle_emission(lighting, vp.kind, detail_temperature(*vp.detail, vp.kelvin, dv));
