@@ -20,10 +20,7 @@ const int kW = 96, kH = 64;
 // A fresh scratch folder per test (ctest runs tests in parallel processes).
 std::string dir() {
   static const std::string d = [] {
-    const std::string p = ::testing::TempDir() + "sbv_conventions_" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    std::filesystem::remove_all(p);
-    make_dirs(p);
-    return p;
+    return test::temp_dir(std::string("conventions_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
   }();
   return d;
 }

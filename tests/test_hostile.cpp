@@ -93,7 +93,7 @@ TEST(Hostile, NoSizeOracleForFilesOutsideTheFolder) {
 struct Folders {
   std::string root, scene_dir, outside;
   Folders() {
-    root = ::testing::TempDir() + "sbv_hostile_" + std::to_string(::getpid());
+    root = test::temp_dir("hostile");
     scene_dir = root + "/scene";
     std::filesystem::create_directories(scene_dir + "/sub");
     outside = root + "/outside.bin";

@@ -199,9 +199,7 @@ TEST(Reference, BitIdenticalWithOneAndTwoThreads) {
 TEST(Reference, ExrRoundTripChannelByChannel) {
   const Scene s = load_bundled("single-sphere");
   const ChannelImage img = render_reference(s, 0, 0.0, 40, 30, ReferenceOptions{}, nullptr);
-  const std::string dir = ::testing::TempDir() + "sbv_tests";
-  make_dirs(dir);
-  const std::string path = dir + "/reference.exr";
+  const std::string path = test::temp_dir("exr") + "/reference.exr";
   write_exr(path, img);
   const ChannelImage back = read_image(path);
   ASSERT_EQ(back.width, 40);

@@ -11,22 +11,48 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <vector>
 #include <functional>
 #include <string>
+#include <vector>
+
+#include <unistd.h>
 
 namespace sbv::test {
 
 // Path of a file in the source tree.
 inline std::string source_path(const std::string& rel) { return std::string(SBV_SOURCE_DIR) + "/" + rel; }
 
-// Writes `text` to a fresh file in the test temp folder; returns its path.
-inline std::string write_temp(const std::string& name, const std::string& text) {
-  const std::string dir = ::testing::TempDir() + "sbv_tests";
+// This process's own scratch folder. ctest runs every test in a process of its
+// own, several at once: a folder shared between processes lets one test read
+// the file another has just written under the same name. The folder is
+// removed when the process exits (SBV_KEEP_TEST_FILES=1 keeps it).
+inline const std::string& scratch_dir() {
+  struct Scratch {
+    std::string path = ::testing::TempDir() + "sbv_tests_" + std::to_string(::getpid());
+    Scratch() { make_dirs(path); }
+    ~Scratch() {
+      std::error_code ec;
+      if (!std::getenv("SBV_KEEP_TEST_FILES")) std::filesystem::remove_all(path, ec);
+    }
+  };
+  static const Scratch s;
+  return s.path;
+}
+
+// A fresh, empty folder `name` in this process's scratch folder.
+inline std::string temp_dir(const std::string& name) {
+  const std::string dir = scratch_dir() + "/" + name;
+  std::filesystem::remove_all(dir);
   make_dirs(dir);
-  const std::string path = dir + "/" + name;
+  return dir;
+}
+
+// Writes `text` to a file in this process's scratch folder; returns its path.
+inline std::string write_temp(const std::string& name, const std::string& text) {
+  const std::string path = scratch_dir() + "/" + name;
   write_file_atomic(path, text);
   return path;
 }

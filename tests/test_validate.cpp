@@ -299,7 +299,7 @@ TEST(Validate, PeakMemoryDoesNotGrowWithFrames) {
   // MiB at 64x64 with every group, most of it the process itself; the
   // budget's 2^k renders per frame are left out to keep the test short).
   const std::string scene = test::source_path("scenes/flythrough/flythrough.gltf");
-  const std::string out = ::testing::TempDir() + "sbv_memory";
+  const std::string out = test::temp_dir("memory");
   const std::string metrics = "pixel,fragment,coverage,clipping,popping,flip";
   const long three = peak_kib({"validate", scene, "--size", "64x64", "--metrics", metrics, "--frames", "1.5:1.54:0.02", "--out", out});
   const long thirty = peak_kib({"validate", scene, "--size", "64x64", "--metrics", metrics, "--frames", "1.5:2.08:0.02", "--out", out});
@@ -311,9 +311,7 @@ void write_text(const std::string& path, const std::string& text) {
 }
 
 TEST(Validate, ThresholdsFileErrorsNameTheField) {
-  const std::string dir = ::testing::TempDir() + "sbv_tests";
-  make_dirs(dir);
-  const std::string f = dir + "/th.json";
+  const std::string f = test::temp_dir("thresholds") + "/th.json";
   auto expect_path = [&](const std::string& text, const std::string& path) {
     write_text(f, text);
     try {
@@ -448,8 +446,7 @@ int sbv(const std::string& args) {
 }
 
 TEST(Check, ReferencePassesShiftFailsRenderEndToEnd) {
-  const std::string dir = ::testing::TempDir() + "sbv_check";
-  make_dirs(dir);
+  const std::string dir = test::temp_dir("check");
   const std::string scene = test::source_path("scenes/duck-smoke/duck-smoke.gltf");
   ASSERT_EQ(sbv("reference " + scene + " --size 96x64 --out " + dir + "/ref"), 0);
   // The reference as a candidate passes the default bounds.
@@ -474,9 +471,7 @@ TEST(Check, ReferencePassesShiftFailsRenderEndToEnd) {
 }
 
 TEST(Check, BadCandidatesAreRefused) {
-  const std::string dir = ::testing::TempDir() + "sbv_check_bad";
-  std::filesystem::remove_all(dir);
-  make_dirs(dir);
+  const std::string dir = test::temp_dir("check_bad");
   const std::string scene = test::source_path("scenes/duck-smoke/duck-smoke.gltf");
   ChannelImage img;
   img.width = 96;
@@ -503,7 +498,7 @@ TEST(Check, BadCandidatesAreRefused) {
 }
 
 TEST(Validate, FailedRunKeepsThePreviousResults) {
-  const std::string dir = ::testing::TempDir() + "sbv_keep";
+  const std::string dir = test::temp_dir("keep");
   const std::string scene = test::source_path("scenes/single-sphere/single-sphere.gltf");
   ASSERT_EQ(sbv("validate " + scene + " --size 32x32 --metrics pixel --out " + dir), 0);
   const std::string before = read_file(dir + "/results.json");
@@ -517,8 +512,7 @@ TEST(Validate, FailedRunKeepsThePreviousResults) {
 // the new run is left beside old results when it fails, and an output that
 // cannot be written is refused (exit 5) before any work.
 TEST(Output, RunsAreStagedAndLeftoversOfKilledRunsCleaned) {
-  const std::string root = ::testing::TempDir() + "sbv_output";
-  std::filesystem::remove_all(root);
+  const std::string root = test::temp_dir("output");
   const std::string dir = root + "/out";
   const std::string scene = test::source_path("scenes/single-sphere/single-sphere.gltf");
   make_dirs(dir);
