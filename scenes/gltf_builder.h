@@ -124,8 +124,16 @@ struct Builder {
     std::vector<vec3> detail_at;  // _DETAIL: u, v offset, start time (with `detail` extras)
   };
 
+  // A morph target of a particle primitive: per-particle deltas, each list
+  // empty where the target leaves that attribute alone.
+  struct ParticleTarget {
+    std::vector<vec3> p;
+    std::vector<double> r, tau, albedo, temperature;
+  };
+
   // `detail`: the primitive's extras.detail (README: Particle schema), or null.
-  int add_particles(const std::string& name, const std::string& kind, double g, const Particles& ps, const json& detail = nullptr) {
+  int add_particles(const std::string& name, const std::string& kind, double g, const Particles& ps, const json& detail = nullptr,
+                    const std::vector<ParticleTarget>& targets = {}) {
     std::vector<float> pos, rad, den, alb, tem, det;
     for (size_t i = 0; i < ps.p.size(); ++i) {
       pos.insert(pos.end(), {float(ps.p[i].x), float(ps.p[i].y), float(ps.p[i].z)});
@@ -141,7 +149,25 @@ struct Builder {
     if (!det.empty()) attrs["_DETAIL"] = add_floats(det, 3);
     json extras = {{"kind", kind}, {"g", g}};
     if (!detail.is_null()) extras["detail"] = detail;
-    doc["meshes"].push_back({{"name", name}, {"primitives", {{{"attributes", attrs}, {"mode", 0}, {"extras", extras}}}}});
+    json prim = {{"attributes", attrs}, {"mode", 0}, {"extras", extras}};
+    for (const ParticleTarget& t : targets) {
+      auto scalars = [&](const std::vector<double>& v) {
+        std::vector<float> f(v.begin(), v.end());
+        return add_floats(f, 1);
+      };
+      json jt = json::object();
+      if (!t.p.empty()) {
+        std::vector<float> f;
+        for (const vec3& d : t.p) f.insert(f.end(), {float(d.x), float(d.y), float(d.z)});
+        jt["POSITION"] = add_floats(f, 3);
+      }
+      if (!t.r.empty()) jt["_RADIUS"] = scalars(t.r);
+      if (!t.tau.empty()) jt["_DENSITY"] = scalars(t.tau);
+      if (!t.albedo.empty()) jt["_ALBEDO"] = scalars(t.albedo);
+      if (!t.temperature.empty()) jt["_TEMPERATURE"] = scalars(t.temperature);
+      prim["targets"].push_back(jt);
+    }
+    doc["meshes"].push_back({{"name", name}, {"primitives", {prim}}});
     return int(doc["meshes"].size()) - 1;
   }
 

@@ -180,9 +180,10 @@ void add_column(Builder& b, const std::string& name, vec3 c, vec3 h, int materia
 
 // The article's explosion: fire at the core, smoke around it, dust low over
 // the ground, each with the detail texture; a column cuts into it
-// (clipping), the camera moves in through it (popping), and the three
-// systems' nodes scale up over 4 s (the explosion expands and its
-// particles grow; a node's scale leaves optical depth unchanged).
+// (clipping), the camera moves in through it (popping), the systems'
+// nodes scale up over 4 s (the explosion expands and its particles grow; a
+// node's scale leaves optical depth unchanged), and the fire cools into
+// soot (morph targets).
 struct SceneFiles {
   std::string gltf;
   std::vector<std::pair<std::string, std::string>> extra;  // file name, bytes
@@ -203,8 +204,7 @@ SceneFiles explosion() {
     return d;
   };
   Rng rng{0xe7910de5ull};
-  auto system = [&](const char* name, const char* kind, int n, double spread, double lift, double r0, double r1, double tau, double albedo,
-                    double t0, double t1, double scale) {
+  auto particles = [&](int n, double spread, double lift, double r0, double r1, double tau, double albedo, double t0) {
     Builder::Particles ps;
     for (int i = 0; i < n; ++i) {
       // Uniform in a ball of radius `spread`, flattened by half in y, at
@@ -219,15 +219,39 @@ SceneFiles explosion() {
       if (t0 > 0) ps.temperature.push_back(rng.range(t0, t0 + 200.0));
       ps.detail_at.push_back(vec3(rng.uniform(), rng.uniform(), rng.range(0.0, 2.0)));
     }
-    const int m = b.add_particles(name, kind, 0.0, ps, detail(scale, 0.6, t1));
+    return ps;
+  };
+  auto node = [&](const char* name, const char* kind, const Builder::Particles& ps, double t1, double scale,
+                  const std::vector<Builder::ParticleTarget>& targets = {}) {
+    const int m = b.add_particles(name, kind, 0.0, ps, detail(scale, 0.6, t1), targets);
     return b.add_node({{"name", name}, {"mesh", m}});
   };
   // The article's settings: smoke a 0.2, tau 0.25; dust a 0.95, tau 0.03;
   // fire a black body (a 0) from 1100-1300 K, perturbed by up to 700 K:
   // the orange-to-yellow range.
-  const int dust = system("dust", "dust", 90, 2.6, 0.3, 0.5, 0.9, 0.03, 0.95, 0, 0, 0.3);
-  const int smoke = system("smoke", "smoke", 110, 1.8, 1.4, 0.45, 0.8, 0.25, 0.2, 0, 0, 0.25);
-  const int fire = system("fire", "fire", 50, 0.8, 1.0, 0.25, 0.5, 1.5, 0.0, 1100.0, 700.0, 0.2);
+  const Builder::Particles dust_ps = particles(90, 2.6, 0.3, 0.5, 0.9, 0.03, 0.95, 0);
+  const Builder::Particles smoke_ps = particles(110, 1.8, 1.4, 0.45, 0.8, 0.25, 0.2, 0);
+  const Builder::Particles fire_ps = particles(50, 0.8, 1.0, 0.25, 0.5, 1.5, 0.0, 1100.0);
+  // Fire cools and turns to smoke (one morph target each, weight 0 -> 1
+  // over 4 s, slowly at first): the flames lose 500 K and two thirds of
+  // their density, and soot (smoke at the same places, with no density at
+  // first) thickens, grows and rises.
+  std::vector<Builder::ParticleTarget> cool(1), sooty(1);
+  Builder::Particles soot_ps = fire_ps;
+  soot_ps.temperature.clear();
+  for (size_t i = 0; i < fire_ps.p.size(); ++i) {
+    cool[0].temperature.push_back(-500.0);
+    cool[0].tau.push_back(-1.0);
+    soot_ps.tau[i] = 0.0;
+    soot_ps.albedo[i] = 0.1;
+    sooty[0].tau.push_back(0.3);
+    sooty[0].r.push_back(0.25);
+    sooty[0].p.push_back(vec3(0.0, 0.6, 0.0));
+  }
+  const int dust = node("dust", "dust", dust_ps, 0, 0.3);
+  const int smoke = node("smoke", "smoke", smoke_ps, 0, 0.25);
+  const int fire = node("fire", "fire", fire_ps, 700.0, 0.2, cool);
+  const int soot = node("soot", "smoke", soot_ps, 0, 0.25, sooty);
   // Expansion: every system's node scales from 0.7 to 1.3 over 4 s,
   // quickly at first (LINEAR between keys).
   const std::vector<float> times = {0.0f, 1.0f, 2.0f, 4.0f};
@@ -235,7 +259,11 @@ SceneFiles explosion() {
   const int tin = b.add_floats(times, 1, 0), sout = b.add_floats(scales, 3, 0);
   json channels = json::array();
   json samplers = {{{"input", tin}, {"output", sout}, {"interpolation", "LINEAR"}}};
-  for (int node : {dust, smoke, fire}) channels.push_back({{"sampler", 0}, {"target", {{"node", node}, {"path", "scale"}}}});
+  for (int n : {dust, smoke, fire, soot}) channels.push_back({{"sampler", 0}, {"target", {{"node", n}, {"path", "scale"}}}});
+  // The cooling's weight, shared by fire and soot.
+  const int wout = b.add_floats({0.0f, 0.1f, 0.4f, 1.0f}, 1, 0);
+  samplers.push_back({{"input", tin}, {"output", wout}, {"interpolation", "LINEAR"}});
+  for (int n : {fire, soot}) channels.push_back({{"sampler", 1}, {"target", {{"node", n}, {"path", "weights"}}}});
   // The camera: from outside, in through the smoke, past the core.
   const int cam = b.add_camera("camera", 0.8, 1.0, 0.05, 0.0);
   const vec3 eye(-1.0, 1.6, 7.0);
@@ -244,7 +272,7 @@ SceneFiles explosion() {
   const std::vector<float> cpos = {-1.0f, 1.6f, 7.0f, -0.9f, 1.55f, 5.5f, -0.7f, 1.5f, 4.2f, -0.5f, 1.45f, 3.0f};
   const int cout = b.add_floats(cpos, 3, 0);
   samplers.push_back({{"input", tin}, {"output", cout}, {"interpolation", "LINEAR"}});
-  channels.push_back({{"sampler", 1}, {"target", {{"node", cnode}, {"path", "translation"}}}});
+  channels.push_back({{"sampler", 2}, {"target", {{"node", cnode}, {"path", "translation"}}}});
   b.doc["animations"].push_back({{"name", "explode"}, {"samplers", samplers}, {"channels", channels}});
   b.add_sun(vec3(-0.3, -1.0, -0.4), 1.0);
   return {b.finish(), {{"explosion-detail.png", sbv::scenes::png_grey8(size * frames, size, detail_atlas(size, frames))}}};

@@ -16,7 +16,8 @@ add_executable(sbv_tests
   test_metrics.cpp
   test_check.cpp
   test_flip.cpp
-  test_detail.cpp)
+  test_detail.cpp
+  test_morph.cpp)
 target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")

@@ -76,7 +76,7 @@ struct RawCloud {
   explicit RawCloud(int n)
       : scene(particle_cloud(n)),
         view(make_view(scene, 0, 0.0, kSide, kSide)),
-        particles(view_particles(scene, world_from_nodes(scene, 0.0), view, nullptr)),
+        particles(view_particles(scene, scene_pose(scene, 0.0), view, nullptr)),
         bvh(dev, particles),
         rays(camera_rays(view)),
         queries([this] { return bvh.query(); }) {}

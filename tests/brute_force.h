@@ -63,6 +63,19 @@ inline std::vector<mat4> json_world(const nlohmann::json& doc) {
   return world;
 }
 
+// Morph weights of every node of a glTF document, read by the test itself:
+// the node's "weights", else its mesh's "weights", else none.
+inline std::vector<std::vector<double>> json_weights(const nlohmann::json& doc) {
+  std::vector<std::vector<double>> out(doc["nodes"].size());
+  for (size_t i = 0; i < out.size(); ++i) {
+    const auto& nd = doc["nodes"][i];
+    if (nd.contains("weights")) out[i] = nd["weights"].get<std::vector<double>>();
+    else if (nd.contains("mesh") && doc["meshes"][nd["mesh"].get<size_t>()].contains("weights"))
+      out[i] = doc["meshes"][nd["mesh"].get<size_t>()]["weights"].get<std::vector<double>>();
+  }
+  return out;
+}
+
 struct BruteParticle {
   vec3 c;  // world centre
   double r = 0, tau = 0;
@@ -78,8 +91,10 @@ struct BruteScene {
 };
 
 // Places every mesh instance and particle of `scene` with `world`, indexed
-// by each instance's node (sbv's scene model).
-inline BruteScene brute_scene(const Scene& scene, const std::vector<mat4>& world) {
+// by each instance's node (sbv's scene model); particles are morphed by
+// `weights` (per node, as json_weights gives them): base + sum w_k delta_k,
+// radius and density held at 0 or above, a particle of radius 0 left out.
+inline BruteScene brute_scene(const Scene& scene, const std::vector<mat4>& world, const std::vector<std::vector<double>>& weights = {}) {
   BruteScene b;
   b.scene = &scene;
   for (const MeshInstance& inst : scene.instances) {
@@ -90,8 +105,20 @@ inline BruteScene brute_scene(const Scene& scene, const std::vector<mat4>& world
     const mat4& w = world[size_t(ps.node)];
     const double rs = std::cbrt(std::abs(glm::determinant(mat3(w))));
     if (!(rs > 0)) continue;
-    for (size_t i = 0; i < ps.positions.size(); ++i)
-      b.particles.push_back({transform_point(w, ps.positions[i]), ps.radius[i] * rs, ps.density[i] / rs, &ps, i});
+    const std::vector<double> none;
+    const std::vector<double>& wk = size_t(ps.node) < weights.size() ? weights[size_t(ps.node)] : none;
+    for (size_t i = 0; i < ps.positions.size(); ++i) {
+      vec3 p = ps.positions[i];
+      double r = ps.radius[i], tau = ps.density[i];
+      for (size_t k = 0; k < wk.size() && k < ps.targets.size(); ++k) {
+        const ParticleMorphTarget& d = ps.targets[k];
+        if (!d.position.empty()) p += wk[k] * d.position[i];
+        if (!d.radius.empty()) r += wk[k] * d.radius[i];
+        if (!d.density.empty()) tau += wk[k] * d.density[i];
+      }
+      if (!(r > 0)) continue;
+      b.particles.push_back({transform_point(w, p), r * rs, std::max(tau, 0.0) / rs, &ps, i});
+    }
   }
   return b;
 }

@@ -204,6 +204,50 @@ TEST(BadInput, AnimationOutputCountMismatch) {
   }, "/accessors/8/count", "3 keys");
 }
 
+// A morph target on the particles (accessor 7: _RADIUS deltas, 3 values),
+// its weight animated on node 1; each case breaks one part of it.
+void add_morph(Builder& b) {
+  auto& prim = b.doc["meshes"][1]["primitives"][0];
+  prim["targets"] = {{{"_RADIUS", b.add_floats({0.1f, 0.2f, 0.3f}, 1)}}};
+}
+
+TEST(BadInput, MorphTargetsSayWhatIsWrong) {
+  const Scene good = load_gltf(test::write_temp("morph_good.gltf", make_file(add_morph)));
+  ASSERT_EQ(good.particles[0].targets.size(), 1u);
+  EXPECT_EQ(good.nodes[1].weights, std::vector<double>{0.0});  // no weights given: 0 per target
+  expect_error("morph_count", [](Builder& b) {
+    add_morph(b);
+    b.doc["meshes"][1]["primitives"][0]["targets"][0]["_DENSITY"] = b.add_floats({1.0f, 2.0f}, 1);
+  }, "/meshes/1/primitives/0/targets/0/_DENSITY", "has 2 values but POSITION has 3");
+  expect_error("morph_nan", [](Builder& b) {
+    add_morph(b);
+    put_float(b, 7, 1, std::numeric_limits<float>::quiet_NaN());
+  }, "/meshes/1/primitives/0/targets/0/_RADIUS", "particle 1 has a non-finite delta");
+  expect_error("morph_temperature", [](Builder& b) {
+    add_morph(b);
+    b.doc["meshes"][1]["primitives"][0]["targets"][0]["_TEMPERATURE"] = b.add_floats({1.0f, 2.0f, 3.0f}, 1);
+  }, "/meshes/1/primitives/0/targets/0/_TEMPERATURE", "needs the primitive's _TEMPERATURE");
+  expect_error("morph_weights", [](Builder& b) {
+    add_morph(b);
+    b.doc["nodes"][1]["weights"] = {0.5, 0.5};
+  }, "/nodes/1/weights", "2 weights for 1 morph targets");
+  expect_error("morph_mesh_weights", [](Builder& b) {
+    add_morph(b);
+    b.doc["meshes"][1]["weights"] = {0.1, 0.2, 0.3};
+  }, "/meshes/1/weights", "3 weights for 1 morph targets");
+  expect_error("morph_no_targets", [](Builder& b) {
+    const int in = b.add_floats({0, 1}, 1, 0), out = b.add_floats({0, 1}, 1, 0);
+    b.doc["animations"].push_back({{"samplers", {{{"input", in}, {"output", out}}}},
+                                   {"channels", {{{"sampler", 0}, {"target", {{"node", 1}, {"path", "weights"}}}}}}});
+  }, "/animations/0/channels/0/target/node", "no morph targets");
+  expect_error("morph_keys", [](Builder& b) {
+    add_morph(b);
+    const int in = b.add_floats({0, 1}, 1, 0), out = b.add_floats({0, 1, 2}, 1, 0);
+    b.doc["animations"].push_back({{"samplers", {{{"input", in}, {"output", out}}}},
+                                   {"channels", {{{"sampler", 0}, {"target", {{"node", 1}, {"path", "weights"}}}}}}});
+  }, "/accessors/9/count", "2 keys of 1 morph weights");
+}
+
 TEST(BadInput, NotGltfAndMissingFile) {
   const std::string junk = test::write_temp("junk.gltf", "{ this is not json");
   EXPECT_THROW(load_gltf(junk), Error);

@@ -202,7 +202,17 @@ json random_scene(uint64_t seed) {
     ps.tau.push_back(double(float(rng.range(0.5, 2.0))));
     ps.albedo.push_back(0.5);
   }
-  const int particles = b.add_particles("cloud", "smoke", 0.3, ps);
+  // Two morph targets (positions, radii, densities), weighted per node
+  // below: a radius or density morphed below 0 is held at 0.
+  std::vector<Builder::ParticleTarget> targets(2);
+  for (auto& t : targets)
+    for (int i = 0; i < 6; ++i) {
+      t.p.push_back(vec3(double(float(rng.range(-0.4, 0.4))), double(float(rng.range(-0.4, 0.4))), double(float(rng.range(-0.4, 0.4)))));
+      t.r.push_back(double(float(rng.range(-0.5, 0.5))));
+      t.tau.push_back(double(float(rng.range(-1.5, 1.5))));
+    }
+  const int particles = b.add_particles("cloud", "smoke", 0.3, ps, nullptr, targets);
+  b.doc["meshes"][size_t(particles)]["weights"] = {0.5, 0.25};
   const int n = 10 + int(rng.uniform() * 6);
   // Logical tree: node k's parent is an earlier node or none; then the
   // indices are shuffled so parents may follow their children.
@@ -218,7 +228,12 @@ json random_scene(uint64_t seed) {
     const double u = rng.uniform();
     if (u < 0.35) nd["mesh"] = box;
     else if (u < 0.55) nd["mesh"] = quad;
-    else if (u < 0.75 || k == n - 1) nd["mesh"] = particles;
+    else if (u < 0.75 || k == n - 1) {
+      nd["mesh"] = particles;
+      // Most particle nodes weigh the targets their own way (glTF's
+      // node.weights); the others take the mesh's.
+      if (rng.uniform() < 0.7) nd["weights"] = {double(float(rng.range(-0.5, 1.2))), double(float(rng.range(-0.5, 1.2)))};
+    }
     nodes[size_t(perm[size_t(k)])] = nd;
   }
   for (int k = 0; k < n; ++k)
@@ -283,7 +298,7 @@ TEST(Exact, RandomSceneGraphsMatchBruteForce) {
           by_node.particles.back().node = int(i);
         }
     }
-    bs = test::brute_scene(by_node, world);
+    bs = test::brute_scene(by_node, world, test::json_weights(doc));
     const int W = 48, H = 48;
     const View view = make_view(s, 0, 0.0, W, H);
     ReferenceOptions ro;

@@ -142,7 +142,7 @@ TEST(Metrics, ExactPairsAreThePlainLoopsOnEveryModel) {
     for (int y = 0; y < H; ++y)
       for (int x = 0; x < W; ++x)
         if ((x * 7 + y * 3) % 5 == 0) distance(x, y) = 0.5f + 0.1f * float(x);  // some chords cut
-    const auto ps = view_particles(scene, world_from_nodes(scene, 0.0), view, nullptr);
+    const auto ps = view_particles(scene, scene_pose(scene, 0.0), view, nullptr);
     std::vector<ExactPair> plain;
     for (int y = 0; y < H; ++y)
       for (int x = 0; x < W; ++x)

@@ -118,7 +118,7 @@ TEST(Reference, TinySphereFarFromTheOriginOnTheDoublePath) {
   const Scene s = load_gltf(test::write_temp("far.gltf", b.finish()));
   const View view = make_view(s, 0, 0.0, 64, 64);
   ParticleCull cull;
-  const auto ps_view = view_particles(s, world_from_nodes(s, 0.0), view, &cull);
+  const auto ps_view = view_particles(s, scene_pose(s, 0.0), view, &cull);
   ASSERT_EQ(ps_view.size(), 1u);
   // Positions are stored as float32 in the file: use the stored values.
   const vec3 stored = s.particles[0].positions[0];

@@ -312,7 +312,7 @@ TEST(Splat, ClosedMeshIsWatertight) {
 // surface: where the clipping artifact lives.
 std::vector<char> surface_cuts_a_chord(const Scene& s, const ChannelImage& ref) {
   const View v = make_view(s, 0, 0.0, ref.width, ref.height);
-  const auto ps = view_particles(s, world_from_nodes(s, 0.0), v, nullptr);
+  const auto ps = view_particles(s, scene_pose(s, 0.0), v, nullptr);
   std::vector<char> mask(size_t(ref.width) * size_t(ref.height), 0);
   for (int y = 0; y < ref.height; ++y)
     for (int x = 0; x < ref.width; ++x) {
@@ -386,7 +386,7 @@ TEST(Splat, FlythroughNearPlaneCrossingPopsWithPlanarNotSpherical) {
   for (int k = 0; k < 300 && particle < 0; ++k) {
     const double t = k * dt;
     const View a = make_view(s, 0, t, 8, 8), b = make_view(s, 0, t + dt, 8, 8);
-    const auto pa = view_particles(s, world_from_nodes(s, t), a, nullptr);
+    const auto pa = view_particles(s, scene_pose(s, t), a, nullptr);
     for (const auto& p : pa) {
       const vec3 q = transform_point(b.camera_from_world * world_from_nodes(s, t + dt)[s.particles[0].node], s.particles[0].positions[size_t(p.index)]);
       if (-p.p.z > a.znear && -q.z <= b.znear && std::hypot(p.p.x, p.p.y) < 0.5 * p.r) {

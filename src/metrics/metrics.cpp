@@ -139,7 +139,7 @@ int flat_particle_id(const Scene& scene, int system, int index) {
 }
 
 std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double t, const Plane<float>& distance) {
-  const auto ps = view_particles(scene, world_from_nodes(scene, t), view, nullptr);  // in flat-id order
+  const auto ps = view_particles(scene, scene_pose(scene, t), view, nullptr);  // in flat-id order
   // Particles binned by bands of rows; each band makes its pairs row by
   // row, a row's sorted by x with a stable counting sort (particles stay in
   // id order within a pixel): (y, x, particle) order with no global sort.

@@ -13,8 +13,6 @@ mat4 local_transform(const Node& node) {
 }
 
 namespace {
-int components(AnimPath p) { return p == AnimPath::rotation ? 4 : 3; }
-
 // Cubic Hermite basis, glTF 2.0 spec appendix C.
 double hermite(double p0, double m0, double p1, double m1, double s, double td) {
   const double s2 = s * s, s3 = s2 * s;
@@ -24,7 +22,7 @@ double hermite(double p0, double m0, double p1, double m1, double s, double td) 
 }  // namespace
 
 void sample_channel(const AnimChannel& ch, double t, double* out) {
-  const int n = components(ch.path);
+  const int n = ch.width;
   const bool cubic = ch.interp == AnimInterp::cubic_spline;
   const int stride = cubic ? 3 * n : n;   // values per key
   const int voff = cubic ? n : 0;         // offset of the value within a key
@@ -76,20 +74,28 @@ void sample_channel(const AnimChannel& ch, double t, double* out) {
   }
 }
 
-std::vector<mat4> world_from_nodes(const Scene& scene, double t) {
-  std::vector<Node> nodes = scene.nodes;  // local copies receive the animated TRS
+Pose scene_pose(const Scene& scene, double t) {
+  std::vector<Node> nodes = scene.nodes;  // local copies receive the animated TRS and weights
   for (const auto& anim : scene.animations) {
     for (const auto& ch : anim.channels) {
       if (ch.node < 0 || ch.node >= int(nodes.size())) continue;
+      Node& n = nodes[ch.node];
+      if (ch.path == AnimPath::weights) {
+        if (n.weights.size() == size_t(ch.width)) sample_channel(ch, t, n.weights.data());  // the loader checks the width
+        continue;
+      }
       double v[4] = {0, 0, 0, 1};
       sample_channel(ch, t, v);
-      Node& n = nodes[ch.node];
       if (ch.path == AnimPath::translation) n.translation = vec3(v[0], v[1], v[2]);
       if (ch.path == AnimPath::scale) n.scale = vec3(v[0], v[1], v[2]);
       if (ch.path == AnimPath::rotation) n.rotation = quat(v[3], v[0], v[1], v[2]);
     }
   }
-  std::vector<mat4> world(nodes.size(), mat4(1.0));
+  Pose pose;
+  pose.weights.resize(nodes.size());
+  for (size_t i = 0; i < nodes.size(); ++i) pose.weights[i] = std::move(nodes[i].weights);
+  std::vector<mat4>& world = pose.world;
+  world.assign(nodes.size(), mat4(1.0));
   std::vector<char> done(nodes.size(), 0);
   // Parents are resolved first through an explicit stack (no recursion
   // depth limit on deep hierarchies; the loader rejects cycles).
@@ -103,7 +109,33 @@ std::vector<mat4> world_from_nodes(const Scene& scene, double t) {
       done[n] = 1;
     }
   }
-  return world;
+  return pose;
+}
+
+std::vector<mat4> world_from_nodes(const Scene& scene, double t) { return scene_pose(scene, t).world; }
+
+MorphedParticle morphed_particle(const ParticleSystem& ps, const std::vector<double>& weights, size_t i) {
+  MorphedParticle m{ps.positions[i], ps.radius[i], ps.density[i], ps.albedo[i], ps.temperature.empty() ? 0.0 : ps.temperature[i]};
+  const size_t n = std::min(weights.size(), ps.targets.size());
+  bool moved = false;
+  for (size_t k = 0; k < n; ++k) {
+    const double w = weights[k];
+    if (w == 0.0) continue;
+    const ParticleMorphTarget& d = ps.targets[k];
+    moved = true;
+    if (!d.position.empty()) m.position += w * d.position[i];
+    if (!d.radius.empty()) m.radius += w * d.radius[i];
+    if (!d.density.empty()) m.density += w * d.density[i];
+    if (!d.albedo.empty()) m.albedo += w * d.albedo[i];
+    if (!d.temperature.empty()) m.temperature += w * d.temperature[i];
+  }
+  if (moved) {
+    m.radius = std::max(m.radius, 0.0);
+    m.density = std::max(m.density, 0.0);
+    m.albedo = std::clamp(m.albedo, 0.0, 1.0);
+    m.temperature = std::max(m.temperature, 0.0);
+  }
+  return m;
 }
 
 bool node_is_animated(const Scene& scene, int node) {
@@ -117,7 +149,8 @@ bool node_is_animated(const Scene& scene, int node) {
 double radius_scale(const mat4& m) { return std::cbrt(std::abs(linear_det(m))); }
 
 Bounds3 world_bounds(const Scene& scene, double t) {
-  const std::vector<mat4> world = world_from_nodes(scene, t);
+  const Pose pose = scene_pose(scene, t);
+  const std::vector<mat4>& world = pose.world;
   Bounds3 b;
   for (const auto& inst : scene.instances) {
     const mat4& m = world[inst.node];
@@ -127,8 +160,9 @@ Bounds3 world_bounds(const Scene& scene, double t) {
     const mat4& m = world[ps.node];
     const double rs = radius_scale(m);
     for (size_t i = 0; i < ps.positions.size(); ++i) {
-      const vec3 c = transform_point(m, ps.positions[i]);
-      const vec3 r(ps.radius[i] * rs);
+      const MorphedParticle mp = morphed_particle(ps, pose.weights[size_t(ps.node)], i);
+      const vec3 c = transform_point(m, mp.position);
+      const vec3 r(mp.radius * rs);
       b = merge(merge(b, c - r), c + r);
     }
   }

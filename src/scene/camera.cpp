@@ -106,15 +106,14 @@ void default_image_size(const Camera& cam, int height, int* w, int* h) {
 
 namespace sbv {
 
-std::vector<ViewParticle> view_particles(const Scene& scene, const std::vector<mat4>& world, const View& view,
-                                         ParticleCull* cull) {
+std::vector<ViewParticle> view_particles(const Scene& scene, const Pose& pose, const View& view, ParticleCull* cull) {
   std::vector<ViewParticle> out;
-  view_particles(scene, world, view, cull, out);
+  view_particles(scene, pose, view, cull, out);
   return out;
 }
 
-void view_particles(const Scene& scene, const std::vector<mat4>& world, const View& view, ParticleCull* cull,
-                    std::vector<ViewParticle>& out) {
+void view_particles(const Scene& scene, const Pose& pose, const View& view, ParticleCull* cull, std::vector<ViewParticle>& out) {
+  const std::vector<mat4>& world = pose.world;
   out.clear();
   out.reserve(particle_count(scene));
   ParticleCull c;
@@ -132,18 +131,21 @@ void view_particles(const Scene& scene, const std::vector<mat4>& world, const Vi
       c.degenerate += ps.positions.size();
       continue;
     }
+    const std::vector<double>& weights = pose.weights[size_t(ps.node)];
     for (size_t i = 0; i < ps.positions.size(); ++i) {
+      const MorphedParticle mp = morphed_particle(ps, weights, i);
       ViewParticle vp;
-      vp.p = transform_point(camera_from_object, ps.positions[i]);
-      vp.r = ps.radius[i] * rs;
+      vp.p = transform_point(camera_from_object, mp.position);
+      vp.r = mp.radius * rs;
+      if (!(vp.r > 0.0)) { ++c.degenerate; continue; }
       if (-vp.p.z + vp.r <= view.znear) { ++c.near; continue; }
       bool outside = false;
       for (const vec3& n : planes) outside |= glm::dot(n, vp.p) >= vp.r;
       if (outside) { ++c.frustum; continue; }
-      vp.tau = ps.density[i] / rs;  // density per unit length scales inversely
-      vp.albedo = ps.albedo[i];
+      vp.tau = mp.density / rs;  // density per unit length scales inversely
+      vp.albedo = mp.albedo;
       vp.g = ps.g;
-      vp.kelvin = ps.temperature.empty() ? 0.0 : ps.temperature[i];
+      vp.kelvin = mp.temperature;
       vp.kind = ps.kind;
       vp.distance = glm::length(vp.p);
       vp.system = int(s);

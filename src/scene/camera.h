@@ -4,6 +4,7 @@
 // (i, j) has its centre at (i + 0.5, j + 0.5), row 0 on top.
 #pragma once
 
+#include "scene/animation.h"
 #include "scene/scene.h"
 
 #include <string>
@@ -79,16 +80,16 @@ struct ViewParticle {
 struct ParticleCull {
   size_t near = 0;     // wholly in front of the near plane
   size_t frustum = 0;  // wholly outside a side plane of the view frustum
-  size_t degenerate = 0;  // placed by a singular node transform (a scale of 0): no volume, not drawn
+  size_t degenerate = 0;  // no volume, not drawn: placed by a singular node transform (a scale of 0), or morphed to radius 0
 };
 
-// Every particle of the scene at time t in the view's camera space, minus
-// those that cannot touch any pixel ray (counted in `cull`). The test is
-// conservative: a kept particle may still miss every ray.
-std::vector<ViewParticle> view_particles(const Scene& scene, const std::vector<mat4>& world, const View& view,
-                                         ParticleCull* cull);
+// Every particle of the scene posed by `pose` (its transforms and morph
+// weights at one time) in the view's camera space, minus those that cannot
+// touch any pixel ray (counted in `cull`). The test is conservative: a kept
+// particle may still miss every ray.
+std::vector<ViewParticle> view_particles(const Scene& scene, const Pose& pose, const View& view, ParticleCull* cull);
 // The same into `out` (cleared first), reusing its storage.
-void view_particles(const Scene& scene, const std::vector<mat4>& world, const View& view, ParticleCull* cull,
+void view_particles(const Scene& scene, const Pose& pose, const View& view, ParticleCull* cull,
                     std::vector<ViewParticle>& out);
 
 // Pixels [x0, x1) x [y0, y1) of the image.

@@ -74,7 +74,7 @@ nlohmann::json camera_json(const Scene& scene, int camera, double t, int width, 
 nlohmann::json particles_json(const Scene& scene, int camera, double t, int width, int height) {
   const View v = make_view(scene, camera, t, width, height);
   nlohmann::json out = nlohmann::json::array();
-  for (const ViewParticle& p : view_particles(scene, world_from_nodes(scene, t), v, nullptr))
+  for (const ViewParticle& p : view_particles(scene, scene_pose(scene, t), v, nullptr))
     out.push_back({{"p", {p.p.x, p.p.y, p.p.z}}, {"radius", p.r}, {"tau", p.tau}, {"albedo", p.albedo}, {"g", p.g},
                    {"kelvin", p.kelvin}, {"kind", to_string(p.kind)}, {"id", flat_id(scene, p.system, p.index)}});
   return out;
@@ -82,7 +82,7 @@ nlohmann::json particles_json(const Scene& scene, int camera, double t, int widt
 
 std::string particles_blob(const Scene& scene, int camera, double t, int width, int height) {
   const View v = make_view(scene, camera, t, width, height);
-  const std::vector<ViewParticle> ps = view_particles(scene, world_from_nodes(scene, t), v, nullptr);
+  const std::vector<ViewParticle> ps = view_particles(scene, scene_pose(scene, t), v, nullptr);
   std::string b = "SBVP";
   auto put32 = [&](uint32_t x) {
     for (int k = 0; k < 4; ++k) b += char((x >> (8 * k)) & 0xFF);

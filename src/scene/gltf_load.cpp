@@ -203,6 +203,33 @@ struct Loader {
 
   // ---- nodes -----------------------------------------------------------
 
+  // A node's morph weights: node.weights, else its mesh's weights, else 0
+  // per target. glTF gives every primitive of a mesh the same number of
+  // targets, and weights of that length.
+  std::vector<double> morph_weights(const tinygltf::Node& src, const std::string& path) const {
+    if (src.mesh < 0) {
+      if (!src.weights.empty()) fail(path + "/weights", "morph weights on a node without a mesh");
+      return {};
+    }
+    const auto& mesh = model.meshes[size_t(src.mesh)];
+    const std::string mpath = idx_path("/meshes", size_t(src.mesh));
+    size_t targets = mesh.primitives.empty() ? 0 : mesh.primitives[0].targets.size();
+    for (size_t k = 1; k < mesh.primitives.size(); ++k)
+      if (mesh.primitives[k].targets.size() != targets)
+        fail(idx_path(mpath + "/primitives", k) + "/targets", "has " + std::to_string(mesh.primitives[k].targets.size()) +
+                                                               " morph targets but primitive 0 has " + std::to_string(targets));
+    auto checked = [&](const std::vector<double>& w, const std::string& wpath) {
+      if (w.size() != targets)
+        fail(wpath, "has " + std::to_string(w.size()) + " weights for " + std::to_string(targets) + " morph targets");
+      for (double x : w)
+        if (!std::isfinite(x)) fail(wpath, "morph weights must be finite");
+      return w;
+    };
+    if (!src.weights.empty()) return checked(src.weights, path + "/weights");
+    if (!mesh.weights.empty()) return checked(mesh.weights, mpath + "/weights");
+    return std::vector<double>(targets, 0.0);
+  }
+
   void load_nodes() {
     if (int(model.nodes.size()) > limits.max_nodes) fail("/nodes", "too many nodes");
     scene.nodes.resize(model.nodes.size());
@@ -227,12 +254,12 @@ struct Loader {
           if (!std::isfinite(x)) fail(path, "transform is not finite");
       if (src.mesh >= int(model.meshes.size())) fail(path + "/mesh", "mesh " + std::to_string(src.mesh) + " does not exist");
       n.mesh = src.mesh;
+      n.weights = morph_weights(src, path);
       if (src.camera >= int(model.cameras.size()))
         fail(path + "/camera", "camera " + std::to_string(src.camera) + " does not exist (" +
                                    std::to_string(model.cameras.size()) + " cameras)");
       n.camera = src.camera;
       if (src.skin >= 0) scene.ignored.push_back(path + ": skin (mesh drawn in its bind pose)");
-      if (!src.weights.empty()) scene.ignored.push_back(path + ": morph target weights");
       auto ext = src.extensions.find("KHR_lights_punctual");
       if (ext != src.extensions.end() && ext->second.Has("light")) {
         const double lv = ext->second.Get("light").GetNumberAsDouble();
@@ -550,7 +577,42 @@ struct Loader {
       fail(path + "/attributes", "fire particles need a _TEMPERATURE attribute (kelvin)");
     if (ex.Has("detail")) load_detail(ex.Get("detail"), path, count, attr("_DETAIL", true), ps);
     else if (attr("_DETAIL", false) >= 0) fail(path + "/attributes/_DETAIL", "a _DETAIL attribute needs extras.detail (the texture)");
+    for (size_t k = 0; k < prim.targets.size(); ++k) ps.targets.push_back(load_particle_target(prim, ps, k, path));
     scene.particles.push_back(std::move(ps));
+  }
+
+  // Morph target k of a particle primitive: deltas of POSITION, _RADIUS,
+  // _DENSITY, _ALBEDO and _TEMPERATURE, each optional, each one per particle
+  // (README: Particle schema). A delta of an attribute the primitive does
+  // not have would morph a default; _TEMPERATURE needs the attribute.
+  ParticleMorphTarget load_particle_target(const tinygltf::Primitive& prim, const ParticleSystem& ps, size_t k, const std::string& path) {
+    const std::string tpath = idx_path(path + "/targets", k);
+    const size_t count = ps.positions.size();
+    ParticleMorphTarget t;
+    for (const auto& [name, accessor] : prim.targets[k]) {
+      const std::string apath = tpath + "/" + name;
+      auto deltas = [&](int components) {
+        int n = 0;
+        std::vector<double> v = read_accessor(accessor, apath, {components == 3 ? TINYGLTF_TYPE_VEC3 : TINYGLTF_TYPE_SCALAR}, &n);
+        if (v.size() != size_t(components) * count)
+          fail(apath, "has " + std::to_string(v.size() / size_t(components)) + " values but POSITION has " + std::to_string(count));
+        for (size_t i = 0; i < v.size(); ++i)
+          if (!(std::abs(v[i]) <= 1e30)) fail(apath, "particle " + std::to_string(i / size_t(components)) + " has a non-finite delta");
+        return v;
+      };
+      if (name == "POSITION") {
+        const std::vector<double> v = deltas(3);
+        t.position.resize(count);
+        for (size_t i = 0; i < count; ++i) t.position[i] = vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+      } else if (name == "_RADIUS") t.radius = deltas(1);
+      else if (name == "_DENSITY") t.density = deltas(1);
+      else if (name == "_ALBEDO") t.albedo = deltas(1);
+      else if (name == "_TEMPERATURE") {
+        if (ps.temperature.empty()) fail(apath, "a _TEMPERATURE delta needs the primitive's _TEMPERATURE attribute");
+        t.temperature = deltas(1);
+      } else scene.ignored.push_back(apath + ": morph target attribute (particles morph POSITION, _RADIUS, _DENSITY, _ALBEDO, _TEMPERATURE)");
+    }
+    return t;
   }
 
   // extras.detail of a particle primitive: {"image", "frames", "fps",
@@ -725,19 +787,21 @@ struct Loader {
       for (size_t c = 0; c < src.channels.size(); ++c) {
         const auto& ch = src.channels[c];
         const std::string cpath = idx_path(path + "/channels", c);
-        if (ch.target_path == "weights") {
-          scene.ignored.push_back(cpath + ": morph-weight animation");
-          continue;
-        }
         AnimChannel out;
         if (ch.target_path == "translation") out.path = AnimPath::translation;
-        else if (ch.target_path == "rotation") out.path = AnimPath::rotation;
+        else if (ch.target_path == "rotation") out.path = AnimPath::rotation, out.width = 4;
         else if (ch.target_path == "scale") out.path = AnimPath::scale;
+        else if (ch.target_path == "weights") out.path = AnimPath::weights;
         else fail(cpath + "/target/path", "unknown animation path \"" + ch.target_path + "\"");
         if (ch.target_node < 0 || ch.target_node >= int(scene.nodes.size()))
           fail(cpath + "/target/node", "node " + std::to_string(ch.target_node) + " does not exist");
-        if (scene.nodes[ch.target_node].has_matrix)
+        const Node& target = scene.nodes[size_t(ch.target_node)];
+        if (out.path == AnimPath::weights) {
+          if (target.weights.empty()) fail(cpath + "/target/node", "morph weights animated on a node whose mesh has no morph targets");
+          out.width = int(target.weights.size());
+        } else if (target.has_matrix) {
           fail(cpath + "/target/node", "animated node has a matrix (glTF requires TRS for animation targets)");
+        }
         out.node = ch.target_node;
         if (ch.sampler < 0 || ch.sampler >= int(src.samplers.size()))
           fail(cpath + "/sampler", "sampler " + std::to_string(ch.sampler) + " does not exist");
@@ -753,13 +817,16 @@ struct Loader {
             fail(idx_path("/accessors", size_t(smp.input)), "key times must be finite and strictly increasing (key " + std::to_string(k) + ")");
         }
         int n = 0;
-        out.values = read_accessor(smp.output, spath + "/output",
-                                   {out.path == AnimPath::rotation ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3}, &n);
-        const size_t per_key = size_t(n) * (out.interp == AnimInterp::cubic_spline ? 3 : 1);
+        const int type = out.path == AnimPath::rotation ? TINYGLTF_TYPE_VEC4
+                         : out.path == AnimPath::weights ? TINYGLTF_TYPE_SCALAR
+                                                         : TINYGLTF_TYPE_VEC3;
+        out.values = read_accessor(smp.output, spath + "/output", {type}, &n);
+        const size_t per_key = size_t(out.width) * (out.interp == AnimInterp::cubic_spline ? 3 : 1);
         if (out.values.size() != per_key * out.times.size())
           fail(idx_path("/accessors", size_t(smp.output)) + "/count",
                "expected " + std::to_string(per_key / size_t(n) * out.times.size()) + " output values for " +
-                   std::to_string(out.times.size()) + " keys");
+                   std::to_string(out.times.size()) + " keys" +
+                   (out.path == AnimPath::weights ? " of " + std::to_string(out.width) + " morph weights" : std::string()));
         for (double v : out.values)
           if (!std::isfinite(v)) fail(idx_path("/accessors", size_t(smp.output)), "animation values must be finite");
         anim.start = std::min(anim.start, out.times.front());

@@ -79,6 +79,16 @@ struct ParticleDetail {
   double t1 = 0.0;         // fire: temperature = _TEMPERATURE + t1 detail
 };
 
+// One morph target of a particle system (the POINTS primitive's `targets`):
+// per-particle displacements of its attributes, each empty where the target
+// does not move that attribute. At morph weights w the attribute is the base
+// plus the sum of w_k times target k's delta (glTF's morph rule), then held
+// to its range: radius and density >= 0, albedo in [0, 1], temperature >= 0.
+struct ParticleMorphTarget {
+  std::vector<vec3> position;
+  std::vector<double> radius, density, albedo, temperature;
+};
+
 // A set of spherical particles from one POINTS primitive, object space.
 struct ParticleSystem {
   std::string name;
@@ -94,6 +104,7 @@ struct ParticleSystem {
   std::vector<double> temperature;  // kelvin; empty unless given
   ParticleDetail detail;
   std::vector<vec3> detail_at;      // with a detail texture: per particle u, v offset (tiles) and start time (s)
+  std::vector<ParticleMorphTarget> targets;  // morph targets; their weights are the node's (Node::weights, animated)
 };
 
 enum class CameraType { perspective, orthographic };
@@ -135,16 +146,19 @@ struct Node {
   int mesh = -1;    // glTF mesh index
   int camera = -1;  // index into Scene::cameras
   int light = -1;   // index into Scene::lights
+  std::vector<double> weights;  // morph-target weights of its mesh: node.weights, else mesh.weights, else 0s
 };
 
-enum class AnimPath { translation, rotation, scale };
+enum class AnimPath { translation, rotation, scale, weights };
 enum class AnimInterp { linear, step, cubic_spline };
 
 // One animation channel: keyframe times (seconds) and flat values
-// (3 or 4 per key; 3x that for CUBICSPLINE: in-tangent, value, out-tangent).
+// (`width` per key: 3, 4 for a rotation, the number of morph targets for
+// weights; 3x that for CUBICSPLINE: in-tangent, value, out-tangent).
 struct AnimChannel {
   int node = -1;
   AnimPath path = AnimPath::translation;
+  int width = 3;
   AnimInterp interp = AnimInterp::linear;
   std::vector<double> times;
   std::vector<double> values;

@@ -41,6 +41,24 @@ nlohmann::json scene_info(const Scene& scene) {
                        {"count", ps.positions.size()}});
     if (ps.detail.texture >= 0)
       systems.back()["detail"] = {{"texture", ps.detail.texture}, {"scale", ps.detail.scale}, {"amplitude", ps.detail.amplitude}, {"T1", ps.detail.t1}};
+    if (!ps.targets.empty()) {
+      // Which attributes the targets move, and whether an animation weighs them.
+      std::vector<std::string> moved;
+      auto add = [&](bool any, const char* name) {
+        if (any) moved.push_back(name);
+      };
+      bool pos = false, rad = false, den = false, alb = false, tem = false;
+      for (const ParticleMorphTarget& t : ps.targets) {
+        pos |= !t.position.empty(), rad |= !t.radius.empty(), den |= !t.density.empty();
+        alb |= !t.albedo.empty(), tem |= !t.temperature.empty();
+      }
+      add(pos, "POSITION"), add(rad, "_RADIUS"), add(den, "_DENSITY"), add(alb, "_ALBEDO"), add(tem, "_TEMPERATURE");
+      bool animated = false;
+      for (const auto& a : scene.animations)
+        for (const auto& ch : a.channels) animated |= ch.path == AnimPath::weights && ch.node == ps.node;
+      systems.back()["morph"] = {{"targets", ps.targets.size()}, {"attributes", moved}, {"weights", scene.nodes[ps.node].weights},
+                                 {"animated", animated}};
+    }
   }
   j["particle_systems"] = systems;
   json details = json::array();
@@ -115,6 +133,15 @@ std::string scene_info_text(const nlohmann::json& j) {
   for (const auto& d : j["detail_textures"]) {
     std::snprintf(line, sizeof line, "detail      image %d: %d frames of %dx%d at %g fps", d["image"].get<int>(), d["frames"].get<int>(),
                   d["width"].get<int>(), d["height"].get<int>(), d["fps"].get<double>());
+    add(line);
+  }
+  for (const auto& ps : j["particle_systems"]) {
+    if (!ps.contains("morph")) continue;
+    const auto& m = ps["morph"];
+    std::string attrs;
+    for (const auto& a : m["attributes"]) attrs += (attrs.empty() ? "" : ", ") + a.get<std::string>();
+    std::snprintf(line, sizeof line, "morph       '%s' %zu target(s) moving %s, weights %s", printable(ps["name"].get<std::string>()).c_str(),
+                  m["targets"].get<size_t>(), attrs.empty() ? "nothing" : attrs.c_str(), m["animated"].get<bool>() ? "animated" : "fixed");
     add(line);
   }
   for (const auto& c : j["cameras"]) {

@@ -322,10 +322,10 @@ bool place_quad(const ViewParticle& vp, const PixelRect& bounds, QuadPlacement q
 }
 
 // Vertex stage: cull, sort back to front by centre distance, build quads.
-void build_splats(const Scene& scene, const std::vector<mat4>& world, const View& tview, const Lighting& lighting,
+void build_splats(const Scene& scene, const Pose& pose, const View& tview, const Lighting& lighting,
                   const ParticleTarget& tg, const SplatOptions& opt, SplatStats& st, SplatList& out) {
   std::vector<ViewParticle>& vps = out.view;
-  view_particles(scene, world, tview, &st.culled, vps);
+  view_particles(scene, pose, tview, &st.culled, vps);
   // Far to near by centre distance; ties by particle order.
   auto& order = out.order;
   order.resize(vps.size());
@@ -646,10 +646,10 @@ const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double
   SplatStats st;
   st.particles = particle_count(scene);
   const View view = make_view(scene, camera, t, width, height);
-  const std::vector<mat4> world = world_from_nodes(scene, t);
+  const Pose pose = scene_pose(scene, t);
   const Lighting lighting = scene_lighting(scene, t);
 
-  opaque_pass(scene, view, world, lighting, opt.distance_half, &st, f.opaque_scratch, f.opaque);
+  opaque_pass(scene, view, pose.world, lighting, opt.distance_half, &st, f.opaque_scratch, f.opaque);
   if (opt.distance_map) {
     if (opt.distance_map->size() != f.opaque.distance.size()) throw Error({"", "distance_map"}, "exact distance map has the wrong size");
     f.opaque.distance.data = *opt.distance_map;
@@ -659,7 +659,7 @@ const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double
   const View tview = make_view(scene, camera, t, f.target.texels.width(), f.target.texels.height());
   st.target_width = tview.width;
   st.target_height = tview.height;
-  build_splats(scene, world, tview, lighting, f.target, opt, st, f.splats);
+  build_splats(scene, pose, tview, lighting, f.target, opt, st, f.splats);
   prepare_particle_pass(f.splats, tview, lighting, opt, f.particle_scratch);
   if (opt.separate_layers) shade_layers(scene, t, f.splats, f.target, tview, lighting, opt, st, f.particle_scratch, fragment_log);
   else shade_particles(scene, t, f.splats, f.target, tview, lighting, opt, st, f.particle_scratch, fragment_log);

@@ -53,7 +53,8 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
                               ReferenceStats* stats_out, const std::function<void(double)>& progress) {
   const auto start = std::chrono::steady_clock::now();
   const View view = make_view(scene, camera, t, width, height);
-  const std::vector<mat4> world = world_from_nodes(scene, t);
+  const Pose pose = scene_pose(scene, t);
+  const std::vector<mat4>& world = pose.world;
   const Lighting lighting = scene_lighting(scene, t);
   ReferenceStats st;
   st.particles = particle_count(scene);
@@ -66,7 +67,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     st.triangle_bvh = true;
     st.triangles = tris->triangles();
   }
-  const std::vector<ViewParticle> particles = view_particles(scene, world, view, &st.culled);
+  const std::vector<ViewParticle> particles = view_particles(scene, pose, view, &st.culled);
   st.particles_in_view = particles.size();
   // What each ray reads of a particle, packed in one cache line; the black
   // body is evaluated once per fire particle (none without fire).
