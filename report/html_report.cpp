@@ -1,5 +1,7 @@
 #include "html_report.h"
 
+#include "html_util.h"
+
 #include "util/json_path.h"
 
 #include <cmath>
@@ -7,34 +9,9 @@
 #include <cstdio>
 
 namespace sbv {
-namespace {
 
-std::string esc(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else if (c == '"') o += "&quot;";
-    else o += c;
-  }
-  return o;
-}
-
-std::string num(const nlohmann::json& v) {
-  if (v.is_null()) return "&ndash;";
-  if (v.is_string()) return esc(v.get<std::string>());
-  if (!v.is_number()) return esc(v.dump());
-  char b[32];
-  const double x = v.get<double>();
-  if (v.is_number_integer()) std::snprintf(b, sizeof b, "%lld", (long long)v.get<long long>());
-  else if (x == 0.0) return "0";
-  else std::snprintf(b, sizeof b, std::abs(x) >= 1e-3 && std::abs(x) < 1e5 ? "%.4f" : "%.3e", x);
-  return b;
-}
-
-
-}  // namespace
+using html::esc;
+using html::num;
 
 std::string html_report(const nlohmann::json& r) {
   std::string h;

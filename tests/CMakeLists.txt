@@ -17,8 +17,9 @@ add_executable(sbv_tests
   test_check.cpp
   test_flip.cpp
   test_detail.cpp
-  test_morph.cpp)
-target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
+  test_morph.cpp
+  test_pareto.cpp)
+target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_report sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
 gtest_discover_tests(sbv_tests DISCOVERY_TIMEOUT 60)
@@ -116,6 +117,9 @@ set_tests_properties(cli.thresholds_checked_first PROPERTIES TIMEOUT 10)
 sbv_cli_test(stress_ok 0 "" stress)
 sbv_cli_test(camera_json 0 "" camera ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duck-smoke.gltf --size 96x64 --json)
 sbv_cli_test(reference_ok 0 "" reference ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --size 32x32 --json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_ref)
+sbv_cli_test(pareto_ok 0 "pareto: point 21/21" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --size 32x32 --scales 1,4 --repeats 1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_pareto)
+sbv_cli_test(pareto_bad_scale 4 "--scales: unknown value \"3\"" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --scales 1,3 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/pareto_bad_scale)
+sbv_cli_test(pareto_popping_one_frame 4 "--measures: popping needs 2 or more frames" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --measures popping --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/pareto_popping)
 
 # Benchmarks (Google Benchmark), built but not run by ctest.
 if(SBV_BUILD_BENCH)

@@ -9,6 +9,8 @@
 #include "metrics/gates.h"
 #include "metrics/validation.h"
 #include "metrics/check.h"
+#include "metrics/pareto.h"
+#include "pareto_report.h"
 #include "scene/camera.h"
 #include "scene/camera_export.h"
 #include "scene/gltf_load.h"
@@ -484,6 +486,104 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   return finish_run(vr.results, thresholds, out, a.out, a.junit);
 }
 
+struct ParetoArgs {
+  ViewArgs view;
+  std::string frames;
+  std::string methods;
+  std::string scales = "1,2,4,8";
+  std::string upsample = "bilinear,nearest-depth";
+  std::string target_storage = "float";
+  std::string distance_storage = "float32";
+  std::string measures;
+  std::string density = "article";
+  int repeats = 5;
+  std::string out;
+};
+
+// A comma-separated option's items, each one of `names` (mapped to its
+// value); throws sbv::Error naming the option.
+template <class T>
+std::vector<T> list_option(const std::string& text, const std::string& option, const std::vector<std::pair<std::string, T>>& names) {
+  std::vector<T> out;
+  for (const std::string& item : split_list(text)) {
+    bool found = false;
+    for (const auto& [n, v] : names)
+      if (item == n) out.push_back(v), found = true;
+    if (!found) {
+      std::string expected;
+      for (const auto& nv : names) expected += (expected.empty() ? "" : ", ") + nv.first;
+      throw sbv::Error({"", option}, "unknown value \"" + item + "\"; expected a comma-separated list of " + expected);
+    }
+  }
+  if (out.empty()) throw sbv::Error({"", option}, "expected at least one value");
+  return out;
+}
+
+int run_pareto(const ParetoArgs& a, const std::string& out) {
+  sbv::ParetoOptions po;
+  for (const std::string& m : split_list(a.methods)) {
+    const sbv::SplatMethod sm = sbv::find_splat_method(m);
+    if (!sm) throw sbv::Error({"", "--methods"}, "unknown method \"" + m + "\"; expected " + sbv::splat_method_names());
+    po.methods.push_back(sm);
+  }
+  po.scales = list_option<int>(a.scales, "--scales", {{"1", 1}, {"2", 2}, {"4", 4}, {"8", 8}});
+  po.upsample = list_option<sbv::Upsample>(a.upsample, "--upsample", {{"bilinear", sbv::Upsample::bilinear}, {"nearest-depth", sbv::Upsample::nearest_depth}});
+  po.target_8bit = list_option<bool>(a.target_storage, "--target-storage", {{"float", false}, {"8bit", true}});
+  po.distance_half = list_option<bool>(a.distance_storage, "--distance-storage", {{"float32", false}, {"float16", true}});
+  po.measures = split_list(a.measures);
+  for (const std::string& m : po.measures)
+    if (!sbv::find_pareto_measure(m))
+      throw sbv::Error({"", "--measures"}, "unknown measure \"" + m + "\"; expected " + sbv::pareto_measure_names());
+  if (a.repeats < 1) throw sbv::Error({"", "--repeats"}, "expected at least 1");
+  po.repeats = a.repeats;
+  if (!(po.density = sbv::find_density_model(a.density)))
+    throw sbv::Error({"", "--density"}, "expected " + sbv::density_model_names() + "; got \"" + a.density + "\"");
+  const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
+  ViewArgs view = a.view;
+  const ResolvedView rv = [&] {
+    if (!view.size.empty()) return resolve_view(scene, view);
+    ResolvedView r;  // the sweep's default: 256 rows (README: Run time against error)
+    r.camera = sbv::find_camera(scene, view.camera);
+    sbv::default_image_size(scene.cameras[size_t(r.camera)], 256, &r.width, &r.height);
+    return r;
+  }();
+  po.camera = rv.camera;
+  po.width = rv.width;
+  po.height = rv.height;
+  po.times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
+  const size_t methods = po.methods.empty() ? sbv::splat_methods().size() : po.methods.size();
+  check_memory(pixels(rv) * 1434.0 * double(methods) + 65536.0 * double(po.times.size() * methods), "--size",
+               "the sweep at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
+  po.progress = [](const std::string& s) { std::fprintf(stderr, "pareto: %s\n", s.c_str()); };
+  nlohmann::json j = sbv::run_pareto(scene, po);
+  j["command_line"] = g_command_line;
+  std::printf("%-40s %9s", "configuration", "ms");
+  for (const auto& m : j["measures"]) std::printf(" %15s", m["name"].get<std::string>().c_str());
+  std::printf("\n");
+  for (size_t i = 0; i < j["points"].size(); ++i) {
+    const auto& p = j["points"][i];
+    std::printf("%-40s %9.2f", p["label"].get<std::string>().c_str(), 1e3 * p["seconds"]["median"].get<double>());
+    for (const auto& m : j["measures"]) {
+      const std::string name = m["name"];
+      bool front = false;
+      for (const auto& k : j["fronts"][name]) front |= k.get<size_t>() == i;
+      const auto& e = p["errors"][name];
+      char b[32] = "-";
+      if (e.is_number()) std::snprintf(b, sizeof b, "%.4g%s", e.get<double>(), front ? " *" : "");
+      std::printf(" %15s", b);
+    }
+    std::printf("\n");
+  }
+  for (const auto& m : j["measures"]) {
+    const std::string name = m["name"];
+    sbv::write_file_atomic(out + "/pareto_" + name + ".svg", sbv::pareto_svg(j, name));
+  }
+  sbv::write_file_atomic(out + "/pareto.html", sbv::pareto_html(j));
+  sbv::write_file_atomic(out + "/pareto.json", j.dump(1) + "\n");
+  std::printf("* on the Pareto front of that measure; wrote %s/pareto.json, pareto.html and one SVG per measure\n", a.out.c_str());
+  return kExitOk;
+}
+
 struct CheckArgs {
   ViewArgs view;
   std::string candidate;
@@ -717,6 +817,21 @@ int main(int argc, char** argv) {
   chk_cmd->add_option("--junit", chk.junit, "Also write the gates as JUnit XML to this file");
   chk_cmd->add_option("--out", chk.out, "Output folder (created if missing)")->required();
 
+  ParetoArgs par;
+  CLI::App* par_cmd = app.add_subcommand("pareto", "Run time against error over a grid of renderer configurations: pareto.json, pareto.html, a plot per error measure with its Pareto front");
+  add_view_options(par_cmd, &par.view);
+  par_cmd->get_option("--size")->description("Image size WIDTHxHEIGHT (default: 256 rows, width from the camera's aspect ratio)");
+  par_cmd->add_option("--frames", par.frames, "Times START:END:STEP (seconds) instead of --time; popping needs two or more");
+  par_cmd->add_option("--methods", par.methods, "Comma-separated methods (default all): " + sbv::splat_method_names());
+  par_cmd->add_option("--scales", par.scales, "Particle target scales, comma-separated among 1, 2, 4, 8 (default 1,2,4,8)");
+  par_cmd->add_option("--upsample", par.upsample, "Upsampling filters: bilinear, nearest-depth (default both)");
+  par_cmd->add_option("--target-storage", par.target_storage, "Particle target storages: float, 8bit (default float)");
+  par_cmd->add_option("--distance-storage", par.distance_storage, "Distance map storages: float32, float16 (default float32)");
+  par_cmd->add_option("--measures", par.measures, "Error measures (default all the frames allow, but flip): " + sbv::row_help(sbv::pareto_measures()));
+  par_cmd->add_option("--repeats", par.repeats, "Timed renders per configuration after one warm-up (default 5); the median is reported");
+  par_cmd->add_option("--density", par.density, "Reference density model (default article): " + density_help());
+  par_cmd->add_option("--out", par.out, "Output folder (created if missing)")->required();
+
   CameraArgs cam;
   CLI::App* cam_cmd = app.add_subcommand("camera", "The view as sbv renders it: matrices (OpenGL and zero-to-one), fov, near/far, pixel-centre rule; optionally the visible particles");
   add_view_options(cam_cmd, &cam.view);
@@ -772,13 +887,15 @@ int main(int argc, char** argv) {
     if (*render_cmd) return staged(rnd.out, [&](const std::string& o) { return run_render(rnd, o); });
     if (*val_cmd) return staged(val.out, [&](const std::string& o) { return run_validate(val, o); });
     if (*chk_cmd) return staged(chk.out, [&](const std::string& o) { return run_check(chk, o); });
+    if (*par_cmd) return staged(par.out, [&](const std::string& o) { return run_pareto(par, o); });
     if (*cam_cmd) return run_camera(cam);
     if (*stress_cmd) return run_stress(stress_json);
     if (*methods_cmd) return run_methods(methods_format);
   } catch (const sbv::Error& e) {
     // Library errors name the field; the front end names the option.
     static const std::pair<const char*, const char*> kOptionOf[] = {
-        {"particle_scale", "--particle-scale"}, {"budget_scale", "--budget-scale"}, {"fade", "--fade"}, {"method", "--method"}, {"size", "--size"}};
+        {"particle_scale", "--particle-scale"}, {"budget_scale", "--budget-scale"}, {"fade", "--fade"}, {"method", "--method"}, {"size", "--size"},
+        {"measures", "--measures"}, {"scales", "--scales"}, {"repeats", "--repeats"}};
     std::string msg = e.what();
     if (e.where().file.empty())
       for (const auto& [field, option] : kOptionOf)

@@ -526,7 +526,13 @@ nlohmann::json run_header(const Scene& scene, const ValidateOptions& opt, const 
 FrameRef reference_frame(const Scene& scene, const ValidateOptions& opt, const std::vector<const MetricGroup*>& groups,
                          const ReferenceOptions& ro, double t, std::deque<FlipSide>& previous) {
   FrameRef f(scene, opt, t);
-  f.ref = render_reference(scene, opt.camera, t, opt.width, opt.height, ro, nullptr);
+  const std::pair<double, bool> key{t, ro.blend};
+  if (opt.reference_cache && opt.reference_cache->frames.count(key)) {
+    f.ref = opt.reference_cache->frames.at(key);
+  } else {
+    f.ref = render_reference(scene, opt.camera, t, opt.width, opt.height, ro, nullptr);
+    if (opt.reference_cache) opt.reference_cache->frames[key] = f.ref;
+  }
   f.distance = channel_plane(f.ref, "distance");
   f.reference_stages["time"] = t;
   for (const MetricGroup* g : groups)

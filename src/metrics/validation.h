@@ -62,6 +62,13 @@ GateCatalog check_gate_catalog();
 nlohmann::json pixel_stats_json(const Plane<double>& errors, const std::string& path,
                                 const std::map<std::string, std::set<double>>& fraction);
 
+// Each frame's exact reference, kept for later runs over the same scene,
+// camera, size and density model (`sbv pareto` validates one grid point of
+// renderer options after another against the same references).
+struct ReferenceCache {
+  std::map<std::pair<double, bool>, ChannelImage> frames;  // (time, with blend.* channels) -> reference
+};
+
 struct ValidateOptions {
   int camera = 0;
   std::vector<double> times{0.0};
@@ -78,6 +85,9 @@ struct ValidateOptions {
   // 0: the least S that gives at most kBudgetAutoRows rows (README: Error
   // budget).
   int budget_scale = 0;
+  // Optional: references are taken from and added to it (the caller
+  // keeps scene, camera, size and density the same across runs).
+  ReferenceCache* reference_cache = nullptr;
 };
 
 // The budget's automatic scale renders at most this many rows.

@@ -1,0 +1,39 @@
+// What the HTML pages share: escaping and number formatting.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+namespace sbv::html {
+
+// Text made safe for HTML and SVG element content and attribute values.
+inline std::string esc(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<') o += "&lt;";
+    else if (c == '>') o += "&gt;";
+    else if (c == '&') o += "&amp;";
+    else if (c == '"') o += "&quot;";
+    else o += c;
+  }
+  return o;
+}
+
+// A JSON value as table text: null as a dash, 4 decimals or 4 significant
+// digits in exponent form.
+inline std::string num(const nlohmann::json& v) {
+  if (v.is_null()) return "&ndash;";
+  if (v.is_string()) return esc(v.get<std::string>());
+  if (!v.is_number()) return esc(v.dump());
+  char b[32];
+  const double x = v.get<double>();
+  if (v.is_number_integer()) std::snprintf(b, sizeof b, "%lld", (long long)v.get<long long>());
+  else if (x == 0.0) return "0";
+  else std::snprintf(b, sizeof b, std::abs(x) >= 1e-3 && std::abs(x) < 1e5 ? "%.4f" : "%.3e", x);
+  return b;
+}
+
+}  // namespace sbv::html
