@@ -1,6 +1,7 @@
 #include "pareto_report.h"
 
 #include "html_util.h"
+#include "svg_plot.h"
 
 #include <algorithm>
 #include <cmath>
@@ -16,15 +17,7 @@ using html::num;
 
 namespace {
 
-// Methods are told apart by colour (Okabe-Ito, distinguishable with the
-// common colour-vision deficiencies), in grid order.
-const char* const kPalette[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"};
-
-std::string fmt(const char* f, double x) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, x);
-  return b;
-}
+using svg::fmt;
 
 // A point's short code on the plot: particle scale, then b (bilinear) or n
 // (nearest-depth; a full-resolution target has no filter), then 8 (8-bit
@@ -43,76 +36,26 @@ const nlohmann::json* measure_row(const nlohmann::json& j, const std::string& na
   return nullptr;
 }
 
-// An axis: the data range widened to whole decades (log) or to round steps.
-struct Axis {
-  bool log;
-  double lo, hi;  // in axis units (log10 of the value when log)
-  double map(double v, double a, double b) const {
-    const double u = log ? std::log10(v) : v;
-    return a + (std::clamp(u, lo, hi) - lo) / (hi - lo) * (b - a);
-  }
-};
-Axis make_axis(const std::vector<double>& v, bool log) {
-  double lo = INFINITY, hi = -INFINITY;
-  for (double x : v) {
-    if (!std::isfinite(x) || (log && !(x > 0))) continue;
-    const double u = log ? std::log10(x) : x;
-    lo = std::min(lo, u);
-    hi = std::max(hi, u);
-  }
-  if (!std::isfinite(lo)) lo = 0, hi = 1;
-  if (log) {
-    lo = std::floor(lo);
-    hi = std::max(std::ceil(hi), lo + 1);
-  } else {
-    const double pad = std::max(1e-9, 0.05 * (hi - lo));
-    lo -= pad, hi += pad;
-    if (hi - lo < 1e-6) hi = lo + 1;
-  }
-  return {log, lo, hi};
-}
-
 }  // namespace
 
 std::string pareto_svg(const nlohmann::json& j, const std::string& measure) {
   const nlohmann::json* m = measure_row(j, measure);
   if (!m) return "";
   const bool log_y = (*m)["log_axis"].get<bool>();
-  const double W = 760, H = 470, L = 80, R = 20, T = 34, B = 56;
   std::vector<double> xs, ys;
   for (const nlohmann::json& p : j["points"]) {
     xs.push_back(1e3 * p["seconds"]["median"].get<double>());
     const nlohmann::json& e = p["errors"][measure];
     ys.push_back(e.is_number() ? e.get<double>() : NAN);
   }
-  const Axis ax = make_axis(xs, true), ay = make_axis(ys, log_y);
-  auto X = [&](double v) { return ax.map(v, L, W - R); };
-  auto Y = [&](double v) { return ay.map(v, H - B, T); };
-  std::string s = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + fmt("%.0f", W) + "\" height=\"" + fmt("%.0f", H) +
-                  "\" viewBox=\"0 0 " + fmt("%.0f", W) + " " + fmt("%.0f", H) + "\" font-family=\"sans-serif\" font-size=\"11\" role=\"img\">\n";
-  s += "<title>" + esc((*m)["label"].get<std::string>()) + " against frame time</title>\n";
-  s += "<rect x=\"" + fmt("%.0f", L) + "\" y=\"" + fmt("%.0f", T) + "\" width=\"" + fmt("%.0f", W - L - R) + "\" height=\"" +
-       fmt("%.0f", H - T - B) + "\" fill=\"#fff\" stroke=\"#888\"/>\n";
-  // Grid and ticks: decades on log axes, five steps on a linear one.
-  for (double u = ax.lo; u <= ax.hi + 1e-9; u += 1) {
-    const double x = L + (u - ax.lo) / (ax.hi - ax.lo) * (W - L - R);
-    s += "<line x1=\"" + fmt("%.1f", x) + "\" y1=\"" + fmt("%.0f", T) + "\" x2=\"" + fmt("%.1f", x) + "\" y2=\"" + fmt("%.0f", H - B) +
-         "\" stroke=\"#eee\"/><text x=\"" + fmt("%.1f", x) + "\" y=\"" + fmt("%.0f", H - B + 16) + "\" text-anchor=\"middle\">" +
-         fmt("%g", std::pow(10.0, u)) + "</text>\n";
-  }
-  const int ysteps = log_y ? int(std::lround(ay.hi - ay.lo)) : 5;
-  for (int k = 0; k <= ysteps; ++k) {
-    const double u = ay.lo + (ay.hi - ay.lo) * k / ysteps;
-    const double y = H - B - (u - ay.lo) / (ay.hi - ay.lo) * (H - T - B);
-    s += "<line x1=\"" + fmt("%.0f", L) + "\" y1=\"" + fmt("%.1f", y) + "\" x2=\"" + fmt("%.0f", W - R) + "\" y2=\"" + fmt("%.1f", y) +
-         "\" stroke=\"#eee\"/><text x=\"" + fmt("%.0f", L - 6) + "\" y=\"" + fmt("%.1f", y + 4) + "\" text-anchor=\"end\">" +
-         (log_y ? fmt("%g", std::pow(10.0, u)) : fmt("%.3g", u)) + "</text>\n";
-  }
-  s += "<text x=\"" + fmt("%.0f", (L + W - R) / 2) + "\" y=\"" + fmt("%.0f", H - 12) +
-       "\" text-anchor=\"middle\">median frame time (ms, log)</text>\n";
-  s += "<text transform=\"translate(16 " + fmt("%.0f", (T + H - B) / 2) + ") rotate(-90)\" text-anchor=\"middle\">" +
-       esc((*m)["label"].get<std::string>()) + (log_y ? " (log)" : "") + ((*m)["higher_is_better"].get<bool>() ? ", higher is better" : ", lower is better") +
-       "</text>\n";
+  svg::Plot plot;
+  plot.ax = svg::make_axis(xs, true);
+  plot.ay = svg::make_axis(ys, log_y);
+  auto X = [&](double v) { return plot.x(v); };
+  auto Y = [&](double v) { return plot.y(v); };
+  const std::string label = (*m)["label"].get<std::string>();
+  std::string s = plot.open(label + " against frame time", "median frame time (ms, log)",
+                            label + (log_y ? " (log)" : "") + ((*m)["higher_is_better"].get<bool>() ? ", higher is better" : ", lower is better"));
   // The front, as a staircase in time order.
   std::vector<size_t> front;
   for (const nlohmann::json& i : j["fronts"][measure]) front.push_back(i.get<size_t>());
@@ -125,26 +68,22 @@ std::string pareto_svg(const nlohmann::json& j, const std::string& measure) {
   }
   // Points: colour by method, the front's ringed; each labelled with its code.
   std::map<std::string, int> colour;
-  for (const nlohmann::json& mname : j["grid"]["methods"]) colour.emplace(mname.get<std::string>(), int(colour.size()) % 8);
+  for (const nlohmann::json& mname : j["grid"]["methods"]) colour.emplace(mname.get<std::string>(), int(colour.size()));
   const std::set<size_t> on_front(front.begin(), front.end());
   for (size_t i = 0; i < xs.size(); ++i) {
     const nlohmann::json& p = j["points"][i];
-    if (!std::isfinite(ys[i]) || (log_y && !(ys[i] > 0))) continue;
+    if (!plot.ay.drawable(ys[i])) continue;
     const bool f = on_front.count(i) > 0;
     const std::string cx = fmt("%.1f", X(xs[i])), cy = fmt("%.1f", Y(ys[i]));
     s += "<g class=\"point" + std::string(f ? " on-front" : "") + "\"><circle cx=\"" + cx + "\" cy=\"" + cy + "\" r=\"" + (f ? "6" : "4") +
-         "\" fill=\"" + kPalette[colour[p["method"].get<std::string>()]] + "\"" + (f ? " stroke=\"#000\" stroke-width=\"1.5\"" : " fill-opacity=\"0.8\"") +
+         "\" fill=\"" + svg::palette(size_t(colour[p["method"].get<std::string>()])) + "\"" + (f ? " stroke=\"#000\" stroke-width=\"1.5\"" : " fill-opacity=\"0.8\"") +
          "><title>" + esc(p["label"].get<std::string>()) + ": " + fmt("%.3g", xs[i]) + " ms, " + fmt("%.4g", ys[i]) + "</title></circle>" +
          "<text x=\"" + fmt("%.1f", X(xs[i]) + 7) + "\" y=\"" + fmt("%.1f", Y(ys[i]) + 3) + "\" font-size=\"9\" fill=\"#444\">" + code(p) +
          "</text></g>\n";
   }
   // Legend: the methods' colours.
-  double lx = L + 8;
-  for (const auto& [name, c] : colour) {
-    s += "<circle cx=\"" + fmt("%.0f", lx) + "\" cy=\"" + fmt("%.0f", T - 14) + "\" r=\"4\" fill=\"" + kPalette[c] + "\"/><text x=\"" +
-         fmt("%.0f", lx + 7) + "\" y=\"" + fmt("%.0f", T - 10) + "\">" + esc(name) + "</text>\n";
-    lx += 14 + 6.5 * double(name.size());
-  }
+  double lx = plot.L + 8;
+  for (const auto& [name, c] : colour) s += plot.legend(&lx, svg::palette(size_t(c)), name);
   s += "</svg>\n";
   return s;
 }
@@ -212,6 +151,84 @@ std::string pareto_html(const nlohmann::json& j) {
     h += "<td class=l>" + esc(fronts) + "</td></tr>\n";
   }
   h += "</table>\n</body></html>\n";
+  return h;
+}
+
+namespace {
+
+const nlohmann::json* axis_row(const nlohmann::json& j, const std::string& name) {
+  for (const nlohmann::json& a : j["axes"])
+    if (a["axis"] == name) return &a;
+  return nullptr;
+}
+
+// "1e+06" -> "1e6"-style compact sizes for the table.
+std::string size_text(double v) { return fmt(v >= 1e4 ? "%.0e" : "%.0f", v); }
+
+}  // namespace
+
+std::string scaling_svg(const nlohmann::json& j, const std::string& axis) {
+  const nlohmann::json* a = axis_row(j, axis);
+  if (!a) return "";
+  std::vector<double> xs, ys;
+  for (const nlohmann::json& p : (*a)["points"]) {
+    xs.push_back(p["size"].get<double>());
+    ys.push_back(1e3 * p["reference"]["seconds"].get<double>());
+    ys.push_back(1e3 * p["renderer"]["median_seconds"].get<double>());
+  }
+  svg::Plot plot;
+  plot.ax = svg::make_axis(xs, true);
+  plot.ay = svg::make_axis(ys, true);
+  std::string s = plot.open("cost against " + axis, axis + " (log)", "milliseconds (log)");
+  const char* const series[] = {"reference", "renderer"};
+  double lx = plot.L + 8;
+  for (int k = 0; k < 2; ++k) {
+    std::string d;
+    for (const nlohmann::json& p : (*a)["points"]) {
+      const double t = 1e3 * (k == 0 ? p["reference"]["seconds"].get<double>() : p["renderer"]["median_seconds"].get<double>());
+      if (!plot.ay.drawable(t)) continue;
+      const std::string px = fmt("%.1f", plot.x(p["size"].get<double>())), py = fmt("%.1f", plot.y(t));
+      d += (d.empty() ? "M" : " L") + px + " " + py;
+      s += "<circle cx=\"" + px + "\" cy=\"" + py + "\" r=\"4\" fill=\"" + svg::palette(size_t(k)) + "\"><title>" + series[k] + ", " +
+           size_text(p["size"].get<double>()) + ": " + fmt("%.3g", t) + " ms</title></circle>\n";
+    }
+    s += "<path class=\"curve\" d=\"" + d + "\" fill=\"none\" stroke=\"" + svg::palette(size_t(k)) + "\" stroke-width=\"1.5\"/>\n";
+    const nlohmann::json& b = (*a)["exponent"][series[k]];
+    s += plot.legend(&lx, svg::palette(size_t(k)), std::string(series[k]) + (b.is_number() ? ": exponent " + fmt("%.2f", b.get<double>()) : ""));
+  }
+  s += "</svg>\n";
+  return s;
+}
+
+std::string scaling_html(const nlohmann::json& j) {
+  std::string h;
+  h += "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>sbv scaling</title>\n<style>body{font:14px/1.4 "
+       "system-ui,sans-serif;margin:2em;color:#222}table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:3px "
+       "8px;text-align:right}th{background:#f3f3f3}td.l,th.l{text-align:left}figure{margin:1em 0}figcaption{font-size:12px;color:#555;"
+       "max-width:760px}</style></head><body>\n<h1>Cost against scene size</h1>\n<p>Generated scenes, " + num(j["threads"]) +
+       " thread(s). The reference (exact, Embree) is timed once per point; the renderer (spherical, full-resolution target) is the median "
+       "of " + num(j["repeats"]) + " renders after a warm-up, its targets kept. Peak memory is the process's peak resident size while the "
+       "point ran (points run smallest first; freed memory stays with the process). The exponent is b of a fitted cost = a size<sup>b</sup>."
+       "</p>\n";
+  for (const nlohmann::json& a : j["axes"]) {
+    const std::string name = a["axis"];
+    h += "<h2>" + esc(name) + "</h2>\n<figure>" + scaling_svg(j, name) + "<figcaption>" + esc(a["help"].get<std::string>()) +
+         "</figcaption></figure>\n<table><tr><th>" + esc(name) + "</th><th>image</th><th>particles</th><th>triangles</th>"
+         "<th>reference s</th><th>triangle BVH</th><th>particle rays</th><th>segments / ray</th><th>renderer ms</th><th>fragments</th>"
+         "<th>peak MiB</th></tr>\n";
+    for (const nlohmann::json& p : a["points"]) {
+      const nlohmann::json& mem = p["peak_memory_bytes"];
+      h += "<tr><td>" + size_text(p["size"].get<double>()) + "</td><td>" + num(p["side"]) + "&sup2;</td><td>" + num(p["particles"]) +
+           "</td><td>" + num(p["triangles"]) + "</td><td>" + fmt("%.3f", p["reference"]["seconds"].get<double>()) + "</td><td>" +
+           (p["reference"]["triangle_bvh"].get<bool>() ? "built" : "none") + "</td><td>" + num(p["reference"]["particle_rays"]) +
+           "</td><td>" + fmt("%.2f", p["reference"]["segments_per_ray"].get<double>()) + "</td><td>" +
+           fmt("%.2f", 1e3 * p["renderer"]["median_seconds"].get<double>()) + "</td><td>" + num(p["renderer"]["fragments"]) + "</td><td>" +
+           (mem.is_number() ? fmt("%.0f", mem.get<double>() / 1048576.0) : "&ndash;") + "</td></tr>\n";
+    }
+    h += "</table>\n<p>Fitted exponents: reference " + num(a["exponent"]["reference"]) + ", renderer " + num(a["exponent"]["renderer"]) +
+         ".</p>\n";
+  }
+  h += "</body></html>\n";
   return h;
 }
 

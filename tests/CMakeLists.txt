@@ -119,6 +119,7 @@ sbv_cli_test(camera_json 0 "" camera ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duc
 sbv_cli_test(reference_ok 0 "" reference ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --size 32x32 --json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_ref)
 sbv_cli_test(pareto_ok 0 "pareto: point 21/21" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --size 32x32 --scales 1,4 --repeats 1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_pareto)
 sbv_cli_test(pareto_bad_scale 4 "--scales: unknown value \"3\"" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --scales 1,3 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/pareto_bad_scale)
+sbv_cli_test(scaling_bad_axis 4 "--axes: unknown axis \"voxels\"" scaling --axes voxels --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/scaling_bad_axis)
 sbv_cli_test(pareto_popping_one_frame 4 "--measures: popping needs 2 or more frames" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --measures popping --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/pareto_popping)
 
 # Benchmarks (Google Benchmark), built but not run by ctest.

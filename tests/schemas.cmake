@@ -1,5 +1,6 @@
-# Every results.json sbv writes, in each mode, every pareto.json, and every
-# bundled thresholds file conform to the JSON Schemas in report/schemas/.
+# Every results.json sbv writes, in each mode, pareto.json, scaling.json,
+# and every bundled thresholds file conform to the JSON Schemas in
+# report/schemas/.
 # -DSBV=... -DPY=python3 -DSRC=source dir -DOUT=scratch dir
 file(REMOVE_RECURSE ${OUT})
 file(MAKE_DIRECTORY ${OUT})
@@ -14,7 +15,8 @@ set(runs
   "validate|${scene}|--size|32x32|--metrics|pixel,popping|--methods|planar,spherical|--thresholds|${OUT}/th.json|--out|${OUT}/v2"
   "render|${scene}|--size|32x32|--frames|1.5:1.52:0.02|--out|${OUT}/r"
   "check|${scene}|--candidate|${OUT}/r/render_%04d.exr|--frames|1.5:1.52:0.02|--radiance|--out|${OUT}/c1"
-  "pareto|${scene}|--size|32x32|--frames|1.5:1.52:0.02|--methods|planar,spherical|--scales|1,2|--repeats|1|--measures|alpha_rmse,popping,flip|--out|${OUT}/p")
+  "pareto|${scene}|--size|32x32|--frames|1.5:1.52:0.02|--methods|planar,spherical|--scales|1,2|--repeats|1|--measures|alpha_rmse,popping,flip|--out|${OUT}/p"
+  "scaling|--quick|--axes|pixels,triangles|--repeats|1|--out|${OUT}/s")
 foreach(run IN LISTS runs)
   string(REPLACE "|" ";" args "${run}")
   execute_process(COMMAND ${SBV} ${args} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
@@ -29,7 +31,9 @@ execute_process(COMMAND ${PY} ${SRC}/report/schemas/validate_json.py ${SRC}/repo
                         ${thresholds} ${OUT}/th.json RESULT_VARIABLE rc2)
 execute_process(COMMAND ${PY} ${SRC}/report/schemas/validate_json.py ${SRC}/report/schemas/pareto.schema.json
                         ${OUT}/p/pareto.json RESULT_VARIABLE rc4)
-if(NOT rc1 EQUAL 0 OR NOT rc2 EQUAL 0 OR NOT rc4 EQUAL 0)
+execute_process(COMMAND ${PY} ${SRC}/report/schemas/validate_json.py ${SRC}/report/schemas/scaling.schema.json
+                        ${OUT}/s/scaling.json RESULT_VARIABLE rc6)
+if(NOT rc1 EQUAL 0 OR NOT rc2 EQUAL 0 OR NOT rc4 EQUAL 0 OR NOT rc6 EQUAL 0)
   message(FATAL_ERROR "files do not conform to report/schemas (see above)")
 endif()
 # Negative control: a drifted field must be caught.

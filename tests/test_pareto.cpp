@@ -1,7 +1,10 @@
 // `sbv pareto`: the front against points worked out by hand and against an
 // independent sweep on random points; a small sweep whose errors equal a
 // plain validation of the same options; its pages drawn from its JSON.
+// `sbv scaling`: the fit against a power law, the generated scenes' sizes,
+// and a scene that lacks meshes or particles paying nothing for them.
 #include "metrics/pareto.h"
+#include "metrics/scaling.h"
 #include "pareto_report.h"
 #include "scene/gltf_load.h"
 #include "test_util.h"
@@ -161,6 +164,72 @@ TEST(Pareto, ABadGridIsRefusedBeforeAnyWork) {
   EXPECT_EQ(field_of([](ParetoOptions& o) { o.repeats = 0; }), "repeats");
   EXPECT_EQ(field_of([](ParetoOptions& o) { o.measures = {"nope"}; }), "measures");
   EXPECT_EQ(field_of([](ParetoOptions& o) { o.times = {0.0}, o.measures = {"popping"}; }), "measures");
+}
+
+TEST(Scaling, FittedExponentOfAPowerLaw) {
+  std::vector<double> x, y;
+  for (double v : {10.0, 100.0, 1e3, 1e4}) x.push_back(v), y.push_back(3.0 * std::pow(v, 1.5));
+  EXPECT_NEAR(fitted_exponent(x, y), 1.5, 1e-12);
+  x.push_back(-1.0), y.push_back(5.0);  // not positive: left out
+  EXPECT_NEAR(fitted_exponent(x, y), 1.5, 1e-12);
+  EXPECT_TRUE(std::isnan(fitted_exponent({1.0}, {2.0})));
+  EXPECT_TRUE(std::isnan(fitted_exponent({2.0, 2.0}, {1.0, 3.0})));  // one x: no slope
+}
+
+TEST(Scaling, GeneratedScenesHaveTheSizeTheyAreFor) {
+  for (const ScalingAxis& a : scaling_axes()) {
+    SCOPED_TRACE(a.name);
+    ASSERT_FALSE(a.quick_sizes.empty());
+    for (double size : a.quick_sizes) {
+      const Scene s = a.scene(size);
+      size_t triangles = 0;
+      for (const Mesh& m : s.meshes) triangles += triangle_count(m);
+      const std::string name = a.name;
+      if (name == "particles") {
+        EXPECT_EQ(double(particle_count(s)), size);
+      } else if (name == "triangles") {
+        EXPECT_NEAR(double(triangles), size, 0.05 * size);
+      } else {
+        EXPECT_EQ(double(a.side(size)) * a.side(size), size);
+      }
+    }
+  }
+}
+
+TEST(Scaling, AScenePaysNothingForWhatItLacks) {
+  ScalingOptions o;
+  o.axes = {"particles", "triangles"};
+  o.quick = true;
+  o.repeats = 1;
+  const nlohmann::json j = run_scaling(o);
+  ASSERT_EQ(j["axes"].size(), 2u);
+  for (const auto& p : j["axes"][0]["points"]) {  // particles, no meshes
+    EXPECT_FALSE(p["reference"]["triangle_bvh"].get<bool>());
+    EXPECT_FALSE(p["renderer"]["opaque_pass"].get<bool>());
+    EXPECT_GT(p["reference"]["particle_rays"].get<double>(), 0.0);
+    // About 7 particles a ray at every count (the radii shrink with it).
+    EXPECT_NEAR(p["reference"]["segments_per_ray"].get<double>(), 7.0, 2.5) << p["size"];
+  }
+  for (const auto& p : j["axes"][1]["points"]) {  // triangles, no particles
+    EXPECT_TRUE(p["reference"]["triangle_bvh"].get<bool>());
+    EXPECT_FALSE(p["reference"]["sphere_bvh"].get<bool>());
+    EXPECT_EQ(p["reference"]["particle_rays"], 0);
+    EXPECT_EQ(p["renderer"]["fragments"], 0);
+  }
+  for (const auto& a : j["axes"]) {
+    EXPECT_TRUE(a["exponent"]["reference"].is_number());
+    EXPECT_TRUE(a["exponent"]["renderer"].is_number());
+  }
+  const std::string html = scaling_html(j);
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_NE(scaling_svg(j, "particles").find("class=\"curve\""), std::string::npos);
+  EXPECT_TRUE(scaling_svg(j, "nope").empty());
+}
+
+TEST(Scaling, UnknownAxisIsRefused) {
+  ScalingOptions o;
+  o.axes = {"voxels"};
+  EXPECT_THROW(run_scaling(o), Error);
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "metrics/validation.h"
 #include "metrics/check.h"
 #include "metrics/pareto.h"
+#include "metrics/scaling.h"
 #include "pareto_report.h"
 #include "scene/camera.h"
 #include "scene/camera_export.h"
@@ -584,6 +585,42 @@ int run_pareto(const ParetoArgs& a, const std::string& out) {
   return kExitOk;
 }
 
+struct ScalingArgs {
+  std::string axes;
+  bool quick = false;
+  int repeats = 3;
+  std::string out;
+};
+
+int run_scaling(const ScalingArgs& a, const std::string& out) {
+  sbv::ScalingOptions so;
+  so.axes = split_list(a.axes);
+  for (const std::string& x : so.axes)
+    if (!sbv::find_scaling_axis(x)) throw sbv::Error({"", "--axes"}, "unknown axis \"" + x + "\"; expected " + sbv::scaling_axis_names());
+  if (a.repeats < 1) throw sbv::Error({"", "--repeats"}, "expected at least 1");
+  so.repeats = a.repeats;
+  so.quick = a.quick;
+  so.progress = [](const std::string& s) { std::fprintf(stderr, "scaling: %s\n", s.c_str()); };
+  nlohmann::json j = sbv::run_scaling(so);
+  j["command_line"] = g_command_line;
+  for (const auto& axis : j["axes"]) {
+    std::printf("%s (exponent: reference %s, renderer %s)\n", axis["axis"].get<std::string>().c_str(), axis["exponent"]["reference"].dump().c_str(),
+                axis["exponent"]["renderer"].dump().c_str());
+    std::printf("  %12s %12s %14s %12s\n", "size", "reference s", "renderer ms", "peak MiB");
+    for (const auto& p : axis["points"]) {
+      const auto& mem = p["peak_memory_bytes"];
+      std::printf("  %12.0f %12.3f %14.2f %12s\n", p["size"].get<double>(), p["reference"]["seconds"].get<double>(),
+                  1e3 * p["renderer"]["median_seconds"].get<double>(),
+                  mem.is_number() ? std::to_string(mem.get<long long>() >> 20).c_str() : "-");
+    }
+    sbv::write_file_atomic(out + "/scaling_" + axis["axis"].get<std::string>() + ".svg", sbv::scaling_svg(j, axis["axis"]));
+  }
+  sbv::write_file_atomic(out + "/scaling.html", sbv::scaling_html(j));
+  sbv::write_file_atomic(out + "/scaling.json", j.dump(1) + "\n");
+  std::printf("wrote %s/scaling.json, scaling.html and one SVG per axis\n", a.out.c_str());
+  return kExitOk;
+}
+
 struct CheckArgs {
   ViewArgs view;
   std::string candidate;
@@ -832,6 +869,13 @@ int main(int argc, char** argv) {
   par_cmd->add_option("--density", par.density, "Reference density model (default article): " + density_help());
   par_cmd->add_option("--out", par.out, "Output folder (created if missing)")->required();
 
+  ScalingArgs sca;
+  CLI::App* sca_cmd = app.add_subcommand("scaling", "Cost of the reference and the renderer against particle count, pixels and triangles on generated scenes: fitted exponents, peak memory; scaling.json, scaling.html, a plot per axis");
+  sca_cmd->add_option("--axes", sca.axes, "Comma-separated axes (default all): " + sbv::row_help(sbv::scaling_axes()));
+  sca_cmd->add_flag("--quick", sca.quick, "The smaller sizes only (up to 1e5 particles or triangles, 512^2 pixels)");
+  sca_cmd->add_option("--repeats", sca.repeats, "Timed renderer renders per point after one warm-up (default 3); the median is reported");
+  sca_cmd->add_option("--out", sca.out, "Output folder (created if missing)")->required();
+
   CameraArgs cam;
   CLI::App* cam_cmd = app.add_subcommand("camera", "The view as sbv renders it: matrices (OpenGL and zero-to-one), fov, near/far, pixel-centre rule; optionally the visible particles");
   add_view_options(cam_cmd, &cam.view);
@@ -888,6 +932,7 @@ int main(int argc, char** argv) {
     if (*val_cmd) return staged(val.out, [&](const std::string& o) { return run_validate(val, o); });
     if (*chk_cmd) return staged(chk.out, [&](const std::string& o) { return run_check(chk, o); });
     if (*par_cmd) return staged(par.out, [&](const std::string& o) { return run_pareto(par, o); });
+    if (*sca_cmd) return staged(sca.out, [&](const std::string& o) { return run_scaling(sca, o); });
     if (*cam_cmd) return run_camera(cam);
     if (*stress_cmd) return run_stress(stress_json);
     if (*methods_cmd) return run_methods(methods_format);
@@ -895,7 +940,7 @@ int main(int argc, char** argv) {
     // Library errors name the field; the front end names the option.
     static const std::pair<const char*, const char*> kOptionOf[] = {
         {"particle_scale", "--particle-scale"}, {"budget_scale", "--budget-scale"}, {"fade", "--fade"}, {"method", "--method"}, {"size", "--size"},
-        {"measures", "--measures"}, {"scales", "--scales"}, {"repeats", "--repeats"}};
+        {"measures", "--measures"}, {"scales", "--scales"}, {"repeats", "--repeats"}, {"axes", "--axes"}};
     std::string msg = e.what();
     if (e.where().file.empty())
       for (const auto& [field, option] : kOptionOf)

@@ -1,0 +1,110 @@
+// What the SVG plots share: number formatting, a colour palette, axes
+// (log decades or linear steps) and the frame, grid and labels around a
+// plot area.
+#pragma once
+
+#include "html_util.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace sbv::svg {
+
+inline std::string fmt(const char* f, double x) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, x);
+  return b;
+}
+
+// Okabe-Ito, distinguishable with the common colour-vision deficiencies.
+inline const char* palette(size_t i) {
+  static const char* const kColours[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"};
+  return kColours[i % 8];
+}
+
+// An axis: the data range widened to whole decades (log) or padded by 5 %.
+struct Axis {
+  bool log = true;
+  double lo = 0, hi = 1;  // in axis units (log10 of the value when log)
+  bool drawable(double v) const { return std::isfinite(v) && (!log || v > 0); }
+  // v mapped to [a, b] (clamped to the range).
+  double map(double v, double a, double b) const {
+    const double u = log ? std::log10(v) : v;
+    return a + (std::clamp(u, lo, hi) - lo) / (hi - lo) * (b - a);
+  }
+};
+inline Axis make_axis(const std::vector<double>& v, bool log) {
+  Axis a;
+  a.log = log;
+  double lo = INFINITY, hi = -INFINITY;
+  for (double x : v) {
+    if (!a.drawable(x)) continue;
+    const double u = log ? std::log10(x) : x;
+    lo = std::min(lo, u);
+    hi = std::max(hi, u);
+  }
+  if (!std::isfinite(lo)) lo = 0, hi = 1;
+  if (log) {
+    lo = std::floor(lo);
+    hi = std::max(std::ceil(hi), lo + 1);
+  } else {
+    const double pad = std::max(1e-9, 0.05 * (hi - lo));
+    lo -= pad, hi += pad;
+  }
+  a.lo = lo, a.hi = hi;
+  return a;
+}
+
+// A W x H plot: margins, axes, and the opening <svg> with frame, grid,
+// tick labels and axis titles; points are placed with x() and y().
+struct Plot {
+  double W = 760, H = 470, L = 80, R = 20, T = 34, B = 56;
+  Axis ax, ay;
+  double x(double v) const { return ax.map(v, L, W - R); }
+  double y(double v) const { return ay.map(v, H - B, T); }
+
+  std::string open(const std::string& title, const std::string& xlabel, const std::string& ylabel) const {
+    using html::esc;
+    std::string s = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + fmt("%.0f", W) + "\" height=\"" + fmt("%.0f", H) +
+                    "\" viewBox=\"0 0 " + fmt("%.0f", W) + " " + fmt("%.0f", H) + "\" font-family=\"sans-serif\" font-size=\"11\" role=\"img\">\n";
+    s += "<title>" + esc(title) + "</title>\n";
+    s += "<rect x=\"" + fmt("%.0f", L) + "\" y=\"" + fmt("%.0f", T) + "\" width=\"" + fmt("%.0f", W - L - R) + "\" height=\"" +
+         fmt("%.0f", H - T - B) + "\" fill=\"#fff\" stroke=\"#888\"/>\n";
+    auto ticks = [](const Axis& a) {
+      std::vector<double> u;
+      const int n = a.log ? int(std::lround(a.hi - a.lo)) : 5;
+      for (int k = 0; k <= n; ++k) u.push_back(a.lo + (a.hi - a.lo) * k / n);
+      return u;
+    };
+    auto label = [](const Axis& a, double u) { return a.log ? fmt("%g", std::pow(10.0, u)) : fmt("%.3g", u); };
+    for (double u : ticks(ax)) {
+      const double px = L + (u - ax.lo) / (ax.hi - ax.lo) * (W - L - R);
+      s += "<line x1=\"" + fmt("%.1f", px) + "\" y1=\"" + fmt("%.0f", T) + "\" x2=\"" + fmt("%.1f", px) + "\" y2=\"" + fmt("%.0f", H - B) +
+           "\" stroke=\"#eee\"/><text x=\"" + fmt("%.1f", px) + "\" y=\"" + fmt("%.0f", H - B + 16) + "\" text-anchor=\"middle\">" +
+           label(ax, u) + "</text>\n";
+    }
+    for (double u : ticks(ay)) {
+      const double py = H - B - (u - ay.lo) / (ay.hi - ay.lo) * (H - T - B);
+      s += "<line x1=\"" + fmt("%.0f", L) + "\" y1=\"" + fmt("%.1f", py) + "\" x2=\"" + fmt("%.0f", W - R) + "\" y2=\"" + fmt("%.1f", py) +
+           "\" stroke=\"#eee\"/><text x=\"" + fmt("%.0f", L - 6) + "\" y=\"" + fmt("%.1f", py + 4) + "\" text-anchor=\"end\">" +
+           label(ay, u) + "</text>\n";
+    }
+    s += "<text x=\"" + fmt("%.0f", (L + W - R) / 2) + "\" y=\"" + fmt("%.0f", H - 12) + "\" text-anchor=\"middle\">" + esc(xlabel) + "</text>\n";
+    s += "<text transform=\"translate(16 " + fmt("%.0f", (T + H - B) / 2) + ") rotate(-90)\" text-anchor=\"middle\">" + esc(ylabel) +
+         "</text>\n";
+    return s;
+  }
+
+  // A legend entry above the plot area, at *lx (advanced past it).
+  std::string legend(double* lx, const char* colour, const std::string& name) const {
+    const std::string s = "<circle cx=\"" + fmt("%.0f", *lx) + "\" cy=\"" + fmt("%.0f", T - 14) + "\" r=\"4\" fill=\"" + colour +
+                          "\"/><text x=\"" + fmt("%.0f", *lx + 7) + "\" y=\"" + fmt("%.0f", T - 10) + "\">" + html::esc(name) + "</text>\n";
+    *lx += 14 + 6.5 * double(name.size());
+    return s;
+  }
+};
+
+}  // namespace sbv::svg
