@@ -1,44 +1,121 @@
 #include "html_report.h"
 
 #include "html_util.h"
+#include "svg_plot.h"
 
 #include "util/json_path.h"
 
+#include <algorithm>
 #include <cmath>
-#include <map>
 #include <cstdio>
+#include <map>
 
 namespace sbv {
 
 using html::esc;
 using html::num;
 
-std::string html_report(const nlohmann::json& r) {
+namespace {
+
+// The sections of the page, in order; each appends to h.
+struct Page {
+  const nlohmann::json& r;
+  const ImageSource& src;
   std::string h;
+
+  std::string img(const std::string& rel) const { return src ? src(rel) : rel; }
+  int width() const { return r["size"][0].get<int>(); }
+  int height() const { return r["size"][1].get<int>(); }
+  // Small images are shown larger, pixel for pixel (CSS pixelated).
+  int zoom() const { return std::clamp(320 / std::max(1, width()), 1, 8); }
+  std::string sized() const {
+    return " width=\"" + std::to_string(width() * zoom()) + "\" height=\"" + std::to_string(height() * zoom()) + "\"";
+  }
+
+  void header();
+  void gates();
+  void summary();
+  void plots();
+  void pictures();
+};
+
+const char* const kStyle =
+    "body{font:14px/1.4 system-ui,sans-serif;margin:2em;color:#222}table{border-collapse:collapse;margin:1em 0}"
+    "td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#f3f3f3}td.l,th.l{text-align:left}"
+    ".fail{background:#fdd}.warn{background:#ffe9c2}.pass{background:#dfd}.bar{background:#7a5cc7;height:10px;display:inline-block}"
+    "figure{display:inline-block;margin:0 1em 1em 0;vertical-align:top}figcaption{font-size:12px;color:#555;max-width:340px}"
+    "img.px{image-rendering:pixelated}"
+    // Render and reference: the reference shows while the pointer is over the render, or after a click.
+    ".swap{display:inline-block;cursor:pointer}.swap input{display:none}.swap .ref{display:none}"
+    ".swap:hover .ref,.swap input:checked~.ref{display:inline}.swap:hover .main,.swap input:checked~.main{display:none}"
+    ".zoom{position:relative;display:inline-block;width:128px;height:128px;border:1px solid #888;background-repeat:no-repeat;"
+    "image-rendering:pixelated}.zoom b{position:absolute;left:60px;top:60px;width:8px;height:8px;outline:2px solid #0f0}"
+    ".legend{display:inline-block;font-size:11px}.legend .ticks{display:flex;justify-content:space-between;width:256px}";
+
+// Gate rows by status: failed first, then warned, held, skipped.
+int status_rank(const nlohmann::json& g) {
+  const std::string st = g.value("status", g.value("pass", true) ? "held" : "failed");
+  return st == "failed" ? 0 : st == "warned" ? 1 : st == "held" ? 2 : 3;
+}
+
+void Page::header() {
   h += "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>sbv report: " + esc(r.value("scene", "")) +
-       "</title>\n<style>body{font:14px/1.4 system-ui,sans-serif;margin:2em;color:#222}table{border-collapse:collapse;margin:1em 0}"
-       "td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#f3f3f3}td.l,th.l{text-align:left}"
-       ".fail{background:#fdd}.pass{background:#dfd}.bar{background:#7a5cc7;height:10px;display:inline-block}"
-       "figure{display:inline-block;margin:0 1em 1em 0}figcaption{font-size:12px;color:#555}</style></head><body>\n";
+       "</title>\n<style>" + kStyle + "</style></head><body>\n";
   h += "<h1>sbv validation report</h1>\n<p>Scene <code>" + esc(r.value("scene", "")) + "</code>, camera <code>" +
        esc(r.value("camera", "")) + "</code>, " + num(r["size"][0]) + "&times;" + num(r["size"][1]) + " pixels, " +
        std::to_string(r["times"].size()) + " frame(s), reference density model <code>" + esc(r.value("density", "")) +
        "</code>, particle target 1/" + num(r["particle_scale"]) + ". Errors are absolute, against the exact reference; "
        "&alpha; and optical depth are dimensionless, radiance is linear scene radiance.</p>\n";
-  // Gates.
-  if (r.contains("gates")) {
-    const bool pass = r.value("pass", true);
-    h += std::string("<h2>Regression gates: ") + (pass ? "all hold" : "<span class=\"fail\">FAILED</span>") + "</h2>\n<table><tr><th class=l>metric</th><th class=l>method</th><th>value</th><th>bound</th><th class=l>result</th><th class=l>reason</th></tr>\n";
-    for (const auto& g : r["gates"]) {
-      const bool skipped = g.value("skipped", false), ok = g.value("pass", true);
-      h += std::string("<tr class=\"") + (skipped ? "" : ok ? "pass" : "fail") + "\"><td class=l>" + esc(g.value("metric", "")) +
-           "</td><td class=l>" + esc(g.value("method", "")) + "</td><td>" + num(json_get(g, "value")) + "</td><td>" +
-           (g.value("kind", "max") == "max" ? "&le; " : "&ge; ") + num(g["bound"]) + "</td><td class=l>" +
-           (skipped ? "not computed" : ok ? "holds" : "exceeded") + "</td><td class=l>" + esc(g.value("reason", "")) + "</td></tr>\n";
+}
+
+// The gates, failures first; a failed gate with a worst pixel links to it,
+// shown magnified (8 pixels a pixel) in the method's error and render.
+void Page::gates() {
+  if (!r.contains("gates")) return;
+  const bool pass = r.value("pass", true);
+  std::vector<size_t> order(r["gates"].size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return status_rank(r["gates"][a]) < status_rank(r["gates"][b]); });
+  h += std::string("<h2>Regression gates: ") + (pass ? "all hold" : "<span class=\"fail\">FAILED</span>") +
+       "</h2>\n<table id=\"gates\"><tr><th class=l>metric</th><th class=l>method</th><th>value</th><th>bound</th><th class=l>result</th>"
+       "<th class=l>reason</th><th class=l>worst</th></tr>\n";
+  std::string zooms;
+  for (size_t i : order) {
+    const auto& g = r["gates"][i];
+    const int rank = status_rank(g);
+    const char* cls = rank == 0 ? "fail" : rank == 1 ? "warn" : rank == 2 ? "pass" : "";
+    const char* result = rank == 0 ? "exceeded" : rank == 1 ? "warning" : rank == 2 ? "holds" : "not computed";
+    std::string worst;
+    const std::string method = g.value("method", "");
+    if (g.contains("worst") && g["worst"].contains("pixel") && g["worst"]["pixel"].is_array() && r["results"].contains(method)) {
+      const int x = g["worst"]["pixel"][0].get<int>(), y = g["worst"]["pixel"][1].get<int>();
+      const std::string id = "worst-" + std::to_string(i);
+      worst = "t = " + num(g["worst"]["time"]) + ", pixel (" + std::to_string(x) + ", " + std::to_string(y) + ")";
+      if (rank == 0) {
+        worst = "<a href=\"#" + id + "\">" + worst + "</a>";
+        const bool first = g["worst"]["time"] == r["times"][0];
+        auto crop = [&](const std::string& file) {
+          char style[256];
+          std::snprintf(style, sizeof style, "background-size:%dpx %dpx;background-position:%dpx %dpx", width() * 8, height() * 8,
+                        64 - 8 * x - 4, 64 - 8 * y - 4);
+          return "<span class=\"zoom\" style=\"background-image:url('" + img(method + "/" + file) + "');" + style + "\"><b></b></span>";
+        };
+        zooms += "<figure id=\"" + id + "\">" + crop("alpha_error.png") + " " + crop("render.png") + "<figcaption>" + esc(method) + ": " +
+                 esc(g.value("metric", "")) + " worst at t = " + num(g["worst"]["time"]) + ", pixel (" + std::to_string(x) + ", " +
+                 std::to_string(y) + "), 8&times;" + (first ? "" : " (the images are of the first frame, t = " + num(r["times"][0]) + ")") +
+                 "</figcaption></figure>\n";
+      }
     }
-    h += "</table>\n";
+    h += std::string("<tr class=\"") + cls + "\" data-status=\"" + std::to_string(rank) + "\"><td class=l>" + esc(g.value("metric", "")) +
+         "</td><td class=l>" + esc(method) + "</td><td>" + num(json_get(g, "value")) + "</td><td>" +
+         (g.value("kind", "max") == "min" ? "&ge; " : "&le; ") + num(g["bound"]) + "</td><td class=l>" + result + "</td><td class=l>" +
+         esc(g.value("reason", "")) + "</td><td class=l>" + worst + "</td></tr>\n";
   }
-  // Summary per method (first frame).
+  h += "</table>\n";
+  if (!zooms.empty()) h += "<h3>Where the failed gates are worst</h3>\n" + zooms;
+}
+
+void Page::summary() {
   h += "<h2>Summary (first frame)</h2>\n<table><tr><th class=l>method</th><th>&alpha; RMSE</th><th>&alpha; max</th><th>&tau; RMSE</th>"
        "<th>radiance PSNR (dB)</th><th>negative &alpha; fragments</th><th>coverage missed</th><th>clipping</th><th>popping</th><th>render s</th></tr>\n";
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
@@ -50,14 +127,118 @@ std::string html_report(const nlohmann::json& r) {
          num(json_get(it.value(), "popping.score")) + "</td><td>" + num(json_get(it.value(), "render_seconds")) + "</td></tr>\n";
   }
   h += "</table>\n";
-  // Pictures.
-  h += "<h2>Pictures (first frame)</h2>\n<figure><img src=\"reference.png\" alt=\"reference\"><figcaption>exact reference</figcaption></figure>\n";
+}
+
+// Inline SVG: alpha RMSE per method (first frame) as bars on a log scale,
+// and with two or more frames alpha RMSE per frame, one curve per method.
+void Page::plots() {
+  std::vector<std::pair<std::string, double>> rmse;
+  for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
+    const auto& v = json_get(it.value()["frames"][0], "pixel.alpha.rmse");
+    if (v.is_number()) rmse.push_back({it.key(), v.get<double>()});
+  }
+  if (rmse.empty()) return;
+  h += "<h2>Error per method</h2>\n";
+  {
+    std::vector<double> vs;
+    for (const auto& [m, v] : rmse) vs.push_back(v);
+    const svg::Axis ax = svg::make_axis(vs, true);
+    const double L = 140, W = 640, row = 20;
+    std::string s = "<svg id=\"method-errors\" class=\"plot\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" + svg::fmt("%.0f", W + 90) +
+                    "\" height=\"" + svg::fmt("%.0f", row * double(rmse.size()) + 24) + "\" font-family=\"sans-serif\" font-size=\"11\">";
+    for (size_t k = 0; k < rmse.size(); ++k) {
+      const double y = row * double(k), w = ax.drawable(rmse[k].second) ? ax.map(rmse[k].second, 0, W - L) : 0.0;
+      s += "<text x=\"0\" y=\"" + svg::fmt("%.0f", y + 14) + "\">" + esc(rmse[k].first) + "</text><rect x=\"" + svg::fmt("%.0f", L) +
+           "\" y=\"" + svg::fmt("%.0f", y + 3) + "\" width=\"" + svg::fmt("%.1f", w) + "\" height=\"14\" fill=\"" + svg::palette(0) +
+           "\"><title>" + esc(rmse[k].first) + ": " + svg::fmt("%.4g", rmse[k].second) + "</title></rect><text x=\"" +
+           svg::fmt("%.1f", L + w + 4) + "\" y=\"" + svg::fmt("%.0f", y + 14) + "\">" + svg::fmt("%.3g", rmse[k].second) + "</text>";
+    }
+    const double yb = row * double(rmse.size()) + 14;
+    for (double u = ax.lo; u <= ax.hi + 1e-9; u += 1)
+      s += "<text x=\"" + svg::fmt("%.1f", L + (u - ax.lo) / (ax.hi - ax.lo) * (W - L)) + "\" y=\"" + svg::fmt("%.0f", yb) +
+           "\" text-anchor=\"middle\" fill=\"#666\">" + svg::fmt("%g", std::pow(10.0, u)) + "</text>";
+    h += "<figure>" + s + "</svg><figcaption>&alpha; RMSE of the first frame, log scale.</figcaption></figure>\n";
+  }
+  if (r["times"].size() < 2) return;
+  std::vector<double> ts, vs;
+  for (const auto& t : r["times"]) ts.push_back(t.get<double>());
+  for (auto it = r["results"].begin(); it != r["results"].end(); ++it)
+    for (const auto& f : it.value()["frames"]) {
+      const auto& v = json_get(f, "pixel.alpha.rmse");
+      if (v.is_number()) vs.push_back(v.get<double>());
+    }
+  svg::Plot plot;
+  plot.ax = svg::make_axis(ts, false);
+  plot.ay = svg::make_axis(vs, true);
+  std::string s = plot.open("alpha RMSE per frame", "time (s)", "alpha RMSE (log)");
+  s.insert(4, " id=\"frame-curves\" class=\"plot\"");
+  double lx = plot.L + 8;
+  size_t k = 0;
+  for (auto it = r["results"].begin(); it != r["results"].end(); ++it, ++k) {
+    std::string d;
+    for (const auto& f : it.value()["frames"]) {
+      const auto& v = json_get(f, "pixel.alpha.rmse");
+      if (!v.is_number() || !plot.ay.drawable(v.get<double>())) continue;
+      d += (d.empty() ? "M" : " L") + svg::fmt("%.1f", plot.x(f["time"].get<double>())) + " " + svg::fmt("%.1f", plot.y(v.get<double>()));
+    }
+    s += "<path d=\"" + d + "\" fill=\"none\" stroke=\"" + svg::palette(k) + "\" stroke-width=\"1.5\"/>\n";
+    s += plot.legend(&lx, svg::palette(k), it.key());
+  }
+  h += "<figure>" + s + "</svg><figcaption>&alpha; RMSE per frame, per method.</figcaption></figure>\n";
+}
+
+// The first frame's pictures: each method's render (the reference shows
+// on hover or click), its |alpha error| and HDR-FLIP on the run's shared
+// scales, with the scales' legends.
+void Page::pictures() {
+  h += "<h2>Pictures (first frame)</h2>\n";
+  auto legend = [&](const nlohmann::json& sc, const std::string& what) {
+    if (!sc.is_object()) return std::string();
+    const double top = sc["max"].get<double>();
+    const int dec = sc["decades"].get<int>();
+    std::string ticks;
+    if (dec > 0)
+      for (int k = dec; k >= 0; --k) ticks += "<span>" + svg::fmt("%.2g", top * std::pow(10.0, -k)) + "</span>";
+    else
+      ticks = "<span>0</span><span>" + svg::fmt("%.3g", top / 2) + "</span><span>" + svg::fmt("%.3g", top) + "</span>";
+    return "<figure class=\"legend\"><img src=\"" + img(sc["legend"].get<std::string>()) + "\" width=\"256\" height=\"12\" alt=\"" + esc(what) +
+           " colour bar\"><div class=\"ticks\">" + ticks + "</div><figcaption>" + esc(what) + ": " +
+           (dec > 0 ? "log scale over " + std::to_string(dec) + " decades" : std::string("linear")) + ", " +
+           esc(sc["colour_map"].get<std::string>()) + " (OpenImageIO), shared by every method</figcaption></figure>\n";
+  };
+  const nlohmann::json none;
+  const nlohmann::json& heat = r.contains("heatmaps") ? r["heatmaps"] : none;
+  if (heat.is_object()) {
+    h += legend(heat.value("alpha_error", nlohmann::json()), "|alpha error|");
+    if (heat.contains("flip")) h += legend(heat["flip"], "HDR-FLIP");
+  }
+  h += "<div><figure><img class=\"px\" src=\"" + img("reference.png") + "\"" + sized() +
+       " alt=\"reference\"><figcaption>exact reference</figcaption></figure></div>\n";
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
     const std::string m = esc(it.key());
-    h += "<div><h3>" + m + "</h3><figure><img src=\"" + m + "/render.png\" alt=\"" + m + " render\"><figcaption>" + m +
-         " render</figcaption></figure><figure><img src=\"" + m + "/alpha_error.png\" alt=\"" + m +
-         " alpha error\"><figcaption>|&alpha; &minus; &alpha;<sub>exact</sub>|, legend in the image</figcaption></figure></div>\n";
+    h += "<div><h3>" + m + "</h3><figure><label class=\"swap\"><input type=\"checkbox\"><img class=\"px main\" src=\"" +
+         img(it.key() + "/render.png") + "\"" + sized() + " alt=\"" + m + " render\"><img class=\"px ref\" src=\"" + img("reference.png") +
+         "\"" + sized() + " alt=\"reference\"></label><figcaption>" + m +
+         " render (the reference while the pointer is on it, or after a click)</figcaption></figure><figure><img class=\"px\" src=\"" +
+         img(it.key() + "/alpha_error.png") + "\"" + sized() + " alt=\"" + m + " alpha error\"><figcaption>|&alpha; &minus; &alpha;<sub>exact</sub>|"
+         "</figcaption></figure>";
+    if (json_get(it.value()["frames"][0], "flip.hdr.mean").is_number() && heat.contains("flip"))
+      h += "<figure><img class=\"px\" src=\"" + img(it.key() + "/flip.png") + "\"" + sized() + " alt=\"" + m +
+           " HDR-FLIP\"><figcaption>HDR-&#42763;LIP</figcaption></figure>";
+    h += "</div>\n";
   }
+}
+
+}  // namespace
+
+std::string html_report(const nlohmann::json& r, const ImageSource& src) {
+  Page page{r, src, {}};
+  page.header();
+  page.gates();
+  page.summary();
+  page.plots();
+  page.pictures();
+  std::string& h = page.h;
   // The budget that adds up: one stacked bar per method (Shapley shares of
   // the alpha MSE, plus the residual), as inline SVG.
   {

@@ -1,14 +1,19 @@
 // The HTML report of a validation run, made from its results.json and
 // gates alone (nothing is recomputed). Images are referenced by the paths
-// `sbv validate` writes next to it.
+// `sbv validate` writes next to it, or by what `src` makes of them (a data:
+// URI for a self-contained page, --embed).
 #pragma once
 
 #include <nlohmann/json.hpp>
 
+#include <functional>
 #include <string>
 
 namespace sbv {
 
-std::string html_report(const nlohmann::json& results);
+// An image's address in the page from its path relative to results.json.
+using ImageSource = std::function<std::string(const std::string& relative_path)>;
+
+std::string html_report(const nlohmann::json& results, const ImageSource& src = {});
 
 }  // namespace sbv

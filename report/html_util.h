@@ -36,4 +36,22 @@ inline std::string num(const nlohmann::json& v) {
   return b;
 }
 
+// Standard base64 (RFC 4648, with padding), for data: URIs.
+inline std::string base64(const std::string& bytes) {
+  static const char* const k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string o;
+  o.reserve((bytes.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const unsigned a = static_cast<unsigned char>(bytes[i]);
+    const unsigned b = i + 1 < bytes.size() ? static_cast<unsigned char>(bytes[i + 1]) : 0u;
+    const unsigned c = i + 2 < bytes.size() ? static_cast<unsigned char>(bytes[i + 2]) : 0u;
+    const unsigned v = (a << 16) | (b << 8) | c;
+    o += k[(v >> 18) & 63];
+    o += k[(v >> 12) & 63];
+    o += i + 1 < bytes.size() ? k[(v >> 6) & 63] : '=';
+    o += i + 2 < bytes.size() ? k[v & 63] : '=';
+  }
+  return o;
+}
+
 }  // namespace sbv::html

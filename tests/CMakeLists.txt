@@ -122,6 +122,20 @@ sbv_cli_test(pareto_bad_scale 4 "--scales: unknown value \"3\"" pareto ${PROJECT
 sbv_cli_test(scaling_bad_axis 4 "--axes: unknown axis \"voxels\"" scaling --axes voxels --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/scaling_bad_axis)
 sbv_cli_test(pareto_popping_one_frame 4 "--measures: popping needs 2 or more frames" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --measures popping --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/pareto_popping)
 
+# The reports in a browser: headless Chromium (Debian's chromium, which the
+# test command installs) loads validate, check and pareto pages and the
+# DOM is checked (tests/browser/check_reports.py); screenshots are left in
+# tests/browser/ of the build folder.
+find_program(SBV_CHROMIUM NAMES chromium chromium-browser)
+if(SBV_CHROMIUM)
+  add_test(NAME report.browser
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/check_reports.py $<TARGET_FILE:sbv> ${SBV_CHROMIUM}
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser)
+  set_tests_properties(report.browser PROPERTIES TIMEOUT 300 LABELS browser)
+else()
+  message(STATUS "chromium not found: the report.browser test is left out (cmake/install-deps.sh installs it)")
+endif()
+
 # Benchmarks (Google Benchmark), built but not run by ctest.
 if(SBV_BUILD_BENCH)
   find_package(benchmark CONFIG REQUIRED)

@@ -4,6 +4,7 @@
 // 2 failure, 3 size mismatch, 4 file or usage error; 5 the output cannot be
 // written, 6 internal error (README: Commands).
 #include "html_report.h"
+#include "html_util.h"
 #include "io/heatmap.h"
 #include "io/image_io.h"
 #include "metrics/gates.h"
@@ -333,7 +334,7 @@ std::vector<std::string> split_list(const std::string& s) {
 // exit code: 2 if a gate failed, 1 if one warned or the run differs from
 // the one the thresholds were set for, else 0.
 int finish_run(nlohmann::json results, const sbv::ThresholdsFile& thresholds, const std::string& out, const std::string& shown,
-               const std::string& junit) {
+               const std::string& junit, bool embed) {
   results["sbv_version"] = sbv::sbv_version();
   results["command_line"] = g_command_line;
   results["gates"] = sbv::evaluate_gates(results, thresholds);
@@ -352,7 +353,11 @@ int finish_run(nlohmann::json results, const sbv::ThresholdsFile& thresholds, co
                 g.contains("worst") ? ("; worst at t = " + g["worst"]["time"].dump() + ", pixel " + g["worst"]["pixel"].dump()).c_str() : "");
   }
   for (const std::string& d : diffs) std::printf("WARN  run differs from the thresholds' run: %s\n", d.c_str());
-  sbv::write_file_atomic(out + "/report.html", sbv::html_report(results));
+  // --embed: every image inlined as a data: URI, one file to mail or attach.
+  sbv::ImageSource src;
+  if (embed)
+    src = [&out](const std::string& rel) { return "data:image/png;base64," + sbv::html::base64(sbv::read_file(out + "/" + rel)); };
+  sbv::write_file_atomic(out + "/report.html", sbv::html_report(results, src));
   if (!junit.empty()) sbv::write_file_atomic(junit, sbv::junit_xml(results["gates"], diffs, "sbv"));
   sbv::write_file_atomic(out + "/results.json", results.dump(1) + "\n");
   std::printf("%zu gates: %d held, %d failed, %d warned, %d skipped; wrote %s/results.json and %s/report.html\n", results["gates"].size(),
@@ -401,17 +406,54 @@ struct ValidateArgs {
   std::string budget_scale = "auto";
   std::string out;
   std::string junit;
+  bool embed = false;
 };
 
+// The heatmaps' scales, shared by every method of a run so that colours
+// compare: |alpha error| on a log scale over 4 decades below the largest
+// over all methods (first frame), inferno; HDR-FLIP linear over [0, 1],
+// magma (as NVIDIA's tool shows it).
+struct HeatScales {
+  sbv::HeatScale alpha{1e-6, 4};
+  sbv::HeatScale flip{1.0, 0};
+};
+constexpr sbv::ColourMap kAlphaMap = sbv::ColourMap::inferno, kFlipMap = sbv::ColourMap::magma;
+
+double max_abs_alpha_error(const sbv::ChannelImage& error) {
+  double m = 0;
+  const int ca = error.channel("A_error");
+  for (int y = 0; y < error.height; ++y)
+    for (int x = 0; x < error.width; ++x) {
+      const double e = std::abs(error.at(x, y, ca));
+      if (std::isfinite(e)) m = std::max(m, e);
+    }
+  return m;
+}
+
+// Writes the colour bars beside results.json; returns what results.json
+// records of the scales ("heatmaps"), which the report labels.
+nlohmann::json write_heat_legends(const std::string& out, const HeatScales& s, bool flip) {
+  auto scale = [](const sbv::HeatScale& h, sbv::ColourMap m, const std::string& file) {
+    return nlohmann::json{{"max", h.max}, {"decades", h.decades}, {"colour_map", sbv::to_string(m)}, {"legend", file}};
+  };
+  nlohmann::json j = {{"alpha_error", scale(s.alpha, kAlphaMap, "legend_inferno.png")}};
+  sbv::write_colour_bar_png(out + "/legend_inferno.png", kAlphaMap);
+  if (flip) {
+    j["flip"] = scale(s.flip, kFlipMap, "legend_magma.png");
+    sbv::write_colour_bar_png(out + "/legend_magma.png", kFlipMap);
+  }
+  return j;
+}
+
 // One method's (or a candidate's) pictures: render.exr/.png, error.exr and
-// alpha_error.png, the |alpha error| colour-mapped with its scale.
+// alpha_error.png (and flip.png), colour-mapped on the run's shared scales.
 void write_method_images(const std::string& dir, const sbv::ChannelImage& render, sbv::ChannelImage error,
-                         const sbv::ExrProvenance& prov, const sbv::Plane<float>& flip = {}) {
+                         const sbv::ExrProvenance& prov, const HeatScales& scales, const sbv::Plane<float>& flip = {}) {
   sbv::make_dirs(dir);
   sbv::write_exr(dir + "/render.exr", render, &prov);
   write_preview(dir + "/render.png", render);
   if (flip.size() == size_t(error.width) * size_t(error.height) && flip.size() > 0) {
-    // HDR-FLIP: a channel of error.exr and a magma map with its legend.
+    // HDR-FLIP: a channel of error.exr and a magma map.
     sbv::ChannelImage e = error;
     e.names.push_back("flip");
     e.data.resize(0);
@@ -421,19 +463,17 @@ void write_method_images(const std::string& dir, const sbv::ChannelImage& render
     }
     error = std::move(e);
     const std::vector<double> fv(flip.data.begin(), flip.data.end());
-    sbv::write_heatmap_png(dir + "/flip.png", fv, flip.width, flip.height, 1.0, "HDR-FLIP (0 TO 1)", sbv::ColourMap::magma);
+    sbv::write_heatmap_png(dir + "/flip.png", fv, flip.width, flip.height, scales.flip, kFlipMap, "HDR-FLIP, 0 to 1 linear, magma");
   }
   sbv::write_exr(dir + "/error.exr", error, &prov);
   std::vector<double> ae(size_t(error.width) * size_t(error.height));
-  double vmax = 0;
   const int ca = error.channel("A_error");
   for (int y = 0; y < error.height; ++y)
-    for (int x = 0; x < error.width; ++x) {
-      double& e = ae[size_t(y) * size_t(error.width) + size_t(x)];
-      e = std::abs(error.at(x, y, ca));
-      if (std::isfinite(e)) vmax = std::max(vmax, e);
-    }
-  sbv::write_heatmap_png(dir + "/alpha_error.png", ae, error.width, error.height, vmax > 0 ? vmax : 1e-6, "ABS ERROR OF ALPHA");
+    for (int x = 0; x < error.width; ++x) ae[size_t(y) * size_t(error.width) + size_t(x)] = std::abs(error.at(x, y, ca));
+  char desc[160];
+  std::snprintf(desc, sizeof desc, "|alpha error|, log scale from %.3g to %.3g (%d decades), inferno", scales.alpha.max * std::pow(10.0, -scales.alpha.decades),
+                scales.alpha.max, scales.alpha.decades);
+  sbv::write_heatmap_png(dir + "/alpha_error.png", ae, error.width, error.height, scales.alpha, kAlphaMap, desc);
 }
 
 int run_validate(const ValidateArgs& a, const std::string& out) {
@@ -478,13 +518,21 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
                    std::to_string(rv.height) + " over " + std::to_string(vo.times.size()) + " frame(s)");
   vo.progress = [](const std::string& s) { std::fprintf(stderr, "validate: %s\n", s.c_str()); };
   const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
-  // Pictures and error images, then the results.
+  // Pictures and error images on shared scales, then the results.
   const sbv::ExrProvenance prov = provenance(scene, vo.camera, vo.times.front(), vo.width, vo.height);
   sbv::write_exr(out + "/reference.exr", vr.reference, &prov);
   write_preview(out + "/reference.png", vr.reference);
-  for (const auto& [name, im] : vr.images) write_method_images(out + "/" + name, im.render, im.error, prov, im.flip);
-  print_summary(vr.results, vo);
-  return finish_run(vr.results, thresholds, out, a.out, a.junit);
+  HeatScales scales;
+  bool flip = false;
+  for (const auto& [name, im] : vr.images) {
+    scales.alpha.max = std::max(scales.alpha.max, max_abs_alpha_error(im.error));
+    flip |= im.flip.size() > 0;
+  }
+  for (const auto& [name, im] : vr.images) write_method_images(out + "/" + name, im.render, im.error, prov, scales, im.flip);
+  nlohmann::json results = vr.results;
+  results["heatmaps"] = write_heat_legends(out, scales, flip);
+  print_summary(results, vo);
+  return finish_run(results, thresholds, out, a.out, a.junit, a.embed);
 }
 
 struct ParetoArgs {
@@ -628,6 +676,7 @@ struct CheckArgs {
   std::string thresholds;
   std::string out;
   std::string junit;
+  bool embed = false;
   bool flip_y = false;
   std::string depth = "euclidean";
   std::vector<std::string> channels;  // CONTRACT=FILE_CHANNEL
@@ -690,13 +739,17 @@ int run_check(const CheckArgs& a, const std::string& out) {
   const sbv::ExrProvenance prov = provenance(scene, co.camera, co.times.front(), first.width, first.height);
   sbv::write_exr(out + "/reference.exr", r.reference, &prov);
   write_preview(out + "/reference.png", r.reference);
-  write_method_images(out + "/candidate", r.candidate, r.error, prov, r.flip);
+  HeatScales scales;
+  scales.alpha.max = std::max(scales.alpha.max, max_abs_alpha_error(r.error));
+  write_method_images(out + "/candidate", r.candidate, r.error, prov, scales, r.flip);
   const auto& px = r.results["results"]["candidate"]["frames"][0]["pixel"];
   std::printf("candidate %s: alpha rmse %.4g max %.4g (non-finite %s)", co.files.front().c_str(), px["alpha"]["rmse"].get<double>(),
               px["alpha"]["max"].get<double>(), px["alpha"]["nonfinite"].dump().c_str());
   if (!r.results["ignored_channels"].empty()) std::printf("; channels not checked: %s", r.results["ignored_channels"].dump().c_str());
   std::printf("\n");
-  return finish_run(r.results, thresholds, out, a.out, a.junit);
+  nlohmann::json results = r.results;
+  results["heatmaps"] = write_heat_legends(out, scales, r.flip.size() > 0);
+  return finish_run(results, thresholds, out, a.out, a.junit, a.embed);
 }
 
 struct CameraArgs {
@@ -837,6 +890,7 @@ int main(int argc, char** argv) {
                       "budget: its renders at 1/S of the output: auto (default: the least S giving at most " +
                           std::to_string(sbv::kBudgetAutoRows) + " rows), 1, 2, 4 or 8");
   val_cmd->add_option("--junit", val.junit, "Also write the gates as JUnit XML to this file");
+  val_cmd->add_flag("--embed", val.embed, "report.html with its images inlined: one self-contained file");
   val_cmd->add_option("--out", val.out, "Output folder (created if missing)")->required();
 
   CheckArgs chk;
@@ -852,6 +906,7 @@ int main(int argc, char** argv) {
   chk_cmd->add_flag("--radiance", chk.radiance, "Also check R G B (they can only match sbv's own shading model; off by default)");
   chk_cmd->add_option("--thresholds", chk.thresholds, "Thresholds file (default bounds: README)");
   chk_cmd->add_option("--junit", chk.junit, "Also write the gates as JUnit XML to this file");
+  chk_cmd->add_flag("--embed", chk.embed, "report.html with its images inlined: one self-contained file");
   chk_cmd->add_option("--out", chk.out, "Output folder (created if missing)")->required();
 
   ParetoArgs par;

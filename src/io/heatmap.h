@@ -1,5 +1,7 @@
-// Colour-mapped error images for people: a heatmap with a legend strip
-// (colour bar, its scale and a label) drawn into the PNG itself.
+// Colour-mapped error images for people: values through one of
+// OpenImageIO's perceptual colour maps on a stated scale (linear, or log
+// over some decades below its top), the scale's legend a colour bar image
+// that the HTML report labels.
 #pragma once
 
 #include <string>
@@ -7,15 +9,26 @@
 
 namespace sbv {
 
-// Writes `values` (w x h, row-major) mapped from [0, vmax] through an
-// inferno-like colour map (NaN/Inf magenta), with a 28-pixel legend below:
-// the bar, "0" and vmax at its ends, and `label` (upper-case letters,
-// digits and . - + / : ( ) %). Atomic.
-enum class ColourMap {
-  inferno_like,  // six stops from black to pale yellow
-  magma,         // OpenImageIO's magma (ImageBufAlgo::color_map), as ꟻLIP maps are shown
+enum class ColourMap { inferno, magma, viridis };
+const char* to_string(ColourMap m);  // OpenImageIO's name
+
+// What a colour means: [0, max] linearly (decades = 0), or log10 of the
+// value over [max 10^-decades, max] (smaller values take the map's first
+// colour). Values above max take its last colour.
+struct HeatScale {
+  double max = 1.0;
+  int decades = 0;
 };
-void write_heatmap_png(const std::string& path, const std::vector<double>& values, int w, int h, double vmax,
-                       const std::string& label, ColourMap map = ColourMap::inferno_like);
+// The value's place in [0, 1] on the scale (NaN for a non-finite value).
+double heat_position(double v, const HeatScale& s);
+
+// Writes `values` (w x h, row-major) through `map` on `scale`, non-finite
+// values magenta; `description` goes into the PNG's ImageDescription.
+// Atomic.
+void write_heatmap_png(const std::string& path, const std::vector<double>& values, int w, int h, const HeatScale& scale,
+                       ColourMap map, const std::string& description);
+
+// The map's colour bar, 256 x 12, left = 0: the legend the report labels.
+void write_colour_bar_png(const std::string& path, ColourMap map);
 
 }  // namespace sbv

@@ -13,7 +13,7 @@
 
 namespace sbv {
 
-constexpr int kImageBackendVersion = 1;  // bumped with any change to ImageBackend
+constexpr int kImageBackendVersion = 2;  // bumped with any change to ImageBackend
 
 struct ImageBackend {
   int version;
@@ -21,8 +21,11 @@ struct ImageBackend {
   void (*write_exr_parts)(const std::string& path, const std::vector<std::pair<std::string, ChannelImage>>& parts);
   ChannelImage (*read_image)(const std::string& path);
   std::string (*image_attribute)(const std::string& path, const std::string& name);
-  void (*write_png_rgb8)(const std::string& path, int width, int height, const std::vector<uint8_t>& px);  // atomic
-  std::vector<uint8_t> (*magma_lut)();  // 256 RGB entries
+  void (*write_png_rgb8)(const std::string& path, int width, int height, const std::vector<uint8_t>& px,
+                         const std::string& description);  // atomic; description: ImageDescription, or empty
+  // OpenImageIO's ImageBufAlgo::color_map `name` ("inferno", "magma",
+  // "viridis") sampled at 256 levels: 256 RGB entries.
+  std::vector<uint8_t> (*colour_map_lut)(const char* name);
 };
 
 // The module's table, loaded once (thread-safe). Looked for, in order: the

@@ -81,7 +81,7 @@ void write_png_srgb(const std::string& path, int width, int height, const std::v
     const float e = std::clamp(linear_to_srgb(rgb[i]), 0.0f, 1.0f);
     px[i] = uint8_t(std::lround(e * 255.0f));
   }
-  image_backend().write_png_rgb8(path, width, height, px);
+  image_backend().write_png_rgb8(path, width, height, px, "");
 }
 
 }  // namespace sbv

@@ -124,25 +124,27 @@ std::string oiio_image_attribute(const std::string& path, const std::string& nam
   return p ? in->spec().metadata_val(*p) : std::string();
 }
 
-void oiio_write_png_rgb8(const std::string& path, int width, int height, const std::vector<uint8_t>& px) {
+void oiio_write_png_rgb8(const std::string& path, int width, int height, const std::vector<uint8_t>& px, const std::string& description) {
   write_atomic_with(path, [&](const std::string& tmp) {
     auto out = OIIO::ImageOutput::create(tmp);
     if (!out) throw Error({path, ""}, "cannot create a PNG writer: " + OIIO::geterror());
     OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
     spec.attribute("png:compressionLevel", 1);  // previews: fast over small
+    if (!description.empty()) spec.attribute("ImageDescription", description);
     if (!out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close())
       throw Error({path, ""}, "cannot write PNG: " + out->geterror());
   });
 }
 
-// OpenImageIO's magma (ImageBufAlgo::color_map), sampled at 256 levels.
-std::vector<uint8_t> oiio_magma_lut() {
+// OpenImageIO's colour map `name` (ImageBufAlgo::color_map), sampled at 256 levels.
+std::vector<uint8_t> oiio_colour_map_lut(const char* name) {
   OIIO::ImageBuf ramp(OIIO::ImageSpec(256, 1, 1, OIIO::TypeDesc::FLOAT));
   for (int i = 0; i < 256; ++i) {
     const float v = float(i) / 255.0f;
     ramp.setpixel(i, 0, &v);
   }
-  const OIIO::ImageBuf mapped = OIIO::ImageBufAlgo::color_map(ramp, 0, "magma");
+  const OIIO::ImageBuf mapped = OIIO::ImageBufAlgo::color_map(ramp, 0, name);
+  if (mapped.has_error()) throw Error({"", "colour_map"}, std::string("OpenImageIO has no colour map ") + name + ": " + mapped.geterror());
   std::vector<uint8_t> out(256 * 3);
   for (int i = 0; i < 256; ++i) {
     float c[3] = {0, 0, 0};
@@ -153,7 +155,7 @@ std::vector<uint8_t> oiio_magma_lut() {
 }
 
 const ImageBackend kBackend = {kImageBackendVersion, oiio_write_exr, oiio_write_exr_parts, oiio_read_image, oiio_image_attribute,
-                               oiio_write_png_rgb8, oiio_magma_lut};
+                               oiio_write_png_rgb8, oiio_colour_map_lut};
 
 }  // namespace
 }  // namespace sbv

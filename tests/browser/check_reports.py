@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""Opens sbv's HTML reports in headless Chromium and checks them from the DOM.
+
+Usage: check_reports.py SBV CHROMIUM SOURCE_DIR OUT_DIR
+
+Makes a validate report with failing and holding gates (and its --embed
+twin, moved to another folder), a check report and a pareto report; for
+each, a copy of the page with a small script is loaded by Chromium
+(--dump-dom after the load event), and the script's findings are read
+back: every <img> and every magnified crop decodes, every plot the run
+should have is there, the gate table lists failures first. A copy of the
+validate report with one image deleted must be caught (negative control).
+A screenshot of each page is left in OUT_DIR as the test's artifact.
+Exit 1 on a finding.
+"""
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+SBV, CHROMIUM, SRC, OUT = sys.argv[1:5]
+PROBE = r"""
+<script>
+window.addEventListener('load', async () => {
+  const imgs = [...document.images];
+  const broken = imgs.filter(i => !(i.complete && i.naturalWidth > 0)).map(i => (i.getAttribute('src') || '').slice(0, 60));
+  const crops = [...document.querySelectorAll('.zoom')].map(z => getComputedStyle(z).backgroundImage.replace(/^url\("?|"?\)$/g, ''));
+  const crop_ok = await Promise.all(crops.map(u => new Promise(r => { const i = new Image(); i.onload = () => r(i.naturalWidth > 0); i.onerror = () => r(false); i.src = u; })));
+  const out = {
+    images: imgs.length,
+    broken,
+    crops: crops.length,
+    broken_crops: crop_ok.filter(ok => !ok).length,
+    gate_status: [...document.querySelectorAll('#gates tr[data-status]')].map(r => +r.dataset.status),
+    plots: [...document.querySelectorAll('svg')].map(s => s.id || s.getAttribute('class') || 'svg'),
+    external: imgs.filter(i => !(i.getAttribute('src') || '').startsWith('data:')).length,
+  };
+  const pre = document.createElement('pre');
+  pre.id = 'sbv-dom-check';
+  pre.textContent = JSON.stringify(out);
+  document.body.appendChild(pre);
+});
+</script>
+"""
+CHROME = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--allow-file-access-from-files",
+          "--no-first-run", "--user-data-dir=" + os.path.join(OUT, "chromium-profile")]
+failures = []
+
+
+def sbv(*args):
+    r = subprocess.run([SBV, *args], capture_output=True, text=True)
+    if r.returncode > 2:
+        sys.exit(f"sbv {' '.join(args)}: exit {r.returncode}\n{r.stderr}")
+
+
+def dom_check(page):
+    """The probe's findings on `page` (a report.html), and its screenshot."""
+    probe = os.path.join(os.path.dirname(page), "report_probe.html")
+    with open(page) as f:
+        html = f.read()
+    with open(probe, "w") as f:
+        f.write(html.replace("</body>", PROBE + "</body>"))
+    r = subprocess.run(CHROME + ["--virtual-time-budget=20000", "--dump-dom", "file://" + probe], capture_output=True, text=True, timeout=120)
+    m = re.search(r'<pre id="sbv-dom-check">(.*?)</pre>', r.stdout, re.S)
+    if not m:
+        failures.append(f"{page}: the probe did not run (chromium exit {r.returncode}): {r.stderr[-500:]}")
+        return None
+    shot = os.path.join(OUT, os.path.basename(os.path.dirname(page)) + ".png")
+    subprocess.run(CHROME + ["--window-size=1200,3000", "--screenshot=" + shot, "file://" + page], capture_output=True, timeout=120)
+    return json.loads(m.group(1).replace("&quot;", '"').replace("&amp;", "&").replace("&lt;", "<").replace("&gt;", ">"))
+
+
+def expect(cond, what):
+    if not cond:
+        failures.append(what)
+
+
+os.makedirs(OUT, exist_ok=True)
+scene = os.path.join(SRC, "scenes/ground-clip/ground-clip.gltf")
+# Thresholds: one gate that must fail (a bound no method meets), others that hold.
+th = os.path.join(OUT, "thresholds.json")
+with open(th, "w") as f:
+    json.dump({"thresholds": [
+        {"metric": "pixel.alpha.rmse", "method": "spherical-exact", "bound": 1e-3, "reason": "holds"},
+        {"metric": "clipping.score", "method": "planar", "bound": 1e-6, "reason": "fails on purpose: planar billboards show the seam"},
+        {"metric": "pixel.alpha.max", "method": "spherical-exact", "bound": 1e-3, "reason": "holds"}]}, f)
+runs = {
+    "validate": ["validate", scene, "--size", "48x48", "--frames", "0:0.02:0.02", "--metrics", "pixel,clipping,popping,flip,budget",
+                 "--thresholds", th, "--out", os.path.join(OUT, "validate")],
+    "embedded": ["validate", scene, "--size", "48x48", "--metrics", "pixel,clipping", "--thresholds", th, "--embed",
+                 "--out", os.path.join(OUT, "embedded")],
+    "check": ["check", scene, "--candidate", os.path.join(OUT, "validate", "planar", "render.exr"), "--time", "0",
+              "--out", os.path.join(OUT, "check")],
+}
+for args in runs.values():
+    sbv(*args)
+sbv("pareto", scene, "--size", "32x32", "--methods", "planar,spherical", "--scales", "1,2", "--repeats", "1",
+    "--out", os.path.join(OUT, "pareto"))
+# The embedded page must stand alone: moved away from its images.
+alone = os.path.join(OUT, "embedded-alone")
+shutil.rmtree(alone, ignore_errors=True)
+os.makedirs(alone)
+shutil.copy(os.path.join(OUT, "embedded", "report.html"), alone)
+
+v = dom_check(os.path.join(OUT, "validate", "report.html"))
+if v:
+    expect(v["images"] >= 10 and not v["broken"], f"validate: {v['images']} images, broken {v['broken']}")
+    expect(v["crops"] >= 1 and v["broken_crops"] == 0, f"validate: magnified crops {v['crops']}, broken {v['broken_crops']}")
+    for plot in ("method-errors", "frame-curves", "budget-bars", "flip-histogram"):
+        expect(plot in v["plots"], f"validate: plot {plot} missing (have {v['plots']})")
+    s = v["gate_status"]
+    expect(len(s) == 3 and s == sorted(s) and s[0] == 0, f"validate: gate rows not failures first: {s}")
+e = dom_check(os.path.join(alone, "report.html"))
+if e:
+    expect(e["images"] >= 5 and not e["broken"] and e["external"] == 0, f"embedded: {e['images']} images, broken {e['broken']}, external {e['external']}")
+    expect(e["crops"] >= 1 and e["broken_crops"] == 0, f"embedded: crops {e['crops']}, broken {e['broken_crops']}")
+c = dom_check(os.path.join(OUT, "check", "report.html"))
+if c:
+    expect(c["images"] >= 3 and not c["broken"], f"check: {c['images']} images, broken {c['broken']}")
+    expect(c["gate_status"] and c["gate_status"] == sorted(c["gate_status"]), f"check: gate rows not failures first: {c['gate_status']}")
+p = dom_check(os.path.join(OUT, "pareto", "pareto.html"))
+if p:
+    measures = json.load(open(os.path.join(OUT, "pareto", "pareto.json")))["measures"]
+    expect(len(p["plots"]) == len(measures), f"pareto: {len(p['plots'])} plots for {len(measures)} measures")
+# Negative control: the probe must see an image that does not load.
+bad = os.path.join(OUT, "validate-broken")
+shutil.rmtree(bad, ignore_errors=True)
+shutil.copytree(os.path.join(OUT, "validate"), bad)
+os.remove(os.path.join(bad, "planar", "alpha_error.png"))
+b = dom_check(os.path.join(bad, "report.html"))
+expect(b is not None and len(b["broken"]) == 1, f"negative control: the probe should report 1 broken image, got {b and b['broken']}")
+for f in failures:
+    print("FAIL", f)
+print(f"{len(failures)} finding(s); screenshots in {OUT}")
+sys.exit(1 if failures else 0)
