@@ -67,6 +67,8 @@ ParetoOptions small_grid() {
   o.times = {0.0, 0.02};
   o.methods = {find_splat_method("planar"), find_splat_method("spherical"), find_splat_method("spherical-exact")};
   o.scales = {1, 2};
+  o.target_8bit = {false};
+  o.distance_half = {false};
   o.repeats = 1;
   return o;
 }

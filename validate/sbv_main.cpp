@@ -541,8 +541,8 @@ struct ParetoArgs {
   std::string methods;
   std::string scales = "1,2,4,8";
   std::string upsample = "bilinear,nearest-depth";
-  std::string target_storage = "float";
-  std::string distance_storage = "float32";
+  std::string target_storage = "float,8bit";
+  std::string distance_storage = "float32,float16";
   std::string measures;
   std::string density = "article";
   int repeats = 5;
@@ -917,8 +917,8 @@ int main(int argc, char** argv) {
   par_cmd->add_option("--methods", par.methods, "Comma-separated methods (default all): " + sbv::splat_method_names());
   par_cmd->add_option("--scales", par.scales, "Particle target scales, comma-separated among 1, 2, 4, 8 (default 1,2,4,8)");
   par_cmd->add_option("--upsample", par.upsample, "Upsampling filters: bilinear, nearest-depth (default both)");
-  par_cmd->add_option("--target-storage", par.target_storage, "Particle target storages: float, 8bit (default float)");
-  par_cmd->add_option("--distance-storage", par.distance_storage, "Distance map storages: float32, float16 (default float32)");
+  par_cmd->add_option("--target-storage", par.target_storage, "Particle target storages: float, 8bit (default both)");
+  par_cmd->add_option("--distance-storage", par.distance_storage, "Distance map storages: float32, float16 (default both)");
   par_cmd->add_option("--measures", par.measures, "Error measures (default all the frames allow, but flip): " + sbv::row_help(sbv::pareto_measures()));
   par_cmd->add_option("--repeats", par.repeats, "Timed renders per configuration after one warm-up (default 5); the median is reported");
   par_cmd->add_option("--density", par.density, "Reference density model (default article): " + density_help());

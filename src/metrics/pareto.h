@@ -43,8 +43,8 @@ struct ParetoOptions {
   std::vector<SplatMethod> methods;                   // empty: every method
   std::vector<int> scales{1, 2, 4, 8};                // particle target at 1/s
   std::vector<Upsample> upsample{Upsample::bilinear, Upsample::nearest_depth};
-  std::vector<bool> target_8bit{false};               // particle target storage: float (false), 8 bits (true)
-  std::vector<bool> distance_half{false};             // distance map: float32 (false), float16 (true)
+  std::vector<bool> target_8bit{false, true};         // particle target storage: float (false), 8 bits (true)
+  std::vector<bool> distance_half{false, true};       // distance map: float32 (false), float16 (true)
   std::vector<std::string> measures;                  // empty: every measure the frames allow
   int repeats = 5;                                    // timed renders after one warm-up
   DensityModel density = density_model("article");
