@@ -24,32 +24,30 @@ foreach(run IN LISTS runs)
     message(FATAL_ERROR "sbv ${run}: exit ${rc}\n${err}")
   endif()
 endforeach()
+# conform(SCHEMA FILE...) fails the test unless every FILE conforms.
+function(conform schema)
+  execute_process(COMMAND ${PY} ${SRC}/report/schemas/validate_json.py ${SRC}/report/schemas/${schema} ${ARGN} RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "files do not conform to report/schemas/${schema} (see above)")
+  endif()
+endfunction()
 file(GLOB thresholds ${SRC}/scenes/*/thresholds.json)
-execute_process(COMMAND ${PY} ${SRC}/report/schemas/validate_json.py ${SRC}/report/schemas/results.schema.json
-                        ${OUT}/v1/results.json ${OUT}/v2/results.json ${OUT}/c1/results.json RESULT_VARIABLE rc1)
-execute_process(COMMAND ${PY} ${SRC}/report/schemas/validate_json.py ${SRC}/report/schemas/thresholds.schema.json
-                        ${thresholds} ${OUT}/th.json RESULT_VARIABLE rc2)
-execute_process(COMMAND ${PY} ${SRC}/report/schemas/validate_json.py ${SRC}/report/schemas/pareto.schema.json
-                        ${OUT}/p/pareto.json RESULT_VARIABLE rc4)
-execute_process(COMMAND ${PY} ${SRC}/report/schemas/validate_json.py ${SRC}/report/schemas/scaling.schema.json
-                        ${OUT}/s/scaling.json RESULT_VARIABLE rc6)
-if(NOT rc1 EQUAL 0 OR NOT rc2 EQUAL 0 OR NOT rc4 EQUAL 0 OR NOT rc6 EQUAL 0)
-  message(FATAL_ERROR "files do not conform to report/schemas (see above)")
-endif()
-# Negative control: a drifted field must be caught.
-file(READ ${OUT}/v1/results.json text)
-string(REPLACE "\"nonfinite\":" "\"non_finite\":" text "${text}")
-file(WRITE ${OUT}/drifted.json "${text}")
-execute_process(COMMAND ${PY} ${SRC}/report/schemas/validate_json.py ${SRC}/report/schemas/results.schema.json ${OUT}/drifted.json
-                RESULT_VARIABLE rc3 OUTPUT_QUIET)
-if(rc3 EQUAL 0)
-  message(FATAL_ERROR "the results schema accepted a renamed statistic field")
-endif()
-file(READ ${OUT}/p/pareto.json text)
-string(REPLACE "\"fps\":" "\"frames_per_second\":" text "${text}")
-file(WRITE ${OUT}/drifted_pareto.json "${text}")
-execute_process(COMMAND ${PY} ${SRC}/report/schemas/validate_json.py ${SRC}/report/schemas/pareto.schema.json ${OUT}/drifted_pareto.json
-                RESULT_VARIABLE rc5 OUTPUT_QUIET)
-if(rc5 EQUAL 0)
-  message(FATAL_ERROR "the pareto schema accepted a renamed field")
-endif()
+conform(results.schema.json ${OUT}/v1/results.json ${OUT}/v2/results.json ${OUT}/c1/results.json)
+conform(thresholds.schema.json ${thresholds} ${OUT}/th.json)
+conform(pareto.schema.json ${OUT}/p/pareto.json)
+conform(scaling.schema.json ${OUT}/s/scaling.json)
+# Negative controls: a drifted field must be caught. drifted(FILE SCHEMA
+# FROM TO) renames the key FROM to TO in FILE and expects SCHEMA to refuse it.
+function(drifted file schema from to)
+  file(READ ${file} text)
+  string(REPLACE "\"${from}\":" "\"${to}\":" text "${text}")
+  file(WRITE ${OUT}/drifted.json "${text}")
+  execute_process(COMMAND ${PY} ${SRC}/report/schemas/validate_json.py ${SRC}/report/schemas/${schema} ${OUT}/drifted.json
+                  RESULT_VARIABLE rc OUTPUT_QUIET)
+  if(rc EQUAL 0)
+    message(FATAL_ERROR "${schema} accepted ${from} renamed to ${to}")
+  endif()
+endfunction()
+drifted(${OUT}/v1/results.json results.schema.json nonfinite non_finite)
+drifted(${OUT}/p/pareto.json pareto.schema.json fps frames_per_second)
+drifted(${OUT}/s/scaling.json scaling.schema.json median_seconds median)

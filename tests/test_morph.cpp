@@ -93,27 +93,23 @@ TEST_F(Morph, WeightsComeFromTheNodeTheMeshOrTheAnimation) {
   EXPECT_NEAR(c[1], 0.3125, 1e-15);
 }
 
+void expect_morphed(const MorphedParticle& m, vec3 p, double r, double tau, double albedo, double kelvin) {
+  EXPECT_EQ(m.position, p);
+  EXPECT_EQ(m.radius, r);
+  EXPECT_EQ(m.density, tau);
+  EXPECT_EQ(m.albedo, albedo);
+  EXPECT_EQ(m.temperature, kelvin);
+}
+
 TEST_F(Morph, AttributesAreBasePlusWeightedDeltasHeldToTheirRange) {
   // Mesh weights (0.5, 0.25), particle 0: p + 0.5 (0,1,0); r 1 + 0.5;
   // tau 1 - 0.25; albedo 0.25 + 0.25; T 1000 - 250.
-  MorphedParticle m = morphed_particle(system(0), weights(0.0, 0), 0);
-  EXPECT_EQ(m.position, vec3(0, 0.5, 0));
-  EXPECT_EQ(m.radius, 1.5);
-  EXPECT_EQ(m.density, 0.75);
-  EXPECT_EQ(m.albedo, 0.5);
-  EXPECT_EQ(m.temperature, 750.0);
+  expect_morphed(morphed_particle(system(0), weights(0.0, 0), 0), vec3(0, 0.5, 0), 1.5, 0.75, 0.5, 750.0);
   // Own weights (1, -2), particle 1: r 0.5 - 1 -> 0 (held), tau 2 - 2 = 0,
   // albedo 0.5 - 2 -> 0, T 1200 - 500.
-  m = morphed_particle(system(1), weights(0.0, 1), 1);
-  EXPECT_EQ(m.position, vec3(2, 0, 1));
-  EXPECT_EQ(m.radius, 0.0);
-  EXPECT_EQ(m.density, 0.0);
-  EXPECT_EQ(m.albedo, 0.0);
-  EXPECT_EQ(m.temperature, 700.0);
+  expect_morphed(morphed_particle(system(1), weights(0.0, 1), 1), vec3(2, 0, 1), 0.0, 0.0, 0.0, 700.0);
   // Weights of 0: the stored values, bit for bit.
-  m = morphed_particle(system(2), weights(0.0, 2), 1);
-  EXPECT_EQ(m.position, vec3(2, 0, 0));
-  EXPECT_EQ(m.radius, 0.5);
+  expect_morphed(morphed_particle(system(2), weights(0.0, 2), 1), vec3(2, 0, 0), 0.5, 2.0, 0.5, 1200.0);
 }
 
 TEST_F(Morph, AParticleMorphedToNoRadiusIsNotDrawn) {
