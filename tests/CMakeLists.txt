@@ -159,3 +159,17 @@ add_test(NAME determinism.validate_outputs COMMAND ${CMAKE_COMMAND} -DSBV=$<TARG
 # The numerical stress suite (README: Numerical stress): its own label.
 add_test(NAME stress.reference COMMAND sbv stress)
 set_tests_properties(stress.reference PROPERTIES LABELS stress)
+
+# In the ASan build, the tests that run the sbv executable check for
+# memory errors and undefined behaviour but not for leaks: GCC 12's
+# LeakSanitizer crashes in its exit-time scan ("Tracer caught signal 11",
+# in ScanRangeForPointers) in sbv processes that loaded OpenImageIO's
+# dependencies, depending on the heap's layout (deterministically for some
+# image sizes on Debian 12). The GoogleTest suite, which runs the same
+# library code, keeps the leak check.
+if(SBV_SANITIZE)
+  get_directory_property(sbv_process_tests TESTS)
+  foreach(t IN LISTS sbv_process_tests)
+    set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
+  endforeach()
+endif()

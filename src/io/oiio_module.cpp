@@ -143,8 +143,7 @@ std::vector<uint8_t> oiio_colour_map_lut(const char* name) {
     const float v = float(i) / 255.0f;
     ramp.setpixel(i, 0, &v);
   }
-  // One thread: 256 pixels, and OpenImageIO's thread pool, once started,
-  // outlives main (LeakSanitizer's exit-time check then crashes on it).
+  // One thread: 256 pixels need no pool.
   const OIIO::ImageBuf mapped = OIIO::ImageBufAlgo::color_map(ramp, 0, name, OIIO::ROI(), 1);
   if (mapped.has_error()) throw Error({"", "colour_map"}, std::string("OpenImageIO has no colour map ") + name + ": " + mapped.geterror());
   std::vector<uint8_t> out(256 * 3);
