@@ -589,7 +589,9 @@ struct Loader {
     const std::string tpath = idx_path(path + "/targets", k);
     const size_t count = ps.positions.size();
     ParticleMorphTarget t;
-    for (const auto& [name, accessor] : prim.targets[k]) {
+    for (const auto& entry : prim.targets[k]) {
+      const std::string& name = entry.first;
+      const int accessor = entry.second;  // a plain variable: C++17 lambdas cannot capture a structured binding
       const std::string apath = tpath + "/" + name;
       auto deltas = [&](int components) {
         int n = 0;
