@@ -189,11 +189,7 @@ TEST(Conventions, EveryModelsDepthReadsBackInEveryConvention) {
   EXPECT_GE(checked, 8);
 }
 
-int sbv(const std::string& args) {
-  const std::string cmd = std::string(SBV_BINARY) + " " + args + " > /dev/null 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+int sbv(const std::string& args) { return test::run_sbv(args); }
 
 TEST(Conventions, TheCommandLineTakesTheSameOptions) {
   // The exact method's Blender-style file passes the default bounds with

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 namespace sbv::test {
@@ -40,6 +41,28 @@ inline const std::string& scratch_dir() {
   };
   static const Scratch s;
   return s.path;
+}
+
+// The environment of an sbv process a test starts. Under ASan it checks
+// memory errors but not leaks: GCC 12's LeakSanitizer crashes in its
+// exit-time scan of sbv processes that loaded OpenImageIO's dependencies
+// (tests/CMakeLists.txt says the same for the command-line tests).
+inline void sbv_child_environment() {
+#if defined(__SANITIZE_ADDRESS__)
+  ::setenv("ASAN_OPTIONS", "abort_on_error=1:detect_leaks=0", 1);
+#endif
+}
+
+// Runs the sbv binary with `args` (output discarded); returns its exit code.
+inline int run_sbv(const std::string& args) {
+#if defined(__SANITIZE_ADDRESS__)
+  const std::string env = "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0 ";
+#else
+  const std::string env;
+#endif
+  const std::string cmd = env + std::string(SBV_BINARY) + " " + args + " > /dev/null 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
 // A fresh, empty folder `name` in this process's scratch folder.

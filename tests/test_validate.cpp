@@ -284,6 +284,7 @@ long peak_kib(const std::vector<std::string>& args) {
     const int null = open("/dev/null", O_WRONLY);
     dup2(null, 1);
     dup2(null, 2);
+    test::sbv_child_environment();
     execv(bin.c_str(), argv.data());
     _exit(127);
   }
@@ -438,12 +439,7 @@ TEST(Gates, RunDifferencesAreListed) {
   EXPECT_TRUE(run_differences(r, t).empty());
 }
 
-// Runs the sbv binary; returns its exit code.
-int sbv(const std::string& args) {
-  const std::string cmd = std::string(SBV_BINARY) + " " + args + " > /dev/null 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+int sbv(const std::string& args) { return test::run_sbv(args); }
 
 TEST(Check, ReferencePassesShiftFailsRenderEndToEnd) {
   const std::string dir = test::temp_dir("check");
