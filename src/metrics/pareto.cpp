@@ -1,5 +1,6 @@
 #include "metrics/pareto.h"
 
+#include "metrics/timing.h"
 #include "util/error.h"
 #include "util/json_path.h"
 #include "util/table.h"
@@ -34,8 +35,6 @@ const std::vector<ParetoMeasure>& table() {
   };
   return rows;
 }
-
-const char* upsample_name(Upsample u) { return u == Upsample::nearest_depth ? "nearest-depth" : "bilinear"; }
 
 // The article's Fig. 5.1.8: frame rate per particle target at 512^2 output.
 double article_fps(int scale) {
@@ -80,24 +79,15 @@ void check_grid(const ParetoOptions& opt) {
 // with its targets kept from render to render (as a real-time renderer
 // keeps them).
 struct Timing {
-  double median = 0, min = 0, max = 0;
+  RepeatTimes seconds;
   SplatStats stats;
 };
 Timing time_renders(const Scene& scene, const ParetoOptions& opt, const SplatOptions& so) {
   SplatRenderer r;
   Timing t;
-  r.render(scene, opt.camera, opt.times.front(), opt.width, opt.height, so, &t.stats);
-  std::vector<double> s;
-  for (int k = 0; k < opt.repeats; ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
-    r.render(scene, opt.camera, opt.times.front(), opt.width, opt.height, so, &t.stats);
-    s.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  std::sort(s.begin(), s.end());
-  const size_t n = s.size();
-  t.median = n % 2 ? s[n / 2] : 0.5 * (s[n / 2 - 1] + s[n / 2]);
-  t.min = s.front();
-  t.max = s.back();
+  auto render = [&] { r.render(scene, opt.camera, opt.times.front(), opt.width, opt.height, so, &t.stats); };
+  render();  // warm-up
+  t.seconds = time_repeats(opt.repeats, render);
   return t;
 }
 
@@ -185,12 +175,12 @@ nlohmann::json run_pareto(const Scene& scene, const ParetoOptions& opt_in) {
     vo.reference_cache = &cache;
     const auto v0 = std::chrono::steady_clock::now();
     const ValidateOutput vr = run_validation(scene, vo);
-    validate_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - v0).count();
+    validate_seconds += seconds_since(v0);
     for (size_t mi = 0; mi < opt.methods.size(); ++mi) {
       SplatOptions so = vo.base;
       so.method = opt.methods[mi];
       const std::string label = std::string(so.method->name) + " 1/" + std::to_string(g.scale) +
-                                (g.scale == 1 ? "" : std::string(" ") + upsample_name(g.up)) + (g.t8 ? " 8bit" : "") +
+                                (g.scale == 1 ? "" : std::string(" ") + to_string(g.up)) + (g.t8 ? " 8bit" : "") +
                                 (g.dh ? " half-depth" : "");
       if (opt.progress)
         opt.progress("point " + std::to_string(points.size() + 1) + "/" + std::to_string(total) + ": " + label);
@@ -201,14 +191,14 @@ nlohmann::json run_pareto(const Scene& scene, const ParetoOptions& opt_in) {
       points.push_back({{"label", label},
                         {"method", so.method->name},
                         {"particle_scale", g.scale},
-                        {"upsample", upsample_name(g.up)},
+                        {"upsample", to_string(g.up)},
                         {"target_storage", g.t8 ? "8bit" : "float"},
                         {"distance_storage", g.dh ? "float16" : "float32"},
                         {"target", {t.stats.target_width, t.stats.target_height}},
-                        {"seconds", {{"median", t.median}, {"min", t.min}, {"max", t.max}}},
-                        {"fps", 1.0 / t.median},
+                        {"seconds", {{"median", t.seconds.median}, {"min", t.seconds.min}, {"max", t.seconds.max}}},
+                        {"fps", 1.0 / t.seconds.median},
                         {"fragments", t.stats.fragments},
-                        {"fragments_per_second", double(t.stats.fragments) / t.median},
+                        {"fragments_per_second", double(t.stats.fragments) / t.seconds.median},
                         {"errors", errors}});
     }
   }
@@ -239,7 +229,7 @@ nlohmann::json run_pareto(const Scene& scene, const ParetoOptions& opt_in) {
     nlohmann::json rows = nlohmann::json::array();
     double full_fps = 0;
     for (const nlohmann::json& p : points) {
-      if (p["method"] != sm->name || p["upsample"] != upsample_name(opt.upsample.front()) ||
+      if (p["method"] != sm->name || p["upsample"] != to_string(opt.upsample.front()) ||
           p["target_storage"] != (opt.target_8bit.front() ? "8bit" : "float") ||
           p["distance_storage"] != (opt.distance_half.front() ? "float16" : "float32"))
         continue;
@@ -256,7 +246,7 @@ nlohmann::json run_pareto(const Scene& scene, const ParetoOptions& opt_in) {
   nlohmann::json methods = nlohmann::json::array(), scales = opt.scales, ups = nlohmann::json::array(),
                  t8 = nlohmann::json::array(), dh = nlohmann::json::array();
   for (SplatMethod m : opt.methods) methods.push_back(m->name);
-  for (Upsample u : opt.upsample) ups.push_back(upsample_name(u));
+  for (Upsample u : opt.upsample) ups.push_back(to_string(u));
   for (bool b : opt.target_8bit) t8.push_back(b ? "8bit" : "float");
   for (bool b : opt.distance_half) dh.push_back(b ? "float16" : "float32");
   return {{"schema", "sbv-pareto/1"},

@@ -1,5 +1,6 @@
 #include "metrics/scaling.h"
 
+#include "metrics/timing.h"
 #include "splat/splat.h"
 #include "trace/reference.h"
 #include "util/error.h"
@@ -131,31 +132,20 @@ long long peak_memory_bytes() {
   return -1;
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 nlohmann::json measure_point(const ScalingAxis& axis, double size, int repeats) {
   const bool can_reset = reset_peak_memory();
   const Scene scene = axis.scene(size);
   const int side = axis.side(size);
   ReferenceStats rs;
-  auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = std::chrono::steady_clock::now();
   render_reference(scene, 0, 0.0, side, side, ReferenceOptions{}, &rs);
   const double ref_seconds = seconds_since(t0);
   SplatRenderer r;
   SplatOptions so;  // spherical, full-resolution target
   SplatStats ss;
-  r.render(scene, 0, 0.0, side, side, so, &ss);  // warm-up
-  std::vector<double> s;
-  for (int k = 0; k < repeats; ++k) {
-    t0 = std::chrono::steady_clock::now();
-    r.render(scene, 0, 0.0, side, side, so, &ss);
-    s.push_back(seconds_since(t0));
-  }
-  std::sort(s.begin(), s.end());
-  const size_t n = s.size();
-  const double median = n % 2 ? s[n / 2] : 0.5 * (s[n / 2 - 1] + s[n / 2]);
+  auto render = [&] { r.render(scene, 0, 0.0, side, side, so, &ss); };
+  render();  // warm-up
+  const RepeatTimes rt = time_repeats(repeats, render);
   const long long peak = can_reset ? peak_memory_bytes() : -1;
   size_t triangles = 0;
   for (const Mesh& m : scene.meshes) triangles += triangle_count(m);
@@ -171,7 +161,7 @@ nlohmann::json measure_point(const ScalingAxis& axis, double size, int repeats) 
             {"skipped_rays", rs.skipped_rays},
             {"segments_per_ray", rs.rays ? double(rs.segments) / double(rs.rays) : 0.0}}},
           {"renderer",
-           {{"median_seconds", median}, {"min_seconds", s.front()}, {"max_seconds", s.back()}, {"fragments", ss.fragments},
+           {{"median_seconds", rt.median}, {"min_seconds", rt.min}, {"max_seconds", rt.max}, {"fragments", ss.fragments},
             {"opaque_pass", ss.opaque_pass}}},
           {"peak_memory_bytes", peak >= 0 ? nlohmann::json(peak) : nlohmann::json(nullptr)}};
 }

@@ -1,5 +1,7 @@
 #include "metrics/validation.h"
 
+#include "metrics/timing.h"
+
 #include "metrics/budget.h"
 #include "trace/reference.h"
 #include "util/error.h"
@@ -15,14 +17,6 @@
 
 namespace sbv {
 
-namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-
-}  // namespace
 
 ChannelImage error_image(const ChannelImage& m, const ChannelImage& ref) {
   ChannelImage e;
@@ -631,7 +625,7 @@ nlohmann::json options_json(const Scene& scene, const ValidateOptions& opt) {
           {"metrics", metrics},
           {"density", opt.density->name},
           {"particle_scale", opt.base.particle_scale},
-          {"upsample", opt.base.upsample == Upsample::nearest_depth ? "nearest-depth" : "bilinear"},
+          {"upsample", to_string(opt.base.upsample)},
           {"distance_storage", opt.base.distance_half ? "float16" : "float32"},
           {"target_storage", opt.base.target_8bit ? "8bit" : "float"},
           {"fade", opt.base.soft_fade},

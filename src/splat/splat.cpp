@@ -672,6 +672,8 @@ const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double
 
 ChannelImage SplatRenderer::take_image() { return std::move(frame_->image); }
 
+const char* to_string(Upsample u) { return u == Upsample::nearest_depth ? "nearest-depth" : "bilinear"; }
+
 ChannelImage render_splat(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
                           SplatStats* stats_out, std::vector<SplatFragment>* fragment_log) {
   SplatRenderer r;

@@ -17,6 +17,7 @@
 namespace sbv {
 
 enum class Upsample { bilinear, nearest_depth };
+const char* to_string(Upsample u);  // "bilinear", "nearest-depth" (the option values)
 
 struct SplatOptions {
   SplatMethod method = find_splat_method("spherical");
