@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -190,7 +191,7 @@ RaySegment segment(double a, double b, double sigma, vec3 source, double key) {
   s.tau = sigma;
   s.r = 1e9;  // constant model ignores the geometry
   s.chord = SphereChord{0.5 * (a + b), 0.0, 0.5 * (b - a)};
-  set_depth(&s, sigma * (b - a));
+  s.depth = sigma * (b - a);
   s.source = source;
   s.sort_key = key;
   return s;
@@ -262,6 +263,74 @@ TEST(Integrate, OrderIndependentBitForBit) {
   }
 }
 
+// Piece by piece from scratch: every end point a cut, each piece's sigma
+// and sigma-weighted source summed over the segments that cover it (no
+// sweep, no running sums). `running` instead keeps plain running sums over
+// the same pieces, the shortcut a compensated sum must beat.
+RayIntegral pieces_from_scratch(const std::vector<RaySegment>& segs, bool running) {
+  std::vector<double> cuts;
+  for (const RaySegment& s : segs) cuts.insert(cuts.end(), {s.a, s.b});
+  std::sort(cuts.begin(), cuts.end());
+  double T = 1.0, sig_run = 0.0;
+  vec3 L(0.0), ws_run(0.0);
+  for (size_t k = 0; k + 1 < cuts.size(); ++k) {
+    const double a = cuts[k], b = cuts[k + 1];
+    double sig = 0.0;
+    vec3 ws(0.0);
+    for (const RaySegment& s : segs) {
+      if (running) {  // add on entry, take away on exit
+        if (s.a == a) sig_run += s.tau, ws_run += s.tau * s.source;
+        if (s.b == a) sig_run -= s.tau, ws_run -= s.tau * s.source;
+      } else if (s.a <= a && s.b >= b) {
+        sig += s.tau;
+        ws += s.tau * s.source;
+      }
+    }
+    if (running) sig = sig_run, ws = ws_run;
+    if (!(b > a) || !(sig > 0.0)) continue;
+    L += T * (ws / sig) * -std::expm1(-sig * (b - a));
+    T *= std::exp(-sig * (b - a));
+  }
+  RayIntegral out;
+  out.radiance = L;
+  out.transmittance = T;
+  return out;
+}
+
+TEST(Integrate, RunningSumsKeepThinParticlesBesideDenseOnes) {
+  // Dense, thin particles (sigma up to 1e8 over lengths of 1e-8: depth
+  // about 1) ahead of and among faint ones (sigma down to 1e-3): once a
+  // dense one has left, a plain running sum keeps an error of eps x 1e8 in
+  // the faint ones' sigma. The sweep must agree with pieces summed from
+  // scratch to 1e-12, and the plain running sum must not (the case is
+  // hostile enough to tell them apart).
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  IntegrateScratch scratch;
+  double worst_sweep = 0.0, worst_plain = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    std::vector<RaySegment> segs;
+    const int n = 4 + int(u(rng) * 12);
+    for (int i = 0; i < n; ++i) {
+      const bool dense = u(rng) < 0.3;
+      const double a = 1 + 2 * u(rng);
+      const double len = dense ? 1e-8 * (0.5 + u(rng)) : 0.5 + 2 * u(rng);
+      const double sigma = dense ? 1e8 * (0.5 + u(rng)) : 1e-3 * (1 + u(rng));
+      segs.push_back(segment(a, a + len, sigma, vec3(u(rng), u(rng), u(rng)), a));
+      segs.back().id = i;
+    }
+    const RayIntegral e = integrate_exact(segs, density_model("constant"), &scratch);
+    const RayIntegral ref = pieces_from_scratch(segs, false);
+    const RayIntegral plain = pieces_from_scratch(segs, true);
+    const double scale = std::max(1e-300, glm::length(ref.radiance));
+    worst_sweep = std::max(worst_sweep, glm::length(e.radiance - ref.radiance) / scale);
+    worst_plain = std::max(worst_plain, glm::length(plain.radiance - ref.radiance) / scale);
+    EXPECT_NEAR(e.transmittance / ref.transmittance, 1.0, 1e-12);
+  }
+  EXPECT_LT(worst_sweep, 1e-12) << "compensated running sums";
+  EXPECT_GT(worst_plain, 1e-9) << "negative control: plain running sums should lose digits here";
+}
+
 // A whole-chord segment of a linear-falloff particle along the ray.
 RaySegment linear_segment(double tc, double d, double r, double tau, vec3 src, int id) {
   RaySegment s;
@@ -272,7 +341,7 @@ RaySegment linear_segment(double tc, double d, double r, double tau, vec3 src, i
   s.r = r;
   s.source = src;
   s.id = id;
-  set_depth(&s, optical_depth(density_model("linear"), tau, r, s.chord, s.a, s.b));
+  s.depth = optical_depth(density_model("linear"), tau, r, s.chord, s.a, s.b);
   return s;
 }
 

@@ -82,26 +82,122 @@ DensityModel density_model(const std::string& name) {
   throw Error({"", "density"}, "unknown density model \"" + name + "\"; expected one of " + density_model_names());
 }
 
-RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch) {
-  RayIntegral out;
-  if (segs.empty()) return out;
-  if (segs.size() == 1) {  // the common case: one particle, no sweep
-    const RaySegment& s = segs[0];
-    out.radiance = s.source * -s.em1;
-    out.transmittance = std::exp(-s.depth);
-    out.alpha = -s.em1;
-    out.tau = s.depth;
-    return out;
+namespace {
+
+// A sum that terms are added to and taken from again: Neumaier's
+// compensated summation, so that removing a large term leaves the small
+// ones with their digits (a plain running sum would keep an error of
+// eps x the largest term ever added).
+struct CompensatedSum {
+  double s = 0.0, c = 0.0;
+  void add(double x) {
+    const double t = s + x;
+    c += std::abs(s) >= std::abs(x) ? (s - t) + x : (x - t) + s;
+    s = t;
   }
-  // Entries in order of (a, id); the active set kept sorted by (b, id), so
-  // the next event is either the next entry or the first active exit.
+  double value() const { return s + c; }
+};
+
+// The one-particle ray: its own depth, no sweep.
+RayIntegral integrate_one(const RaySegment& s) {
+  RayIntegral out;
+  out.alpha = -std::expm1(-s.depth);
+  out.radiance = s.source * out.alpha;
+  out.transmittance = std::exp(-s.depth);
+  out.tau = s.depth;
+  return out;
+}
+
+// Segment indices in order of (a, id) and, for exits, (b, id): the sweep's
+// events, so the order of `segs` does not matter. Sorted as compact
+// (key, id, index) records rather than through the segments.
+void sort_events(const std::vector<RaySegment>& segs, IntegrateScratch* scratch, std::vector<int>* entries,
+                 std::vector<int>* exits) {
+  auto& ev = scratch->events;
+  auto by_key = [](const SweepEvent& x, const SweepEvent& y) { return x.t != y.t ? x.t < y.t : x.id < y.id; };
+  auto sorted_indices = [&](std::vector<int>* out, bool at_exit) {
+    ev.clear();
+    for (size_t i = 0; i < segs.size(); ++i)
+      if (segs[i].b > segs[i].a) ev.push_back(SweepEvent{at_exit ? segs[i].b : segs[i].a, segs[i].id, int(i)});
+    std::sort(ev.begin(), ev.end(), by_key);
+    out->resize(ev.size());
+    for (size_t k = 0; k < ev.size(); ++k) (*out)[k] = ev[k].index;
+  };
+  sorted_indices(entries, false);
+  if (exits) sorted_indices(exits, true);
+}
+
+// Extinction constant along each chord (a model without varies_along_ray):
+// on a piece between two events every active particle keeps its sigma_j,
+// so L_out = L_in e^{-sigma l} + S (1 - e^{-sigma l}) with sigma = sum
+// sigma_j and S the sigma-weighted mean source. Both sums are kept running
+// (added on entry, taken away on exit): O(n log n) per ray, not
+// O(n x overlap). Total depth is the sum of each segment's closed form.
+RayIntegral integrate_constant_pieces(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch) {
+  auto& entry = scratch->order;
+  auto& exit = scratch->active;
+  sort_events(segs, scratch, &entry, &exit);
+  auto& sigma = scratch->sigma;
+  sigma.resize(segs.size());
+  for (int j : entry) {
+    const RaySegment& s = segs[size_t(j)];
+    sigma[size_t(j)] = extinction_at(model, s.tau, s.r, s.chord, 0.5 * (s.a + s.b));
+  }
+  CompensatedSum sig, src[3];
+  double T = 1.0;
+  vec3 L(0.0);
+  size_t i = 0, e = 0, active = 0;
+  int last = -1;  // the segment entered last
+  double t = entry.empty() ? 0.0 : segs[size_t(entry[0])].a;
+  while (e < exit.size()) {
+    const double next_entry = i < entry.size() ? segs[size_t(entry[i])].a : inf;
+    const double next_exit = segs[size_t(exit[e])].b;
+    const double t_next = std::min(next_entry, next_exit);
+    if (active > 0 && t_next > t) {
+      const RaySegment& s = segs[size_t(last)];
+      if (active == 1 && s.a == t && s.b == t_next) {  // one particle over its whole extent: its own depth
+        L += T * s.source * -std::expm1(-s.depth);
+        T *= std::exp(-s.depth);
+      } else if (const double sg = sig.value(); sg > 0.0) {
+        const double depth = sg * (t_next - t);
+        const vec3 mean(src[0].value() / sg, src[1].value() / sg, src[2].value() / sg);
+        L += T * mean * -std::expm1(-depth);
+        T *= std::exp(-depth);
+      }
+    }
+    t = t_next;
+    // Exits first at equal distances: a segment never exits before it enters (a < b).
+    const bool leaving = next_exit <= next_entry;
+    const int j = leaving ? exit[e++] : entry[i++];
+    const double w = leaving ? -sigma[size_t(j)] : sigma[size_t(j)];
+    const vec3& S = segs[size_t(j)].source;
+    if (leaving && --active == 0) {  // nothing left: start the sums afresh
+      sig = CompensatedSum{};
+      for (CompensatedSum& c : src) c = CompensatedSum{};
+      continue;
+    }
+    if (!leaving) {
+      ++active;
+      last = j;
+    }
+    sig.add(w);
+    for (int k = 0; k < 3; ++k) src[k].add(w * S[k]);
+  }
+  RayIntegral out;
+  out.radiance = L;
+  for (int j : entry) out.tau += segs[size_t(j)].depth;
+  out.transmittance = std::exp(-out.tau);
+  out.alpha = -std::expm1(-out.tau);
+  return out;
+}
+
+// Extinction varying along each chord: the active set kept sorted by (b,
+// id); where particles overlap, the source integral T(t) sum_j sigma_j(t)
+// S_j is taken by 8-point Gauss-Legendre on sub-pieces split at every active
+// closest point (where sigma_j has its kink); depths stay in closed form.
+RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch) {
   auto& order = scratch->order;
-  order.resize(segs.size());
-  for (size_t i = 0; i < segs.size(); ++i) order[i] = int(i);
-  std::sort(order.begin(), order.end(), [&](int x, int y) {
-    if (segs[x].a != segs[y].a) return segs[x].a < segs[y].a;
-    return segs[x].id < segs[y].id;
-  });
+  sort_events(segs, scratch, &order, nullptr);
   auto exits_before = [&](int x, int y) {
     if (segs[x].b != segs[y].b) return segs[x].b < segs[y].b;
     return segs[x].id < segs[y].id;
@@ -111,17 +207,13 @@ RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel mo
   double T = 1.0, tau_sum = 0.0;
   vec3 L(0.0);
   size_t k = 0;
-  double t = segs[order[0]].a;
+  double t = order.empty() ? 0.0 : segs[size_t(order[0])].a;
   while (k < order.size() || !act.empty()) {
-    const double next_entry = k < order.size() ? segs[order[k]].a : inf;
-    const double next_exit = act.empty() ? inf : segs[act.front()].b;
+    const double next_entry = k < order.size() ? segs[size_t(order[k])].a : inf;
+    const double next_exit = act.empty() ? inf : segs[size_t(act.front())].b;
     const double t_next = std::min(next_entry, next_exit);
     if (!act.empty() && t_next > t) {
-      if (model->varies_along_ray && act.size() > 1) {
-        // Overlapping particles whose extinction varies along the piece:
-        // integrate T(t) sum_j sigma_j(t) S_j with 8-point Gauss-Legendre on
-        // sub-pieces split at every active closest point (where sigma_j has
-        // its kink); depths stay in closed form.
+      if (act.size() > 1) {
         auto& cuts = scratch->cuts;
         cuts.clear();
         cuts.push_back(t);
@@ -158,25 +250,16 @@ RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel mo
           T *= std::exp(-depth);
           tau_sum += depth;
         }
-      } else if (act.size() == 1 && t == segs[size_t(act[0])].a && t_next == segs[size_t(act[0])].b) {
-        // One particle over its whole extent: the cached alpha.
-        const RaySegment& s = segs[size_t(act[0])];
-        L += T * s.source * -s.em1;
+      } else if (const RaySegment& s = segs[size_t(act[0])]; t == s.a && t_next == s.b) {
+        // One particle over its whole extent: its own depth.
+        L += T * s.source * -std::expm1(-s.depth);
         T *= std::exp(-s.depth);
         tau_sum += s.depth;
       } else {
-        // Extinction constant along the piece (a model without varies_along_ray,
-        // or one linear particle alone, where only the total depth matters).
-        double depth = 0.0;
-        vec3 weighted(0.0);
-        for (int j : act) {
-          const RaySegment& s = segs[size_t(j)];
-          const double dj = optical_depth(model, s.tau, s.r, s.chord, t, t_next);
-          depth += dj;
-          weighted += dj * s.source;
-        }
+        // One particle alone on part of its chord: only its depth there matters.
+        const double depth = optical_depth(model, s.tau, s.r, s.chord, t, t_next);
         if (depth > 0.0) {
-          L += T * (weighted / depth) * -std::expm1(-depth);
+          L += T * s.source * -std::expm1(-depth);
           T *= std::exp(-depth);
           tau_sum += depth;
         }
@@ -190,11 +273,21 @@ RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel mo
       act.insert(std::upper_bound(act.begin(), act.end(), j, exits_before), j);
     }
   }
+  RayIntegral out;
   out.radiance = L;
   out.tau = tau_sum;
   out.transmittance = std::exp(-tau_sum);
   out.alpha = -std::expm1(-tau_sum);
   return out;
+}
+
+}  // namespace
+
+RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch) {
+  if (segs.empty()) return RayIntegral{};
+  if (segs.size() == 1) return integrate_one(segs[0]);
+  return model->varies_along_ray ? integrate_varying_pieces(segs, model, scratch)
+                                 : integrate_constant_pieces(segs, model, scratch);
 }
 
 RayIntegral blend_sorted(const std::vector<RaySegment>& segs, IntegrateScratch* scratch) {
@@ -212,7 +305,7 @@ RayIntegral blend_sorted(const std::vector<RaySegment>& segs, IntegrateScratch* 
   vec3 L(0.0);
   for (int i : order) {
     const RaySegment& s = segs[size_t(i)];
-    L = L * std::exp(-s.depth) + -s.em1 * s.source;
+    L = L * std::exp(-s.depth) + -std::expm1(-s.depth) * s.source;
     out.tau += s.depth;
   }
   out.radiance = L;

@@ -94,15 +94,8 @@ struct RaySegment {
   vec3 source{0.0};         // source radiance S (shade module)
   double sort_key = 0.0;    // back-to-front order key (centre distance)
   double depth = 0.0;       // optical depth over [a, b] (optical_depth)
-  double em1 = 0.0;         // expm1(-depth) = -alpha: set by set_depth()
   int id = 0;               // particle id: breaks ties so every order is total
 };
-
-// Sets a segment's optical depth and its cached expm1(-depth).
-inline void set_depth(RaySegment* s, double depth) {
-  s->depth = depth;
-  s->em1 = std::expm1(-depth);
-}
 
 // Radiance leaving the segments towards the eye, and their transmittance.
 // Transmittance and opacity both come from the summed depth, as exp(-tau)
@@ -115,22 +108,33 @@ struct RayIntegral {
   double tau = 0.0;          // summed optical depth
 };
 
+// An event of the sweep: a segment's entry or exit distance, its particle
+// id (ties) and its index in the segments.
+struct SweepEvent {
+  double t;
+  int id, index;
+};
+
 // Reusable index buffers for integrate_exact and blend_sorted (no
 // allocation per ray once warm).
 struct IntegrateScratch {
+  std::vector<SweepEvent> events;
   std::vector<int> order;
   std::vector<int> active;
   std::vector<double> cuts;  // piece boundaries of a varying-extinction overlap
+  std::vector<double> sigma; // per-segment extinction of a constant-extinction sweep
 };
 
 // Exact emission-absorption integral along the ray (DESIGN §4): splits at
 // every segment end point; inside a piece each particle's extinction is
 // constant (a model without varies_along_ray), so
 // L_out = L_in e^{-sigma l} + S (1 - e^{-sigma l}) with S the
-// extinction-weighted mean source. Where extinction varies along the ray
-// and particles overlap, the source integral is taken by Gauss-Legendre on
-// pieces split at every active closest point, depths in closed form. The result does not depend on the order
-// of `segs` (ties are broken by id); O(n log n + pieces x overlap).
+// extinction-weighted mean source, both sums kept running across the sweep
+// (O(n log n)). Where extinction varies along the ray and particles
+// overlap, the source integral is taken by Gauss-Legendre on pieces split
+// at every active closest point, depths in closed form
+// (O(n log n + pieces x overlap)). The result does not depend on the order
+// of `segs` (ties are broken by id).
 RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch);
 
 // The article's compositing with exact per-particle alpha: sort by

@@ -156,7 +156,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
             emitted = &detail_emission;
           }
         }
-        set_depth(&s, optical_depth(opt.density, s.tau, p.r, ch, s.a, s.b));
+        s.depth = optical_depth(opt.density, s.tau, p.r, ch, s.a, s.b);
         if (p.g != phase_g) {  // one phase evaluation per ray and g
           phase_g = p.g;
           phase = phase_cornette_shanks(cos_theta, p.g);
