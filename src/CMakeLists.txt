@@ -58,5 +58,5 @@ target_link_libraries(sbv_splat PUBLIC sbv_shade PRIVATE TBB::tbb sbv_warnings)
 add_library(sbv_metrics STATIC
   metrics/metrics.cpp)
 target_link_libraries(sbv_metrics PUBLIC sbv_splat nlohmann_json::nlohmann_json PRIVATE sbv_warnings)
-target_sources(sbv_metrics PRIVATE metrics/budget.cpp metrics/check.cpp metrics/flip.cpp metrics/gates.cpp metrics/pareto.cpp metrics/scaling.cpp metrics/validation.cpp)
+target_sources(sbv_metrics PRIVATE metrics/budget.cpp metrics/check.cpp metrics/flip.cpp metrics/gates.cpp metrics/merge.cpp metrics/pareto.cpp metrics/scaling.cpp metrics/validation.cpp)
 target_link_libraries(sbv_metrics PUBLIC sbv_trace sbv_util PRIVATE sbv_io TBB::tbb)

@@ -18,7 +18,8 @@ add_executable(sbv_tests
   test_flip.cpp
   test_detail.cpp
   test_morph.cpp
-  test_pareto.cpp)
+  test_pareto.cpp
+  test_shard.cpp)
 target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_report sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
@@ -121,6 +122,23 @@ sbv_cli_test(pareto_ok 0 "pareto: point 84/84" pareto ${PROJECT_SOURCE_DIR}/scen
 sbv_cli_test(pareto_bad_scale 4 "--scales: unknown value \"3\"" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --scales 1,3 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/pareto_bad_scale)
 sbv_cli_test(scaling_bad_axis 4 "--axes: unknown axis \"voxels\"" scaling --axes voxels --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/scaling_bad_axis)
 sbv_cli_test(pareto_popping_one_frame 4 "--measures: popping needs 2 or more frames" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --measures popping --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/pareto_popping)
+
+sbv_cli_test(validate_bad_shard 4 "--shard: expected K/N" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --shard 2 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/validate_bad_shard)
+sbv_cli_test(validate_shard_out_of_range 4 "--shard: 3 shards of 1 frame" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --shard 1/3 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/validate_shard_out_of_range)
+sbv_cli_test(merge_not_a_shard 4 "results.schema.json: /schema: expected" merge ${PROJECT_SOURCE_DIR}/report/schemas/results.schema.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/merge_not_a_shard)
+
+# Sweeps (README: Sweeps at scale): report/sweep's Snakefile on a tiny
+# sweep with --cores 2; the merged results must equal unsharded runs and
+# the reference cache must skip recomputation (tests/sweep/check_sweep.py).
+find_program(SBV_SNAKEMAKE snakemake)
+if(SBV_SNAKEMAKE)
+  add_test(NAME sweep.snakemake
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweep/check_sweep.py $<TARGET_FILE:sbv> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/sweep)
+  set_tests_properties(sweep.snakemake PROPERTIES TIMEOUT 600 LABELS sweep)
+else()
+  message(STATUS "snakemake not found: the sweep.snakemake test is left out (cmake/install-deps.sh installs it)")
+endif()
 
 # The reports in a browser: headless Chromium (Debian's chromium, which the
 # test command installs) loads validate, check and pareto pages and the

@@ -16,7 +16,10 @@ set(runs
   "render|${scene}|--size|32x32|--frames|1.5:1.52:0.02|--out|${OUT}/r"
   "check|${scene}|--candidate|${OUT}/r/render_%04d.exr|--frames|1.5:1.52:0.02|--radiance|--out|${OUT}/c1"
   "pareto|${scene}|--size|32x32|--frames|1.5:1.52:0.02|--methods|planar,spherical|--scales|1,2|--repeats|1|--measures|alpha_rmse,popping,flip|--out|${OUT}/p"
-  "scaling|--quick|--axes|pixels,triangles|--repeats|1|--out|${OUT}/s")
+  "scaling|--quick|--axes|pixels,triangles|--repeats|1|--out|${OUT}/s"
+  "validate|${scene}|--size|16x16|--frames|1.5:1.56:0.02|--methods|planar|--shard|1/2|--reference-cache|${OUT}/cache|--out|${OUT}/sh1"
+  "validate|${scene}|--size|16x16|--frames|1.5:1.56:0.02|--methods|planar|--shard|2/2|--reference-cache|${OUT}/cache|--out|${OUT}/sh2"
+  "merge|${OUT}/sh2/results.json|${OUT}/sh1/results.json|--out|${OUT}/m")
 foreach(run IN LISTS runs)
   string(REPLACE "|" ";" args "${run}")
   execute_process(COMMAND ${SBV} ${args} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
@@ -32,7 +35,8 @@ function(conform schema)
   endif()
 endfunction()
 file(GLOB thresholds ${SRC}/scenes/*/thresholds.json)
-conform(results.schema.json ${OUT}/v1/results.json ${OUT}/v2/results.json ${OUT}/c1/results.json)
+conform(results.schema.json ${OUT}/v1/results.json ${OUT}/v2/results.json ${OUT}/c1/results.json ${OUT}/sh1/results.json
+        ${OUT}/sh2/results.json ${OUT}/m/results.json)
 conform(thresholds.schema.json ${thresholds} ${OUT}/th.json)
 conform(pareto.schema.json ${OUT}/p/pareto.json)
 conform(scaling.schema.json ${OUT}/s/scaling.json)

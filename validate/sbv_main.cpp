@@ -8,6 +8,7 @@
 #include "io/heatmap.h"
 #include "io/image_io.h"
 #include "metrics/gates.h"
+#include "metrics/merge.h"
 #include "metrics/validation.h"
 #include "metrics/check.h"
 #include "metrics/pareto.h"
@@ -32,6 +33,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <limits>
 #include <malloc.h>
@@ -334,7 +336,9 @@ std::vector<std::string> split_list(const std::string& s) {
 // exit code: 2 if a gate failed, 1 if one warned or the run differs from
 // the one the thresholds were set for, else 0.
 int finish_run(nlohmann::json results, const sbv::ThresholdsFile& thresholds, const std::string& out, const std::string& shown,
-               const std::string& junit, bool embed) {
+               const std::string& junit, bool embed, bool json = false) {
+  // --json: stdout carries one JSON summary; the text goes to stderr.
+  std::FILE* text = json ? stderr : stdout;
   results["sbv_version"] = sbv::sbv_version();
   results["command_line"] = g_command_line;
   results["gates"] = sbv::evaluate_gates(results, thresholds);
@@ -346,13 +350,13 @@ int finish_run(nlohmann::json results, const sbv::ThresholdsFile& thresholds, co
   for (const auto& g : results["gates"]) {
     const std::string st = g.value("status", "failed");
     if (st != "failed" && st != "warned") continue;
-    std::printf("%s  %s  %s = %s, bound %s %s (%s)%s%s\n", st == "failed" ? "FAIL" : "WARN", g["method"].get<std::string>().c_str(),
+    std::fprintf(text, "%s  %s  %s = %s, bound %s %s (%s)%s%s\n", st == "failed" ? "FAIL" : "WARN", g["method"].get<std::string>().c_str(),
                 g["metric"].get<std::string>().c_str(), g.value("value", nlohmann::json(nullptr)).dump().c_str(),
                 g["kind"] == "min" ? ">=" : "<=", (st == "warned" && g.contains("warn") ? g["warn"] : g["bound"]).dump().c_str(),
                 g["reason"].get<std::string>().c_str(), g.contains("why") ? ("; " + g["why"].get<std::string>()).c_str() : "",
                 g.contains("worst") ? ("; worst at t = " + g["worst"]["time"].dump() + ", pixel " + g["worst"]["pixel"].dump()).c_str() : "");
   }
-  for (const std::string& d : diffs) std::printf("WARN  run differs from the thresholds' run: %s\n", d.c_str());
+  for (const std::string& d : diffs) std::fprintf(text, "WARN  run differs from the thresholds' run: %s\n", d.c_str());
   // --embed: every image inlined as a data: URI, one file to mail or attach.
   sbv::ImageSource src;
   if (embed)
@@ -360,8 +364,15 @@ int finish_run(nlohmann::json results, const sbv::ThresholdsFile& thresholds, co
   sbv::write_file_atomic(out + "/report.html", sbv::html_report(results, src));
   if (!junit.empty()) sbv::write_file_atomic(junit, sbv::junit_xml(results["gates"], diffs, "sbv"));
   sbv::write_file_atomic(out + "/results.json", results.dump(1) + "\n");
-  std::printf("%zu gates: %d held, %d failed, %d warned, %d skipped; wrote %s/results.json and %s/report.html\n", results["gates"].size(),
+  std::fprintf(text, "%zu gates: %d held, %d failed, %d warned, %d skipped; wrote %s/results.json and %s/report.html\n", results["gates"].size(),
               sum.held, sum.failed, sum.warned, sum.skipped, shown.c_str(), shown.c_str());
+  if (json) {
+    nlohmann::json j = {{"results", shown + "/results.json"}, {"report", shown + "/report.html"}, {"pass", results["pass"]},
+                        {"gate_summary", results["gate_summary"]}, {"times", results["times"].size()}};
+    if (results.contains("reference") && results["reference"].contains("cache")) j["reference_cache"] = results["reference"]["cache"];
+    if (results.contains("shard")) j["shard"] = results["shard"];
+    std::cout << j.dump(2) << "\n";
+  }
   if (sum.failed) return kExitFailure;
   return sum.warned || !diffs.empty() ? kExitWarning : kExitOk;
 }
@@ -374,23 +385,23 @@ sbv::ThresholdsFile thresholds_of(const std::string& path, const sbv::GateCatalo
 
 // The console summary: one row per method, the columns of the metric
 // groups that ran (validation.h: MetricGroup::columns).
-void print_summary(const nlohmann::json& results, const sbv::ValidateOptions& vo) {
+void print_summary(const nlohmann::json& results, const std::vector<sbv::SplatMethod>& methods, std::FILE* text) {
   std::vector<const sbv::ConsoleColumn*> cols;
   for (const sbv::MetricGroup& g : sbv::metric_groups())
     for (const sbv::ConsoleColumn& c : g.columns) cols.push_back(&c);
-  std::printf("%-18s", "method");
-  for (const sbv::ConsoleColumn* c : cols) std::printf(" %10s", c->label);
-  std::printf("\n");
-  for (const sbv::SplatMethod m : vo.methods) {
+  std::fprintf(text, "%-18s", "method");
+  for (const sbv::ConsoleColumn* c : cols) std::fprintf(text, " %10s", c->label);
+  std::fprintf(text, "\n");
+  for (const sbv::SplatMethod m : methods) {
     const nlohmann::json& r = results["results"][m->name];
-    std::printf("%-18s", m->name);
+    std::fprintf(text, "%-18s", m->name);
     for (const sbv::ConsoleColumn* c : cols) {
       const nlohmann::json* v = sbv::json_at(c->method_level ? r : r["frames"][0], c->path);
       char b[32] = "-";
       if (v && v->is_number()) std::snprintf(b, sizeof b, v->is_number_integer() ? "%.0f" : "%.4g", v->get<double>());
-      std::printf(" %10s", b);
+      std::fprintf(text, " %10s", b);
     }
-    std::printf("\n");
+    std::fprintf(text, "\n");
   }
 }
 
@@ -404,9 +415,12 @@ struct ValidateArgs {
   RenderArgs render;  // particle scale, storage, upsampling, fade
   double ppd = 0;     // flip: pixels per degree (0: the papers' monitor)
   std::string budget_scale = "auto";
+  std::string shard;            // K/N
+  std::string reference_cache;  // folder
   std::string out;
   std::string junit;
   bool embed = false;
+  bool json = false;
 };
 
 // The heatmaps' scales, shared by every method of a run so that colours
@@ -509,6 +523,27 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   vo.width = rv.width;
   vo.height = rv.height;
   vo.times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
+  nlohmann::json shard = nullptr;
+  if (!a.shard.empty()) {
+    // Shard K of N owns a contiguous run of the frames and starts as many
+    // frames early as popping and temporal FLIP read back (warm-up frames,
+    // rendered, not reported): merged shards equal the whole run.
+    int k = 0, n = 0;
+    char extra = 0;
+    if (std::sscanf(a.shard.c_str(), "%d/%d%c", &k, &n, &extra) != 2)
+      throw sbv::Error({"", "--shard"}, "expected K/N (shard K of N, 1-based), got \"" + a.shard + "\"");
+    const sbv::ShardRange r = sbv::shard_range(vo.times.size(), k, n, sbv::metrics_history(vo.metrics));
+    std::vector<double> warm(vo.times.begin() + ptrdiff_t(r.first - r.warmup), vo.times.begin() + ptrdiff_t(r.first));
+    shard = {{"index", k}, {"count", n}, {"frames", {r.first, r.end}}, {"of_frames", vo.times.size()}, {"warmup_times", warm}};
+    vo.times = std::vector<double>(vo.times.begin() + ptrdiff_t(r.first - r.warmup), vo.times.begin() + ptrdiff_t(r.end));
+    vo.warmup = r.warmup;
+  }
+  sbv::ReferenceCache cache;
+  if (!a.reference_cache.empty()) {
+    cache.dir = a.reference_cache;
+    cache.scene_key = sbv::scene_content_hash(a.view.scene);
+    vo.reference_cache = &cache;
+  }
   // Frames are streamed: images cost per pixel and method once; each frame
   // adds only its results (about 64 KiB per method).
   const double image_bytes = pixels(rv) * 1434.0 * double(vo.methods.size());
@@ -518,8 +553,8 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
                    std::to_string(rv.height) + " over " + std::to_string(vo.times.size()) + " frame(s)");
   vo.progress = [](const std::string& s) { std::fprintf(stderr, "validate: %s\n", s.c_str()); };
   const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
+  const sbv::ExrProvenance prov = provenance(scene, vo.camera, vo.times[vo.warmup], vo.width, vo.height);
   // Pictures and error images on shared scales, then the results.
-  const sbv::ExrProvenance prov = provenance(scene, vo.camera, vo.times.front(), vo.width, vo.height);
   sbv::write_exr(out + "/reference.exr", vr.reference, &prov);
   write_preview(out + "/reference.png", vr.reference);
   HeatScales scales;
@@ -531,8 +566,42 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   for (const auto& [name, im] : vr.images) write_method_images(out + "/" + name, im.render, im.error, prov, scales, im.flip);
   nlohmann::json results = vr.results;
   results["heatmaps"] = write_heat_legends(out, scales, flip);
-  print_summary(results, vo);
-  return finish_run(results, thresholds, out, a.out, a.junit, a.embed);
+  if (!shard.is_null()) results["shard"] = shard;
+  print_summary(results, vo.methods, a.json ? stderr : stdout);
+  return finish_run(results, thresholds, out, a.out, a.junit, a.embed, a.json);
+}
+
+struct MergeArgs {
+  std::vector<std::string> inputs;
+  std::string thresholds;
+  std::string out;
+  std::string junit;
+  bool embed = false;
+  bool json = false;
+};
+
+int run_merge(const MergeArgs& a, const std::string& out) {
+  const sbv::ThresholdsFile thresholds = thresholds_of(a.thresholds, sbv::validate_gate_catalog());
+  std::vector<sbv::ShardFile> shards;
+  for (const std::string& p : a.inputs) shards.push_back(sbv::read_shard(p));
+  nlohmann::json merged = sbv::merge_shards(shards);
+  // The pictures are the first frame's: shard 1's, copied beside the results.
+  const sbv::ShardFile& first = *std::min_element(shards.begin(), shards.end(), [](const sbv::ShardFile& x, const sbv::ShardFile& y) { return x.index < y.index; });
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(first.path).parent_path();
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir.empty() ? fs::path(".") : dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name == "results.json" || name == "report.html" || name.rfind(".", 0) == 0) continue;
+    fs::copy(e.path(), fs::path(out) / name, fs::copy_options::recursive | fs::copy_options::overwrite_existing, ec);
+    if (ec) throw sbv::Error({out + "/" + name, ""}, "cannot copy from " + e.path().string() + ": " + ec.message(), sbv::ErrorKind::output);
+  }
+  std::vector<sbv::SplatMethod> methods;
+  for (const auto& name : merged["options"]["methods"])
+    if (const sbv::SplatMethod sm = sbv::find_splat_method(name.get<std::string>())) methods.push_back(sm);
+  std::fprintf(stderr, "merge: %zu shards, %zu frames, %zu methods\n", shards.size(), merged["times"].size(), methods.size());
+  print_summary(merged, methods, a.json ? stderr : stdout);
+  return finish_run(merged, thresholds, out, a.out, a.junit, a.embed, a.json);
 }
 
 struct ParetoArgs {
@@ -889,9 +958,25 @@ int main(int argc, char** argv) {
   val_cmd->add_option("--budget-scale", val.budget_scale,
                       "budget: its renders at 1/S of the output: auto (default: the least S giving at most " +
                           std::to_string(sbv::kBudgetAutoRows) + " rows), 1, 2, 4 or 8");
+  val_cmd->add_option("--shard", val.shard,
+                      "Measure only shard K of N of the frames (K/N, 1-based, contiguous), starting as many frames early as popping "
+                      "and temporal FLIP need; sbv merge joins the shards' results");
+  val_cmd->add_option("--reference-cache", val.reference_cache,
+                      "Folder of exact reference frames shared between runs and jobs: a frame found there is read, one missing is "
+                      "rendered and added (keyed by scene content, camera, time, size, density, sbv version)");
   val_cmd->add_option("--junit", val.junit, "Also write the gates as JUnit XML to this file");
   val_cmd->add_flag("--embed", val.embed, "report.html with its images inlined: one self-contained file");
+  val_cmd->add_flag("--json", val.json, "Print a JSON summary on stdout (outputs, gate summary, shard, reference cache hits and misses)");
   val_cmd->add_option("--out", val.out, "Output folder (created if missing)")->required();
+
+  MergeArgs mrg;
+  CLI::App* mrg_cmd = app.add_subcommand("merge", "Join the results.json of validate --shard runs into one results.json and report, gates evaluated on the whole");
+  mrg_cmd->add_option("results", mrg.inputs, "The shards' results.json files (every shard of one run, any order)")->required()->check(CLI::ExistingFile);
+  mrg_cmd->add_option("--thresholds", mrg.thresholds, "Thresholds file (JSON, README: Thresholds), evaluated on the merged results");
+  mrg_cmd->add_option("--junit", mrg.junit, "Also write the gates as JUnit XML to this file");
+  mrg_cmd->add_flag("--embed", mrg.embed, "report.html with its images inlined: one self-contained file");
+  mrg_cmd->add_flag("--json", mrg.json, "Print a JSON summary on stdout");
+  mrg_cmd->add_option("--out", mrg.out, "Output folder (created if missing)")->required();
 
   CheckArgs chk;
   CLI::App* chk_cmd = app.add_subcommand("check", "Check another renderer's EXR (channels A or transmittance; optional tau, distance, R G B) against the exact reference");
@@ -986,6 +1071,7 @@ int main(int argc, char** argv) {
     if (*render_cmd) return staged(rnd.out, [&](const std::string& o) { return run_render(rnd, o); });
     if (*val_cmd) return staged(val.out, [&](const std::string& o) { return run_validate(val, o); });
     if (*chk_cmd) return staged(chk.out, [&](const std::string& o) { return run_check(chk, o); });
+    if (*mrg_cmd) return staged(mrg.out, [&](const std::string& o) { return run_merge(mrg, o); });
     if (*par_cmd) return staged(par.out, [&](const std::string& o) { return run_pareto(par, o); });
     if (*sca_cmd) return staged(sca.out, [&](const std::string& o) { return run_scaling(sca, o); });
     if (*cam_cmd) return run_camera(cam);
@@ -995,7 +1081,7 @@ int main(int argc, char** argv) {
     // Library errors name the field; the front end names the option.
     static const std::pair<const char*, const char*> kOptionOf[] = {
         {"particle_scale", "--particle-scale"}, {"budget_scale", "--budget-scale"}, {"fade", "--fade"}, {"method", "--method"}, {"size", "--size"},
-        {"measures", "--measures"}, {"scales", "--scales"}, {"repeats", "--repeats"}, {"axes", "--axes"}};
+        {"measures", "--measures"}, {"scales", "--scales"}, {"repeats", "--repeats"}, {"axes", "--axes"}, {"shard", "--shard"}};
     std::string msg = e.what();
     if (e.where().file.empty())
       for (const auto& [field, option] : kOptionOf)

@@ -2,15 +2,24 @@
 
 #include "metrics/timing.h"
 
+#include "io/image_io.h"
 #include "metrics/budget.h"
 #include "trace/reference.h"
+#include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/table.h"
+#include "util/version.h"
 
 #include <tbb/parallel_for.h>
 
+#include <cctype>
 #include <chrono>
+#include <cstdio>
+#include <cstring>
 #include <deque>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -116,6 +125,7 @@ struct FrameRef {
   const Scene& scene;
   const ValidateOptions& opt;
   double t = 0;
+  bool owned = true;            // measured and reported; false: a shard's warm-up frame
   ChannelImage ref;             // the chosen density model, output resolution
   Plane<float> distance;  // exact distance map
   nlohmann::json reference_stages = nlohmann::json::object();  // its time and the method-independent budget stages
@@ -411,7 +421,7 @@ void clipping_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
 
 void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json&) {
   const ChannelImage& cov = m.coverage_render();
-  if (seq.has_prev) {
+  if (seq.has_prev && m.frame.owned) {
     const Worst p = popping_score(seq.prev_cov, cov, seq.prev_ref, m.frame.ref);
     if (seq.pop_where.is_null() || p.score > seq.pop) {
       seq.pop = p.score;
@@ -442,17 +452,23 @@ double mean_of(const Plane<float>& p) {
 // n frames apart minus the reference's, per frame pair.
 void flip_frame(MethodFrame& m, Sequence& seq, nlohmann::json& fj) {
   const double ppd = m.frame.flip->ppd;
-  const Plane<vec3f> img = rgb_plane(m.img);
-  FlipSide now;
-  fj["flip"] = flip_metrics(*m.frame.flip, img, &m.flip_map, &now);
-  for (int n : kTemporalGaps) {
-    if (int(seq.past_radiance.size()) < n) continue;
-    const Plane<vec3f>& before = seq.past_radiance[seq.past_radiance.size() - size_t(n)];
-    auto& t = seq.temporal[n];
-    t.first += mean_of(ldr_flip(flip_side(before, ppd), now)) - m.frame.ref_temporal_flip.at(n);
-    t.second += 1;
+  Plane<vec3f> img = rgb_plane(m.img);
+  if (m.frame.owned) {
+    FlipSide now;
+    fj["flip"] = flip_metrics(*m.frame.flip, img, &m.flip_map, &now);
+    // Each pair's difference is kept with its later frame, so that merged
+    // shards sum the same numbers in the same order (sbv merge).
+    for (int n : kTemporalGaps) {
+      if (int(seq.past_radiance.size()) < n) continue;
+      const Plane<vec3f>& before = seq.past_radiance[seq.past_radiance.size() - size_t(n)];
+      const double d = mean_of(ldr_flip(flip_side(before, ppd), now)) - m.frame.ref_temporal_flip.at(n);
+      fj["flip"]["temporal"]["n" + std::to_string(n)] = d;
+      auto& t = seq.temporal[n];
+      t.first += d;
+      t.second += 1;
+    }
   }
-  seq.past_radiance.push_back(img);
+  seq.past_radiance.push_back(std::move(img));
   if (seq.past_radiance.size() > 7) seq.past_radiance.pop_front();
 }
 
@@ -465,23 +481,23 @@ void target_prepare(FrameRef& f) { f.target_exact(); }
 
 const std::vector<MetricGroup>& table() {
   static const std::vector<MetricGroup> kMetricGroups = {
-      {"pixel", "per-pixel errors of A, tau, transmittance, radiance and distance", 1, false, nullptr, pixel_frame, nullptr,
+      {"pixel", "per-pixel errors of A, tau, transmittance, radiance and distance", 1, 0, false, nullptr, pixel_frame, nullptr,
        {{"alpha rmse", "pixel.alpha.rmse", false}, {"alpha max", "pixel.alpha.max", false}, {"tau rmse", "pixel.tau.rmse", false},
         {"PSNR dB", "pixel.radiance.psnr", false}},
        {"pixel.alpha", "pixel.transmittance", "pixel.tau", "pixel.radiance", "pixel.distance_rel"}, {"pixel.radiance.psnr"}, true},
-      {"fragment", "per-fragment Delta s and alpha against the exact pairs", 1, true, target_prepare, fragment_frame, nullptr,
+      {"fragment", "per-fragment Delta s and alpha against the exact pairs", 1, 0, true, target_prepare, fragment_frame, nullptr,
        {{"neg alpha", "fragment.negative_alpha", false}},
        {"fragment.ds_abs", "fragment.ds_rel", "fragment.alpha"}, {"fragment.fragments", "fragment.negative_alpha"}, false},
-      {"coverage", "exact (pixel, particle) pairs no fragment covers", 1, true, target_prepare, coverage_frame, nullptr, {}, {},
+      {"coverage", "exact (pixel, particle) pairs no fragment covers", 1, 0, true, target_prepare, coverage_frame, nullptr, {}, {},
        {"coverage.missed_pairs", "coverage.missed_pixels", "coverage.missed_fraction", "coverage.exact_pairs", "coverage.extra_fragments"},
        false},
-      {"budget", "the error budget: each approximation made exact in turn", 1, false, budget_prepare, budget_frame, nullptr, {}, {},
+      {"budget", "the error budget: each approximation made exact in turn", 1, 0, false, budget_prepare, budget_frame, nullptr, {}, {},
        {"budget.alpha_rmse", "budget.radiance_rmse"}, false},
-      {"clipping", "A jumps where a surface cuts particles, beyond the reference's", 1, false, cut_prepare, clipping_frame, nullptr,
+      {"clipping", "A jumps where a surface cuts particles, beyond the reference's", 1, 0, false, cut_prepare, clipping_frame, nullptr,
        {{"clipping", "clipping.score", false}}, {}, {"clipping.score"}, false},
-      {"popping", "A changes between frames, beyond the reference's", 2, false, nullptr, popping_frame, popping_sequence,
+      {"popping", "A changes between frames, beyond the reference's", 2, 1, false, nullptr, popping_frame, popping_sequence,
        {{"popping", "popping.score", true}}, {}, {"popping.score"}, false},
-      {"flip", "HDR- and LDR-FLIP of the radiance, and temporal FLIP (frames 1 and 7 apart) beyond the reference's", 1, false,
+      {"flip", "HDR- and LDR-FLIP of the radiance, and temporal FLIP (frames 1 and 7 apart) beyond the reference's", 1, 7, false,
        nullptr, flip_frame, flip_sequence, {{"HDR-FLIP", "flip.hdr.mean", false}},
        {}, {"flip.hdr.mean", "flip.hdr.weighted_median", "flip.hdr.max", "flip.ldr.mean", "flip.ldr.weighted_median", "flip.ldr.max",
             "flip.temporal.n1", "flip.temporal.n7"}, false},
@@ -499,13 +515,18 @@ std::vector<const MetricGroup*> groups_of(const ValidateOptions& opt) {
 
 // ---- the pipeline's stages --------------------------------------------------
 
+// The times a run measures and reports: all but the warm-up frames.
+std::vector<double> owned_times(const ValidateOptions& opt) {
+  return std::vector<double>(opt.times.begin() + ptrdiff_t(std::min(opt.warmup, opt.times.size())), opt.times.end());
+}
+
 nlohmann::json run_header(const Scene& scene, const ValidateOptions& opt, const std::vector<const MetricGroup*>& groups) {
   nlohmann::json res;
   res["schema"] = "sbv-results/1";
   res["scene"] = scene.path;
   res["camera"] = scene.cameras[size_t(opt.camera)].name;
   res["size"] = {opt.width, opt.height};
-  res["times"] = opt.times;
+  res["times"] = owned_times(opt);
   res["density"] = to_string(opt.density);
   res["particle_scale"] = opt.base.particle_scale;
   res["options"] = options_json(scene, opt);
@@ -514,23 +535,85 @@ nlohmann::json run_header(const Scene& scene, const ValidateOptions& opt, const 
   return res;
 }
 
+// The file of a reference frame in a cache folder, by its key.
+std::string cache_file(const ReferenceCache& c, const std::string& key, const char* ext) {
+  return c.dir + "/" + fnv1a_hex(key) + ext;
+}
+
+// A cached EXR with exactly the reference's channels, put back in their
+// order (EXR files keep channels sorted by name); nothing if the file is
+// missing, its key text differs (a hash collision) or a channel is not there.
+std::optional<ChannelImage> read_cached(const ReferenceCache& c, const std::string& key, int width, int height) {
+  std::ifstream kf(cache_file(c, key, ".key"), std::ios::binary);
+  const std::string stored((std::istreambuf_iterator<char>(kf)), std::istreambuf_iterator<char>());
+  if (!kf && stored.empty()) return std::nullopt;
+  if (stored != key) return std::nullopt;
+  ChannelImage in;
+  try {
+    in = read_image(cache_file(c, key, ".exr"));
+  } catch (const Error&) {
+    return std::nullopt;
+  }
+  if (in.width != width || in.height != height) return std::nullopt;
+  const int n = kReferenceChannelCount;
+  ChannelImage out;
+  out.width = width;
+  out.height = height;
+  out.names.assign(kReferenceChannels, kReferenceChannels + n);
+  std::vector<int> from;
+  for (const std::string& name : out.names) {
+    from.push_back(in.channel(name));
+    if (from.back() < 0) return std::nullopt;
+  }
+  out.data.resize(size_t(width) * size_t(height) * size_t(n));
+  const size_t nin = in.names.size();
+  for (size_t p = 0; p < size_t(width) * size_t(height); ++p)
+    for (int k = 0; k < n; ++k) out.data[p * size_t(n) + size_t(k)] = in.data[p * nin + size_t(from[size_t(k)])];
+  return out;
+}
+
+// The exact reference of frame t: from the run's cache (memory, then the
+// folder) or rendered, and then kept there.
+ChannelImage cached_reference(const Scene& scene, const ValidateOptions& opt, const ReferenceOptions& ro, double t) {
+  ReferenceCache* c = opt.reference_cache;
+  const std::pair<double, bool> mem_key{t, ro.blend};
+  if (c && c->frames.count(mem_key)) return c->frames.at(mem_key);
+  std::string key;
+  if (c && !c->dir.empty()) {
+    key = reference_cache_key(c->scene_key, opt.camera, t, opt.width, opt.height, ro.spp, ro.density, ro.blend);
+    if (std::optional<ChannelImage> hit = read_cached(*c, key, opt.width, opt.height)) {
+      ++c->hits;
+      c->frames[mem_key] = *hit;
+      return std::move(*hit);
+    }
+    ++c->misses;
+  }
+  ChannelImage ref = render_reference(scene, opt.camera, t, opt.width, opt.height, ro, nullptr);
+  if (c) {
+    if (!c->dir.empty()) {
+      // The image first, then its key: a reader that finds the key finds
+      // the whole image (each file is renamed into place).
+      std::filesystem::create_directories(c->dir);
+      write_exr(cache_file(*c, key, ".exr"), ref);
+      write_file_atomic(cache_file(*c, key, ".key"), key);
+    }
+    c->frames[mem_key] = ref;
+  }
+  return ref;
+}
+
 // One frame's exact reference with what the groups share. `previous`
 // holds the references' LDR-FLIP sides of the frames before (newest last), for
 // the reference's own frame-to-frame FLIP.
 FrameRef reference_frame(const Scene& scene, const ValidateOptions& opt, const std::vector<const MetricGroup*>& groups,
-                         const ReferenceOptions& ro, double t, std::deque<FlipSide>& previous) {
+                         const ReferenceOptions& ro, double t, bool owned, std::deque<FlipSide>& previous) {
   FrameRef f(scene, opt, t);
-  const std::pair<double, bool> key{t, ro.blend};
-  if (opt.reference_cache && opt.reference_cache->frames.count(key)) {
-    f.ref = opt.reference_cache->frames.at(key);
-  } else {
-    f.ref = render_reference(scene, opt.camera, t, opt.width, opt.height, ro, nullptr);
-    if (opt.reference_cache) opt.reference_cache->frames[key] = f.ref;
-  }
+  f.owned = owned;
+  f.ref = cached_reference(scene, opt, ro, t);
   f.distance = channel_plane(f.ref, "distance");
   f.reference_stages["time"] = t;
   for (const MetricGroup* g : groups)
-    if (g->prepare) g->prepare(f);
+    if (g->prepare && (owned || g->history > 0)) g->prepare(f);
   if (std::any_of(groups.begin(), groups.end(), [](const MetricGroup* g) { return std::string(g->name) == "flip"; })) {
     f.flip = flip_reference(rgb_plane(f.ref), pixels_per_degree(opt.flip_viewing));
     for (int n : kTemporalGaps)
@@ -553,8 +636,12 @@ struct MethodRun {
 // One method on one frame: render, then each group's per-frame function.
 void method_frame(const Scene& scene, const ValidateOptions& opt, const FrameRef& f, const std::vector<const MetricGroup*>& groups,
                   bool first, MethodRun& run, WorkspacePool& pool) {
+  // A warm-up frame runs only the groups that carry state to later frames.
+  std::vector<const MetricGroup*> run_groups;
+  for (const MetricGroup* g : groups)
+    if (f.owned || g->history > 0) run_groups.push_back(g);
   bool need_log = false;
-  for (const MetricGroup* g : groups) need_log |= g->needs_fragment_log;
+  for (const MetricGroup* g : run_groups) need_log |= g->needs_fragment_log;
   const auto t0 = std::chrono::steady_clock::now();
   std::unique_ptr<Workspace> ws = pool.take();
   MethodFrame m{scene, opt, f, run.so, {}, {}, ws->log, ws->renderer, {}, {}, {}};
@@ -562,14 +649,14 @@ void method_frame(const Scene& scene, const ValidateOptions& opt, const FrameRef
   run.render_seconds += seconds_since(t0);
   nlohmann::json fj = {{"time", f.t}, {"render_seconds", m.stats.seconds}, {"fragments", m.stats.fragments}};
   nlohmann::json seconds = nlohmann::json::object();
-  for (const MetricGroup* g : groups) {
+  for (const MetricGroup* g : run_groups) {
     const auto g0 = std::chrono::steady_clock::now();
     g->frame(m, run.seq, fj);
     seconds[g->name] = seconds_since(g0);
   }
   fj["metric_seconds"] = std::move(seconds);
   if (first) run.images = MethodImages{m.img, error_image(m.img, f.ref), std::move(m.flip_map)};
-  run.results["frames"].push_back(fj);
+  if (f.owned) run.results["frames"].push_back(fj);
   pool.give(std::move(ws));
 }
 
@@ -620,7 +707,7 @@ nlohmann::json options_json(const Scene& scene, const ValidateOptions& opt) {
   for (const MetricGroup* g : groups_of(opt)) metrics.push_back(g->name);
   return {{"size", {opt.width, opt.height}},
           {"camera", scene.cameras[size_t(opt.camera)].name},
-          {"times", opt.times},
+          {"times", owned_times(opt)},
           {"methods", methods},
           {"metrics", metrics},
           {"density", opt.density->name},
@@ -648,6 +735,105 @@ TargetSize budget_size(const ValidateOptions& opt) { return particle_target_size
 
 std::string metric_group_names() { return row_names(table()); }
 
+int metrics_history(const std::set<std::string>& metrics) {
+  int h = 0;
+  for (const MetricGroup& g : table())
+    if (metrics.empty() || metrics.count(g.name)) h = std::max(h, g.history);
+  return h;
+}
+
+ShardRange shard_range(size_t frames, int index, int count, int history) {
+  if (count < 1 || index < 1 || index > count)
+    throw Error({"", "shard"}, "expected K/N with 1 <= K <= N; got " + std::to_string(index) + "/" + std::to_string(count));
+  if (size_t(count) > frames)
+    throw Error({"", "shard"}, std::to_string(count) + " shards of " + std::to_string(frames) + " frame(s): at most one shard per frame");
+  // Frames split as evenly as integers allow, the larger shards first.
+  const size_t base = frames / size_t(count), extra = frames % size_t(count), k = size_t(index - 1);
+  ShardRange r;
+  r.first = k * base + std::min(k, extra);
+  r.end = r.first + base + (k < extra ? 1 : 0);
+  r.warmup = std::min(r.first, size_t(std::max(0, history)));
+  return r;
+}
+
+namespace {
+
+void fnv1a(uint64_t* h, const char* data, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    *h ^= uint8_t(data[i]);
+    *h *= 1099511628211ull;
+  }
+}
+
+void hash_file(uint64_t* h, const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw Error({path, ""}, "cannot read it to key the reference cache");
+  char buf[1 << 16];
+  while (f.read(buf, sizeof buf) || f.gcount() > 0) fnv1a(h, buf, size_t(f.gcount()));
+}
+
+// %XX escapes of a URI decoded (glTF URIs are RFC 3986).
+std::string decode_uri(const std::string& u) {
+  std::string out;
+  for (size_t i = 0; i < u.size(); ++i) {
+    if (u[i] == '%' && i + 2 < u.size() && std::isxdigit((unsigned char)u[i + 1]) && std::isxdigit((unsigned char)u[i + 2])) {
+      out += char(std::stoi(u.substr(i + 1, 2), nullptr, 16));
+      i += 2;
+    } else {
+      out += u[i];
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string fnv1a_hex(const std::string& text) {
+  uint64_t h = 14695981039346656037ull;
+  fnv1a(&h, text.data(), text.size());
+  char b[17];
+  std::snprintf(b, sizeof b, "%016llx", (unsigned long long)h);
+  return b;
+}
+
+std::string scene_content_hash(const std::string& path) {
+  uint64_t h = 14695981039346656037ull;
+  hash_file(&h, path);
+  // The JSON of a .gltf, or the JSON chunk of a .glb, for the files it names.
+  std::ifstream f(path, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  if (text.size() >= 20 && text.compare(0, 4, "glTF") == 0) {
+    uint32_t len = 0;
+    std::memcpy(&len, text.data() + 12, 4);
+    text = text.substr(20, std::min<size_t>(len, text.size() - 20));
+  }
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (j.is_object())
+    for (const char* list : {"buffers", "images"}) {
+      if (!j.contains(list) || !j[list].is_array()) continue;
+      for (const nlohmann::json& item : j[list]) {
+        if (!item.is_object() || !item.contains("uri") || !item["uri"].is_string()) continue;
+        const std::string uri = item["uri"].get<std::string>();
+        if (uri.rfind("data:", 0) == 0) continue;
+        fnv1a(&h, uri.data(), uri.size());
+        const std::string file = (dir / decode_uri(uri)).string();
+        if (std::filesystem::is_regular_file(file)) hash_file(&h, file);
+      }
+    }
+  char b[17];
+  std::snprintf(b, sizeof b, "%016llx", (unsigned long long)h);
+  return b;
+}
+
+std::string reference_cache_key(const std::string& scene_key, int camera, double time, int width, int height, int spp,
+                                DensityModel density, bool blend) {
+  char b[512];
+  std::snprintf(b, sizeof b, "sbv-reference/1 version=%s scene=%s camera=%d time=%.17g size=%dx%d spp=%d density=%s blend=%d\n",
+                sbv_version(), scene_key.c_str(), camera, time, width, height, spp, density->name, blend ? 1 : 0);
+  return b;
+}
+
 ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   const std::vector<const MetricGroup*> groups = groups_of(opt);
   ValidateOutput out;
@@ -670,17 +856,23 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   std::deque<FlipSide> previous;  // the references' LDR-FLIP sides of the frames before, newest last
   WorkspacePool pool;
   double ref_seconds = 0;
+  if (opt.warmup >= opt.times.size()) throw Error({"", "warmup"}, "every frame is a warm-up frame: nothing to measure");
   for (size_t fi = 0; fi < opt.times.size(); ++fi) {
+    const bool owned = fi >= opt.warmup;
     if (opt.progress)
-      opt.progress("frame " + std::to_string(fi + 1) + "/" + std::to_string(opt.times.size()) + " (t = " + std::to_string(opt.times[fi]) + ")");
+      opt.progress("frame " + std::to_string(fi + 1) + "/" + std::to_string(opt.times.size()) + " (t = " + std::to_string(opt.times[fi]) + ")" +
+                   (owned ? "" : ", warm-up"));
     const auto t0 = std::chrono::steady_clock::now();
-    const FrameRef f = reference_frame(scene, opt, groups, ro, opt.times[fi], previous);
+    const FrameRef f = reference_frame(scene, opt, groups, ro, opt.times[fi], owned, previous);
     ref_seconds += seconds_since(t0);
-    ref_frames.push_back(f.reference_stages);
-    if (fi == 0) out.reference = f.ref;
-    tbb::parallel_for(size_t(0), runs.size(), [&](size_t mi) { method_frame(scene, opt, f, groups, fi == 0, runs[mi], pool); });
+    if (owned) ref_frames.push_back(f.reference_stages);
+    const bool first = fi == opt.warmup;  // the pictures are of the first frame measured
+    if (first) out.reference = f.ref;
+    tbb::parallel_for(size_t(0), runs.size(), [&](size_t mi) { method_frame(scene, opt, f, groups, first, runs[mi], pool); });
   }
   out.results["reference"] = {{"seconds", ref_seconds}, {"frames", ref_frames}};
+  if (const ReferenceCache* c = opt.reference_cache; c && !c->dir.empty())
+    out.results["reference"]["cache"] = {{"hits", c->hits}, {"misses", c->misses}};
   nlohmann::json per_method = nlohmann::json::object();
   for (size_t mi = 0; mi < runs.size(); ++mi) {
     for (const MetricGroup* g : groups)

@@ -33,6 +33,9 @@ struct MetricGroup {
   const char* name;
   const char* help;
   int min_frames;           // frames it needs (popping: 2)
+  // Frames before a frame that its figures read (popping 1, temporal FLIP
+  // 7): a shard starts this many frames early (ValidateOptions::warmup).
+  int history;
   bool needs_fragment_log;  // renders record every fragment
   void (*prepare)(FrameRef&);                                  // per frame, shared by methods; may be nullptr
   void (*frame)(MethodFrame&, Sequence&, nlohmann::json& frame_results);  // per method and frame
@@ -64,10 +67,43 @@ nlohmann::json pixel_stats_json(const Plane<double>& errors, const std::string& 
 
 // Each frame's exact reference, kept for later runs over the same scene,
 // camera, size and density model (`sbv pareto` validates one grid point of
-// renderer options after another against the same references).
+// renderer options after another against the same references), and, with
+// `dir`, on disk for other processes (`--reference-cache`): one EXR per
+// frame under a key of everything the reference depends on
+// (reference_cache_key), written atomically, so that concurrent jobs
+// sharing the folder never read a half-written file.
 struct ReferenceCache {
   std::map<std::pair<double, bool>, ChannelImage> frames;  // (time, with blend.* channels) -> reference
+  std::string dir;        // empty: memory only
+  std::string scene_key;  // scene_content_hash of the scene file and what it names
+  uint64_t hits = 0, misses = 0;  // disk lookups (memory hits are not counted)
 };
+
+// FNV-1a 64 of `text` as 16 hex digits (cache file names).
+std::string fnv1a_hex(const std::string& text);
+
+// A digest (16 hex digits, FNV-1a 64) of a glTF file's bytes and of every
+// file its buffers and images name (data: URIs are inside the file).
+// Throws sbv::Error naming the file when it cannot be read.
+std::string scene_content_hash(const std::string& gltf_path);
+
+// The cache key text of one reference frame: sbv version, scene hash,
+// camera, time, size, spp, density model, blend channels.
+std::string reference_cache_key(const std::string& scene_key, int camera, double time, int width, int height, int spp,
+                                DensityModel density, bool blend);
+
+// A contiguous part of a frame sequence: shard `index` (1-based) of
+// `count` owns frames [first, end); it starts `warmup` frames earlier so
+// that figures reading frames before (popping, temporal FLIP) are whole at
+// its first frame. Throws sbv::Error on field "shard" when index is not in
+// 1..count or count exceeds the frames.
+struct ShardRange {
+  size_t first = 0, end = 0, warmup = 0;
+};
+ShardRange shard_range(size_t frames, int index, int count, int history);
+
+// The most history any of these metric groups needs (empty: all groups).
+int metrics_history(const std::set<std::string>& metrics);
 
 struct ValidateOptions {
   int camera = 0;
@@ -88,6 +124,10 @@ struct ValidateOptions {
   // Optional: references are taken from and added to it (the caller
   // keeps scene, camera, size and density the same across runs).
   ReferenceCache* reference_cache = nullptr;
+  // The first `warmup` times only prime what later frames read (popping's
+  // previous frame, temporal FLIP's past frames): they are rendered but not
+  // measured or reported (a shard's overlap with the one before).
+  size_t warmup = 0;
 };
 
 // The budget's automatic scale renders at most this many rows.

@@ -1,0 +1,103 @@
+#!/usr/bin/env python3
+"""The sweep workflow end to end (ctest sweep.snakemake): report/sweep's
+Snakefile on a tiny sweep (two scenes, two methods, five frames in three
+shards) with --cores 2, then
+
+* each scene's merged results equal an unsharded `sbv validate` of the
+  same frames (same_results.py: every value but timings, bit for bit);
+* the reference cache: the first run renders each frame once (misses =
+  frames), shards read their warm-up frames (hits); after the shards'
+  outputs are deleted, the rerun renders no reference (misses = 0);
+* a rerun with nothing changed does nothing;
+* negative control: one scene's merge against the other's whole run differs.
+
+usage: check_sweep.py SBV SOURCE_DIR WORK_DIR"""
+import glob
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from same_results import first_difference  # noqa: E402
+
+FRAMES = "1.5:1.58:0.02"  # 5 frames
+SIZE = "32x32"
+
+
+def run(cmd, **kw):
+    print("+", " ".join(cmd), flush=True)
+    return subprocess.run(cmd, check=True, **kw)
+
+
+def shard_cache_counts(work, scene):
+    hits = misses = 0
+    for log in glob.glob(f"{work}/sweep/logs/{scene}/default/shard-*.log.json"):
+        with open(log) as f:
+            c = json.load(f)["reference_cache"]
+        hits += c["hits"]
+        misses += c["misses"]
+    return hits, misses
+
+
+def main() -> int:
+    sbv, src, work = (os.path.abspath(p) for p in sys.argv[1:4])
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    scenes = {s: f"{src}/scenes/{s}/{s}.gltf" for s in ("flythrough", "explosion")}
+    config = {"sbv": sbv, "out": "sweep", "scenes": scenes, "methods": ["spherical", "planar"],
+              "metrics": ["pixel", "clipping", "popping"], "size": SIZE, "frames": FRAMES, "shards": 3, "options": {}}
+    cfg = f"{work}/config.json"  # JSON is YAML
+    with open(cfg, "w") as f:
+        json.dump(config, f)
+    snake = ["snakemake", "--snakefile", f"{src}/report/sweep/Snakefile", "--configfile", cfg, "--directory", work, "--cores", "2"]
+    run(snake + ["--quiet"])
+    failures = []
+    for name, path in scenes.items():
+        hits, misses = shard_cache_counts(work, name)
+        print(f"{name}: reference cache {hits} hits, {misses} misses")
+        if misses != 5:
+            failures.append(f"{name}: {misses} reference frames rendered, expected 5 (one per frame)")
+        if hits < 1:
+            failures.append(f"{name}: no warm-up frame was read from the cache")
+        whole = f"{work}/whole/{name}"
+        run([sbv, "validate", path, "--size", SIZE, "--frames", FRAMES, "--methods", "spherical,planar",
+             "--metrics", "pixel,clipping,popping", "--out", whole], stdout=subprocess.DEVNULL)
+        with open(f"{whole}/results.json") as f:
+            w = json.load(f)
+        with open(f"{work}/sweep/{name}/default/merged/results.json") as f:
+            m = json.load(f)
+        d = first_difference(m, w)
+        print(f"{name}: merged against unsharded: {d or 'same'}")
+        if d:
+            failures.append(f"{name}: merged shards differ from the unsharded run at {d}")
+        if not os.path.isfile(f"{work}/sweep/{name}/default/merged/report.html"):
+            failures.append(f"{name}: no merged report.html")
+    # Negative control: the comparison tells two different runs apart.
+    with open(f"{work}/sweep/flythrough/default/merged/results.json") as f, open(f"{work}/whole/explosion/results.json") as g:
+        if first_difference(json.load(f), json.load(g)) is None:
+            failures.append("negative control: flythrough's merge compared equal to explosion's run")
+    index = open(f"{work}/sweep/index.html").read()
+    for name in scenes:
+        if f"{name}/default/merged/report.html" not in index:
+            failures.append(f"index.html does not link {name}'s report")
+    # Nothing changed: nothing to do.
+    dry = subprocess.run(snake + ["--dry-run"], capture_output=True, text=True)
+    if "Nothing to be done" not in dry.stdout + dry.stderr:
+        failures.append("a rerun with nothing changed would run jobs:\n" + dry.stdout[-2000:])
+    # The scene's outputs gone: rerun, and every reference comes from the cache.
+    shutil.rmtree(f"{work}/sweep/explosion")
+    os.remove(f"{work}/sweep/index.html")
+    run(snake + ["--quiet"])
+    hits, misses = shard_cache_counts(work, "explosion")
+    print(f"explosion, rerun: reference cache {hits} hits, {misses} misses")
+    if misses != 0:
+        failures.append(f"rerun: {misses} reference frames rendered again, expected 0 (all in the cache)")
+    for f in failures:
+        print("FAIL:", f)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,173 @@
+// Sharded validation: shard ranges, warm-up frames, the merge of shards'
+// results (equal to one run over all frames, bit for bit) and the reference
+// cache on disk.
+#include "metrics/merge.h"
+#include "metrics/validation.h"
+#include "scene/gltf_load.h"
+#include "test_util.h"
+#include "util/error.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace sbv {
+namespace {
+
+TEST(Shard, RangesCoverEveryFrameOnceAndWarmUpFromTheFramesBefore) {
+  for (size_t frames = 1; frames <= 40; ++frames)
+    for (int count = 1; count <= int(frames) && count <= 9; ++count)
+      for (int history : {0, 1, 7}) {
+        size_t next = 0, smallest = frames, largest = 0;
+        for (int k = 1; k <= count; ++k) {
+          const ShardRange r = shard_range(frames, k, count, history);
+          EXPECT_EQ(r.first, next) << frames << " frames, shard " << k << "/" << count;
+          EXPECT_GT(r.end, r.first);
+          EXPECT_EQ(r.warmup, std::min(r.first, size_t(history)));
+          smallest = std::min(smallest, r.end - r.first);
+          largest = std::max(largest, r.end - r.first);
+          next = r.end;
+        }
+        EXPECT_EQ(next, frames);
+        EXPECT_LE(largest - smallest, 1u) << "shards as even as integers allow";
+      }
+  EXPECT_THROW(shard_range(5, 0, 3, 1), Error);
+  EXPECT_THROW(shard_range(5, 4, 3, 1), Error);
+  EXPECT_THROW(shard_range(2, 1, 3, 1), Error);  // more shards than frames
+  try {
+    shard_range(5, 4, 3, 1);
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where().path, "shard");
+  }
+}
+
+// Timings and bookkeeping left out: what two runs must agree on exactly.
+nlohmann::json comparable(nlohmann::json j) {
+  if (j.is_object()) {
+    for (const char* k : {"seconds", "render_seconds", "metric_seconds", "shard", "cache"}) j.erase(k);
+    for (auto& [k, v] : j.items()) v = comparable(v);
+  } else if (j.is_array()) {
+    for (auto& v : j) v = comparable(v);
+  }
+  return j;
+}
+
+// The flythrough over 8 frames in `count` shards, each with the warm-up the
+// groups need (or none), merged.
+nlohmann::json merged_shards(const Scene& scene, ValidateOptions opt, int count, bool warmup) {
+  const std::vector<double> all = opt.times;
+  std::vector<ShardFile> files;
+  for (int k = count; k >= 1; --k) {  // any order
+    const ShardRange r = shard_range(all.size(), k, count, warmup ? metrics_history(opt.metrics) : 0);
+    ValidateOptions o = opt;
+    o.times.assign(all.begin() + ptrdiff_t(r.first - r.warmup), all.begin() + ptrdiff_t(r.end));
+    o.warmup = r.warmup;
+    nlohmann::json j = run_validation(scene, o).results;
+    j["shard"] = {{"index", k}, {"count", count}};
+    files.push_back(ShardFile{"shard" + std::to_string(k) + ".json", j, k});
+  }
+  return merge_shards(files);
+}
+
+TEST(Shard, MergedShardsEqualTheWholeRunAndNeedTheirWarmUp) {
+  const Scene scene = load_gltf(test::source_path("scenes/flythrough/flythrough.gltf"));
+  ValidateOptions opt;
+  opt.width = opt.height = 24;
+  opt.methods = {find_splat_method("spherical"), find_splat_method("planar")};
+  opt.metrics = {"pixel", "popping", "flip"};
+  for (int i = 0; i < 9; ++i) opt.times.push_back(1.5 + 0.02 * i);
+  opt.times.erase(opt.times.begin());  // 8 frames, from t = 1.52
+  const nlohmann::json whole = comparable(run_validation(scene, opt).results);
+  for (int count : {2, 3}) {
+    const nlohmann::json merged = comparable(merged_shards(scene, opt, count, true));
+    EXPECT_EQ(merged.dump(), whole.dump()) << count << " shards";
+  }
+  // Negative control: shards that start cold lose the pairs across their
+  // boundaries (popping and temporal FLIP differ).
+  const nlohmann::json cold = comparable(merged_shards(scene, opt, 3, false));
+  EXPECT_NE(cold["results"]["planar"]["flip"].dump(), whole["results"]["planar"]["flip"].dump());
+}
+
+TEST(Shard, MergeRefusesMissingDuplicateAndForeignShards) {
+  auto shard = [](int k, int n, int size) {
+    nlohmann::json j = {{"schema", "sbv-results/1"}, {"scene", "a.gltf"}, {"times", {double(k)}},
+                        {"options", {{"size", {size, size}}, {"times", {double(k)}}, {"metrics", {"pixel"}}, {"methods", {"planar"}}}},
+                        {"reference", {{"frames", nlohmann::json::array()}}},
+                        {"results", {{"planar", {{"frames", nlohmann::json::array()}}}}},
+                        {"shard", {{"index", k}, {"count", n}}}};
+    return ShardFile{"s" + std::to_string(k) + ".json", j, k};
+  };
+  auto message = [](std::vector<ShardFile> s) {
+    try {
+      merge_shards(s);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("merged");
+  };
+  EXPECT_EQ(message({shard(1, 2, 8), shard(2, 2, 8)}), "merged");
+  EXPECT_NE(message({shard(1, 3, 8), shard(3, 3, 8)}).find("shard 2 of 3 is missing"), std::string::npos);
+  EXPECT_NE(message({shard(1, 2, 8), shard(1, 2, 8)}).find("given twice"), std::string::npos);
+  EXPECT_NE(message({shard(1, 2, 8), shard(2, 2, 16)}).find("s2.json: /options/size: differs"), std::string::npos);
+  EXPECT_NE(message({shard(1, 2, 8), shard(2, 3, 8)}).find("/shard/count"), std::string::npos);
+  const std::string f = test::temp_dir("shard") + "/not_a_shard.json";
+  std::ofstream(f) << R"({"schema": "sbv-results/1", "results": {}})";
+  try {
+    read_shard(f);
+    ADD_FAILURE() << "read a results.json without \"shard\"";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not_a_shard.json: /shard: missing"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ReferenceCache, ASecondRunReadsWhatTheFirstWroteBitForBit) {
+  const std::string path = test::source_path("scenes/duck-smoke/duck-smoke.gltf");
+  const Scene scene = load_gltf(path);
+  ValidateOptions opt;
+  opt.width = 32;
+  opt.height = 24;
+  opt.methods = {find_splat_method("spherical")};
+  opt.metrics = {"pixel", "budget"};
+  opt.times = {0.0, 0.5};
+  ReferenceCache first;
+  first.dir = test::temp_dir("refcache");
+  first.scene_key = scene_content_hash(path);
+  opt.reference_cache = &first;
+  const ValidateOutput a = run_validation(scene, opt);
+  EXPECT_EQ(first.hits, 0u);
+  EXPECT_EQ(first.misses, 2u);
+  ReferenceCache second;  // another process: memory empty, the folder full
+  second.dir = first.dir;
+  second.scene_key = first.scene_key;
+  opt.reference_cache = &second;
+  const ValidateOutput b = run_validation(scene, opt);
+  EXPECT_EQ(second.hits, 2u);
+  EXPECT_EQ(second.misses, 0u);
+  EXPECT_EQ(a.reference.names, b.reference.names);
+  EXPECT_EQ(a.reference.data, b.reference.data);
+  EXPECT_EQ(comparable(a.results).dump(), comparable(b.results).dump());
+  // Another size, time or density is another key: a miss.
+  ReferenceCache third = second;
+  third.frames.clear();
+  third.hits = third.misses = 0;
+  opt.reference_cache = &third;
+  opt.density = density_model("constant");
+  run_validation(scene, opt);
+  EXPECT_EQ(third.hits, 0u);
+  EXPECT_EQ(third.misses, 2u);
+  // The key is the content, not the path: a copy of the folder keys the
+  // same; a changed scene file, or a changed buffer or image it names, not.
+  const std::string dir = test::temp_dir("refcache_scene");
+  for (const char* f : {"duck-smoke.gltf", "Duck0.bin", "DuckCM.png"})
+    std::filesystem::copy_file(test::source_path(std::string("scenes/duck-smoke/") + f), dir + "/" + f);
+  EXPECT_EQ(scene_content_hash(dir + "/duck-smoke.gltf"), first.scene_key);
+  std::ofstream(dir + "/DuckCM.png", std::ios::app) << " ";
+  const std::string texture_changed = scene_content_hash(dir + "/duck-smoke.gltf");
+  EXPECT_NE(texture_changed, first.scene_key);
+  std::ofstream(dir + "/duck-smoke.gltf", std::ios::app) << " ";
+  EXPECT_NE(scene_content_hash(dir + "/duck-smoke.gltf"), texture_changed);
+}
+
+}  // namespace
+}  // namespace sbv
