@@ -4,7 +4,8 @@
 set -eu
 pkgs="cmake g++ make pkg-config libembree-dev libglm-dev libopenimageio-dev openimageio-tools
 libtinygltf-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libtbb-dev
-clang libclang-rt-14-dev python3 python3-jsonschema chromium snakemake"
+clang libclang-rt-14-dev python3 python3-jsonschema chromium snakemake
+slurm-wlm munge"
 missing=""
 for p in $pkgs; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

@@ -136,6 +136,17 @@ if(SBV_SNAKEMAKE)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweep/check_sweep.py $<TARGET_FILE:sbv> ${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/sweep)
   set_tests_properties(sweep.snakemake PROPERTIES TIMEOUT 600 LABELS sweep)
+  # The same sweep on a real one-node Slurm that the test starts on this
+  # machine (slurmctld, slurmd and munged on localhost, no cgroups, no
+  # accounting; root). Snakemake 7's Slurm executor polls job states every
+  # 33 s, so it takes about 5 minutes: label "slow" (ctest -LE slow skips
+  # it); Release build only. Skipped (exit 77) without root or the packages.
+  if(NOT SBV_SANITIZE)
+    add_test(NAME sweep.slurm
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweep/check_sweep.py --slurm $<TARGET_FILE:sbv>
+                     ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep-slurm)
+    set_tests_properties(sweep.slurm PROPERTIES TIMEOUT 900 LABELS "sweep;slurm;slow" SKIP_RETURN_CODE 77)
+  endif()
 else()
   message(STATUS "snakemake not found: the sweep.snakemake test is left out (cmake/install-deps.sh installs it)")
 endif()

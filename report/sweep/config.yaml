@@ -10,6 +10,7 @@ metrics: [pixel, clipping, popping]                       # empty: every group
 size: 128x128
 frames: "1.5:2.1:0.02"         # START:END:STEP seconds
 shards: 4                      # shards per scene and option set
+# shard_frames: 8              # or: shards of at most this many frames
 options:                       # the grid: one merged report per combination
   particle-scale: [1, 4]
 thresholds: {}                 # scene: thresholds file, gated on the merged run

@@ -5,13 +5,18 @@ shards) with --cores 2, then
 
 * each scene's merged results equal an unsharded `sbv validate` of the
   same frames (same_results.py: every value but timings, bit for bit);
-* the reference cache: the first run renders each frame once (misses =
-  frames), shards read their warm-up frames (hits); after the shards'
-  outputs are deleted, the rerun renders no reference (misses = 0);
+* the reference cache: every frame and warm-up frame is looked up once,
+  each frame rendered at least once; after a scene's outputs are deleted,
+  the rerun renders no reference (misses = 0);
 * a rerun with nothing changed does nothing;
 * negative control: one scene's merge against the other's whole run differs.
 
-usage: check_sweep.py SBV SOURCE_DIR WORK_DIR"""
+With --slurm (ctest sweep.slurm): the same sweep through Snakemake's Slurm
+executor and report/sweep/profiles/slurm, on a one-node Slurm this script
+starts (tests/sweep/local_slurm.sh; needs root) and stops again; every shard
+must have run as an sbatch job. Exit 77 (skipped) where that cannot run.
+
+usage: check_sweep.py [--slurm] SBV SOURCE_DIR WORK_DIR"""
 import glob
 import json
 import os
@@ -41,29 +46,22 @@ def shard_cache_counts(work, scene):
     return hits, misses
 
 
-def main() -> int:
-    sbv, src, work = (os.path.abspath(p) for p in sys.argv[1:4])
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
+def tiny_config(sbv, src, work):
     scenes = {s: f"{src}/scenes/{s}/{s}.gltf" for s in ("flythrough", "explosion")}
     config = {"sbv": sbv, "out": "sweep", "scenes": scenes, "methods": ["spherical", "planar"],
               "metrics": ["pixel", "clipping", "popping"], "size": SIZE, "frames": FRAMES, "shards": 3, "options": {}}
     cfg = f"{work}/config.json"  # JSON is YAML
     with open(cfg, "w") as f:
         json.dump(config, f)
-    snake = ["snakemake", "--snakefile", f"{src}/report/sweep/Snakefile", "--configfile", cfg, "--directory", work, "--cores", "2"]
-    run(snake + ["--quiet"])
+    return scenes, cfg
+
+
+def compare_with_whole(sbv, work, scenes):
     failures = []
     for name, path in scenes.items():
-        hits, misses = shard_cache_counts(work, name)
-        print(f"{name}: reference cache {hits} hits, {misses} misses")
-        if misses != 5:
-            failures.append(f"{name}: {misses} reference frames rendered, expected 5 (one per frame)")
-        if hits < 1:
-            failures.append(f"{name}: no warm-up frame was read from the cache")
         whole = f"{work}/whole/{name}"
         run([sbv, "validate", path, "--size", SIZE, "--frames", FRAMES, "--methods", "spherical,planar",
-             "--metrics", "pixel,clipping,popping", "--out", whole], stdout=subprocess.DEVNULL)
+             "--metrics", "pixel,clipping,popping", "--out", whole], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         with open(f"{whole}/results.json") as f:
             w = json.load(f)
         with open(f"{work}/sweep/{name}/default/merged/results.json") as f:
@@ -72,8 +70,62 @@ def main() -> int:
         print(f"{name}: merged against unsharded: {d or 'same'}")
         if d:
             failures.append(f"{name}: merged shards differ from the unsharded run at {d}")
+    return failures
+
+
+def slurm_sweep(sbv, src, work) -> int:
+    if os.geteuid() != 0 or not shutil.which("slurmctld") or not shutil.which("munged"):
+        print("skipped: needs root, slurm-wlm and munge (cmake/install-deps.sh installs them)")
+        return 77
+    scenes, cfg = tiny_config(sbv, src, work)
+    helper = f"{src}/tests/sweep/local_slurm.sh"
+    conf = subprocess.run(["sh", helper, "start", f"{work}/slurm"], capture_output=True, text=True)
+    if conf.returncode != 0:
+        print(conf.stdout + conf.stderr)
+        return 1
+    env = dict(os.environ, SLURM_CONF=conf.stdout.strip().splitlines()[-1], USER=os.environ.get("USER", "root"))
+    try:
+        run(["snakemake", "--snakefile", f"{src}/report/sweep/Snakefile", "--configfile", cfg, "--directory", work,
+             "--profile", f"{src}/report/sweep/profiles/slurm", "--quiet"], env=env)
+    finally:
+        subprocess.run(["sh", helper, "stop", f"{work}/slurm"])
+    failures = compare_with_whole(sbv, work, scenes)
+    logs = glob.glob(f"{work}/.snakemake/slurm_logs/rule_shard/**/*.log", recursive=True)
+    print(f"{len(logs)} shard jobs ran through sbatch")
+    if len(logs) < 6:
+        failures.append(f"{len(logs)} Slurm job logs of rule shard, expected 6 (3 shards x 2 scenes)")
+    for f in failures:
+        print("FAIL:", f)
+    return 1 if failures else 0
+
+
+def main() -> int:
+    args = sys.argv[1:]
+    slurm = args[:1] == ["--slurm"]
+    if slurm:
+        args = args[1:]
+    sbv, src, work = (os.path.abspath(p) for p in args[:3])
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    if slurm:
+        return slurm_sweep(sbv, src, work)
+    scenes, cfg = tiny_config(sbv, src, work)
+    snake = ["snakemake", "--snakefile", f"{src}/report/sweep/Snakefile", "--configfile", cfg, "--directory", work, "--cores", "2"]
+    run(snake + ["--quiet"])
+    failures = []
+    for name in scenes:
+        hits, misses = shard_cache_counts(work, name)
+        print(f"{name}: reference cache {hits} hits, {misses} misses")
+        # 5 frames in shards of 2, 2 and 1, the last two with one warm-up
+        # frame each: 7 lookups. Each frame is rendered at least once; two
+        # shards running at once may both render a frame both need.
+        if hits + misses != 7:
+            failures.append(f"{name}: {hits + misses} reference lookups, expected 7 (5 frames, 2 warm-up frames)")
+        if not 5 <= misses <= 7:
+            failures.append(f"{name}: {misses} reference frames rendered, expected 5 to 7")
         if not os.path.isfile(f"{work}/sweep/{name}/default/merged/report.html"):
             failures.append(f"{name}: no merged report.html")
+    failures += compare_with_whole(sbv, work, scenes)
     # Negative control: the comparison tells two different runs apart.
     with open(f"{work}/sweep/flythrough/default/merged/results.json") as f, open(f"{work}/whole/explosion/results.json") as g:
         if first_difference(json.load(f), json.load(g)) is None:
