@@ -8,8 +8,9 @@ target_compile_definitions(sbv_math INTERFACE GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXP
 
 add_library(sbv_util STATIC
   util/error.cpp
-  util/atomic_file.cpp)
-target_link_libraries(sbv_util PUBLIC sbv_math PRIVATE sbv_warnings)
+  util/atomic_file.cpp
+  util/progress.cpp)
+target_link_libraries(sbv_util PUBLIC sbv_math PRIVATE nlohmann_json::nlohmann_json sbv_warnings)
 target_compile_definitions(sbv_util PUBLIC SBV_VERSION="${PROJECT_VERSION}")
 
 add_library(sbv_scene STATIC

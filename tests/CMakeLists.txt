@@ -19,7 +19,8 @@ add_executable(sbv_tests
   test_detail.cpp
   test_morph.cpp
   test_pareto.cpp
-  test_shard.cpp)
+  test_shard.cpp
+  test_progress.cpp)
 target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_report sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
@@ -118,11 +119,17 @@ set_tests_properties(cli.thresholds_checked_first PROPERTIES TIMEOUT 10)
 sbv_cli_test(stress_ok 0 "" stress)
 sbv_cli_test(camera_json 0 "" camera ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duck-smoke.gltf --size 96x64 --json)
 sbv_cli_test(reference_ok 0 "" reference ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --size 32x32 --json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_ref)
-sbv_cli_test(pareto_ok 0 "pareto: point 84/84" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --size 32x32 --scales 1,4 --repeats 1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_pareto)
+sbv_cli_test(pareto_ok 0 "pareto: 84/84 done" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --size 32x32 --scales 1,4 --repeats 1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_pareto)
 sbv_cli_test(pareto_bad_scale 4 "--scales: unknown value \"3\"" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --scales 1,3 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/pareto_bad_scale)
 sbv_cli_test(scaling_bad_axis 4 "--axes: unknown axis \"voxels\"" scaling --axes voxels --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/scaling_bad_axis)
 sbv_cli_test(pareto_popping_one_frame 4 "--measures: popping needs 2 or more frames" pareto ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --measures popping --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/pareto_popping)
 
+# Progress (frames done, the frame, its stage, elapsed, ETA) and global
+# options after the subcommand.
+sbv_cli_test(validate_progress 0 "validate: 1/3 done, frame 2/3, t = 1.52 .reference. " validate ${PROJECT_SOURCE_DIR}/scenes/flythrough/flythrough.gltf --size 16x16 --frames 1.5:1.54:0.02 --metrics pixel --progress lines --threads 1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/validate_progress)
+sbv_cli_test(validate_progress_eta 0 "elapsed, ETA " validate ${PROJECT_SOURCE_DIR}/scenes/flythrough/flythrough.gltf --size 16x16 --frames 1.5:1.54:0.02 --metrics pixel --progress lines --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/validate_progress_eta)
+sbv_cli_test(threads_zero 4 "--threads" --threads 0 info ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf)
+sbv_cli_test(progress_bad 4 "--progress" info ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --progress loud)
 sbv_cli_test(validate_bad_shard 4 "--shard: expected K/N" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --shard 2 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/validate_bad_shard)
 sbv_cli_test(validate_shard_out_of_range 4 "--shard: 3 shards of 1 frame" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --shard 1/3 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/validate_shard_out_of_range)
 sbv_cli_test(merge_not_a_shard 4 "results.schema.json: /schema: expected" merge ${PROJECT_SOURCE_DIR}/report/schemas/results.schema.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/merge_not_a_shard)

@@ -24,6 +24,7 @@
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_path.h"
+#include "util/progress.h"
 #include "util/table.h"
 #include "util/version.h"
 
@@ -57,6 +58,8 @@ std::string g_command_line, g_image_options;
 
 // What a scene file may make sbv read and allocate (--allow-outside-uris).
 sbv::LoadLimits g_load_limits;
+// How long work shows progress on stderr (--progress, --quiet).
+sbv::ProgressStyle g_progress = sbv::ProgressStyle::lines;
 
 // Memory a run may use, in GiB (--max-memory); 0: 80 % of physical memory.
 double g_max_memory_gib = 0.0;
@@ -108,13 +111,9 @@ void parse_size(const std::string& s, int* w, int* h) {
   *h = b;
 }
 
-// Prints "label: NN%" on one terminal line; silent when stderr is not a terminal.
-std::function<void(double)> progress_line(const std::string& label) {
-  if (!::isatty(2)) return {};
-  return [label](double f) {
-    std::fprintf(stderr, "\r%s: %3d%%", label.c_str(), int(f * 100.0 + 0.5));
-    if (f >= 1.0) std::fprintf(stderr, "\n");
-  };
+// A fraction of rows done as percent events of `printer`.
+std::function<void(double)> percent_progress(sbv::ProgressPrinter* printer) {
+  return [printer](double f) { (*printer)({size_t(f * 100.0 + 0.5), 100, "percent of the rows", ""}); };
 }
 
 // Writes img's R G B as an sRGB PNG; an image without them (a candidate
@@ -200,8 +199,9 @@ int run_reference(const ReferenceArgs& a, const std::string& out) {
   const ResolvedView rv = resolve_view(scene, a.view);
   check_memory(pixels(rv) * 64.0, "--size", "the reference at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
   sbv::ReferenceStats st;
+  sbv::ProgressPrinter progress("reference", g_progress);
   const sbv::ChannelImage img =
-      sbv::render_reference(scene, rv.camera, a.view.time, rv.width, rv.height, opt, &st, progress_line("reference"));
+      sbv::render_reference(scene, rv.camera, a.view.time, rv.width, rv.height, opt, &st, percent_progress(&progress));
   const sbv::ExrProvenance prov = provenance(scene, rv.camera, a.view.time, rv.width, rv.height);
   sbv::write_exr(out + "/reference.exr", img, &prov);
   write_preview(out + "/reference.png", img);
@@ -292,6 +292,7 @@ int run_render(const RenderArgs& a, const std::string& out) {
   check_memory(pixels(rv) * 256.0, "--size", "rendering at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
   const std::vector<double> times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
   nlohmann::json frames = nlohmann::json::array();
+  sbv::ProgressPrinter progress("render", g_progress);
   for (size_t f = 0; f < times.size(); ++f) {
     sbv::SplatStats st;
     const sbv::ChannelImage img = sbv::render_splat(scene, rv.camera, times[f], rv.width, rv.height, opt, &st);
@@ -307,7 +308,11 @@ int run_render(const RenderArgs& a, const std::string& out) {
                       {"culled_frustum", st.culled.frustum}, {"culled_degenerate", st.culled.degenerate}, {"culled_behind", st.culled_behind},
                       {"fragments", st.fragments}, {"fragments_contributing", st.fragments_contributing},
                       {"target", {st.target_width, st.target_height}}});
-    if (times.size() > 1) std::fprintf(stderr, "render: frame %zu/%zu (t = %.3f s)\n", f + 1, times.size(), times[f]);
+    if (times.size() > 1) {
+      char item[64];
+      std::snprintf(item, sizeof item, "frame %zu/%zu, t = %.6g", f + 1, times.size(), times[f]);
+      progress({f + 1, times.size(), item, ""});
+    }
     if (!a.json && times.size() == 1)
       std::printf("render: %s, %dx%d (particle target %dx%d) in %.3f s; %zu of %zu particles drawn, %llu fragments\nwrote %s/%s.exr and .png\n",
                   a.method.c_str(), rv.width, rv.height, st.target_width, st.target_height, st.seconds, st.particles_drawn,
@@ -551,7 +556,8 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   check_memory(image_bytes + results_bytes, results_bytes > image_bytes ? "--frames" : "--size",
                "validating " + std::to_string(vo.methods.size()) + " methods at " + std::to_string(rv.width) + "x" +
                    std::to_string(rv.height) + " over " + std::to_string(vo.times.size()) + " frame(s)");
-  vo.progress = [](const std::string& s) { std::fprintf(stderr, "validate: %s\n", s.c_str()); };
+  sbv::ProgressPrinter progress("validate", g_progress);
+  vo.progress = progress.fn();
   const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
   const sbv::ExrProvenance prov = provenance(scene, vo.camera, vo.times[vo.warmup], vo.width, vo.height);
   // Pictures and error images on shared scales, then the results.
@@ -672,7 +678,8 @@ int run_pareto(const ParetoArgs& a, const std::string& out) {
   const size_t methods = po.methods.empty() ? sbv::splat_methods().size() : po.methods.size();
   check_memory(pixels(rv) * 1434.0 * double(methods) + 65536.0 * double(po.times.size() * methods), "--size",
                "the sweep at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
-  po.progress = [](const std::string& s) { std::fprintf(stderr, "pareto: %s\n", s.c_str()); };
+  sbv::ProgressPrinter progress("pareto", g_progress);
+  po.progress = progress.fn();
   nlohmann::json j = sbv::run_pareto(scene, po);
   j["command_line"] = g_command_line;
   std::printf("%-40s %9s", "configuration", "ms");
@@ -717,7 +724,8 @@ int run_scaling(const ScalingArgs& a, const std::string& out) {
   if (a.repeats < 1) throw sbv::Error({"", "--repeats"}, "expected at least 1");
   so.repeats = a.repeats;
   so.quick = a.quick;
-  so.progress = [](const std::string& s) { std::fprintf(stderr, "scaling: %s\n", s.c_str()); };
+  sbv::ProgressPrinter progress("scaling", g_progress);
+  so.progress = progress.fn();
   nlohmann::json j = sbv::run_scaling(so);
   j["command_line"] = g_command_line;
   for (const auto& axis : j["axes"]) {
@@ -920,7 +928,9 @@ int main(int argc, char** argv) {
   keep_freed_memory();
   CLI::App app{"sbv - how wrong is a particle-splatting renderer, where, and at what cost"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "sbv 0.1.0");
+  app.set_version_flag("--version", std::string("sbv ") + sbv::sbv_version());
+  // Global options are accepted before or after the subcommand.
+  app.fallthrough();
 
   InfoArgs info;
   CLI::App* info_cmd = app.add_subcommand("info", "Summarise a glTF scene: meshes, particles, cameras, lights, animations");
@@ -1036,17 +1046,25 @@ int main(int argc, char** argv) {
   app.add_flag("--allow-outside-uris", g_load_limits.allow_outside_uris,
                "Let buffer and image URIs name files outside the scene's folder (default: only data: URIs and files below it)");
   int threads = 0;
-  app.add_option("--threads", threads, "Worker threads (default: all cores); output is the same for any count");
+  app.add_option("--threads", threads, "Worker threads, 1 or more (default: all cores); output is the same for any count")
+      ->check(CLI::PositiveNumber);
+  std::string progress = "auto";
+  bool quiet = false;
+  app.add_option("--progress", progress,
+                 "Progress of long work on stderr: auto (default: redrawn in place on a terminal, plain lines otherwise), lines, json "
+                 "(one object per line) or none")
+      ->check(CLI::IsMember({"auto", "lines", "json", "none"}));
+  app.add_flag("--quiet", quiet, "No progress (--progress none)");
 
   for (int i = 0; i < argc; ++i) {
     const std::string arg = argv[i];
     g_command_line += (i ? " " : "") + arg;
-    if (arg == "--out" || arg == "--threads" || arg == "--junit") {
+    if (arg == "--out" || arg == "--threads" || arg == "--junit" || arg == "--progress") {
       ++i;
       if (i < argc) g_command_line += " " + std::string(argv[i]);
       continue;
     }
-    if (arg == "--json" || arg.rfind("--out=", 0) == 0 || arg.rfind("--threads=", 0) == 0 || arg.rfind("--junit=", 0) == 0) continue;
+    if (arg == "--json" || arg == "--quiet" || arg.rfind("--progress=", 0) == 0 || arg.rfind("--out=", 0) == 0 || arg.rfind("--threads=", 0) == 0 || arg.rfind("--junit=", 0) == 0) continue;
     g_image_options += (g_image_options.empty() ? "" : " ") + arg;
   }
   try {
@@ -1055,6 +1073,7 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? kExitOk : kExitBadInput;  // CLI11 printed the usage error
   }
+  g_progress = quiet ? sbv::ProgressStyle::quiet : sbv::progress_style(progress, ::isatty(2));
   std::unique_ptr<tbb::global_control> thread_limit;
   if (threads > 0) thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
   try {

@@ -182,8 +182,7 @@ nlohmann::json run_pareto(const Scene& scene, const ParetoOptions& opt_in) {
       const std::string label = std::string(so.method->name) + " 1/" + std::to_string(g.scale) +
                                 (g.scale == 1 ? "" : std::string(" ") + to_string(g.up)) + (g.t8 ? " 8bit" : "") +
                                 (g.dh ? " half-depth" : "");
-      if (opt.progress)
-        opt.progress("point " + std::to_string(points.size() + 1) + "/" + std::to_string(total) + ": " + label);
+      if (opt.progress) opt.progress({points.size(), size_t(total), label, "timing"});
       const Timing t = time_renders(scene, opt, so);
       nlohmann::json errors = nlohmann::json::object();
       const nlohmann::json& mr = vr.results["results"][so.method->name];
@@ -202,6 +201,7 @@ nlohmann::json run_pareto(const Scene& scene, const ParetoOptions& opt_in) {
                         {"errors", errors}});
     }
   }
+  if (opt.progress) opt.progress({size_t(total), size_t(total), "", ""});
 
   // The front per measure, over (median time, error): PSNR is maximised.
   nlohmann::json fronts = nlohmann::json::object(), mj = nlohmann::json::array();

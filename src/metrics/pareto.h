@@ -48,7 +48,7 @@ struct ParetoOptions {
   std::vector<std::string> measures;                  // empty: every measure the frames allow
   int repeats = 5;                                    // timed renders after one warm-up
   DensityModel density = density_model("article");
-  std::function<void(const std::string&)> progress;
+  ProgressFn progress;  // grid points done of all, the point, its stage
 };
 
 // The sweep as pareto.json (schema "sbv-pareto/1", report/schemas).

@@ -204,11 +204,13 @@ nlohmann::json run_scaling(const ScalingOptions& opt) {
     render_splat(warm, 0, 0.0, 64, 64, SplatOptions{}, nullptr);
   }
   nlohmann::json out = nlohmann::json::array();
+  size_t done = 0, total = 0;
+  for (const ScalingAxis* axis : axes) total += (opt.quick ? axis->quick_sizes : axis->sizes).size();
   for (const ScalingAxis* axis : axes) {
     nlohmann::json points = nlohmann::json::array();
     std::vector<double> xs, ref_t, ren_t;
     for (double size : opt.quick ? axis->quick_sizes : axis->sizes) {
-      if (opt.progress) opt.progress(std::string(axis->name) + " " + std::to_string((long long)size));
+      if (opt.progress) opt.progress({done++, total, std::string(axis->name) + " " + std::to_string((long long)size), ""});
       nlohmann::json p = measure_point(*axis, size, opt.repeats);
       xs.push_back(size);
       ref_t.push_back(p["reference"]["seconds"].get<double>());
@@ -221,6 +223,7 @@ nlohmann::json run_scaling(const ScalingOptions& opt) {
                    {"points", points},
                    {"exponent", {{"reference", exponent(fitted_exponent(xs, ref_t))}, {"renderer", exponent(fitted_exponent(xs, ren_t))}}}});
   }
+  if (opt.progress) opt.progress({total, total, "", ""});
   return {{"schema", "sbv-scaling/1"},
           {"sbv_version", sbv_version()},
           {"threads", tbb::this_task_arena::max_concurrency()},

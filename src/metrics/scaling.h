@@ -8,6 +8,7 @@
 #pragma once
 
 #include "scene/scene.h"
+#include "util/progress.h"
 
 #include <nlohmann/json.hpp>
 
@@ -34,7 +35,7 @@ struct ScalingOptions {
   std::vector<std::string> axes;  // empty: every axis
   bool quick = false;
   int repeats = 3;  // the renderer's timed renders after a warm-up (the median is kept); the reference is timed once
-  std::function<void(const std::string&)> progress;
+  ProgressFn progress;  // points done of all, the point
 };
 
 // The study as scaling.json (schema "sbv-scaling/1"). Throws sbv::Error for

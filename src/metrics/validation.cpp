@@ -859,17 +859,19 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   if (opt.warmup >= opt.times.size()) throw Error({"", "warmup"}, "every frame is a warm-up frame: nothing to measure");
   for (size_t fi = 0; fi < opt.times.size(); ++fi) {
     const bool owned = fi >= opt.warmup;
-    if (opt.progress)
-      opt.progress("frame " + std::to_string(fi + 1) + "/" + std::to_string(opt.times.size()) + " (t = " + std::to_string(opt.times[fi]) + ")" +
-                   (owned ? "" : ", warm-up"));
+    char item[96];
+    std::snprintf(item, sizeof item, "frame %zu/%zu, t = %.6g%s", fi + 1, opt.times.size(), opt.times[fi], owned ? "" : ", warm-up");
+    if (opt.progress) opt.progress({fi, opt.times.size(), item, "reference"});
     const auto t0 = std::chrono::steady_clock::now();
     const FrameRef f = reference_frame(scene, opt, groups, ro, opt.times[fi], owned, previous);
+    if (opt.progress) opt.progress({fi, opt.times.size(), item, "methods"});
     ref_seconds += seconds_since(t0);
     if (owned) ref_frames.push_back(f.reference_stages);
     const bool first = fi == opt.warmup;  // the pictures are of the first frame measured
     if (first) out.reference = f.ref;
     tbb::parallel_for(size_t(0), runs.size(), [&](size_t mi) { method_frame(scene, opt, f, groups, first, runs[mi], pool); });
   }
+  if (opt.progress) opt.progress({opt.times.size(), opt.times.size(), "", ""});
   out.results["reference"] = {{"seconds", ref_seconds}, {"frames", ref_frames}};
   if (const ReferenceCache* c = opt.reference_cache; c && !c->dir.empty())
     out.results["reference"]["cache"] = {{"hits", c->hits}, {"misses", c->misses}};

@@ -8,6 +8,7 @@
 #include "metrics/gates.h"
 #include "metrics/metrics.h"
 #include "shade/volume.h"
+#include "util/progress.h"
 
 #include <functional>
 #include <map>
@@ -113,7 +114,7 @@ struct ValidateOptions {
   std::set<std::string> metrics;  // empty: all
   SplatOptions base;              // particle scale, storage, upsampling, fade (method is overridden)
   DensityModel density = density_model("article");
-  std::function<void(const std::string&)> progress;
+  ProgressFn progress;  // frames done of all, the frame, its stage (reference, methods)
   FlipViewing flip_viewing;  // the observer of the flip group (--ppd)
   // Fraction gates' per-pixel error thresholds (gates.h: fraction_requests).
   std::map<std::string, std::set<double>> fraction;
