@@ -108,23 +108,36 @@ RayIntegral integrate_one(const RaySegment& s) {
   return out;
 }
 
-// Segment indices in order of (a, id) and, for exits, (b, id): the sweep's
-// events, so the order of `segs` does not matter. Sorted as compact
-// (key, id, index) records rather than through the segments.
-void sort_events(const std::vector<RaySegment>& segs, IntegrateScratch* scratch, std::vector<int>* entries,
-                 std::vector<int>* exits) {
+// Indices of the segments with b > a in order of (a, id) (entries) or of
+// (b, id) (exits): the sweep's events, so the order of `segs` does not
+// matter. Sorted as compact (key, id, index) records rather than through
+// the segments.
+void sort_events(const std::vector<RaySegment>& segs, IntegrateScratch* scratch, bool at_exit, std::vector<int>* out) {
   auto& ev = scratch->events;
-  auto by_key = [](const SweepEvent& x, const SweepEvent& y) { return x.t != y.t ? x.t < y.t : x.id < y.id; };
-  auto sorted_indices = [&](std::vector<int>* out, bool at_exit) {
-    ev.clear();
-    for (size_t i = 0; i < segs.size(); ++i)
-      if (segs[i].b > segs[i].a) ev.push_back(SweepEvent{at_exit ? segs[i].b : segs[i].a, segs[i].id, int(i)});
-    std::sort(ev.begin(), ev.end(), by_key);
-    out->resize(ev.size());
-    for (size_t k = 0; k < ev.size(); ++k) (*out)[k] = ev[k].index;
-  };
-  sorted_indices(entries, false);
-  if (exits) sorted_indices(exits, true);
+  ev.clear();
+  for (size_t i = 0; i < segs.size(); ++i)
+    if (segs[i].b > segs[i].a) ev.push_back(SweepEvent{at_exit ? segs[i].b : segs[i].a, segs[i].id, int(i)});
+  std::sort(ev.begin(), ev.end(), [](const SweepEvent& x, const SweepEvent& y) { return x.t != y.t ? x.t < y.t : x.id < y.id; });
+  out->resize(ev.size());
+  for (size_t k = 0; k < ev.size(); ++k) (*out)[k] = ev[k].index;
+}
+
+// Segments in entry order that do not overlap (each ends where or before
+// the next begins): each is a piece of its own, so the sweep reduces to
+// blending them front to back (the same operations, in the same order, as
+// the sweep does for them).
+RayIntegral integrate_disjoint(const std::vector<RaySegment>& segs, const std::vector<int>& entry) {
+  RayIntegral out;
+  double T = 1.0;
+  for (int j : entry) {
+    const RaySegment& s = segs[size_t(j)];
+    out.radiance += T * s.source * -std::expm1(-s.depth);
+    T *= std::exp(-s.depth);
+    out.tau += s.depth;
+  }
+  out.transmittance = std::exp(-out.tau);
+  out.alpha = -std::expm1(-out.tau);
+  return out;
 }
 
 // Extinction constant along each chord (a model without varies_along_ray):
@@ -136,7 +149,11 @@ void sort_events(const std::vector<RaySegment>& segs, IntegrateScratch* scratch,
 RayIntegral integrate_constant_pieces(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch) {
   auto& entry = scratch->order;
   auto& exit = scratch->active;
-  sort_events(segs, scratch, &entry, &exit);
+  sort_events(segs, scratch, false, &entry);
+  bool disjoint = true;
+  for (size_t k = 1; k < entry.size() && disjoint; ++k) disjoint = segs[size_t(entry[k - 1])].b <= segs[size_t(entry[k])].a;
+  if (disjoint) return integrate_disjoint(segs, entry);
+  sort_events(segs, scratch, true, &exit);
   auto& sigma = scratch->sigma;
   sigma.resize(segs.size());
   for (int j : entry) {
@@ -197,7 +214,7 @@ RayIntegral integrate_constant_pieces(const std::vector<RaySegment>& segs, Densi
 // closest point (where sigma_j has its kink); depths stay in closed form.
 RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch) {
   auto& order = scratch->order;
-  sort_events(segs, scratch, &order, nullptr);
+  sort_events(segs, scratch, false, &order);
   auto exits_before = [&](int x, int y) {
     if (segs[x].b != segs[y].b) return segs[x].b < segs[y].b;
     return segs[x].id < segs[y].id;
