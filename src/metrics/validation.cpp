@@ -546,8 +546,7 @@ std::string cache_file(const ReferenceCache& c, const std::string& key, const ch
 std::optional<ChannelImage> read_cached(const ReferenceCache& c, const std::string& key, int width, int height) {
   std::ifstream kf(cache_file(c, key, ".key"), std::ios::binary);
   const std::string stored((std::istreambuf_iterator<char>(kf)), std::istreambuf_iterator<char>());
-  if (!kf && stored.empty()) return std::nullopt;
-  if (stored != key) return std::nullopt;
+  if (stored != key) return std::nullopt;  // missing, or another key with the same hash
   ChannelImage in;
   try {
     in = read_image(cache_file(c, key, ".exr"));

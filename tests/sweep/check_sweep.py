@@ -14,7 +14,8 @@ shards) with --cores 2, then
 With --slurm (ctest sweep.slurm): the same sweep through Snakemake's Slurm
 executor and report/sweep/profiles/slurm, on a one-node Slurm this script
 starts (tests/sweep/local_slurm.sh; needs root) and stops again; every shard
-must have run as an sbatch job. Exit 77 (skipped) where that cannot run.
+must have run as an sbatch job. Exit 77 (skipped, with the reason and the
+daemons' logs) where that Slurm cannot start.
 
 usage: check_sweep.py [--slurm] SBV SOURCE_DIR WORK_DIR"""
 import glob
@@ -23,6 +24,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from same_results import first_difference  # noqa: E402
@@ -79,16 +81,24 @@ def slurm_sweep(sbv, src, work) -> int:
         return 77
     scenes, cfg = tiny_config(sbv, src, work)
     helper = f"{src}/tests/sweep/local_slurm.sh"
-    conf = subprocess.run(["sh", helper, "start", f"{work}/slurm"], capture_output=True, text=True)
-    if conf.returncode != 0:
-        print(conf.stdout + conf.stderr)
-        return 1
+    # A short path: munge's socket path must fit a Unix socket address.
+    state = tempfile.mkdtemp(prefix="sbv-slurm-", dir="/tmp")
+    conf = subprocess.run(["sh", helper, "start", state], capture_output=True, text=True)
+    if conf.returncode != 0:  # the machine cannot host a Slurm: say why, skip
+        print("skipped: the local Slurm did not start:\n" + conf.stdout + conf.stderr)
+        for log in ("munged.log", "slurmctld.log", "slurmd.log"):
+            if os.path.isfile(f"{state}/{log}"):
+                print(f"--- {log}\n" + open(f"{state}/{log}").read()[-3000:])
+        subprocess.run(["sh", helper, "stop", state])
+        shutil.rmtree(state, ignore_errors=True)
+        return 77
     env = dict(os.environ, SLURM_CONF=conf.stdout.strip().splitlines()[-1], USER=os.environ.get("USER", "root"))
     try:
         run(["snakemake", "--snakefile", f"{src}/report/sweep/Snakefile", "--configfile", cfg, "--directory", work,
              "--profile", f"{src}/report/sweep/profiles/slurm", "--quiet"], env=env)
     finally:
-        subprocess.run(["sh", helper, "stop", f"{work}/slurm"])
+        subprocess.run(["sh", helper, "stop", state])
+        shutil.rmtree(state, ignore_errors=True)
     failures = compare_with_whole(sbv, work, scenes)
     logs = glob.glob(f"{work}/.snakemake/slurm_logs/rule_shard/**/*.log", recursive=True)
     print(f"{len(logs)} shard jobs ran through sbatch")
