@@ -111,6 +111,16 @@ TEST(Shard, MergeRefusesMissingDuplicateAndForeignShards) {
   EXPECT_NE(message({shard(1, 2, 8), shard(1, 2, 8)}).find("given twice"), std::string::npos);
   EXPECT_NE(message({shard(1, 2, 8), shard(2, 2, 16)}).find("s2.json: /options/size: differs"), std::string::npos);
   EXPECT_NE(message({shard(1, 2, 8), shard(2, 3, 8)}).find("/shard/count"), std::string::npos);
+  // Metric groups: a shard may lack one only where its frames are too few.
+  ShardFile popping = shard(2, 2, 8);
+  popping.j["options"]["metrics"] = {"pixel", "popping"};
+  popping.j["shard"]["warmup_times"] = {1.0};  // 2 frames: popping runs
+  EXPECT_EQ(message({shard(1, 2, 8), popping}), "merged") << "shard 1 has one frame: no popping";
+  ShardFile lacking = shard(1, 2, 8);
+  lacking.j["shard"]["warmup_times"] = {0.0};  // 2 frames, yet no popping: another run
+  EXPECT_NE(message({lacking, popping}).find("s1.json: /options/metrics: is [\"pixel\"], expected [\"pixel\",\"popping\"]"),
+            std::string::npos)
+      << message({lacking, popping});
   const std::string f = test::temp_dir("shard") + "/not_a_shard.json";
   std::ofstream(f) << R"({"schema": "sbv-results/1", "results": {}})";
   try {

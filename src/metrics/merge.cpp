@@ -38,7 +38,7 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards) {
     nlohmann::json a = s.j["options"], b = s0.j["options"];
     a.erase("times");
     b.erase("times");
-    a.erase("metrics");  // a one-frame first shard runs no popping
+    a.erase("metrics");  // checked below: a one-frame first shard runs no popping
     b.erase("metrics");
     for (auto it = b.begin(); it != b.end(); ++it)
       if (!a.contains(it.key()) || a[it.key()] != it.value())
@@ -71,6 +71,17 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards) {
   nlohmann::json metric_list = nlohmann::json::array();
   for (const MetricGroup& g : metric_groups())
     if (metrics.count(g.name)) metric_list.push_back(g.name);
+  // A shard may lack a group of the others only where its frames (with its
+  // warm-up frames) are too few for it (a one-frame first shard: no popping).
+  for (const ShardFile& s : shards) {
+    const size_t frames = s.j["times"].size() + s.j["shard"].value("warmup_times", nlohmann::json::array()).size();
+    nlohmann::json expected = nlohmann::json::array();
+    for (const MetricGroup& g : metric_groups())
+      if (metrics.count(g.name) && frames >= size_t(g.min_frames)) expected.push_back(g.name);
+    if (s.j["options"].value("metrics", nlohmann::json::array()) != expected)
+      throw Error({s.path, "/options/metrics"}, "is " + s.j["options"].value("metrics", nlohmann::json::array()).dump() + ", expected " +
+                                                    expected.dump() + " as in the other shards: shards of different runs");
+  }
   m["times"] = times;
   m["options"]["times"] = times;
   m["metrics"] = metric_list;
