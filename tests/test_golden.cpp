@@ -9,10 +9,9 @@
 #include "splat/splat.h"
 #include "test_util.h"
 #include "trace/reference.h"
+#include "util/hash.h"
 
 #include <algorithm>
-#include <cinttypes>
-#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -22,20 +21,7 @@
 namespace sbv {
 namespace {
 
-// FNV-1a over bytes.
-struct Hash {
-  uint64_t h = 0xcbf29ce484222325ull;
-  void add(const void* p, size_t n) {
-    const unsigned char* b = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 0x100000001b3ull;
-  }
-  void add(const std::string& s) { add(s.data(), s.size()); }
-  std::string hex() const {
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016" PRIx64, h);
-    return buf;
-  }
-};
+using Hash = Fnv1a;
 
 std::string hash_image(const ChannelImage& img) {
   Hash h;

@@ -7,6 +7,7 @@
 #include "trace/reference.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
+#include "util/hash.h"
 #include "util/table.h"
 #include "util/version.h"
 
@@ -757,18 +758,10 @@ ShardRange shard_range(size_t frames, int index, int count, int history) {
 
 namespace {
 
-void fnv1a(uint64_t* h, const char* data, size_t n) {
-  for (size_t i = 0; i < n; ++i) {
-    *h ^= uint8_t(data[i]);
-    *h *= 1099511628211ull;
-  }
-}
-
-void hash_file(uint64_t* h, const std::string& path) {
+std::string read_for_key(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw Error({path, ""}, "cannot read it to key the reference cache");
-  char buf[1 << 16];
-  while (f.read(buf, sizeof buf) || f.gcount() > 0) fnv1a(h, buf, size_t(f.gcount()));
+  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
 }
 
 // %XX escapes of a URI decoded (glTF URIs are RFC 3986).
@@ -788,19 +781,16 @@ std::string decode_uri(const std::string& u) {
 }  // namespace
 
 std::string fnv1a_hex(const std::string& text) {
-  uint64_t h = 14695981039346656037ull;
-  fnv1a(&h, text.data(), text.size());
-  char b[17];
-  std::snprintf(b, sizeof b, "%016llx", (unsigned long long)h);
-  return b;
+  Fnv1a h;
+  h.add(text);
+  return h.hex();
 }
 
 std::string scene_content_hash(const std::string& path) {
-  uint64_t h = 14695981039346656037ull;
-  hash_file(&h, path);
+  Fnv1a h;
+  std::string text = read_for_key(path);
+  h.add(text);
   // The JSON of a .gltf, or the JSON chunk of a .glb, for the files it names.
-  std::ifstream f(path, std::ios::binary);
-  std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   if (text.size() >= 20 && text.compare(0, 4, "glTF") == 0) {
     uint32_t len = 0;
     std::memcpy(&len, text.data() + 12, 4);
@@ -815,14 +805,12 @@ std::string scene_content_hash(const std::string& path) {
         if (!item.is_object() || !item.contains("uri") || !item["uri"].is_string()) continue;
         const std::string uri = item["uri"].get<std::string>();
         if (uri.rfind("data:", 0) == 0) continue;
-        fnv1a(&h, uri.data(), uri.size());
+        h.add(uri);
         const std::string file = (dir / decode_uri(uri)).string();
-        if (std::filesystem::is_regular_file(file)) hash_file(&h, file);
+        if (std::filesystem::is_regular_file(file)) h.add(read_for_key(file));
       }
     }
-  char b[17];
-  std::snprintf(b, sizeof b, "%016llx", (unsigned long long)h);
-  return b;
+  return h.hex();
 }
 
 std::string reference_cache_key(const std::string& scene_key, int camera, double time, int width, int height, int spp,
@@ -863,8 +851,8 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     if (opt.progress) opt.progress({fi, opt.times.size(), item, "reference"});
     const auto t0 = std::chrono::steady_clock::now();
     const FrameRef f = reference_frame(scene, opt, groups, ro, opt.times[fi], owned, previous);
-    if (opt.progress) opt.progress({fi, opt.times.size(), item, "methods"});
     ref_seconds += seconds_since(t0);
+    if (opt.progress) opt.progress({fi, opt.times.size(), item, "methods"});
     if (owned) ref_frames.push_back(f.reference_stages);
     const bool first = fi == opt.warmup;  // the pictures are of the first frame measured
     if (first) out.reference = f.ref;
