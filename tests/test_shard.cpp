@@ -11,6 +11,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 namespace sbv {
 namespace {
@@ -177,6 +178,85 @@ TEST(ReferenceCache, ASecondRunReadsWhatTheFirstWroteBitForBit) {
   EXPECT_NE(texture_changed, first.scene_key);
   std::ofstream(dir + "/duck-smoke.gltf", std::ios::app) << " ";
   EXPECT_NE(scene_content_hash(dir + "/duck-smoke.gltf"), texture_changed);
+}
+
+// The files a glTF names by URI (not data:), from its JSON: the test's own
+// reading, independent of scene_content_hash's.
+std::set<std::string> named_files(const std::string& gltf) {
+  std::set<std::string> out;
+  if (gltf.size() > 4 && gltf.substr(gltf.size() - 4) == ".glb") return out;  // the bundled GLBs name no files
+  std::ifstream f(gltf);
+  const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
+  for (const char* list : {"buffers", "images"})
+    if (j.is_object() && j.contains(list))
+      for (const auto& item : j[list])
+        if (item.contains("uri") && item["uri"].get<std::string>().rfind("data:", 0) != 0)
+          out.insert(std::filesystem::path(item["uri"].get<std::string>()).filename().string());
+  return out;
+}
+
+TEST(ReferenceCache, EveryModelIsKeyedByItsContentAndWhatItNames) {
+  // Every model under scenes/ (the Khronos samples and the bundled scenes,
+  // .gltf with external buffers and images, embedded, .glb): a copy of its
+  // folder keys the same; a byte added to the scene file or to any file it
+  // names changes the key; a file it does not name does not.
+  namespace fs = std::filesystem;
+  int models = 0, named = 0;
+  for (const std::string& model : test::every_model()) {
+    const fs::path src(model);
+    const std::string dir = test::temp_dir("keyed");
+    for (const auto& e : fs::directory_iterator(src.parent_path()))
+      if (e.is_regular_file()) fs::copy_file(e.path(), dir + "/" + e.path().filename().string());
+    const std::string copy = dir + "/" + src.filename().string();
+    const std::string key = scene_content_hash(model);
+    EXPECT_EQ(scene_content_hash(copy), key) << model;
+    std::ofstream(dir + "/unrelated.txt") << "not named by the scene";
+    EXPECT_EQ(scene_content_hash(copy), key) << model << ": a file the scene does not name changed its key";
+    const std::set<std::string> files = named_files(model);
+    for (const std::string& name : files) {
+      if (!fs::is_regular_file(dir + "/" + name)) continue;  // in a subfolder: not copied
+      std::ofstream(dir + "/" + name, std::ios::app) << "x";
+      EXPECT_NE(scene_content_hash(copy), key) << model << ": " << name << " changed, the key did not";
+      ++named;
+      break;  // one named file per model is enough (the helmet's textures are large)
+    }
+    std::ofstream(copy, std::ios::app) << " ";
+    EXPECT_NE(scene_content_hash(copy), key) << model;
+    ++models;
+  }
+  EXPECT_GE(models, 14);
+  EXPECT_GE(named, 8) << "models with external buffers or images";
+}
+
+TEST(ReferenceCache, HostileFilesAreKeyedAsTheLoaderReadsThem) {
+  // tests/data/hostile: truncated GLBs, a URI that is a folder or outside
+  // the scene's folder (/etc/passwd), deep nesting, huge counts. Keying
+  // reads files as the loader does: it never crashes, and it refuses (a
+  // located error) only files the loader refuses too, so a scene that
+  // validates always has a key; one naming a file outside its folder is
+  // refused, not read.
+  int n = 0, keyed = 0;
+  for (const auto& e : std::filesystem::directory_iterator(test::source_path("tests/data/hostile"))) {
+    const std::string path = e.path().string();
+    bool loads = true;
+    try {
+      load_gltf(path);
+    } catch (const Error&) {
+      loads = false;
+    }
+    try {
+      EXPECT_EQ(scene_content_hash(path).size(), 16u) << path;
+      ++keyed;
+    } catch (const Error& err) {
+      EXPECT_FALSE(loads) << path << " loads but has no key: " << err.what();
+      EXPECT_NE(std::string(err.what()).find(e.path().filename().string()), std::string::npos) << err.what();
+    }
+    ++n;
+  }
+  EXPECT_GE(n, 18);
+  EXPECT_GE(keyed, 1);
+  EXPECT_THROW(scene_content_hash(test::source_path("tests/data/hostile/sec_buffer_etc_passwd.gltf")), Error);
+  EXPECT_THROW(scene_content_hash(test::source_path("tests/data/hostile/nope.gltf")), Error);
 }
 
 }  // namespace

@@ -546,7 +546,7 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   sbv::ReferenceCache cache;
   if (!a.reference_cache.empty()) {
     cache.dir = a.reference_cache;
-    cache.scene_key = sbv::scene_content_hash(a.view.scene);
+    cache.scene_key = sbv::scene_content_hash(a.view.scene, g_load_limits);
     vo.reference_cache = &cache;
   }
   // Frames are streamed: images cost per pixel and method once; each frame

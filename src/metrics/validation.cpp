@@ -7,16 +7,15 @@
 #include "trace/reference.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
+#include "scene/gltf_safety.h"
 #include "util/hash.h"
 #include "util/table.h"
 #include "util/version.h"
 
 #include <tbb/parallel_for.h>
 
-#include <cctype>
 #include <chrono>
 #include <cstdio>
-#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -756,60 +755,40 @@ ShardRange shard_range(size_t frames, int index, int count, int history) {
   return r;
 }
 
-namespace {
-
-std::string read_for_key(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw Error({path, ""}, "cannot read it to key the reference cache");
-  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-}
-
-// %XX escapes of a URI decoded (glTF URIs are RFC 3986).
-std::string decode_uri(const std::string& u) {
-  std::string out;
-  for (size_t i = 0; i < u.size(); ++i) {
-    if (u[i] == '%' && i + 2 < u.size() && std::isxdigit((unsigned char)u[i + 1]) && std::isxdigit((unsigned char)u[i + 2])) {
-      out += char(std::stoi(u.substr(i + 1, 2), nullptr, 16));
-      i += 2;
-    } else {
-      out += u[i];
-    }
-  }
-  return out;
-}
-
-}  // namespace
-
 std::string fnv1a_hex(const std::string& text) {
   Fnv1a h;
   h.add(text);
   return h.hex();
 }
 
-std::string scene_content_hash(const std::string& path) {
+std::string scene_content_hash(const std::string& path, const LoadLimits& limits) {
+  // The scene file as the loader reads it, refused as the loader refuses it.
+  const SceneFile file = read_scene_file(path, limits);
+  preflight(file, limits);
   Fnv1a h;
-  std::string text = read_for_key(path);
-  h.add(text);
-  // The JSON of a .gltf, or the JSON chunk of a .glb, for the files it names.
-  if (text.size() >= 20 && text.compare(0, 4, "glTF") == 0) {
-    uint32_t len = 0;
-    std::memcpy(&len, text.data() + 12, 4);
-    text = text.substr(20, std::min<size_t>(len, text.size() - 20));
-  }
-  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
-  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-  if (j.is_object())
-    for (const char* list : {"buffers", "images"}) {
-      if (!j.contains(list) || !j[list].is_array()) continue;
-      for (const nlohmann::json& item : j[list]) {
-        if (!item.is_object() || !item.contains("uri") || !item["uri"].is_string()) continue;
-        const std::string uri = item["uri"].get<std::string>();
-        if (uri.rfind("data:", 0) == 0) continue;
-        h.add(uri);
-        const std::string file = (dir / decode_uri(uri)).string();
-        if (std::filesystem::is_regular_file(file)) h.add(read_for_key(file));
-      }
+  h.add(file.bytes.data(), file.bytes.size());
+  const auto json_begin = file.bytes.begin() + ptrdiff_t(file.json_offset);
+  const nlohmann::json j = nlohmann::json::parse(json_begin, json_begin + ptrdiff_t(file.json_size), nullptr, false);
+  if (!j.is_object()) return h.hex();
+  for (const char* list : {"buffers", "images"}) {
+    if (!j.contains(list) || !j[list].is_array()) continue;
+    for (size_t i = 0; i < j[list].size(); ++i) {
+      const nlohmann::json& item = j[list][i];
+      if (!item.is_object() || !item.contains("uri") || !item["uri"].is_string()) continue;
+      const std::string uri = item["uri"].get<std::string>();
+      if (uri.rfind("data:", 0) == 0) continue;
+      h.add(uri);
+      // The file as the loader resolves and reads it (read_scene_resource).
+      const std::string rel = uri_decode(uri);
+      const std::filesystem::path target =
+          std::filesystem::path(rel).is_absolute() ? std::filesystem::path(rel) : std::filesystem::path(file.dir) / rel;
+      std::vector<unsigned char> bytes;
+      std::string why;
+      if (!read_scene_resource(target.string(), file.dir, limits.allow_outside_uris, limits.max_file_bytes, &bytes, &why))
+        throw Error({path, "/" + std::string(list) + "/" + std::to_string(i) + "/uri"}, why);
+      h.add(bytes.data(), bytes.size());
     }
+  }
   return h.hex();
 }
 

@@ -7,6 +7,7 @@
 #include "metrics/flip.h"
 #include "metrics/gates.h"
 #include "metrics/metrics.h"
+#include "scene/gltf_load.h"
 #include "shade/volume.h"
 #include "util/progress.h"
 
@@ -84,9 +85,11 @@ struct ReferenceCache {
 std::string fnv1a_hex(const std::string& text);
 
 // A digest (16 hex digits, FNV-1a 64) of a glTF file's bytes and of every
-// file its buffers and images name (data: URIs are inside the file).
-// Throws sbv::Error naming the file when it cannot be read.
-std::string scene_content_hash(const std::string& gltf_path);
+// file its buffers and images name (data: URIs are inside the file), each
+// read as the loader reads it under `limits` (inside the scene's folder
+// unless allow_outside_uris, regular files, bounded). Throws sbv::Error
+// (file and JSON pointer) where the loader would refuse the file.
+std::string scene_content_hash(const std::string& gltf_path, const LoadLimits& limits = {});
 
 // The cache key text of one reference frame: sbv version, scene hash,
 // camera, time, size, spp, density model, blend channels.

@@ -49,6 +49,9 @@ bool read_scene_resource(const std::string& abs, const std::string& dir, bool al
 // KHR_lights_punctual); a file may require only these.
 bool extension_supported(const std::string& name);
 
+// Percent-decoding of a URI path (RFC 3986); invalid escapes stay as they are.
+std::string uri_decode(const std::string& s);
+
 // True if `path` names something inside folder `dir` (after resolving
 // `..`, symbolic links and absolute paths).
 bool inside_folder(const std::string& path, const std::string& dir);
