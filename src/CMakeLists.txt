@@ -1,5 +1,9 @@
 # One target per module; the link graph enforces the layering
-# math <- util <- scene <- shade <- trace / io.
+# math <- util <- scene <- shade <- trace / io. The modules are static
+# libraries compiled position-independent, so that libsbv.so (below) is
+# made of the same objects as the sbv executable.
+include(GNUInstallDirs)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 add_library(sbv_math INTERFACE)
 target_include_directories(sbv_math INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -9,9 +13,10 @@ target_compile_definitions(sbv_math INTERFACE GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXP
 add_library(sbv_util STATIC
   util/error.cpp
   util/atomic_file.cpp
-  util/progress.cpp)
+  util/progress.cpp
+  util/version.cpp)
 target_link_libraries(sbv_util PUBLIC sbv_math PRIVATE nlohmann_json::nlohmann_json sbv_warnings)
-target_compile_definitions(sbv_util PUBLIC SBV_VERSION="${PROJECT_VERSION}")
+set_source_files_properties(util/version.cpp PROPERTIES COMPILE_DEFINITIONS SBV_VERSION="${PROJECT_VERSION}")
 
 add_library(sbv_scene STATIC
   scene/scene.cpp
@@ -40,7 +45,10 @@ add_library(sbv_io STATIC
   io/image_io.cpp
   io/heatmap.cpp)
 target_link_libraries(sbv_io PUBLIC sbv_util PRIVATE ${CMAKE_DL_LIBS} sbv_warnings)
-target_compile_definitions(sbv_io PRIVATE SBV_OIIO_MODULE_BUILD_PATH="$<TARGET_FILE:sbv_oiio>")
+# Where an installed sbv finds the module: LIBDIR/sbv, from BINDIR.
+file(RELATIVE_PATH sbv_module_from_bin "/prefix/${CMAKE_INSTALL_BINDIR}" "/prefix/${CMAKE_INSTALL_LIBDIR}/sbv")
+target_compile_definitions(sbv_io PRIVATE SBV_OIIO_MODULE_BUILD_PATH="$<TARGET_FILE:sbv_oiio>"
+  SBV_MODULE_FROM_BIN="${sbv_module_from_bin}")
 add_dependencies(sbv_io sbv_oiio)
 
 
@@ -61,3 +69,55 @@ add_library(sbv_metrics STATIC
 target_link_libraries(sbv_metrics PUBLIC sbv_splat nlohmann_json::nlohmann_json PRIVATE sbv_warnings)
 target_sources(sbv_metrics PRIVATE metrics/budget.cpp metrics/check.cpp metrics/flip.cpp metrics/gates.cpp metrics/merge.cpp metrics/pareto.cpp metrics/scaling.cpp metrics/validation.cpp)
 target_link_libraries(sbv_metrics PUBLIC sbv_trace sbv_util PRIVATE sbv_io TBB::tbb)
+
+# sbv as a library other projects link (README: "The C++ API"): libsbv.so,
+# every module's objects whole, with Embree, TinyGLTF and TBB as private
+# dependencies; its public headers (kSbvPublicHeaders) use only GLM and
+# nlohmann-json. Installed with an exported sbv::sbv target.
+set(sbv_lib_modules sbv_util sbv_scene sbv_shade sbv_io sbv_trace sbv_splat sbv_metrics)
+add_library(sbv_lib SHARED sbv.cpp)
+foreach(m IN LISTS sbv_lib_modules)
+  target_sources(sbv_lib PRIVATE $<TARGET_OBJECTS:${m}>)
+endforeach()
+target_link_libraries(sbv_lib PRIVATE sbv_math embree TBB::tbb TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json
+  ${CMAKE_DL_LIBS} sbv_warnings)
+add_dependencies(sbv_lib ${sbv_lib_modules} sbv_oiio)
+target_link_libraries(sbv_lib INTERFACE glm::glm nlohmann_json::nlohmann_json)
+target_compile_definitions(sbv_lib INTERFACE GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+target_include_directories(sbv_lib INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/sbv>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(sbv_lib PROPERTIES OUTPUT_NAME sbv EXPORT_NAME sbv
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+add_library(sbv::sbv ALIAS sbv_lib)
+
+# The public headers: the scene model and loader, the reference, the
+# renderer, metrics, check and validation, images and the error type, and
+# what they include. tests/consumer checks that the installed set is
+# closed and names no private dependency.
+set(kSbvPublicHeaders
+  sbv.h
+  io/image_io.h
+  math/math.h
+  metrics/check.h metrics/flip.h metrics/gates.h metrics/metrics.h metrics/validation.h
+  scene/animation.h scene/camera.h scene/gltf_load.h scene/scene.h scene/scene_info.h
+  shade/volume.h
+  splat/method.h splat/splat.h
+  trace/reference.h
+  util/error.h util/image.h util/plane.h util/progress.h util/version.h)
+foreach(h IN LISTS kSbvPublicHeaders)
+  get_filename_component(dir "${h}" DIRECTORY)
+  install(FILES ${h} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/sbv/${dir})
+endforeach()
+install(TARGETS sbv_lib EXPORT sbvTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS sbv_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/sbv)
+install(EXPORT sbvTargets NAMESPACE sbv:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sbv)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/sbvConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/sbvConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sbv)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/sbvConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sbvConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/sbvConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sbv)

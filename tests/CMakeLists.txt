@@ -24,7 +24,15 @@ add_executable(sbv_tests
 target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_report sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
-gtest_discover_tests(sbv_tests DISCOVERY_TIMEOUT 60)
+# Under ASan the suite keeps the leak check, with TLS left out of its root
+# set and the blocks other libraries keep there suppressed (lsan.supp says
+# why); cli.leak_check_is_live shows a leak is still reported.
+if(SBV_SANITIZE)
+  set(sbv_lsan_options "LSAN_OPTIONS=use_tls=0:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
+  gtest_discover_tests(sbv_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${sbv_lsan_options}")
+else()
+  gtest_discover_tests(sbv_tests DISCOVERY_TIMEOUT 60)
+endif()
 
 # The committed scenes are exactly what the generator writes.
 add_test(NAME scenes.regenerate
@@ -192,6 +200,12 @@ add_test(NAME determinism.validate_outputs COMMAND ${CMAKE_COMMAND} -DSBV=$<TARG
   "-DARGS=validate;${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf;--size;64x64" -DOUT=${CMAKE_CURRENT_BINARY_DIR}/det_val
   "-DFILES=spherical/render.exr;spherical/error.exr;planar/alpha_error.png;reference.exr" -P ${CMAKE_CURRENT_SOURCE_DIR}/same_bytes.cmake)
 
+# The installed package, used from outside (README: "The C++ API").
+add_test(NAME api.consumer
+  COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/consumer
+          -DSCENE=${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf -DCXX=${CMAKE_CXX_COMPILER} -DSANITIZE=${SBV_SANITIZE}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer.cmake)
+
 # The numerical stress suite (README: Numerical stress): its own label.
 add_test(NAME stress.reference COMMAND sbv stress)
 set_tests_properties(stress.reference PROPERTIES LABELS stress)
@@ -202,10 +216,17 @@ set_tests_properties(stress.reference PROPERTIES LABELS stress)
 # in ScanRangeForPointers) in sbv processes that loaded OpenImageIO's
 # dependencies, depending on the heap's layout (deterministically for some
 # image sizes on Debian 12). The GoogleTest suite, which runs the same
-# library code, keeps the leak check.
+# library code, keeps the leak check (see lsan.supp).
 if(SBV_SANITIZE)
   get_directory_property(sbv_process_tests TESTS)
   foreach(t IN LISTS sbv_process_tests)
     set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
   endforeach()
+  # Negative control for the suite's leak check: a test that leaks after
+  # loading the image module must be reported.
+  add_test(NAME cli.leak_check_is_live
+    COMMAND sbv_tests --gtest_also_run_disabled_tests --gtest_filter=LeakCheck.DISABLED_ALeakAfterLoadingImagesIsReported)
+  set_tests_properties(cli.leak_check_is_live PROPERTIES
+    ENVIRONMENT "${sbv_lsan_options};ASAN_OPTIONS=abort_on_error=0:detect_leaks=1"
+    PASS_REGULAR_EXPRESSION "LeakSanitizer: detected memory leaks.*in TestBody [^\n]*tests/test_check.cpp")
 endif()

@@ -316,5 +316,20 @@ TEST(Conventions, CameraExportReproducesSbvsRays) {
   EXPECT_EQ(particles_json(scene, 0, 0.0, kW, kH).size(), n);
 }
 
+// Run only by cli.leak_check_is_live in the ASan build, which passes when
+// LeakSanitizer reports this leak: the suite's leak options (TLS left out
+// of the root set, other libraries' blocks suppressed) still catch one of
+// sbv's, in a process that has loaded the image module.
+TEST(LeakCheck, DISABLED_ALeakAfterLoadingImagesIsReported) {
+  const std::string path = test::scratch_dir() + "/leak.exr";
+  const ChannelImage img{4, 4, {"R"}, std::vector<float>(16, 0.5f)};
+  write_exr(path, img);
+  EXPECT_EQ(read_image(path).width, 4);
+  static int* volatile lost;
+  lost = new int[64];  // never freed, and the last pointer to it is dropped
+  EXPECT_NE(lost, nullptr);
+  lost = nullptr;
+}
+
 }  // namespace
 }  // namespace sbv

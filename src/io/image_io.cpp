@@ -11,6 +11,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <string>
+#include <vector>
 
 namespace sbv {
 
@@ -25,7 +27,22 @@ std::string executable_dir() {
   return slash == std::string::npos ? "." : p.substr(0, slash);
 }
 
-const ImageBackend* load_backend() {
+// The folder of the file that holds this code: the sbv executable, or
+// libsbv.so where another program links sbv's library.
+std::string code_dir() {
+  Dl_info info{};
+  if (!dladdr(reinterpret_cast<const void*>(&code_dir), &info) || !info.dli_fname) return executable_dir();
+  const std::string p = info.dli_fname;
+  const size_t slash = p.rfind('/');
+  return slash == std::string::npos ? "." : p.substr(0, slash);
+}
+
+struct LoadedBackend {
+  const ImageBackend* backend;
+  std::string path;
+};
+
+LoadedBackend load_backend() {
   std::string errors;  // one line per path tried
   auto attempt = [&](const std::string& path) -> const ImageBackend* {
     void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
@@ -43,20 +60,31 @@ const ImageBackend* load_backend() {
     }
     return b;  // never closed: the process keeps it
   };
-  if (const char* env = std::getenv("SBV_OIIO_MODULE"))
-    if (const ImageBackend* b = attempt(env)) return b;
-  const std::string dir = executable_dir();
-  for (const std::string& p : {dir + "/libsbv_oiio.so", dir + "/../lib/sbv/libsbv_oiio.so", std::string(SBV_OIIO_MODULE_BUILD_PATH)})
-    if (const ImageBackend* b = attempt(p)) return b;
+  std::vector<std::string> paths;
+  if (const char* env = std::getenv("SBV_OIIO_MODULE")) paths.push_back(env);
+  // Installed: bin/sbv finds LIBDIR/sbv/ (SBV_MODULE_FROM_BIN is the path
+  // between them), LIBDIR/libsbv.so its own sbv/ folder; in the build
+  // tree, the module where CMake built it.
+  const std::string exe = executable_dir(), code = code_dir();
+  paths.push_back(exe + "/libsbv_oiio.so");
+  paths.push_back(exe + "/" SBV_MODULE_FROM_BIN "/libsbv_oiio.so");
+  if (code != exe) paths.push_back(code + "/sbv/libsbv_oiio.so");
+  paths.push_back(SBV_OIIO_MODULE_BUILD_PATH);
+  for (const std::string& p : paths)
+    if (const ImageBackend* b = attempt(p)) return {b, p};
   throw Error({"libsbv_oiio.so", ""}, "cannot load sbv's image module (OpenImageIO); tried:" + errors);
+}
+
+const LoadedBackend& loaded_backend() {
+  static const LoadedBackend b = load_backend();
+  return b;
 }
 
 }  // namespace
 
-const ImageBackend& image_backend() {
-  static const ImageBackend* b = load_backend();
-  return *b;
-}
+const ImageBackend& image_backend() { return *loaded_backend().backend; }
+
+const std::string& image_module_path() { return loaded_backend().path; }
 
 void write_exr(const std::string& path, const ChannelImage& img, const ExrProvenance* provenance) {
   image_backend().write_exr(path, img, provenance);

@@ -42,6 +42,10 @@ std::string image_attribute(const std::string& path, const std::string& name);
 // Values are clamped to [0, 1] after encoding.
 void write_png_srgb(const std::string& path, int width, int height, const std::vector<float>& rgb);
 
+// The image module's file, loading it if no image was read or written yet
+// (throws sbv::Error listing the paths tried where none loads).
+const std::string& image_module_path();
+
 // sRGB transfer function (IEC 61966-2-1), linear -> encoded.
 float linear_to_srgb(float c);
 

@@ -1,5 +1,7 @@
 #include "metrics/flip.h"
 
+#include "util/parallel.h"
+
 #include <algorithm>
 #include <cmath>
 

@@ -4,6 +4,7 @@
 #include "shade/shade.h"
 #include "splat/passes.h"
 #include "splat/raster.h"
+#include "util/parallel.h"
 #include "util/plane.h"
 #include "util/error.h"
 

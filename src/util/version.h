@@ -3,6 +3,6 @@
 
 namespace sbv {
 
-inline const char* sbv_version() { return SBV_VERSION; }
+const char* sbv_version();
 
 }  // namespace sbv
