@@ -121,7 +121,7 @@ struct Builder {
   struct Particles {
     std::vector<vec3> p;
     std::vector<double> r, tau, albedo, temperature;
-    std::vector<vec3> detail_at;  // _DETAIL: u, v offset, start time (with `detail` extras)
+    std::vector<vec3> detail_at;  // _SBV_DETAIL: u, v offset, start time (with `detail`)
   };
 
   // A morph target of a particle primitive: per-particle deltas, each list
@@ -131,7 +131,8 @@ struct Builder {
     std::vector<double> r, tau, albedo, temperature;
   };
 
-  // `detail`: the primitive's extras.detail (README: Particle schema), or null.
+  // A POINTS primitive with the SBV_particles extension (README: Particle
+  // schema); `detail`: its extension's detail object, or null.
   int add_particles(const std::string& name, const std::string& kind, double g, const Particles& ps, const json& detail = nullptr,
                     const std::vector<ParticleTarget>& targets = {}) {
     std::vector<float> pos, rad, den, alb, tem, det;
@@ -143,13 +144,14 @@ struct Builder {
       if (!ps.temperature.empty()) tem.push_back(float(ps.temperature[i]));
       if (!ps.detail_at.empty()) det.insert(det.end(), {float(ps.detail_at[i].x), float(ps.detail_at[i].y), float(ps.detail_at[i].z)});
     }
-    json attrs = {{"POSITION", add_floats(pos, 3)}, {"_RADIUS", add_floats(rad, 1)}, {"_DENSITY", add_floats(den, 1)}};
-    if (!alb.empty()) attrs["_ALBEDO"] = add_floats(alb, 1);
-    if (!tem.empty()) attrs["_TEMPERATURE"] = add_floats(tem, 1);
-    if (!det.empty()) attrs["_DETAIL"] = add_floats(det, 3);
-    json extras = {{"kind", kind}, {"g", g}};
-    if (!detail.is_null()) extras["detail"] = detail;
-    json prim = {{"attributes", attrs}, {"mode", 0}, {"extras", extras}};
+    json attrs = {{"POSITION", add_floats(pos, 3)}, {"_SBV_RADIUS", add_floats(rad, 1)}, {"_SBV_DENSITY", add_floats(den, 1)}};
+    if (!alb.empty()) attrs["_SBV_ALBEDO"] = add_floats(alb, 1);
+    if (!tem.empty()) attrs["_SBV_TEMPERATURE"] = add_floats(tem, 1);
+    if (!det.empty()) attrs["_SBV_DETAIL"] = add_floats(det, 3);
+    json params = {{"kind", kind}, {"g", g}};
+    if (!detail.is_null()) params["detail"] = detail;
+    json prim = {{"attributes", attrs}, {"mode", 0}, {"extensions", {{"SBV_particles", params}}}};
+    use_extension("SBV_particles");
     for (const ParticleTarget& t : targets) {
       auto scalars = [&](const std::vector<double>& v) {
         std::vector<float> f(v.begin(), v.end());
@@ -161,10 +163,10 @@ struct Builder {
         for (const vec3& d : t.p) f.insert(f.end(), {float(d.x), float(d.y), float(d.z)});
         jt["POSITION"] = add_floats(f, 3);
       }
-      if (!t.r.empty()) jt["_RADIUS"] = scalars(t.r);
-      if (!t.tau.empty()) jt["_DENSITY"] = scalars(t.tau);
-      if (!t.albedo.empty()) jt["_ALBEDO"] = scalars(t.albedo);
-      if (!t.temperature.empty()) jt["_TEMPERATURE"] = scalars(t.temperature);
+      if (!t.r.empty()) jt["_SBV_RADIUS"] = scalars(t.r);
+      if (!t.tau.empty()) jt["_SBV_DENSITY"] = scalars(t.tau);
+      if (!t.albedo.empty()) jt["_SBV_ALBEDO"] = scalars(t.albedo);
+      if (!t.temperature.empty()) jt["_SBV_TEMPERATURE"] = scalars(t.temperature);
       prim["targets"].push_back(jt);
     }
     doc["meshes"].push_back({{"name", name}, {"primitives", {prim}}});
@@ -184,9 +186,17 @@ struct Builder {
     doc["extensions"]["KHR_lights_punctual"]["lights"] = {{{"name", "sun"}, {"type", "directional"}, {"intensity", intensity},
                                                            {"color", {1.0, 0.97, 0.9}}}};
     add_node({{"name", "sun"}, {"rotation", {q.x, q.y, q.z, q.w}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+    use_extension("KHR_lights_punctual");
+  }
+
+  // Lists `name` in extensionsUsed (once; never in extensionsRequired, so
+  // other viewers still load the file).
+  void use_extension(const std::string& name) {
     auto& used = doc["extensionsUsed"];
     if (!used.is_array()) used = json::array();
-    used.push_back("KHR_lights_punctual");
+    for (const auto& u : used)
+      if (u == name) return;
+    used.push_back(name);
   }
 
   std::string finish() {

@@ -20,7 +20,8 @@ add_executable(sbv_tests
   test_morph.cpp
   test_pareto.cpp
   test_shard.cpp
-  test_progress.cpp)
+  test_progress.cpp
+  test_particle_schema.cpp)
 target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_report sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
@@ -73,6 +74,11 @@ find_package(Python3 COMPONENTS Interpreter)
 add_test(NAME schemas.outputs
   COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DPY=${Python3_EXECUTABLE} -DSRC=${PROJECT_SOURCE_DIR}
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/schemas -P ${CMAKE_CURRENT_SOURCE_DIR}/schemas.cmake)
+
+# The bundled scenes' particles conform to the SBV_particles extension's
+# JSON Schema (scenes/extensions/SBV_particles).
+add_test(NAME schemas.particles_extension
+  COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scenes/extensions/SBV_particles/check_scenes.py ${_bundled_scenes})
 
 # The README's method table is the method table's own print.
 add_test(NAME readme.methods

@@ -19,7 +19,7 @@ using scenes::Builder;
 using scenes::json;
 
 // Accessors: 0 quad POSITION, 1 NORMAL, 2 indices; 3 particle POSITION,
-// 4 _RADIUS, 5 _DENSITY, 6 _ALBEDO. Meshes: 0 quad, 1 particles.
+// 4 _SBV_RADIUS, 5 _SBV_DENSITY, 6 _SBV_ALBEDO. Meshes: 0 quad, 1 particles.
 // Nodes: 0 quad, 1 particles, 2 camera. Buffer views match accessors.
 std::string make_file(const std::function<void(Builder&)>& breakit) {
   Builder b(scenes::new_doc());
@@ -90,36 +90,67 @@ TEST(BadInput, NonFinitePosition) {
 }
 
 TEST(BadInput, RadiusDensityAlbedoOutOfRange) {
-  expect_error("radius0", [](Builder& b) { put_float(b, 4, 2, 0.0f); }, "/meshes/1/primitives/0/attributes/_RADIUS", "particle 2");
-  expect_error("radiusneg", [](Builder& b) { put_float(b, 4, 0, -1.0f); }, "/meshes/1/primitives/0/attributes/_RADIUS", "> 0");
+  expect_error("radius0", [](Builder& b) { put_float(b, 4, 2, 0.0f); }, "/meshes/1/primitives/0/attributes/_SBV_RADIUS", "particle 2");
+  expect_error("radiusneg", [](Builder& b) { put_float(b, 4, 0, -1.0f); }, "/meshes/1/primitives/0/attributes/_SBV_RADIUS", "> 0");
   expect_error("radiusinf", [](Builder& b) { put_float(b, 4, 0, std::numeric_limits<float>::infinity()); },
-               "/meshes/1/primitives/0/attributes/_RADIUS");
-  expect_error("density", [](Builder& b) { put_float(b, 5, 1, -0.5f); }, "/meshes/1/primitives/0/attributes/_DENSITY", ">= 0");
-  expect_error("albedo", [](Builder& b) { put_float(b, 6, 0, 1.5f); }, "/meshes/1/primitives/0/attributes/_ALBEDO", "[0, 1]");
+               "/meshes/1/primitives/0/attributes/_SBV_RADIUS");
+  expect_error("density", [](Builder& b) { put_float(b, 5, 1, -0.5f); }, "/meshes/1/primitives/0/attributes/_SBV_DENSITY", ">= 0");
+  expect_error("albedo", [](Builder& b) { put_float(b, 6, 0, 1.5f); }, "/meshes/1/primitives/0/attributes/_SBV_ALBEDO", "[0, 1]");
 }
 
 TEST(BadInput, UnknownOrMissingParticleKind) {
-  expect_error("kind", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extras"]["kind"] = "plasma"; },
-               "/meshes/1/primitives/0/extras/kind", "plasma");
-  expect_error("nokind", [](Builder& b) { b.doc["meshes"][1]["primitives"][0].erase("extras"); },
-               "/meshes/1/primitives/0/extras/kind");
-  expect_error("g", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extras"]["g"] = 1.0; },
-               "/meshes/1/primitives/0/extras/g");
+  expect_error("kind", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extensions"]["SBV_particles"]["kind"] = "plasma"; },
+               "/meshes/1/primitives/0/extensions/SBV_particles/kind", "plasma");
+  expect_error("nokind", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extensions"]["SBV_particles"].erase("kind"); },
+               "/meshes/1/primitives/0/extensions/SBV_particles/kind");
+  expect_error("g", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extensions"]["SBV_particles"]["g"] = 1.0; },
+               "/meshes/1/primitives/0/extensions/SBV_particles/g");
+}
+
+TEST(BadInput, ParticleParametersInEitherForm) {
+  // The extension's value must be an object.
+  expect_error("ext_not_object", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extensions"]["SBV_particles"] = 3; },
+               "/meshes/1/primitives/0/extensions/SBV_particles", "object");
+  // The deprecated extras form: errors point into extras and at its names.
+  auto to_extras = [](Builder& b) {
+    json& prim = b.doc["meshes"][1]["primitives"][0];
+    prim["extras"] = prim["extensions"]["SBV_particles"];
+    prim.erase("extensions");
+    json attrs = json::object();
+    for (auto it = prim["attributes"].begin(); it != prim["attributes"].end(); ++it)
+      attrs[it.key().rfind("_SBV_", 0) == 0 ? "_" + it.key().substr(5) : it.key()] = it.value();
+    prim["attributes"] = attrs;
+  };
+  expect_error("extras_kind", [&](Builder& b) {
+    to_extras(b);
+    b.doc["meshes"][1]["primitives"][0]["extras"]["kind"] = "plasma";
+  }, "/meshes/1/primitives/0/extras/kind", "plasma");
+  expect_error("extras_radius", [&](Builder& b) {
+    to_extras(b);
+    put_float(b, 4, 2, 0.0f);
+  }, "/meshes/1/primitives/0/attributes/_RADIUS", "particle 2");
+  // The extension's attributes are its own: a plain _RADIUS beside the
+  // extension is not its radius.
+  expect_error("ext_plain_names", [&](Builder& b) {
+    to_extras(b);
+    json& prim = b.doc["meshes"][1]["primitives"][0];
+    prim["extensions"]["SBV_particles"] = prim["extras"];
+  }, "/meshes/1/primitives/0/attributes", "_SBV_RADIUS");
 }
 
 TEST(BadInput, FireNeedsTemperature) {
-  expect_error("fire", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extras"]["kind"] = "fire"; },
-               "/meshes/1/primitives/0/attributes", "_TEMPERATURE");
+  expect_error("fire", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extensions"]["SBV_particles"]["kind"] = "fire"; },
+               "/meshes/1/primitives/0/attributes", "_SBV_TEMPERATURE");
 }
 
 // A detail texture on the particles: a 4-frame 8 x 2 atlas (data URI) and
-// per-particle _DETAIL; each test breaks one part of it.
+// per-particle _SBV_DETAIL; each test breaks one part of it.
 void add_detail(Builder& b, int width = 8) {
   std::vector<uint8_t> grey(size_t(width) * 2, 128);
   b.doc["images"] = {{{"uri", "data:image/png;base64," + scenes::base64(scenes::png_grey8(width, 2, grey))}}};
   auto& prim = b.doc["meshes"][1]["primitives"][0];
-  prim["extras"]["detail"] = {{"image", 0}, {"frames", 4}, {"fps", 2.0}};
-  prim["attributes"]["_DETAIL"] = b.add_floats({0.1f, 0.2f, 0.0f, 0.3f, 0.4f, 1.0f, 0.5f, 0.6f, 2.0f}, 3);
+  prim["extensions"]["SBV_particles"]["detail"] = {{"image", 0}, {"frames", 4}, {"fps", 2.0}};
+  prim["attributes"]["_SBV_DETAIL"] = b.add_floats({0.1f, 0.2f, 0.0f, 0.3f, 0.4f, 1.0f, 0.5f, 0.6f, 2.0f}, 3);
 }
 
 TEST(BadInput, DetailTexturesSayWhatIsWrong) {
@@ -133,32 +164,32 @@ TEST(BadInput, DetailTexturesSayWhatIsWrong) {
   const std::string prim = "/meshes/1/primitives/0";
   expect_error("detail_noattr", [](Builder& b) {
     add_detail(b);
-    b.doc["meshes"][1]["primitives"][0]["attributes"].erase("_DETAIL");
-  }, prim + "/attributes", "_DETAIL");
+    b.doc["meshes"][1]["primitives"][0]["attributes"].erase("_SBV_DETAIL");
+  }, prim + "/attributes", "_SBV_DETAIL");
   expect_error("detail_noextras", [](Builder& b) {
     add_detail(b);
-    b.doc["meshes"][1]["primitives"][0]["extras"].erase("detail");
-  }, prim + "/attributes/_DETAIL", "extras.detail");
+    b.doc["meshes"][1]["primitives"][0]["extensions"]["SBV_particles"].erase("detail");
+  }, prim + "/attributes/_SBV_DETAIL", "SBV_particles.detail");
   expect_error("detail_image", [](Builder& b) {
     add_detail(b);
-    b.doc["meshes"][1]["primitives"][0]["extras"]["detail"]["image"] = 3;
-  }, prim + "/extras/detail/image", "image");
+    b.doc["meshes"][1]["primitives"][0]["extensions"]["SBV_particles"]["detail"]["image"] = 3;
+  }, prim + "/extensions/SBV_particles/detail/image", "image");
   expect_error("detail_frames", [](Builder& b) {
     add_detail(b, 9);
     (void)b;
   }, "/images/0", "divisible");
   expect_error("detail_t1", [](Builder& b) {
     add_detail(b);
-    b.doc["meshes"][1]["primitives"][0]["extras"]["detail"]["T1"] = 500.0;
-  }, prim + "/extras/detail/T1", "fire");
+    b.doc["meshes"][1]["primitives"][0]["extensions"]["SBV_particles"]["detail"]["T1"] = 500.0;
+  }, prim + "/extensions/SBV_particles/detail/T1", "fire");
   expect_error("detail_amplitude", [](Builder& b) {
     add_detail(b);
-    b.doc["meshes"][1]["primitives"][0]["extras"]["detail"]["amplitude"] = 2.0;
-  }, prim + "/extras/detail/amplitude", "[0, 1]");
+    b.doc["meshes"][1]["primitives"][0]["extensions"]["SBV_particles"]["detail"]["amplitude"] = 2.0;
+  }, prim + "/extensions/SBV_particles/detail/amplitude", "[0, 1]");
   expect_error("detail_count", [](Builder& b) {
     add_detail(b);
-    b.doc["meshes"][1]["primitives"][0]["attributes"]["_DETAIL"] = b.add_floats({0.1f, 0.2f, 0.0f}, 3);
-  }, prim + "/attributes/_DETAIL", "POSITION has 3");
+    b.doc["meshes"][1]["primitives"][0]["attributes"]["_SBV_DETAIL"] = b.add_floats({0.1f, 0.2f, 0.0f}, 3);
+  }, prim + "/attributes/_SBV_DETAIL", "POSITION has 3");
   // An image that does not decode fails the file (the glTF reader's
   // message names the image).
   expect_error("detail_bad_image", [](Builder& b) {
@@ -204,11 +235,11 @@ TEST(BadInput, AnimationOutputCountMismatch) {
   }, "/accessors/8/count", "3 keys");
 }
 
-// A morph target on the particles (accessor 7: _RADIUS deltas, 3 values),
+// A morph target on the particles (accessor 7: _SBV_RADIUS deltas, 3 values),
 // its weight animated on node 1; each case breaks one part of it.
 void add_morph(Builder& b) {
   auto& prim = b.doc["meshes"][1]["primitives"][0];
-  prim["targets"] = {{{"_RADIUS", b.add_floats({0.1f, 0.2f, 0.3f}, 1)}}};
+  prim["targets"] = {{{"_SBV_RADIUS", b.add_floats({0.1f, 0.2f, 0.3f}, 1)}}};
 }
 
 TEST(BadInput, MorphTargetsSayWhatIsWrong) {
@@ -217,16 +248,16 @@ TEST(BadInput, MorphTargetsSayWhatIsWrong) {
   EXPECT_EQ(good.nodes[1].weights, std::vector<double>{0.0});  // no weights given: 0 per target
   expect_error("morph_count", [](Builder& b) {
     add_morph(b);
-    b.doc["meshes"][1]["primitives"][0]["targets"][0]["_DENSITY"] = b.add_floats({1.0f, 2.0f}, 1);
-  }, "/meshes/1/primitives/0/targets/0/_DENSITY", "has 2 values but POSITION has 3");
+    b.doc["meshes"][1]["primitives"][0]["targets"][0]["_SBV_DENSITY"] = b.add_floats({1.0f, 2.0f}, 1);
+  }, "/meshes/1/primitives/0/targets/0/_SBV_DENSITY", "has 2 values but POSITION has 3");
   expect_error("morph_nan", [](Builder& b) {
     add_morph(b);
     put_float(b, 7, 1, std::numeric_limits<float>::quiet_NaN());
-  }, "/meshes/1/primitives/0/targets/0/_RADIUS", "particle 1 has a non-finite delta");
+  }, "/meshes/1/primitives/0/targets/0/_SBV_RADIUS", "particle 1 has a non-finite delta");
   expect_error("morph_temperature", [](Builder& b) {
     add_morph(b);
-    b.doc["meshes"][1]["primitives"][0]["targets"][0]["_TEMPERATURE"] = b.add_floats({1.0f, 2.0f, 3.0f}, 1);
-  }, "/meshes/1/primitives/0/targets/0/_TEMPERATURE", "needs the primitive's _TEMPERATURE");
+    b.doc["meshes"][1]["primitives"][0]["targets"][0]["_SBV_TEMPERATURE"] = b.add_floats({1.0f, 2.0f, 3.0f}, 1);
+  }, "/meshes/1/primitives/0/targets/0/_SBV_TEMPERATURE", "needs the primitive's _SBV_TEMPERATURE");
   expect_error("morph_weights", [](Builder& b) {
     add_morph(b);
     b.doc["nodes"][1]["weights"] = {0.5, 0.5};

@@ -23,8 +23,8 @@ float channel(const ChannelImage& img, int x, int y, const char* name) {
 
 // Two particles, two targets:
 //   base      p0 (0,0,0) r 1 tau 1 T 1000;  p1 (2,0,0) r 0.5 tau 2 T 1200
-//   target 0  POSITION (0,1,0),(0,0,1)  _RADIUS +1,-1  _TEMPERATURE -500,-500
-//   target 1  _DENSITY -1,+1  _ALBEDO +1,+1
+//   target 0  POSITION (0,1,0),(0,0,1)  _SBV_RADIUS +1,-1  _SBV_TEMPERATURE -500,-500
+//   target 1  _SBV_DENSITY -1,+1  _SBV_ALBEDO +1,+1
 // Nodes: 0 takes the mesh's weights (0.5, 0.25); 1 has its own (1, -2);
 // 2 is animated LINEAR (0, 0) -> (1, 1) over [0, 2]; 3 STEP (0, 1) then
 // (1, 0) at t = 1; 4 CUBICSPLINE with zero tangents from (0, 0) to (1, 2).
@@ -122,7 +122,7 @@ TEST_F(Morph, AParticleMorphedToNoRadiusIsNotDrawn) {
 }
 
 // One sphere at the origin (r 1, tau 1); target: POSITION (0, 0, -1),
-// _RADIUS +1, _DENSITY +1; its weight goes 0 -> 1 over [0, 2]. The camera
+// _SBV_RADIUS +1, _SBV_DENSITY +1; its weight goes 0 -> 1 over [0, 2]. The camera
 // at z = 5 looks down -Z: the centre pixel's chord is 2 r.
 Scene growing_sphere() {
   Builder b(scenes::new_doc());

@@ -20,6 +20,23 @@ namespace {
 
 std::string idx_path(const std::string& base, size_t i) { return base + "/" + std::to_string(i); }
 
+// The two spellings of the particle schema (README: Particle schema): the
+// SBV_particles extension, with its attributes named under it and its
+// parameters in the primitive's extensions.SBV_particles, and the older
+// form in extras with plain underscore attributes, still read (with a
+// warning) for a deprecation period.
+struct ParticleSchema {
+  const char* params;  // where the parameters object is, below the primitive
+  const char* radius;
+  const char* density;
+  const char* albedo;
+  const char* temperature;
+  const char* detail;
+};
+const ParticleSchema kExtensionSchema{"/extensions/SBV_particles", "_SBV_RADIUS", "_SBV_DENSITY", "_SBV_ALBEDO",
+                                      "_SBV_TEMPERATURE", "_SBV_DETAIL"};
+const ParticleSchema kExtrasSchema{"/extras", "_RADIUS", "_DENSITY", "_ALBEDO", "_TEMPERATURE", "_DETAIL"};
+
 // Object-space coordinates beyond this are refused: they cannot be placed
 // for float traversal or rasterisation (README: Bad input).
 constexpr double kMaxVertexCoordinate = 1e15;
@@ -510,7 +527,16 @@ struct Loader {
     return id;
   }
 
-  void load_particles(int node, int mi, int pi) {
+  // A POINTS primitive in the extension's form: it has the extension, or
+  // an attribute named under it.
+  static bool uses_particle_extension(const tinygltf::Primitive& prim) {
+    if (prim.extensions.count("SBV_particles")) return true;
+    for (const auto& a : prim.attributes)
+      if (a.first.rfind("_SBV_", 0) == 0) return true;
+    return false;
+  }
+
+  void load_particles(int node, int mi, int pi, const ParticleSchema& sc) {
     const auto& prim = model.meshes[mi].primitives[pi];
     const std::string path = idx_path(idx_path("/meshes", size_t(mi)) + "/primitives", size_t(pi));
     ParticleSystem ps;
@@ -518,24 +544,29 @@ struct Loader {
     ps.node = node;
     ps.gltf_mesh = mi;
     ps.gltf_primitive = pi;
-    // Kind and phase parameter from the primitive's extras.
-    const auto& ex = prim.extras;
+    // Kind and phase parameter from the schema's parameters object.
+    const bool extension = &sc == &kExtensionSchema;
+    const std::string params = path + sc.params;
+    // (tinygltf drops an extension whose value is not an object.)
+    if (extension && !prim.extensions.count("SBV_particles"))
+      fail(params, "expected an object {\"kind\", \"g\", \"detail\"} (the primitive has _SBV_ attributes)");
+    const tinygltf::Value& ex = extension ? prim.extensions.at("SBV_particles") : prim.extras;
     if (!ex.IsObject() || !ex.Has("kind") || !ex.Get("kind").IsString())
-      fail(path + "/extras/kind", "expected the particle kind: \"smoke\", \"dust\" or \"fire\"");
+      fail(params + "/kind", "expected the particle kind: \"smoke\", \"dust\" or \"fire\"");
     const std::string kind = ex.Get("kind").Get<std::string>();
     if (kind == "smoke") ps.kind = ParticleKind::smoke;
     else if (kind == "dust") ps.kind = ParticleKind::dust;
     else if (kind == "fire") ps.kind = ParticleKind::fire;
-    else fail(path + "/extras/kind", "unknown particle kind \"" + kind + "\"; expected \"smoke\", \"dust\" or \"fire\"");
+    else fail(params + "/kind", "unknown particle kind \"" + kind + "\"; expected \"smoke\", \"dust\" or \"fire\"");
     if (ex.Has("g")) {
-      if (!ex.Get("g").IsNumber()) fail(path + "/extras/g", "expected a number in (-1, 1)");
+      if (!ex.Get("g").IsNumber()) fail(params + "/g", "expected a number in (-1, 1)");
       ps.g = ex.Get("g").GetNumberAsDouble();
-      if (!(ps.g > -1.0 && ps.g < 1.0)) fail(path + "/extras/g", "phase parameter g must lie in (-1, 1)");
+      if (!(ps.g > -1.0 && ps.g < 1.0)) fail(params + "/g", "phase parameter g must lie in (-1, 1)");
     }
-    auto attr = [&](const char* name, bool required) -> int {
+    auto attr = [&](const std::string& name, bool required) -> int {
       auto it = prim.attributes.find(name);
       if (it == prim.attributes.end()) {
-        if (required) fail(path + "/attributes", std::string("particles need a ") + name + " attribute");
+        if (required) fail(path + "/attributes", "particles need a " + name + " attribute");
         return -1;
       }
       return it->second;
@@ -544,7 +575,7 @@ struct Loader {
     const std::string apos = path + "/attributes/POSITION";
     std::vector<double> p = read_accessor(attr("POSITION", true), apos, {TINYGLTF_TYPE_VEC3}, &n);
     const size_t count = p.size() / 3;
-    auto scalar_attr = [&](const char* name, bool required, auto&& valid, const char* expected) {
+    auto scalar_attr = [&](const std::string& name, bool required, auto&& valid, const char* expected) {
       std::vector<double> v;
       const int a = attr(name, required);
       if (a < 0) return v;
@@ -563,10 +594,10 @@ struct Loader {
       if (!std::isfinite(p[3 * i]) || !std::isfinite(p[3 * i + 1]) || !std::isfinite(p[3 * i + 2]))
         fail(apos, "particle " + std::to_string(i) + " has a non-finite position");
     }
-    ps.radius = scalar_attr("_RADIUS", true, [](double r) { return std::isfinite(r) && r > 0; }, "a finite radius > 0");
-    ps.density = scalar_attr("_DENSITY", true, [](double t) { return std::isfinite(t) && t >= 0; }, "a finite density >= 0");
-    ps.albedo = scalar_attr("_ALBEDO", false, [](double a) { return a >= 0 && a <= 1; }, "an albedo in [0, 1]");
-    ps.temperature = scalar_attr("_TEMPERATURE", false, [](double t) { return std::isfinite(t) && t > 0; }, "a temperature > 0 K");
+    ps.radius = scalar_attr(sc.radius, true, [](double r) { return std::isfinite(r) && r > 0; }, "a finite radius > 0");
+    ps.density = scalar_attr(sc.density, true, [](double t) { return std::isfinite(t) && t >= 0; }, "a finite density >= 0");
+    ps.albedo = scalar_attr(sc.albedo, false, [](double a) { return a >= 0 && a <= 1; }, "an albedo in [0, 1]");
+    ps.temperature = scalar_attr(sc.temperature, false, [](double t) { return std::isfinite(t) && t > 0; }, "a temperature > 0 K");
     if (ps.albedo.empty()) {
       // Defaults from the article: smoke a = 0.2, dust a = 0.95; fire is a
       // pure emitter (a = 0).
@@ -574,10 +605,12 @@ struct Loader {
       ps.albedo.assign(count, a);
     }
     if (ps.kind == ParticleKind::fire && ps.temperature.empty())
-      fail(path + "/attributes", "fire particles need a _TEMPERATURE attribute (kelvin)");
-    if (ex.Has("detail")) load_detail(ex.Get("detail"), path, count, attr("_DETAIL", true), ps);
-    else if (attr("_DETAIL", false) >= 0) fail(path + "/attributes/_DETAIL", "a _DETAIL attribute needs extras.detail (the texture)");
-    for (size_t k = 0; k < prim.targets.size(); ++k) ps.targets.push_back(load_particle_target(prim, ps, k, path));
+      fail(path + "/attributes", std::string("fire particles need a ") + sc.temperature + " attribute (kelvin)");
+    if (ex.Has("detail")) load_detail(ex.Get("detail"), params + "/detail", path, sc, count, attr(sc.detail, true), ps);
+    else if (attr(sc.detail, false) >= 0)
+      fail(path + "/attributes/" + sc.detail, std::string("a ") + sc.detail + " attribute needs " + (extension ? "SBV_particles" : "extras") +
+                                                   ".detail (the texture)");
+    for (size_t k = 0; k < prim.targets.size(); ++k) ps.targets.push_back(load_particle_target(prim, ps, k, path, sc));
     scene.particles.push_back(std::move(ps));
   }
 
@@ -585,7 +618,8 @@ struct Loader {
   // _DENSITY, _ALBEDO and _TEMPERATURE, each optional, each one per particle
   // (README: Particle schema). A delta of an attribute the primitive does
   // not have would morph a default; _TEMPERATURE needs the attribute.
-  ParticleMorphTarget load_particle_target(const tinygltf::Primitive& prim, const ParticleSystem& ps, size_t k, const std::string& path) {
+  ParticleMorphTarget load_particle_target(const tinygltf::Primitive& prim, const ParticleSystem& ps, size_t k, const std::string& path,
+                                           const ParticleSchema& sc) {
     const std::string tpath = idx_path(path + "/targets", k);
     const size_t count = ps.positions.size();
     ParticleMorphTarget t;
@@ -606,13 +640,16 @@ struct Loader {
         const std::vector<double> v = deltas(3);
         t.position.resize(count);
         for (size_t i = 0; i < count; ++i) t.position[i] = vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
-      } else if (name == "_RADIUS") t.radius = deltas(1);
-      else if (name == "_DENSITY") t.density = deltas(1);
-      else if (name == "_ALBEDO") t.albedo = deltas(1);
-      else if (name == "_TEMPERATURE") {
-        if (ps.temperature.empty()) fail(apath, "a _TEMPERATURE delta needs the primitive's _TEMPERATURE attribute");
+      } else if (name == sc.radius) t.radius = deltas(1);
+      else if (name == sc.density) t.density = deltas(1);
+      else if (name == sc.albedo) t.albedo = deltas(1);
+      else if (name == sc.temperature) {
+        if (ps.temperature.empty())
+          fail(apath, std::string("a ") + sc.temperature + " delta needs the primitive's " + sc.temperature + " attribute");
         t.temperature = deltas(1);
-      } else scene.ignored.push_back(apath + ": morph target attribute (particles morph POSITION, _RADIUS, _DENSITY, _ALBEDO, _TEMPERATURE)");
+      } else
+        scene.ignored.push_back(apath + ": morph target attribute (particles morph POSITION, " + sc.radius + ", " + sc.density + ", " +
+                                sc.albedo + ", " + sc.temperature + ")");
     }
     return t;
   }
@@ -620,8 +657,8 @@ struct Loader {
   // extras.detail of a particle primitive: {"image", "frames", "fps",
   // "scale", "amplitude", "T1"}, and the per-particle _DETAIL (VEC3: u, v
   // offset in tiles, start time in seconds).
-  void load_detail(const tinygltf::Value& d, const std::string& path, size_t count, int detail_attr, ParticleSystem& ps) {
-    const std::string dpath = path + "/extras/detail";
+  void load_detail(const tinygltf::Value& d, const std::string& dpath, const std::string& path, const ParticleSchema& sc, size_t count,
+                   int detail_attr, ParticleSystem& ps) {
     if (!d.IsObject()) fail(dpath, "expected an object {\"image\", \"frames\", \"fps\", ...}");
     auto number = [&](const char* key, bool required, double fallback, auto&& valid, const char* expected) {
       if (!d.Has(key)) {
@@ -666,7 +703,7 @@ struct Loader {
       scene.details.push_back(std::move(t));
       ps.detail.texture = int(scene.details.size()) - 1;
     }
-    const std::string apath = path + "/attributes/_DETAIL";
+    const std::string apath = path + "/attributes/" + sc.detail;
     int n = 0;
     const std::vector<double> v = read_accessor(detail_attr, apath, {TINYGLTF_TYPE_VEC3}, &n);
     if (v.size() != 3 * count) fail(apath, "has " + std::to_string(v.size() / 3) + " values but POSITION has " + std::to_string(count));
@@ -700,8 +737,12 @@ struct Loader {
             scene.instances.push_back({load_triangles(nd.mesh, int(pi)), node});
             break;
           case TINYGLTF_MODE_POINTS:
-            if (prim.attributes.count("_RADIUS")) load_particles(node, nd.mesh, int(pi));
-            else scene.ignored.push_back(path + ": POINTS without _RADIUS (not particles; points are not drawn)");
+            if (uses_particle_extension(prim)) load_particles(node, nd.mesh, int(pi), kExtensionSchema);
+            else if (prim.attributes.count("_RADIUS")) {
+              load_particles(node, nd.mesh, int(pi), kExtrasSchema);
+              const std::string w = path + ": particles in extras with _RADIUS, _DENSITY, ... (deprecated; write the SBV_particles extension)";
+              if (std::find(scene.warnings.begin(), scene.warnings.end(), w) == scene.warnings.end()) scene.warnings.push_back(w);
+            } else scene.ignored.push_back(path + ": POINTS without SBV_particles or _RADIUS (not particles; points are not drawn)");
             break;
           case TINYGLTF_MODE_LINE:
           case TINYGLTF_MODE_LINE_LOOP:

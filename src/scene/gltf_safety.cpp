@@ -178,7 +178,7 @@ struct Checker {
       if (extension_supported(e)) continue;
       fail("/extensionsRequired/" + std::to_string(i),
            "required extension " + e + (kCompression.count(e) ? " (mesh compression)" : "") +
-               " is not supported by sbv (supported: KHR_texture_transform, KHR_lights_punctual)");
+               " is not supported by sbv (supported: KHR_texture_transform, KHR_lights_punctual, SBV_particles)");
     }
   }
 
@@ -468,7 +468,9 @@ struct Checker {
 
 }  // namespace
 
-bool extension_supported(const std::string& name) { return name == "KHR_texture_transform" || name == "KHR_lights_punctual"; }
+bool extension_supported(const std::string& name) {
+  return name == "KHR_texture_transform" || name == "KHR_lights_punctual" || name == "SBV_particles";
+}
 
 bool inside_folder(const std::string& path, const std::string& dir) {
   std::error_code ec;

@@ -186,6 +186,7 @@ struct Scene {
   std::vector<Light> lights;
   std::vector<Animation> animations;
   std::vector<std::string> ignored;  // what the loader left out, by name
+  std::vector<std::string> warnings; // what it read but will stop reading (deprecated forms), by name
   bool default_camera = false;       // true if cameras[0] was made by sbv
 };
 

@@ -114,6 +114,7 @@ nlohmann::json scene_info(const Scene& scene) {
   }
   j["degenerate"] = degenerate;
   j["ignored"] = scene.ignored;
+  j["warnings"] = scene.warnings;
   return j;
 }
 
@@ -169,6 +170,7 @@ std::string scene_info_text(const nlohmann::json& j) {
   }
   for (const auto& i : j["degenerate"]) add("degenerate  " + printable(i.get<std::string>()));
   for (const auto& i : j["ignored"]) add("ignored     " + printable(i.get<std::string>()));
+  for (const auto& i : j["warnings"]) add("warning     " + printable(i.get<std::string>()));
   return s;
 }
 
