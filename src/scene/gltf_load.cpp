@@ -26,6 +26,8 @@ std::string idx_path(const std::string& base, size_t i) { return base + "/" + st
 // form in extras with plain underscore attributes, still read (with a
 // warning) for a deprecation period.
 struct ParticleSchema {
+  bool extension;      // the SBV_particles extension (else the extras form)
+  const char* label;   // the parameters object as messages name it
   const char* params;  // where the parameters object is, below the primitive
   const char* radius;
   const char* density;
@@ -33,9 +35,9 @@ struct ParticleSchema {
   const char* temperature;
   const char* detail;
 };
-const ParticleSchema kExtensionSchema{"/extensions/SBV_particles", "_SBV_RADIUS", "_SBV_DENSITY", "_SBV_ALBEDO",
+const ParticleSchema kExtensionSchema{true, "SBV_particles", "/extensions/SBV_particles", "_SBV_RADIUS", "_SBV_DENSITY", "_SBV_ALBEDO",
                                       "_SBV_TEMPERATURE", "_SBV_DETAIL"};
-const ParticleSchema kExtrasSchema{"/extras", "_RADIUS", "_DENSITY", "_ALBEDO", "_TEMPERATURE", "_DETAIL"};
+const ParticleSchema kExtrasSchema{false, "extras", "/extras", "_RADIUS", "_DENSITY", "_ALBEDO", "_TEMPERATURE", "_DETAIL"};
 
 // Object-space coordinates beyond this are refused: they cannot be placed
 // for float traversal or rasterisation (README: Bad input).
@@ -545,7 +547,7 @@ struct Loader {
     ps.gltf_mesh = mi;
     ps.gltf_primitive = pi;
     // Kind and phase parameter from the schema's parameters object.
-    const bool extension = &sc == &kExtensionSchema;
+    const bool extension = sc.extension;
     const std::string params = path + sc.params;
     // (tinygltf drops an extension whose value is not an object.)
     if (extension && !prim.extensions.count("SBV_particles"))
@@ -608,16 +610,16 @@ struct Loader {
       fail(path + "/attributes", std::string("fire particles need a ") + sc.temperature + " attribute (kelvin)");
     if (ex.Has("detail")) load_detail(ex.Get("detail"), params + "/detail", path, sc, count, attr(sc.detail, true), ps);
     else if (attr(sc.detail, false) >= 0)
-      fail(path + "/attributes/" + sc.detail, std::string("a ") + sc.detail + " attribute needs " + (extension ? "SBV_particles" : "extras") +
-                                                   ".detail (the texture)");
+      fail(path + "/attributes/" + sc.detail, std::string("a ") + sc.detail + " attribute needs " + sc.label + ".detail (the texture)");
     for (size_t k = 0; k < prim.targets.size(); ++k) ps.targets.push_back(load_particle_target(prim, ps, k, path, sc));
     scene.particles.push_back(std::move(ps));
   }
 
-  // Morph target k of a particle primitive: deltas of POSITION, _RADIUS,
-  // _DENSITY, _ALBEDO and _TEMPERATURE, each optional, each one per particle
-  // (README: Particle schema). A delta of an attribute the primitive does
-  // not have would morph a default; _TEMPERATURE needs the attribute.
+  // Morph target k of a particle primitive: deltas of POSITION and the
+  // schema's radius, density, albedo and temperature, each optional, each
+  // one per particle (README: Particle schema). A delta of an attribute the
+  // primitive does not have would morph a default; temperature needs the
+  // attribute.
   ParticleMorphTarget load_particle_target(const tinygltf::Primitive& prim, const ParticleSystem& ps, size_t k, const std::string& path,
                                            const ParticleSchema& sc) {
     const std::string tpath = idx_path(path + "/targets", k);

@@ -24,9 +24,10 @@ struct LoadLimits {
   bool allow_outside_uris = false;              // buffer/image URIs may leave the scene's folder
 };
 
-// Loads `path`. Meshes become triangle lists, POINTS primitives with a
-// _RADIUS attribute become particle systems (README: "Particle schema"),
-// everything left out is listed in Scene::ignored. If the scene has no
+// Loads `path`. Meshes become triangle lists, POINTS primitives with the
+// SBV_particles extension (or the deprecated extras form, with a
+// Scene::warnings entry) become particle systems (README: "Particle
+// schema"), everything left out is listed in Scene::ignored. If the scene has no
 // camera, sbv's default camera is added (camera.h). Throws sbv::Error with
 // the file and the JSON pointer of the offending value.
 Scene load_gltf(const std::string& path, const LoadLimits& limits = {});
