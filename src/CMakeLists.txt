@@ -8,7 +8,9 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 add_library(sbv_math INTERFACE)
 target_include_directories(sbv_math INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sbv_math INTERFACE glm::glm)
-target_compile_definitions(sbv_math INTERFACE GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+# How GLM is configured for sbv's types; libsbv.so's users get the same.
+set(sbv_glm_definitions GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+target_compile_definitions(sbv_math INTERFACE ${sbv_glm_definitions})
 
 add_library(sbv_util STATIC
   util/error.cpp
@@ -79,12 +81,11 @@ add_library(sbv_lib SHARED sbv.cpp)
 foreach(m IN LISTS sbv_lib_modules)
   target_sources(sbv_lib PRIVATE $<TARGET_OBJECTS:${m}>)
 endforeach()
-target_link_libraries(sbv_lib PRIVATE sbv_math embree TBB::tbb TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json
-  ${CMAKE_DL_LIBS} sbv_warnings)
+target_link_libraries(sbv_lib PUBLIC glm::glm nlohmann_json::nlohmann_json
+  PRIVATE embree TBB::tbb TinyGLTF::TinyGLTF ${CMAKE_DL_LIBS} sbv_warnings)
 add_dependencies(sbv_lib ${sbv_lib_modules} sbv_oiio)
-target_link_libraries(sbv_lib INTERFACE glm::glm nlohmann_json::nlohmann_json)
-target_compile_definitions(sbv_lib INTERFACE GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
-target_include_directories(sbv_lib INTERFACE
+target_compile_definitions(sbv_lib PUBLIC ${sbv_glm_definitions})
+target_include_directories(sbv_lib PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/sbv>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -112,15 +112,7 @@ TEST(BadInput, ParticleParametersInEitherForm) {
   expect_error("ext_not_object", [](Builder& b) { b.doc["meshes"][1]["primitives"][0]["extensions"]["SBV_particles"] = 3; },
                "/meshes/1/primitives/0/extensions/SBV_particles", "object");
   // The deprecated extras form: errors point into extras and at its names.
-  auto to_extras = [](Builder& b) {
-    json& prim = b.doc["meshes"][1]["primitives"][0];
-    prim["extras"] = prim["extensions"]["SBV_particles"];
-    prim.erase("extensions");
-    json attrs = json::object();
-    for (auto it = prim["attributes"].begin(); it != prim["attributes"].end(); ++it)
-      attrs[it.key().rfind("_SBV_", 0) == 0 ? "_" + it.key().substr(5) : it.key()] = it.value();
-    prim["attributes"] = attrs;
-  };
+  auto to_extras = [](Builder& b) { ASSERT_TRUE(test::particles_to_extras_form(b.doc["meshes"][1]["primitives"][0])); };
   expect_error("extras_kind", [&](Builder& b) {
     to_extras(b);
     b.doc["meshes"][1]["primitives"][0]["extras"]["kind"] = "plasma";

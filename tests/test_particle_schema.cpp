@@ -19,29 +19,12 @@ namespace {
 
 using nlohmann::json;
 
-// The file rewritten in the deprecated extras form: each primitive's
-// SBV_particles parameters moved to its extras, its attributes and morph
-// targets renamed _SBV_X -> _X, the extension no longer listed.
+// The file rewritten in the deprecated extras form: every particle
+// primitive (test::particles_to_extras_form), the extension no longer
+// listed.
 json to_extras_form(json d, int* converted) {
-  auto rename = [](json& attrs) {
-    json out = json::object();
-    for (auto it = attrs.begin(); it != attrs.end(); ++it) {
-      const std::string k = it.key();
-      out[k.rfind("_SBV_", 0) == 0 ? "_" + k.substr(5) : k] = it.value();
-    }
-    attrs = out;
-  };
   for (json& mesh : d["meshes"])
-    for (json& prim : mesh["primitives"]) {
-      if (!prim.contains("extensions") || !prim["extensions"].contains("SBV_particles")) continue;
-      prim["extras"] = prim["extensions"]["SBV_particles"];
-      prim["extensions"].erase("SBV_particles");
-      if (prim["extensions"].empty()) prim.erase("extensions");
-      rename(prim["attributes"]);
-      if (prim.contains("targets"))
-        for (json& t : prim["targets"]) rename(t);
-      ++*converted;
-    }
+    for (json& prim : mesh["primitives"]) *converted += test::particles_to_extras_form(prim) ? 1 : 0;
   if (d.contains("extensionsUsed")) {
     json used = json::array();
     for (const json& e : d["extensionsUsed"])

@@ -8,6 +8,7 @@
 #include "util/image.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
 #include <algorithm>
@@ -111,6 +112,27 @@ inline bool same_bits_on_1_and_2_threads(const std::function<ChannelImage()>& re
   }
   return one.names == two.names && one.data.size() == two.data.size() &&
          std::memcmp(one.data.data(), two.data.data(), one.data.size() * sizeof(float)) == 0;
+}
+
+// Rewrites one glTF primitive of the SBV_particles extension into the
+// deprecated extras form (README: Particle schema): the extension's
+// parameters become its extras, _SBV_X attributes and morph-target entries
+// become _X. Returns false (and changes nothing) for any other primitive.
+inline bool particles_to_extras_form(nlohmann::json& prim) {
+  if (!prim.contains("extensions") || !prim["extensions"].contains("SBV_particles")) return false;
+  auto rename = [](nlohmann::json& attrs) {
+    nlohmann::json out = nlohmann::json::object();
+    for (auto it = attrs.begin(); it != attrs.end(); ++it)
+      out[it.key().rfind("_SBV_", 0) == 0 ? "_" + it.key().substr(5) : it.key()] = it.value();
+    attrs = out;
+  };
+  prim["extras"] = prim["extensions"]["SBV_particles"];
+  prim["extensions"].erase("SBV_particles");
+  if (prim["extensions"].empty()) prim.erase("extensions");
+  rename(prim["attributes"]);
+  if (prim.contains("targets"))
+    for (nlohmann::json& t : prim["targets"]) rename(t);
+  return true;
 }
 
 }  // namespace sbv::test

@@ -18,13 +18,16 @@ namespace sbv {
 
 namespace {
 
+// The folder part of a file path ("." for a bare name).
+std::string folder_of(const std::string& p) {
+  const size_t slash = p.rfind('/');
+  return slash == std::string::npos ? "." : p.substr(0, slash);
+}
+
 std::string executable_dir() {
   char buf[PATH_MAX];
   const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return ".";
-  std::string p(buf, size_t(n));
-  const size_t slash = p.rfind('/');
-  return slash == std::string::npos ? "." : p.substr(0, slash);
+  return n <= 0 ? "." : folder_of(std::string(buf, size_t(n)));
 }
 
 // The folder of the file that holds this code: the sbv executable, or
@@ -32,9 +35,7 @@ std::string executable_dir() {
 std::string code_dir() {
   Dl_info info{};
   if (!dladdr(reinterpret_cast<const void*>(&code_dir), &info) || !info.dli_fname) return executable_dir();
-  const std::string p = info.dli_fname;
-  const size_t slash = p.rfind('/');
-  return slash == std::string::npos ? "." : p.substr(0, slash);
+  return folder_of(info.dli_fname);
 }
 
 struct LoadedBackend {

@@ -176,9 +176,10 @@ struct Checker {
       if (!req[i].is_string()) fail("/extensionsRequired/" + std::to_string(i), "expected a string");
       const std::string e = req[i].get<std::string>();
       if (extension_supported(e)) continue;
-      fail("/extensionsRequired/" + std::to_string(i),
-           "required extension " + e + (kCompression.count(e) ? " (mesh compression)" : "") +
-               " is not supported by sbv (supported: KHR_texture_transform, KHR_lights_punctual, SBV_particles)");
+      std::string supported;
+      for (const std::string& name : supported_extensions()) supported += (supported.empty() ? "" : ", ") + name;
+      fail("/extensionsRequired/" + std::to_string(i), "required extension " + e + (kCompression.count(e) ? " (mesh compression)" : "") +
+                                                           " is not supported by sbv (supported: " + supported + ")");
     }
   }
 
@@ -468,8 +469,14 @@ struct Checker {
 
 }  // namespace
 
+const std::vector<std::string>& supported_extensions() {
+  static const std::vector<std::string> kSupported = {"KHR_texture_transform", "KHR_lights_punctual", "SBV_particles"};
+  return kSupported;
+}
+
 bool extension_supported(const std::string& name) {
-  return name == "KHR_texture_transform" || name == "KHR_lights_punctual" || name == "SBV_particles";
+  const std::vector<std::string>& s = supported_extensions();
+  return std::find(s.begin(), s.end(), name) != s.end();
 }
 
 bool inside_folder(const std::string& path, const std::string& dir) {

@@ -45,8 +45,10 @@ void preflight(const SceneFile& file, const LoadLimits& limits);
 bool read_scene_resource(const std::string& abs, const std::string& dir, bool allow_outside, uint64_t max_bytes,
                          std::vector<unsigned char>* out, std::string* why);
 
-// True for the glTF extensions sbv honours (KHR_texture_transform,
-// KHR_lights_punctual); a file may require only these.
+// The glTF extensions sbv honours (KHR_texture_transform,
+// KHR_lights_punctual, SBV_particles), in one list; a file may require
+// only these.
+const std::vector<std::string>& supported_extensions();
 bool extension_supported(const std::string& name);
 
 // Percent-decoding of a URI path (RFC 3986); invalid escapes stay as they are.
