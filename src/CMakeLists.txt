@@ -122,3 +122,9 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/sbvConfigVersion.cm
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sbvConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/sbvConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sbv)
+
+option(SBV_BUILD_PYTHON "Build the Python module (needs pybind11-dev, python3-numpy)" ON)
+if(SBV_BUILD_PYTHON)
+  add_subdirectory(python)
+  set(SBV_PYTHON_MODULE_DIR ${SBV_PYTHON_MODULE_DIR} PARENT_SCOPE)
+endif()

@@ -186,6 +186,26 @@ else()
   message(STATUS "chromium not found: the report.browser test is left out (cmake/install-deps.sh installs it)")
 endif()
 
+# Python under ASan: the interpreter is not built with it, so libasan is
+# preloaded, and CPython's objects alive at exit are not leaks.
+set(sbv_python_sanitizer_env "")
+if(SBV_SANITIZE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE sbv_libasan OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(sbv_python_sanitizer_env "LD_PRELOAD=${sbv_libasan}" "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
+endif()
+# The Python module (README: The Python module) against the executable:
+# the same bits, statistics, verdicts and error text (tests/python).
+if(TARGET sbv_python)
+  set(sbv_python_env "PYTHONPATH=${SBV_PYTHON_MODULE_DIR}" ${sbv_python_sanitizer_env})
+  add_test(NAME python.module
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_module.py $<TARGET_FILE:sbv> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/python)
+  set_tests_properties(python.module PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 600 LABELS python)
+else()
+  add_test(NAME python.module COMMAND ${CMAKE_COMMAND} -E echo "the Python module was not built: install python3-dev, python3-numpy and pybind11-dev")
+  set_tests_properties(python.module PROPERTIES WILL_FAIL ON)
+endif()
+
 # Benchmarks (Google Benchmark), built but not run by ctest.
 if(SBV_BUILD_BENCH)
   find_package(benchmark CONFIG REQUIRED)
@@ -210,6 +230,7 @@ add_test(NAME determinism.validate_outputs COMMAND ${CMAKE_COMMAND} -DSBV=$<TARG
 add_test(NAME api.consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/consumer
           -DSCENE=${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf -DCXX=${CMAKE_CXX_COMPILER} -DSANITIZE=${SBV_SANITIZE}
+          -DPYTHON=${Python3_EXECUTABLE} "-DPYTHON_ENV=${sbv_python_sanitizer_env}"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer.cmake)
 
 # The numerical stress suite (README: Numerical stress): its own label.

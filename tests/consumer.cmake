@@ -4,6 +4,8 @@
 # against the installed package only.
 # -DBUILD=<sbv build dir> -DSRC=<source dir> -DOUT=<scratch dir>
 # -DSCENE=<gltf> -DCXX=<compiler> -DSANITIZE=<ON|OFF>
+# -DPYTHON=<python3> -DPYTHON_ENV=<VAR=value;...>: also `import sbv` from
+# the prefix (when the module was built).
 file(REMOVE_RECURSE "${OUT}")
 set(prefix "${OUT}/prefix")
 execute_process(COMMAND ${CMAKE_COMMAND} --install "${BUILD}" --prefix "${prefix}"
@@ -61,4 +63,30 @@ endif()
 # It loaded the installed image module, found beside the installed library.
 if(NOT log MATCHES "image_module ${prefix}/lib/sbv/libsbv_oiio.so")
   message(FATAL_ERROR "the consumer did not load the installed image module")
+endif()
+
+# The installed Python module: imported from the prefix, it renders and
+# writes an EXR through the installed library and image module.
+if(PYTHON AND EXISTS "${BUILD}/python")
+  file(GLOB pymod "${prefix}/lib/python3/dist-packages/sbv*.so")
+  if(NOT pymod)
+    message(FATAL_ERROR "the Python module is built but not installed under ${prefix}/lib/python3/dist-packages")
+  endif()
+  set(code "import sbv, numpy as np
+s = sbv.load('${SCENE}')
+r = sbv.reference(s, size=(32, 32))
+sbv.write_exr('${OUT}/run/py.exr', r)
+assert (sbv.read_image('${OUT}/run/py.exr')['A'] == r['A']).all()
+print('python_module', sbv.__file__)
+print('python_image_module', sbv.image_module_path())")
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env "PYTHONPATH=${prefix}/lib/python3/dist-packages" ${PYTHON_ENV} ${PYTHON} -c "${code}"
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE log ERROR_VARIABLE err)
+  message("${log}${err}")
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "import sbv from the prefix failed (${rc})")
+  endif()
+  if(NOT log MATCHES "python_module ${prefix}/lib/python3/dist-packages/sbv" OR
+     NOT log MATCHES "python_image_module ${prefix}/lib/sbv/libsbv_oiio.so")
+    message(FATAL_ERROR "the Python module did not run from the prefix")
+  endif()
 endif()

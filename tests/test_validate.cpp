@@ -536,5 +536,31 @@ TEST(Output, RunsAreStagedAndLeftoversOfKilledRunsCleaned) {
   EXPECT_EQ(sbv("reference " + scene + " --size 16x16 --out " + root + "/file/sub"), 5);
 }
 
+// A folder that holds one of the run's inputs is refused (exit 4), not
+// replaced: the candidate, the scene, a shard's results and the reference
+// cache survive. A folder beside them is fine (the control).
+TEST(Output, AFolderHoldingAnInputIsNotReplaced) {
+  const std::string dir = test::temp_dir("output_inputs");
+  const std::string scene = test::source_path("scenes/single-sphere/single-sphere.gltf");
+  ASSERT_EQ(sbv("render " + scene + " --size 16x16 --out " + dir + "/r"), 0);
+  const std::string candidate = read_file(dir + "/r/render.exr");
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/r/render.exr --out " + dir + "/r"), 4);
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/r/./render.exr --out " + dir + "/r/"), 4);
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/r/render.exr --out " + dir), 4);  // a folder above
+  EXPECT_EQ(read_file(dir + "/r/render.exr"), candidate);
+  // The scene itself, copied into the output folder.
+  make_dirs(dir + "/s");
+  write_file_atomic(dir + "/s/scene.gltf", read_file(scene));
+  EXPECT_EQ(sbv("reference " + dir + "/s/scene.gltf --size 16x16 --out " + dir + "/s"), 4);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/s/scene.gltf"));
+  // A shard's results merged into its own folder; the reference cache inside the output.
+  ASSERT_EQ(sbv("validate " + scene + " --size 16x16 --metrics pixel --out " + dir + "/v"), 0);
+  EXPECT_EQ(sbv("merge " + dir + "/v/results.json --out " + dir + "/v"), 4);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/v/results.json"));
+  EXPECT_EQ(sbv("validate " + scene + " --size 16x16 --metrics pixel --reference-cache " + dir + "/v/cache --out " + dir + "/v"), 4);
+  // The control: a sibling folder whose name starts like the input's.
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/r/render.exr --out " + dir + "/r2"), 2);
+}
+
 }  // namespace
 }  // namespace sbv

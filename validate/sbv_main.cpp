@@ -191,10 +191,8 @@ struct ReferenceArgs {
 
 int run_reference(const ReferenceArgs& a, const std::string& out) {
   sbv::ReferenceOptions opt;
-  opt.spp = a.spp;
-  if (!(opt.density = sbv::find_density_model(a.density)))
-    throw sbv::Error({"", "--density"}, "expected " + sbv::density_model_names() + "; got \"" + a.density + "\"");
-  if (a.spp < 1 || a.spp > 16) throw sbv::Error({"", "--spp"}, "expected 1..16 samples per pixel side");
+  opt.density = sbv::density_model(a.density);
+  opt.spp = sbv::checked_spp(a.spp);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
   check_memory(pixels(rv) * 64.0, "--size", "the reference at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
@@ -245,48 +243,25 @@ std::vector<double> parse_frames(const std::string& s) {
 struct RenderArgs {
   ViewArgs view;
   std::string frames;
-  std::string method = "spherical";
-  int scale = 1;
-  std::string upsample = "bilinear";
-  std::string distance_storage = "float32";
-  std::string target_storage = "float";
-  std::string layers = "joint";
-  double fade = 0.25;
+  sbv::SplatSettings splat;
   std::string out;
   bool json = false;
 };
 
 // The renderer's options shared by `render` and `validate`.
 void add_splat_options(CLI::App* cmd, RenderArgs* a) {
-  cmd->add_option("--particle-scale", a->scale, "Particle target at 1/S of the output: 1 (default), 2, 4 or 8");
-  cmd->add_option("--upsample", a->upsample, "Particle target upsampling: bilinear (default) or nearest-depth");
-  cmd->add_option("--distance-storage", a->distance_storage, "Distance map: float32 (default) or float16");
-  cmd->add_option("--target-storage", a->target_storage, "Particle target: float (default) or 8bit");
-  cmd->add_option("--fade", a->fade, "Fade distance of the fading methods (soft, depth-fade), scene units (default 0.25)");
-  cmd->add_option("--layers", a->layers,
+  cmd->add_option("--particle-scale", a->splat.particle_scale, "Particle target at 1/S of the output: 1 (default), 2, 4 or 8");
+  cmd->add_option("--upsample", a->splat.upsample, "Particle target upsampling: bilinear (default) or nearest-depth");
+  cmd->add_option("--distance-storage", a->splat.distance_storage, "Distance map: float32 (default) or float16");
+  cmd->add_option("--target-storage", a->splat.target_storage, "Particle target: float (default) or 8bit");
+  cmd->add_option("--fade", a->splat.fade, "Fade distance of the fading methods (soft, depth-fade), scene units (default 0.25)");
+  cmd->add_option("--layers", a->splat.layers,
                   "Particle systems: joint (default: one target, every particle sorted) or separate (one target per system, composited back to front, as the article)");
 }
 
-sbv::SplatOptions splat_options(const RenderArgs& a) {
-  sbv::SplatOptions o;
-  o.method = sbv::find_splat_method(a.method);
-  if (!o.method) throw sbv::Error({"", "--method"}, "expected " + sbv::splat_method_names() + "; got \"" + a.method + "\"");
-  o.particle_scale = a.scale;
-  if (a.upsample == "bilinear") o.upsample = sbv::Upsample::bilinear;
-  else if (a.upsample == "nearest-depth") o.upsample = sbv::Upsample::nearest_depth;
-  else throw sbv::Error({"", "--upsample"}, "expected bilinear or nearest-depth, got \"" + a.upsample + "\"");
-  if (a.distance_storage == "float16") o.distance_half = true;
-  else if (a.distance_storage != "float32") throw sbv::Error({"", "--distance-storage"}, "expected float32 or float16");
-  if (a.target_storage == "8bit") o.target_8bit = true;
-  else if (a.target_storage != "float") throw sbv::Error({"", "--target-storage"}, "expected float or 8bit");
-  o.soft_fade = a.fade;
-  if (a.layers == "separate") o.separate_layers = true;
-  else if (a.layers != "joint") throw sbv::Error({"", "--layers"}, "expected joint or separate, got \"" + a.layers + "\"");
-  return o;
-}
 
 int run_render(const RenderArgs& a, const std::string& out) {
-  const sbv::SplatOptions opt = splat_options(a);
+  const sbv::SplatOptions opt = sbv::splat_options(a.splat);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
   check_memory(pixels(rv) * 256.0, "--size", "rendering at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
@@ -315,10 +290,10 @@ int run_render(const RenderArgs& a, const std::string& out) {
     }
     if (!a.json && times.size() == 1)
       std::printf("render: %s, %dx%d (particle target %dx%d) in %.3f s; %zu of %zu particles drawn, %llu fragments\nwrote %s/%s.exr and .png\n",
-                  a.method.c_str(), rv.width, rv.height, st.target_width, st.target_height, st.seconds, st.particles_drawn,
+                  a.splat.method.c_str(), rv.width, rv.height, st.target_width, st.target_height, st.seconds, st.particles_drawn,
                   st.particles, (unsigned long long)st.fragments, a.out.c_str(), name);
   }
-  if (a.json) std::cout << nlohmann::json{{"scene", a.view.scene}, {"method", a.method}, {"frames", frames}}.dump(2) << "\n";
+  if (a.json) std::cout << nlohmann::json{{"scene", a.view.scene}, {"method", a.splat.method}, {"frames", frames}}.dump(2) << "\n";
   else if (times.size() > 1) std::printf("wrote %zu frames to %s\n", times.size(), a.out.c_str());
   return kExitOk;
 }
@@ -346,12 +321,8 @@ int finish_run(nlohmann::json results, const sbv::ThresholdsFile& thresholds, co
   std::FILE* text = json ? stderr : stdout;
   results["sbv_version"] = sbv::sbv_version();
   results["command_line"] = g_command_line;
-  results["gates"] = sbv::evaluate_gates(results, thresholds);
-  const std::vector<std::string> diffs = sbv::run_differences(results, thresholds);
-  results["run_differences"] = diffs;
-  const sbv::GateSummary sum = sbv::summarize(results["gates"]);
-  results["gate_summary"] = {{"held", sum.held}, {"failed", sum.failed}, {"warned", sum.warned}, {"skipped", sum.skipped}};
-  results["pass"] = sum.failed == 0;
+  const sbv::GateSummary sum = sbv::add_verdict(results, thresholds);
+  const std::vector<std::string> diffs = results["run_differences"];
   for (const auto& g : results["gates"]) {
     const std::string st = g.value("status", "failed");
     if (st != "failed" && st != "warned") continue;
@@ -506,22 +477,13 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
     vo.budget_scale = std::stoi(b);
   }
   RenderArgs ra = a.render;
-  ra.method = "spherical";
-  vo.base = splat_options(ra);
-  for (const std::string& m : split_list(a.methods)) {
-    const sbv::SplatMethod sm = sbv::find_splat_method(m);
-    if (!sm) throw sbv::Error({"", "--methods"}, "unknown method \"" + m + "\"; expected " + sbv::splat_method_names());
-    vo.methods.push_back(sm);
-  }
+  ra.splat.method = "spherical";
+  vo.base = sbv::splat_options(ra.splat);
+  vo.methods = sbv::splat_methods_named(split_list(a.methods));
   if (vo.methods.empty())
     for (const sbv::SplatMethodInfo& m : sbv::splat_methods()) vo.methods.push_back(&m);
-  for (const std::string& g : split_list(a.metrics)) {
-    if (!sbv::find_metric_group(g))
-      throw sbv::Error({"", "--metrics"}, "unknown metric group \"" + g + "\"; expected " + sbv::metric_group_names());
-    vo.metrics.insert(g);
-  }
-  if (!(vo.density = sbv::find_density_model(a.density)))
-    throw sbv::Error({"", "--density"}, "expected " + sbv::density_model_names() + "; got \"" + a.density + "\"");
+  vo.metrics = sbv::metric_groups_named(split_list(a.metrics));
+  vo.density = sbv::density_model(a.density);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
   vo.camera = rv.camera;
@@ -645,11 +607,7 @@ std::vector<T> list_option(const std::string& text, const std::string& option, c
 
 int run_pareto(const ParetoArgs& a, const std::string& out) {
   sbv::ParetoOptions po;
-  for (const std::string& m : split_list(a.methods)) {
-    const sbv::SplatMethod sm = sbv::find_splat_method(m);
-    if (!sm) throw sbv::Error({"", "--methods"}, "unknown method \"" + m + "\"; expected " + sbv::splat_method_names());
-    po.methods.push_back(sm);
-  }
+  po.methods = sbv::splat_methods_named(split_list(a.methods));
   po.scales = list_option<int>(a.scales, "--scales", {{"1", 1}, {"2", 2}, {"4", 4}, {"8", 8}});
   po.upsample = list_option<sbv::Upsample>(a.upsample, "--upsample", {{"bilinear", sbv::Upsample::bilinear}, {"nearest-depth", sbv::Upsample::nearest_depth}});
   po.target_8bit = list_option<bool>(a.target_storage, "--target-storage", {{"float", false}, {"8bit", true}});
@@ -660,8 +618,7 @@ int run_pareto(const ParetoArgs& a, const std::string& out) {
       throw sbv::Error({"", "--measures"}, "unknown measure \"" + m + "\"; expected " + sbv::pareto_measure_names());
   if (a.repeats < 1) throw sbv::Error({"", "--repeats"}, "expected at least 1");
   po.repeats = a.repeats;
-  if (!(po.density = sbv::find_density_model(a.density)))
-    throw sbv::Error({"", "--density"}, "expected " + sbv::density_model_names() + "; got \"" + a.density + "\"");
+  po.density = sbv::density_model(a.density);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   ViewArgs view = a.view;
   const ResolvedView rv = [&] {
@@ -762,41 +719,17 @@ struct CheckArgs {
   bool radiance = false;
 };
 
-// The defaults (README: Checking your own renderer): tight enough that the
-// exact reference passes and the same image shifted by one pixel fails;
-// radiance only with --radiance.
-sbv::ThresholdsFile default_check_thresholds(bool radiance) {
-  sbv::ThresholdsFile t;
-  auto add = [&](const char* metric, double bound, const char* reason, bool optional) {
-    sbv::Threshold th;
-    th.metric = metric;
-    th.bound = bound;
-    th.reason = reason;
-    th.optional = optional;  // a channel the candidate may not have
-    th.pointer = "default";
-    t.thresholds.push_back(th);
-  };
-  add("pixel.alpha.max", 1e-3, "default: alpha within 1e-3 of the exact reference everywhere", false);
-  add("pixel.transmittance.max", 1e-3, "default: transmittance within 1e-3 everywhere", false);
-  add("pixel.tau.rmse", 1e-3, "default: optical depth RMSE within 1e-3 (when the candidate has tau)", true);
-  add("pixel.distance_rel.max", 1e-4, "default: distance map within 1e-4 relative (when the candidate has distance)", true);
-  if (radiance) add("pixel.radiance.rmse", 1e-3, "default: radiance RMSE within 1e-3 (--radiance)", false);
-  return t;
-}
 
 int run_check(const CheckArgs& a, const std::string& out) {
   const sbv::ThresholdsFile thresholds =
-      a.thresholds.empty() ? default_check_thresholds(a.radiance) : thresholds_of(a.thresholds, sbv::check_gate_catalog());
+      a.thresholds.empty() ? sbv::default_check_thresholds(a.radiance) : thresholds_of(a.thresholds, sbv::check_gate_catalog());
   sbv::CheckOptions co;
   co.fraction = sbv::fraction_requests(thresholds);
   co.radiance = a.radiance;
-  co.spp = a.spp;
-  if (a.spp < 1 || a.spp > 16) throw sbv::Error({"", "--spp"}, "expected 1..16 samples per pixel side");
-  if (!(co.density = sbv::find_density_model(a.density)))
-    throw sbv::Error({"", "--density"}, "expected " + sbv::density_model_names() + "; got \"" + a.density + "\"");
+  co.spp = sbv::checked_spp(a.spp);
+  co.density = sbv::density_model(a.density);
   co.conventions.flip_y = a.flip_y;
-  if (!(co.conventions.depth = sbv::find_depth_convention(a.depth)))
-    throw sbv::Error({"", "--depth"}, "expected " + sbv::depth_convention_names() + "; got \"" + a.depth + "\"");
+  co.conventions.depth = sbv::depth_convention(a.depth);
   for (const std::string& m : a.channels) {
     const size_t eq = m.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == m.size())
@@ -949,7 +882,7 @@ int main(int argc, char** argv) {
   CLI::App* render_cmd = app.add_subcommand("render", "Splatting renderer: writes DIR/render.exr and .png (or render_NNNN.* per frame)");
   add_view_options(render_cmd, &rnd.view);
   render_cmd->add_option("--frames", rnd.frames, "Render times START:END:STEP (seconds) instead of --time");
-  render_cmd->add_option("--method", rnd.method, "Fragment method (default spherical): " + sbv::splat_method_names() + "; `sbv methods` describes them");
+  render_cmd->add_option("--method", rnd.splat.method, "Fragment method (default spherical): " + sbv::splat_method_names() + "; `sbv methods` describes them");
   add_splat_options(render_cmd, &rnd);
   render_cmd->add_option("--out", rnd.out, "Output folder (created if missing)")->required();
   render_cmd->add_flag("--json", rnd.json, "Print JSON statistics per frame");
@@ -1079,20 +1012,25 @@ int main(int argc, char** argv) {
   try {
     if (*info_cmd) return run_info(info);
     // Commands that write a folder: staged, moved into place when the run
-    // finished (also when a gate failed: the results say which).
-    auto staged = [](const std::string& dir, const auto& run) {
-      sbv::OutputRun out(dir);
+    // finished (also when a gate failed: the results say which). A folder
+    // holding one of the run's inputs is refused, not replaced.
+    auto with = [](std::vector<std::string> v, const std::string& s) {
+      v.push_back(s);
+      return v;
+    };
+    auto staged = [](const std::string& dir, const std::vector<std::string>& inputs, const auto& run) {
+      sbv::OutputRun out(dir, inputs);
       const int rc = run(out.path());
       if (rc == kExitOk || rc == kExitWarning || rc == kExitFailure) out.commit();
       return rc;
     };
-    if (*ref_cmd) return staged(ref.out, [&](const std::string& o) { return run_reference(ref, o); });
-    if (*render_cmd) return staged(rnd.out, [&](const std::string& o) { return run_render(rnd, o); });
-    if (*val_cmd) return staged(val.out, [&](const std::string& o) { return run_validate(val, o); });
-    if (*chk_cmd) return staged(chk.out, [&](const std::string& o) { return run_check(chk, o); });
-    if (*mrg_cmd) return staged(mrg.out, [&](const std::string& o) { return run_merge(mrg, o); });
-    if (*par_cmd) return staged(par.out, [&](const std::string& o) { return run_pareto(par, o); });
-    if (*sca_cmd) return staged(sca.out, [&](const std::string& o) { return run_scaling(sca, o); });
+    if (*ref_cmd) return staged(ref.out, {ref.view.scene}, [&](const std::string& o) { return run_reference(ref, o); });
+    if (*render_cmd) return staged(rnd.out, {rnd.view.scene}, [&](const std::string& o) { return run_render(rnd, o); });
+    if (*val_cmd) return staged(val.out, {val.view.scene, val.thresholds, val.reference_cache}, [&](const std::string& o) { return run_validate(val, o); });
+    if (*chk_cmd) return staged(chk.out, {chk.view.scene, chk.candidate, chk.thresholds}, [&](const std::string& o) { return run_check(chk, o); });
+    if (*mrg_cmd) return staged(mrg.out, with(mrg.inputs, mrg.thresholds), [&](const std::string& o) { return run_merge(mrg, o); });
+    if (*par_cmd) return staged(par.out, {par.view.scene}, [&](const std::string& o) { return run_pareto(par, o); });
+    if (*sca_cmd) return staged(sca.out, {}, [&](const std::string& o) { return run_scaling(sca, o); });
     if (*cam_cmd) return run_camera(cam);
     if (*stress_cmd) return run_stress(stress_json);
     if (*methods_cmd) return run_methods(methods_format);

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -35,7 +36,9 @@ std::string executable_dir() {
 std::string code_dir() {
   Dl_info info{};
   if (!dladdr(reinterpret_cast<const void*>(&code_dir), &info) || !info.dli_fname) return executable_dir();
-  return folder_of(info.dli_fname);
+  // Loaded through an RPATH such as $ORIGIN/../.. (the Python module):
+  // the name as the loader built it, made plain.
+  return folder_of(std::filesystem::path(info.dli_fname).lexically_normal().string());
 }
 
 struct LoadedBackend {

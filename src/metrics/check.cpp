@@ -43,6 +43,11 @@ const DepthConvention* find_depth_convention(const std::string& name) { return f
 
 std::string depth_convention_names() { return row_names(depth_conventions()); }
 
+const DepthConvention* depth_convention(const std::string& name) {
+  if (const DepthConvention* d = find_depth_convention(name)) return d;
+  throw Error({"", "--depth"}, "expected " + depth_convention_names() + "; got \"" + name + "\"");
+}
+
 std::string candidate_file(const std::string& pattern, int index) {
   const size_t pc = pattern.find('%');
   if (pc == std::string::npos) return pattern;
@@ -194,6 +199,28 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
                     {"spp", opt.spp}, {"depth", opt.conventions.depth ? opt.conventions.depth->name : "euclidean"},
                     {"flip_y", opt.conventions.flip_y}, {"radiance", opt.radiance}, {"channels", channels}};
   return out;
+}
+
+// The defaults (README: Checking your own renderer): tight enough that the
+// exact reference passes and the same image shifted by one pixel fails;
+// radiance only with --radiance.
+ThresholdsFile default_check_thresholds(bool radiance) {
+  ThresholdsFile t;
+  auto add = [&](const char* metric, double bound, const char* reason, bool optional) {
+    Threshold th;
+    th.metric = metric;
+    th.bound = bound;
+    th.reason = reason;
+    th.optional = optional;  // a channel the candidate may not have
+    th.pointer = "default";
+    t.thresholds.push_back(th);
+  };
+  add("pixel.alpha.max", 1e-3, "default: alpha within 1e-3 of the exact reference everywhere", false);
+  add("pixel.transmittance.max", 1e-3, "default: transmittance within 1e-3 everywhere", false);
+  add("pixel.tau.rmse", 1e-3, "default: optical depth RMSE within 1e-3 (when the candidate has tau)", true);
+  add("pixel.distance_rel.max", 1e-4, "default: distance map within 1e-4 relative (when the candidate has distance)", true);
+  if (radiance) add("pixel.radiance.rmse", 1e-3, "default: radiance RMSE within 1e-3 (--radiance)", false);
+  return t;
 }
 
 }  // namespace sbv

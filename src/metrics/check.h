@@ -25,6 +25,8 @@ struct DepthConvention {
 const std::vector<DepthConvention>& depth_conventions();
 const DepthConvention* find_depth_convention(const std::string& name);
 std::string depth_convention_names();
+// The row named `name`; throws sbv::Error at --depth otherwise.
+const DepthConvention* depth_convention(const std::string& name);
 
 // The contract channels a candidate may have: A or transmittance, and
 // optionally tau, distance, R G B.
@@ -70,5 +72,10 @@ struct CheckOutput {
 };
 
 CheckOutput run_check(const Scene& scene, const CheckOptions& opt);
+
+// The gates of `sbv check` without a thresholds file (README: Checking your
+// own renderer): alpha and transmittance within 1e-3 everywhere, tau and
+// distance where the candidate has them, radiance with `radiance`.
+ThresholdsFile default_check_thresholds(bool radiance);
 
 }  // namespace sbv

@@ -276,6 +276,15 @@ GateSummary summarize(const nlohmann::json& gates) {
   return s;
 }
 
+GateSummary add_verdict(nlohmann::json& results, const ThresholdsFile& thresholds) {
+  results["gates"] = evaluate_gates(results, thresholds);
+  results["run_differences"] = run_differences(results, thresholds);
+  const GateSummary sum = summarize(results["gates"]);
+  results["gate_summary"] = {{"held", sum.held}, {"failed", sum.failed}, {"warned", sum.warned}, {"skipped", sum.skipped}};
+  results["pass"] = sum.failed == 0;
+  return sum;
+}
+
 namespace {
 std::string xml_escape(const std::string& s) {
   std::string o;

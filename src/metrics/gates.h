@@ -77,6 +77,12 @@ struct GateSummary {
 };
 GateSummary summarize(const nlohmann::json& gates);
 
+// The verdict on a run's results, added to them: "gates" (evaluate_gates),
+// "run_differences", "gate_summary" and "pass" (no gate failed). What
+// `sbv validate` and `sbv check` write to results.json and the Python
+// module returns.
+GateSummary add_verdict(nlohmann::json& results, const ThresholdsFile& thresholds);
+
 // JUnit XML: one testcase per gate (failed: <failure>, skipped: <skipped>,
 // warned: passes with the warning in <system-out>), and one per run
 // difference as a warning.

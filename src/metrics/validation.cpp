@@ -734,6 +734,15 @@ TargetSize budget_size(const ValidateOptions& opt) { return particle_target_size
 
 std::string metric_group_names() { return row_names(table()); }
 
+std::set<std::string> metric_groups_named(const std::vector<std::string>& names) {
+  std::set<std::string> out;
+  for (const std::string& g : names) {
+    if (!find_metric_group(g)) throw Error({"", "--metrics"}, "unknown metric group \"" + g + "\"; expected " + metric_group_names());
+    out.insert(g);
+  }
+  return out;
+}
+
 int metrics_history(const std::set<std::string>& metrics) {
   int h = 0;
   for (const MetricGroup& g : table())

@@ -54,6 +54,8 @@ struct MetricGroup {
 const std::vector<MetricGroup>& metric_groups();
 const MetricGroup* find_metric_group(const std::string& name);  // nullptr if unknown
 std::string metric_group_names();                               // "pixel, fragment, ..."
+// The groups named in `names`; throws sbv::Error at --metrics for a name that is none.
+std::set<std::string> metric_groups_named(const std::vector<std::string>& names);
 
 // What thresholds may name in a `validate` run: every method of the table
 // and every group's paths; and in a `check` run: method "candidate" and

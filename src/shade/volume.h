@@ -67,7 +67,7 @@ using DensityModel = const DensityModelInfo*;
 
 const std::vector<DensityModelInfo>& density_models();
 DensityModel find_density_model(const std::string& name);  // nullptr if unknown
-DensityModel density_model(const std::string& name);       // throws sbv::Error if unknown
+DensityModel density_model(const std::string& name);       // throws sbv::Error at --density if unknown
 std::string density_model_names();                          // "article, constant, linear"
 inline const char* to_string(DensityModel m) { return m->name; }
 

@@ -94,6 +94,9 @@ SplatMethod find_splat_method(const std::string& name);
 SplatMethod splat_method(const std::string& name);
 // "planar, soft, ..." in table order.
 std::string splat_method_names();
+// The rows named in `names`, in that order; throws sbv::Error at --methods
+// for a name that is none.
+std::vector<SplatMethod> splat_methods_named(const std::vector<std::string>& names);
 inline const char* to_string(SplatMethod m) { return m->name; }
 
 // The article's fragment geometry, shared by the method files.

@@ -101,6 +101,16 @@ SplatMethod find_splat_method(const std::string& name) { return find_row(table()
 
 std::string splat_method_names() { return row_names(table()); }
 
+std::vector<SplatMethod> splat_methods_named(const std::vector<std::string>& names) {
+  std::vector<SplatMethod> out;
+  for (const std::string& m : names) {
+    const SplatMethod sm = find_splat_method(m);
+    if (!sm) throw Error({"", "--methods"}, "unknown method \"" + m + "\"; expected " + splat_method_names());
+    out.push_back(sm);
+  }
+  return out;
+}
+
 SplatMethod splat_method(const std::string& name) {
   if (SplatMethod m = find_splat_method(name)) return m;
   throw Error({"", "method"}, "unknown method \"" + name + "\"; expected one of " + splat_method_names());

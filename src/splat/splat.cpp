@@ -673,6 +673,24 @@ const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double
 
 ChannelImage SplatRenderer::take_image() { return std::move(frame_->image); }
 
+SplatOptions splat_options(const SplatSettings& s) {
+  SplatOptions o;
+  o.method = find_splat_method(s.method);
+  if (!o.method) throw Error({"", "--method"}, "expected " + splat_method_names() + "; got \"" + s.method + "\"");
+  o.particle_scale = s.particle_scale;
+  if (s.upsample == "bilinear") o.upsample = Upsample::bilinear;
+  else if (s.upsample == "nearest-depth") o.upsample = Upsample::nearest_depth;
+  else throw Error({"", "--upsample"}, "expected bilinear or nearest-depth, got \"" + s.upsample + "\"");
+  if (s.distance_storage == "float16") o.distance_half = true;
+  else if (s.distance_storage != "float32") throw Error({"", "--distance-storage"}, "expected float32 or float16");
+  if (s.target_storage == "8bit") o.target_8bit = true;
+  else if (s.target_storage != "float") throw Error({"", "--target-storage"}, "expected float or 8bit");
+  o.soft_fade = s.fade;
+  if (s.layers == "separate") o.separate_layers = true;
+  else if (s.layers != "joint") throw Error({"", "--layers"}, "expected joint or separate, got \"" + s.layers + "\"");
+  return o;
+}
+
 const char* to_string(Upsample u) { return u == Upsample::nearest_depth ? "nearest-depth" : "bilinear"; }
 
 ChannelImage render_splat(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,

@@ -41,6 +41,22 @@ struct SplatOptions {
   const std::vector<float>* distance_map = nullptr;
 };
 
+// The renderer's options as the command line and the Python module spell
+// them (`--particle-scale`, `particle_scale=`), before they are checked.
+struct SplatSettings {
+  std::string method = "spherical";
+  int particle_scale = 1;
+  std::string upsample = "bilinear";        // or nearest-depth
+  std::string distance_storage = "float32";  // or float16
+  std::string target_storage = "float";      // or 8bit
+  double fade = 0.25;
+  std::string layers = "joint";              // or separate
+};
+
+// SplatOptions from settings; throws sbv::Error naming the option
+// ("--upsample") and what it expects.
+SplatOptions splat_options(const SplatSettings& s);
+
 // One shaded particle fragment, for per-fragment metrics.
 struct SplatFragment {
   int x = 0, y = 0;           // particle-target pixel

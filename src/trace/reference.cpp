@@ -5,6 +5,7 @@
 #include "scene/animation.h"
 #include "shade/shade.h"
 #include "trace/embree_scene.h"
+#include "util/error.h"
 #include "util/plane.h"
 
 #include <tbb/blocked_range.h>
@@ -16,6 +17,11 @@
 #include <memory>
 
 namespace sbv {
+
+int checked_spp(int spp) {
+  if (spp < 1 || spp > 16) throw Error({"", "--spp"}, "expected 1..16 samples per pixel side");
+  return spp;
+}
 
 const char* const kReferenceChannels[] = {"R", "G", "B", "A", "distance", "tau", "transmittance", "hits",
                                           "blend.R", "blend.G", "blend.B"};

@@ -21,6 +21,9 @@ struct ReferenceOptions {
   bool blend = true;         // also the article's sorted blend (channels blend.R/G/B); off: those channels are 0
 };
 
+// Checks a samples-per-pixel side (1..16); throws sbv::Error at --spp.
+int checked_spp(int spp);
+
 // What the reference did and skipped.
 struct ReferenceStats {
   double seconds = 0.0;

@@ -2,6 +2,7 @@
 
 #include "util/error.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
@@ -73,13 +74,22 @@ bool left_by_dead_process(const std::string& name, const std::string& prefix) {
 }
 }  // namespace
 
-OutputRun::OutputRun(const std::string& dir) : dir_(dir) {
+OutputRun::OutputRun(const std::string& dir, const std::vector<std::string>& inputs) : dir_(dir) {
   fs::path d(dir);
   if (d.filename().empty()) d = d.parent_path();  // "out/" -> "out"
   dir_ = d.string();
+  std::error_code ec;
+  const fs::path out_abs = fs::weakly_canonical(fs::absolute(d, ec), ec);
+  for (const std::string& in : inputs) {
+    if (in.empty()) continue;
+    const fs::path p = fs::weakly_canonical(fs::absolute(in, ec), ec);
+    const auto mismatch = std::mismatch(out_abs.begin(), out_abs.end(), p.begin(), p.end());
+    if (mismatch.first == out_abs.end() && mismatch.second != p.end())
+      throw Error({"", "--out"}, "the folder \"" + printable(dir_) + "\" holds \"" + printable(in) +
+                                      "\", which this run reads and its results would replace; write them to another folder");
+  }
   const fs::path parent = d.parent_path().empty() ? fs::path(".") : d.parent_path();
   const std::string name = d.filename().string();
-  std::error_code ec;
   if (fs::exists(d, ec) && !fs::is_directory(d, ec))
     throw Error({dir_, ""}, "the output path exists and is not a folder", ErrorKind::output);
   fs::create_directories(parent, ec);
