@@ -187,11 +187,14 @@ else()
 endif()
 
 # Python under ASan: the interpreter is not built with it, so libasan is
-# preloaded, and CPython's objects alive at exit are not leaks.
+# preloaded, with libstdc++ (else ASan's __cxa_throw interceptor finds no
+# real __cxa_throw, and the first C++ exception aborts); CPython's objects
+# alive at exit are not leaks.
 set(sbv_python_sanitizer_env "")
 if(SBV_SANITIZE)
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE sbv_libasan OUTPUT_STRIP_TRAILING_WHITESPACE)
-  set(sbv_python_sanitizer_env "LD_PRELOAD=${sbv_libasan}" "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so OUTPUT_VARIABLE sbv_libstdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(sbv_python_sanitizer_env "LD_PRELOAD=${sbv_libasan}:${sbv_libstdcxx}" "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
 endif()
 # The Python module (README: The Python module) against the executable:
 # the same bits, statistics, verdicts and error text (tests/python).
