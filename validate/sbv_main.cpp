@@ -259,7 +259,6 @@ void add_splat_options(CLI::App* cmd, RenderArgs* a) {
                   "Particle systems: joint (default: one target, every particle sorted) or separate (one target per system, composited back to front, as the article)");
 }
 
-
 int run_render(const RenderArgs& a, const std::string& out) {
   const sbv::SplatOptions opt = sbv::splat_options(a.splat);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
