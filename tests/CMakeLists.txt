@@ -233,7 +233,7 @@ add_test(NAME determinism.validate_outputs COMMAND ${CMAKE_COMMAND} -DSBV=$<TARG
 add_test(NAME api.consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/consumer
           -DSCENE=${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf -DCXX=${CMAKE_CXX_COMPILER} -DSANITIZE=${SBV_SANITIZE}
-          -DPYTHON=${Python3_EXECUTABLE} "-DPYTHON_ENV=${sbv_python_sanitizer_env}"
+          "-DPYTHON=$<$<TARGET_EXISTS:sbv_python>:${Python3_EXECUTABLE}>" "-DPYTHON_ENV=${sbv_python_sanitizer_env}"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer.cmake)
 
 # The numerical stress suite (README: Numerical stress): its own label.

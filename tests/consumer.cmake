@@ -4,8 +4,8 @@
 # against the installed package only.
 # -DBUILD=<sbv build dir> -DSRC=<source dir> -DOUT=<scratch dir>
 # -DSCENE=<gltf> -DCXX=<compiler> -DSANITIZE=<ON|OFF>
-# -DPYTHON=<python3> -DPYTHON_ENV=<VAR=value;...>: also `import sbv` from
-# the prefix (when the module was built).
+# -DPYTHON=<python3> (empty when the module was not built)
+# -DPYTHON_ENV=<VAR=value;...>: also `import sbv` from the prefix.
 file(REMOVE_RECURSE "${OUT}")
 set(prefix "${OUT}/prefix")
 execute_process(COMMAND ${CMAKE_COMMAND} --install "${BUILD}" --prefix "${prefix}"
@@ -67,7 +67,7 @@ endif()
 
 # The installed Python module: imported from the prefix, it renders and
 # writes an EXR through the installed library and image module.
-if(PYTHON AND EXISTS "${BUILD}/python")
+if(PYTHON)
   file(GLOB pymod "${prefix}/lib/python3/dist-packages/sbv*.so")
   if(NOT pymod)
     message(FATAL_ERROR "the Python module is built but not installed under ${prefix}/lib/python3/dist-packages")

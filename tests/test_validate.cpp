@@ -558,6 +558,8 @@ TEST(Output, AFolderHoldingAnInputIsNotReplaced) {
   EXPECT_EQ(sbv("merge " + dir + "/v/results.json --out " + dir + "/v"), 4);
   EXPECT_TRUE(std::filesystem::exists(dir + "/v/results.json"));
   EXPECT_EQ(sbv("validate " + scene + " --size 16x16 --metrics pixel --reference-cache " + dir + "/v/cache --out " + dir + "/v"), 4);
+  EXPECT_EQ(sbv("validate " + scene + " --size 16x16 --metrics pixel --reference-cache " + dir + "/v --out " + dir + "/v"), 4);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/v/results.json"));
   // The control: a sibling folder whose name starts like the input's.
   EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/r/render.exr --out " + dir + "/r2"), 2);
 }

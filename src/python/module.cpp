@@ -82,20 +82,26 @@ sbv::ThresholdsFile thresholds_file(const py::object& path, const sbv::GateCatal
 
 // ---- images ---------------------------------------------------------------
 
+// The layout of `img`'s pixels: (height, width, channels) float32.
+py::buffer_info buffer_of(const sbv::ChannelImage& img) {
+  const py::ssize_t c = py::ssize_t(img.names.size()), f = sizeof(float);
+  return py::buffer_info(const_cast<float*>(img.data.data()), f, py::format_descriptor<float>::format(), 3,
+                         {py::ssize_t(img.height), py::ssize_t(img.width), c}, {py::ssize_t(img.width) * c * f, c * f, f});
+}
+
 // The pixels of `img` as a float32 array that shares its memory, kept
 // alive by `owner` (the Python object holding img).
 py::array pixels(const sbv::ChannelImage& img, py::handle owner) {
-  const py::ssize_t c = py::ssize_t(img.names.size()), f = sizeof(float);
-  return py::array_t<float>({py::ssize_t(img.height), py::ssize_t(img.width), c},
-                            {py::ssize_t(img.width) * c * f, c * f, f}, img.data.data(), owner);
+  const py::buffer_info b = buffer_of(img);
+  return py::array_t<float>(b.shape, b.strides, img.data.data(), owner);
 }
 
+// One channel: the first two axes of the pixels, offset to the channel.
 py::array channel_view(const sbv::ChannelImage& img, const std::string& name, py::handle owner) {
   const int ch = img.channel(name);
   if (ch < 0) throw py::key_error("no channel \"" + name + "\" in this image");
-  const py::ssize_t c = py::ssize_t(img.names.size()), f = sizeof(float);
-  return py::array_t<float>({py::ssize_t(img.height), py::ssize_t(img.width)}, {py::ssize_t(img.width) * c * f, c * f},
-                            img.data.data() + ch, owner);
+  const py::buffer_info b = buffer_of(img);
+  return py::array_t<float>({b.shape[0], b.shape[1]}, {b.strides[0], b.strides[1]}, img.data.data() + ch, owner);
 }
 
 // An image from an (H, W, C) array and C channel names (copied).
@@ -271,11 +277,7 @@ PYBIND11_MODULE(sbv, m) {
         for (const std::string& c : img.names) n += (n.empty() ? "" : ", ") + c;
         return "<sbv.Image " + std::to_string(img.width) + "x" + std::to_string(img.height) + " [" + n + "]>";
       })
-      .def_buffer([](sbv::ChannelImage& img) {
-        const py::ssize_t c = py::ssize_t(img.names.size()), f = sizeof(float);
-        return py::buffer_info(img.data.data(), f, py::format_descriptor<float>::format(), 3,
-                               {py::ssize_t(img.height), py::ssize_t(img.width), c}, {py::ssize_t(img.width) * c * f, c * f, f});
-      });
+      .def_buffer(&buffer_of);
 
   py::class_<sbv::Scene>(m, "Scene", "A glTF scene as sbv reads it (sbv.load)")
       .def_readonly("path", &sbv::Scene::path)

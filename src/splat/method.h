@@ -89,8 +89,8 @@ using SplatMethod = const SplatMethodInfo*;
 const std::vector<SplatMethodInfo>& splat_methods();
 // The row named `name`, or nullptr.
 SplatMethod find_splat_method(const std::string& name);
-// The row named `name`; throws sbv::Error (location "method") naming the
-// known methods otherwise.
+// The row named `name`; throws sbv::Error (at --method) naming the known
+// methods otherwise.
 SplatMethod splat_method(const std::string& name);
 // "planar, soft, ..." in table order.
 std::string splat_method_names();

@@ -113,7 +113,7 @@ std::vector<SplatMethod> splat_methods_named(const std::vector<std::string>& nam
 
 SplatMethod splat_method(const std::string& name) {
   if (SplatMethod m = find_splat_method(name)) return m;
-  throw Error({"", "method"}, "unknown method \"" + name + "\"; expected one of " + splat_method_names());
+  throw Error({"", "--method"}, "expected " + splat_method_names() + "; got \"" + name + "\"");
 }
 
 }  // namespace sbv

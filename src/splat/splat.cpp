@@ -675,8 +675,7 @@ ChannelImage SplatRenderer::take_image() { return std::move(frame_->image); }
 
 SplatOptions splat_options(const SplatSettings& s) {
   SplatOptions o;
-  o.method = find_splat_method(s.method);
-  if (!o.method) throw Error({"", "--method"}, "expected " + splat_method_names() + "; got \"" + s.method + "\"");
+  o.method = splat_method(s.method);
   o.particle_scale = s.particle_scale;
   if (s.upsample == "bilinear") o.upsample = Upsample::bilinear;
   else if (s.upsample == "nearest-depth") o.upsample = Upsample::nearest_depth;

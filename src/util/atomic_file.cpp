@@ -84,7 +84,7 @@ OutputRun::OutputRun(const std::string& dir, const std::vector<std::string>& inp
     if (in.empty()) continue;
     const fs::path p = fs::weakly_canonical(fs::absolute(in, ec), ec);
     const auto mismatch = std::mismatch(out_abs.begin(), out_abs.end(), p.begin(), p.end());
-    if (mismatch.first == out_abs.end() && mismatch.second != p.end())
+    if (mismatch.first == out_abs.end())  // the folder itself or inside it
       throw Error({"", "--out"}, "the folder \"" + printable(dir_) + "\" holds \"" + printable(in) +
                                       "\", which this run reads and its results would replace; write them to another folder");
   }

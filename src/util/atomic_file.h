@@ -24,9 +24,9 @@ void write_atomic_with(const std::string& path, const std::function<void(const s
 // commit() leaves the previous results untouched, and the next run removes
 // staging folders and temporaries left by processes that no longer exist.
 // The constructor checks that the output can be written before any work
-// starts. Errors are sbv::Error of kind output; a folder that holds one of
-// `inputs` (files the run reads, which replacing the folder would delete)
-// is refused first, as an input error at --out.
+// starts. Errors are sbv::Error of kind output; a folder that is or holds
+// one of `inputs` (what the run reads, which replacing the folder would
+// delete) is refused first, as an input error at --out.
 class OutputRun {
  public:
   explicit OutputRun(const std::string& dir, const std::vector<std::string>& inputs = {});
