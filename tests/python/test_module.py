@@ -2,7 +2,8 @@
 
 The module and the command line run the same library code, so what they
 produce must be the same bits: every bundled scene's reference and every
-method's render equal the CLI's EXRs exactly, check() and validate() give
+method's render, and every real model's (scenes/real) reference and
+render, equal the CLI's EXRs exactly, check() and validate() give
 the statistics and verdicts of `sbv check` and `sbv validate`, and errors
 carry the CLI's location text. Negative controls: a planar candidate must
 fail the check, a scene with a dangling mesh index must raise.
@@ -72,6 +73,21 @@ class Arrays(unittest.TestCase):
         with self.assertRaises(AssertionError):
             self.assert_same_bits(sbv.reference(sbv.load(scene_file("explosion")), size=SIZE, time=0.0),
                                   os.path.join(OUT, "reference", "explosion", "reference.exr"))
+
+    def test_reference_and_render_equal_the_cli_on_every_real_model(self):
+        real = os.path.join(SRC, "scenes", "real")
+        files = sorted(os.path.join(root, f) for root, _, names in os.walk(real) for f in names if f.endswith((".gltf", ".glb")))
+        self.assertGreaterEqual(len(files), 10)
+        for path in files:
+            with self.subTest(model=os.path.relpath(path, real)):
+                d = out_dir("real", os.path.relpath(path, real).replace(os.sep, "_"))
+                cli("reference", path, "--size", "48x32", "--out", d + "/ref")
+                cli("render", path, "--size", "48x32", "--out", d + "/render")
+                scene = sbv.load(path)
+                ref = sbv.reference(scene, size=(48, 32))
+                self.assertTrue(np.isfinite(ref["distance"]).any(), "the model is in view")
+                self.assert_same_bits(ref, os.path.join(d, "ref", "reference.exr"))
+                self.assert_same_bits(sbv.render(scene, size=(48, 32)), os.path.join(d, "render", "render.exr"))
 
     def test_every_method_renders_as_the_cli_on_every_scene(self):
         for name in SCENES:
