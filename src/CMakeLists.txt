@@ -123,6 +123,25 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/sbvConfigVersion.cm
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sbvConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/sbvConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sbv)
 
+# The OpenGL backend (src/gl/, `sbv render --backend gl`): optional, built
+# where libepoxy and the EGL headers are installed, else left out with a
+# message (`--backend gl` then says so).
+option(SBV_BUILD_GL "Build the OpenGL backend (needs libepoxy-dev, libegl-dev, libgl-dev)" ON)
+if(SBV_BUILD_GL)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(EPOXY QUIET IMPORTED_TARGET epoxy)
+  endif()
+  find_path(SBV_EGL_PLATFORM_HEADER EGL/eglplatform.h)
+  if(EPOXY_FOUND AND SBV_EGL_PLATFORM_HEADER)
+    add_library(sbv_gl STATIC gl/gl_renderer.cpp)
+    target_link_libraries(sbv_gl PUBLIC sbv_splat PRIVATE PkgConfig::EPOXY ${CMAKE_DL_LIBS} sbv_warnings)
+    target_compile_definitions(sbv_gl PUBLIC SBV_HAVE_GL)
+  else()
+    message(STATUS "sbv: the OpenGL backend is left out: libepoxy-dev with libegl-dev and libgl-dev not found (cmake/install-deps.sh installs them)")
+  endif()
+endif()
+
 option(SBV_BUILD_PYTHON "Build the Python module (needs pybind11-dev, python3-numpy)" ON)
 if(SBV_BUILD_PYTHON)
   add_subdirectory(python)

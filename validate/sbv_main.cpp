@@ -19,6 +19,9 @@
 #include "scene/gltf_load.h"
 #include "scene/scene_info.h"
 #include "splat/splat.h"
+#ifdef SBV_HAVE_GL
+#include "gl/gl_renderer.h"
+#endif
 #include "trace/reference.h"
 #include "trace/stress.h"
 #include "util/atomic_file.h"
@@ -244,6 +247,7 @@ struct RenderArgs {
   ViewArgs view;
   std::string frames;
   sbv::SplatSettings splat;
+  std::string backend = "cpu";  // render only: cpu or gl
   std::string out;
   bool json = false;
 };
@@ -259,17 +263,51 @@ void add_splat_options(CLI::App* cmd, RenderArgs* a) {
                   "Particle systems: joint (default: one target, every particle sorted) or separate (one target per system, composited back to front, as the article)");
 }
 
+// The backends of `sbv render`: the CPU renderer, or the OpenGL one where
+// it was built (src/gl/).
+struct Backend {
+  sbv::SplatRenderer cpu;
+#ifdef SBV_HAVE_GL
+  std::unique_ptr<sbv::GlRenderer> gl;
+#endif
+  std::string device = "cpu";
+  const sbv::ChannelImage& render(const sbv::Scene& scene, const ResolvedView& rv, double t, const sbv::SplatOptions& opt, sbv::SplatStats* st) {
+#ifdef SBV_HAVE_GL
+    if (gl) return gl->render(scene, rv.camera, t, rv.width, rv.height, opt, st);
+#endif
+    return cpu.render(scene, rv.camera, t, rv.width, rv.height, opt, st);
+  }
+};
+
+// Checks --backend before any work; gl: that it was built.
+void check_backend(const std::string& backend) {
+  if (backend == "cpu") return;
+  if (backend != "gl") throw sbv::Error({"", "--backend"}, "expected cpu or gl, got \"" + backend + "\"");
+#ifndef SBV_HAVE_GL
+  throw sbv::Error({"", "--backend"}, "this sbv was built without the OpenGL backend (libepoxy-dev, libegl-dev and libgl-dev were not found)");
+#endif
+}
+
 int run_render(const RenderArgs& a, const std::string& out) {
   const sbv::SplatOptions opt = sbv::splat_options(a.splat);
+  check_backend(a.backend);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
   check_memory(pixels(rv) * 256.0, "--size", "rendering at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
   const std::vector<double> times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
+  Backend backend;
+#ifdef SBV_HAVE_GL
+  if (a.backend == "gl") {
+    sbv::check_gl_support(scene, a.view.scene, opt);
+    backend.gl = std::make_unique<sbv::GlRenderer>();
+    backend.device = "gl: " + backend.gl->device().renderer + ", " + backend.gl->device().version;
+  }
+#endif
   nlohmann::json frames = nlohmann::json::array();
   sbv::ProgressPrinter progress("render", g_progress);
   for (size_t f = 0; f < times.size(); ++f) {
     sbv::SplatStats st;
-    const sbv::ChannelImage img = sbv::render_splat(scene, rv.camera, times[f], rv.width, rv.height, opt, &st);
+    const sbv::ChannelImage& img = backend.render(scene, rv, times[f], opt, &st);
     char name[64];
     if (a.frames.empty()) std::snprintf(name, sizeof name, "render");
     else std::snprintf(name, sizeof name, "render_%04zu", f);
@@ -288,11 +326,14 @@ int run_render(const RenderArgs& a, const std::string& out) {
       progress({f + 1, times.size(), item, ""});
     }
     if (!a.json && times.size() == 1)
-      std::printf("render: %s, %dx%d (particle target %dx%d) in %.3f s; %zu of %zu particles drawn, %llu fragments\nwrote %s/%s.exr and .png\n",
-                  a.splat.method.c_str(), rv.width, rv.height, st.target_width, st.target_height, st.seconds, st.particles_drawn,
+      std::printf("render: %s on %s, %dx%d (particle target %dx%d) in %.3f s; %zu of %zu particles drawn, %llu fragments\nwrote %s/%s.exr and .png\n",
+                  a.splat.method.c_str(), backend.device.c_str(), rv.width, rv.height, st.target_width, st.target_height, st.seconds, st.particles_drawn,
                   st.particles, (unsigned long long)st.fragments, a.out.c_str(), name);
   }
-  if (a.json) std::cout << nlohmann::json{{"scene", a.view.scene}, {"method", a.splat.method}, {"frames", frames}}.dump(2) << "\n";
+  if (a.json)
+    std::cout << nlohmann::json{{"scene", a.view.scene}, {"method", a.splat.method}, {"backend", a.backend}, {"device", backend.device}, {"frames", frames}}
+                     .dump(2)
+              << "\n";
   else if (times.size() > 1) std::printf("wrote %zu frames to %s\n", times.size(), a.out.c_str());
   return kExitOk;
 }
@@ -883,6 +924,12 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--frames", rnd.frames, "Render times START:END:STEP (seconds) instead of --time");
   render_cmd->add_option("--method", rnd.splat.method, "Fragment method (default spherical): " + sbv::splat_method_names() + "; `sbv methods` describes them");
   add_splat_options(render_cmd, &rnd);
+  render_cmd->add_option("--backend", rnd.backend,
+                          "Renderer: cpu (default: sbv's deterministic CPU renderer) or gl (the same pipeline in OpenGL 4.3 with GLSL, headless through EGL"
+#ifndef SBV_HAVE_GL
+                          "; not built into this sbv"
+#endif
+                          ")");
   render_cmd->add_option("--out", rnd.out, "Output folder (created if missing)")->required();
   render_cmd->add_flag("--json", rnd.json, "Print JSON statistics per frame");
 

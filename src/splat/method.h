@@ -77,6 +77,10 @@ struct SplatMethodInfo {
   AbsentStage absent[4];     // budget stages it does not have (unused entries: nullptr)
   FragmentFn fragment;
   BandShader shade_band;
+  // The same fragment function in GLSL for the OpenGL backend (src/gl/):
+  // FragmentOut method_fragment(FragmentIn f), written against the
+  // prelude kGlslFragmentPrelude below (the budget switches left out).
+  const char* glsl;
 
   // The note of budget stage `stage` if this method lacks it, else nullptr.
   const char* absent_note(const std::string& stage) const;
@@ -156,4 +160,42 @@ inline FullChord full_chord(const FragmentIn& f) {
 }
 
 }  // namespace fragment
+
+// The GLSL twins of FragmentIn, FragmentOut and the helpers of namespace
+// fragment, which every method's GLSL uses (shader exp and log: the GPU's
+// own precision, part of what the OpenGL backend's cross-check measures).
+inline constexpr const char* kGlslFragmentPrelude = R"glsl(
+struct FragmentIn { float sx, sy, sec; vec3 p; float r, inv_r, tau, Ds, znear, fade; };
+struct FragmentOut { bool discard_it; float ds, alpha, depth; };
+float quad_d2(FragmentIn f, float zq) {
+  float dx = zq * f.sx - f.p.x, dy = zq * f.sy - f.p.y;
+  return dx * dx + dy * dy;
+}
+struct RayCentre { float tc, d2; };
+RayCentre true_ray(FragmentIn f) {
+  float inv_sec = 1.0 / f.sec;
+  vec3 v = vec3(f.sx * inv_sec, f.sy * inv_sec, -inv_sec);
+  float tc = dot(f.p, v);
+  vec3 l = f.p - tc * v;
+  return RayCentre(tc, dot(l, l));
+}
+float article_depth(FragmentIn f, float d, float ds) { return f.tau * (1.0 - d * f.inv_r) * ds; }
+float opacity(float depth) { return 1.0 - exp(-depth); }
+float depth_of(float alpha) { return -log(1.0 - min(alpha, 0.999999)); }
+struct FullChord { bool inside, visible; float d, ds, zq, ql; };
+FullChord full_chord(FragmentIn f) {
+  FullChord c;
+  c.zq = -f.p.z;
+  float d2 = quad_d2(f, c.zq);
+  float r2 = f.r * f.r;
+  c.ql = c.zq * f.sec;
+  c.inside = d2 < r2;
+  c.visible = c.inside && !(c.ql > f.Ds);
+  float d2c = min(d2, r2);
+  c.d = sqrt(d2c);
+  c.ds = 2.0 * sqrt(r2 - d2c);
+  return c;
+}
+)glsl";
+
 }  // namespace sbv

@@ -1,6 +1,7 @@
 #include "splat/splat.h"
 
 #include "scene/animation.h"
+#include "splat/frame.h"
 #include "shade/shade.h"
 #include "splat/passes.h"
 #include "splat/raster.h"
@@ -58,10 +59,7 @@ struct Opaque {
 };
 
 // The nearest triangle at a pixel: its plane distance and barycentrics.
-struct Winner {
-  int instance = -1, triangle = -1;
-  double b1 = 0, b2 = 0, depth = inf;
-};
+using Winner = SurfaceHit;
 
 struct FragmentCount {
   uint64_t n = 0;
@@ -127,32 +125,14 @@ void depth_test(const Scene& scene, const View& view, const std::vector<RasterTr
   }).n;
 }
 
-// Deferred shading of the winners with the shared module.
+// Deferred shading of the winners with the shared module, and their
+// distances.
 void shade_surfaces(const Scene& scene, const View& view, const std::vector<mat4>& world, const Lighting& lighting,
                     const Plane<Winner>& win, bool distance_half, Opaque& out) {
   out.distance.reset(view.width, view.height, float(inf));
-  out.rgb.reset(view.width, view.height, vec3f(0.0f));
-  std::vector<mat3> normal_from_object(scene.instances.size());  // world normals, once per instance
-  for (size_t i = 0; i < scene.instances.size(); ++i) normal_from_object[i] = normal_matrix(world[scene.instances[i].node]);
-  const mat3 world_from_camera3(view.world_from_camera);
-  parallel_rows(view.height, 4, [&](int y0, int y1) {
-    for (int y = y0; y < y1; ++y)
-      for (int x = 0; x < view.width; ++x) {
-        const Winner& w = win(x, y);
-        if (w.instance < 0) continue;
-        out.distance(x, y) = distance_half ? round_to_half(float(w.depth)) : float(w.depth);
-        const MeshInstance& inst = scene.instances[size_t(w.instance)];
-        const Mesh& mesh = scene.meshes[inst.mesh];
-        const uint32_t* tri = &mesh.indices[3 * size_t(w.triangle)];
-        const vec3 n = surface_normal(mesh, tri, w.b1, w.b2, normal_from_object[size_t(w.instance)], [&] {
-          const mat4& m = world[inst.node];
-          const vec3 a = transform_point(m, vec3(mesh.positions[tri[0]]));
-          return glm::cross(transform_point(m, vec3(mesh.positions[tri[1]])) - a, transform_point(m, vec3(mesh.positions[tri[2]])) - a);
-        });
-        const vec3 dir_world = world_from_camera3 * camera_ray_direction(view, x + 0.5, y + 0.5);
-        out.rgb(x, y) = vec3f(shade_surface(lighting, surface_base_color(scene, mesh, tri, w.b1, w.b2), n, dir_world));
-      }
-  });
+  for (size_t i = 0; i < win.data.size(); ++i)
+    if (win.data[i].instance >= 0) out.distance.data[i] = distance_half ? round_to_half(float(win.data[i].depth)) : float(win.data[i].depth);
+  shade_surface_hits(scene, view, world, lighting, win, out.rgb);
 }
 
 // What the opaque pass keeps between frames.
@@ -190,22 +170,31 @@ struct ParticleTarget {
   Plane<float> tile_max;  // the farthest surface in each kTile x kTile tile
 };
 
+// The farthest surface in each tile of the target's distance map.
+void tile_maxima(ParticleTarget& tg) {
+  const int w = tg.dist.width, h = tg.dist.height;
+  tg.tile_max.reset((w + kTile - 1) / kTile, (h + kTile - 1) / kTile, 0.0f);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      float& tm = tg.tile_max(x / kTile, y / kTile);
+      tm = std::max(tm, tg.dist(x, y));
+    }
+}
+
 // The target and its distance map: the minimum (nearest surface) over the
 // output pixels each texel covers; and tile maxima of that map.
 void make_target(const Plane<float>& distance, int s, ParticleTarget& tg) {
   const TargetSize ts = particle_target_size(distance.width, distance.height, s);
   tg.texels.reset(ts.width, ts.height);
   tg.dist.resize(ts.width, ts.height);
-  tg.tile_max.reset((ts.width + kTile - 1) / kTile, (ts.height + kTile - 1) / kTile, 0.0f);
   for (int y = 0; y < ts.height; ++y)
     for (int x = 0; x < ts.width; ++x) {
       float m = float(inf);
       for (int yy = y * s; yy < std::min(distance.height, (y + 1) * s); ++yy)
         for (int xx = x * s; xx < std::min(distance.width, (x + 1) * s); ++xx) m = std::min(m, distance(xx, yy));
       tg.dist(x, y) = m;
-      float& tm = tg.tile_max(x / kTile, y / kTile);
-      tm = std::max(tm, m);
     }
+  tile_maxima(tg);
 }
 
 // ---- 3. splats: cull, sort, quads -----------------------------------------
@@ -623,6 +612,42 @@ void check_options(const SplatOptions& opt) {
 }
 
 }  // namespace
+
+void shade_surface_hits(const Scene& scene, const View& view, const std::vector<mat4>& world, const Lighting& lighting,
+                        const Plane<SurfaceHit>& hits, Plane<vec3f>& rgb) {
+  rgb.reset(view.width, view.height, vec3f(0.0f));
+  std::vector<mat3> normal_from_object(scene.instances.size());  // world normals, once per instance
+  for (size_t i = 0; i < scene.instances.size(); ++i) normal_from_object[i] = normal_matrix(world[scene.instances[i].node]);
+  const mat3 world_from_camera3(view.world_from_camera);
+  parallel_rows(view.height, 4, [&](int y0, int y1) {
+    for (int y = y0; y < y1; ++y)
+      for (int x = 0; x < view.width; ++x) {
+        const SurfaceHit& w = hits(x, y);
+        if (w.instance < 0) continue;
+        const MeshInstance& inst = scene.instances[size_t(w.instance)];
+        const Mesh& mesh = scene.meshes[inst.mesh];
+        const uint32_t* tri = &mesh.indices[3 * size_t(w.triangle)];
+        const vec3 n = surface_normal(mesh, tri, w.b1, w.b2, normal_from_object[size_t(w.instance)], [&] {
+          const mat4& m = world[inst.node];
+          const vec3 a = transform_point(m, vec3(mesh.positions[tri[0]]));
+          return glm::cross(transform_point(m, vec3(mesh.positions[tri[1]])) - a, transform_point(m, vec3(mesh.positions[tri[2]])) - a);
+        });
+        const vec3 dir_world = world_from_camera3 * camera_ray_direction(view, x + 0.5, y + 0.5);
+        rgb(x, y) = vec3f(shade_surface(lighting, surface_base_color(scene, mesh, tri, w.b1, w.b2), n, dir_world));
+      }
+  });
+}
+
+void build_draw_list(const Scene& scene, const Pose& pose, const View& tview, const Lighting& lighting, const Plane<float>& target_distance,
+                     const SplatOptions& opt, SplatStats& stats, SplatDrawList& out) {
+  ParticleTarget tg;
+  tg.dist = target_distance;
+  tile_maxima(tg);
+  SplatList sl;
+  build_splats(scene, pose, tview, lighting, tg, opt, stats, sl);
+  out.splats = std::move(sl.splats);
+  out.phase_tables = std::move(sl.phase_tables);
+}
 
 // Everything a frame writes, kept for the next one.
 struct SplatRenderer::Frame {

@@ -20,4 +20,15 @@ inline FragmentOut depth_fade_fragment(const FragmentIn& f) {
   return {!c.inside, c.visible ? c.ds : 0.0f, c.visible ? alpha : 0.0f, c.visible ? depth : 0.0f};
 }
 
+// GLSL of depth_fade_fragment (src/gl/ compiles it after kGlslFragmentPrelude).
+inline constexpr const char* kDepthFadeGlsl = R"glsl(
+FragmentOut method_fragment(FragmentIn f) {
+  FullChord c = full_chord(f);
+  float u = clamp((f.Ds / f.sec - c.zq) / f.fade, 0.0, 1.0);
+  float alpha = opacity(article_depth(f, c.d, c.ds)) * (u * u * (3.0 - 2.0 * u));
+  float depth = depth_of(alpha);
+  return FragmentOut(!c.inside, c.visible ? c.ds : 0.0, c.visible ? alpha : 0.0, c.visible ? depth : 0.0);
+}
+)glsl";
+
 }  // namespace sbv

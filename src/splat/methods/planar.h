@@ -20,4 +20,14 @@ inline FragmentOut planar_fragment(const FragmentIn& f) {
   return {!c.inside, c.visible ? c.ds : 0.0f, c.visible ? alpha : 0.0f, c.visible ? depth : 0.0f};
 }
 
+// GLSL of planar_fragment (src/gl/ compiles it after kGlslFragmentPrelude).
+inline constexpr const char* kPlanarGlsl = R"glsl(
+FragmentOut method_fragment(FragmentIn f) {
+  FullChord c = full_chord(f);
+  float depth = article_depth(f, c.d, c.ds);
+  float alpha = opacity(depth);
+  return FragmentOut(!c.inside, c.visible ? c.ds : 0.0, c.visible ? alpha : 0.0, c.visible ? depth : 0.0);
+}
+)glsl";
+
 }  // namespace sbv

@@ -26,4 +26,21 @@ inline FragmentOut spherical_fragment(const FragmentIn& f) {
   return {discard, ds, fragment::opacity(depth), depth};
 }
 
+// GLSL of spherical_fragment (src/gl/ compiles it after kGlslFragmentPrelude).
+inline constexpr const char* kSphericalGlsl = R"glsl(
+FragmentOut method_fragment(FragmentIn f) {
+  float zq = -f.p.z;
+  float d2 = quad_d2(f, zq);
+  float r2 = f.r * f.r;
+  bool discard_it = d2 >= r2;
+  float d2c = min(d2, r2);
+  float d = sqrt(d2c);
+  float Ql = zq * f.sec;
+  float w = sqrt(r2 - d2c);
+  float ds = max(0.0, min(f.Ds, Ql + w) - max(f.znear * f.sec, Ql - w));
+  float depth = article_depth(f, d, ds);
+  return FragmentOut(discard_it, ds, opacity(depth), depth);
+}
+)glsl";
+
 }  // namespace sbv

@@ -27,4 +27,31 @@ inline FragmentOut spherical_article_fragment(const FragmentIn& f) {
   return {discard, ds, fragment::opacity(depth), depth};
 }
 
+// GLSL of the article's Cg function Opacity(), ported line by line (the
+// GL backend, src/gl/). sbv's camera looks down -z, the article's down +z:
+// the article's Q.z, the view depth, is -Q.z here. Outside the disc the
+// article returns alpha = 0: the fragment exists and blends nothing.
+inline constexpr const char* kSphericalArticleGlsl = R"glsl(
+FragmentOut method_fragment(FragmentIn fin) {
+  vec3 P = fin.p;
+  float r = fin.r, f = fin.znear, tau = fin.tau;
+  float zq = -P.z + r;  // the quad at the sphere's far view depth
+  vec3 Q = vec3(zq * fin.sx, zq * fin.sy, -zq);
+  float alpha = 0.0, ds = 0.0, depth = 0.0;
+  float d = length(P.xy - Q.xy);
+  if (d < r) {
+    float Ql = length(Q);
+    float fMin = f * Ql / -Q.z;
+    float w = sqrt(r * r - d * d);
+    float F = Ql - w;
+    float B = Ql + w;
+    float Ds = fin.Ds;
+    ds = min(Ds, B) - max(fMin, F);
+    depth = tau * (1.0 - d / r) * ds;
+    alpha = 1.0 - exp(-depth);
+  }
+  return FragmentOut(!(d < r), ds, alpha, depth);
+}
+)glsl";
+
 }  // namespace sbv

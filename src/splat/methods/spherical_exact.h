@@ -21,4 +21,17 @@ inline FragmentOut spherical_exact_fragment(const FragmentIn& f) {
   return {discard, ds, fragment::opacity(depth), depth};
 }
 
+// GLSL of spherical_exact_fragment (src/gl/ compiles it after kGlslFragmentPrelude).
+inline constexpr const char* kSphericalExactGlsl = R"glsl(
+FragmentOut method_fragment(FragmentIn f) {
+  RayCentre c = true_ray(f);
+  bool discard_it = c.d2 >= f.r * f.r;
+  float d = sqrt(min(c.d2, f.r * f.r));
+  float w = sqrt((f.r - d) * (f.r + d));
+  float ds = max(0.0, min(f.Ds, c.tc + w) - max(f.znear * f.sec, c.tc - w));
+  float depth = article_depth(f, d, ds);
+  return FragmentOut(discard_it, ds, opacity(depth), depth);
+}
+)glsl";
+
 }  // namespace sbv

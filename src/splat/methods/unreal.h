@@ -36,4 +36,21 @@ inline FragmentOut unreal_fragment(const FragmentIn& f) {
   return {discard, ds, alpha, fragment::depth_of(alpha)};
 }
 
+// GLSL of unreal_fragment (src/gl/ compiles it after kGlslFragmentPrelude).
+inline constexpr const char* kUnrealGlsl = R"glsl(
+FragmentOut method_fragment(FragmentIn f) {
+  float w = -f.p.z;
+  float d2 = quad_d2(f, w);
+  float r2 = f.r * f.r;
+  bool discard_it = d2 >= r2;
+  float d2c = min(d2, r2);
+  float d = sqrt(d2c), h = sqrt(r2 - d2c);
+  float scene_depth = f.Ds / f.sec;
+  float ds = max(0.0, min(scene_depth, w + h) - (w - h));
+  float near_fade = clamp((w - f.r - f.znear) * f.inv_r, 0.0, 1.0);
+  float alpha = clamp(1.0 - exp2(-f.tau * (1.0 - d * f.inv_r) * ds), 0.0, 1.0) * near_fade;
+  return FragmentOut(discard_it, ds, alpha, depth_of(alpha));
+}
+)glsl";
+
 }  // namespace sbv
