@@ -260,3 +260,41 @@ if(SBV_SANITIZE)
     ENVIRONMENT "${sbv_lsan_options};ASAN_OPTIONS=abort_on_error=0:detect_leaks=1"
     PASS_REGULAR_EXPRESSION "LeakSanitizer: detected memory leaks.*in TestBody [^\n]*tests/test_check.cpp")
 endif()
+
+# The OpenGL backend (src/gl/), where it was built: agreement with the CPU
+# renderer (tests/gl/test_gl.cpp), `sbv check` on its renders
+# (tests/gl/test_gl_check.py), and a bad environment's errors. Mesa's
+# llvmpipe runs them on machines without a GPU.
+if(TARGET sbv_gl)
+  # Mesa and LLVM keep their allocations to exit: no leak check in the
+  # sanitizer build (ASan still checks every access).
+  set(sbv_gl_test_env "")
+  if(SBV_SANITIZE)
+    set(sbv_gl_test_env ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  endif()
+  add_executable(sbv_gl_tests gl/test_gl.cpp)
+  target_link_libraries(sbv_gl_tests PRIVATE sbv_gl sbv_splat sbv_io GTest::gtest_main sbv_warnings)
+  target_include_directories(sbv_gl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(sbv_gl_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SBV_BINARY="$<TARGET_FILE:sbv>")
+  gtest_discover_tests(sbv_gl_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gl ${sbv_gl_test_env})
+  add_test(NAME gl.check
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/gl/test_gl_check.py $<TARGET_FILE:sbv> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(gl.check PROPERTIES LABELS gl ${sbv_gl_test_env})
+  set(_gc ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf)
+  add_test(NAME cli.gl_no_egl_display COMMAND ${CMAKE_COMMAND} -E env __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent
+    ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;render;${_gc};--backend;gl;--out;${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_no_egl"
+    -DEXPECT=4 "-DSTDERR_HAS=--backend: gl: no EGL display" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+  add_test(NAME cli.gl_no_gl43 COMMAND ${CMAKE_COMMAND} -E env MESA_GL_VERSION_OVERRIDE=3.3
+    ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;render;${_gc};--backend;gl;--out;${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_no_gl43"
+    -DEXPECT=4 "-DSTDERR_HAS=--backend: gl: no OpenGL 4.3 core context" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+  set_tests_properties(cli.gl_no_egl_display cli.gl_no_gl43 PROPERTIES LABELS gl)
+  sbv_cli_test(gl_detail_texture 4 "particle system 0 (\"dust\"): has a detail texture" render
+    ${PROJECT_SOURCE_DIR}/scenes/explosion/explosion.gltf --backend gl --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_detail)
+  sbv_cli_test(gl_separate_layers 4 "--layers: the OpenGL backend draws one sorted target" render ${_gc} --backend gl --layers separate
+    --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_layers)
+else()
+  sbv_cli_test(gl_not_built 4 "--backend: this sbv was built without the OpenGL backend" render
+    ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --backend gl --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_not_built)
+endif()
+sbv_cli_test(render_bad_backend 4 "--backend: expected cpu or gl" render ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --backend vk
+  --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/bad_backend)
