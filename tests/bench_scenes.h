@@ -35,4 +35,17 @@ inline Scene particle_cloud(int n, uint64_t seed, const std::function<vec3(const
   return s;
 }
 
+// The renderer benchmarks' frame: n smoke particles filling the middle
+// third of a 60-degree view at depth 10 (half-extent 0.58 tan(30 deg) 10).
+inline Scene screen_third_cloud(int n) {
+  const double h = 0.58 * std::tan(pi / 6) * 10.0;
+  return particle_cloud(
+      n, 7,
+      [h](const std::function<double()>& u) {
+        const double x = h * (2 * u() - 1), y = h * (2 * u() - 1);
+        return vec3(x, y, -10.0 + 2.0 * (2 * u() - 1));
+      },
+      [n](double) { return n > 5000 ? 0.25 : 0.5; }, 0.6, 0.3);
+}
+
 }  // namespace sbv::bench

@@ -17,17 +17,7 @@
 namespace sbv {
 namespace {
 
-// Half-extent 0.58 tan(30 deg) of the view at depth 10: a third of the area.
-Scene cloud(int n) {
-  const double h = 0.58 * std::tan(pi / 6) * 10.0;
-  return bench::particle_cloud(
-      n, 7,
-      [h](const std::function<double()>& u) {
-        const double x = h * (2 * u() - 1), y = h * (2 * u() - 1);
-        return vec3(x, y, -10.0 + 2.0 * (2 * u() - 1));
-      },
-      [n](double) { return n > 5000 ? 0.25 : 0.5; }, 0.6, 0.3);
-}
+Scene cloud(int n) { return bench::screen_third_cloud(n); }
 
 // Args: particles, particle-target scale.
 void BM_SplatFrame512(benchmark::State& state, SplatMethod method) {
