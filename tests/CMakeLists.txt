@@ -292,10 +292,6 @@ if(TARGET sbv_gl)
     ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;render;${_gc};--backend;gl;--out;${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_no_gl43"
     -DEXPECT=4 "-DSTDERR_HAS=--backend: gl: no OpenGL 4.3 core context" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
   set_tests_properties(cli.gl_no_egl_display cli.gl_no_gl43 PROPERTIES LABELS gl)
-  sbv_cli_test(gl_detail_texture 4 "has a detail texture, which the OpenGL backend does not draw" render
-    ${PROJECT_SOURCE_DIR}/scenes/explosion/explosion.gltf --backend gl --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_detail)
-  sbv_cli_test(gl_separate_layers 4 "--layers: the OpenGL backend draws one sorted target" render ${_gc} --backend gl --layers separate
-    --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_layers)
 else()
   sbv_cli_test(gl_not_built 4 "--backend: this sbv was built without the OpenGL backend" render
     ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --backend gl --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_not_built)

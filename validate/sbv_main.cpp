@@ -257,7 +257,7 @@ void add_splat_options(CLI::App* cmd, RenderArgs* a) {
   cmd->add_option("--particle-scale", a->splat.particle_scale, "Particle target at 1/S of the output: 1 (default), 2, 4 or 8");
   cmd->add_option("--upsample", a->splat.upsample, "Particle target upsampling: bilinear (default) or nearest-depth");
   cmd->add_option("--distance-storage", a->splat.distance_storage, "Distance map: float32 (default) or float16");
-  cmd->add_option("--target-storage", a->splat.target_storage, "Particle target: float (default) or 8bit");
+  cmd->add_option("--target-storage", a->splat.target_storage, "Particle target: float (default), 8bit or half (float16, a GPU's RGBA16F)");
   cmd->add_option("--fade", a->splat.fade, "Fade distance of the fading methods (soft, depth-fade), scene units (default 0.25)");
   cmd->add_option("--layers", a->splat.layers,
                   "Particle systems: joint (default: one target, every particle sorted) or separate (one target per system, composited back to front, as the article)");

@@ -2,6 +2,7 @@
 
 #include "gl/glsl.h"
 #include "scene/animation.h"
+#include "shade/detail.h"
 #include "splat/frame.h"
 #include "util/error.h"
 
@@ -25,13 +26,10 @@ GlslError::GlslError(const std::string& program, int line, const std::string& so
       line_(line) {}
 
 void check_gl_support(const Scene& scene, const std::string& scene_file, const SplatOptions& opt) {
-  if (opt.separate_layers) throw Error({"", "--layers"}, "the OpenGL backend draws one sorted target (joint); separate layers are the CPU renderer's");
   if (!opt.phase_table || !opt.blackbody_table || opt.exact_d || opt.exact_centre || opt.exact_coverage || opt.exact_fragment || opt.distance_map)
     throw Error({"", "--backend"}, "the error budget's exact stages are the CPU renderer's; the OpenGL backend draws the methods as they are");
-  for (size_t s = 0; s < scene.particles.size(); ++s)
-    if (scene.particles[s].detail.texture >= 0)
-      throw Error({scene_file, "particle system " + std::to_string(s) + " (\"" + printable(scene.particles[s].name) + "\")"},
-                  "has a detail texture, which the OpenGL backend does not draw yet; render it with --backend cpu");
+  (void)scene;
+  (void)scene_file;
 }
 
 namespace {
@@ -192,6 +190,13 @@ std::string with_version(const std::string& body) { return std::string(glsl::kVe
 
 // ---- render targets --------------------------------------------------------
 
+// Texture unit 15 is kept for allocation and uploads, so that they never
+// rebind a texture a pass has bound to a sampler's unit.
+void bind_for_upload(GLuint id) {
+  glActiveTexture(GL_TEXTURE15);
+  glBindTexture(GL_TEXTURE_2D, id);
+}
+
 struct GlTexture {
   GLuint id = 0;
   int w = 0, h = 0;
@@ -207,7 +212,7 @@ struct GlTexture {
     if (id && w == width && h == height && format == fmt) return;
     clear();
     glGenTextures(1, &id);
-    glBindTexture(GL_TEXTURE_2D, id);
+    bind_for_upload(id);
     glTexStorage2D(GL_TEXTURE_2D, 1, fmt, width, height);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
@@ -268,8 +273,14 @@ struct ParticleInstance {
   float scatter[3];
   float base[3];
   float box[4];
+  float detail_at[4];    // u, v, start time, T0
+  float detail_tex[4];   // atlas row, width, height, frames
+  float detail_read[4];  // fps, scale, amplitude, t1
+  float detail_fire[4];  // has detail, fire, (1 - albedo) emission scale, unused
+  float ambient[3];      // albedo x ambient
 };
-static_assert(sizeof(ParticleInstance) == 18 * sizeof(float), "tightly packed");
+static_assert(sizeof(ParticleInstance) == 37 * sizeof(float), "tightly packed");
+constexpr int kInstanceAttributes = 10;
 
 }  // namespace
 
@@ -281,12 +292,23 @@ struct GlRenderer::Impl {
   GLuint mesh_vbo = 0, mesh_ibo = 0, particle_vbo = 0;
   GLuint opaque_prog = 0, distance_prog = 0, target_distance_prog = 0, compose_prog = 0;
   std::vector<std::pair<SplatMethod, GLuint>> particle_progs;  // compiled on first use
-  // Meshes of the scene last drawn: per mesh its first index and first vertex.
-  const Scene* scene = nullptr;
-  size_t scene_vertices = 0;
+  // The meshes in one vertex and one index buffer, uploaded every frame
+  // (a Scene carries no identity to key a cache on): per mesh its first
+  // index and first vertex.
   std::vector<size_t> mesh_first_index, mesh_first_vertex;
   // Targets, kept from frame to frame.
   GlTexture depth, ids, distance, target_distance, opaque_rgb, colour, sums, out_rgba, out_dtth, out_frag, phase;
+  GlTexture detail, blackbody;  // the scene's detail atlases stacked; the black-body table
+  GlTexture layer_colour, layer_sums;
+  Framebuffer layer_fb;
+  GLuint layer_prog = 0;
+  // With separate layers: the instances grouped by layer, farthest layer
+  // first, each in sorted order.
+  struct Layer {
+    size_t first = 0, count = 0;
+  };
+  std::vector<Layer> layers;
+  std::vector<int> detail_row;  // per Scene::details entry, its first row in `detail`
   Framebuffer opaque_fb, distance_fb, target_distance_fb, particle_fb, compose_fb;
   GLuint samples_query = 0;
   // Scratch.
@@ -313,11 +335,12 @@ struct GlRenderer::Impl {
     target_distance_prog =
         link("the target's distance map", with_version(glsl::kFullscreenVertex), with_version(glsl::kTargetDistanceFragment));
     compose_prog = link("the composition", with_version(glsl::kFullscreenVertex), with_version(glsl::kComposeFragment));
+    layer_prog = link("the layer composition", with_version(glsl::kFullscreenVertex), with_version(glsl::kLayerFragment));
     check_gl("set-up");
   }
   ~Impl() {
     for (auto& p : particle_progs) glDeleteProgram(p.second);
-    for (GLuint p : {opaque_prog, distance_prog, target_distance_prog, compose_prog})
+    for (GLuint p : {opaque_prog, distance_prog, target_distance_prog, compose_prog, layer_prog})
       if (p) glDeleteProgram(p);
     GLuint bufs[] = {mesh_vbo, mesh_ibo, particle_vbo};
     glDeleteBuffers(3, bufs);
@@ -340,9 +363,6 @@ struct GlRenderer::Impl {
   }
 
   void upload_meshes(const Scene& s) {
-    size_t nv = 0;
-    for (const Mesh& m : s.meshes) nv += m.positions.size();
-    if (scene == &s && scene_vertices == nv) return;
     std::vector<float> v;
     std::vector<uint32_t> idx;
     mesh_first_index.clear();
@@ -358,8 +378,6 @@ struct GlRenderer::Impl {
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(v.size() * sizeof(float)), v.data(), GL_STATIC_DRAW);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, mesh_ibo);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(idx.size() * sizeof(uint32_t)), idx.data(), GL_STATIC_DRAW);
-    scene = &s;
-    scene_vertices = nv;
   }
 
   // Pass 1: depth and visibility buffer, then the distance maps.
@@ -466,9 +484,45 @@ struct GlRenderer::Impl {
         o[2] = c.z;
         o[3] = 1.0f;
       }
-    glBindTexture(GL_TEXTURE_2D, opaque_rgb.id);
+    bind_for_upload(opaque_rgb.id);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
     glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, W, H, GL_RGBA, GL_FLOAT, rgb_rows.data());
+  }
+
+  // The scene's detail atlases, stacked in one R32F texture (every frame,
+  // as the meshes), and the black-body table (once).
+  void upload_details(const Scene& s) {
+    int w = 1, h = 0;
+    detail_row.clear();
+    for (const DetailTexture& t : s.details) {
+      detail_row.push_back(h);
+      w = std::max(w, t.frames * t.width);
+      h += t.height;
+    }
+    GLint max_size = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
+    if (w > max_size || h > max_size)
+      throw Error({"", "--backend"}, "gl: the scene's detail textures need a " + std::to_string(w) + "x" + std::to_string(h) +
+                                         " texture, beyond this device's GL_MAX_TEXTURE_SIZE " + std::to_string(max_size));
+    detail.ensure(w, std::max(h, 1), GL_R32F);
+    std::vector<float> texels(size_t(w) * size_t(std::max(h, 1)), 0.5f);
+    for (size_t k = 0; k < s.details.size(); ++k) {
+      const DetailTexture& t = s.details[k];
+      for (int y = 0; y < t.height; ++y)
+        std::copy(t.texels.begin() + ptrdiff_t(size_t(y) * size_t(t.frames * t.width)), t.texels.begin() + ptrdiff_t(size_t(y + 1) * size_t(t.frames * t.width)),
+                  texels.begin() + ptrdiff_t(size_t(detail_row[k] + y) * size_t(w)));
+    }
+    bind_for_upload(detail.id);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, w, std::max(h, 1), GL_RED, GL_FLOAT, texels.data());
+    if (!blackbody.id) {
+      const BlackBodyTable& bb = blackbody_table();
+      blackbody.ensure(int(bb.rgb.size()), 1, GL_RGBA32F);
+      std::vector<float> rgba;
+      for (const vec3f& c : bb.rgb) rgba.insert(rgba.end(), {c.x, c.y, c.z, 1.0f});
+      bind_for_upload(blackbody.id);
+      glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, int(bb.rgb.size()), 1, GL_RGBA, GL_FLOAT, rgba.data());
+    }
   }
 
   // The draw list from the target's distance map (read back), as the CPU
@@ -484,28 +538,74 @@ struct GlRenderer::Impl {
     target_dist.resize(tw, th);
     for (int y = 0; y < th; ++y) std::memcpy(target_dist.row(y), &readback[size_t(th - 1 - y) * size_t(tw)], size_t(tw) * sizeof(float));
     build_draw_list(s, pose, tview, lighting, target_dist, opt, st, draw);
+    upload_details(s);
     instances.resize(draw.splats.size());
     for (size_t i = 0; i < draw.splats.size(); ++i) {
       const Splat& sp = draw.splats[i];
       ParticleInstance& pi = instances[i];
       pi = ParticleInstance{{sp.p.x, sp.p.y, sp.p.z, sp.r}, {sp.tau, sp.inv_r, float(sp.phase), 0.0f}, {sp.scatter.x, sp.scatter.y, sp.scatter.z},
-                            {sp.base.x, sp.base.y, sp.base.z}, {float(sp.x0), float(sp.y0), float(sp.x1), float(sp.y1)}};
+                            {sp.base.x, sp.base.y, sp.base.z}, {float(sp.x0), float(sp.y0), float(sp.x1), float(sp.y1)},
+                            {0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, 0}};
+      if (!sp.detail) continue;
+      // The values shade_band's detailed fragment reads, in the same floats.
+      const DetailTexture& tex = s.details[size_t(sp.detail->texture)];
+      const vec3f ambient(double(sp.albedo) * lighting.ambient);
+      const float emit = (1.0f - sp.albedo) * float(lighting.emission_scale);
+      const float at[4] = {float(sp.detail_at.x), float(sp.detail_at.y), float(sp.detail_at.z), sp.kelvin};
+      const float tx[4] = {float(detail_row[size_t(sp.detail->texture)]), float(tex.width), float(tex.height), float(tex.frames)};
+      const float rd[4] = {float(tex.fps), float(sp.detail->scale), float(sp.detail->amplitude), float(sp.detail->t1)};
+      const float fire[4] = {1.0f, sp.fire ? 1.0f : 0.0f, emit, 0.0f};
+      std::copy(at, at + 4, pi.detail_at);
+      std::copy(tx, tx + 4, pi.detail_tex);
+      std::copy(rd, rd + 4, pi.detail_read);
+      std::copy(fire, fire + 4, pi.detail_fire);
+      pi.ambient[0] = ambient.x;
+      pi.ambient[1] = ambient.y;
+      pi.ambient[2] = ambient.z;
     }
+    layers.clear();
+    if (opt.separate_layers) group_layers(s);
     // The phase tables, one row each.
     const int rows = std::max<int>(1, int(draw.phase_tables.size()));
     phase.ensure(256, rows, GL_R32F);
     std::vector<float> pt(size_t(256) * size_t(rows), 0.0f);
     for (size_t k = 0; k < draw.phase_tables.size(); ++k)
       std::copy(draw.phase_tables[k].v.begin(), draw.phase_tables[k].v.end(), pt.begin() + ptrdiff_t(k * 256));
-    glBindTexture(GL_TEXTURE_2D, phase.id);
+    bind_for_upload(phase.id);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
     glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, 256, rows, GL_RED, GL_FLOAT, pt.data());
   }
 
+  // Separate layers: the CPU renderer's order (shade_layers in splat.cpp):
+  // farthest first by the mean centre distance of a system's splats, ties
+  // by system; the instances regrouped so that each layer is one range.
+  void group_layers(const Scene& s) {
+    std::vector<std::pair<double, int>> sum(s.particles.size(), {0.0, 0});
+    for (const Splat& sp : draw.splats) {
+      sum[size_t(sp.system)].first += double(glm::length(sp.p));
+      sum[size_t(sp.system)].second += 1;
+    }
+    std::vector<std::pair<double, int>> order;
+    for (size_t k = 0; k < sum.size(); ++k)
+      if (sum[k].second) order.push_back({-sum[k].first / sum[k].second, int(k)});
+    std::sort(order.begin(), order.end());
+    std::vector<ParticleInstance> grouped;
+    grouped.reserve(instances.size());
+    for (const auto& [key, system] : order) {
+      Layer l;
+      l.first = grouped.size();
+      for (size_t i = 0; i < draw.splats.size(); ++i)
+        if (draw.splats[i].system == system) grouped.push_back(instances[i]);
+      l.count = grouped.size() - l.first;
+      layers.push_back(l);
+    }
+    instances.swap(grouped);
+  }
+
   // Pass 2.
-  void particle_pass(const View& tview, const Lighting& lighting, const SplatOptions& opt, SplatStats& st) {
+  void particle_pass(const View& tview, const Lighting& lighting, const SplatOptions& opt, float time, SplatStats& st) {
     const int tw = tview.width, th = tview.height;
-    colour.ensure(tw, th, opt.target_8bit ? GL_RGBA8 : GL_RGBA32F);
+    colour.ensure(tw, th, opt.target_8bit ? GL_RGBA8 : opt.target_half ? GL_RGBA16F : GL_RGBA32F);
     sums.ensure(tw, th, GL_RGBA32F);
     particle_fb.bind({&colour, &sums});
     glViewport(0, 0, tw, th);
@@ -529,22 +629,60 @@ struct GlRenderer::Impl {
     glUniform3f(glGetUniformLocation(prog, "u_light"), float(light_cam.x), float(light_cam.y), float(light_cam.z));
     bind_texture(prog, "u_target_distance", 0, target_distance);
     bind_texture(prog, "u_phase", 1, phase);
+    bind_texture(prog, "u_detail", 2, detail);
+    bind_texture(prog, "u_blackbody", 3, blackbody);
+    glUniform1f(glGetUniformLocation(prog, "u_time"), time);
     glBindVertexArray(particle_vao);
     glBindBuffer(GL_ARRAY_BUFFER, particle_vbo);
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(instances.size() * sizeof(ParticleInstance)), instances.data(), GL_STREAM_DRAW);
     const GLsizei stride = sizeof(ParticleInstance);
-    const size_t offsets[5] = {offsetof(ParticleInstance, centre_r), offsetof(ParticleInstance, medium), offsetof(ParticleInstance, scatter),
-                               offsetof(ParticleInstance, base), offsetof(ParticleInstance, box)};
-    const GLint sizes[5] = {4, 4, 3, 3, 4};
-    for (GLuint a = 0; a < 5; ++a) {
-      glEnableVertexAttribArray(a);
-      glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(offsets[a]));
-      glVertexAttribDivisor(a, 1);
-    }
+    const size_t offsets[kInstanceAttributes] = {offsetof(ParticleInstance, centre_r),    offsetof(ParticleInstance, medium),
+                                                 offsetof(ParticleInstance, scatter),     offsetof(ParticleInstance, base),
+                                                 offsetof(ParticleInstance, box),         offsetof(ParticleInstance, detail_at),
+                                                 offsetof(ParticleInstance, detail_tex),  offsetof(ParticleInstance, detail_read),
+                                                 offsetof(ParticleInstance, detail_fire), offsetof(ParticleInstance, ambient)};
+    const GLint sizes[kInstanceAttributes] = {4, 4, 3, 3, 4, 4, 4, 4, 4, 3};
+    // The instance attributes from instance `first` on (a layer's range:
+    // pointers moved, not a base instance, which not every driver honours).
+    auto point_attributes = [&](size_t first) {
+      for (GLuint a = 0; a < GLuint(kInstanceAttributes); ++a) {
+        glEnableVertexAttribArray(a);
+        glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(first * sizeof(ParticleInstance) + offsets[a]));
+        glVertexAttribDivisor(a, 1);
+      }
+    };
+    point_attributes(0);
     glBeginQuery(GL_SAMPLES_PASSED, samples_query);
     // Instances are drawn in order, and GL blends each pixel's fragments
     // in primitive order: far to near, as sorted.
-    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, GLsizei(instances.size()));
+    if (layers.empty()) {
+      glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, GLsizei(instances.size()));
+    } else {
+      // Separate layers (the article's): each system into a target of its
+      // own, laid over what is behind it by blending: L = L_layer +
+      // T_layer L, T = T_layer T, sums added.
+      layer_colour.ensure(tw, th, opt.target_8bit ? GL_RGBA8 : opt.target_half ? GL_RGBA16F : GL_RGBA32F);
+      layer_sums.ensure(tw, th, GL_RGBA32F);
+      for (const Layer& l : layers) {
+        layer_fb.bind({&layer_colour, &layer_sums});
+        glClearBufferfv(GL_COLOR, 0, clear_colour);
+        glClearBufferfv(GL_COLOR, 1, clear_sums);
+        glUseProgram(prog);
+        glBlendFuncSeparatei(0, GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ZERO, GL_ONE_MINUS_SRC_ALPHA);
+        glBlendFunci(1, GL_ONE, GL_ONE);
+        glBindVertexArray(particle_vao);
+        point_attributes(l.first);
+        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, GLsizei(l.count));
+        particle_fb.bind({&colour, &sums});
+        glUseProgram(layer_prog);
+        bind_texture(layer_prog, "u_layer_colour", 4, layer_colour);
+        bind_texture(layer_prog, "u_layer_sums", 5, layer_sums);
+        glBlendFuncSeparatei(0, GL_ONE, GL_SRC_ALPHA, GL_ZERO, GL_SRC_ALPHA);
+        glBlendFunci(1, GL_ONE, GL_ONE);
+        glBindVertexArray(empty_vao);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+      }
+    }
     glEndQuery(GL_SAMPLES_PASSED);
     glDisable(GL_BLEND);
     GLuint64 n = 0;
@@ -622,7 +760,7 @@ const ChannelImage& GlRenderer::render(const Scene& scene, int camera, double t,
   g.opaque_pass(scene, view, pose.world, opt, tview, st);
   g.shade_opaque(scene, view, pose.world, lighting);
   g.build_particles(scene, pose, tview, lighting, opt, st);
-  g.particle_pass(tview, lighting, opt, st);
+  g.particle_pass(tview, lighting, opt, float(t), st);
   g.compose(view, tview, opt);
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (stats_out) *stats_out = st;

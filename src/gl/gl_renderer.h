@@ -11,8 +11,10 @@
 //  2. particles: camera-facing quads placed by the vertex shader as the
 //     method's row says (centre, far, silhouette), the method's GLSL
 //     fragment function (its row's `glsl`), blended by GL into a particle
-//     target at 1/s resolution (RGBA32F or RGBA8, plus an RGBA32F target
-//     for tau, hits and fragments); the phase function read from a texture;
+//     target at 1/s resolution (RGBA32F, RGBA16F or RGBA8, plus an RGBA32F
+//     target for tau, hits and fragments), one layer target per particle
+//     system with separate layers; the phase function, the detail textures
+//     and the black-body table read from textures;
 //  3. composition: bilinear or nearest-depth upsampling over the opaque
 //     colour, into float targets read back and flipped to sbv's row order.
 //
@@ -47,9 +49,9 @@ class GlslError : public std::runtime_error {
   int line_;
 };
 
-// What the OpenGL backend draws; throws sbv::Error naming the option or the
-// scene element it does not support (separate layers, the error budget's
-// switches, detail textures).
+// What the OpenGL backend draws; throws sbv::Error naming the option it
+// does not support (the error budget's exact stages, which are the CPU
+// renderer's).
 void check_gl_support(const Scene& scene, const std::string& scene_file, const SplatOptions& opt);
 
 class GlRenderer {

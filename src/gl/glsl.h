@@ -85,6 +85,11 @@ layout(location = 1) in vec4 a_medium;     // tau, 1 / r, phase table row
 layout(location = 2) in vec3 a_scatter;
 layout(location = 3) in vec3 a_base;
 layout(location = 4) in vec4 a_box;        // x0 y0 x1 y1, target pixels, sbv rows
+layout(location = 5) in vec4 a_detail_at;  // detail offset u, v, start time; temperature T0
+layout(location = 6) in vec4 a_detail_tex; // its atlas: first row, width, height, frames
+layout(location = 7) in vec4 a_detail_read;  // fps, scale, amplitude, t1
+layout(location = 8) in vec4 a_detail_fire;  // has a detail texture, is fire, (1 - albedo) emission scale
+layout(location = 9) in vec3 a_ambient;      // albedo x ambient (fire's source with detail)
 uniform int u_quad;
 uniform vec2 u_focal;
 uniform float u_znear;
@@ -93,7 +98,14 @@ flat out vec4 v_centre_r;
 flat out vec4 v_medium;
 flat out vec3 v_scatter;
 flat out vec3 v_base;
+flat out vec4 v_detail_at, v_detail_tex, v_detail_read, v_detail_fire;
+flat out vec3 v_ambient;
 void main() {
+  v_detail_at = a_detail_at;
+  v_detail_tex = a_detail_tex;
+  v_detail_read = a_detail_read;
+  v_detail_fire = a_detail_fire;
+  v_ambient = a_ambient;
   vec2 corner = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)) * 2.0 - 1.0;
   v_centre_r = a_centre_r;
   v_medium = a_medium;
@@ -116,6 +128,11 @@ flat in vec4 v_centre_r;
 flat in vec4 v_medium;
 flat in vec3 v_scatter;
 flat in vec3 v_base;
+flat in vec4 v_detail_at, v_detail_tex, v_detail_read, v_detail_fire;
+flat in vec3 v_ambient;
+uniform sampler2D u_detail;     // every detail atlas of the scene, stacked, R32F
+uniform sampler2D u_blackbody;  // BlackBodyTable: 2001 x 1, RGB at 10 K steps
+uniform float u_time;
 uniform sampler2D u_target_distance;
 uniform sampler2D u_phase;  // 256 x tables, R32F
 uniform vec2 u_tan_half;
@@ -138,6 +155,53 @@ float phase_of(float c, int row) {
   float v0 = texelFetch(u_phase, ivec2(i, row), 0).r, v1 = texelFetch(u_phase, ivec2(i + 1, row), 0).r;
   return v0 + (v1 - v0) * f;
 }
+// shade/detail.h's detail_value in float: the particle's square of its
+// animated texture at the billboard point, bilinear in a frame, linear
+// between frames, wrapping (the article's volume texture).
+int wrap(float i, int n) {
+  float m = i - float(n) * trunc(i / float(n));
+  return int(m < 0.0 ? m + float(n) : m) % n;
+}
+float detail_texel(int f, int x, int y) {
+  int W = int(v_detail_tex.y);
+  return texelFetch(u_detail, ivec2(f * W + x, int(v_detail_tex.x) + y), 0).r;
+}
+float detail_value(float sx, float sy) {
+  int W = int(v_detail_tex.y), H = int(v_detail_tex.z), F = int(v_detail_tex.w);
+  float inv_r = v_medium.y;
+  vec3 P = v_centre_r.xyz;
+  float bx = (-P.z * sx - P.x) * inv_r, by = (-P.z * sy - P.y) * inv_r;
+  float scale = v_detail_read.y;
+  float u = v_detail_at.x + scale * (0.5 + 0.5 * bx);
+  float v = v_detail_at.y + scale * (0.5 - 0.5 * by);
+  float fx = u * float(W) - 0.5, fy = v * float(H) - 0.5, ff = (v_detail_at.z + u_time) * v_detail_read.x;
+  if (isinf(fx) || isnan(fx) || isinf(fy) || isnan(fy) || isinf(ff) || isnan(ff)) return 0.5;
+  float x0f = floor(fx), y0f = floor(fy), f0f = floor(ff);
+  float ax = fx - x0f, ay = fy - y0f, af = ff - f0f;
+  int x0 = wrap(x0f, W), y0 = wrap(y0f, H), f0 = wrap(f0f, F);
+  int x1 = (x0 + 1) % W, y1 = (y0 + 1) % H, f1 = (f0 + 1) % F;
+  float v0, v1;
+  {
+    float a = detail_texel(f0, x0, y0), b1 = detail_texel(f0, x1, y0), c = detail_texel(f0, x0, y1), d = detail_texel(f0, x1, y1);
+    float top = a + (b1 - a) * ax, bottom = c + (d - c) * ax;
+    v0 = top + (bottom - top) * ay;
+  }
+  {
+    float a = detail_texel(f1, x0, y0), b1 = detail_texel(f1, x1, y0), c = detail_texel(f1, x0, y1), d = detail_texel(f1, x1, y1);
+    float top = a + (b1 - a) * ax, bottom = c + (d - c) * ax;
+    v1 = top + (bottom - top) * ay;
+  }
+  return v0 + (v1 - v0) * af;
+}
+// BlackBodyTable::lookup.
+vec3 blackbody(float kelvin) {
+  int n = textureSize(u_blackbody, 0).x;
+  float x = clamp(kelvin / 10.0, 0.0, float(n - 1));
+  int i = min(int(x), n - 2);
+  float f = x - float(i);
+  vec3 a = texelFetch(u_blackbody, ivec2(i, 0), 0).rgb, b = texelFetch(u_blackbody, ivec2(i + 1, 0), 0).rgb;
+  return a + (b - a) * f;
+}
 void main() {
   FragmentIn f;
   f.sx = (2.0 * gl_FragCoord.x / u_target.x - 1.0) * u_tan_half.x;
@@ -150,13 +214,34 @@ void main() {
   f.Ds = texelFetch(u_target_distance, ivec2(gl_FragCoord.xy), 0).r;
   f.znear = u_znear;
   f.fade = u_fade;
+  vec3 base = v_base;
+  if (v_detail_fire.x != 0.0) {
+    // The density scaled by the detail value; fire's temperature T0 + T1
+    // detail, its colour from the black-body table (shade/detail.h).
+    float dv = detail_value(f.sx, f.sy);
+    f.tau = v_medium.x * (1.0 + v_detail_read.z * (2.0 * dv - 1.0));
+    if (v_detail_fire.y != 0.0) base = v_ambient + v_detail_fire.z * blackbody(v_detail_at.w + v_detail_read.w * dv);
+  }
   FragmentOut o = method_fragment(f);
   float a = o.discard_it ? 0.0 : o.alpha;
   float depth = o.discard_it ? 0.0 : o.depth;
   vec3 dir = vec3(f.sx, f.sy, -1.0) / f.sec;
   float phase = phase_of(-dot(u_light, dir), int(v_medium.z));
-  o_colour = vec4(a * (v_scatter * phase + v_base), a);
+  o_colour = vec4(a * (v_scatter * phase + base), a);
   o_sums = vec4(depth, a != 0.0 ? 1.0 : 0.0, 1.0, 0.0);
+}
+)glsl";
+
+// Separate layers: one layer's target, laid over the accumulated target
+// by blending (L = L_layer + T_layer L, T = T_layer T; sums added).
+inline constexpr const char* kLayerFragment = R"glsl(
+uniform sampler2D u_layer_colour;
+uniform sampler2D u_layer_sums;
+layout(location = 0) out vec4 o_colour;
+layout(location = 1) out vec4 o_sums;
+void main() {
+  o_colour = texelFetch(u_layer_colour, ivec2(gl_FragCoord.xy), 0);
+  o_sums = texelFetch(u_layer_sums, ivec2(gl_FragCoord.xy), 0);
 }
 )glsl";
 

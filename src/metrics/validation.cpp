@@ -713,7 +713,7 @@ nlohmann::json options_json(const Scene& scene, const ValidateOptions& opt) {
           {"particle_scale", opt.base.particle_scale},
           {"upsample", to_string(opt.base.upsample)},
           {"distance_storage", opt.base.distance_half ? "float16" : "float32"},
-          {"target_storage", opt.base.target_8bit ? "8bit" : "float"},
+          {"target_storage", opt.base.target_8bit ? "8bit" : opt.base.target_half ? "half" : "float"},
           {"fade", opt.base.soft_fade},
           {"layers", opt.base.separate_layers ? "separate" : "joint"},
           {"budget_scale", budget_scale(opt)}};

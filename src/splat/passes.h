@@ -124,10 +124,10 @@ constexpr int kSpan = 64;  // pixels of a row evaluated before they are blended
 // vectorises: a discarded fragment (keep false) or one of alpha 0 blends
 // alpha 0, and L (1 - 0) + 0 S = L, T (1 - 0) = T exactly, so the bits are
 // those of skipping it. The optical depth counts even where alpha rounds
-// to 0 in float (tau ~ 1e-8 particles). The 8-bit target rounds what a
-// contributing fragment wrote.
+// to 0 in float (tau ~ 1e-8 particles). The 8-bit and the float16 target
+// round what a contributing fragment wrote (the others leave it as it is).
 inline int blend_texel(const TexelPlanes::Run& t, int i, bool keep, float alpha, float depth, float phase, const vec3f& scatter,
-                       const vec3f& base, bool eight_bit) {
+                       const vec3f& base, bool eight_bit, bool half = false) {
   const float a = keep ? alpha : 0.0f;
   t.tau[i] += keep ? depth : 0.0f;
   const float one_minus = 1.0f - a;
@@ -137,6 +137,10 @@ inline int blend_texel(const TexelPlanes::Run& t, int i, bool keep, float alpha,
   if (eight_bit && hit) {
     for (int k = 0; k < 3; ++k) t.L[k][i] = quantize8(t.L[k][i]);
     t.T[i] = quantize8(t.T[i]);
+  }
+  if (half && hit) {
+    for (int k = 0; k < 3; ++k) t.L[k][i] = round_to_half(t.L[k][i]);
+    t.T[i] = round_to_half(t.T[i]);
   }
   t.hits[i] += float(hit);
   t.frags[i] += 1.0f;
@@ -154,9 +158,9 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
   in.fade = float(opt.soft_fade);
   in.exact_d = opt.exact_d;
   in.exact_centre = opt.exact_centre;
-  // Spans blend in a branch-free run unless a fragment log or the 8-bit
-  // target needs the per-fragment path.
-  const bool fast_blend = !c.log && !opt.target_8bit;
+  // Spans blend in a branch-free run unless a fragment log or the 8-bit or
+  // float16 target needs the per-fragment path.
+  const bool fast_blend = !c.log && !opt.target_8bit && !opt.target_half;
   for (const uint32_t id : ids) {
     const Splat& sp = c.splats[id];
     in.p = sp.p;
@@ -174,7 +178,7 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
     auto blend = [&](size_t i, const PixelRay& pr, const FragmentOut& f, int x, int y, const vec3f& base) {
       ++out.fragments;
       if (c.log && !f.discard) out.log->push_back(SplatFragment{x, y, sp.system, sp.index, f.ds, f.alpha});
-      out.contributing += uint64_t(blend_texel(tg.run(i), 0, !f.discard, f.alpha, f.depth, phase_of(pr), sp.scatter, base, opt.target_8bit));
+      out.contributing += uint64_t(blend_texel(tg.run(i), 0, !f.discard, f.alpha, f.depth, phase_of(pr), sp.scatter, base, opt.target_8bit, opt.target_half));
     };
     // The fragment's input on pixel ray pr with surface distance Ds.
     auto fragment_in = [&](float Ds, const PixelRay& pr) {

@@ -708,7 +708,8 @@ SplatOptions splat_options(const SplatSettings& s) {
   if (s.distance_storage == "float16") o.distance_half = true;
   else if (s.distance_storage != "float32") throw Error({"", "--distance-storage"}, "expected float32 or float16");
   if (s.target_storage == "8bit") o.target_8bit = true;
-  else if (s.target_storage != "float") throw Error({"", "--target-storage"}, "expected float or 8bit");
+  else if (s.target_storage == "half") o.target_half = true;
+  else if (s.target_storage != "float") throw Error({"", "--target-storage"}, "expected float, 8bit or half");
   o.soft_fade = s.fade;
   if (s.layers == "separate") o.separate_layers = true;
   else if (s.layers != "joint") throw Error({"", "--layers"}, "expected joint or separate, got \"" + s.layers + "\"");

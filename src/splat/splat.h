@@ -25,6 +25,7 @@ struct SplatOptions {
   Upsample upsample = Upsample::bilinear;
   bool distance_half = false;     // store the distance map as float16
   bool target_8bit = false;       // particle target 8 bits per channel (else float)
+  bool target_half = false;       // particle target float16 per channel (a GPU's RGBA16F)
   double soft_fade = 0.25;        // the fading methods' fade distance, scene units (> 0)
   bool separate_layers = false;   // each particle system into its own target, layers composited back to front (the article's); false: one sorted target
   bool phase_table = true;        // the phase function from a 256-entry table (the article's texture); false: analytic
@@ -48,7 +49,7 @@ struct SplatSettings {
   int particle_scale = 1;
   std::string upsample = "bilinear";        // or nearest-depth
   std::string distance_storage = "float32";  // or float16
-  std::string target_storage = "float";      // or 8bit
+  std::string target_storage = "float";      // or 8bit, half
   double fade = 0.25;
   std::string layers = "joint";              // or separate
 };

@@ -28,6 +28,7 @@ struct Agreement {
   size_t coverage_mismatch = 0, interior_coverage_mismatch = 0;
   double alpha = 0, tau = 0, rgb = 0, distance = 0;  // maxima where compared: |dA| (A in [0, 1]), relative tau, RGB and distance
   size_t distance_inf_mismatch = 0;                  // surface against none, where compared
+  double alpha_per_blend = 0, rgb_per_blend = 0;     // the same divided by the pixel's contributing fragments (>= 1)
 };
 
 // Per pixel: a discontinuity of coverage (fragments, hits) or of the
@@ -93,9 +94,16 @@ Agreement compare(const ChannelImage& cpu, const ChannelImage& glim, int scale, 
       if (half_distance && dc != dg) continue;
       ++a.compared;
       const float ac = cpu.at(x, y, A), ag = glim.at(x, y, A);
-      if (ac >= 0.0f && ac <= 1.0f) a.alpha = std::max(a.alpha, double(std::fabs(ac - ag)));
+      const double blends = std::max(1.0f, cpu.at(x, y, Hh));
+      if (ac >= 0.0f && ac <= 1.0f) {
+        a.alpha = std::max(a.alpha, double(std::fabs(ac - ag)));
+        a.alpha_per_blend = std::max(a.alpha_per_blend, double(std::fabs(ac - ag)) / blends);
+      }
       a.tau = std::max(a.tau, rel(cpu.at(x, y, T), glim.at(x, y, T)));
-      for (int c = 0; c < 3; ++c) a.rgb = std::max(a.rgb, rel(cpu.at(x, y, c), glim.at(x, y, c)));
+      for (int c = 0; c < 3; ++c) {
+        a.rgb = std::max(a.rgb, rel(cpu.at(x, y, c), glim.at(x, y, c)));
+        a.rgb_per_blend = std::max(a.rgb_per_blend, rel(cpu.at(x, y, c), glim.at(x, y, c)) / blends);
+      }
     }
   return a;
 }
@@ -106,32 +114,40 @@ struct Config {
   const char* upsample;
   const char* distance;
   const char* target;
+  const char* layers = "joint";
 };
 
-void expect_agreement(const std::string& what, const Agreement& a, bool eight_bit, bool half_distance) {
-  std::printf("%-44s compared %5.1f%%  coverage differs %4zu (off an edge %zu)  max |dA| %.2e  tau %.2e  RGB %.2e  distance %.2e\n",
-              what.c_str(), 100.0 * double(a.compared) / double(a.pixels), a.coverage_mismatch, a.interior_coverage_mismatch, a.alpha, a.tau,
-              a.rgb, a.distance);
+void expect_agreement(const std::string& what, const Agreement& a, bool eight_bit, bool half_distance, bool half_target = false) {
+  std::printf("%-44s compared %5.1f%%  coverage differs %4zu (off an edge %zu)  max |dA| %.2e (per blend %.1e)  tau %.2e  RGB %.2e  distance %.2e\n",
+              what.c_str(), 100.0 * double(a.compared) / double(a.pixels), a.coverage_mismatch, a.interior_coverage_mismatch, a.alpha,
+              a.alpha_per_blend, a.tau, a.rgb, a.distance);
   EXPECT_EQ(a.interior_coverage_mismatch, 0u) << what;
   EXPECT_EQ(a.distance_inf_mismatch, 0u) << what;
   EXPECT_GT(double(a.compared), 0.3 * double(a.pixels)) << what << ": most of the image must be compared, or the test proves little";
-  // The 8-bit target rounds after every blend: a sum that lands near a
-  // rounding tie in one renderer and not the other moves by one step, and
-  // steps add up over the blends of a pixel.
-  EXPECT_LE(a.alpha, eight_bit ? 5.0 / 255.0 : 1e-4) << what;
+  // The 8-bit and float16 targets round after every blend: a sum that lands
+  // near a rounding tie in one renderer and not the other moves by one step
+  // (1/255; float16: 2^-11 relative, at most 2^-11 below 1), and steps add
+  // up over the pixel's blends: at most one step per contributing fragment.
+  if (eight_bit || half_target) {
+    const double step = eight_bit ? 1.0 / 255.0 : 1.0 / 2048.0;
+    EXPECT_LE(a.alpha_per_blend, step * 1.001) << what;
+    EXPECT_LE(a.rgb_per_blend, step * 1.001) << what;
+  } else {
+    EXPECT_LE(a.alpha, 1e-4) << what;
+    EXPECT_LE(a.rgb, 1e-4) << what;
+  }
   EXPECT_LE(a.tau, eight_bit ? 1e-3 : 1e-4) << what;
-  EXPECT_LE(a.rgb, eight_bit ? 5.0 / 255.0 : 1e-4) << what;
   EXPECT_LE(a.distance, half_distance ? 1.0 / 1024.0 : 1e-5) << what;  // float16: one step (2^-10 relative)
 }
 
-const std::vector<std::string> kScenes = {"single-sphere", "ground-clip", "duck-smoke", "flythrough"};
+const std::vector<std::string> kScenes = {"single-sphere", "ground-clip", "duck-smoke", "flythrough", "explosion"};
 
 TEST(GlBackend, AgreesWithTheCpuRendererOnEveryBundledSceneAndMethod) {
   std::printf("device: %s, %s\n", gl().device().renderer.c_str(), gl().device().version.c_str());
   const Config configs[] = {{"1", 1, "bilinear", "float32", "float"}, {"1/4 bilinear", 4, "bilinear", "float32", "float"}};
   for (const std::string& name : kScenes) {
     const Scene scene = load_gltf(test::source_path("scenes/" + name + "/" + name + ".gltf"));
-    const double t = name == "flythrough" ? 1.5 : 0.25;
+    const double t = name == "flythrough" ? 1.5 : name == "explosion" ? 0.5 : 0.25;
     for (const SplatMethodInfo& m : splat_methods())
       for (const Config& c : configs) {
         SplatSettings s;
@@ -153,8 +169,11 @@ TEST(GlBackend, AgreesWithTheCpuRendererInEveryStorageAndUpsampling) {
   const Config configs[] = {{"1/2 nearest-depth", 2, "nearest-depth", "float32", "float"},
                             {"1/8 bilinear", 8, "bilinear", "float32", "float"},
                             {"float16 distance", 1, "bilinear", "float16", "float"},
-                            {"8-bit target", 1, "bilinear", "float32", "8bit"}};
-  for (const std::string& name : {std::string("ground-clip"), std::string("flythrough")}) {
+                            {"8-bit target", 1, "bilinear", "float32", "8bit"},
+                            {"float16 target", 1, "bilinear", "float32", "half"},
+                            {"separate layers", 1, "bilinear", "float32", "float", "separate"},
+                            {"separate layers 1/4", 4, "bilinear", "float32", "float", "separate"}};
+  for (const std::string& name : {std::string("ground-clip"), std::string("flythrough"), std::string("explosion")}) {
     const Scene scene = load_gltf(test::source_path("scenes/" + name + "/" + name + ".gltf"));
     for (const Config& c : configs)
       for (const char* method : {"spherical", "planar"}) {
@@ -164,10 +183,13 @@ TEST(GlBackend, AgreesWithTheCpuRendererInEveryStorageAndUpsampling) {
         s.upsample = c.upsample;
         s.distance_storage = c.distance;
         s.target_storage = c.target;
+        s.layers = c.layers;
         const SplatOptions opt = splat_options(s);
-        const ChannelImage cpu = render_splat(scene, 0, 1.5, 160, 120, opt, nullptr);
-        const ChannelImage& g = gl().render(scene, 0, 1.5, 160, 120, opt, nullptr);
-        expect_agreement(name + " " + method + " " + c.label, compare(cpu, g, c.scale, opt.distance_half), opt.target_8bit, opt.distance_half);
+        const double t = name == "explosion" ? 0.5 : 1.5;
+        const ChannelImage cpu = render_splat(scene, 0, t, 160, 120, opt, nullptr);
+        const ChannelImage& g = gl().render(scene, 0, t, 160, 120, opt, nullptr);
+        expect_agreement(name + " " + method + " " + c.label, compare(cpu, g, c.scale, opt.distance_half), opt.target_8bit, opt.distance_half,
+                         opt.target_half);
       }
   }
 }
@@ -242,19 +264,17 @@ TEST(GlBackend, AShaderThatDoesNotCompileNamesItsLine) {
   EXPECT_NE(gl().compile_program("a good test shader", vs, "#version 430 core\nout vec4 o;\nvoid main() { o = vec4(1.0); }\n"), 0u);
 }
 
-TEST(GlBackend, WhatItDoesNotDrawIsRefusedByName) {
-  const Scene explosion = load_gltf(test::source_path("scenes/explosion/explosion.gltf"));
-  EXPECT_THROW(check_gl_support(explosion, "explosion.gltf", splat_options(SplatSettings{})), Error);
+TEST(GlBackend, TheBudgetsExactStagesAreRefused) {
   const Scene ground = load_gltf(test::source_path("scenes/ground-clip/ground-clip.gltf"));
+  for (bool SplatOptions::*stage : {&SplatOptions::exact_d, &SplatOptions::exact_centre, &SplatOptions::exact_coverage, &SplatOptions::exact_fragment}) {
+    SplatOptions o = splat_options(SplatSettings{});
+    o.*stage = true;
+    EXPECT_THROW(gl().render(ground, 0, 0.25, 32, 32, o, nullptr), Error);
+  }
   SplatSettings s;
   s.layers = "separate";
-  try {
-    check_gl_support(ground, "ground-clip.gltf", splat_options(s));
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.where().path, "--layers");
-  }
-  EXPECT_NO_THROW(check_gl_support(ground, "ground-clip.gltf", splat_options(SplatSettings{})));
+  s.target_storage = "half";
+  EXPECT_NO_THROW(check_gl_support(ground, "ground-clip.gltf", splat_options(s)));
 }
 
 }  // namespace

@@ -15,9 +15,9 @@ import sys
 import tempfile
 
 SBV, SRC = sys.argv[1], sys.argv[2]
-SCENES = ["single-sphere", "ground-clip", "duck-smoke", "flythrough"]
-TIME = {"flythrough": "1.5"}
-SIZE = {"single-sphere": "80x80", "ground-clip": "80x80", "duck-smoke": "96x64", "flythrough": "80x80"}
+SCENES = ["single-sphere", "ground-clip", "duck-smoke", "flythrough", "explosion"]
+TIME = {"flythrough": "1.5", "explosion": "0.5"}
+SIZE = {"single-sphere": "80x80", "ground-clip": "80x80", "duck-smoke": "96x64", "flythrough": "80x80", "explosion": "80x80"}
 
 
 def methods():
