@@ -687,7 +687,9 @@ struct GlRenderer::Impl {
     glDisable(GL_BLEND);
     GLuint64 n = 0;
     glGetQueryObjectui64v(samples_query, GL_QUERY_RESULT, &n);
-    st.fragments = n;
+    // Less the layer compositions' fragments: one per target pixel and layer.
+    const GLuint64 composed = GLuint64(layers.size()) * GLuint64(tw) * GLuint64(th);
+    st.fragments = n >= composed ? n - composed : 0;
     check_gl("the particle pass");
   }
 

@@ -186,8 +186,13 @@ TEST(GlBackend, AgreesWithTheCpuRendererInEveryStorageAndUpsampling) {
         s.layers = c.layers;
         const SplatOptions opt = splat_options(s);
         const double t = name == "explosion" ? 0.5 : 1.5;
-        const ChannelImage cpu = render_splat(scene, 0, t, 160, 120, opt, nullptr);
-        const ChannelImage& g = gl().render(scene, 0, t, 160, 120, opt, nullptr);
+        SplatStats cpu_stats, gl_stats;
+        const ChannelImage cpu = render_splat(scene, 0, t, 160, 120, opt, &cpu_stats);
+        const ChannelImage& g = gl().render(scene, 0, t, 160, 120, opt, &gl_stats);
+        // The same fragments, less the few at quad edges (and none of a
+        // layer composition's).
+        EXPECT_NEAR(double(gl_stats.fragments), double(cpu_stats.fragments), 0.01 * double(cpu_stats.fragments)) << name << " " << c.label;
+        EXPECT_EQ(gl_stats.particles_drawn, cpu_stats.particles_drawn) << name << " " << c.label;
         expect_agreement(name + " " + method + " " + c.label, compare(cpu, g, c.scale, opt.distance_half), opt.target_8bit, opt.distance_half,
                          opt.target_half);
       }
