@@ -415,6 +415,32 @@ TEST(Splat, FlythroughNearPlaneCrossingPopsWithPlanarNotSpherical) {
   EXPECT_GT(pop["depth-fade"], 0.2);
 }
 
+// --target-storage half stores what a GPU's RGBA16F target stores: every
+// texel a float16 value (at a full-resolution target the output's
+// transmittance, and its radiance where no surface lies behind, are the
+// texels). Control: the
+// float target holds values float16 cannot.
+TEST(Splat, Float16TargetHoldsFloat16Values) {
+  const Scene scene = load_bundled("flythrough");
+  for (const char* storage : {"half", "float"}) {
+    SplatSettings s;
+    s.target_storage = storage;
+    const ChannelImage img = render_splat(scene, 0, 1.5, 96, 96, splat_options(s), nullptr);
+    const int T = img.channel("transmittance"), R = img.channel("R"), H = img.channel("hits"), D = img.channel("distance");
+    size_t covered = 0, not_half = 0;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) {
+        if (img.at(x, y, H) == 0.0f) continue;
+        ++covered;
+        if (round_to_half(img.at(x, y, T)) != img.at(x, y, T)) ++not_half;
+        if (std::isinf(img.at(x, y, D)) && round_to_half(img.at(x, y, R)) != img.at(x, y, R)) ++not_half;
+      }
+    EXPECT_GT(covered, 1000u) << storage;
+    if (std::string(storage) == "half") EXPECT_EQ(not_half, 0u);
+    else EXPECT_GT(not_half, covered / 2);
+  }
+}
+
 TEST(Splat, BitIdenticalWithOneAndTwoThreads) {
   const Scene s = load_bundled("duck-smoke");
   for (SplatMethod m : test::all_methods()) {
