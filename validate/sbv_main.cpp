@@ -298,7 +298,7 @@ int run_render(const RenderArgs& a, const std::string& out) {
   Backend backend;
 #ifdef SBV_HAVE_GL
   if (a.backend == "gl") {
-    sbv::check_gl_support(scene, a.view.scene, opt);
+    sbv::check_gl_support(opt);
     backend.gl = std::make_unique<sbv::GlRenderer>();
     backend.device = "gl: " + backend.gl->device().renderer + ", " + backend.gl->device().version;
   }

@@ -25,11 +25,9 @@ GlslError::GlslError(const std::string& program, int line, const std::string& so
                          (line > 0 ? " (line " + std::to_string(line) + ": " + source_line + ")" : std::string()) + ": " + log),
       line_(line) {}
 
-void check_gl_support(const Scene& scene, const std::string& scene_file, const SplatOptions& opt) {
+void check_gl_support(const SplatOptions& opt) {
   if (!opt.phase_table || !opt.blackbody_table || opt.exact_d || opt.exact_centre || opt.exact_coverage || opt.exact_fragment || opt.distance_map)
     throw Error({"", "--backend"}, "the error budget's exact stages are the CPU renderer's; the OpenGL backend draws the methods as they are");
-  (void)scene;
-  (void)scene_file;
 }
 
 namespace {
@@ -137,6 +135,19 @@ int log_line(const std::string& log) {
   return 0;
 }
 
+// A shader's or a program's info log (glGetShaderiv + glGetShaderInfoLog,
+// or the program pair), trailing blanks removed.
+template <class GetIv, class GetLog>
+std::string info_log(GLuint object, GetIv get_iv, GetLog get_log) {
+  GLint n = 0;
+  get_iv(object, GL_INFO_LOG_LENGTH, &n);
+  std::string log(size_t(std::max(n, 1)), '\0');
+  get_log(object, n, nullptr, log.data());
+  log = log.c_str();
+  while (!log.empty() && (log.back() == '\n' || log.back() == ' ')) log.pop_back();
+  return log;
+}
+
 GLuint compile(const std::string& program, GLenum type, const std::string& src) {
   const GLuint s = glCreateShader(type);
   const char* p = src.c_str();
@@ -145,13 +156,8 @@ GLuint compile(const std::string& program, GLenum type, const std::string& src) 
   GLint ok = 0;
   glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
   if (!ok) {
-    GLint n = 0;
-    glGetShaderiv(s, GL_INFO_LOG_LENGTH, &n);
-    std::string log(size_t(std::max(n, 1)), '\0');
-    glGetShaderInfoLog(s, n, nullptr, log.data());
+    const std::string log = info_log(s, glGetShaderiv, glGetShaderInfoLog);
     glDeleteShader(s);
-    log = log.c_str();
-    while (!log.empty() && (log.back() == '\n' || log.back() == ' ')) log.pop_back();
     const int line = log_line(log);
     throw GlslError(program + (type == GL_VERTEX_SHADER ? " (vertex)" : " (fragment)"), line, source_line(src, line), log);
   }
@@ -176,12 +182,9 @@ GLuint link(const std::string& name, const std::string& vertex, const std::strin
   GLint ok = 0;
   glGetProgramiv(p, GL_LINK_STATUS, &ok);
   if (!ok) {
-    GLint n = 0;
-    glGetProgramiv(p, GL_INFO_LOG_LENGTH, &n);
-    std::string log(size_t(std::max(n, 1)), '\0');
-    glGetProgramInfoLog(p, n, nullptr, log.data());
+    const std::string log = info_log(p, glGetProgramiv, glGetProgramInfoLog);
     glDeleteProgram(p);
-    throw GlslError(name + " (link)", 0, "", log.c_str());
+    throw GlslError(name + " (link)", 0, "", log);
   }
   return p;
 }
@@ -748,7 +751,7 @@ const ChannelImage& GlRenderer::render(const Scene& scene, int camera, double t,
   if (!opt.method) throw Error({"", "--method"}, "no splatting method given");
   if (opt.particle_scale != 1 && opt.particle_scale != 2 && opt.particle_scale != 4 && opt.particle_scale != 8)
     throw Error({"", "--particle-scale"}, "expected 1, 2, 4 or 8, got " + std::to_string(opt.particle_scale));
-  check_gl_support(scene, "", opt);
+  check_gl_support(opt);
   SplatStats st;
   st.particles = particle_count(scene);
   const View view = make_view(scene, camera, t, width, height);

@@ -52,7 +52,7 @@ class GlslError : public std::runtime_error {
 // What the OpenGL backend draws; throws sbv::Error naming the option it
 // does not support (the error budget's exact stages, which are the CPU
 // renderer's).
-void check_gl_support(const Scene& scene, const std::string& scene_file, const SplatOptions& opt);
+void check_gl_support(const SplatOptions& opt);
 
 class GlRenderer {
  public:

@@ -279,7 +279,7 @@ TEST(GlBackend, TheBudgetsExactStagesAreRefused) {
   SplatSettings s;
   s.layers = "separate";
   s.target_storage = "half";
-  EXPECT_NO_THROW(check_gl_support(ground, "ground-clip.gltf", splat_options(s)));
+  EXPECT_NO_THROW(check_gl_support(splat_options(s)));
 }
 
 }  // namespace
