@@ -5,7 +5,9 @@
 #include "metrics/flip.h"
 #include "metrics/validation.h"
 #include "scene/gltf_load.h"
+#include "splat/splat.h"
 #include "test_util.h"
+#include "trace/reference.h"
 
 #include <gtest/gtest.h>
 
@@ -174,6 +176,43 @@ TEST(Flip, ValidateRunsTheFlipGroupOnEveryBundledScene) {
     EXPECT_LT(r["results"]["spherical-exact"]["frames"][0]["flip"]["hdr"]["mean"].get<double>(), 1e-3) << name;
     EXPECT_GE(r["results"]["planar"]["frames"][0]["flip"]["hdr"]["mean"].get<double>(),
               r["results"]["spherical-exact"]["frames"][0]["flip"]["hdr"]["mean"].get<double>()) << name;
+  }
+}
+
+// Temporal FLIP reuses the method's LDR side of the frame before: it must
+// equal the frame pair's LDR-FLIP made from the two renders, minus the
+// reference's own (checked on four flythrough frames, where every frame
+// differs from the one before; control: the pair two frames apart differs).
+TEST(Flip, TemporalFlipIsTheFramePairsOwn) {
+  const Scene scene = load_gltf(test::source_path("scenes/flythrough/flythrough.gltf"));
+  ValidateOptions vo;
+  vo.width = 48;
+  vo.height = 40;
+  vo.times = {1.5, 1.52, 1.54, 1.56};
+  vo.metrics = {"flip"};
+  vo.methods = {splat_method("spherical")};
+  const nlohmann::json r = run_validation(scene, vo).results;
+  const double ppd = pixels_per_degree(vo.flip_viewing);
+  auto mean = [](const Plane<float>& p) {
+    double s = 0;
+    for (float v : p.data) s += v;
+    return s / double(p.size());
+  };
+  std::vector<Plane<vec3f>> img, ref;
+  for (double t : vo.times) {
+    SplatOptions o;
+    o.method = splat_method("spherical");
+    img.push_back(rgb_plane(render_splat(scene, 0, t, vo.width, vo.height, o, nullptr)));
+    ReferenceOptions ro;
+    ref.push_back(rgb_plane(render_reference(scene, 0, t, vo.width, vo.height, ro, nullptr)));
+  }
+  for (size_t i = 1; i < vo.times.size(); ++i) {
+    const double want = mean(ldr_flip(img[i - 1], img[i], ppd)) - mean(ldr_flip(ref[i - 1], ref[i], ppd));
+    EXPECT_EQ(r["results"]["spherical"]["frames"][i]["flip"]["temporal"]["n1"].get<double>(), want) << i;
+    if (i >= 2) {
+      const double two_apart = mean(ldr_flip(img[i - 2], img[i], ppd)) - mean(ldr_flip(ref[i - 2], ref[i], ppd));
+      EXPECT_NE(r["results"]["spherical"]["frames"][i]["flip"]["temporal"]["n1"].get<double>(), two_apart) << i;
+    }
   }
 }
 

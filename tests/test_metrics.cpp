@@ -262,5 +262,37 @@ TEST(Metrics, PercentilesAreTheSortedValues) {
   }
 }
 
+// The selection behind the percentiles on what a histogram could get
+// wrong: values over hundreds of binades, negative and zero (both signs),
+// all equal, heavy ties, sizes up to 2e5, several k in one bucket. Each k
+// must give the value a full sort puts there.
+TEST(Metrics, KthSmallestIsTheSortedValue) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-300.0, 300.0);
+  for (int round = 0; round < 40; ++round) {
+    std::vector<double> v(size_t(1 + rng() % (round < 20 ? 500 : 200000)));
+    for (double& x : v) {
+      switch (round % 5) {
+        case 0: x = std::pow(10.0, u(rng)) * ((rng() & 1) ? 1.0 : -1.0); break;  // many binades, both signs
+        case 1: x = rng() % 3 ? double(rng() % 2) : ((rng() & 1) ? 0.0 : -0.0); break;  // zeros of both signs and ones
+        case 2: x = 0.25; break;  // all equal
+        case 3: x = 1.0 + double(rng() % 1000) * 1e-15; break;  // one narrow range
+        default: x = double(rng() % 50) / 7.0 - 3.0; break;  // ties
+      }
+    }
+    std::vector<double> sorted = v;
+    std::sort(sorted.begin(), sorted.end());
+    size_t k[5];
+    for (size_t& ki : k) ki = size_t(rng() % v.size());
+    std::sort(std::begin(k), std::end(k));
+    k[1] = k[0];  // two equal ks
+    double got[5];
+    kth_smallest(v, k, 5, got);
+    for (int i = 0; i < 5; ++i) {
+      ASSERT_EQ(got[i], sorted[k[i]]) << "round " << round << " k " << k[i] << " of " << v.size();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace sbv

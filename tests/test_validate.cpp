@@ -218,7 +218,7 @@ TEST(Budget, RunsAtItsOwnScale) {
 
   ValidateOptions vo;
   vo.width = 900;
-  for (const auto& [h, s] : std::vector<std::pair<int, int>>{{256, 1}, {257, 2}, {512, 2}, {600, 4}, {1080, 8}, {4000, 8}}) {
+  for (const auto& [h, s] : std::vector<std::pair<int, int>>{{128, 1}, {129, 2}, {256, 2}, {512, 4}, {600, 8}, {1080, 8}, {4000, 8}}) {
     vo.height = h;
     EXPECT_EQ(budget_scale(vo), s) << h;
   }

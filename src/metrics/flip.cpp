@@ -31,39 +31,50 @@ using Channel = Plane<double>;
 // over taps in tap order, s = 0 then s += w_i v_i (i = -r..r), then
 // weighted into the output term by term; the loops run over x innermost
 // (a padded row, whole rows of the first pass) so that they vectorise,
-// with every sum in that order.
+// with every sum in that order. The two passes are functions of their own
+// so that kernels with the same horizontal taps share the first.
+
+// The horizontal pass: taps along x.
+Channel convolve_rows(const Channel& in, const std::vector<double>& taps, int r) {
+  const int W = in.width, H = in.height;
+  Channel tmp(W, H, 0.0);
+  parallel_rows(H, 16, [&](int y0, int y1) {
+    std::vector<double> pad(size_t(W + 2 * r));
+    for (int y = y0; y < y1; ++y) {
+      const double* row = in.row(y);
+      for (int i = 0; i < W + 2 * r; ++i) pad[size_t(i)] = row[std::clamp(i - r, 0, W - 1)];
+      double* acc = tmp.row(y);
+      for (int i = 0; i <= 2 * r; ++i) {
+        const double w = taps[size_t(i)];
+        const double* src = pad.data() + i;
+        for (int x = 0; x < W; ++x) acc[x] += w * src[x];
+      }
+    }
+  });
+  return tmp;
+}
+
+// The vertical pass over the horizontal one's output, weighted into out.
+void convolve_columns(const Channel& tmp, const std::vector<double>& taps, int r, double weight, Channel& out) {
+  const int W = tmp.width, H = tmp.height;
+  parallel_rows(H, 16, [&](int y0, int y1) {
+    std::vector<double> acc(static_cast<size_t>(W));
+    for (int y = y0; y < y1; ++y) {
+      std::fill(acc.begin(), acc.end(), 0.0);
+      for (int j = 0; j <= 2 * r; ++j) {
+        const double w = taps[size_t(j)];
+        const double* src = tmp.row(std::clamp(y + j - r, 0, H - 1));
+        for (int x = 0; x < W; ++x) acc[size_t(x)] += w * src[x];
+      }
+      double* o = out.row(y);
+      for (int x = 0; x < W; ++x) o[x] += weight * acc[size_t(x)];
+    }
+  });
+}
+
 Channel convolve(const Channel& in, const SeparableKernel& k) {
-  const int W = in.width, H = in.height, r = k.radius;
-  Channel out(W, H, 0.0);
-  for (const SeparableKernel::Term& t : k.terms) {
-    Channel tmp(W, H, 0.0);
-    parallel_rows(H, 16, [&](int y0, int y1) {
-      std::vector<double> pad(size_t(W + 2 * r));
-      for (int y = y0; y < y1; ++y) {
-        const double* row = in.row(y);
-        for (int i = 0; i < W + 2 * r; ++i) pad[size_t(i)] = row[std::clamp(i - r, 0, W - 1)];
-        double* acc = tmp.row(y);
-        for (int i = 0; i <= 2 * r; ++i) {
-          const double w = t.x[size_t(i)];
-          const double* src = pad.data() + i;
-          for (int x = 0; x < W; ++x) acc[x] += w * src[x];
-        }
-      }
-    });
-    parallel_rows(H, 16, [&](int y0, int y1) {
-      std::vector<double> acc(static_cast<size_t>(W));
-      for (int y = y0; y < y1; ++y) {
-        std::fill(acc.begin(), acc.end(), 0.0);
-        for (int j = 0; j <= 2 * r; ++j) {
-          const double w = t.y[size_t(j)];
-          const double* src = tmp.row(std::clamp(y + j - r, 0, H - 1));
-          for (int x = 0; x < W; ++x) acc[size_t(x)] += w * src[x];
-        }
-        double* o = out.row(y);
-        for (int x = 0; x < W; ++x) o[x] += t.weight * acc[size_t(x)];
-      }
-    });
-  }
+  Channel out(in.width, in.height, 0.0);
+  for (const SeparableKernel::Term& t : k.terms) convolve_columns(convolve_rows(in, t.x, k.radius), t.y, k.radius, t.weight, out);
   return out;
 }
 
@@ -180,11 +191,13 @@ FlipSide flip_side(const Plane<vec3f>& img, double ppd) {
   // Opponent space, and the normalised achromatic channel for features.
   Channel o[3];
   for (int c = 0; c < 3; ++c) o[c] = Channel(W, H);
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      const vec3 v = linrgb_to_ycxcz(glm::clamp(vec3(img(x, y)), 0.0, 1.0));
-      for (int c = 0; c < 3; ++c) o[c](x, y) = v[c];
-    }
+  parallel_rows(H, 16, [&](int y0, int y1) {
+    for (int y = y0; y < y1; ++y)
+      for (int x = 0; x < W; ++x) {
+        const vec3 v = linrgb_to_ycxcz(glm::clamp(vec3(img(x, y)), 0.0, 1.0));
+        for (int c = 0; c < 3; ++c) o[c](x, y) = v[c];
+      }
+  });
   FlipSide side;
   side.lab = Plane<vec3>(W, H);
   side.edge = Channel(W, H);
@@ -193,22 +206,29 @@ FlipSide flip_side(const Plane<vec3f>& img, double ppd) {
   // Hunt-adjusted L*a*b*.
   Channel f[3];
   for (int c = 0; c < 3; ++c) f[c] = convolve(o[c], csf_kernel(ppd, c));
-  for (size_t i = 0; i < side.lab.size(); ++i)
-    side.lab.data[i] = hunt_adjust(linrgb_to_lab(glm::clamp(ycxcz_to_linrgb(vec3(f[0].data[i], f[1].data[i], f[2].data[i])), 0.0, 1.0)));
+  parallel_rows(H, 16, [&](int y0, int y1) {
+    for (size_t i = side.lab.index(0, y0); i < side.lab.index(0, y1); ++i)
+      side.lab.data[i] = hunt_adjust(linrgb_to_lab(glm::clamp(ycxcz_to_linrgb(vec3(f[0].data[i], f[1].data[i], f[2].data[i])), 0.0, 1.0)));
+  });
   // Features on (Y + 16) / 116 of the unfiltered image: the edge and point
   // detectors' magnitudes.
   Channel y(W, H);
   for (size_t i = 0; i < y.size(); ++i) y.data[i] = (o[0].data[i] + 16.0) / 116.0;
   const SeparableKernel edge = feature_kernel(ppd, false), point = feature_kernel(ppd, true);
-  auto transposed = [](SeparableKernel k) {
-    for (auto& term : k.terms) std::swap(term.x, term.y);
-    return k;
-  };
-  const Channel ex = convolve(y, edge), ey = convolve(y, transposed(edge)), px = convolve(y, point), py = convolve(y, transposed(point));
-  for (size_t i = 0; i < y.size(); ++i) {
-    side.edge.data[i] = std::hypot(ex.data[i], ey.data[i]);
-    side.point.data[i] = std::hypot(px.data[i], py.data[i]);
-  }
+  // The vertical detectors (the kernels transposed) share their first
+  // pass: the Gaussian along x.
+  const Channel ex = convolve(y, edge), px = convolve(y, point);
+  Channel ey(W, H, 0.0), py(W, H, 0.0);
+  const SeparableKernel::Term &e = edge.terms[0], &pt = point.terms[0];
+  const Channel gauss_rows = convolve_rows(y, e.y, edge.radius);
+  convolve_columns(gauss_rows, e.x, edge.radius, e.weight, ey);
+  convolve_columns(gauss_rows, pt.x, point.radius, pt.weight, py);
+  parallel_rows(H, 16, [&](int y0, int y1) {
+    for (size_t i = y.index(0, y0); i < y.index(0, y1); ++i) {
+      side.edge.data[i] = std::hypot(ex.data[i], ey.data[i]);
+      side.point.data[i] = std::hypot(px.data[i], py.data[i]);
+    }
+  });
   return side;
 }
 
@@ -266,8 +286,10 @@ Plane<vec3f> tone_mapped(const Plane<vec3f>& img, const ExposureRange& e, int k)
   const double step = e.count > 1 ? (e.stop - e.start) / (e.count - 1) : 0.0;
   const double scale = std::exp2(e.start + k * step);
   Plane<vec3f> o(img.width, img.height);
-  for (size_t i = 0; i < img.size(); ++i)
-    for (int c = 0; c < 3; ++c) o.data[i][c] = float(aces(scale * std::max(0.0f, img.data[i][c])));
+  parallel_rows(img.height, 16, [&](int y0, int y1) {
+    for (size_t i = img.index(0, y0); i < img.index(0, y1); ++i)
+      for (int c = 0; c < 3; ++c) o.data[i][c] = float(aces(scale * std::max(0.0f, img.data[i][c])));
+  });
   return o;
 }
 

@@ -9,25 +9,102 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace sbv {
 
 namespace {
 
-// Stats of n values, value(i) and the pixel of value i from `at(i)`.
-template <class Value, class At>
-ErrorStats stats_of(size_t n, Value&& value, At&& at) {
+// An order-preserving key of a double: a < b exactly where key(a) <
+// key(b), and both zeros are one key (v + 0.0 makes -0 +0); the sign bit
+// flipped for positive values, every bit for negative ones.
+uint64_t order_key(double v) {
+  v += 0.0;
+  uint64_t u;
+  std::memcpy(&u, &v, sizeof u);
+  return u ^ (uint64_t(int64_t(u) >> 63) | (uint64_t(1) << 63));
+}
+
+}  // namespace
+
+namespace {
+
+// kth_smallest with the keys' range known (lo and hi: the smallest and
+// largest key among the values): a histogram of the keys' leading bits
+// over that range (one pass), then each k selected among the values of
+// its bucket only (a second pass gathers them): the same values a sort
+// would put at k.
+void kth_smallest_in(const std::vector<double>& values, uint64_t lo, uint64_t hi, const size_t* k, int n, double* out) {
+  if (values.empty() || n <= 0) return;
+  int bits = 4;  // about one bucket per value, at most 2^16
+  while (bits < 16 && (size_t(1) << bits) < values.size()) ++bits;
+  int shift = 0;
+  while (((hi - lo) >> shift) >= (uint64_t(1) << bits)) ++shift;
+  std::vector<size_t> count(size_t(1) << bits, 0);
+  for (double v : values) ++count[size_t((order_key(v) - lo) >> shift)];
+  const size_t m = static_cast<size_t>(n);
+  std::vector<size_t> bucket(m), before(m);
+  for (int i = 0; i < n; ++i) {
+    size_t acc = 0, b = 0;
+    while (acc + count[b] <= k[i]) acc += count[b++];
+    bucket[size_t(i)] = b;
+    before[size_t(i)] = acc;
+  }
+  std::vector<std::vector<double>> in(m);
+  for (int i = 0; i < n; ++i) {
+    bool shared = false;  // a bucket two ks fall in is gathered once
+    for (int j = 0; j < i; ++j) shared |= bucket[size_t(j)] == bucket[size_t(i)];
+    if (!shared) in[size_t(i)].reserve(count[bucket[size_t(i)]]);
+  }
+  for (double v : values) {
+    const size_t b = size_t((order_key(v) - lo) >> shift);
+    for (int i = 0; i < n; ++i)
+      if (b == bucket[size_t(i)]) {
+        in[size_t(i)].push_back(v);
+        break;
+      }
+  }
+  for (int i = 0; i < n; ++i) {
+    int owner = 0;  // the first k of this bucket holds its values
+    while (bucket[size_t(owner)] != bucket[size_t(i)]) ++owner;
+    std::vector<double>& b = in[size_t(owner)];
+    const size_t r = k[i] - before[size_t(i)];
+    std::nth_element(b.begin(), b.begin() + ptrdiff_t(r), b.end());
+    out[i] = b[r];
+  }
+}
+
+}  // namespace
+
+void kth_smallest(const std::vector<double>& values, const size_t* k, int n, double* out) {
+  uint64_t lo = UINT64_MAX, hi = 0;
+  for (double v : values) {
+    const uint64_t key = order_key(v);
+    lo = std::min(lo, key);
+    hi = std::max(hi, key);
+  }
+  kth_smallest_in(values, lo, hi, k, n, out);
+}
+
+namespace {
+
+// Stats of the values in `finite`, which are kept there in order once the
+// non-finite ones are left out (in place: the caller's vector, or a copy),
+// the pixel of value i from `at(i)`.
+template <class At>
+ErrorStats stats_in_place(std::vector<double>& finite, At&& at) {
   ErrorStats s;
-  std::vector<double> finite;
-  finite.reserve(n);
-  double sum = 0, sum2 = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const double v = value(i);
+  double sum = 0, sum2 = 0, lowest = inf, highest = -inf;
+  size_t kept = 0;
+  for (size_t i = 0; i < finite.size(); ++i) {
+    const double v = finite[i];
     if (std::isnan(v)) { ++s.nan; continue; }
     if (std::isinf(v)) { ++s.inf; continue; }
-    finite.push_back(v);
+    finite[kept++] = v;
     sum += v;
     sum2 += v * v;
+    lowest = std::min(lowest, v);
+    highest = std::max(highest, v);
     if (v > s.max || s.max_x < 0) {
       s.max = v;
       const PixelXY p = at(i);
@@ -35,22 +112,19 @@ ErrorStats stats_of(size_t n, Value&& value, At&& at) {
       s.max_y = p.y;
     }
   }
-  s.count = finite.size();
+  finite.resize(kept);
+  s.count = kept;
   if (s.count == 0) { s.max_x = s.max_y = -1; return s; }
   s.mean = sum / double(s.count);
   s.rmse = std::sqrt(sum2 / double(s.count));
-  // Percentiles in increasing order, each selected among the values above
-  // the one before (nth_element leaves them to its right): n + n/2 + n/20.
-  size_t from = 0;
-  auto pct = [&](double p) {
-    const size_t k = std::min(finite.size() - 1, size_t(std::floor(p * double(finite.size() - 1) + 0.5)));
-    if (k >= from) std::nth_element(finite.begin() + ptrdiff_t(from), finite.begin() + ptrdiff_t(k), finite.end());
-    from = k + 1;
-    return finite[k];
-  };
-  s.p50 = pct(0.50);
-  s.p95 = pct(0.95);
-  s.p99 = pct(0.99);
+  const double q[3] = {0.50, 0.95, 0.99};
+  size_t k[3];
+  for (int i = 0; i < 3; ++i) k[i] = std::min(finite.size() - 1, size_t(std::floor(q[i] * double(finite.size() - 1) + 0.5)));
+  double v[3];
+  kth_smallest_in(finite, order_key(lowest), order_key(highest), k, 3, v);
+  s.p50 = v[0];
+  s.p95 = v[1];
+  s.p99 = v[2];
   return s;
 }
 
@@ -58,7 +132,8 @@ ErrorStats stats_of(size_t n, Value&& value, At&& at) {
 
 ErrorStats error_stats(const Plane<double>& e) {
   const size_t w = size_t(std::max(1, e.width));
-  return stats_of(e.size(), [&](size_t i) { return e.data[i]; }, [&](size_t i) { return PixelXY{int(i % w), int(i / w)}; });
+  std::vector<double> values = e.data;
+  return stats_in_place(values, [&](size_t i) { return PixelXY{int(i % w), int(i / w)}; });
 }
 
 double finite_rmse(const Plane<double>& errors) {
@@ -73,7 +148,8 @@ double finite_rmse(const Plane<double>& errors) {
 }
 
 ErrorStats error_stats(const std::vector<double>& values, const std::vector<PixelXY>& where) {
-  return stats_of(values.size(), [&](size_t i) { return values[i]; }, [&](size_t i) { return where[i]; });
+  std::vector<double> copy = values;
+  return stats_in_place(copy, [&](size_t i) { return where[i]; });
 }
 
 nlohmann::json to_json(const ErrorStats& s) {
@@ -222,13 +298,17 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
   tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
     if (start[p + 1] - start[p] > 1) std::sort(by_pixel.begin() + start[p], by_pixel.begin() + start[p + 1]);
   });
+  // The errors of matched pairs, and which exact pair each came from (one
+  // index list serves ds_abs and alpha, which every match adds to).
   std::vector<double> ds_abs, ds_rel, al;
-  std::vector<PixelXY> w_abs, w_rel, w_al;
+  std::vector<uint32_t> from_all, from_rel;
   for (auto* v : {&ds_abs, &ds_rel, &al}) v->reserve(std::min(exact.size(), log.size()));
-  for (auto* v : {&w_abs, &w_rel, &w_al}) v->reserve(std::min(exact.size(), log.size()));
+  for (auto* v : {&from_all, &from_rel}) v->reserve(std::min(exact.size(), log.size()));
+  if (exact.size() >= size_t(UINT32_MAX)) throw Error({"", "exact pairs"}, "more than 2^32 exact pairs", ErrorKind::size);
   std::vector<char> matched(log.size(), 0);
   int last_missed_x = -1, last_missed_y = -1;
-  for (const ExactPair& e : exact) {
+  for (size_t ei = 0; ei < exact.size(); ++ei) {
+    const ExactPair& e = exact[ei];
     const size_t p = pixel_of(e.x, e.y);
     const auto first = by_pixel.begin() + start[p], last = by_pixel.begin() + start[p + 1];
     const auto it = std::lower_bound(first, last, std::make_pair(e.particle, 0u));
@@ -246,21 +326,23 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
     const SplatFragment& f = log[it->second];
     matched[it->second] = 1;
     ds_abs.push_back(std::abs(double(f.ds) - e.ds));
-    w_abs.push_back({e.x, e.y});
+    al.push_back(std::abs(double(f.alpha) - e.alpha));
+    from_all.push_back(uint32_t(ei));
     if (e.ds > 0) {
       ds_rel.push_back(std::abs(double(f.ds) - e.ds) / e.ds);
-      w_rel.push_back({e.x, e.y});
+      from_rel.push_back(uint32_t(ei));
     }
-    al.push_back(std::abs(double(f.alpha) - e.alpha));
-    w_al.push_back({e.x, e.y});
   }
   for (size_t i = 0; i < log.size(); ++i) {
     if (log[i].alpha < 0) ++fm.negative_alpha;
     if (!matched[i] && log[i].alpha != 0.0f) ++fm.extra_fragments;  // the exact ray misses this sphere
   }
-  fm.ds_abs = error_stats(ds_abs, w_abs);
-  fm.ds_rel = error_stats(ds_rel, w_rel);
-  fm.alpha = error_stats(al, w_al);
+  auto pixel_of_pair = [&](const std::vector<uint32_t>& from) {
+    return [&](size_t i) { return PixelXY{exact[from[i]].x, exact[from[i]].y}; };
+  };
+  fm.ds_abs = stats_in_place(ds_abs, pixel_of_pair(from_all));
+  fm.ds_rel = stats_in_place(ds_rel, pixel_of_pair(from_rel));
+  fm.alpha = stats_in_place(al, pixel_of_pair(from_all));
   return fm;
 }
 

@@ -30,6 +30,11 @@ struct PixelXY {
   int x = -1, y = -1;
 };
 
+// The k[i]-th smallest (0-based) of values, for each of n indices below
+// values.size(): the value a full sort would put there, found by a
+// histogram of order-preserving keys and a selection within one bucket.
+void kth_smallest(const std::vector<double>& values, const size_t* k, int n, double* out);
+
 // Stats of per-pixel errors; max_x/max_y is the first pixel (row-major)
 // with the largest finite value.
 ErrorStats error_stats(const Plane<double>& errors);

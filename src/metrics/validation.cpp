@@ -254,6 +254,7 @@ struct Sequence {
   double pop = 0;
   nlohmann::json pop_where = nullptr;
   std::deque<Plane<vec3f>> past_radiance;  // the method's last frames, newest last (temporal FLIP)
+  std::optional<FlipSide> prev_side;       // the LDR-FLIP side of the frame before, where it was measured
   std::map<int, std::pair<double, int>> temporal;  // gap n -> (sum of per-pair differences, pairs)
 };
 
@@ -460,13 +461,19 @@ void flip_frame(MethodFrame& m, Sequence& seq, nlohmann::json& fj) {
     // shards sum the same numbers in the same order (sbv merge).
     for (int n : kTemporalGaps) {
       if (int(seq.past_radiance.size()) < n) continue;
-      const Plane<vec3f>& before = seq.past_radiance[seq.past_radiance.size() - size_t(n)];
-      const double d = mean_of(ldr_flip(flip_side(before, ppd), now)) - m.frame.ref_temporal_flip.at(n);
+      // The frame before's side was this group's `now` there (same input,
+      // same bits); older frames' sides are made again from their radiance.
+      std::optional<FlipSide> made;
+      if (n != 1 || !seq.prev_side) made = flip_side(seq.past_radiance[seq.past_radiance.size() - size_t(n)], ppd);
+      const double d = mean_of(ldr_flip(made ? *made : *seq.prev_side, now)) - m.frame.ref_temporal_flip.at(n);
       fj["flip"]["temporal"]["n" + std::to_string(n)] = d;
       auto& t = seq.temporal[n];
       t.first += d;
       t.second += 1;
     }
+    seq.prev_side = std::move(now);
+  } else {
+    seq.prev_side.reset();
   }
   seq.past_radiance.push_back(std::move(img));
   if (seq.past_radiance.size() > 7) seq.past_radiance.pop_front();

@@ -137,7 +137,7 @@ struct ValidateOptions {
 };
 
 // The budget's automatic scale renders at most this many rows.
-constexpr int kBudgetAutoRows = 256;
+constexpr int kBudgetAutoRows = 128;
 // The budget's scale and size for these options (throws sbv::Error on
 // field "budget_scale" for a scale other than 0, 1, 2, 4, 8).
 int budget_scale(const ValidateOptions& opt);
