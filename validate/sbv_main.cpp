@@ -33,6 +33,7 @@
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <cstdio>
@@ -571,7 +572,14 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
     scales.alpha.max = std::max(scales.alpha.max, max_abs_alpha_error(im.error));
     flip |= im.flip.size() > 0;
   }
-  for (const auto& [name, im] : vr.images) write_method_images(out + "/" + name, im.render, im.error, prov, scales, im.flip);
+  // Each method's files are its own: written side by side (EXR compression
+  // and PNG encoding are most of this stage).
+  std::vector<const std::pair<const std::string, sbv::MethodImages>*> methods;
+  for (const auto& entry : vr.images) methods.push_back(&entry);
+  tbb::parallel_for(size_t(0), methods.size(), [&](size_t i) {
+    const auto& [name, im] = *methods[i];
+    write_method_images(out + "/" + name, im.render, im.error, prov, scales, im.flip);
+  });
   nlohmann::json results = vr.results;
   results["heatmaps"] = write_heat_legends(out, scales, flip);
   if (!shard.is_null()) results["shard"] = shard;

@@ -289,11 +289,21 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
     ++start[pixel_of(f.x, f.y) + 1];
   }
   for (size_t p = 1; p <= pixels; ++p) start[p] += start[p - 1];
-  std::vector<std::pair<int, uint32_t>> by_pixel(log.size());  // (flat particle id, log index)
+  // Each entry carries what the match reads (ds, alpha), so that the
+  // match, which walks pixels in order, never reads the log at random.
+  struct PixelFragment {
+    int particle;    // flat particle id
+    uint32_t index;  // in the log
+    float ds, alpha;
+    bool operator<(const PixelFragment& o) const { return particle != o.particle ? particle < o.particle : index < o.index; }
+  };
+  std::vector<PixelFragment> by_pixel(log.size());
   {
     std::vector<uint32_t> next(start.begin(), start.end() - 1);
-    for (size_t i = 0; i < log.size(); ++i)
-      by_pixel[next[pixel_of(log[i].x, log[i].y)]++] = {flat_particle_id(scene, log[i].system, log[i].index), uint32_t(i)};
+    for (size_t i = 0; i < log.size(); ++i) {
+      const SplatFragment& f = log[i];
+      by_pixel[next[pixel_of(f.x, f.y)]++] = {flat_particle_id(scene, f.system, f.index), uint32_t(i), f.ds, f.alpha};
+    }
   }
   tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
     if (start[p + 1] - start[p] > 1) std::sort(by_pixel.begin() + start[p], by_pixel.begin() + start[p + 1]);
@@ -305,14 +315,14 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
   for (auto* v : {&ds_abs, &ds_rel, &al}) v->reserve(std::min(exact.size(), log.size()));
   for (auto* v : {&from_all, &from_rel}) v->reserve(std::min(exact.size(), log.size()));
   if (exact.size() >= size_t(UINT32_MAX)) throw Error({"", "exact pairs"}, "more than 2^32 exact pairs", ErrorKind::size);
-  std::vector<char> matched(log.size(), 0);
+  std::vector<char> matched(log.size(), 0);  // by position in by_pixel
   int last_missed_x = -1, last_missed_y = -1;
   for (size_t ei = 0; ei < exact.size(); ++ei) {
     const ExactPair& e = exact[ei];
     const size_t p = pixel_of(e.x, e.y);
     const auto first = by_pixel.begin() + start[p], last = by_pixel.begin() + start[p + 1];
-    const auto it = std::lower_bound(first, last, std::make_pair(e.particle, 0u));
-    const bool found = it != last && it->first == e.particle;
+    const auto it = std::lower_bound(first, last, PixelFragment{e.particle, 0u, 0.0f, 0.0f});
+    const bool found = it != last && it->particle == e.particle;
     if (e.ds > 0) ++fm.exact_pairs;
     if (!found) {
       if (e.ds > 0) {
@@ -323,8 +333,8 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
       }
       continue;
     }
-    const SplatFragment& f = log[it->second];
-    matched[it->second] = 1;
+    const PixelFragment& f = *it;
+    matched[size_t(it - by_pixel.begin())] = 1;
     ds_abs.push_back(std::abs(double(f.ds) - e.ds));
     al.push_back(std::abs(double(f.alpha) - e.alpha));
     from_all.push_back(uint32_t(ei));
@@ -335,7 +345,7 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
   }
   for (size_t i = 0; i < log.size(); ++i) {
     if (log[i].alpha < 0) ++fm.negative_alpha;
-    if (!matched[i] && log[i].alpha != 0.0f) ++fm.extra_fragments;  // the exact ray misses this sphere
+    if (!matched[i] && by_pixel[i].alpha != 0.0f) ++fm.extra_fragments;  // the exact ray misses this sphere
   }
   auto pixel_of_pair = [&](const std::vector<uint32_t>& from) {
     return [&](size_t i) { return PixelXY{exact[from[i]].x, exact[from[i]].y}; };
