@@ -216,5 +216,26 @@ TEST(Flip, TemporalFlipIsTheFramePairsOwn) {
   }
 }
 
+// The filters run in float, like NVIDIA's implementations: on a constant
+// image they must give back the colour (the CSF filters integrate to 1)
+// to float rounding of L*a*b* values near 100, and no features (the
+// detectors integrate to 0); control: a wrong colour is far outside that.
+TEST(Flip, FloatFiltersGiveBackAConstantImage) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (int round = 0; round < 8; ++round) {
+    const vec3f c(u(rng), u(rng), u(rng));
+    const FlipSide side = flip_side(Plane<vec3f>(40, 24, c), 67.02);
+    const vec3 want = hunt_adjust(linrgb_to_lab(vec3(c)));
+    for (size_t i = 0; i < side.lab.size(); ++i) {
+      for (int k = 0; k < 3; ++k) ASSERT_NEAR(side.lab.data[i][k], want[k], 2e-3) << round << " component " << k;
+      ASSERT_LT(side.edge.data[i], 1e-5f);
+      ASSERT_LT(side.point.data[i], 1e-5f);
+    }
+    const vec3 other = hunt_adjust(linrgb_to_lab(vec3(c) * 0.99 + 0.005));
+    EXPECT_GT(std::abs(other.x - want.x) + std::abs(other.y - want.y) + std::abs(other.z - want.z), 0.02) << round;
+  }
+}
+
 }  // namespace
 }  // namespace sbv

@@ -25,7 +25,7 @@ vec3 xyz_to_linrgb(const vec3& c) {
 }
 
 // One channel of an image, as doubles.
-using Channel = Plane<double>;
+using Channel = Plane<float>;
 
 // Separable convolution with replicate padding. Each output is the sum
 // over taps in tap order, s = 0 then s += w_i v_i (i = -r..r), then
@@ -35,18 +35,19 @@ using Channel = Plane<double>;
 // so that kernels with the same horizontal taps share the first.
 
 // The horizontal pass: taps along x.
-Channel convolve_rows(const Channel& in, const std::vector<double>& taps, int r) {
+Channel convolve_rows(const Channel& in, const std::vector<double>& taps_d, int r) {
   const int W = in.width, H = in.height;
-  Channel tmp(W, H, 0.0);
+  const std::vector<float> taps(taps_d.begin(), taps_d.end());
+  Channel tmp(W, H, 0.0f);
   parallel_rows(H, 16, [&](int y0, int y1) {
-    std::vector<double> pad(size_t(W + 2 * r));
+    std::vector<float> pad(size_t(W + 2 * r));
     for (int y = y0; y < y1; ++y) {
-      const double* row = in.row(y);
+      const float* row = in.row(y);
       for (int i = 0; i < W + 2 * r; ++i) pad[size_t(i)] = row[std::clamp(i - r, 0, W - 1)];
-      double* acc = tmp.row(y);
+      float* acc = tmp.row(y);
       for (int i = 0; i <= 2 * r; ++i) {
-        const double w = taps[size_t(i)];
-        const double* src = pad.data() + i;
+        const float w = taps[size_t(i)];
+        const float* src = pad.data() + i;
         for (int x = 0; x < W; ++x) acc[x] += w * src[x];
       }
     }
@@ -55,25 +56,27 @@ Channel convolve_rows(const Channel& in, const std::vector<double>& taps, int r)
 }
 
 // The vertical pass over the horizontal one's output, weighted into out.
-void convolve_columns(const Channel& tmp, const std::vector<double>& taps, int r, double weight, Channel& out) {
+void convolve_columns(const Channel& tmp, const std::vector<double>& taps_d, int r, double weight_d, Channel& out) {
   const int W = tmp.width, H = tmp.height;
+  const std::vector<float> taps(taps_d.begin(), taps_d.end());
+  const float weight = float(weight_d);
   parallel_rows(H, 16, [&](int y0, int y1) {
-    std::vector<double> acc(static_cast<size_t>(W));
+    std::vector<float> acc(static_cast<size_t>(W));
     for (int y = y0; y < y1; ++y) {
-      std::fill(acc.begin(), acc.end(), 0.0);
+      std::fill(acc.begin(), acc.end(), 0.0f);
       for (int j = 0; j <= 2 * r; ++j) {
-        const double w = taps[size_t(j)];
-        const double* src = tmp.row(std::clamp(y + j - r, 0, H - 1));
+        const float w = taps[size_t(j)];
+        const float* src = tmp.row(std::clamp(y + j - r, 0, H - 1));
         for (int x = 0; x < W; ++x) acc[size_t(x)] += w * src[x];
       }
-      double* o = out.row(y);
+      float* o = out.row(y);
       for (int x = 0; x < W; ++x) o[x] += weight * acc[size_t(x)];
     }
   });
 }
 
 Channel convolve(const Channel& in, const SeparableKernel& k) {
-  Channel out(in.width, in.height, 0.0);
+  Channel out(in.width, in.height, 0.0f);
   for (const SeparableKernel::Term& t : k.terms) convolve_columns(convolve_rows(in, t.x, k.radius), t.y, k.radius, t.weight, out);
   return out;
 }
@@ -195,11 +198,11 @@ FlipSide flip_side(const Plane<vec3f>& img, double ppd) {
     for (int y = y0; y < y1; ++y)
       for (int x = 0; x < W; ++x) {
         const vec3 v = linrgb_to_ycxcz(glm::clamp(vec3(img(x, y)), 0.0, 1.0));
-        for (int c = 0; c < 3; ++c) o[c](x, y) = v[c];
+        for (int c = 0; c < 3; ++c) o[c](x, y) = float(v[c]);
       }
   });
   FlipSide side;
-  side.lab = Plane<vec3>(W, H);
+  side.lab = Plane<vec3f>(W, H);
   side.edge = Channel(W, H);
   side.point = Channel(W, H);
   // Colour: CSF filtering, back to linear RGB clamped to the unit cube,
@@ -208,17 +211,17 @@ FlipSide flip_side(const Plane<vec3f>& img, double ppd) {
   for (int c = 0; c < 3; ++c) f[c] = convolve(o[c], csf_kernel(ppd, c));
   parallel_rows(H, 16, [&](int y0, int y1) {
     for (size_t i = side.lab.index(0, y0); i < side.lab.index(0, y1); ++i)
-      side.lab.data[i] = hunt_adjust(linrgb_to_lab(glm::clamp(ycxcz_to_linrgb(vec3(f[0].data[i], f[1].data[i], f[2].data[i])), 0.0, 1.0)));
+      side.lab.data[i] = vec3f(hunt_adjust(linrgb_to_lab(glm::clamp(ycxcz_to_linrgb(vec3(f[0].data[i], f[1].data[i], f[2].data[i])), 0.0, 1.0))));
   });
   // Features on (Y + 16) / 116 of the unfiltered image: the edge and point
   // detectors' magnitudes.
   Channel y(W, H);
-  for (size_t i = 0; i < y.size(); ++i) y.data[i] = (o[0].data[i] + 16.0) / 116.0;
+  for (size_t i = 0; i < y.size(); ++i) y.data[i] = float((double(o[0].data[i]) + 16.0) / 116.0);
   const SeparableKernel edge = feature_kernel(ppd, false), point = feature_kernel(ppd, true);
   // The vertical detectors (the kernels transposed) share their first
   // pass: the Gaussian along x.
   const Channel ex = convolve(y, edge), px = convolve(y, point);
-  Channel ey(W, H, 0.0), py(W, H, 0.0);
+  Channel ey(W, H, 0.0f), py(W, H, 0.0f);
   const SeparableKernel::Term &e = edge.terms[0], &pt = point.terms[0];
   const Channel gauss_rows = convolve_rows(y, e.y, edge.radius);
   convolve_columns(gauss_rows, e.x, edge.radius, e.weight, ey);

@@ -58,8 +58,8 @@ SeparableKernel feature_kernel(double ppd, bool point);
 // edge and point features. An image compared with many (the reference
 // with every method) is prepared once.
 struct FlipSide {
-  Plane<vec3> lab;
-  Plane<double> edge, point;
+  Plane<vec3f> lab;
+  Plane<float> edge, point;
 };
 FlipSide flip_side(const Plane<vec3f>& img, double ppd);
 
