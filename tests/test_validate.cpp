@@ -5,6 +5,7 @@
 #include "metrics/gates.h"
 #include "metrics/validation.h"
 #include "scene/gltf_load.h"
+#include "splat/splat.h"
 #include "test_util.h"
 #include "trace/reference.h"
 
@@ -562,6 +563,27 @@ TEST(Output, AFolderHoldingAnInputIsNotReplaced) {
   EXPECT_TRUE(std::filesystem::exists(dir + "/v/results.json"));
   // The control: a sibling folder whose name starts like the input's.
   EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/r/render.exr --out " + dir + "/r2"), 2);
+}
+
+// validate copies the frame of a method whose quads are the silhouette
+// instead of rendering its coverage-exact frame again: that is only right
+// while exact coverage changes nothing for such a method, checked bit for
+// bit on every bundled scene (control: for spherical, which draws the far
+// quad, exact coverage does change the frame).
+TEST(Validate, ExactCoverageChangesNothingForSilhouetteQuads) {
+  for (const char* name : {"single-sphere", "ground-clip", "duck-smoke", "flythrough", "explosion"}) {
+    const Scene scene = load_bundled(name);
+    auto frame = [&](const char* method, bool exact) {
+      SplatOptions o;
+      o.method = splat_method(method);
+      o.exact_coverage = exact;
+      return render_splat(scene, 0, 1.5, 64, 48, o, nullptr).data;
+    };
+    EXPECT_EQ(frame("spherical-exact", false), frame("spherical-exact", true)) << name;
+    if (std::string(name) != "single-sphere") {
+      EXPECT_NE(frame("spherical", false), frame("spherical", true)) << name;
+    }
+  }
 }
 
 }  // namespace

@@ -224,11 +224,17 @@ struct MethodFrame {
   // The coverage-exact render: the budget's coverage stage, and the artifact
   // scores are taken on it so that quad-edge coverage error (scored on its
   // own) does not count as clipping or popping.
+  // A method whose quads are the silhouette already (or a run with exact
+  // coverage) would render the same bits again: its frame is copied.
   const ChannelImage& coverage_render() {
     if (!cov_) {
-      SplatOptions o = so;
-      o.exact_coverage = true;
-      cov_ = render(o);
+      if (so.exact_coverage || so.method->quad == QuadPlacement::silhouette) {
+        cov_ = img;
+      } else {
+        SplatOptions o = so;
+        o.exact_coverage = true;
+        cov_ = render(o);
+      }
     }
     return *cov_;
   }
