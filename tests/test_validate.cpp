@@ -580,9 +580,7 @@ TEST(Validate, ExactCoverageChangesNothingForSilhouetteQuads) {
       return render_splat(scene, 0, 1.5, 64, 48, o, nullptr).data;
     };
     EXPECT_EQ(frame("spherical-exact", false), frame("spherical-exact", true)) << name;
-    if (std::string(name) != "single-sphere") {
-      EXPECT_NE(frame("spherical", false), frame("spherical", true)) << name;
-    }
+    EXPECT_NE(frame("spherical", false), frame("spherical", true)) << name;
   }
 }
 
