@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 namespace sbv {
@@ -234,6 +236,40 @@ TEST(Flip, FloatFiltersGiveBackAConstantImage) {
     }
     const vec3 other = hunt_adjust(linrgb_to_lab(vec3(c) * 0.99 + 0.005));
     EXPECT_GT(std::abs(other.x - want.x) + std::abs(other.y - want.y) + std::abs(other.z - want.z), 0.02) << round;
+  }
+}
+
+// pool_flip orders the values by a radix sort: its figures must be those
+// of a plain sort, bit for bit, on maps with ties, zeros of both signs,
+// values near 1 and a wide range (1e-9 to 1).
+TEST(Flip, PoolingEqualsThePlainSort) {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<float> u(-9.0f, 0.0f);
+  for (int round = 0; round < 12; ++round) {
+    Plane<float> map(1 + int(rng() % 97), 1 + int(rng() % 61));
+    for (float& v : map.data) {
+      const unsigned r = rng() % 10;
+      v = r == 0 ? 0.0f : r == 1 ? -0.0f : r == 2 ? 1.0f : r == 3 ? 0.5f : std::pow(10.0f, u(rng));
+    }
+    std::vector<double> sorted(map.data.begin(), map.data.end());
+    std::sort(sorted.begin(), sorted.end());
+    double sum = 0;
+    for (double x : sorted) sum += x;
+    auto weighted = [&](double q) {
+      double acc = 0;
+      for (double x : sorted) {
+        acc += x;
+        if (acc >= q * sum) return x;
+      }
+      return sorted.back();
+    };
+    const FlipPool p = pool_flip(map);
+    EXPECT_EQ(p.mean, sum / double(sorted.size())) << round;
+    EXPECT_EQ(p.min, sorted.front()) << round;
+    EXPECT_EQ(p.max, sorted.back()) << round;
+    EXPECT_EQ(p.weighted_q1, weighted(0.25)) << round;
+    EXPECT_EQ(p.weighted_median, weighted(0.5)) << round;
+    EXPECT_EQ(p.weighted_q3, weighted(0.75)) << round;
   }
 }
 

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 namespace sbv {
 
@@ -322,13 +324,43 @@ Plane<float> hdr_flip(const Plane<vec3f>& reference, const Plane<vec3f>& test, d
   return hdr_flip(f, test);
 }
 
+namespace {
+
+// The values in increasing order (the order a sort gives; both zeros one
+// key), by a radix sort on order-preserving 32-bit keys: three passes of
+// 11 bits, stable.
+std::vector<float> sorted_values(const std::vector<float>& in) {
+  auto key = [](float f) {
+    f += 0.0f;
+    uint32_t u;
+    std::memcpy(&u, &f, sizeof u);
+    return u ^ (uint32_t(int32_t(u) >> 31) | 0x80000000u);
+  };
+  std::vector<uint32_t> a(in.size()), b(in.size());
+  for (size_t i = 0; i < in.size(); ++i) a[i] = key(in[i]);
+  for (int shift = 0; shift < 32; shift += 11) {
+    std::vector<size_t> count(2049, 0);
+    for (uint32_t k : a) ++count[((k >> shift) & 2047u) + 1];
+    for (size_t d = 1; d < count.size(); ++d) count[d] += count[d - 1];
+    for (uint32_t k : a) b[count[(k >> shift) & 2047u]++] = k;
+    a.swap(b);
+  }
+  std::vector<float> out(in.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    const uint32_t k = a[i], u = (k & 0x80000000u) ? k ^ 0x80000000u : ~k;
+    std::memcpy(&out[i], &u, sizeof u);
+  }
+  return out;
+}
+
+}  // namespace
+
 FlipPool pool_flip(const Plane<float>& flip) {
   FlipPool p;
   p.histogram.assign(20, 0);
   p.weighted_histogram.assign(20, 0.0);
   if (flip.size() == 0) return p;
-  std::vector<double> v(flip.data.begin(), flip.data.end());
-  std::sort(v.begin(), v.end());
+  const std::vector<float> v = sorted_values(flip.data);
   double sum = 0;
   for (double x : v) {
     sum += x;
@@ -348,7 +380,7 @@ FlipPool pool_flip(const Plane<float>& flip) {
       acc += x;
       if (acc >= q * sum) return x;
     }
-    return v.back();
+    return double(v.back());
   };
   p.weighted_q1 = weighted(0.25);
   p.weighted_median = weighted(0.5);
