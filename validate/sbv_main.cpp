@@ -39,6 +39,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <limits>
 #include <malloc.h>
@@ -564,22 +565,21 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
   const sbv::ExrProvenance prov = provenance(scene, vo.camera, vo.times[vo.warmup], vo.width, vo.height);
   // Pictures and error images on shared scales, then the results.
-  sbv::write_exr(out + "/reference.exr", vr.reference, &prov);
-  write_preview(out + "/reference.png", vr.reference);
   HeatScales scales;
   bool flip = false;
   for (const auto& [name, im] : vr.images) {
     scales.alpha.max = std::max(scales.alpha.max, max_abs_alpha_error(im.error));
     flip |= im.flip.size() > 0;
   }
-  // Each method's files are its own: written side by side (EXR compression
-  // and PNG encoding are most of this stage).
-  std::vector<const std::pair<const std::string, sbv::MethodImages>*> methods;
-  for (const auto& entry : vr.images) methods.push_back(&entry);
-  tbb::parallel_for(size_t(0), methods.size(), [&](size_t i) {
-    const auto& [name, im] = *methods[i];
-    write_method_images(out + "/" + name, im.render, im.error, prov, scales, im.flip);
-  });
+  // The reference's files and each method's are their own: written side
+  // by side (EXR compression and PNG encoding are most of this stage).
+  std::vector<std::function<void()>> writes = {[&] {
+    sbv::write_exr(out + "/reference.exr", vr.reference, &prov);
+    write_preview(out + "/reference.png", vr.reference);
+  }};
+  for (const auto& entry : vr.images)
+    writes.push_back([&] { write_method_images(out + "/" + entry.first, entry.second.render, entry.second.error, prov, scales, entry.second.flip); });
+  tbb::parallel_for(size_t(0), writes.size(), [&](size_t i) { writes[i](); });
   nlohmann::json results = vr.results;
   results["heatmaps"] = write_heat_legends(out, scales, flip);
   if (!shard.is_null()) results["shard"] = shard;

@@ -26,7 +26,8 @@ vec3 xyz_to_linrgb(const vec3& c) {
               0.055639423 * c.x - 0.204011202 * c.y + 1.057148933 * c.z);
 }
 
-// One channel of an image, as doubles.
+// One channel of an image, as floats (NVIDIA's implementations filter in
+// float; the per-pixel colour transforms are computed in double).
 using Channel = Plane<float>;
 
 // Separable convolution with replicate padding. Each output is the sum
@@ -248,7 +249,8 @@ Plane<float> ldr_flip(const FlipSide& reference, const FlipSide& test) {
         const double dc = redistribute(std::pow(hyab(reference.lab.data[i], test.lab.data[i]), kQc), c_max);
         const double de = std::abs(reference.edge.data[i] - test.edge.data[i]);
         const double dp = std::abs(test.point.data[i] - reference.point.data[i]);
-        const double df = std::pow(std::clamp(std::max(de, dp), 0.0, 1.0) / std::sqrt(2.0), kQf);
+        static_assert(kQf == 0.5, "the feature exponent qf is taken as a square root");
+        const double df = std::sqrt(std::clamp(std::max(de, dp), 0.0, 1.0) / std::sqrt(2.0));
         out.data[i] = float(std::pow(dc, 1.0 - df));
       }
   });

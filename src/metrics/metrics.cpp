@@ -25,10 +25,6 @@ uint64_t order_key(double v) {
   return u ^ (uint64_t(int64_t(u) >> 63) | (uint64_t(1) << 63));
 }
 
-}  // namespace
-
-namespace {
-
 // kth_smallest with the keys' range known (lo and hi: the smallest and
 // largest key among the values): a histogram of the keys' leading bits
 // over that range (one pass), then each k selected among the values of
