@@ -578,7 +578,7 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
     write_preview(out + "/reference.png", vr.reference);
   }};
   for (const auto& entry : vr.images)
-    writes.push_back([&] { write_method_images(out + "/" + entry.first, entry.second.render, entry.second.error, prov, scales, entry.second.flip); });
+    writes.push_back([&, e = &entry] { write_method_images(out + "/" + e->first, e->second.render, e->second.error, prov, scales, e->second.flip); });
   tbb::parallel_for(size_t(0), writes.size(), [&](size_t i) { writes[i](); });
   nlohmann::json results = vr.results;
   results["heatmaps"] = write_heat_legends(out, scales, flip);
