@@ -200,6 +200,9 @@ void bind_for_upload(GLuint id) {
   glBindTexture(GL_TEXTURE_2D, id);
 }
 
+// The particle target's colour format for --target-storage.
+GLenum target_format(const SplatOptions& opt) { return opt.target_8bit ? GL_RGBA8 : opt.target_half ? GL_RGBA16F : GL_RGBA32F; }
+
 struct GlTexture {
   GLuint id = 0;
   int w = 0, h = 0;
@@ -579,22 +582,13 @@ struct GlRenderer::Impl {
     glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, 256, rows, GL_RED, GL_FLOAT, pt.data());
   }
 
-  // Separate layers: the CPU renderer's order (shade_layers in splat.cpp):
-  // farthest first by the mean centre distance of a system's splats, ties
-  // by system; the instances regrouped so that each layer is one range.
+  // Separate layers: the CPU renderer's order (layer_order, as
+  // shade_layers draws them); the instances regrouped so that each layer
+  // is one range.
   void group_layers(const Scene& s) {
-    std::vector<std::pair<double, int>> sum(s.particles.size(), {0.0, 0});
-    for (const Splat& sp : draw.splats) {
-      sum[size_t(sp.system)].first += double(glm::length(sp.p));
-      sum[size_t(sp.system)].second += 1;
-    }
-    std::vector<std::pair<double, int>> order;
-    for (size_t k = 0; k < sum.size(); ++k)
-      if (sum[k].second) order.push_back({-sum[k].first / sum[k].second, int(k)});
-    std::sort(order.begin(), order.end());
     std::vector<ParticleInstance> grouped;
     grouped.reserve(instances.size());
-    for (const auto& [key, system] : order) {
+    for (const int system : layer_order(s, draw.splats)) {
       Layer l;
       l.first = grouped.size();
       for (size_t i = 0; i < draw.splats.size(); ++i)
@@ -608,7 +602,7 @@ struct GlRenderer::Impl {
   // Pass 2.
   void particle_pass(const View& tview, const Lighting& lighting, const SplatOptions& opt, float time, SplatStats& st) {
     const int tw = tview.width, th = tview.height;
-    colour.ensure(tw, th, opt.target_8bit ? GL_RGBA8 : opt.target_half ? GL_RGBA16F : GL_RGBA32F);
+    colour.ensure(tw, th, target_format(opt));
     sums.ensure(tw, th, GL_RGBA32F);
     particle_fb.bind({&colour, &sums});
     glViewport(0, 0, tw, th);
@@ -664,7 +658,7 @@ struct GlRenderer::Impl {
       // Separate layers (the article's): each system into a target of its
       // own, laid over what is behind it by blending: L = L_layer +
       // T_layer L, T = T_layer T, sums added.
-      layer_colour.ensure(tw, th, opt.target_8bit ? GL_RGBA8 : opt.target_half ? GL_RGBA16F : GL_RGBA32F);
+      layer_colour.ensure(tw, th, target_format(opt));
       layer_sums.ensure(tw, th, GL_RGBA32F);
       for (const Layer& l : layers) {
         layer_fb.bind({&layer_colour, &layer_sums});

@@ -166,6 +166,12 @@ float detail_texel(int f, int x, int y) {
   int W = int(v_detail_tex.y);
   return texelFetch(u_detail, ivec2(f * W + x, int(v_detail_tex.x) + y), 0).r;
 }
+// One frame, bilinear between four texels (detail_value's `frame`).
+float detail_frame(int f, int x0, int y0, int x1, int y1, float ax, float ay) {
+  float a = detail_texel(f, x0, y0), b1 = detail_texel(f, x1, y0), c = detail_texel(f, x0, y1), d = detail_texel(f, x1, y1);
+  float top = a + (b1 - a) * ax, bottom = c + (d - c) * ax;
+  return top + (bottom - top) * ay;
+}
 float detail_value(float sx, float sy) {
   int W = int(v_detail_tex.y), H = int(v_detail_tex.z), F = int(v_detail_tex.w);
   float inv_r = v_medium.y;
@@ -180,17 +186,7 @@ float detail_value(float sx, float sy) {
   float ax = fx - x0f, ay = fy - y0f, af = ff - f0f;
   int x0 = wrap(x0f, W), y0 = wrap(y0f, H), f0 = wrap(f0f, F);
   int x1 = (x0 + 1) % W, y1 = (y0 + 1) % H, f1 = (f0 + 1) % F;
-  float v0, v1;
-  {
-    float a = detail_texel(f0, x0, y0), b1 = detail_texel(f0, x1, y0), c = detail_texel(f0, x0, y1), d = detail_texel(f0, x1, y1);
-    float top = a + (b1 - a) * ax, bottom = c + (d - c) * ax;
-    v0 = top + (bottom - top) * ay;
-  }
-  {
-    float a = detail_texel(f1, x0, y0), b1 = detail_texel(f1, x1, y0), c = detail_texel(f1, x0, y1), d = detail_texel(f1, x1, y1);
-    float top = a + (b1 - a) * ax, bottom = c + (d - c) * ax;
-    v1 = top + (bottom - top) * ay;
-  }
+  float v0 = detail_frame(f0, x0, y0, x1, y1, ax, ay), v1 = detail_frame(f1, x0, y0, x1, y1, ax, ay);
   return v0 + (v1 - v0) * af;
 }
 // BlackBodyTable::lookup.

@@ -42,4 +42,8 @@ struct SplatDrawList {
 void build_draw_list(const Scene& scene, const Pose& pose, const View& tview, const Lighting& lighting, const Plane<float>& target_distance,
                      const SplatOptions& opt, SplatStats& stats, SplatDrawList& out);
 
+// Separate layers: the particle systems that have splats, farthest first
+// by the mean centre distance of their splats (ties: system order).
+std::vector<int> layer_order(const Scene& scene, const std::vector<Splat>& splats);
+
 }  // namespace sbv

@@ -458,19 +458,10 @@ void shade_particles(const Scene& scene, double t, const SplatList& sl, Particle
 // composited in the wrong order: the budget's "layers" stage measures it.
 void shade_layers(const Scene& scene, double t, const SplatList& sl, ParticleTarget& tg, const View& tview, const Lighting& lighting,
                   const SplatOptions& opt, SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log) {
-  std::vector<std::pair<double, int>> sum(scene.particles.size(), {0.0, 0});  // per system: summed distance, splats
-  for (const Splat& sp : sl.splats) {
-    sum[size_t(sp.system)].first += double(glm::length(sp.p));
-    sum[size_t(sp.system)].second += 1;
-  }
-  std::vector<std::pair<double, int>> order;  // (-mean distance, system): farthest first
-  for (size_t k = 0; k < sum.size(); ++k)
-    if (sum[k].second) order.push_back({-sum[k].first / sum[k].second, int(k)});
-  std::sort(order.begin(), order.end());
   if (fragment_log) fragment_log->clear();
   const int w = tg.texels.width(), h = tg.texels.height();
   TexelPlanes& layer = scratch.layer;
-  for (const auto& [key, system] : order) {
+  for (const int system : layer_order(scene, sl.splats)) {
     std::swap(tg.texels, layer);
     tg.texels.reset(w, h);
     shade_particles(scene, t, sl, tg, tview, lighting, opt, st, scratch, fragment_log, system);
@@ -636,6 +627,21 @@ void shade_surface_hits(const Scene& scene, const View& view, const std::vector<
         rgb(x, y) = vec3f(shade_surface(lighting, surface_base_color(scene, mesh, tri, w.b1, w.b2), n, dir_world));
       }
   });
+}
+
+std::vector<int> layer_order(const Scene& scene, const std::vector<Splat>& splats) {
+  std::vector<std::pair<double, int>> sum(scene.particles.size(), {0.0, 0});  // per system: summed distance, splats
+  for (const Splat& sp : splats) {
+    sum[size_t(sp.system)].first += double(glm::length(sp.p));
+    sum[size_t(sp.system)].second += 1;
+  }
+  std::vector<std::pair<double, int>> order;  // (-mean distance, system): farthest first
+  for (size_t k = 0; k < sum.size(); ++k)
+    if (sum[k].second) order.push_back({-sum[k].first / sum[k].second, int(k)});
+  std::sort(order.begin(), order.end());
+  std::vector<int> systems;
+  for (const auto& [key, system] : order) systems.push_back(system);
+  return systems;
 }
 
 void build_draw_list(const Scene& scene, const Pose& pose, const View& tview, const Lighting& lighting, const Plane<float>& target_distance,
