@@ -127,6 +127,61 @@ TEST(Metrics, FragmentMetricsMatchFragmentsToExactPairs) {
   EXPECT_EQ(fm.alpha.max_x, 1);
 }
 
+// sphere_raster_bounds is conservative and tight: every pixel whose centre
+// ray meets the sphere (the exact chord, in double) lies inside the
+// bounds, and the bounds reach at most 3 pixels past those pixels' box (one
+// pixel of margin each side, one for the centre sampling, one for
+// rounding) where the projection is inside the image. Random spheres of
+// every size and place in front of the eye: on the axis, far off it (so
+// the projection is clamped), grazing the eye plane (depth just above r)
+// and tiny; four fields of view and aspects.
+TEST(Metrics, SphereRasterBoundsHoldEveryHitPixelAndLittleMore) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double fovs[4] = {0.3, 0.9, 1.6, 2.6};
+  const int sizes[4][2] = {{48, 32}, {31, 57}, {64, 64}, {17, 9}};
+  int tight_checked = 0, hits_checked = 0;
+  for (int k = 0; k < 2000; ++k) {
+    View v;
+    v.width = sizes[k % 4][0];
+    v.height = sizes[k % 4][1];
+    v.yfov = fovs[(k / 4) % 4];
+    v.tan_half_y = std::tan(0.5 * v.yfov);
+    v.tan_half_x = v.tan_half_y * v.width / v.height;
+    v.znear = 0.01;
+    const double depth = 0.5 + 20.0 * u(rng);
+    double r = k % 7 == 0 ? 1e-4 * depth : (0.02 + 0.5 * u(rng)) * depth;
+    if (k % 11 == 0) r = depth * (1.0 - 1e-6 * u(rng));  // grazing the eye plane
+    const double spread = k % 5 == 0 ? 3.0 : 1.0;    // some far off the axis
+    const vec3 p((2 * u(rng) - 1) * spread * v.tan_half_x * depth, (2 * u(rng) - 1) * spread * v.tan_half_y * depth, -depth);
+    const PixelRect b = sphere_raster_bounds(v, p, r);
+    ASSERT_TRUE(b.bounded) << k;
+    int x0 = v.width, x1 = 0, y0 = v.height, y1 = 0;
+    for (int y = 0; y < v.height; ++y)
+      for (int x = 0; x < v.width; ++x) {
+        if (!ray_sphere_chord(p, r, camera_ray_direction(v, x + 0.5, y + 0.5)).hit) continue;
+        ASSERT_TRUE(x >= b.x0 && x < b.x1 && y >= b.y0 && y < b.y1) << "sphere " << k << " pixel " << x << "," << y;
+        x0 = std::min(x0, x); x1 = std::max(x1, x + 1); y0 = std::min(y0, y); y1 = std::max(y1, y + 1);
+        ++hits_checked;
+      }
+    // Tightness where the whole projection is at least 2 pixels inside the image.
+    if (x1 > x0 && x0 >= 3 && y0 >= 3 && x1 <= v.width - 3 && y1 <= v.height - 3 && r > 0.01 * depth) {
+      EXPECT_GE(b.x0, x0 - 3) << k;
+      EXPECT_LE(b.x1, x1 + 3) << k;
+      EXPECT_GE(b.y0, y0 - 3) << k;
+      EXPECT_LE(b.y1, y1 + 3) << k;
+      ++tight_checked;
+    }
+  }
+  EXPECT_GT(hits_checked, 100000);
+  EXPECT_GT(tight_checked, 200);
+  // A sphere crossing the eye plane is not bounded.
+  View v;
+  v.width = v.height = 8;
+  v.tan_half_x = v.tan_half_y = 1.0;
+  EXPECT_FALSE(sphere_raster_bounds(v, vec3(0.0, 0.0, -1.0), 1.0).bounded);
+}
+
 // exact_pairs against the plain loop it replaces: every pixel, every view
 // particle in id order, in (y, x, particle) order, the same bits. On every
 // model under scenes/ (particles at band edges, cut by the near plane,

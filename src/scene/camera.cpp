@@ -164,12 +164,22 @@ PixelRect sphere_raster_bounds(const View& v, const vec3& p, double r) {
   const double depth = -p.z;
   if (depth - r <= 1e-9 * (depth + r)) return {0, 0, v.width, v.height, false};
   // In the (x, depth) plane the sphere is a disc; the tangent lines from the
-  // eye bound x / depth. Same for y.
+  // eye bound x / depth. Same for y. A tangent's slope s solves
+  // (q - s depth)^2 = r^2 (1 + s^2): A s^2 - 2 B s + C = 0 with A = depth^2 -
+  // r^2 > 0 (the eye is outside, in front), B = q depth, C = q^2 - r^2. The
+  // root away from B by the larger magnitude, the other as C over it (no
+  // cancellation); no trigonometry.
+  const double A = (depth - r) * (depth + r);
   auto range = [&](double q, double* lo, double* hi) {
-    const double dist = std::sqrt(q * q + depth * depth);
-    const double centre = std::atan2(q, depth), half = std::asin(std::min(1.0, r / dist));
-    *lo = std::tan(std::max(centre - half, -0.5 * pi + 1e-9));
-    *hi = std::tan(std::min(centre + half, 0.5 * pi - 1e-9));
+    const double B = q * depth, D = r * std::sqrt(A + q * q), C = (q - r) * (q + r);
+    const double big = B >= 0.0 ? B + D : B - D;  // |B| + D
+    if (big == 0.0) {  // q = 0 and r = 0: a point on the axis
+      *lo = *hi = 0.0;
+      return;
+    }
+    const double s1 = big / A, s2 = C / big;
+    *lo = std::min(s1, s2);
+    *hi = std::max(s1, s2);
   };
   double xl, xh, yl, yh;
   range(p.x, &xl, &xh);
