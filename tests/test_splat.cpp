@@ -10,6 +10,7 @@
 #include "splat/splat.h"
 #include "test_util.h"
 #include "trace/reference.h"
+#include "util/radix_sort.h"
 
 #include <tbb/global_control.h>
 
@@ -438,6 +439,34 @@ TEST(Splat, Float16TargetHoldsFloat16Values) {
     EXPECT_GT(covered, 1000u) << storage;
     if (std::string(storage) == "half") EXPECT_EQ(not_half, 0u);
     else EXPECT_GT(not_half, covered / 2);
+  }
+}
+
+// The back-to-front order by radix sort is the comparison sort's: distance
+// decreasing, ties by index increasing. Random doubles with many ties, both
+// zeros, negatives, subnormals and infinities, several sizes; and keys that
+// differ only in their lowest or highest digit (the skipped passes).
+TEST(Splat, RadixOrderIsTheComparisonSortsOrder) {
+  std::mt19937_64 rng(5);
+  const double specials[] = {0.0, -0.0, 1e-310, -1e-310, inf, -inf, 1.0, std::nextafter(1.0, 2.0), -2.5, 1e300};
+  for (size_t n : {0, 1, 2, 3, 100, 2047, 2048, 2049, 10000}) {
+    for (int kind = 0; kind < 3; ++kind) {
+      std::vector<double> d(n);
+      for (size_t i = 0; i < n; ++i) {
+        const uint64_t r = rng();
+        if (kind == 0) d[i] = specials[r % 10] * double(1 + (r >> 8) % 3);
+        else if (kind == 1) d[i] = 1.0 + double(r % 4096) * 0x1p-52;  // only the low digits differ
+        else d[i] = std::ldexp(1.0, int(r % 64) - 32);                 // only the exponent differs
+      }
+      std::vector<RadixItem> a(n), tmp;
+      for (size_t i = 0; i < n; ++i) a[i] = RadixItem{~radix_key(d[i]), uint32_t(i)};
+      radix_sort(a, tmp);
+      std::vector<uint32_t> want(n);
+      for (size_t i = 0; i < n; ++i) want[i] = uint32_t(i);
+      std::sort(want.begin(), want.end(), [&](uint32_t x, uint32_t y) { return d[x] != d[y] ? d[x] > d[y] : x < y; });
+      ASSERT_EQ(a.size(), n);
+      for (size_t i = 0; i < n; ++i) ASSERT_EQ(a[i].index, want[i]) << "n " << n << " kind " << kind << " at " << i;
+    }
   }
 }
 

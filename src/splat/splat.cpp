@@ -7,9 +7,9 @@
 #include "splat/raster.h"
 #include "util/parallel.h"
 #include "util/plane.h"
+#include "util/radix_sort.h"
 #include "util/error.h"
 
-#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <chrono>
@@ -205,7 +205,7 @@ struct SplatList {
   std::vector<PhaseTable> phase_tables;
   // Scratch kept between frames.
   std::vector<ViewParticle> view;
-  std::vector<std::pair<double, int>> order;  // (distance, particle), far to near
+  std::vector<RadixItem> order, order_scratch;  // (distance key, particle), far to near
   // Per sorted particle: its splat and triangles, and what became of it.
   struct Candidate {
     Splat sp;
@@ -318,19 +318,17 @@ void build_splats(const Scene& scene, const Pose& pose, const View& tview, const
   view_particles(scene, pose, tview, &st.culled, vps);
   // Far to near by centre distance; ties by particle order.
   auto& order = out.order;
+  // A stable sort on the complemented key (farthest first) from particle
+  // order: the order the comparison (distance, then index) gives.
   order.resize(vps.size());
-  for (size_t i = 0; i < vps.size(); ++i) order[i] = {vps[i].distance, int(i)};
-  // A total order (indices are distinct), so the parallel sort's result is unique.
-  tbb::parallel_sort(order.begin(), order.end(), [](const std::pair<double, int>& a, const std::pair<double, int>& b) {
-    if (a.first != b.first) return a.first > b.first;
-    return a.second < b.second;
-  });
+  for (size_t i = 0; i < vps.size(); ++i) order[i] = RadixItem{~radix_key(vps[i].distance), uint32_t(i)};
+  radix_sort(order, out.order_scratch);
   // Each particle's splat, in parallel (nothing shared is written) ...
   auto& cand = out.candidates;
   cand.resize(order.size());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, order.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t k = r.begin(); k != r.end(); ++k) {
-      const ViewParticle& vp = vps[size_t(order[k].second)];
+      const ViewParticle& vp = vps[size_t(order[k].index)];
       SplatList::Candidate& c = cand[k];
       const PixelRect bounds = sphere_raster_bounds(tview, vp.p, vp.r);
       if (behind_surfaces(vp, bounds, tg.tile_max)) {
@@ -354,7 +352,7 @@ void build_splats(const Scene& scene, const Pose& pose, const View& tview, const
       ++st.culled_behind;
       continue;
     }
-    c.sp.phase = phase_index(vps[size_t(order[k].second)].g, out);
+    c.sp.phase = phase_index(vps[size_t(order[k].index)].g, out);
     if (c.state != SplatList::Candidate::placed) continue;
     if (!c.sp.rect) {
       c.sp.tris = int(out.tris.size());
