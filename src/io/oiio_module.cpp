@@ -28,7 +28,11 @@ void oiio_write_exr(const std::string& path, const ChannelImage& img, const ExrP
     spec.alpha_channel = -1;
     for (size_t i = 0; i < img.names.size(); ++i)
       if (img.names[i] == "A") spec.alpha_channel = int(i);
-    spec.attribute("compression", "zip");
+    // zlib at level 1: the float channels compress little at any level
+    // (an error image by 7 %, a render by a third), and level 1 writes the
+    // 4-frame flythrough's pictures 1 s sooner than the default 6 for 0.8 %
+    // more bytes.
+    spec.attribute("compression", "zip:1");
     spec.attribute("Software", prov ? "sbv " + prov->version : std::string("sbv"));
     spec.attribute("DateTime", "");  // no timestamp: same inputs, same bytes
     if (prov) {
@@ -64,7 +68,7 @@ void oiio_write_exr_parts(const std::string& path, const std::vector<std::pair<s
       spec.channelnames = img.names;
       spec.alpha_channel = -1;
       spec.attribute("oiio:subimagename", name);
-      spec.attribute("compression", "zip");
+      spec.attribute("compression", "zip:1");  // as oiio_write_exr
       spec.attribute("DateTime", "");
       specs.push_back(spec);
     }

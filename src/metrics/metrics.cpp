@@ -4,6 +4,7 @@
 #include "shade/detail.h"
 #include "shade/volume.h"
 #include "util/error.h"
+#include "util/uninitialized.h"
 
 #include <tbb/parallel_for.h>
 
@@ -30,14 +31,15 @@ uint64_t order_key(double v) {
 // over that range (one pass), then each k selected among the values of
 // its bucket only (a second pass gathers them): the same values a sort
 // would put at k.
-void kth_smallest_in(const std::vector<double>& values, uint64_t lo, uint64_t hi, const size_t* k, int n, double* out) {
-  if (values.empty() || n <= 0) return;
+void kth_smallest_in(const double* first, size_t size, uint64_t lo, uint64_t hi, const size_t* k, int n, double* out) {
+  if (size == 0 || n <= 0) return;
+  const double* const last = first + size;
   int bits = 4;  // about one bucket per value, at most 2^16
-  while (bits < 16 && (size_t(1) << bits) < values.size()) ++bits;
+  while (bits < 16 && (size_t(1) << bits) < size) ++bits;
   int shift = 0;
   while (((hi - lo) >> shift) >= (uint64_t(1) << bits)) ++shift;
   std::vector<size_t> count(size_t(1) << bits, 0);
-  for (double v : values) ++count[size_t((order_key(v) - lo) >> shift)];
+  for (const double* v = first; v != last; ++v) ++count[size_t((order_key(*v) - lo) >> shift)];
   const size_t m = static_cast<size_t>(n);
   std::vector<size_t> bucket(m), before(m);
   for (int i = 0; i < n; ++i) {
@@ -52,7 +54,8 @@ void kth_smallest_in(const std::vector<double>& values, uint64_t lo, uint64_t hi
     for (int j = 0; j < i; ++j) shared |= bucket[size_t(j)] == bucket[size_t(i)];
     if (!shared) in[size_t(i)].reserve(count[bucket[size_t(i)]]);
   }
-  for (double v : values) {
+  for (const double* p = first; p != last; ++p) {
+    const double v = *p;
     const size_t b = size_t((order_key(v) - lo) >> shift);
     for (int i = 0; i < n; ++i)
       if (b == bucket[size_t(i)]) {
@@ -79,7 +82,7 @@ void kth_smallest(const std::vector<double>& values, const size_t* k, int n, dou
     lo = std::min(lo, key);
     hi = std::max(hi, key);
   }
-  kth_smallest_in(values, lo, hi, k, n, out);
+  kth_smallest_in(values.data(), values.size(), lo, hi, k, n, out);
 }
 
 namespace {
@@ -87,8 +90,8 @@ namespace {
 // Stats of the values in `finite`, which are kept there in order once the
 // non-finite ones are left out (in place: the caller's vector, or a copy),
 // the pixel of value i from `at(i)`.
-template <class At>
-ErrorStats stats_in_place(std::vector<double>& finite, At&& at) {
+template <class Values, class At>
+ErrorStats stats_in_place(Values& finite, At&& at) {
   ErrorStats s;
   double sum = 0, sum2 = 0, lowest = inf, highest = -inf;
   size_t kept = 0;
@@ -117,7 +120,7 @@ ErrorStats stats_in_place(std::vector<double>& finite, At&& at) {
   size_t k[3];
   for (int i = 0; i < 3; ++i) k[i] = std::min(finite.size() - 1, size_t(std::floor(q[i] * double(finite.size() - 1) + 0.5)));
   double v[3];
-  kth_smallest_in(finite, order_key(lowest), order_key(highest), k, 3, v);
+  kth_smallest_in(finite.data(), finite.size(), order_key(lowest), order_key(highest), k, 3, v);
   s.p50 = v[0];
   s.p95 = v[1];
   s.p99 = v[2];
@@ -305,12 +308,14 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
     if (start[p + 1] - start[p] > 1) std::sort(by_pixel.begin() + start[p], by_pixel.begin() + start[p + 1]);
   });
   // The errors of matched pairs, and which exact pair each came from (one
-  // index list serves ds_abs and alpha, which every match adds to).
-  std::vector<double> ds_abs, ds_rel, al;
-  std::vector<uint32_t> from_all, from_rel;
-  for (auto* v : {&ds_abs, &ds_rel, &al}) v->reserve(std::min(exact.size(), log.size()));
-  for (auto* v : {&from_all, &from_rel}) v->reserve(std::min(exact.size(), log.size()));
+  // index list serves ds_abs and alpha, which every match adds to). A pair
+  // adds at most one entry to each: sized for all of them, not filled
+  // (pages never written are never touched), written by index and cut to
+  // what was written.
   if (exact.size() >= size_t(UINT32_MAX)) throw Error({"", "exact pairs"}, "more than 2^32 exact pairs", ErrorKind::size);
+  UninitializedVector<double> ds_abs(exact.size()), ds_rel(exact.size()), al(exact.size());
+  UninitializedVector<uint32_t> from_all(exact.size()), from_rel(exact.size());
+  size_t n_all = 0, n_rel = 0;
   std::vector<char> matched(log.size(), 0);  // by position in by_pixel
   int last_missed_x = -1, last_missed_y = -1;
   for (size_t ei = 0; ei < exact.size(); ++ei) {
@@ -331,19 +336,24 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
     }
     const PixelFragment& f = *it;
     matched[size_t(it - by_pixel.begin())] = 1;
-    ds_abs.push_back(std::abs(double(f.ds) - e.ds));
-    al.push_back(std::abs(double(f.alpha) - e.alpha));
-    from_all.push_back(uint32_t(ei));
+    ds_abs[n_all] = std::abs(double(f.ds) - e.ds);
+    al[n_all] = std::abs(double(f.alpha) - e.alpha);
+    from_all[n_all++] = uint32_t(ei);
     if (e.ds > 0) {
-      ds_rel.push_back(std::abs(double(f.ds) - e.ds) / e.ds);
-      from_rel.push_back(uint32_t(ei));
+      ds_rel[n_rel] = std::abs(double(f.ds) - e.ds) / e.ds;
+      from_rel[n_rel++] = uint32_t(ei);
     }
   }
+  ds_abs.resize(n_all);
+  al.resize(n_all);
+  from_all.resize(n_all);
+  ds_rel.resize(n_rel);
+  from_rel.resize(n_rel);
   for (size_t i = 0; i < log.size(); ++i) {
     if (log[i].alpha < 0) ++fm.negative_alpha;
     if (!matched[i] && by_pixel[i].alpha != 0.0f) ++fm.extra_fragments;  // the exact ray misses this sphere
   }
-  auto pixel_of_pair = [&](const std::vector<uint32_t>& from) {
+  auto pixel_of_pair = [&](const UninitializedVector<uint32_t>& from) {
     return [&](size_t i) { return PixelXY{exact[from[i]].x, exact[from[i]].y}; };
   };
   fm.ds_abs = stats_in_place(ds_abs, pixel_of_pair(from_all));
