@@ -131,7 +131,7 @@ TEST(Metrics, FragmentMetricsMatchFragmentsToExactPairs) {
 // ray meets the sphere (the exact chord, in double) lies inside the
 // bounds, and the bounds reach at most 3 pixels past those pixels' box (one
 // pixel of margin each side, one for the centre sampling, one for
-// rounding) where the projection is inside the image. Random spheres of
+// rounding) where the projection is 3 pixels or more inside the image. Random spheres of
 // every size and place in front of the eye: on the axis, far off it (so
 // the projection is clamped), grazing the eye plane (depth just above r)
 // and tiny; four fields of view and aspects.
@@ -164,7 +164,7 @@ TEST(Metrics, SphereRasterBoundsHoldEveryHitPixelAndLittleMore) {
         x0 = std::min(x0, x); x1 = std::max(x1, x + 1); y0 = std::min(y0, y); y1 = std::max(y1, y + 1);
         ++hits_checked;
       }
-    // Tightness where the whole projection is at least 2 pixels inside the image.
+    // Tightness where the whole projection is 3 pixels or more inside the image.
     if (x1 > x0 && x0 >= 3 && y0 >= 3 && x1 <= v.width - 3 && y1 <= v.height - 3 && r > 0.01 * depth) {
       EXPECT_GE(b.x0, x0 - 3) << k;
       EXPECT_LE(b.x1, x1 + 3) << k;

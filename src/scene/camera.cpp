@@ -166,9 +166,10 @@ PixelRect sphere_raster_bounds(const View& v, const vec3& p, double r) {
   // In the (x, depth) plane the sphere is a disc; the tangent lines from the
   // eye bound x / depth. Same for y. A tangent's slope s solves
   // (q - s depth)^2 = r^2 (1 + s^2): A s^2 - 2 B s + C = 0 with A = depth^2 -
-  // r^2 > 0 (the eye is outside, in front), B = q depth, C = q^2 - r^2. The
-  // root away from B by the larger magnitude, the other as C over it (no
-  // cancellation); no trigonometry.
+  // r^2 > 0 (the eye is outside, in front), B = q depth, C = q^2 - r^2:
+  // s = (B +- D) / A, D = r sqrt(A + q^2). The root with D added to |B|
+  // first, the other as C / (B +- D) (the roots' product is C / A), so
+  // neither cancels; no trigonometry.
   const double A = (depth - r) * (depth + r);
   auto range = [&](double q, double* lo, double* hi) {
     const double B = q * depth, D = r * std::sqrt(A + q * q), C = (q - r) * (q + r);

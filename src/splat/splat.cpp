@@ -10,7 +10,6 @@
 #include "util/radix_sort.h"
 #include "util/error.h"
 
-
 #include <algorithm>
 #include <chrono>
 #include <cstring>
