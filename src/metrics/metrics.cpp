@@ -4,27 +4,17 @@
 #include "shade/detail.h"
 #include "shade/volume.h"
 #include "util/error.h"
+#include "util/radix_sort.h"
 #include "util/uninitialized.h"
 
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 
 namespace sbv {
 
 namespace {
-
-// An order-preserving key of a double: a < b exactly where key(a) <
-// key(b), and both zeros are one key (v + 0.0 makes -0 +0); the sign bit
-// flipped for positive values, every bit for negative ones.
-uint64_t order_key(double v) {
-  v += 0.0;
-  uint64_t u;
-  std::memcpy(&u, &v, sizeof u);
-  return u ^ (uint64_t(int64_t(u) >> 63) | (uint64_t(1) << 63));
-}
 
 // kth_smallest with the keys' range known (lo and hi: the smallest and
 // largest key among the values): a histogram of the keys' leading bits
@@ -39,7 +29,7 @@ void kth_smallest_in(const double* first, size_t size, uint64_t lo, uint64_t hi,
   int shift = 0;
   while (((hi - lo) >> shift) >= (uint64_t(1) << bits)) ++shift;
   std::vector<size_t> count(size_t(1) << bits, 0);
-  for (const double* v = first; v != last; ++v) ++count[size_t((order_key(*v) - lo) >> shift)];
+  for (const double* v = first; v != last; ++v) ++count[size_t((radix_key(*v) - lo) >> shift)];
   const size_t m = static_cast<size_t>(n);
   std::vector<size_t> bucket(m), before(m);
   for (int i = 0; i < n; ++i) {
@@ -56,7 +46,7 @@ void kth_smallest_in(const double* first, size_t size, uint64_t lo, uint64_t hi,
   }
   for (const double* p = first; p != last; ++p) {
     const double v = *p;
-    const size_t b = size_t((order_key(v) - lo) >> shift);
+    const size_t b = size_t((radix_key(v) - lo) >> shift);
     for (int i = 0; i < n; ++i)
       if (b == bucket[size_t(i)]) {
         in[size_t(i)].push_back(v);
@@ -78,7 +68,7 @@ void kth_smallest_in(const double* first, size_t size, uint64_t lo, uint64_t hi,
 void kth_smallest(const std::vector<double>& values, const size_t* k, int n, double* out) {
   uint64_t lo = UINT64_MAX, hi = 0;
   for (double v : values) {
-    const uint64_t key = order_key(v);
+    const uint64_t key = radix_key(v);
     lo = std::min(lo, key);
     hi = std::max(hi, key);
   }
@@ -120,7 +110,7 @@ ErrorStats stats_in_place(Values& finite, At&& at) {
   size_t k[3];
   for (int i = 0; i < 3; ++i) k[i] = std::min(finite.size() - 1, size_t(std::floor(q[i] * double(finite.size() - 1) + 0.5)));
   double v[3];
-  kth_smallest_in(finite.data(), finite.size(), order_key(lowest), order_key(highest), k, 3, v);
+  kth_smallest_in(finite.data(), finite.size(), radix_key(lowest), radix_key(highest), k, 3, v);
   s.p50 = v[0];
   s.p95 = v[1];
   s.p99 = v[2];

@@ -1,6 +1,7 @@
 // A stable radix sort of (64-bit key, index) records, and the key that
 // orders doubles: for the renderer's back-to-front sort, which otherwise
-// compares its way through every particle of every frame.
+// compares its way through every particle of every frame, and for the
+// metrics' percentile histogram (kth_smallest).
 #pragma once
 
 #include <array>
@@ -15,7 +16,9 @@ struct RadixItem {
   uint32_t index;
 };
 
-// Unsigned key in the order of the doubles (-0 and +0 one key); not for NaN.
+// Unsigned key in the order of the doubles: a < b exactly where key(a) <
+// key(b), and -0 and +0 one key (d + 0.0 makes -0 +0); the sign bit set
+// for positive values, every bit flipped for negative ones. Not for NaN.
 inline uint64_t radix_key(double d) {
   d += 0.0;
   uint64_t u;
