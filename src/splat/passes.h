@@ -11,6 +11,8 @@
 #include "util/plane.h"
 
 #include <algorithm>
+#include <cstddef>
+#include <initializer_list>
 #include <type_traits>
 #include <vector>
 
@@ -71,6 +73,22 @@ struct TexelPlanes {
     tau.reset(w, h, 0.0f);
     hits.reset(w, h, 0.0f);
     frags.reset(w, h, 0.0f);
+  }
+  // Resized, the values left to clear_rows() (a caller that clears every
+  // row in bands, in parallel).
+  void resize(int w, int h) {
+    for (Plane<float>& p : L) p.resize(w, h);
+    T.resize(w, h);
+    tau.resize(w, h);
+    hits.resize(w, h);
+    frags.resize(w, h);
+  }
+  // Rows [y0, y1) cleared to the values reset() gives.
+  void clear_rows(int y0, int y1) {
+    const size_t b = T.index(0, y0), e = T.index(0, y1);
+    for (Plane<float>& p : L) std::fill(p.data.begin() + std::ptrdiff_t(b), p.data.begin() + std::ptrdiff_t(e), 0.0f);
+    std::fill(T.data.begin() + std::ptrdiff_t(b), T.data.begin() + std::ptrdiff_t(e), 1.0f);
+    for (Plane<float>* p : {&tau, &hits, &frags}) std::fill(p->data.begin() + std::ptrdiff_t(b), p->data.begin() + std::ptrdiff_t(e), 0.0f);
   }
   // Pointers to the texels from row-major index i on, one per plane.
   struct Run {
@@ -161,6 +179,7 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
   // Spans blend in a branch-free run unless a fragment log or the 8-bit or
   // float16 target needs the per-fragment path.
   const bool fast_blend = !c.log && !opt.target_8bit && !opt.target_half;
+  uint64_t fragments = 0, contributing = 0;  // the fast blend's, added to `out` at the end
   for (const uint32_t id : ids) {
     const Splat& sp = c.splats[id];
     in.p = sp.p;
@@ -250,14 +269,17 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
           else
             for (int i = 0; i < n; ++i) phase[i] = phase_of(rrow[xa + i]);
           const TexelPlanes::Run texels = tg.run(row + size_t(xa));
-          int contributing = 0;
-          // Lanes are independent texels; the one reduction is an integer
-          // count, so the vector loop's bits are the scalar loop's.
-#pragma omp simd reduction(+ : contributing)
-          for (int i = 0; i < n; ++i)
-            contributing += blend_texel(texels, i, discard[i] == 0, alpha[i], depth[i], ph[i], sp.scatter, sp.base, false);
-          out.fragments += uint64_t(n);
-          out.contributing += uint64_t(contributing);
+          // Lanes are independent texels: the vector loop's bits are the
+          // scalar loop's.
+#pragma omp simd
+          for (int i = 0; i < n; ++i) blend_texel(texels, i, discard[i] == 0, alpha[i], depth[i], ph[i], sp.scatter, sp.base, false);
+          // Counted apart, in the band's own registers: a reduction in the
+          // blend loop kept its sum on the stack, and a run of a few
+          // fragments (small splats) stalled on reloading it.
+          int hits = 0;
+          for (int i = 0; i < n; ++i) hits += (discard[i] == 0) & (alpha[i] != 0.0f);
+          contributing += uint64_t(hits);
+          fragments += uint64_t(n);
         }
       }
     } else {
@@ -270,6 +292,8 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
         });
     }
   }
+  out.fragments += fragments;
+  out.contributing += contributing;
 }
 
 }  // namespace sbv

@@ -173,26 +173,33 @@ struct ParticleTarget {
 void tile_maxima(ParticleTarget& tg) {
   const int w = tg.dist.width, h = tg.dist.height;
   tg.tile_max.reset((w + kTile - 1) / kTile, (h + kTile - 1) / kTile, 0.0f);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      float& tm = tg.tile_max(x / kTile, y / kTile);
-      tm = std::max(tm, tg.dist(x, y));
-    }
+  parallel_rows(tg.tile_max.height, 1, [&](int ty0, int ty1) {  // a row of tiles per task
+    for (int y = ty0 * kTile; y < std::min(h, ty1 * kTile); ++y)
+      for (int x = 0; x < w; ++x) {
+        float& tm = tg.tile_max(x / kTile, y / kTile);
+        tm = std::max(tm, tg.dist(x, y));
+      }
+  });
 }
 
 // The target and its distance map: the minimum (nearest surface) over the
 // output pixels each texel covers; and tile maxima of that map.
+// The texels cleared and the map made in bands of rows (per texel, so the
+// bands' order does not matter).
 void make_target(const Plane<float>& distance, int s, ParticleTarget& tg) {
   const TargetSize ts = particle_target_size(distance.width, distance.height, s);
-  tg.texels.reset(ts.width, ts.height);
+  tg.texels.resize(ts.width, ts.height);
   tg.dist.resize(ts.width, ts.height);
-  for (int y = 0; y < ts.height; ++y)
-    for (int x = 0; x < ts.width; ++x) {
-      float m = float(inf);
-      for (int yy = y * s; yy < std::min(distance.height, (y + 1) * s); ++yy)
-        for (int xx = x * s; xx < std::min(distance.width, (x + 1) * s); ++xx) m = std::min(m, distance(xx, yy));
-      tg.dist(x, y) = m;
-    }
+  parallel_rows(ts.height, kTile, [&](int y0, int y1) {
+    tg.texels.clear_rows(y0, y1);
+    for (int y = y0; y < y1; ++y)
+      for (int x = 0; x < ts.width; ++x) {
+        float m = float(inf);
+        for (int yy = y * s; yy < std::min(distance.height, (y + 1) * s); ++yy)
+          for (int xx = x * s; xx < std::min(distance.width, (x + 1) * s); ++xx) m = std::min(m, distance(xx, yy));
+        tg.dist(x, y) = m;
+      }
+  });
   tile_maxima(tg);
 }
 
@@ -368,14 +375,16 @@ void build_splats(const Scene& scene, const Pose& pose, const View& tview, const
 void pixel_rays(const View& tview, const Lighting& lighting, Plane<PixelRay>& rays) {
   rays.resize(tview.width, tview.height);
   const mat3 world_from_camera3(tview.world_from_camera);
-  for (int y = 0; y < tview.height; ++y)
-    for (int x = 0; x < tview.width; ++x) {
-      PixelRay& pr = rays(x, y);
-      pr.sx = float((2.0 * (x + 0.5) / tview.width - 1.0) * tview.tan_half_x);
-      pr.sy = float((1.0 - 2.0 * (y + 0.5) / tview.height) * tview.tan_half_y);
-      pr.sec = std::sqrt(1.0f + pr.sx * pr.sx + pr.sy * pr.sy);
-      pr.cos_theta = float(phase_cosine(lighting, world_from_camera3 * camera_ray_direction(tview, x + 0.5, y + 0.5)));
-    }
+  parallel_rows(tview.height, 16, [&](int y0, int y1) {
+    for (int y = y0; y < y1; ++y)
+      for (int x = 0; x < tview.width; ++x) {
+        PixelRay& pr = rays(x, y);
+        pr.sx = float((2.0 * (x + 0.5) / tview.width - 1.0) * tview.tan_half_x);
+        pr.sy = float((1.0 - 2.0 * (y + 0.5) / tview.height) * tview.tan_half_y);
+        pr.sec = std::sqrt(1.0f + pr.sx * pr.sx + pr.sy * pr.sy);
+        pr.cos_theta = float(phase_cosine(lighting, world_from_camera3 * camera_ray_direction(tview, x + 0.5, y + 0.5)));
+      }
+  });
 }
 
 // What the particle pass keeps between frames.
@@ -401,10 +410,12 @@ void prepare_particle_pass(const SplatList& sl, const View& tview, const Lightin
     Plane<float>& pp = scratch.phase_planes[k];
     pp.resize(tview.width, tview.height);
     const PhaseTable& table = sl.phase_tables[k];
-    for (size_t i = 0; i < pp.data.size(); ++i) {
-      const float c = scratch.rays.data[i].cos_theta;
-      pp.data[i] = opt.phase_table ? table.lookup(c) : float(phase_cornette_shanks(c, float(table.g)));  // g as the splat holds it
-    }
+    parallel_rows(tview.height, 16, [&](int y0, int y1) {
+      for (size_t i = pp.index(0, y0); i < pp.index(0, y1); ++i) {
+        const float c = scratch.rays.data[i].cos_theta;
+        pp.data[i] = opt.phase_table ? table.lookup(c) : float(phase_cornette_shanks(c, float(table.g)));  // g as the splat holds it
+      }
+    });
   }
 }
 
