@@ -334,6 +334,14 @@ void build_splats(const Scene& scene, const Pose& pose, const View& tview, const
   cand.resize(order.size());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, order.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t k = r.begin(); k != r.end(); ++k) {
+      // In sorted order the particles are scattered over memory: their
+      // loads are issued a few splats ahead (each waited on a miss).
+      constexpr size_t kAhead = 8;
+      if (k + kAhead < r.end()) {
+        const char* next = reinterpret_cast<const char*>(&vps[size_t(order[k + kAhead].index)]);
+        __builtin_prefetch(next);
+        __builtin_prefetch(next + sizeof(ViewParticle) - 1);
+      }
       const ViewParticle& vp = vps[size_t(order[k].index)];
       SplatList::Candidate& c = cand[k];
       const PixelRect bounds = sphere_raster_bounds(tview, vp.p, vp.r);
