@@ -183,9 +183,8 @@ void tile_maxima(ParticleTarget& tg) {
 }
 
 // The target and its distance map: the minimum (nearest surface) over the
-// output pixels each texel covers; and tile maxima of that map.
-// The texels cleared and the map made in bands of rows (per texel, so the
-// bands' order does not matter).
+// output pixels each texel covers; and tile maxima of that map. Cleared
+// and made in bands of rows in parallel (each value per texel).
 void make_target(const Plane<float>& distance, int s, ParticleTarget& tg) {
   const TargetSize ts = particle_target_size(distance.width, distance.height, s);
   tg.texels.resize(ts.width, ts.height);
