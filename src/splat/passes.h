@@ -11,8 +11,7 @@
 #include "util/plane.h"
 
 #include <algorithm>
-#include <cstddef>
-#include <initializer_list>
+#include <array>
 #include <type_traits>
 #include <vector>
 
@@ -67,29 +66,22 @@ struct TexelPlanes {
   Plane<float> L[3], T, tau, hits, frags;
   int width() const { return T.width; }
   int height() const { return T.height; }
+  // Resized and cleared: no light, full transmittance, no counts.
   void reset(int w, int h) {
-    for (Plane<float>& p : L) p.reset(w, h, 0.0f);
-    T.reset(w, h, 1.0f);
-    tau.reset(w, h, 0.0f);
-    hits.reset(w, h, 0.0f);
-    frags.reset(w, h, 0.0f);
+    resize(w, h);
+    clear_rows(0, h);
   }
   // Resized, the values left to clear_rows() (a caller that clears every
   // row in bands, in parallel).
   void resize(int w, int h) {
-    for (Plane<float>& p : L) p.resize(w, h);
-    T.resize(w, h);
-    tau.resize(w, h);
-    hits.resize(w, h);
-    frags.resize(w, h);
+    for (Plane<float>* p : planes()) p->resize(w, h);
   }
   // Rows [y0, y1) cleared to the values reset() gives.
   void clear_rows(int y0, int y1) {
-    const size_t b = T.index(0, y0), e = T.index(0, y1);
-    for (Plane<float>& p : L) std::fill(p.data.begin() + std::ptrdiff_t(b), p.data.begin() + std::ptrdiff_t(e), 0.0f);
-    std::fill(T.data.begin() + std::ptrdiff_t(b), T.data.begin() + std::ptrdiff_t(e), 1.0f);
-    for (Plane<float>* p : {&tau, &hits, &frags}) std::fill(p->data.begin() + std::ptrdiff_t(b), p->data.begin() + std::ptrdiff_t(e), 0.0f);
+    for (Plane<float>* p : planes()) std::fill(p->row(y0), p->row(y1), p == &T ? 1.0f : 0.0f);
   }
+  // Every plane, for what is done to each alike.
+  std::array<Plane<float>*, 7> planes() { return {&L[0], &L[1], &L[2], &T, &tau, &hits, &frags}; }
   // Pointers to the texels from row-major index i on, one per plane.
   struct Run {
     float *L[3], *T, *tau, *hits, *frags;
@@ -179,7 +171,7 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
   // Spans blend in a branch-free run unless a fragment log or the 8-bit or
   // float16 target needs the per-fragment path.
   const bool fast_blend = !c.log && !opt.target_8bit && !opt.target_half;
-  uint64_t fragments = 0, contributing = 0;  // the fast blend's, added to `out` at the end
+  uint64_t fragments = 0, contributing = 0;  // the band's counts, added to `out` at the end
   for (const uint32_t id : ids) {
     const Splat& sp = c.splats[id];
     in.p = sp.p;
@@ -195,9 +187,9 @@ void shade_band(const BandContext& c, int y0, int y1, const std::vector<uint32_t
     // detail textures); `base`: the source's constant part (a fire
     // fragment's own with a detail texture).
     auto blend = [&](size_t i, const PixelRay& pr, const FragmentOut& f, int x, int y, const vec3f& base) {
-      ++out.fragments;
+      ++fragments;
       if (c.log && !f.discard) out.log->push_back(SplatFragment{x, y, sp.system, sp.index, f.ds, f.alpha});
-      out.contributing += uint64_t(blend_texel(tg.run(i), 0, !f.discard, f.alpha, f.depth, phase_of(pr), sp.scatter, base, opt.target_8bit, opt.target_half));
+      contributing += uint64_t(blend_texel(tg.run(i), 0, !f.discard, f.alpha, f.depth, phase_of(pr), sp.scatter, base, opt.target_8bit, opt.target_half));
     };
     // The fragment's input on pixel ray pr with surface distance Ds.
     auto fragment_in = [&](float Ds, const PixelRay& pr) {
