@@ -151,9 +151,7 @@ TEST(Conventions, EveryModelsDepthReadsBackInEveryConvention) {
   int checked = 0;
   for (const std::string& path : test::every_model()) {
     const Scene scene = load_gltf(path);
-    int cam = -1;
-    for (size_t c = 0; c < scene.cameras.size() && cam < 0; ++c)
-      if (scene.cameras[c].type == CameraType::perspective) cam = int(c);
+    const int cam = test::perspective_camera(scene);
     if (cam < 0 || scene.instances.empty()) continue;
     const int w = 48, h = scene.cameras[size_t(cam)].aspect > 0 ? int(std::lround(48 / scene.cameras[size_t(cam)].aspect)) : 32;
     const View view = make_view(scene, cam, 0.0, w, h);

@@ -25,13 +25,7 @@ using nlohmann::json;
 float chan(const ChannelImage& img, int x, int y, const char* name) { return img.at(x, y, img.channel(name)); }
 
 using test::every_model;
-
-// First perspective camera, or -1.
-int perspective_camera(const Scene& s) {
-  for (size_t i = 0; i < s.cameras.size(); ++i)
-    if (s.cameras[i].type == CameraType::perspective) return int(i);
-  return -1;
-}
+using test::perspective_camera;
 
 struct Agreement {
   size_t compared = 0, interior_hits = 0, bad_hit = 0, bad_distance = 0, bad_tau = 0;

@@ -489,9 +489,7 @@ TEST(Splat, EveryModelBitIdenticalWithOneAndTwoThreads) {
   int models = 0;
   for (const std::string& path : test::every_model()) {
     const Scene scene = load_gltf(path);
-    int cam = -1;
-    for (size_t c = 0; c < scene.cameras.size() && cam < 0; ++c)
-      if (scene.cameras[c].type == CameraType::perspective) cam = int(c);
+    const int cam = test::perspective_camera(scene);
     if (cam < 0) continue;
     ++models;
     for (const char* name : {"spherical", "planar", "spherical-exact"})
@@ -533,9 +531,7 @@ TEST(Splat, RendererKeptAcrossFramesMatchesOneShot) {
   int models = 0;
   for (const std::string& path : test::every_model()) {
     const Scene scene = load_gltf(path);
-    int cam = -1;
-    for (size_t c = 0; c < scene.cameras.size() && cam < 0; ++c)
-      if (scene.cameras[c].type == CameraType::perspective) cam = int(c);
+    const int cam = test::perspective_camera(scene);
     if (cam < 0) continue;
     ++models;
     for (const char* name : {"spherical", "planar"})

@@ -4,6 +4,7 @@
 #include "util/atomic_file.h"
 #include "util/error.h"
 
+#include "scene/scene.h"
 #include "splat/method.h"
 #include "util/image.h"
 
@@ -93,6 +94,13 @@ inline std::vector<std::string> every_model() {
 }
 
 // Every row of the method table.
+// The scene's first perspective camera, or -1.
+inline int perspective_camera(const Scene& s) {
+  for (size_t i = 0; i < s.cameras.size(); ++i)
+    if (s.cameras[i].type == CameraType::perspective) return int(i);
+  return -1;
+}
+
 inline std::vector<SplatMethod> all_methods() {
   std::vector<SplatMethod> m;
   for (const SplatMethodInfo& i : splat_methods()) m.push_back(&i);
