@@ -263,6 +263,37 @@ TEST(Integrate, OrderIndependentBitForBit) {
   }
 }
 
+// The sweep's events are sorted by insertion while they arrive nearly in
+// order and by std::sort past 8 moves per event: far from sorted (reversed,
+// shuffled) and with equal distances (ties by id), every order of the same
+// segments gives the bits of the sorted one, for a sweep of each kind.
+TEST(Integrate, OrderIndependentFarFromSortedAndWithTies) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  IntegrateScratch scratch;
+  std::vector<RaySegment> segs;
+  for (int i = 0; i < 300; ++i) {
+    const double a = 1 + std::floor(40 * u(rng)) / 8, b = a + 0.25 + std::floor(16 * u(rng)) / 8;  // many equal ends
+    segs.push_back(segment(a, b, 0.5 * u(rng), vec3(u(rng), u(rng), u(rng)), a));
+    segs.back().id = i;
+  }
+  for (const char* model : {"constant", "linear"}) {
+    std::vector<RaySegment> order = segs;
+    std::sort(order.begin(), order.end(), [](const RaySegment& x, const RaySegment& y) { return x.a != y.a ? x.a < y.a : x.id < y.id; });
+    const RayIntegral sorted = integrate_exact(order, density_model(model), &scratch);
+    std::reverse(order.begin(), order.end());
+    const RayIntegral reversed = integrate_exact(order, density_model(model), &scratch);
+    std::shuffle(order.begin(), order.end(), rng);
+    const RayIntegral shuffled = integrate_exact(order, density_model(model), &scratch);
+    EXPECT_GT(sorted.tau, 1.0) << model;
+    for (const RayIntegral& r : {reversed, shuffled}) {
+      EXPECT_EQ(r.radiance, sorted.radiance) << model;
+      EXPECT_EQ(r.transmittance, sorted.transmittance) << model;
+      EXPECT_EQ(r.tau, sorted.tau) << model;
+    }
+  }
+}
+
 // Piece by piece from scratch: every end point a cut, each piece's sigma
 // and sigma-weighted source summed over the segments that cover it (no
 // sweep, no running sums). `running` instead keeps plain running sums over

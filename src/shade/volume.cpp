@@ -117,7 +117,21 @@ void sort_events(const std::vector<RaySegment>& segs, IntegrateScratch* scratch,
   ev.clear();
   for (size_t i = 0; i < segs.size(); ++i)
     if (segs[i].b > segs[i].a) ev.push_back(SweepEvent{at_exit ? segs[i].b : segs[i].a, segs[i].id, int(i)});
-  std::sort(ev.begin(), ev.end(), [](const SweepEvent& x, const SweepEvent& y) { return x.t != y.t ? x.t < y.t : x.id < y.id; });
+  // The BVH reports spheres roughly near to far, so an insertion sort moves
+  // few events; one that has moved more than 8 per event (an order far
+  // from sorted, where it would take quadratic time) leaves the rest to
+  // std::sort. Either gives the one order of (t, id), a total order.
+  auto before = [](const SweepEvent& x, const SweepEvent& y) { return x.t != y.t ? x.t < y.t : x.id < y.id; };
+  const size_t budget = 8 * ev.size();
+  size_t moves = 0, i = 1;
+  for (; i < ev.size() && moves <= budget; ++i) {
+    const SweepEvent e = ev[i];
+    size_t j = i;
+    for (; j > 0 && before(e, ev[j - 1]); --j) ev[j] = ev[j - 1];
+    ev[j] = e;
+    moves += i - j;
+  }
+  if (i < ev.size()) std::sort(ev.begin(), ev.end(), before);
   out->resize(ev.size());
   for (size_t k = 0; k < ev.size(); ++k) (*out)[k] = ev[k].index;
 }
