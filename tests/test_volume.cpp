@@ -415,6 +415,27 @@ TEST(Integrate, LinearOverlapConvergesToTheTransferEquation) {
   EXPECT_NEAR(glm::length(e.radiance - m.radiance), 0.0, 1e-6) << "quadrature of overlapping linear particles";
 }
 
+// Overlapping linear particles that share one source (one system on one
+// ray) take the closed form S (1 - e^{-depth}); the same particles with one
+// source one ulp off take the quadrature. Both agree with each other and
+// with the transfer equation.
+TEST(Integrate, LinearOverlapWithOneSourceIsTheQuadrature) {
+  const vec3 S(0.3, 0.5, 0.7);
+  std::vector<RaySegment> segs;
+  for (int k = 0; k < 12; ++k) segs.push_back(linear_segment(5.0 + 0.15 * k, 0.07 * (k % 5), 0.8 + 0.05 * k, 0.4 + 0.1 * k, S, k));
+  IntegrateScratch scratch;
+  const RayIntegral closed = integrate_exact(segs, density_model("linear"), &scratch);
+  segs[3].source.y = std::nextafter(S.y, 1.0);
+  const RayIntegral quad = integrate_exact(segs, density_model("linear"), &scratch);
+  const RayIntegral m = march(segs, density_model("linear"), 3.5, 8.5, 1000000);
+  EXPECT_GT(closed.tau, 2.0);
+  EXPECT_NEAR(closed.transmittance, quad.transmittance, 1e-13);
+  EXPECT_NEAR(closed.tau, quad.tau, 1e-12);
+  EXPECT_NEAR(glm::length(closed.radiance - quad.radiance), 0.0, 1e-12);
+  EXPECT_NEAR(glm::length(closed.radiance - m.radiance), 0.0, 1e-6);
+  EXPECT_NEAR(closed.transmittance, m.transmittance, 1e-9);
+}
+
 TEST(Integrate, ManyOverlappingParticlesHaveNoCapOnCuts) {
   // 100 particles whose chords all overlap [9.9, 10.1], each with its kink
   // (closest point) inside it: every one must split the quadrature.

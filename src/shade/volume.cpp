@@ -244,7 +244,21 @@ RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, Densit
     const double next_exit = act.empty() ? inf : segs[size_t(act.front())].b;
     const double t_next = std::min(next_entry, next_exit);
     if (!act.empty() && t_next > t) {
-      if (act.size() > 1) {
+      const vec3& S0 = segs[size_t(act[0])].source;
+      const bool one_source = std::all_of(act.begin() + 1, act.end(), [&](int j) { return segs[size_t(j)].source == S0; });
+      if (act.size() > 1 && one_source) {
+        // Every active particle has the same source S (one system, one
+        // phase on this ray): the source integral is S (1 - e^{-depth}) in
+        // closed form, with no quadrature.
+        double depth = 0.0;
+        for (int j : act) {
+          const RaySegment& s = segs[size_t(j)];
+          depth += optical_depth(model, s.tau, s.r, s.chord, t, t_next);
+        }
+        L += T * S0 * -std::expm1(-depth);
+        T *= std::exp(-depth);
+        tau_sum += depth;
+      } else if (act.size() > 1) {
         auto& cuts = scratch->cuts;
         cuts.clear();
         cuts.push_back(t);
