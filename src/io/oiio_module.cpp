@@ -28,11 +28,13 @@ void oiio_write_exr(const std::string& path, const ChannelImage& img, const ExrP
     spec.alpha_channel = -1;
     for (size_t i = 0; i < img.names.size(); ++i)
       if (img.names[i] == "A") spec.alpha_channel = int(i);
-    // zlib at level 1: the float channels compress little at any level
-    // (an error image by 7 %, a render by a third), and level 1 writes the
-    // 4-frame flythrough's pictures 1 s sooner than the default 6 for 0.8 %
-    // more bytes.
-    spec.attribute("compression", "zip:1");
+    // Run-length: the float channels compress little with zlib at any level
+    // (an error image by 7 %, a render by a third), and deflating them was
+    // a tenth of validate's CPU time. RLE keeps most of that third (the
+    // runs of empty sky and untouched channels) at a quarter of the cost:
+    // the 4-frame flythrough at 512 x 512 writes its pictures in 0.73 s
+    // instead of 1.72 s (zlib level 1) for 98 MB instead of 77 MB.
+    spec.attribute("compression", "rle");
     spec.attribute("Software", prov ? "sbv " + prov->version : std::string("sbv"));
     spec.attribute("DateTime", "");  // no timestamp: same inputs, same bytes
     if (prov) {
@@ -68,7 +70,7 @@ void oiio_write_exr_parts(const std::string& path, const std::vector<std::pair<s
       spec.channelnames = img.names;
       spec.alpha_channel = -1;
       spec.attribute("oiio:subimagename", name);
-      spec.attribute("compression", "zip:1");  // as oiio_write_exr
+      spec.attribute("compression", "rle");  // as oiio_write_exr
       spec.attribute("DateTime", "");
       specs.push_back(spec);
     }
