@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <random>
 
 namespace sbv {
@@ -33,6 +34,32 @@ TEST(Flip, DefaultViewingIs67PixelsPerDegree) {
   FlipViewing v;
   v.ppd_override = 30;
   EXPECT_EQ(pixels_per_degree(v), 30);
+}
+
+// The inline cube root of L*a*b* gives libm's bits: on the range the
+// colour pipeline takes it over (t > (6/29)^3, up to a little above 1),
+// at powers of two and their neighbours, and over every binade of both
+// signs; zero, subnormals, infinities and NaN go to std::cbrt.
+TEST(Flip, LabCubeRootIsLibmsBitForBit) {
+  auto same = [](double x) {
+    const double a = lab_cbrt(x), b = std::cbrt(x);
+    return std::memcmp(&a, &b, sizeof a) == 0;
+  };
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> lab(0.008, 1.2), expo(-1000.0, 1000.0);
+  int differ = 0;
+  for (int i = 0; i < 2000000; ++i) differ += !same(lab(rng));
+  for (int i = 0; i < 2000000; ++i) {
+    const double x = std::exp2(expo(rng));
+    differ += !same(x) + !same(-x);
+  }
+  for (int e = -1074; e <= 1023; ++e) {
+    const double p = std::ldexp(1.0, e);
+    differ += !same(p) + !same(std::nextafter(p, 0.0)) + !same(std::nextafter(p, inf)) + !same(-p);
+  }
+  for (double x : {0.0, -0.0, 1e-310, -4e-320, inf, -inf, std::nan(""), 27.0, 0.125, 1.0, 0.0088564516790356308})
+    differ += !same(x) && !(std::isnan(x) && std::isnan(lab_cbrt(x)));
+  EXPECT_EQ(differ, 0);
 }
 
 TEST(Flip, ColourPipelineMatchesPublishedLabOfTheSrgbPrimaries) {

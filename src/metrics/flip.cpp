@@ -129,10 +129,38 @@ vec3 ycxcz_to_linrgb(const vec3& c) {
   return xyz_to_linrgb(vec3(y + c.y / 500.0, y, y - c.z / 200.0) * kD65);
 }
 
+double lab_cbrt(double x) {
+  uint64_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  const int biased = int((bits >> 52) & 0x7ff);
+  if (biased == 0 || biased == 0x7ff) return std::cbrt(x);
+  // frexp: x = xm 2^xe with xm in [0.5, 1).
+  const int xe = biased - 1022;
+  const uint64_t mbits = (bits & 0x000fffffffffffffull) | (uint64_t(1022) << 52);
+  double xm;
+  std::memcpy(&xm, &mbits, sizeof xm);
+  static const double kFactor[5] = {1.0 / 1.5874010519681994748, 1.0 / 1.2599210498948731648, 1.0, 1.2599210498948731648,
+                                    1.5874010519681994748};
+  const double u = (0.354895765043919860 +
+                    ((1.50819193781584896 +
+                      ((-2.11499494167371287 +
+                        ((2.44693122563534430 + ((-1.83469277483613086 + (0.784932344976639262 - 0.145263899385486377 * xm) * xm) * xm)) * xm)) *
+                       xm)) *
+                     xm));
+  const double t2 = u * u * u;
+  const double ym = u * (t2 + 2.0 * xm) / (2.0 * t2 + xm) * kFactor[2 + xe % 3];
+  // ldexp by xe / 3 (|xe / 3| <= 341): a product with an exact power of two,
+  // the result normal.
+  const uint64_t pbits = uint64_t(1023 + xe / 3) << 52;
+  double p;
+  std::memcpy(&p, &pbits, sizeof p);
+  return (x > 0.0 ? ym : -ym) * p;
+}
+
 vec3 linrgb_to_lab(const vec3& rgb) {
   const vec3 n = linrgb_to_xyz(rgb) / kD65;
   const double d = 6.0 / 29.0;
-  auto f = [&](double t) { return t > d * d * d ? std::cbrt(t) : t / (3.0 * d * d) + 4.0 / 29.0; };
+  auto f = [&](double t) { return t > d * d * d ? lab_cbrt(t) : t / (3.0 * d * d) + 4.0 / 29.0; };
   return vec3(116.0 * f(n.y) - 16.0, 500.0 * (f(n.x) - f(n.y)), 200.0 * (f(n.y) - f(n.z)));
 }
 

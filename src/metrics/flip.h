@@ -33,6 +33,12 @@ vec3 ycxcz_to_linrgb(const vec3& ycc);
 vec3 linrgb_to_lab(const vec3& rgb);
 vec3 hunt_adjust(const vec3& lab);
 double hyab(const vec3& a, const vec3& b);
+// The cube root of L*a*b*, inline: glibc's algorithm (a degree-6 estimate on
+// the mantissa, one Halley step, the exponent's third), its operations in
+// its order, so that it gives std::cbrt's bits where libm is glibc's, and
+// without its calls to frexp and ldexp; std::cbrt for zero, subnormal and
+// non-finite x.
+double lab_cbrt(double x);
 
 // A separable filter: the 2D kernel is sum_k weight_k x(i) y(j).
 struct SeparableKernel {
