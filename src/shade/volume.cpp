@@ -245,20 +245,11 @@ RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, Densit
     const double t_next = std::min(next_entry, next_exit);
     if (!act.empty() && t_next > t) {
       const vec3& S0 = segs[size_t(act[0])].source;
+      // Every active particle with the same source S (one system, one phase
+      // on this ray): a sub-piece's source integral is S (1 - e^{-depth})
+      // in closed form, with no quadrature; depths as below.
       const bool one_source = std::all_of(act.begin() + 1, act.end(), [&](int j) { return segs[size_t(j)].source == S0; });
-      if (act.size() > 1 && one_source) {
-        // Every active particle has the same source S (one system, one
-        // phase on this ray): the source integral is S (1 - e^{-depth}) in
-        // closed form, with no quadrature.
-        double depth = 0.0;
-        for (int j : act) {
-          const RaySegment& s = segs[size_t(j)];
-          depth += optical_depth(model, s.tau, s.r, s.chord, t, t_next);
-        }
-        L += T * S0 * -std::expm1(-depth);
-        T *= std::exp(-depth);
-        tau_sum += depth;
-      } else if (act.size() > 1) {
+      if (act.size() > 1) {
         auto& cuts = scratch->cuts;
         cuts.clear();
         cuts.push_back(t);
@@ -272,6 +263,17 @@ RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, Densit
         for (int c = 0; c + 1 < nc; ++c) {
           const double a = cuts[c], b = cuts[c + 1];
           if (!(b > a)) continue;
+          double depth = 0.0;
+          for (int j : act) {
+            const RaySegment& s = segs[size_t(j)];
+            depth += optical_depth(model, s.tau, s.r, s.chord, a, b);
+          }
+          if (one_source) {
+            L += T * S0 * -std::expm1(-depth);
+            T *= std::exp(-depth);
+            tau_sum += depth;
+            continue;
+          }
           const double m = 0.5 * (a + b), h = 0.5 * (b - a);
           vec3 sum(0.0);
           for (int q = 0; q < 8; ++q) {
@@ -285,11 +287,6 @@ RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, Densit
               emit += extinction_at(model, s.tau, s.r, s.chord, tq) * s.source;
             }
             sum += w * std::exp(-depth_to) * emit;
-          }
-          double depth = 0.0;
-          for (int j : act) {
-            const RaySegment& s = segs[size_t(j)];
-            depth += optical_depth(model, s.tau, s.r, s.chord, a, b);
           }
           L += T * h * sum;
           T *= std::exp(-depth);
