@@ -37,6 +37,15 @@ using Channel = Plane<float>;
 // with every sum in that order. The two passes are functions of their own
 // so that kernels with the same horizontal taps share the first.
 
+// acc[x] += w src[x] for x < n: the inner loop of both passes, in AVX2 where
+// the CPU has it (8 floats a step instead of SSE2's 4). Without FMA (not
+// part of the avx2 target), each lane does the same product and sum, so
+// the bits are the same on any CPU.
+__attribute__((target_clones("avx2", "default"))) void add_scaled(float* __restrict acc, const float* __restrict src, float w,
+                                                                   int n) {
+  for (int x = 0; x < n; ++x) acc[x] += w * src[x];
+}
+
 // The horizontal pass: taps along x.
 Channel convolve_rows(const Channel& in, const std::vector<double>& taps_d, int r) {
   const int W = in.width, H = in.height;
@@ -48,11 +57,7 @@ Channel convolve_rows(const Channel& in, const std::vector<double>& taps_d, int 
       const float* row = in.row(y);
       for (int i = 0; i < W + 2 * r; ++i) pad[size_t(i)] = row[std::clamp(i - r, 0, W - 1)];
       float* acc = tmp.row(y);
-      for (int i = 0; i <= 2 * r; ++i) {
-        const float w = taps[size_t(i)];
-        const float* src = pad.data() + i;
-        for (int x = 0; x < W; ++x) acc[x] += w * src[x];
-      }
+      for (int i = 0; i <= 2 * r; ++i) add_scaled(acc, pad.data() + i, taps[size_t(i)], W);
     }
   });
   return tmp;
@@ -67,13 +72,8 @@ void convolve_columns(const Channel& tmp, const std::vector<double>& taps_d, int
     std::vector<float> acc(static_cast<size_t>(W));
     for (int y = y0; y < y1; ++y) {
       std::fill(acc.begin(), acc.end(), 0.0f);
-      for (int j = 0; j <= 2 * r; ++j) {
-        const float w = taps[size_t(j)];
-        const float* src = tmp.row(std::clamp(y + j - r, 0, H - 1));
-        for (int x = 0; x < W; ++x) acc[size_t(x)] += w * src[x];
-      }
-      float* o = out.row(y);
-      for (int x = 0; x < W; ++x) o[x] += weight * acc[size_t(x)];
+      for (int j = 0; j <= 2 * r; ++j) add_scaled(acc.data(), tmp.row(std::clamp(y + j - r, 0, H - 1)), taps[size_t(j)], W);
+      add_scaled(out.row(y), acc.data(), weight, W);
     }
   });
 }
