@@ -24,8 +24,11 @@ namespace {
 void kth_smallest_in(const double* first, size_t size, uint64_t lo, uint64_t hi, const size_t* k, int n, double* out) {
   if (size == 0 || n <= 0) return;
   const double* const last = first + size;
-  int bits = 4;  // about one bucket per value, at most 2^16
-  while (bits < 16 && (size_t(1) << bits) < size) ++bits;
+  // About one bucket per value, at most 2^12: a histogram that stays in
+  // the L1 cache (2^16 buckets, half a megabyte, made the counting pass
+  // miss on most values), a bucket of a few thousand values to select in.
+  int bits = 4;
+  while (bits < 12 && (size_t(1) << bits) < size) ++bits;
   int shift = 0;
   while (((hi - lo) >> shift) >= (uint64_t(1) << bits)) ++shift;
   std::vector<size_t> count(size_t(1) << bits, 0);
