@@ -38,6 +38,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <filesystem>
 #include <functional>
 #include <iostream>
@@ -45,6 +46,7 @@
 #include <malloc.h>
 #include <memory>
 #include <new>
+#include <thread>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -563,24 +565,33 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
                    std::to_string(rv.height) + " over " + std::to_string(vo.times.size()) + " frame(s)");
   sbv::ProgressPrinter progress("validate", g_progress);
   vo.progress = progress.fn();
-  const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
   const sbv::ExrProvenance prov = provenance(scene, vo.camera, vo.times[vo.warmup], vo.width, vo.height);
-  // Pictures and error images on shared scales, then the results.
+  // The pictures (all of the first measured frame) and error images on
+  // shared scales, written by a thread of their own while the other frames
+  // are measured (mostly waiting on the file system, which the frames do
+  // not), then the results.
   HeatScales scales;
   bool flip = false;
-  for (const auto& [name, im] : vr.images) {
-    scales.alpha.max = std::max(scales.alpha.max, max_abs_alpha_error(im.error));
-    flip |= im.flip.size() > 0;
-  }
-  // The reference's files and each method's are their own: written side
-  // by side (EXR compression and PNG encoding are most of this stage).
-  std::vector<std::function<void()>> writes = {[&] {
-    sbv::write_exr(out + "/reference.exr", vr.reference, &prov);
-    write_preview(out + "/reference.png", vr.reference);
-  }};
-  for (const auto& entry : vr.images)
-    writes.push_back([&, e = &entry] { write_method_images(out + "/" + e->first, e->second.render, e->second.error, prov, scales, e->second.flip); });
-  tbb::parallel_for(size_t(0), writes.size(), [&](size_t i) { writes[i](); });
+  std::thread writer;
+  std::exception_ptr write_error;
+  vo.on_pictures = [&](const sbv::ValidateOutput& pics) -> std::function<void()> {
+    for (const auto& [name, im] : pics.images) {
+      scales.alpha.max = std::max(scales.alpha.max, max_abs_alpha_error(im.error));
+      flip |= im.flip.size() > 0;
+    }
+    writer = std::thread([&, p = &pics] {
+      try {
+        sbv::write_exr(out + "/reference.exr", p->reference, &prov);
+        write_preview(out + "/reference.png", p->reference);
+        for (const auto& [name, im] : p->images) write_method_images(out + "/" + name, im.render, im.error, prov, scales, im.flip);
+      } catch (...) {
+        write_error = std::current_exception();
+      }
+    });
+    return [&] { writer.join(); };
+  };
+  const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
+  if (write_error) std::rethrow_exception(write_error);
   nlohmann::json results = vr.results;
   results["heatmaps"] = write_heat_legends(out, scales, flip);
   if (!shard.is_null()) results["shard"] = shard;

@@ -291,10 +291,15 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
   };
   std::vector<PixelFragment> by_pixel(log.size());
   {
+    // flat_particle_id's offsets, once: a fragment's id is its system's
+    // offset plus its index.
+    std::vector<int> offset(scene.particles.size() + 1, 0);
+    for (size_t s = 0; s < scene.particles.size(); ++s) offset[s + 1] = offset[s] + int(scene.particles[s].positions.size());
     std::vector<uint32_t> next(start.begin(), start.end() - 1);
     for (size_t i = 0; i < log.size(); ++i) {
       const SplatFragment& f = log[i];
-      by_pixel[next[pixel_of(f.x, f.y)]++] = {flat_particle_id(scene, f.system, f.index), uint32_t(i), f.ds, f.alpha};
+      if (f.system < 0 || size_t(f.system) >= scene.particles.size()) throw Error({"", "fragment log"}, "a fragment of no particle system", ErrorKind::size);
+      by_pixel[next[pixel_of(f.x, f.y)]++] = {offset[size_t(f.system)] + f.index, uint32_t(i), f.ds, f.alpha};
     }
   }
   tbb::parallel_for(size_t(0), pixels, [&](size_t p) {

@@ -843,6 +843,16 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   nlohmann::json ref_frames = nlohmann::json::array();
   std::deque<FlipSide> previous;  // the references' LDR-FLIP sides of the frames before, newest last
   WorkspacePool pool;
+  // The wait of opt.on_pictures, called before the output leaves this
+  // function, by return or by exception.
+  struct PicturesWait {
+    std::function<void()> wait;
+    void finish() {
+      if (wait) wait();
+      wait = nullptr;
+    }
+    ~PicturesWait() { finish(); }
+  } pictures;
   double ref_seconds = 0;
   if (opt.warmup >= opt.times.size()) throw Error({"", "warmup"}, "every frame is a warm-up frame: nothing to measure");
   for (size_t fi = 0; fi < opt.times.size(); ++fi) {
@@ -858,7 +868,12 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     const bool first = fi == opt.warmup;  // the pictures are of the first frame measured
     if (first) out.reference = f.ref;
     tbb::parallel_for(size_t(0), runs.size(), [&](size_t mi) { method_frame(scene, opt, f, groups, first, runs[mi], pool); });
+    if (first) {
+      for (size_t mi = 0; mi < runs.size(); ++mi) out.images[opt.methods[mi]->name] = std::move(runs[mi].images);
+      if (opt.on_pictures) pictures.wait = opt.on_pictures(out);
+    }
   }
+  pictures.finish();
   if (opt.progress) opt.progress({opt.times.size(), opt.times.size(), "", ""});
   out.results["reference"] = {{"seconds", ref_seconds}, {"frames", ref_frames}};
   if (const ReferenceCache* c = opt.reference_cache; c && !c->dir.empty())
@@ -869,7 +884,6 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
       if (g->sequence) g->sequence(runs[mi].seq, runs[mi].results);
     runs[mi].results["render_seconds"] = runs[mi].render_seconds;
     per_method[opt.methods[mi]->name] = std::move(runs[mi].results);
-    out.images[opt.methods[mi]->name] = std::move(runs[mi].images);
   }
   out.results["results"] = per_method;
   return out;

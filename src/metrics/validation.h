@@ -111,6 +111,8 @@ ShardRange shard_range(size_t frames, int index, int count, int history);
 // The most history any of these metric groups needs (empty: all groups).
 int metrics_history(const std::set<std::string>& metrics);
 
+struct ValidateOutput;
+
 struct ValidateOptions {
   int camera = 0;
   std::vector<double> times{0.0};
@@ -134,6 +136,13 @@ struct ValidateOptions {
   // previous frame, temporal FLIP's past frames): they are rendered but not
   // measured or reported (a shard's overlap with the one before).
   size_t warmup = 0;
+  // Optional: called once the first measured frame is done, with its
+  // pictures (`reference` and `images` of the output; `results` not yet),
+  // so that they can be written while the other frames are measured. It
+  // returns a function that waits for that work to end, which
+  // run_validation calls before it returns or throws: the pictures stay
+  // valid until then. The wait must not throw.
+  std::function<std::function<void()>(const ValidateOutput& pictures)> on_pictures;
 };
 
 // The budget's automatic scale renders at most this many rows.
@@ -160,6 +169,7 @@ struct ValidateOutput {
   ChannelImage reference;  // first frame
   std::map<std::string, MethodImages> images;
 };
+
 
 ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt);
 
