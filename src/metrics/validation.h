@@ -170,7 +170,6 @@ struct ValidateOutput {
   std::map<std::string, MethodImages> images;
 };
 
-
 ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt);
 
 // `c` with both A and transmittance (the missing one as 1 minus the
