@@ -286,6 +286,12 @@ long peak_kib(const std::vector<std::string>& args) {
     dup2(null, 1);
     dup2(null, 2);
     test::sbv_child_environment();
+#if defined(__SANITIZE_ADDRESS__)
+    // ASan keeps up to 256 MiB of freed blocks in quarantine (to catch a
+    // use after free), which fills over the frames: what this measures is
+    // the process's own memory, so the child keeps none.
+    ::setenv("ASAN_OPTIONS", "abort_on_error=1:detect_leaks=0:quarantine_size_mb=0", 1);
+#endif
     execv(bin.c_str(), argv.data());
     _exit(127);
   }
