@@ -93,7 +93,6 @@ inline std::vector<std::string> every_model() {
   return out;
 }
 
-// Every row of the method table.
 // The scene's first perspective camera, or -1.
 inline int perspective_camera(const Scene& s) {
   for (size_t i = 0; i < s.cameras.size(); ++i)
@@ -101,6 +100,7 @@ inline int perspective_camera(const Scene& s) {
   return -1;
 }
 
+// Every row of the method table.
 inline std::vector<SplatMethod> all_methods() {
   std::vector<SplatMethod> m;
   for (const SplatMethodInfo& i : splat_methods()) m.push_back(&i);

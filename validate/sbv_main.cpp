@@ -33,7 +33,6 @@
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
-#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <cstdio>

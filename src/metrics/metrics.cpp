@@ -291,10 +291,10 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
   };
   std::vector<PixelFragment> by_pixel(log.size());
   {
-    // flat_particle_id's offsets, once: a fragment's id is its system's
-    // offset plus its index.
-    std::vector<int> offset(scene.particles.size() + 1, 0);
-    for (size_t s = 0; s < scene.particles.size(); ++s) offset[s + 1] = offset[s] + int(scene.particles[s].positions.size());
+    // Each system's flat id offset once (a fragment's id is its system's
+    // offset plus its index), not once per fragment.
+    std::vector<int> offset(scene.particles.size());
+    for (size_t s = 0; s < offset.size(); ++s) offset[s] = flat_particle_id(scene, int(s), 0);
     std::vector<uint32_t> next(start.begin(), start.end() - 1);
     for (size_t i = 0; i < log.size(); ++i) {
       const SplatFragment& f = log[i];

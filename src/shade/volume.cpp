@@ -244,12 +244,13 @@ RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, Densit
     const double next_exit = act.empty() ? inf : segs[size_t(act.front())].b;
     const double t_next = std::min(next_entry, next_exit);
     if (!act.empty() && t_next > t) {
-      const vec3& S0 = segs[size_t(act[0])].source;
-      // Every active particle with the same source S (one system, one phase
-      // on this ray): a sub-piece's source integral is S (1 - e^{-depth})
-      // in closed form, with no quadrature; depths as below.
-      const bool one_source = std::all_of(act.begin() + 1, act.end(), [&](int j) { return segs[size_t(j)].source == S0; });
       if (act.size() > 1) {
+        const vec3& S0 = segs[size_t(act[0])].source;
+        // Every active particle with the same source S (one system, one
+        // phase on this ray): a sub-piece's source integral is
+        // S (1 - e^{-depth}) in closed form, with no quadrature; depths as
+        // below.
+        const bool one_source = std::all_of(act.begin() + 1, act.end(), [&](int j) { return segs[size_t(j)].source == S0; });
         auto& cuts = scratch->cuts;
         cuts.clear();
         cuts.push_back(t);
