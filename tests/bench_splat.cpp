@@ -4,12 +4,15 @@
 // screen; counters: fps (frames per second) and Mfrag (million particle
 // fragments per second).
 #include "bench_scenes.h"
+#include "metrics/metrics.h"
+#include "scene/camera.h"
 #include "splat/splat.h"
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
+#include <malloc.h>
 #include <algorithm>
 #include <random>
 #include <vector>
@@ -33,6 +36,38 @@ void BM_SplatFrame512(benchmark::State& state, SplatMethod method) {
   state.counters["fps"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["Mfrag"] = benchmark::Counter(double(st.fragments) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
   state.SetLabel(to_string(o.method));
+}
+
+// validate's per-fragment match (fragment_metrics) of one spherical frame's
+// fragment log against its exact pairs; arg: particles. Counter Mfrag:
+// million logged fragments matched per second. The allocator is set as
+// sbv's main sets it (freed memory kept, main()).
+void BM_FragmentMetrics(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
+  const Scene s = cloud(int(state.range(0)));
+  SplatOptions o;
+  o.method = splat_method("spherical");
+  std::vector<SplatFragment> log;
+  render_splat(s, 0, 0.0, 512, 512, o, nullptr, &log);
+  const View view = make_view(s, 0, 0.0, 512, 512);
+  const std::vector<ExactPair> exact = exact_pairs(s, view, 0.0, Plane<float>(512, 512, float(inf)));
+  // As validate shares it between methods, the pairs' index is made once.
+  const PairIndex index = index_pairs(view, exact);
+  const std::vector<FragmentSpan> spans = {{log.data(), log.size()}};
+  for (auto _ : state) benchmark::DoNotOptimize(fragment_metrics(s, view, spans, exact, index));
+  state.counters["Mfrag"] = benchmark::Counter(double(log.size()) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["pairs"] = double(exact.size());
+}
+
+// validate's exact (pixel, particle) pairs of the same frame; arg: particles.
+void BM_ExactPairs(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
+  const Scene s = cloud(int(state.range(0)));
+  const View view = make_view(s, 0, 0.0, 512, 512);
+  const Plane<float> distance(512, 512, float(inf));
+  size_t pairs = 0;
+  for (auto _ : state) pairs = exact_pairs(s, view, 0.0, distance).size();
+  state.counters["Mpairs"] = benchmark::Counter(double(pairs) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 // ---- the roofline of this machine, measured in the same run ---------------
@@ -101,6 +136,13 @@ void BM_RooflineBytes(benchmark::State& state) {
 
 int main(int argc, char** argv) {
   using namespace sbv;
+  // Freed memory kept for the next block, as sbv keeps it
+  // (keep_freed_memory in validate/sbv_main.cpp): no block mapped on its
+  // own, one heap, never trimmed. Without it fresh pages (a fault each)
+  // are most of BM_FragmentMetrics' time.
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_ARENA_MAX, 1);
+  mallopt(M_TRIM_THRESHOLD, 2147483647);
   // Frames per second against particle-target size (spherical).
   benchmark::RegisterBenchmark("BM_SplatFrame512/spherical", BM_SplatFrame512, splat_method("spherical"))
       ->ArgsProduct({{1000, 10000}, {1, 2, 4, 8}})
@@ -112,6 +154,8 @@ int main(int argc, char** argv) {
         ->Args({10000, 1})
         ->UseRealTime()
         ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_ExactPairs", BM_ExactPairs)->Arg(10000)->UseRealTime()->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_FragmentMetrics", BM_FragmentMetrics)->Arg(10000)->UseRealTime()->Unit(benchmark::kMillisecond);
   // The roofline: compute and bandwidth ceilings in fragments per second,
   // to read beside BM_SplatFrame512's Mfrag.
   benchmark::RegisterBenchmark("BM_RooflineFlops", BM_RooflineFlops)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);

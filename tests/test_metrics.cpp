@@ -296,6 +296,33 @@ TEST(Metrics, FragmentMetricsAreThePlainMatchOnRandomLogs) {
   }
 }
 
+// The match finds a pixel's pairs by their order: pairs out of exact_pairs'
+// (y, x, particle) order, repeated, or outside the view are refused, not
+// matched wrongly.
+TEST(Metrics, FragmentMetricsRefusePairsOutOfOrder) {
+  Scene scene;
+  scene.particles.resize(1);
+  scene.particles[0].positions.assign(3, vec3(0.0));
+  View view;
+  view.width = 4;
+  view.height = 3;
+  const std::vector<SplatFragment> log = {{1, 1, 0, 0, 1.0f, 0.5f}, {2, 1, 0, 1, 1.0f, 0.5f}};
+  auto pair = [](int x, int y, int id) { return ExactPair{x, y, id, 1.0, 0.5, 0, 0, 0}; };
+  const std::vector<ExactPair> ordered = {pair(1, 1, 0), pair(2, 1, 0), pair(2, 1, 1), pair(0, 2, 2)};
+  const FragmentMetrics fm = fragment_metrics(scene, view, log, ordered);
+  EXPECT_EQ(fm.exact_pairs, 4u);
+  EXPECT_EQ(fm.missed_pairs, 2u);  // (2, 1, 0) and (0, 2, 2)
+  EXPECT_EQ(fm.ds_abs.count, 2u);
+  const std::vector<std::vector<ExactPair>> bad = {
+      {pair(2, 1, 0), pair(1, 1, 0)},  // x out of order
+      {pair(0, 2, 0), pair(1, 1, 0)},  // y out of order
+      {pair(2, 1, 1), pair(2, 1, 0)},  // particle out of order within a pixel
+      {pair(1, 1, 0), pair(1, 1, 0)},  // the same pair twice
+      {pair(4, 0, 0)},                 // outside the view
+      {pair(0, -1, 0)}};
+  for (const auto& exact : bad) EXPECT_THROW(fragment_metrics(scene, view, log, exact), Error);
+}
+
 // Percentiles are order statistics of the finite values: checked against a
 // full sort on random data with repeats, NaN and Inf.
 TEST(Metrics, PercentilesAreTheSortedValues) {

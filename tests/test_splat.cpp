@@ -644,5 +644,36 @@ TEST(Splat, SeparateLayersCompositeBackToFront) {
   EXPECT_GT(ls.size(), 1000u);
 }
 
+// The log by spans (the bands' own logs, validate's) holds the fragments of
+// the log in one vector, in its order, for every method, joint and
+// separate layers; renders without a log in between (other sizes, as the
+// budget's) leave it as it was.
+TEST(Splat, LogBySpansIsTheLog) {
+  const Scene scenes[] = {two_systems(false), load_bundled("flythrough")};
+  auto same = [](const SplatFragment& a, const SplatFragment& b) {
+    return a.x == b.x && a.y == b.y && a.system == b.system && a.index == b.index && std::memcmp(&a.ds, &b.ds, sizeof a.ds) == 0 &&
+           std::memcmp(&a.alpha, &b.alpha, sizeof a.alpha) == 0;
+  };
+  SplatRenderer r;
+  for (const Scene& scene : scenes)
+    for (SplatMethod m : test::all_methods())
+      for (const bool layers : {false, true}) {
+        SplatOptions o = with(m);
+        o.separate_layers = layers;
+        std::vector<SplatFragment> flat;
+        std::vector<FragmentSpan> spans;
+        render_splat(scene, 0, 1.5, 64, 64, o, nullptr, &flat);
+        r.render(scene, 0, 1.5, 64, 64, o, nullptr, spans);
+        r.render(scene, 0, 1.5, 24, 16, o, nullptr);
+        size_t k = 0, mismatched = 0;
+        for (const FragmentSpan& sp : spans)
+          for (size_t i = 0; i < sp.size; ++i, ++k) mismatched += k >= flat.size() || !same(sp.data[i], flat[k]);
+        EXPECT_EQ(k, flat.size()) << to_string(m) << (layers ? " separate" : " joint");
+        EXPECT_EQ(mismatched, 0u) << to_string(m) << (layers ? " separate" : " joint");
+        EXPECT_GT(flat.size(), 100u);
+        EXPECT_EQ(spans.size() > 1, !layers) << "bands' own logs joint, one copied log for layers";
+      }
+}
+
 }  // namespace
 }  // namespace sbv

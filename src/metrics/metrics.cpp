@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 namespace sbv {
 
@@ -80,44 +81,65 @@ void kth_smallest(const std::vector<double>& values, const size_t* k, int n, dou
 
 namespace {
 
+// Stats of values taken one at a time: the sums, extremes and non-finite
+// counts as they come (add), the percentiles at the end (finish) from the
+// finite values the caller kept, in order.
+class StatsAccumulator {
+ public:
+  // Counts v; true when it is finite (the caller keeps it). The pixel of
+  // the largest so far comes from at(), called only when v is a new max.
+  template <class At>
+  bool add(double v, At&& at) {
+    if (std::isnan(v)) { ++s_.nan; return false; }
+    if (std::isinf(v)) { ++s_.inf; return false; }
+    sum_ += v;
+    sum2_ += v * v;
+    lowest_ = std::min(lowest_, v);
+    highest_ = std::max(highest_, v);
+    if (v > s_.max || s_.max_x < 0) {
+      s_.max = v;
+      const PixelXY p = at();
+      s_.max_x = p.x;
+      s_.max_y = p.y;
+    }
+    return true;
+  }
+  // `finite`: the values add() called finite, in order (reordered here).
+  ErrorStats finish(double* finite, size_t count) {
+    ErrorStats s = s_;
+    s.count = count;
+    if (s.count == 0) { s.max_x = s.max_y = -1; return s; }
+    s.mean = sum_ / double(s.count);
+    s.rmse = std::sqrt(sum2_ / double(s.count));
+    const double q[3] = {0.50, 0.95, 0.99};
+    size_t k[3];
+    for (int i = 0; i < 3; ++i) k[i] = std::min(count - 1, size_t(std::floor(q[i] * double(count - 1) + 0.5)));
+    double v[3];
+    kth_smallest_in(finite, count, radix_key(lowest_), radix_key(highest_), k, 3, v);
+    s.p50 = v[0];
+    s.p95 = v[1];
+    s.p99 = v[2];
+    return s;
+  }
+
+ private:
+  ErrorStats s_;
+  double sum_ = 0, sum2_ = 0, lowest_ = inf, highest_ = -inf;
+};
+
 // Stats of the values in `finite`, which are kept there in order once the
 // non-finite ones are left out (in place: the caller's vector, or a copy),
 // the pixel of value i from `at(i)`.
 template <class Values, class At>
 ErrorStats stats_in_place(Values& finite, At&& at) {
-  ErrorStats s;
-  double sum = 0, sum2 = 0, lowest = inf, highest = -inf;
+  StatsAccumulator acc;
   size_t kept = 0;
   for (size_t i = 0; i < finite.size(); ++i) {
     const double v = finite[i];
-    if (std::isnan(v)) { ++s.nan; continue; }
-    if (std::isinf(v)) { ++s.inf; continue; }
-    finite[kept++] = v;
-    sum += v;
-    sum2 += v * v;
-    lowest = std::min(lowest, v);
-    highest = std::max(highest, v);
-    if (v > s.max || s.max_x < 0) {
-      s.max = v;
-      const PixelXY p = at(i);
-      s.max_x = p.x;
-      s.max_y = p.y;
-    }
+    if (acc.add(v, [&] { return at(i); })) finite[kept++] = v;
   }
   finite.resize(kept);
-  s.count = kept;
-  if (s.count == 0) { s.max_x = s.max_y = -1; return s; }
-  s.mean = sum / double(s.count);
-  s.rmse = std::sqrt(sum2 / double(s.count));
-  const double q[3] = {0.50, 0.95, 0.99};
-  size_t k[3];
-  for (int i = 0; i < 3; ++i) k[i] = std::min(finite.size() - 1, size_t(std::floor(q[i] * double(finite.size() - 1) + 0.5)));
-  double v[3];
-  kth_smallest_in(finite.data(), finite.size(), radix_key(lowest), radix_key(highest), k, 3, v);
-  s.p50 = v[0];
-  s.p95 = v[1];
-  s.p99 = v[2];
-  return s;
+  return acc.finish(finite.data(), kept);
 }
 
 }  // namespace
@@ -228,6 +250,12 @@ std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double 
     std::vector<ExactPair> sorted;
     std::vector<uint32_t> start(size_t(view.width) + 1);
     const int y1 = std::min(view.height, int(b + 1) * kBandRows);
+    // At most one pair per pixel of each particle's rectangle in the band:
+    // reserved once (no growth copying the pairs, nor its fresh pages).
+    size_t most = 0;
+    for (uint32_t i : in_band[b])
+      most += size_t(bounds[i].x1 - bounds[i].x0) * size_t(std::min(y1, bounds[i].y1) - std::max(int(b) * kBandRows, bounds[i].y0));
+    out.reserve(most);
     for (int y = int(b) * kBandRows; y < y1; ++y) {
       const size_t row = out.size();  // the row's pairs are out[row, end): (particle, x) order, then sorted by x
       for (uint32_t i : in_band[b]) {
@@ -265,65 +293,98 @@ std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double 
   return out;
 }
 
+PairIndex index_pairs(const View& view, const std::vector<ExactPair>& exact) {
+  if (exact.size() >= size_t(UINT32_MAX)) throw Error({"", "exact pairs"}, "more than 2^32 exact pairs", ErrorKind::size);
+  PairIndex ix;
+  ix.width = view.width;
+  ix.height = view.height;
+  ix.start.assign(size_t(view.width) * size_t(view.height) + 1, 0);
+  ix.particle.resize(exact.size());
+  for (size_t i = 0; i < exact.size(); ++i) {
+    const ExactPair& e = exact[i];
+    if (e.x < 0 || e.y < 0 || e.x >= view.width || e.y >= view.height) throw Error({"", "exact pairs"}, "a pair outside the particle target", ErrorKind::size);
+    if (i > 0) {
+      const ExactPair& b = exact[i - 1];
+      if (std::make_tuple(b.y, b.x, b.particle) >= std::make_tuple(e.y, e.x, e.particle))
+        throw Error({"", "exact pairs"}, "pairs not in strictly increasing (y, x, particle) order, as exact_pairs makes them");
+    }
+    ++ix.start[size_t(e.y) * size_t(view.width) + size_t(e.x) + 1];
+    ix.particle[i] = e.particle;
+  }
+  for (size_t p = 1; p < ix.start.size(); ++p) ix.start[p] += ix.start[p - 1];
+  return ix;
+}
+
 FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std::vector<SplatFragment>& log,
                                  const std::vector<ExactPair>& exact) {
+  return fragment_metrics(scene, view, std::vector<FragmentSpan>{{log.data(), log.size()}}, exact, index_pairs(view, exact));
+}
+
+FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std::vector<FragmentSpan>& log,
+                                 const std::vector<ExactPair>& exact, const PairIndex& index) {
   FragmentMetrics fm;
-  fm.fragments = log.size();
-  if (log.size() >= size_t(UINT32_MAX)) throw Error({"", "fragment log"}, "more than 2^32 fragments", ErrorKind::size);
-  // The log bucketed by pixel (counting sort), each pixel's fragments in
-  // (particle, log index) order: a pair matches the first fragment of its
-  // particle at its pixel, found by binary search within the pixel.
-  const size_t pixels = size_t(view.width) * size_t(view.height);
+  for (const FragmentSpan& s : log) fm.fragments += s.size;
+  if (fm.fragments >= size_t(UINT32_MAX)) throw Error({"", "fragment log"}, "more than 2^32 fragments", ErrorKind::size);
+  if (index.width != view.width || index.height != view.height || index.particle.size() != exact.size())
+    throw Error({"", "exact pairs"}, "the pair index is not of these pairs and this view");
+  // A fragment, taken in log order, finds its pair by binary search among
+  // its pixel's (the index) and matches it unless an earlier fragment of
+  // that particle did: a pair matches the first fragment of its particle
+  // at its pixel. The log is read once, in order (no copy bucketed by
+  // pixel), and a band of the log touches the pairs of its rows only: the
+  // search reads the index's particles (4 bytes a pair, not a whole
+  // ExactPair), which then stay in cache.
   auto pixel_of = [&](int x, int y) { return size_t(y) * size_t(view.width) + size_t(x); };
-  std::vector<uint32_t> start(pixels + 1, 0);
-  for (const SplatFragment& f : log) {
-    if (f.x < 0 || f.y < 0 || f.x >= view.width || f.y >= view.height) throw Error({"", "fragment log"}, "a fragment outside the particle target", ErrorKind::size);
-    ++start[pixel_of(f.x, f.y) + 1];
-  }
-  for (size_t p = 1; p <= pixels; ++p) start[p] += start[p - 1];
-  // Each entry carries what the match reads (ds, alpha), so that the
-  // match, which walks pixels in order, never reads the log at random.
-  struct PixelFragment {
-    int particle;    // flat particle id
-    uint32_t index;  // in the log
-    float ds, alpha;
-    bool operator<(const PixelFragment& o) const { return particle != o.particle ? particle < o.particle : index < o.index; }
-  };
-  std::vector<PixelFragment> by_pixel(log.size());
+  const std::vector<uint32_t>& start = index.start;
+  const std::vector<int>& particle_of = index.particle;
+  // What the match reads of its fragment, by pair; `matched` says which
+  // were written.
+  UninitializedVector<float> frag_ds(exact.size()), frag_alpha(exact.size());
+  std::vector<char> matched(exact.size(), 0);
   {
     // Each system's flat id offset once (a fragment's id is its system's
     // offset plus its index), not once per fragment.
     std::vector<int> offset(scene.particles.size());
     for (size_t s = 0; s < offset.size(); ++s) offset[s] = flat_particle_id(scene, int(s), 0);
-    std::vector<uint32_t> next(start.begin(), start.end() - 1);
-    for (size_t i = 0; i < log.size(); ++i) {
-      const SplatFragment& f = log[i];
+    auto match = [&](const SplatFragment& f) {
+      if (f.x < 0 || f.y < 0 || f.x >= view.width || f.y >= view.height) throw Error({"", "fragment log"}, "a fragment outside the particle target", ErrorKind::size);
       if (f.system < 0 || size_t(f.system) >= scene.particles.size()) throw Error({"", "fragment log"}, "a fragment of no particle system", ErrorKind::size);
-      by_pixel[next[pixel_of(f.x, f.y)]++] = {offset[size_t(f.system)] + f.index, uint32_t(i), f.ds, f.alpha};
-    }
+      if (f.alpha < 0) ++fm.negative_alpha;
+      const int particle = offset[size_t(f.system)] + f.index;
+      const size_t p = pixel_of(f.x, f.y);
+      // The first pair of `particle` or later at p, by a binary search
+      // without branches (a pixel holds a dozen pairs, in no order the
+      // branch predictor could learn): the answer stays in [lo, lo + n].
+      size_t lo = start[p], n = start[p + 1] - start[p];
+      while (n > 1) {
+        const size_t half = n / 2;
+        lo = particle_of[lo + half - 1] < particle ? lo + half : lo;
+        n -= half;
+      }
+      lo += n == 1 && particle_of[lo] < particle;
+      if (lo < start[p + 1] && particle_of[lo] == particle && !matched[lo]) {
+        matched[lo] = 1;
+        frag_ds[lo] = f.ds;
+        frag_alpha[lo] = f.alpha;
+      } else if (f.alpha != 0.0f) {
+        ++fm.extra_fragments;  // the exact ray misses this sphere (or an earlier fragment took its pair)
+      }
+    };
+    for (const FragmentSpan& span : log)
+      for (const SplatFragment* f = span.data; f != span.data + span.size; ++f) match(*f);
   }
-  tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
-    if (start[p + 1] - start[p] > 1) std::sort(by_pixel.begin() + start[p], by_pixel.begin() + start[p + 1]);
-  });
-  // The errors of matched pairs, and which exact pair each came from (one
-  // index list serves ds_abs and alpha, which every match adds to). A pair
-  // adds at most one entry to each: sized for all of them, not filled
-  // (pages never written are never touched), written by index and cut to
-  // what was written.
-  if (exact.size() >= size_t(UINT32_MAX)) throw Error({"", "exact pairs"}, "more than 2^32 exact pairs", ErrorKind::size);
+  // The errors of matched pairs, their stats accumulated as they come, the
+  // finite ones kept for the percentiles. A pair adds at most one value to
+  // each: sized for all of them, not filled (pages never written are never
+  // touched), written by index and cut to what was kept.
   UninitializedVector<double> ds_abs(exact.size()), ds_rel(exact.size()), al(exact.size());
-  UninitializedVector<uint32_t> from_all(exact.size()), from_rel(exact.size());
-  size_t n_all = 0, n_rel = 0;
-  std::vector<char> matched(log.size(), 0);  // by position in by_pixel
+  size_t n_abs = 0, n_rel = 0, n_al = 0;
+  StatsAccumulator acc_abs, acc_rel, acc_al;
   int last_missed_x = -1, last_missed_y = -1;
   for (size_t ei = 0; ei < exact.size(); ++ei) {
     const ExactPair& e = exact[ei];
-    const size_t p = pixel_of(e.x, e.y);
-    const auto first = by_pixel.begin() + start[p], last = by_pixel.begin() + start[p + 1];
-    const auto it = std::lower_bound(first, last, PixelFragment{e.particle, 0u, 0.0f, 0.0f});
-    const bool found = it != last && it->particle == e.particle;
     if (e.ds > 0) ++fm.exact_pairs;
-    if (!found) {
+    if (!matched[ei]) {
       if (e.ds > 0) {
         ++fm.missed_pairs;
         if (e.x != last_missed_x || e.y != last_missed_y) ++fm.missed_pixels;
@@ -332,31 +393,18 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
       }
       continue;
     }
-    const PixelFragment& f = *it;
-    matched[size_t(it - by_pixel.begin())] = 1;
-    ds_abs[n_all] = std::abs(double(f.ds) - e.ds);
-    al[n_all] = std::abs(double(f.alpha) - e.alpha);
-    from_all[n_all++] = uint32_t(ei);
+    const auto here = [&] { return PixelXY{e.x, e.y}; };
+    const double d_abs = std::abs(double(frag_ds[ei]) - e.ds), d_al = std::abs(double(frag_alpha[ei]) - e.alpha);
+    if (acc_abs.add(d_abs, here)) ds_abs[n_abs++] = d_abs;
+    if (acc_al.add(d_al, here)) al[n_al++] = d_al;
     if (e.ds > 0) {
-      ds_rel[n_rel] = std::abs(double(f.ds) - e.ds) / e.ds;
-      from_rel[n_rel++] = uint32_t(ei);
+      const double d_rel = std::abs(double(frag_ds[ei]) - e.ds) / e.ds;
+      if (acc_rel.add(d_rel, here)) ds_rel[n_rel++] = d_rel;
     }
   }
-  ds_abs.resize(n_all);
-  al.resize(n_all);
-  from_all.resize(n_all);
-  ds_rel.resize(n_rel);
-  from_rel.resize(n_rel);
-  for (size_t i = 0; i < log.size(); ++i) {
-    if (log[i].alpha < 0) ++fm.negative_alpha;
-    if (!matched[i] && by_pixel[i].alpha != 0.0f) ++fm.extra_fragments;  // the exact ray misses this sphere
-  }
-  auto pixel_of_pair = [&](const UninitializedVector<uint32_t>& from) {
-    return [&](size_t i) { return PixelXY{exact[from[i]].x, exact[from[i]].y}; };
-  };
-  fm.ds_abs = stats_in_place(ds_abs, pixel_of_pair(from_all));
-  fm.ds_rel = stats_in_place(ds_rel, pixel_of_pair(from_rel));
-  fm.alpha = stats_in_place(al, pixel_of_pair(from_all));
+  fm.ds_abs = acc_abs.finish(ds_abs.data(), n_abs);
+  fm.ds_rel = acc_rel.finish(ds_rel.data(), n_rel);
+  fm.alpha = acc_al.finish(al.data(), n_al);
   return fm;
 }
 

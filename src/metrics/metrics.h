@@ -71,8 +71,18 @@ std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double 
 // Flat id of particle `index` of system `system`.
 int flat_particle_id(const Scene& scene, int system, int index);
 
-// Per-fragment and coverage figures of a fragment log against exact pairs
-// of the same view.
+// The exact pairs of a view by pixel, what fragment_metrics searches: made
+// once (index_pairs) for every log of that view.
+struct PairIndex {
+  int width = 0, height = 0;
+  std::vector<uint32_t> start;  // pixel y * width + x holds pairs [start[p], start[p + 1])
+  std::vector<int> particle;    // each pair's particle
+};
+// `exact` in exact_pairs' strictly increasing (y, x, particle) order, inside
+// the view (an Error otherwise).
+PairIndex index_pairs(const View& view, const std::vector<ExactPair>& exact);
+
+// What a fragment log measures against exact pairs (fragment_metrics).
 struct FragmentMetrics {
   ErrorStats ds_abs, ds_rel, alpha;
   uint64_t fragments = 0;
@@ -82,6 +92,14 @@ struct FragmentMetrics {
   uint64_t exact_pairs = 0;         // exact pairs with ds > 0
   uint64_t extra_fragments = 0;     // fragments with alpha != 0 where the exact ray misses the sphere
 };
+
+// Per-fragment and coverage figures of a fragment log against exact pairs
+// of the same view, in exact_pairs' order, with their index (an Error
+// where it is not theirs). A pair matches the first fragment of its
+// particle at its pixel in log order.
+FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std::vector<FragmentSpan>& log,
+                                 const std::vector<ExactPair>& exact, const PairIndex& index);
+// The same of a log in one vector, the index made here.
 FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std::vector<SplatFragment>& log,
                                  const std::vector<ExactPair>& exact);
 nlohmann::json to_json(const FragmentMetrics& f);

@@ -166,10 +166,20 @@ struct FrameRef {
     return *target_;
   }
   const std::vector<ExactPair>& target_exact() const { return *target_; }
+  // target_exact() by pixel, for every method's fragment log.
+  const PairIndex& target_index() {
+    if (!target_index_) {
+      const TargetSize ts = particle_target_size(opt.width, opt.height, opt.base.particle_scale);
+      target_index_ = index_pairs(make_view(scene, opt.camera, t, ts.width, ts.height), target_exact());
+    }
+    return *target_index_;
+  }
+  const PairIndex& target_index() const { return *target_index_; }
   const Plane<char>& cut_mask() const { return *cut_; }
 
   std::optional<std::vector<ExactPair>> exact_, target_exact_;
   const std::vector<ExactPair>* target_ = nullptr;  // exact_ or target_exact_
+  std::optional<PairIndex> target_index_;
   std::optional<Plane<char>> cut_;
   // The reference's own frame-to-frame LDR-FLIP (mean) with the frame n
   // before, for the temporal FLIP of each method, and the reference
@@ -183,7 +193,7 @@ struct FrameRef {
 // dear), and there are only as many as method tasks run at once.
 struct Workspace {
   SplatRenderer renderer;
-  std::vector<SplatFragment> log;
+  std::vector<FragmentSpan> log;  // the renderer's own, where it made it
 };
 class WorkspacePool {
  public:
@@ -213,7 +223,7 @@ struct MethodFrame {
   SplatOptions so;  // the method's options
   ChannelImage img;
   SplatStats stats;
-  std::vector<SplatFragment>& log;  // when a group needs it
+  std::vector<FragmentSpan>& log;  // when a group needs it, in `renderer` (valid until its next render with a log)
   SplatRenderer& renderer;          // every render of this method and frame, its targets reused
   Plane<float> flip_map;            // HDR-FLIP of this frame (flip group)
 
@@ -242,7 +252,7 @@ struct MethodFrame {
   const FragmentMetrics& fragments() {
     if (!fm_) {
       const TargetSize ts = particle_target_size(opt.width, opt.height, so.particle_scale);
-      fm_ = fragment_metrics(scene, make_view(scene, opt.camera, frame.t, ts.width, ts.height), log, frame.target_exact());
+      fm_ = fragment_metrics(scene, make_view(scene, opt.camera, frame.t, ts.width, ts.height), log, frame.target_exact(), frame.target_index());
     }
     return *fm_;
   }
@@ -490,7 +500,7 @@ void flip_sequence(const Sequence& seq, nlohmann::json& mj) {
   for (const auto& [n, sum] : seq.temporal) t["n" + std::to_string(n)] = sum.second ? sum.first / sum.second : 0.0;
   if (!t.empty()) mj["flip"] = {{"temporal", t}};
 }
-void target_prepare(FrameRef& f) { f.target_exact(); }
+void target_prepare(FrameRef& f) { f.target_index(); }
 
 const std::vector<MetricGroup>& table() {
   static const std::vector<MetricGroup> kMetricGroups = {
@@ -657,7 +667,8 @@ void method_frame(const Scene& scene, const ValidateOptions& opt, const FrameRef
   const auto t0 = std::chrono::steady_clock::now();
   std::unique_ptr<Workspace> ws = pool.take();
   MethodFrame m{scene, opt, f, run.so, {}, {}, ws->log, ws->renderer, {}, {}, {}};
-  m.img = m.renderer.render(scene, opt.camera, f.t, opt.width, opt.height, run.so, &m.stats, need_log ? &m.log : nullptr);
+  m.img = need_log ? m.renderer.render(scene, opt.camera, f.t, opt.width, opt.height, run.so, &m.stats, m.log)
+                   : m.renderer.render(scene, opt.camera, f.t, opt.width, opt.height, run.so, &m.stats);
   run.render_seconds += seconds_since(t0);
   nlohmann::json fj = {{"time", f.t}, {"render_seconds", m.stats.seconds}, {"fragments", m.stats.fragments}};
   nlohmann::json seconds = nlohmann::json::object();

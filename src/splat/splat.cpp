@@ -394,12 +394,21 @@ void pixel_rays(const View& tview, const Lighting& lighting, Plane<PixelRay>& ra
   });
 }
 
+// Where a render's fragment log goes: copied into one vector (`flat`), or
+// left in the bands' logs with their stretches in `spans`; neither: none.
+struct FragmentLog {
+  std::vector<SplatFragment>* flat = nullptr;
+  std::vector<FragmentSpan>* spans = nullptr;
+  bool on() const { return flat || spans; }
+};
+
 // What the particle pass keeps between frames.
 struct ParticleScratch {
   Plane<PixelRay> rays;
   std::vector<Plane<float>> phase_planes;  // per phase table: the phase of each target pixel
   std::vector<std::vector<uint32_t>> bins;  // per band: the splats that may cover it
   std::vector<std::vector<SplatFragment>> band_logs;  // per band: its fragments, when logging
+  std::vector<SplatFragment> layers_log;  // every layer's, for a log by spans
   TexelPlanes layer;  // one layer's image (separate layers)
 };
 
@@ -431,10 +440,10 @@ void prepare_particle_pass(const SplatList& sl, const View& tview, const Lightin
 // `only_system` >= 0: that particle system's splats alone (one layer);
 // its fragments are appended to the log. prepare_particle_pass() first.
 void shade_particles(const Scene& scene, double t, const SplatList& sl, ParticleTarget& tg, const View& tview, const Lighting& lighting,
-                     const SplatOptions& opt, SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log,
+                     const SplatOptions& opt, SplatStats& st, ParticleScratch& scratch, const FragmentLog& fragment_log,
                      int only_system = -1) {
   const BandContext ctx{sl.splats, sl.tris, tg.texels, tg.dist, scratch.rays, sl.phase_tables, scratch.phase_planes, opt, float(tview.znear),
-                        fragment_log != nullptr, scene, lighting, float(t)};
+                        fragment_log.on(), scene, lighting, float(t)};
   const BandShader shade = opt.exact_fragment ? splat_method("spherical-exact")->shade_band : opt.method->shade_band;
   // Each splat binned once to the bands its rows cover, in sorted order: a
   // band visits only its own splats.
@@ -447,9 +456,9 @@ void shade_particles(const Scene& scene, double t, const SplatList& sl, Particle
     if (sp.y1 <= sp.y0 || (only_system >= 0 && sp.system != only_system)) continue;
     for (int b = std::max(0, sp.y0 / kBand); b <= std::min(bands - 1, (sp.y1 - 1) / kBand); ++b) bins[size_t(b)].push_back(uint32_t(i));
   }
-  if (fragment_log) scratch.band_logs.resize(static_cast<size_t>(bands));
+  if (fragment_log.on()) scratch.band_logs.resize(static_cast<size_t>(bands));
   BandResult r = parallel_rows<BandResult>(tg.texels.height(), kBand, [&](int y0, int y1, BandResult& band) {
-    if (fragment_log) {
+    if (fragment_log.on()) {
       band.log = &scratch.band_logs[size_t(y0 / kBand)];
       band.log->clear();
     }
@@ -457,12 +466,18 @@ void shade_particles(const Scene& scene, double t, const SplatList& sl, Particle
   });
   st.fragments += r.fragments;
   st.fragments_contributing += r.contributing;
-  if (fragment_log) {  // the bands' logs in band order, into the caller's storage
+  if (fragment_log.spans) {  // the bands' logs in band order, where they are
+    fragment_log.spans->clear();
+    for (int b = 0; b < bands; ++b) {
+      const std::vector<SplatFragment>& l = scratch.band_logs[size_t(b)];
+      if (!l.empty()) fragment_log.spans->push_back({l.data(), l.size()});
+    }
+  } else if (fragment_log.flat) {  // the bands' logs in band order, into the caller's storage
     size_t n = 0;
     for (int b = 0; b < bands; ++b) n += scratch.band_logs[size_t(b)].size();
-    if (only_system < 0) fragment_log->clear();
-    fragment_log->reserve(fragment_log->size() + n);
-    for (int b = 0; b < bands; ++b) fragment_log->insert(fragment_log->end(), scratch.band_logs[size_t(b)].begin(), scratch.band_logs[size_t(b)].end());
+    if (only_system < 0) fragment_log.flat->clear();
+    fragment_log.flat->reserve(fragment_log.flat->size() + n);
+    for (int b = 0; b < bands; ++b) fragment_log.flat->insert(fragment_log.flat->end(), scratch.band_logs[size_t(b)].begin(), scratch.band_logs[size_t(b)].end());
   }
 }
 
@@ -472,14 +487,17 @@ void shade_particles(const Scene& scene, double t, const SplatList& sl, Particle
 // order). Particles of different systems that interleave in depth are
 // composited in the wrong order: the budget's "layers" stage measures it.
 void shade_layers(const Scene& scene, double t, const SplatList& sl, ParticleTarget& tg, const View& tview, const Lighting& lighting,
-                  const SplatOptions& opt, SplatStats& st, ParticleScratch& scratch, std::vector<SplatFragment>* fragment_log) {
-  if (fragment_log) fragment_log->clear();
+                  const SplatOptions& opt, SplatStats& st, ParticleScratch& scratch, const FragmentLog& fragment_log) {
+  // The layers' logs one after the other: copied, into the caller's
+  // vector or the scratch's (the bands' logs are each layer's).
+  const FragmentLog flat{fragment_log.on() ? (fragment_log.flat ? fragment_log.flat : &scratch.layers_log) : nullptr, nullptr};
+  if (flat.flat) flat.flat->clear();
   const int w = tg.texels.width(), h = tg.texels.height();
   TexelPlanes& layer = scratch.layer;
   for (const int system : layer_order(scene, sl.splats)) {
     std::swap(tg.texels, layer);
     tg.texels.reset(w, h);
-    shade_particles(scene, t, sl, tg, tview, lighting, opt, st, scratch, fragment_log, system);
+    shade_particles(scene, t, sl, tg, tview, lighting, opt, st, scratch, flat, system);
     std::swap(tg.texels, layer);  // the layer's image in `layer`, what lies behind it in the target
     // The layer over what is behind it: L = L_layer + T_layer L, T = T_layer T.
     TexelPlanes& acc = tg.texels;
@@ -491,6 +509,10 @@ void shade_layers(const Scene& scene, double t, const SplatList& sl, ParticleTar
       acc.hits.data[i] += layer.hits.data[i];
       acc.frags.data[i] += layer.frags.data[i];
     }
+  }
+  if (fragment_log.spans) {
+    fragment_log.spans->clear();
+    if (!scratch.layers_log.empty()) fragment_log.spans->push_back({scratch.layers_log.data(), scratch.layers_log.size()});
   }
 }
 
@@ -686,7 +708,18 @@ SplatRenderer::SplatRenderer(SplatRenderer&&) noexcept = default;
 SplatRenderer& SplatRenderer::operator=(SplatRenderer&&) noexcept = default;
 
 const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
-                                          SplatStats* stats_out, std::vector<SplatFragment>* fragment_log) {
+                                          SplatStats* stats_out, std::vector<SplatFragment>* fragments) {
+  return render_logged(scene, camera, t, width, height, opt, stats_out, fragments, nullptr);
+}
+
+const ChannelImage& SplatRenderer::render(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
+                                          SplatStats* stats_out, std::vector<FragmentSpan>& fragments) {
+  return render_logged(scene, camera, t, width, height, opt, stats_out, nullptr, &fragments);
+}
+
+const ChannelImage& SplatRenderer::render_logged(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
+                                                 SplatStats* stats_out, std::vector<SplatFragment>* flat, std::vector<FragmentSpan>* spans) {
+  const FragmentLog fragment_log{flat, spans};
   const auto start = std::chrono::steady_clock::now();
   check_options(opt);
   Frame& f = *frame_;

@@ -66,6 +66,12 @@ struct SplatFragment {
   float alpha = 0.0f;         // its opacity (may be negative: spherical-article)
 };
 
+// A stretch of a fragment log where the renderer made it (one band's log).
+struct FragmentSpan {
+  const SplatFragment* data = nullptr;
+  size_t size = 0;
+};
+
 struct SplatStats {
   double seconds = 0.0;
   bool opaque_pass = false;       // false: no meshes
@@ -113,11 +119,21 @@ class SplatRenderer {
   // The frame; the reference stays valid until the next render().
   const ChannelImage& render(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
                              SplatStats* stats, std::vector<SplatFragment>* fragments = nullptr);
+  // The frame and its fragment log left where the renderer's bands made
+  // it: `fragments` holds their stretches in log order (the fragments of
+  // render()'s log, in its order, without copying them into one vector),
+  // valid until the next render with a log, or the renderer's end.
+  const ChannelImage& render(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
+                             SplatStats* stats, std::vector<FragmentSpan>& fragments);
   // Moves the last frame out (the next render allocates its image anew).
   ChannelImage take_image();
 
  private:
   struct Frame;
+  // Both renders: the log copied into one vector (`flat`), or its bands'
+  // stretches (`spans`), or none.
+  const ChannelImage& render_logged(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
+                                    SplatStats* stats, std::vector<SplatFragment>* flat, std::vector<FragmentSpan>* spans);
   std::unique_ptr<Frame> frame_;
 };
 
