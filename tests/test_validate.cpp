@@ -2,7 +2,9 @@
 // that must fail them, thresholds-file errors, and `sbv check` end to end.
 #include "gltf_builder.h"
 #include "io/image_io.h"
+#include "metrics/budget.h"
 #include "metrics/gates.h"
+#include "metrics/metrics.h"
 #include "metrics/validation.h"
 #include "scene/gltf_load.h"
 #include "splat/splat.h"
@@ -11,6 +13,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -178,6 +181,52 @@ TEST(Budget, ShapleySharesAddUpOnEveryBundledScene) {
       EXPECT_EQ(r["results"]["planar"]["frames"][0]["budget"]["shapley"]["top"], "intrinsic approximation");
     }
   }
+}
+
+// A stage with moot_with is not read once that stage is exact: for every
+// method, on every bundled scene, with any other stages exact too, the
+// render with it is the render without it, bit for bit (the Shapley split
+// renders such a set once). Without the stage that makes it moot it does
+// change the image of some method: the check can fail.
+TEST(Budget, MootStagesChangeNoBit) {
+  const std::vector<BudgetStage>& stages = budget_stages();
+  auto stage = [&](const char* label) -> const BudgetStage& {
+    for (const BudgetStage& st : stages)
+      if (std::string(st.label) == label) return st;
+    throw std::runtime_error(std::string("no stage ") + label);
+  };
+  int moot_checked = 0, changed_without = 0;
+  SplatRenderer r;
+  for (const char* name : {"single-sphere", "ground-clip", "duck-smoke", "flythrough", "explosion"}) {
+    const Scene scene = load_bundled(name);
+    const double t = std::string(name) == "flythrough" ? 1.5 : 0.0;
+    ReferenceOptions ro;
+    const Plane<float> distance = channel_plane(render_reference(scene, 0, t, 48, 40, ro, nullptr), "distance");
+    for (SplatMethod m : test::all_methods())
+      for (const BudgetStage& st : stages) {
+        if (!st.moot_with || !st.make_exact) continue;
+        const BudgetStage& by = stage(st.moot_with);
+        // With and without the other stages that touch the fragment's inputs.
+        for (int others = 0; others < 4; ++others) {
+          SplatOptions base;
+          base.method = m;
+          if (others & 1) stage("distance map").make_exact(base, &distance.data);
+          if (others & 2) stage("coverage").make_exact(base, &distance.data);
+          SplatOptions without = base, with = base;
+          st.make_exact(with, &distance.data);
+          const std::vector<float> plain = r.render(scene, 0, t, 48, 40, without, nullptr).data;
+          changed_without += r.render(scene, 0, t, 48, 40, with, nullptr).data != plain;
+          by.make_exact(without, &distance.data);
+          by.make_exact(with, &distance.data);
+          const std::vector<float> a = r.render(scene, 0, t, 48, 40, without, nullptr).data;
+          const std::vector<float> b = r.render(scene, 0, t, 48, 40, with, nullptr).data;
+          EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0) << name << " " << to_string(m) << " " << st.label;
+          ++moot_checked;
+        }
+      }
+  }
+  EXPECT_GE(moot_checked, 5 * 7 * 2 * 4);
+  EXPECT_GT(changed_without, 0) << "the moot stages change nothing even on their own: the check proves nothing";
 }
 
 // The budget at 1/S of the output: its renders, reference and stages at

@@ -4,18 +4,20 @@ namespace sbv {
 
 const std::vector<BudgetStage>& budget_stages() {
   static const std::vector<BudgetStage> kBudgetStages = {
-      {"ray-centre distance", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_d = true; }, nullptr, false, false},
-      {"interval centre", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_centre = true; }, nullptr, false, false},
-      {"near clip", nullptr, nullptr, "exact already: Fmin = f |Q| / -Q.z with Q on the pixel ray is f / -v.z", false, false},
-      {"distance map", nullptr, [](SplatOptions& so, const std::vector<float>* d) { so.distance_map = d; }, nullptr, false, false},
-      {"coverage", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_coverage = true; }, nullptr, true, false},
+      {"ray-centre distance", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_d = true; }, nullptr, false, false,
+       "intrinsic approximation"},
+      {"interval centre", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_centre = true; }, nullptr, false, false,
+       "intrinsic approximation"},
+      {"near clip", nullptr, nullptr, "exact already: Fmin = f |Q| / -Q.z with Q on the pixel ray is f / -v.z", false, false, nullptr},
+      {"distance map", nullptr, [](SplatOptions& so, const std::vector<float>* d) { so.distance_map = d; }, nullptr, false, false, nullptr},
+      {"coverage", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_coverage = true; }, nullptr, true, false, nullptr},
       {"particle target", [](const Scene&, const SplatOptions& so) { return so.particle_scale > 1; },
-       [](SplatOptions& so, const std::vector<float>*) { so.particle_scale = 1; }, nullptr, false, false},
+       [](SplatOptions& so, const std::vector<float>*) { so.particle_scale = 1; }, nullptr, false, false, nullptr},
       {"storage", [](const Scene&, const SplatOptions& so) { return so.distance_half || so.target_8bit || so.target_half; },
-       [](SplatOptions& so, const std::vector<float>*) { so.distance_half = so.target_8bit = so.target_half = false; }, nullptr, false, false},
+       [](SplatOptions& so, const std::vector<float>*) { so.distance_half = so.target_8bit = so.target_half = false; }, nullptr, false, false, nullptr},
       {"layers", [](const Scene&, const SplatOptions& so) { return so.separate_layers; },
-       [](SplatOptions& so, const std::vector<float>*) { so.separate_layers = false; }, nullptr, false, true},
-      {"tables", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.phase_table = false; }, nullptr, false, true},
+       [](SplatOptions& so, const std::vector<float>*) { so.separate_layers = false; }, nullptr, false, true, nullptr},
+      {"tables", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.phase_table = false; }, nullptr, false, true, nullptr},
       // The article's BBRad texture: only fire with a detail texture reads
       // it per fragment (a fire particle's one colour is exact otherwise).
       {"black-body table",
@@ -24,8 +26,8 @@ const std::vector<BudgetStage>& budget_stages() {
            if (ps.kind == ParticleKind::fire && ps.detail.texture >= 0) return true;
          return false;
        },
-       [](SplatOptions& so, const std::vector<float>*) { so.blackbody_table = false; }, nullptr, false, true},
-      {"intrinsic approximation", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_fragment = true; }, nullptr, false, false},
+       [](SplatOptions& so, const std::vector<float>*) { so.blackbody_table = false; }, nullptr, false, true, nullptr},
+      {"intrinsic approximation", nullptr, [](SplatOptions& so, const std::vector<float>*) { so.exact_fragment = true; }, nullptr, false, false, nullptr},
   };
   return kBudgetStages;
 }

@@ -27,6 +27,12 @@ struct BudgetStage {
   // the Shapley split of the alpha MSE, where its share is 0 by
   // construction and each stage doubles the renders.
   bool radiance_only;
+  // The label of a stage that, made exact, makes this one moot: the
+  // render no longer reads this stage's switch (the exact fragment has
+  // no ray-centre distance or interval centre of its own). nullptr: none.
+  // The Shapley split renders a set of stages with a moot one once, as
+  // the set without it (the same bits: test Budget.MootStagesChangeNoBit).
+  const char* moot_with;
 };
 
 // In report order; the budget ends with "all of the above" (every stage exact).

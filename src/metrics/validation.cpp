@@ -316,10 +316,24 @@ nlohmann::json shapley_budget(MethodFrame& m, const std::map<std::string, double
     if ((!st.present || st.present(m.scene, m.so)) && st.make_exact && !st.radiance_only && !m.so.method->absent_note(st.label))
       active.push_back(&st);
   const int k = int(active.size());
+  // moot[i]: the stages that make stage i moot (BudgetStage::moot_with).
+  std::vector<size_t> moot(size_t(k), 0);
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j)
+      if (active[size_t(i)]->moot_with && std::string(active[size_t(i)]->moot_with) == active[size_t(j)]->label) moot[size_t(i)] |= size_t(1) << j;
   std::vector<double> mse(size_t(1) << k);
   for (size_t mask = 0; mask < mse.size(); ++mask) {
     if (mask == 0) {
       mse[0] = alpha_mse(img, ref);
+      continue;
+    }
+    // A set holding a moot stage renders the bits of the set without it,
+    // a smaller mask, measured already.
+    size_t needed = mask;
+    for (int i = 0; i < k; ++i)
+      if ((mask & (size_t(1) << i)) && (mask & moot[size_t(i)])) needed &= ~(size_t(1) << i);
+    if (needed != mask) {
+      mse[mask] = mse[needed];
       continue;
     }
     if ((mask & (mask - 1)) == 0) {  // one stage: rendered already, one at a time
