@@ -108,9 +108,9 @@ TEST(Metrics, FragmentMetricsMatchFragmentsToExactPairs) {
       {2, 0, 0, 1, 0.0f, 0.25f},  // no exact pair: an extra fragment
   };
   std::vector<ExactPair> exact = {
-      {0, 0, 0, 1.25, 0.5, 0, 0, 0}, {1, 0, 2, 2.0, 0.0, 0, 0, 0},
-      {3, 0, 0, 0.5, 0.1, 0, 0, 0}, {3, 0, 1, 0.5, 0.1, 0, 0, 0},  // both missed, one pixel
-      {2, 1, 0, 0.0, 0.0, 0, 0, 0},                                // empty chord: not counted as missed
+      {0, 0, 0, 1.25, 0.5, 0, 0}, {1, 0, 2, 2.0, 0.0, 0, 0},
+      {3, 0, 0, 0.5, 0.1, 0, 0}, {3, 0, 1, 0.5, 0.1, 0, 0},  // both missed, one pixel
+      {2, 1, 0, 0.0, 0.0, 0, 0},                             // empty chord: not counted as missed
   };
   const FragmentMetrics fm = fragment_metrics(scene, view, log, exact);
   EXPECT_EQ(fm.fragments, 3u);
@@ -214,7 +214,7 @@ TEST(Metrics, ExactPairsAreThePlainLoopsOnEveryModel) {
           // A detail texture scales the density on this ray (the explosion).
           const double tau = p.detail ? p.tau * detail_density_factor(*p.detail, detail_on_view_ray(scene, p, v, 0.0)) : p.tau;
           plain.push_back(ExactPair{x, y, flat_particle_id(scene, p.system, p.index), ds,
-                                    -std::expm1(-tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
+                                    -std::expm1(-tau * (p.r - ch.d) / p.r * ds), ch.tc - ch.w, ch.tc + ch.w});
         }
     const std::vector<ExactPair> got = exact_pairs(scene, view, 0.0, distance);
     ASSERT_EQ(got.size(), plain.size()) << path;
@@ -253,7 +253,7 @@ TEST(Metrics, FragmentMetricsAreThePlainMatchOnRandomLogs) {
     for (int y = 0; y < view.height; ++y)
       for (int x = 0; x < view.width; ++x)
         for (int id = 0; id < ids; ++id)
-          if (rng() % 3 == 0) exact.push_back({x, y, id, rng() % 5 ? uni(0, 2) : 0.0, uni(0, 1), 0, 0, 0});
+          if (rng() % 3 == 0) exact.push_back({x, y, id, rng() % 5 ? uni(0, 2) : 0.0, uni(0, 1), 0, 0});
     // The plain match.
     FragmentMetrics want;
     std::vector<char> matched(log.size(), 0);
@@ -307,7 +307,7 @@ TEST(Metrics, FragmentMetricsRefusePairsOutOfOrder) {
   view.width = 4;
   view.height = 3;
   const std::vector<SplatFragment> log = {{1, 1, 0, 0, 1.0f, 0.5f}, {2, 1, 0, 1, 1.0f, 0.5f}};
-  auto pair = [](int x, int y, int id) { return ExactPair{x, y, id, 1.0, 0.5, 0, 0, 0}; };
+  auto pair = [](int x, int y, int id) { return ExactPair{x, y, id, 1.0, 0.5, 0, 0}; };
   const std::vector<ExactPair> ordered = {pair(1, 1, 0), pair(2, 1, 0), pair(2, 1, 1), pair(0, 2, 2)};
   const FragmentMetrics fm = fragment_metrics(scene, view, log, ordered);
   EXPECT_EQ(fm.exact_pairs, 4u);

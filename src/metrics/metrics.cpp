@@ -229,10 +229,18 @@ int flat_particle_id(const Scene& scene, int system, int index) {
 }
 
 std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double t, const Plane<float>& distance) {
+  std::vector<ExactPair> out;
+  exact_pairs(scene, view, t, distance, out);
+  return out;
+}
+
+void exact_pairs(const Scene& scene, const View& view, double t, const Plane<float>& distance, std::vector<ExactPair>& out) {
   const auto ps = view_particles(scene, scene_pose(scene, t), view, nullptr);  // in flat-id order
-  // Particles binned by bands of rows; each band makes its pairs row by
-  // row, a row's sorted by x with a stable counting sort (particles stay in
-  // id order within a pixel): (y, x, particle) order with no global sort.
+  // Particles binned by bands of rows. Each band counts its rows' pairs,
+  // then, once every row's place in `out` is known, makes them row by row
+  // into its place, a row's sorted by x with a stable counting sort
+  // (particles stay in id order within a pixel): (y, x, particle) order
+  // with no global sort, and no copy of the pairs but `out`.
   constexpr int kBandRows = 8;
   const int bands = (view.height + kBandRows - 1) / kBandRows;
   std::vector<PixelRect> bounds(ps.size());
@@ -244,53 +252,61 @@ std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double 
     if (bounds[i].y0 >= bounds[i].y1 || bounds[i].x0 >= bounds[i].x1) continue;
     for (int b = bounds[i].y0 / kBandRows; b <= (bounds[i].y1 - 1) / kBandRows; ++b) in_band[size_t(b)].push_back(uint32_t(i));
   }
-  std::vector<std::vector<ExactPair>> per_band(in_band.size());
+  // The pixel rays of row y that cross particle i's sphere beyond the near
+  // plane: hit(x, ray direction, chord, near distance), in x order.
+  auto crossings = [&](int y, uint32_t i, auto&& hit) {
+    const PixelRect& r = bounds[i];
+    if (y < r.y0 || y >= r.y1) return;
+    const ViewParticle& p = ps[i];
+    for (int x = r.x0; x < r.x1; ++x) {
+      const vec3 v = camera_ray_direction(view, x + 0.5, y + 0.5);
+      const SphereChord ch = ray_sphere_chord(p.p, p.r, v);
+      if (!ch.hit) continue;
+      const double t_near = view.znear / -v.z;
+      if (!(ch.tc + ch.w > t_near)) continue;  // wholly in front of the near plane on this ray
+      hit(x, v, ch, t_near);
+    }
+  };
+  std::vector<size_t> row_start(size_t(std::max(view.height, 0)) + 1, 0);
   tbb::parallel_for(size_t(0), in_band.size(), [&](size_t b) {
-    std::vector<ExactPair>& out = per_band[b];
-    std::vector<ExactPair> sorted;
+    const int y1 = std::min(view.height, int(b + 1) * kBandRows);
+    for (int y = int(b) * kBandRows; y < y1; ++y) {
+      size_t n = 0;
+      for (uint32_t i : in_band[b]) crossings(y, i, [&](int, const vec3&, const SphereChord&, double) { ++n; });
+      row_start[size_t(y) + 1] = n;
+    }
+  });
+  for (size_t y = 1; y < row_start.size(); ++y) row_start[y] += row_start[y - 1];
+  // Storage that is too small is let go before its successor is taken,
+  // with a quarter to spare: the next frames' slightly more pairs fit.
+  const size_t n = row_start.back();
+  if (out.capacity() < n) {
+    std::vector<ExactPair>().swap(out);
+    out.reserve(n + n / 4);
+  }
+  out.resize(n);
+  tbb::parallel_for(size_t(0), in_band.size(), [&](size_t b) {
+    std::vector<ExactPair> row;  // (particle, x) order
     std::vector<uint32_t> start(size_t(view.width) + 1);
     const int y1 = std::min(view.height, int(b + 1) * kBandRows);
-    // At most one pair per pixel of each particle's rectangle in the band:
-    // reserved once (no growth copying the pairs, nor its fresh pages).
-    size_t most = 0;
-    for (uint32_t i : in_band[b])
-      most += size_t(bounds[i].x1 - bounds[i].x0) * size_t(std::min(y1, bounds[i].y1) - std::max(int(b) * kBandRows, bounds[i].y0));
-    out.reserve(most);
     for (int y = int(b) * kBandRows; y < y1; ++y) {
-      const size_t row = out.size();  // the row's pairs are out[row, end): (particle, x) order, then sorted by x
+      row.clear();
       for (uint32_t i : in_band[b]) {
-        const PixelRect& r = bounds[i];
-        if (y < r.y0 || y >= r.y1) continue;
         const ViewParticle& p = ps[i];
-        for (int x = r.x0; x < r.x1; ++x) {
-          const vec3 v = camera_ray_direction(view, x + 0.5, y + 0.5);
-          const SphereChord ch = ray_sphere_chord(p.p, p.r, v);
-          if (!ch.hit) continue;
-          const double t_near = view.znear / -v.z;
-          if (!(ch.tc + ch.w > t_near)) continue;  // wholly in front of the near plane on this ray
+        crossings(y, i, [&](int x, const vec3& v, const SphereChord& ch, double t_near) {
           const double D = distance(x, y);
           const double ds = clip_chord(ch, t_near, std::isfinite(D) ? D : inf).length;
           const double tau = p.detail ? p.tau * detail_density_factor(*p.detail, detail_on_view_ray(scene, p, v, t)) : p.tau;
-          out.push_back(ExactPair{x, y, ids[i], ds, -std::expm1(-tau * (p.r - ch.d) / p.r * ds), ch.d, ch.tc - ch.w, ch.tc + ch.w});
-        }
+          row.push_back(ExactPair{x, y, ids[i], ds, -std::expm1(-tau * (p.r - ch.d) / p.r * ds), ch.tc - ch.w, ch.tc + ch.w});
+        });
       }
       std::fill(start.begin(), start.end(), 0u);
-      for (size_t k = row; k < out.size(); ++k) ++start[size_t(out[k].x) + 1];
+      for (const ExactPair& e : row) ++start[size_t(e.x) + 1];
       for (size_t x = 1; x < start.size(); ++x) start[x] += start[x - 1];
-      sorted.resize(out.size() - row);
-      for (size_t k = row; k < out.size(); ++k) sorted[start[size_t(out[k].x)]++] = out[k];
-      std::copy(sorted.begin(), sorted.end(), out.begin() + ptrdiff_t(row));
+      ExactPair* const into = out.data() + row_start[size_t(y)];
+      for (const ExactPair& e : row) into[start[size_t(e.x)]++] = e;
     }
   });
-  // The bands concatenated in order, in parallel, each freed once copied.
-  std::vector<size_t> offset(per_band.size() + 1, 0);
-  for (size_t b = 0; b < per_band.size(); ++b) offset[b + 1] = offset[b] + per_band[b].size();
-  std::vector<ExactPair> out(offset.back());
-  tbb::parallel_for(size_t(0), per_band.size(), [&](size_t b) {
-    std::copy(per_band[b].begin(), per_band[b].end(), out.begin() + ptrdiff_t(offset[b]));
-    std::vector<ExactPair>().swap(per_band[b]);
-  });
-  return out;
 }
 
 PairIndex index_pairs(const View& view, const std::vector<ExactPair>& exact) {

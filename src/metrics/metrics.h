@@ -63,11 +63,12 @@ struct ExactPair {
   int particle = -1;  // flat id: offset of its system + element index
   double ds = 0.0;    // clipped chord length
   double alpha = 0.0;
-  double d = 0.0;
   double t0 = 0.0, t1 = 0.0;  // the unclipped chord [tc - w, tc + w]
 };
 // `distance`: the exact distance map of this view.
 std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double t, const Plane<float>& distance);
+// The same into `out`, its storage reused (a frame's pairs, frame after frame).
+void exact_pairs(const Scene& scene, const View& view, double t, const Plane<float>& distance, std::vector<ExactPair>& out);
 // Flat id of particle `index` of system `system`.
 int flat_particle_id(const Scene& scene, int system, int index);
 

@@ -117,10 +117,18 @@ nlohmann::json candidate_metrics(const ChannelImage& c, const ChannelImage& ref,
 
 // ---- what a frame shares, what a method's frame computes -------------------
 
+// Where a frame's exact pairs are made, kept from frame to frame: their
+// hundreds of megabytes are the same storage each frame (a fresh block
+// of a slightly different size each frame would grow the heap).
+struct FrameStorage {
+  std::vector<ExactPair> exact, target_exact;
+};
+
 // The reference of one frame and what every method shares, each computed
 // once (by the metric groups' prepare hooks, before the methods run).
 struct FrameRef {
-  FrameRef(const Scene& s, const ValidateOptions& o, double time) : scene(s), opt(o), t(time), budget(budget_size(o)) {}
+  FrameRef(const Scene& s, const ValidateOptions& o, double time, FrameStorage& st)
+      : scene(s), opt(o), t(time), budget(budget_size(o)), store(st) {}
 
   const Scene& scene;
   const ValidateOptions& opt;
@@ -140,7 +148,10 @@ struct FrameRef {
   const Plane<float>& budget_distance() const { return budget_scaled() ? budget_distance_ : distance; }
 
   const std::vector<ExactPair>& exact() {  // exact (pixel, particle) pairs, output resolution
-    if (!exact_) exact_ = exact_pairs(scene, make_view(scene, opt.camera, t, opt.width, opt.height), t, distance);
+    if (!exact_) {
+      exact_pairs(scene, make_view(scene, opt.camera, t, opt.width, opt.height), t, distance, store.exact);
+      exact_ = &store.exact;
+    }
     return *exact_;
   }
   const Plane<char>& cut_mask() {  // pixels where the surface cuts a chord
@@ -159,8 +170,8 @@ struct FrameRef {
         ro.density = opt.density;
         ro.blend = false;  // only the distance map is read
         const ChannelImage tref = render_reference(scene, opt.camera, t, ts.width, ts.height, ro, nullptr);
-        target_exact_ = exact_pairs(scene, make_view(scene, opt.camera, t, ts.width, ts.height), t, channel_plane(tref, "distance"));
-        target_ = &*target_exact_;
+        exact_pairs(scene, make_view(scene, opt.camera, t, ts.width, ts.height), t, channel_plane(tref, "distance"), store.target_exact);
+        target_ = &store.target_exact;
       }
     }
     return *target_;
@@ -177,8 +188,9 @@ struct FrameRef {
   const PairIndex& target_index() const { return *target_index_; }
   const Plane<char>& cut_mask() const { return *cut_; }
 
-  std::optional<std::vector<ExactPair>> exact_, target_exact_;
-  const std::vector<ExactPair>* target_ = nullptr;  // exact_ or target_exact_
+  FrameStorage& store;
+  const std::vector<ExactPair>* exact_ = nullptr;   // store.exact once made
+  const std::vector<ExactPair>* target_ = nullptr;  // exact_ or store.target_exact
   std::optional<PairIndex> target_index_;
   std::optional<Plane<char>> cut_;
   // The reference's own frame-to-frame LDR-FLIP (mean) with the frame n
@@ -638,12 +650,12 @@ ChannelImage cached_reference(const Scene& scene, const ValidateOptions& opt, co
   return ref;
 }
 
-// One frame's exact reference with what the groups share. `previous`
-// holds the references' LDR-FLIP sides of the frames before (newest last), for
-// the reference's own frame-to-frame FLIP.
+// One frame's exact reference with what the groups share, its pairs made
+// in `store`. `previous` holds the references' LDR-FLIP sides of the
+// frames before (newest last), for the reference's own frame-to-frame FLIP.
 FrameRef reference_frame(const Scene& scene, const ValidateOptions& opt, const std::vector<const MetricGroup*>& groups,
-                         const ReferenceOptions& ro, double t, bool owned, std::deque<FlipSide>& previous) {
-  FrameRef f(scene, opt, t);
+                         const ReferenceOptions& ro, double t, bool owned, std::deque<FlipSide>& previous, FrameStorage& store) {
+  FrameRef f(scene, opt, t, store);
   f.owned = owned;
   f.ref = cached_reference(scene, opt, ro, t);
   f.distance = channel_plane(f.ref, "distance");
@@ -868,6 +880,7 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   nlohmann::json ref_frames = nlohmann::json::array();
   std::deque<FlipSide> previous;  // the references' LDR-FLIP sides of the frames before, newest last
   WorkspacePool pool;
+  FrameStorage store;  // one frame at a time
   // The wait of opt.on_pictures, called before the output leaves this
   // function, by return or by exception.
   struct PicturesWait {
@@ -886,7 +899,7 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     std::snprintf(item, sizeof item, "frame %zu/%zu, t = %.6g%s", fi + 1, opt.times.size(), opt.times[fi], owned ? "" : ", warm-up");
     if (opt.progress) opt.progress({fi, opt.times.size(), item, "reference"});
     const auto t0 = std::chrono::steady_clock::now();
-    const FrameRef f = reference_frame(scene, opt, groups, ro, opt.times[fi], owned, previous);
+    const FrameRef f = reference_frame(scene, opt, groups, ro, opt.times[fi], owned, previous, store);
     ref_seconds += seconds_since(t0);
     if (opt.progress) opt.progress({fi, opt.times.size(), item, "methods"});
     if (owned) ref_frames.push_back(f.reference_stages);
