@@ -59,15 +59,16 @@ void BM_FragmentMetrics(benchmark::State& state) {
   state.counters["pairs"] = double(exact.size());
 }
 
-// validate's exact (pixel, particle) pairs of the same frame; arg: particles.
+// validate's exact (pixel, particle) pairs of the same frame, into storage
+// kept between frames; arg: particles.
 void BM_ExactPairs(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
   const Scene s = cloud(int(state.range(0)));
   const View view = make_view(s, 0, 0.0, 512, 512);
   const Plane<float> distance(512, 512, float(inf));
-  size_t pairs = 0;
-  for (auto _ : state) pairs = exact_pairs(s, view, 0.0, distance).size();
-  state.counters["Mpairs"] = benchmark::Counter(double(pairs) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+  std::vector<ExactPair> pairs;  // kept from frame to frame, as validate keeps it
+  for (auto _ : state) exact_pairs(s, view, 0.0, distance, pairs);
+  state.counters["Mpairs"] = benchmark::Counter(double(pairs.size()) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 // ---- the roofline of this machine, measured in the same run ---------------
