@@ -321,6 +321,11 @@ TEST(Metrics, FragmentMetricsRefusePairsOutOfOrder) {
       {pair(4, 0, 0)},                 // outside the view
       {pair(0, -1, 0)}};
   for (const auto& exact : bad) EXPECT_THROW(fragment_metrics(scene, view, log, exact), Error);
+  // A fragment of no particle (system or index out of range, or outside
+  // the view) is refused, not taken for another system's particle.
+  const std::vector<std::vector<SplatFragment>> stray = {
+      {{1, 1, 0, 3, 1.0f, 0.5f}}, {{1, 1, 0, -1, 1.0f, 0.5f}}, {{1, 1, 1, 0, 1.0f, 0.5f}}, {{4, 1, 0, 0, 1.0f, 0.5f}}};
+  for (const auto& l : stray) EXPECT_THROW(fragment_metrics(scene, view, l, ordered), Error);
 }
 
 // Percentiles are order statistics of the finite values: checked against a

@@ -365,6 +365,8 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
     auto match = [&](const SplatFragment& f) {
       if (f.x < 0 || f.y < 0 || f.x >= view.width || f.y >= view.height) throw Error({"", "fragment log"}, "a fragment outside the particle target", ErrorKind::size);
       if (f.system < 0 || size_t(f.system) >= scene.particles.size()) throw Error({"", "fragment log"}, "a fragment of no particle system", ErrorKind::size);
+      if (f.index < 0 || size_t(f.index) >= scene.particles[size_t(f.system)].positions.size())
+        throw Error({"", "fragment log"}, "a fragment of no particle of its system", ErrorKind::size);
       if (f.alpha < 0) ++fm.negative_alpha;
       const int particle = offset[size_t(f.system)] + f.index;
       const size_t p = pixel_of(f.x, f.y);
@@ -392,7 +394,7 @@ FragmentMetrics fragment_metrics(const Scene& scene, const View& view, const std
   // The errors of matched pairs, their stats accumulated as they come, the
   // finite ones kept for the percentiles. A pair adds at most one value to
   // each: sized for all of them, not filled (pages never written are never
-  // touched), written by index and cut to what was kept.
+  // touched), the first n_* the values kept.
   UninitializedVector<double> ds_abs(exact.size()), ds_rel(exact.size()), al(exact.size());
   size_t n_abs = 0, n_rel = 0, n_al = 0;
   StatsAccumulator acc_abs, acc_rel, acc_al;
