@@ -62,6 +62,40 @@ TEST(Flip, LabCubeRootIsLibmsBitForBit) {
   EXPECT_EQ(differ, 0);
 }
 
+// lab_f on many values at once (AVX2 where the CPU has it) gives lab_f's
+// bits one at a time: on the pipeline's range, both sides of (6/29)^3,
+// every binade of both signs, every power of two and its neighbours, zero,
+// subnormals, infinities and NaN, in groups that leave a tail.
+TEST(Flip, LabFInPlaceIsLabFBitForBit) {
+  std::vector<double> v;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> lab(0.0, 1.2), expo(-1000.0, 1000.0);
+  for (int i = 0; i < 1000000; ++i) v.push_back(lab(rng));
+  for (int i = 0; i < 1000000; ++i) {
+    const double x = std::exp2(expo(rng));
+    v.push_back(x);
+    v.push_back(-x);
+  }
+  for (int e = -1074; e <= 1023; ++e) {
+    const double p = std::ldexp(1.0, e);
+    for (double x : {p, std::nextafter(p, 0.0), std::nextafter(p, inf), -p}) v.push_back(x);
+  }
+  const double d3 = (6.0 / 29.0) * (6.0 / 29.0) * (6.0 / 29.0);
+  for (double x : {0.0, -0.0, 1e-310, -4e-320, inf, -inf, std::nan(""), 27.0, 0.125, 1.0, d3, std::nextafter(d3, 0.0), std::nextafter(d3, 1.0)})
+    v.push_back(x);
+  v.push_back(0.5);  // a tail of lanes after the last group of four
+  std::vector<double> got = v;
+  lab_f_in_place(got.data(), got.size());
+  size_t differ = 0;
+  for (size_t i = 0; i < v.size(); ++i) {
+    const double want = lab_f(v[i]);
+    differ += std::memcmp(&want, &got[i], sizeof want) != 0 && !(std::isnan(want) && std::isnan(got[i]));
+  }
+  EXPECT_EQ(differ, 0u) << "of " << v.size();
+  EXPECT_EQ(lab_f(1.0), 1.0);
+  EXPECT_EQ(lab_f(0.0), 4.0 / 29.0);
+}
+
 TEST(Flip, ColourPipelineMatchesPublishedLabOfTheSrgbPrimaries) {
   // CIE L*a*b* (D65) of the sRGB primaries and white, as tabulated (e.g.
   // Lindbloom's calculator): the pipeline's linear RGB -> XYZ -> L*a*b*.

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <cstring>
 
+#include <immintrin.h>
+
 namespace sbv {
 
 namespace {
@@ -157,11 +159,76 @@ double lab_cbrt(double x) {
   return (x > 0.0 ? ym : -ym) * p;
 }
 
+namespace {
+
+constexpr double kLabD = 6.0 / 29.0;
+constexpr double kLabD3 = kLabD * kLabD * kLabD, kLabSlope = 3.0 * kLabD * kLabD, kLabOffset = 4.0 / 29.0;
+
+// lab_f on four lanes: lab_cbrt's operations on each (its frexp and ldexp
+// as bit operations, the exponent's third and remainder in doubles, exact
+// for these small integers), the line where t <= (6/29)^3. Lanes on the
+// root's side that are infinite go to lab_f (lab_cbrt's std::cbrt).
+__attribute__((target("avx2"))) void lab_f_avx2(double* v, size_t n) {
+  const __m256d d3 = _mm256_set1_pd(kLabD3), slope = _mm256_set1_pd(kLabSlope), offset = _mm256_set1_pd(kLabOffset);
+  const __m256d two = _mm256_set1_pd(2.0), three = _mm256_set1_pd(3.0);
+  const __m256i exp_mask = _mm256_set1_epi64x(0x7ff), mant_mask = _mm256_set1_epi64x(0x000fffffffffffffll);
+  const __m256i half_exp = _mm256_set1_epi64x(int64_t(1022) << 52), magic = _mm256_set1_epi64x(0x4330000000000000ll);
+  const __m256d magic_d = _mm256_set1_pd(0x1p52);
+  static const double kFactor[5] = {1.0 / 1.5874010519681994748, 1.0 / 1.2599210498948731648, 1.0, 1.2599210498948731648,
+                                    1.5874010519681994748};
+  size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const __m256d x = _mm256_loadu_pd(v + i);
+    const __m256i bits = _mm256_castpd_si256(x);
+    const __m256i biased = _mm256_and_si256(_mm256_srli_epi64(bits, 52), exp_mask);
+    const __m256d root = _mm256_cmp_pd(x, d3, _CMP_GT_OQ);
+    if (_mm256_movemask_pd(_mm256_and_pd(root, _mm256_castsi256_pd(_mm256_cmpeq_epi64(biased, exp_mask))))) {
+      for (size_t k = i; k < i + 4; ++k) v[k] = lab_f(v[k]);
+      continue;
+    }
+    // frexp: x = xm 2^xe, xm in [0.5, 1).
+    const __m256d xm = _mm256_castsi256_pd(_mm256_or_si256(_mm256_and_si256(bits, mant_mask), half_exp));
+    __m256d u = _mm256_sub_pd(_mm256_set1_pd(0.784932344976639262), _mm256_mul_pd(_mm256_set1_pd(0.145263899385486377), xm));
+    u = _mm256_add_pd(_mm256_set1_pd(-1.83469277483613086), _mm256_mul_pd(u, xm));
+    u = _mm256_add_pd(_mm256_set1_pd(2.44693122563534430), _mm256_mul_pd(u, xm));
+    u = _mm256_add_pd(_mm256_set1_pd(-2.11499494167371287), _mm256_mul_pd(u, xm));
+    u = _mm256_add_pd(_mm256_set1_pd(1.50819193781584896), _mm256_mul_pd(u, xm));
+    u = _mm256_add_pd(_mm256_set1_pd(0.354895765043919860), _mm256_mul_pd(u, xm));
+    const __m256d t2 = _mm256_mul_pd(_mm256_mul_pd(u, u), u);
+    // xe = biased - 1022 exactly, its third q truncated, the remainder r.
+    const __m256d xe = _mm256_sub_pd(_mm256_sub_pd(_mm256_castsi256_pd(_mm256_or_si256(biased, magic)), magic_d), _mm256_set1_pd(1022.0));
+    const __m256d q = _mm256_round_pd(_mm256_div_pd(xe, three), _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
+    const __m256d r = _mm256_sub_pd(xe, _mm256_mul_pd(q, three));
+    __m256d factor = _mm256_set1_pd(kFactor[0]);
+    for (int k = 1; k < 5; ++k) factor = _mm256_blendv_pd(factor, _mm256_set1_pd(kFactor[k]), _mm256_cmp_pd(r, _mm256_set1_pd(k - 2), _CMP_EQ_OQ));
+    const __m256d ym = _mm256_mul_pd(
+        _mm256_div_pd(_mm256_mul_pd(u, _mm256_add_pd(t2, _mm256_mul_pd(two, xm))), _mm256_add_pd(_mm256_mul_pd(two, t2), xm)), factor);
+    // ldexp by q: 2^q from (q + 1023) in the exponent field.
+    const __m256i qk = _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(_mm256_add_pd(q, _mm256_set1_pd(1023.0)), magic_d)), magic);
+    const __m256d cube = _mm256_mul_pd(ym, _mm256_castsi256_pd(_mm256_slli_epi64(qk, 52)));
+    const __m256d line = _mm256_add_pd(_mm256_div_pd(x, slope), offset);
+    _mm256_storeu_pd(v + i, _mm256_blendv_pd(line, cube, root));
+  }
+  for (; i < n; ++i) v[i] = lab_f(v[i]);
+}
+
+const bool kHaveAvx2 = __builtin_cpu_supports("avx2");
+
+}  // namespace
+
+double lab_f(double t) { return t > kLabD3 ? lab_cbrt(t) : t / kLabSlope + kLabOffset; }
+
+void lab_f_in_place(double* v, size_t n) {
+  if (kHaveAvx2) {
+    lab_f_avx2(v, n);
+    return;
+  }
+  for (size_t i = 0; i < n; ++i) v[i] = lab_f(v[i]);
+}
+
 vec3 linrgb_to_lab(const vec3& rgb) {
   const vec3 n = linrgb_to_xyz(rgb) / kD65;
-  const double d = 6.0 / 29.0;
-  auto f = [&](double t) { return t > d * d * d ? lab_cbrt(t) : t / (3.0 * d * d) + 4.0 / 29.0; };
-  return vec3(116.0 * f(n.y) - 16.0, 500.0 * (f(n.x) - f(n.y)), 200.0 * (f(n.y) - f(n.z)));
+  return vec3(116.0 * lab_f(n.y) - 16.0, 500.0 * (lab_f(n.x) - lab_f(n.y)), 200.0 * (lab_f(n.y) - lab_f(n.z)));
 }
 
 vec3 hunt_adjust(const vec3& lab) { return vec3(lab.x, 0.01 * lab.x * lab.y, 0.01 * lab.x * lab.z); }
@@ -240,9 +307,25 @@ FlipSide flip_side(const Plane<vec3f>& img, double ppd) {
   // Hunt-adjusted L*a*b*.
   Channel f[3];
   for (int c = 0; c < 3; ++c) f[c] = convolve(o[c], csf_kernel(ppd, c));
+  // A row at a time: its XYZ / D65 values, lab_f on all of them at once
+  // (vectorised), then L*a*b* as linrgb_to_lab makes it.
   parallel_rows(H, 16, [&](int y0, int y1) {
-    for (size_t i = side.lab.index(0, y0); i < side.lab.index(0, y1); ++i)
-      side.lab.data[i] = vec3f(hunt_adjust(linrgb_to_lab(glm::clamp(ycxcz_to_linrgb(vec3(f[0].data[i], f[1].data[i], f[2].data[i])), 0.0, 1.0))));
+    std::vector<double> n(3 * size_t(W));
+    for (int y = y0; y < y1; ++y) {
+      const size_t row = side.lab.index(0, y);
+      for (size_t x = 0; x < size_t(W); ++x) {
+        const size_t i = row + x;
+        const vec3 v = linrgb_to_xyz(glm::clamp(ycxcz_to_linrgb(vec3(f[0].data[i], f[1].data[i], f[2].data[i])), 0.0, 1.0)) / kD65;
+        n[3 * x] = v.x;
+        n[3 * x + 1] = v.y;
+        n[3 * x + 2] = v.z;
+      }
+      lab_f_in_place(n.data(), n.size());
+      for (size_t x = 0; x < size_t(W); ++x) {
+        const double fx = n[3 * x], fy = n[3 * x + 1], fz = n[3 * x + 2];
+        side.lab.data[row + x] = vec3f(hunt_adjust(vec3(116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz))));
+      }
+    }
   });
   // Features on (Y + 16) / 116 of the unfiltered image: the edge and point
   // detectors' magnitudes.

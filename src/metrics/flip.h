@@ -39,6 +39,12 @@ double hyab(const vec3& a, const vec3& b);
 // without its calls to frexp and ldexp; std::cbrt for zero, subnormal and
 // non-finite x.
 double lab_cbrt(double x);
+// L*a*b*'s f(t): lab_cbrt(t) above (6/29)^3, the line t / (3 (6/29)^2) + 4/29
+// at and below; and f of n values in place, four at a time with AVX2 where
+// the CPU has it (the same operations in the same order, no FMA: the same
+// bits as lab_f).
+double lab_f(double t);
+void lab_f_in_place(double* v, size_t n);
 
 // A separable filter: the 2D kernel is sum_k weight_k x(i) y(j).
 struct SeparableKernel {
