@@ -16,6 +16,7 @@ add_library(sbv_util STATIC
   util/error.cpp
   util/atomic_file.cpp
   util/progress.cpp
+  util/heap.cpp
   util/version.cpp)
 target_link_libraries(sbv_util PUBLIC sbv_math PRIVATE nlohmann_json::nlohmann_json sbv_warnings)
 set_source_files_properties(util/version.cpp PROPERTIES COMPILE_DEFINITIONS SBV_VERSION="${PROJECT_VERSION}")

@@ -7,12 +7,12 @@
 #include "metrics/metrics.h"
 #include "scene/camera.h"
 #include "splat/splat.h"
+#include "util/heap.h"
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
-#include <malloc.h>
 #include <algorithm>
 #include <random>
 #include <vector>
@@ -41,7 +41,7 @@ void BM_SplatFrame512(benchmark::State& state, SplatMethod method) {
 // validate's per-fragment match (fragment_metrics) of one spherical frame's
 // fragment log against its exact pairs; arg: particles. Counter Mfrag:
 // million logged fragments matched per second. The allocator is set as
-// sbv's main sets it (freed memory kept, main()).
+// sbv sets it (keep_freed_memory, in main()).
 void BM_FragmentMetrics(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
   const Scene s = cloud(int(state.range(0)));
@@ -137,13 +137,9 @@ void BM_RooflineBytes(benchmark::State& state) {
 
 int main(int argc, char** argv) {
   using namespace sbv;
-  // Freed memory kept for the next block, as sbv keeps it
-  // (keep_freed_memory in validate/sbv_main.cpp): no block mapped on its
-  // own, one heap, never trimmed. Without it fresh pages (a fault each)
-  // are most of BM_FragmentMetrics' time.
-  mallopt(M_MMAP_MAX, 0);
-  mallopt(M_ARENA_MAX, 1);
-  mallopt(M_TRIM_THRESHOLD, 2147483647);
+  // Freed memory kept for the next block, as sbv keeps it. Without it
+  // fresh pages (a fault each) are most of BM_FragmentMetrics' time.
+  keep_freed_memory();
   // Frames per second against particle-target size (spherical).
   benchmark::RegisterBenchmark("BM_SplatFrame512/spherical", BM_SplatFrame512, splat_method("spherical"))
       ->ArgsProduct({{1000, 10000}, {1, 2, 4, 8}})
