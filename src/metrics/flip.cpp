@@ -131,6 +131,18 @@ vec3 ycxcz_to_linrgb(const vec3& c) {
   return xyz_to_linrgb(vec3(y + c.y / 500.0, y, y - c.z / 200.0) * kD65);
 }
 
+namespace {
+
+// glibc's cbrt: the degree-6 estimate on the mantissa xm in [0.5, 1),
+// u = c0 + (c1 + (c2 + (c3 + (c4 + (c5 - c6 xm) xm) xm) xm) xm) xm, and the
+// cube roots of 2^(xe mod 3) (lab_cbrt and lab_f_avx2 share them).
+constexpr double kCbrtPoly[7] = {0.354895765043919860, 1.50819193781584896,  -2.11499494167371287, 2.44693122563534430,
+                                 -1.83469277483613086, 0.784932344976639262, 0.145263899385486377};
+constexpr double kCbrtFactor[5] = {1.0 / 1.5874010519681994748, 1.0 / 1.2599210498948731648, 1.0, 1.2599210498948731648,
+                                   1.5874010519681994748};
+
+}  // namespace
+
 double lab_cbrt(double x) {
   uint64_t bits;
   std::memcpy(&bits, &x, sizeof bits);
@@ -141,16 +153,10 @@ double lab_cbrt(double x) {
   const uint64_t mbits = (bits & 0x000fffffffffffffull) | (uint64_t(1022) << 52);
   double xm;
   std::memcpy(&xm, &mbits, sizeof xm);
-  static const double kFactor[5] = {1.0 / 1.5874010519681994748, 1.0 / 1.2599210498948731648, 1.0, 1.2599210498948731648,
-                                    1.5874010519681994748};
-  const double u = (0.354895765043919860 +
-                    ((1.50819193781584896 +
-                      ((-2.11499494167371287 +
-                        ((2.44693122563534430 + ((-1.83469277483613086 + (0.784932344976639262 - 0.145263899385486377 * xm) * xm) * xm)) * xm)) *
-                       xm)) *
-                     xm));
+  const double* const c = kCbrtPoly;
+  const double u = (c[0] + ((c[1] + ((c[2] + ((c[3] + ((c[4] + (c[5] - c[6] * xm) * xm) * xm)) * xm)) * xm)) * xm));
   const double t2 = u * u * u;
-  const double ym = u * (t2 + 2.0 * xm) / (2.0 * t2 + xm) * kFactor[2 + xe % 3];
+  const double ym = u * (t2 + 2.0 * xm) / (2.0 * t2 + xm) * kCbrtFactor[2 + xe % 3];
   // ldexp by xe / 3 (|xe / 3| <= 341): a product with an exact power of two,
   // the result normal.
   const uint64_t pbits = uint64_t(1023 + xe / 3) << 52;
@@ -174,8 +180,6 @@ __attribute__((target("avx2"))) void lab_f_avx2(double* v, size_t n) {
   const __m256i exp_mask = _mm256_set1_epi64x(0x7ff), mant_mask = _mm256_set1_epi64x(0x000fffffffffffffll);
   const __m256i half_exp = _mm256_set1_epi64x(int64_t(1022) << 52), magic = _mm256_set1_epi64x(0x4330000000000000ll);
   const __m256d magic_d = _mm256_set1_pd(0x1p52);
-  static const double kFactor[5] = {1.0 / 1.5874010519681994748, 1.0 / 1.2599210498948731648, 1.0, 1.2599210498948731648,
-                                    1.5874010519681994748};
   size_t i = 0;
   for (; i + 4 <= n; i += 4) {
     const __m256d x = _mm256_loadu_pd(v + i);
@@ -188,19 +192,15 @@ __attribute__((target("avx2"))) void lab_f_avx2(double* v, size_t n) {
     }
     // frexp: x = xm 2^xe, xm in [0.5, 1).
     const __m256d xm = _mm256_castsi256_pd(_mm256_or_si256(_mm256_and_si256(bits, mant_mask), half_exp));
-    __m256d u = _mm256_sub_pd(_mm256_set1_pd(0.784932344976639262), _mm256_mul_pd(_mm256_set1_pd(0.145263899385486377), xm));
-    u = _mm256_add_pd(_mm256_set1_pd(-1.83469277483613086), _mm256_mul_pd(u, xm));
-    u = _mm256_add_pd(_mm256_set1_pd(2.44693122563534430), _mm256_mul_pd(u, xm));
-    u = _mm256_add_pd(_mm256_set1_pd(-2.11499494167371287), _mm256_mul_pd(u, xm));
-    u = _mm256_add_pd(_mm256_set1_pd(1.50819193781584896), _mm256_mul_pd(u, xm));
-    u = _mm256_add_pd(_mm256_set1_pd(0.354895765043919860), _mm256_mul_pd(u, xm));
+    __m256d u = _mm256_sub_pd(_mm256_set1_pd(kCbrtPoly[5]), _mm256_mul_pd(_mm256_set1_pd(kCbrtPoly[6]), xm));
+    for (int k = 4; k >= 0; --k) u = _mm256_add_pd(_mm256_set1_pd(kCbrtPoly[k]), _mm256_mul_pd(u, xm));
     const __m256d t2 = _mm256_mul_pd(_mm256_mul_pd(u, u), u);
     // xe = biased - 1022 exactly, its third q truncated, the remainder r.
     const __m256d xe = _mm256_sub_pd(_mm256_sub_pd(_mm256_castsi256_pd(_mm256_or_si256(biased, magic)), magic_d), _mm256_set1_pd(1022.0));
     const __m256d q = _mm256_round_pd(_mm256_div_pd(xe, three), _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
     const __m256d r = _mm256_sub_pd(xe, _mm256_mul_pd(q, three));
-    __m256d factor = _mm256_set1_pd(kFactor[0]);
-    for (int k = 1; k < 5; ++k) factor = _mm256_blendv_pd(factor, _mm256_set1_pd(kFactor[k]), _mm256_cmp_pd(r, _mm256_set1_pd(k - 2), _CMP_EQ_OQ));
+    __m256d factor = _mm256_set1_pd(kCbrtFactor[0]);
+    for (int k = 1; k < 5; ++k) factor = _mm256_blendv_pd(factor, _mm256_set1_pd(kCbrtFactor[k]), _mm256_cmp_pd(r, _mm256_set1_pd(k - 2), _CMP_EQ_OQ));
     const __m256d ym = _mm256_mul_pd(
         _mm256_div_pd(_mm256_mul_pd(u, _mm256_add_pd(t2, _mm256_mul_pd(two, xm))), _mm256_add_pd(_mm256_mul_pd(two, t2), xm)), factor);
     // ldexp by q: 2^q from (q + 1023) in the exponent field.
@@ -218,6 +218,13 @@ const bool kHaveAvx2 = __builtin_cpu_supports("avx2");
 
 double lab_f(double t) { return t > kLabD3 ? lab_cbrt(t) : t / kLabSlope + kLabOffset; }
 
+namespace {
+
+// L*a*b* from f of X / Xn, Y / Yn and Z / Zn.
+vec3 lab_of_f(double fx, double fy, double fz) { return vec3(116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)); }
+
+}  // namespace
+
 void lab_f_in_place(double* v, size_t n) {
   if (kHaveAvx2) {
     lab_f_avx2(v, n);
@@ -228,7 +235,7 @@ void lab_f_in_place(double* v, size_t n) {
 
 vec3 linrgb_to_lab(const vec3& rgb) {
   const vec3 n = linrgb_to_xyz(rgb) / kD65;
-  return vec3(116.0 * lab_f(n.y) - 16.0, 500.0 * (lab_f(n.x) - lab_f(n.y)), 200.0 * (lab_f(n.y) - lab_f(n.z)));
+  return lab_of_f(lab_f(n.x), lab_f(n.y), lab_f(n.z));
 }
 
 vec3 hunt_adjust(const vec3& lab) { return vec3(lab.x, 0.01 * lab.x * lab.y, 0.01 * lab.x * lab.z); }
@@ -321,10 +328,7 @@ FlipSide flip_side(const Plane<vec3f>& img, double ppd) {
         n[3 * x + 2] = v.z;
       }
       lab_f_in_place(n.data(), n.size());
-      for (size_t x = 0; x < size_t(W); ++x) {
-        const double fx = n[3 * x], fy = n[3 * x + 1], fz = n[3 * x + 2];
-        side.lab.data[row + x] = vec3f(hunt_adjust(vec3(116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz))));
-      }
+      for (size_t x = 0; x < size_t(W); ++x) side.lab.data[row + x] = vec3f(hunt_adjust(lab_of_f(n[3 * x], n[3 * x + 1], n[3 * x + 2])));
     }
   });
   // Features on (Y + 16) / 116 of the unfiltered image: the edge and point
