@@ -158,19 +158,24 @@ struct FrameRef {
     if (!cut_) cut_ = surface_cut_mask(exact(), distance);
     return *cut_;
   }
-  // The exact pairs at the particle target's resolution (the same for every
-  // method: they share the particle scale).
+  // The view of the particle target (the same for every method: they share
+  // the particle scale).
+  View target_view() const {
+    const TargetSize ts = particle_target_size(opt.width, opt.height, opt.base.particle_scale);
+    return make_view(scene, opt.camera, t, ts.width, ts.height);
+  }
+  // The exact pairs at the particle target's resolution.
   const std::vector<ExactPair>& target_exact() {
     if (!target_) {
-      const TargetSize ts = particle_target_size(opt.width, opt.height, opt.base.particle_scale);
-      if (ts.width == opt.width && ts.height == opt.height) {
+      const View tv = target_view();
+      if (tv.width == opt.width && tv.height == opt.height) {
         target_ = &exact();
       } else {
         ReferenceOptions ro;
         ro.density = opt.density;
         ro.blend = false;  // only the distance map is read
-        const ChannelImage tref = render_reference(scene, opt.camera, t, ts.width, ts.height, ro, nullptr);
-        exact_pairs(scene, make_view(scene, opt.camera, t, ts.width, ts.height), t, channel_plane(tref, "distance"), store.target_exact);
+        const ChannelImage tref = render_reference(scene, opt.camera, t, tv.width, tv.height, ro, nullptr);
+        exact_pairs(scene, tv, t, channel_plane(tref, "distance"), store.target_exact);
         target_ = &store.target_exact;
       }
     }
@@ -179,10 +184,7 @@ struct FrameRef {
   const std::vector<ExactPair>& target_exact() const { return *target_; }
   // target_exact() by pixel, for every method's fragment log.
   const PairIndex& target_index() {
-    if (!target_index_) {
-      const TargetSize ts = particle_target_size(opt.width, opt.height, opt.base.particle_scale);
-      target_index_ = index_pairs(make_view(scene, opt.camera, t, ts.width, ts.height), target_exact());
-    }
+    if (!target_index_) target_index_ = index_pairs(target_view(), target_exact());
     return *target_index_;
   }
   const PairIndex& target_index() const { return *target_index_; }
@@ -262,10 +264,7 @@ struct MethodFrame {
   }
   // Per-fragment figures at the particle target's resolution.
   const FragmentMetrics& fragments() {
-    if (!fm_) {
-      const TargetSize ts = particle_target_size(opt.width, opt.height, so.particle_scale);
-      fm_ = fragment_metrics(scene, make_view(scene, opt.camera, frame.t, ts.width, ts.height), log, frame.target_exact(), frame.target_index());
-    }
+    if (!fm_) fm_ = fragment_metrics(scene, frame.target_view(), log, frame.target_exact(), frame.target_index());
     return *fm_;
   }
   ChannelImage take_coverage_render() { return cov_ ? std::move(*cov_) : ChannelImage(); }
