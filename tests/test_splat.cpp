@@ -646,10 +646,12 @@ TEST(Splat, SeparateLayersCompositeBackToFront) {
 
 // The log by spans (the bands' own logs, validate's) holds the fragments of
 // the log in one vector, in its order, for every method, joint and
-// separate layers; renders without a log in between (other sizes, as the
-// budget's) leave it as it was.
+// separate layers, on every bundled particle scene and two interleaved
+// systems; renders without a log in between (other sizes, as the budget's)
+// leave it as it was.
 TEST(Splat, LogBySpansIsTheLog) {
-  const Scene scenes[] = {two_systems(false), load_bundled("flythrough")};
+  const Scene scenes[] = {two_systems(false),          load_bundled("flythrough"), load_bundled("explosion"),
+                          load_bundled("duck-smoke"), load_bundled("ground-clip"), load_bundled("single-sphere")};
   auto same = [](const SplatFragment& a, const SplatFragment& b) {
     return a.x == b.x && a.y == b.y && a.system == b.system && a.index == b.index && std::memcmp(&a.ds, &b.ds, sizeof a.ds) == 0 &&
            std::memcmp(&a.alpha, &b.alpha, sizeof a.alpha) == 0;
