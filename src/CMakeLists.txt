@@ -58,6 +58,7 @@ add_dependencies(sbv_io sbv_oiio)
 add_library(sbv_trace STATIC
   trace/embree_scene.cpp
   trace/reference.cpp
+  trace/sphere_bins.cpp
   trace/stress.cpp)
 target_link_libraries(sbv_trace PUBLIC sbv_shade PRIVATE embree TBB::tbb sbv_warnings)
 

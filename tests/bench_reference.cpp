@@ -170,7 +170,7 @@ void BM_ReferenceBruteForce(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
   const Scene s = particle_cloud(int(state.range(0)));
   ReferenceOptions o;
-  o.brute_force = true;
+  o.spheres = SphereSearch::all;
   for (auto _ : state) benchmark::DoNotOptimize(render_reference(s, 0, 0.0, kSide, kSide, o, nullptr));
   set_rate(state, size_t(kSide) * kSide);
 }

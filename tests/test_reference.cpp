@@ -7,6 +7,7 @@
 #include "test_util.h"
 #include "trace/embree_scene.h"
 #include "trace/reference.h"
+#include "trace/sphere_bins.h"
 
 #include <tbb/global_control.h>
 
@@ -179,14 +180,135 @@ TEST(Reference, EmbreeReportsExactlyTheBruteForceSet) {
   EXPECT_LT(false_candidates, total / 100 + 10);  // inflation is slight
 }
 
-TEST(Reference, BvhPathEqualsBruteForceBitForBit) {
-  const Scene s = load_bundled("duck-smoke");
-  ReferenceOptions bvh, brute;
-  brute.brute_force = true;
-  const ChannelImage a = render_reference(s, 0, 0.0, 96, 64, bvh, nullptr);
-  const ChannelImage b = render_reference(s, 0, 0.0, 96, 64, brute, nullptr);
-  ASSERT_EQ(a.data.size(), b.data.size());
-  EXPECT_EQ(std::memcmp(a.data.data(), b.data.data(), a.data.size() * sizeof(float)), 0);
+// Random spheres around a camera at the origin looking down -z: in front,
+// beside and behind it, crossing the eye plane, holding the eye, tiny and
+// large.
+std::vector<ViewParticle> hostile_spheres(std::mt19937_64& rng, int n) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<ViewParticle> ps(static_cast<size_t>(n));
+  for (size_t i = 0; i < ps.size(); ++i) {
+    ViewParticle& p = ps[i];
+    const double kind = u(rng);
+    if (kind < 0.05) {
+      p.p = vec3(0.2 * u(rng) - 0.1, 0.2 * u(rng) - 0.1, 0.2 * u(rng) - 0.1);  // holds the eye
+      p.r = 0.3 + u(rng);
+    } else if (kind < 0.15) {
+      p.p = vec3(8 * u(rng) - 4, 8 * u(rng) - 4, 2 * u(rng) - 1);  // crosses the eye plane or beside it
+      p.r = 0.5 + 2 * u(rng);
+    } else {
+      p.p = vec3(16 * u(rng) - 8, 16 * u(rng) - 8, -0.5 - 20 * u(rng));
+      p.r = (kind < 0.3 ? 1e-3 : 0.05) + 1.5 * u(rng) * u(rng);
+    }
+    p.distance = glm::length(p.p);
+    p.tau = 1.0;
+    p.index = int(i);
+  }
+  return ps;
+}
+
+View square_view(int width, int height) {
+  View v;
+  v.width = width;
+  v.height = height;
+  v.tan_half_y = std::tan(0.5);
+  v.tan_half_x = v.tan_half_y * width / height;
+  v.znear = 0.01;
+  return v;
+}
+
+// Every particle that a ray through a pixel (its centre, a 5 x 5 grid of
+// points across it, its corners nudged inside) meets is in the pixel's
+// bins; the lists hold each particle once, nearest centre first. Returns
+// the number of (pixel, particle) hits checked; reports a missing one.
+size_t check_bins(const View& v, const std::vector<ViewParticle>& ps, const std::vector<PixelRect>& bounds, bool* missed) {
+  SphereBins bins(ps, bounds, v.width, v.height);
+  SphereBins::Cells cells;
+  size_t hits = 0;
+  *missed = false;
+  for (int k = 0; k < bins.bands(); ++k) {
+    bins.fill(k, &cells);
+    for (int y = cells.y0; y < cells.y0 + cells.rows; ++y)
+      for (int x = 0; x < v.width; ++x) {
+        const SphereBins::Span c = cells.at(x, y);
+        std::set<unsigned> listed(c.ids, c.ids + c.n);
+        EXPECT_EQ(listed.size(), c.n) << "duplicate at " << x << "," << y;
+        for (size_t j = 1; j < c.n; ++j) EXPECT_LE(ps[c.ids[j - 1]].distance, ps[c.ids[j]].distance);
+        for (unsigned i = 0; i < ps.size(); ++i) {
+          bool hit = false;
+          for (int sy = 0; sy <= 4 && !hit; ++sy)
+            for (int sx = 0; sx <= 4 && !hit; ++sx) {
+              const double fx = sx == 0 ? 1e-9 : sx == 4 ? 1 - 1e-9 : sx / 4.0, fy = sy == 0 ? 1e-9 : sy == 4 ? 1 - 1e-9 : sy / 4.0;
+              hit = ray_sphere_chord(ps[i].p, ps[i].r, camera_ray_direction(v, x + fx, y + fy)).hit;
+            }
+          if (!hit) continue;
+          ++hits;
+          if (!listed.count(i)) *missed = true;
+        }
+      }
+  }
+  return hits;
+}
+
+TEST(SphereBins, HoldEveryParticleAnyRayThroughThePixelMeets) {
+  std::mt19937_64 rng(11);
+  for (const auto& [w, h] : std::vector<std::pair<int, int>>{{37, 29}, {16, 8}, {5, 41}}) {
+    const View v = square_view(w, h);
+    const std::vector<ViewParticle> ps = hostile_spheres(rng, 120);
+    std::vector<PixelRect> bounds;
+    for (const ViewParticle& p : ps) bounds.push_back(sphere_raster_bounds(v, p.p, p.r));
+    bool missed = false;
+    EXPECT_GT(check_bins(v, ps, bounds, &missed), size_t(w * h)) << w << "x" << h;
+    EXPECT_FALSE(missed) << w << "x" << h;
+    // Negative control: bounds a pixel short on the right miss particles.
+    for (PixelRect& b : bounds) b.x1 = std::max(b.x0, b.x1 - 2);
+    check_bins(v, ps, bounds, &missed);
+    EXPECT_TRUE(missed) << w << "x" << h;
+  }
+}
+
+// Each search finds its own candidates (the bins more, the exact test
+// removes them), yet the segments and every channel are the same bits: on
+// every bundled scene, with 2 x 2 samples, and on random spheres around the
+// eye.
+TEST(Reference, EverySphereSearchGivesTheSameBits) {
+  auto same = [](const Scene& s, int w, int h, int spp, const std::string& what) {
+    std::vector<ChannelImage> img;
+    std::vector<ReferenceStats> st;
+    for (SphereSearch search : {SphereSearch::bins, SphereSearch::bvh, SphereSearch::all}) {
+      ReferenceOptions o;
+      o.spheres = search;
+      o.spp = spp;
+      st.emplace_back();
+      img.push_back(render_reference(s, 0, 1.5, w, h, o, &st.back()));
+    }
+    EXPECT_GT(st[0].segments, 0u) << what;
+    for (size_t k = 1; k < img.size(); ++k) {
+      EXPECT_EQ(st[k].segments, st[0].segments) << what;
+      ASSERT_EQ(img[k].data.size(), img[0].data.size());
+      EXPECT_EQ(std::memcmp(img[k].data.data(), img[0].data.data(), img[0].data.size() * sizeof(float)), 0) << what << " search " << k;
+    }
+    EXPECT_GE(st[0].candidates, st[1].candidates) << what;  // bounds hold more than the spheres
+    EXPECT_FALSE(st[0].sphere_bvh);
+    EXPECT_TRUE(st[1].sphere_bvh);
+  };
+  for (const char* name : {"duck-smoke", "explosion", "flythrough", "ground-clip", "single-sphere"}) {
+    same(load_bundled(name), 83, 61, 1, name);
+    same(load_bundled(name), 40, 27, 2, std::string(name) + " spp 2");
+  }
+  // A scene of the hostile spheres, the camera at the origin.
+  std::mt19937_64 rng(12);
+  const std::vector<ViewParticle> vp = hostile_spheres(rng, 300);
+  Builder b(scenes::new_doc());
+  Builder::Particles ps;
+  for (const ViewParticle& p : vp) {
+    ps.p.push_back(p.p);
+    ps.r.push_back(p.r);
+    ps.tau.push_back(0.8);
+    ps.albedo.push_back(0.5);
+  }
+  b.add_node({{"name", "cloud"}, {"mesh", b.add_particles("c", "smoke", 0.3, ps)}});
+  b.add_node({{"name", "cam"}, {"camera", b.add_camera("cam", 1.0, 1.2, 0.01, 0.0)}});
+  same(load_gltf(test::write_temp("hostile-cloud.gltf", b.finish())), 71, 59, 1, "hostile cloud");
 }
 
 TEST(Reference, BitIdenticalWithOneAndTwoThreads) {

@@ -5,6 +5,7 @@
 #include "scene/animation.h"
 #include "shade/shade.h"
 #include "trace/embree_scene.h"
+#include "trace/sphere_bins.h"
 #include "util/error.h"
 #include "util/plane.h"
 
@@ -34,6 +35,7 @@ enum Ch { kR, kG, kB, kA, kDistance, kTau, kTransmittance, kHits, kBlendR, kBlen
 // Per-thread buffers, sized once, reused for every ray.
 struct Scratch {
   SphereBvh::Query query;
+  SphereBins::Cells cells;
   std::vector<RaySegment> segs;
   IntegrateScratch integrate;
 };
@@ -92,29 +94,51 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     }
   }
   const vec3 no_emission(0.0);
+  const bool any_detail = std::any_of(particles.begin(), particles.end(), [](const ViewParticle& p) { return p.detail; });
+  // Where each particle's projection may fall: the bins' cells, and the
+  // coverage of the other searches.
+  std::vector<PixelRect> bounds(particles.size());
+  for (size_t i = 0; i < particles.size(); ++i) bounds[i] = sphere_raster_bounds(view, particles[i].p, particles[i].r);
+  const SphereSearch search = particles.empty() ? SphereSearch::all : opt.spheres;
   std::unique_ptr<SphereBvh> spheres;
-  if (!particles.empty() && !opt.brute_force) {
-    spheres = std::make_unique<SphereBvh>(device, particles);
-    st.sphere_bvh = true;
-  }
-  // Coverage: pixels some particle's projection may touch (difference array
-  // over rows, then prefix sums). Rays elsewhere do no particle query.
-  Plane<int> cover(width + 1, height, 0);
-  for (const ViewParticle& p : particles) {
-    const PixelRect b = sphere_raster_bounds(view, p.p, p.r);
-    for (int y = b.y0; y < b.y1; ++y) {
-      cover(b.x0, y) += 1;
-      cover(b.x1, y) -= 1;
+  std::unique_ptr<SphereBins> bins;
+  std::vector<unsigned> all_ids;
+  Plane<int> cover(search == SphereSearch::bins ? 0 : width + 1, search == SphereSearch::bins ? 0 : height, 0);
+  if (search == SphereSearch::bins) {
+    bins = std::make_unique<SphereBins>(particles, bounds, width, height);
+  } else {
+    if (search == SphereSearch::bvh) {
+      spheres = std::make_unique<SphereBvh>(device, particles);
+      st.sphere_bvh = true;
+    } else {
+      all_ids.resize(particles.size());
+      for (size_t i = 0; i < all_ids.size(); ++i) all_ids[i] = unsigned(i);
     }
+    // Coverage: pixels some particle's projection may touch (difference
+    // array over rows, then prefix sums). Rays elsewhere do no particle query.
+    for (const PixelRect& b : bounds)
+      for (int y = b.y0; y < b.y1; ++y) {
+        cover(b.x0, y) += 1;
+        cover(b.x1, y) -= 1;
+      }
+    for (int y = 0; y < height; ++y)
+      for (int x = 1; x <= width; ++x) cover(x, y) += cover(x - 1, y);
   }
-  for (int y = 0; y < height; ++y)
-    for (int x = 1; x <= width; ++x) cover(x, y) += cover(x - 1, y);
 
   const mat3 world_from_camera3(view.world_from_camera);
   const int spp = std::max(1, opt.spp);
 
+  // A pixel's candidate particles: a list (bins, all), or Embree's query per
+  // ray (bvh); none where no projection covers the pixel.
+  struct Candidates {
+    const unsigned* ids = nullptr;
+    size_t n = 0;
+    bool query = false;
+    bool any() const { return query || n > 0; }
+  };
+
   // One camera ray: direction v (camera space, unit).
-  auto trace = [&](const vec3& v, bool query_particles, Scratch& sc, RowStats& rs) {
+  auto trace = [&](const vec3& v, const Candidates& cand, Scratch& sc, RowStats& rs) {
     SampleResult out;
     const vec3 dir_world = world_from_camera3 * v;
     vec3 background(0.0);
@@ -133,7 +157,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     }
     const double t_near = view.znear / -v.z;
     sc.segs.clear();
-    if (query_particles && !particles.empty()) {
+    if (cand.any()) {
       ++rs.particle_rays;
       const double cos_theta = phase_cosine(lighting, dir_world);
       double phase_g = std::nan(""), phase = 0.0;
@@ -151,7 +175,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
         s.chord = ch;
         const vec3* emitted = emission.empty() ? &no_emission : &emission[id];
         vec3 detail_emission;
-        if (const ViewParticle& vp = particles[id]; vp.detail) {
+        if (const ViewParticle& vp = particles[id]; any_detail && vp.detail) {
           // The detail texture at the ray's billboard point (shade/detail.h,
           // in double): the density scaled, fire's temperature perturbed
           // and its colour exact.
@@ -172,12 +196,13 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
         s.id = int(id);
         sc.segs.push_back(s);
       };
-      if (spheres) {
+      if (cand.query) {
         spheres->candidates(v, out.distance, &sc.query);
         rs.candidates += sc.query.ids.size();
         for (unsigned id : sc.query.ids) consider(id);
       } else {
-        for (unsigned id = 0; id < particles.size(); ++id) consider(id);
+        rs.candidates += cand.n;
+        for (size_t k = 0; k < cand.n; ++k) consider(cand.ids[k]);
       }
     } else if (!particles.empty()) {
       ++rs.skipped;
@@ -196,6 +221,43 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     return out;
   };
 
+  // One pixel: the centre ray gives distance and hits; samples average the rest.
+  auto shade_pixel = [&](int x, int y, const Candidates& cand, Scratch& sc, RowStats& rs, float* px) {
+    const SampleResult centre = trace(camera_ray_direction(view, x + 0.5, y + 0.5), cand, sc, rs);
+    SampleResult sum;
+    if (spp == 1) {
+      sum = centre;
+    } else {
+      sum.transmittance = 0.0;
+      for (int sy = 0; sy < spp; ++sy)
+        for (int sx = 0; sx < spp; ++sx) {
+          const SampleResult s = trace(camera_ray_direction(view, x + (sx + 0.5) / spp, y + (sy + 0.5) / spp), cand, sc, rs);
+          sum.radiance += s.radiance;
+          sum.blend += s.blend;
+          sum.tau += s.tau;
+          sum.transmittance += s.transmittance;
+          sum.alpha += s.alpha;
+        }
+      const double n = double(spp) * spp;
+      sum.radiance /= n;
+      sum.blend /= n;
+      sum.tau /= n;
+      sum.transmittance /= n;
+      sum.alpha /= n;
+    }
+    px[kR] = float(sum.radiance.x);
+    px[kG] = float(sum.radiance.y);
+    px[kB] = float(sum.radiance.z);
+    px[kA] = float(sum.alpha);
+    px[kDistance] = float(centre.distance);
+    px[kTau] = float(sum.tau);
+    px[kTransmittance] = float(sum.transmittance);
+    px[kHits] = float(centre.hits);
+    px[kBlendR] = float(sum.blend.x);
+    px[kBlendG] = float(sum.blend.y);
+    px[kBlendB] = float(sum.blend.z);
+  };
+
   ChannelImage img;
   img.width = width;
   img.height = height;
@@ -209,50 +271,30 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     return s;
   });
   std::atomic<int> rows_done{0};
-  tbb::parallel_for(tbb::blocked_range<int>(0, height, 1), [&](const tbb::blocked_range<int>& range) {
+  const int bands = (height + kSphereBinRows - 1) / kSphereBinRows;
+  tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& range) {
     Scratch& sc = scratch.local();
-    for (int y = range.begin(); y != range.end(); ++y) {
-      RowStats& rs = row_stats[size_t(y)];
-      for (int x = 0; x < width; ++x) {
-        const bool covered = cover(x, y) > 0;
-        // The pixel-centre ray gives distance and hits; samples average the rest.
-        const SampleResult centre = trace(camera_ray_direction(view, x + 0.5, y + 0.5), covered, sc, rs);
-        SampleResult sum;
-        if (spp == 1) {
-          sum = centre;
-        } else {
-          sum.transmittance = 0.0;
-          for (int sy = 0; sy < spp; ++sy)
-            for (int sx = 0; sx < spp; ++sx) {
-              const SampleResult s = trace(camera_ray_direction(view, x + (sx + 0.5) / spp, y + (sy + 0.5) / spp), covered, sc, rs);
-              sum.radiance += s.radiance;
-              sum.blend += s.blend;
-              sum.tau += s.tau;
-              sum.transmittance += s.transmittance;
-              sum.alpha += s.alpha;
-            }
-          const double n = double(spp) * spp;
-          sum.radiance /= n;
-          sum.blend /= n;
-          sum.tau /= n;
-          sum.transmittance /= n;
-          sum.alpha /= n;
+    for (int k = range.begin(); k != range.end(); ++k) {
+      if (bins) bins->fill(k, &sc.cells);
+      const int y_end = std::min(height, (k + 1) * kSphereBinRows);
+      for (int y = k * kSphereBinRows; y < y_end; ++y) {
+        RowStats& rs = row_stats[size_t(y)];
+        for (int x = 0; x < width; ++x) {
+          Candidates cand;
+          if (bins) {
+            const SphereBins::Span c = sc.cells.at(x, y);
+            cand.ids = c.ids;
+            cand.n = c.n;
+          } else if (cover(x, y) > 0) {
+            cand.query = spheres != nullptr;
+            cand.ids = all_ids.data();
+            cand.n = spheres ? 0 : all_ids.size();
+          }
+          shade_pixel(x, y, cand, sc, rs, &img.data[(size_t(y) * size_t(width) + size_t(x)) * size_t(kReferenceChannelCount)]);
         }
-        float* px = &img.data[(size_t(y) * size_t(width) + size_t(x)) * size_t(kReferenceChannelCount)];
-        px[kR] = float(sum.radiance.x);
-        px[kG] = float(sum.radiance.y);
-        px[kB] = float(sum.radiance.z);
-        px[kA] = float(sum.alpha);
-        px[kDistance] = float(centre.distance);
-        px[kTau] = float(sum.tau);
-        px[kTransmittance] = float(sum.transmittance);
-        px[kHits] = float(centre.hits);
-        px[kBlendR] = float(sum.blend.x);
-        px[kBlendG] = float(sum.blend.y);
-        px[kBlendB] = float(sum.blend.z);
+        const int done = ++rows_done;
+        if (progress && (done % 32 == 0 || done == height)) progress(double(done) / height);
       }
-      const int done = ++rows_done;
-      if (progress && (done % 32 == 0 || done == height)) progress(double(done) / height);
     }
   });
   device.check("tracing");

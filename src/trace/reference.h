@@ -14,10 +14,19 @@
 
 namespace sbv {
 
+// How the reference finds the particles a camera ray may meet; each
+// candidate is then tested exactly (ray_sphere_chord, in double), so every
+// search gives the same image, bit for bit.
+enum class SphereSearch {
+  bins,  // by projection: the particles whose raster bounds hold the ray's pixel (every camera ray leaves the eye)
+  bvh,   // Embree's all-hit traversal of a BVH of the (slightly inflated) spheres
+  all,   // every particle on every ray whose pixel some projection covers: for tests and benchmarks
+};
+
 struct ReferenceOptions {
   int spp = 1;  // N: N x N stratified samples per pixel (stratum centres)
   DensityModel density = density_model("article");
-  bool brute_force = false;  // test every particle on every ray (no BVH): for tests and benchmarks
+  SphereSearch spheres = SphereSearch::bins;
   bool blend = true;         // also the article's sorted blend (channels blend.R/G/B); off: those channels are 0
 };
 
@@ -31,14 +40,14 @@ struct ReferenceStats {
   uint64_t triangle_rays = 0;      // rays traced against triangles
   uint64_t particle_rays = 0;      // rays that queried the particles
   uint64_t skipped_rays = 0;       // rays no particle's projection covers: no particle query
-  uint64_t candidates = 0;         // spheres Embree reported (inflated test)
+  uint64_t candidates = 0;         // particles tested exactly: the pixel's bins, Embree's hits (inflated spheres) or all
   uint64_t segments = 0;           // particle intervals on rays after exact test and clipping
   size_t triangles = 0;
   size_t particles = 0;            // in the scene
   size_t particles_in_view = 0;    // after culling
   ParticleCull culled;
   bool triangle_bvh = false;       // false: the scene has no meshes
-  bool sphere_bvh = false;         // false: no particle in view
+  bool sphere_bvh = false;         // an Embree sphere BVH was built (SphereSearch::bvh with a particle in view)
 };
 
 // Channel names of the reference image, in order (README: "Channels").
