@@ -6,6 +6,7 @@
 #include "scene/gltf_load.h"
 #include "trace/embree_scene.h"
 #include "trace/reference.h"
+#include "util/heap.h"
 
 #include <benchmark/benchmark.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -189,4 +190,14 @@ BENCHMARK(BM_DuckSmokeFrame512)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::
 }  // namespace
 }  // namespace sbv
 
-BENCHMARK_MAIN();
+// Freed memory kept for the next block, as sbv keeps it (keep_freed_memory):
+// without it a pipeline run that allocates its image, bins and segments
+// anew takes a fault on each fresh page.
+int main(int argc, char** argv) {
+  sbv::keep_freed_memory();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -216,12 +216,35 @@ View square_view(int width, int height) {
   return v;
 }
 
-// Every particle that a ray through a pixel (its centre, a 5 x 5 grid of
-// points across it, its corners nudged inside) meets is in the pixel's
-// bins; the lists hold each particle once, nearest centre first. Returns
-// the number of (pixel, particle) hits checked; reports a missing one.
-size_t check_bins(const View& v, const std::vector<ViewParticle>& ps, const std::vector<PixelRect>& bounds, bool* missed) {
-  SphereBins bins(ps, bounds, v.width, v.height);
+// Spheres that graze sample rays of a width x height view at spp samples:
+// the ray's distance to the centre is r (1 + delta), delta from -1e-12 to
+// 1e-12 and 0, so the exact test decides by its last bits.
+std::vector<ViewParticle> grazing_spheres(std::mt19937_64& rng, const View& v, int spp, int n) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double deltas[] = {-1e-12, -1e-15, 0.0, 1e-15, 1e-12};
+  std::vector<ViewParticle> ps;
+  for (int i = 0; i < n; ++i) {
+    const int x = int(u(rng) * v.width), y = int(u(rng) * v.height);
+    const int sx = int(u(rng) * spp), sy = int(u(rng) * spp);
+    const vec3 d = camera_ray_direction(v, x + (sx + 0.5) / spp, y + (sy + 0.5) / spp);
+    const vec3 e = glm::normalize(glm::cross(d, glm::normalize(vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5))));
+    ViewParticle p;
+    p.r = 0.01 + 2 * u(rng) * u(rng);
+    p.p = (1.0 + 30 * u(rng)) * d + p.r * (1.0 + deltas[i % 5]) * e;
+    p.distance = glm::length(p.p);
+    p.tau = 1.0;
+    p.index = int(ps.size());
+    if (-p.p.z - p.r > 0.0) ps.push_back(p);
+  }
+  return ps;
+}
+
+// Every particle that one of a pixel's rays (at `ray_spp` samples) meets
+// is in the pixel's bins (made for `bins_spp`); the lists hold each
+// particle once, nearest centre first. Returns the number of (pixel,
+// particle) hits checked; *missed says whether one was not listed.
+size_t check_bins(const View& v, const std::vector<ViewParticle>& ps, int bins_spp, int ray_spp, bool* missed) {
+  SphereBins bins(v, ps, bins_spp);
   SphereBins::Cells cells;
   size_t hits = 0;
   *missed = false;
@@ -235,11 +258,9 @@ size_t check_bins(const View& v, const std::vector<ViewParticle>& ps, const std:
         for (size_t j = 1; j < c.n; ++j) EXPECT_LE(ps[c.ids[j - 1]].distance, ps[c.ids[j]].distance);
         for (unsigned i = 0; i < ps.size(); ++i) {
           bool hit = false;
-          for (int sy = 0; sy <= 4 && !hit; ++sy)
-            for (int sx = 0; sx <= 4 && !hit; ++sx) {
-              const double fx = sx == 0 ? 1e-9 : sx == 4 ? 1 - 1e-9 : sx / 4.0, fy = sy == 0 ? 1e-9 : sy == 4 ? 1 - 1e-9 : sy / 4.0;
-              hit = ray_sphere_chord(ps[i].p, ps[i].r, camera_ray_direction(v, x + fx, y + fy)).hit;
-            }
+          for (int sy = 0; sy < ray_spp && !hit; ++sy)
+            for (int sx = 0; sx < ray_spp && !hit; ++sx)
+              hit = ray_sphere_chord(ps[i].p, ps[i].r, camera_ray_direction(v, x + (sx + 0.5) / ray_spp, y + (sy + 0.5) / ray_spp)).hit;
           if (!hit) continue;
           ++hits;
           if (!listed.count(i)) *missed = true;
@@ -249,21 +270,26 @@ size_t check_bins(const View& v, const std::vector<ViewParticle>& ps, const std:
   return hits;
 }
 
-TEST(SphereBins, HoldEveryParticleAnyRayThroughThePixelMeets) {
+TEST(SphereBins, HoldEveryParticleTheirPixelsRaysMeet) {
   std::mt19937_64 rng(11);
-  for (const auto& [w, h] : std::vector<std::pair<int, int>>{{37, 29}, {16, 8}, {5, 41}}) {
-    const View v = square_view(w, h);
-    const std::vector<ViewParticle> ps = hostile_spheres(rng, 120);
-    std::vector<PixelRect> bounds;
-    for (const ViewParticle& p : ps) bounds.push_back(sphere_raster_bounds(v, p.p, p.r));
-    bool missed = false;
-    EXPECT_GT(check_bins(v, ps, bounds, &missed), size_t(w * h)) << w << "x" << h;
-    EXPECT_FALSE(missed) << w << "x" << h;
-    // Negative control: bounds a pixel short on the right miss particles.
-    for (PixelRect& b : bounds) b.x1 = std::max(b.x0, b.x1 - 2);
-    check_bins(v, ps, bounds, &missed);
-    EXPECT_TRUE(missed) << w << "x" << h;
-  }
+  for (const auto& [w, h] : std::vector<std::pair<int, int>>{{37, 29}, {16, 8}, {5, 41}})
+    for (int spp : {1, 2, 3}) {
+      const View v = square_view(w, h);
+      std::vector<ViewParticle> ps = hostile_spheres(rng, 100);
+      for (const ViewParticle& g : grazing_spheres(rng, v, spp, 100)) {
+        ps.push_back(g);
+        ps.back().index = int(ps.size() - 1);
+      }
+      bool missed = false;
+      EXPECT_GT(check_bins(v, ps, spp, spp, &missed), size_t(w * h)) << w << "x" << h << " spp " << spp;
+      EXPECT_FALSE(missed) << w << "x" << h << " spp " << spp;
+      // Negative control: bins made for fewer rays than are traced miss
+      // particles (they are tighter than the raster bounds).
+      if (spp > 1) {
+        check_bins(v, ps, 1, spp, &missed);
+        EXPECT_TRUE(missed) << w << "x" << h << " spp " << spp;
+      }
+    }
 }
 
 // Each search finds its own candidates (the bins more, the exact test

@@ -190,6 +190,7 @@ struct ReferenceArgs {
   ViewArgs view;
   int spp = 1;
   std::string density = "article";
+  std::string spheres = "bins";
   std::string out;
   bool json = false;
 };
@@ -198,6 +199,7 @@ int run_reference(const ReferenceArgs& a, const std::string& out) {
   sbv::ReferenceOptions opt;
   opt.density = sbv::density_model(a.density);
   opt.spp = sbv::checked_spp(a.spp);
+  opt.spheres = sbv::sphere_search(a.spheres);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
   check_memory(pixels(rv) * 64.0, "--size", "the reference at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
@@ -212,7 +214,7 @@ int run_reference(const ReferenceArgs& a, const std::string& out) {
   if (a.json) {
     nlohmann::json j = {
         {"scene", a.view.scene}, {"camera", scene.cameras[rv.camera].name}, {"time", a.view.time},
-        {"width", rv.width}, {"height", rv.height}, {"spp", a.spp}, {"density", a.density},
+        {"width", rv.width}, {"height", rv.height}, {"spp", a.spp}, {"density", a.density}, {"sphere_search", a.spheres},
         {"seconds", st.seconds}, {"rays", st.rays}, {"mrays_per_second", mrays},
         {"triangle_bvh", st.triangle_bvh}, {"triangles", st.triangles}, {"triangle_rays", st.triangle_rays},
         {"sphere_bvh", st.sphere_bvh}, {"particles", st.particles}, {"particles_in_view", st.particles_in_view},
@@ -918,10 +920,13 @@ int main(int argc, char** argv) {
   info_cmd->add_flag("--json", info.json, "Print JSON instead of text");
 
   ReferenceArgs ref;
-  CLI::App* ref_cmd = app.add_subcommand("reference", "Exact reference on Embree: writes DIR/reference.exr and DIR/reference.png");
+  CLI::App* ref_cmd = app.add_subcommand("reference", "Exact reference (surfaces on Embree, particles in double): writes DIR/reference.exr and DIR/reference.png");
   add_view_options(ref_cmd, &ref.view);
   ref_cmd->add_option("--spp", ref.spp, "N: N x N stratified samples per pixel (default 1: the pixel centre)");
   ref_cmd->add_option("--density", ref.density, "Density model (default article): " + density_help());
+  ref_cmd->add_option("--spheres", ref.spheres,
+                      "How each ray finds the particles it may meet (default bins; every search, the same bits): " +
+                          sbv::row_help(sbv::sphere_searches()));
   ref_cmd->add_option("--out", ref.out, "Output folder (created if missing)")->required();
   ref_cmd->add_flag("--json", ref.json, "Print a JSON summary (time, rays, hits per ray, what was skipped)");
 

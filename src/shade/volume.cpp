@@ -114,9 +114,19 @@ RayIntegral integrate_one(const RaySegment& s) {
 // the segments.
 void sort_events(const std::vector<RaySegment>& segs, IntegrateScratch* scratch, bool at_exit, std::vector<int>* out) {
   auto& ev = scratch->events;
-  ev.clear();
-  for (size_t i = 0; i < segs.size(); ++i)
-    if (segs[i].b > segs[i].a) ev.push_back(SweepEvent{at_exit ? segs[i].b : segs[i].a, segs[i].id, int(i)});
+  // Written field by field in place (push_back of a record built on the
+  // stack was half of this function's time in perf).
+  ev.resize(segs.size());
+  size_t n = 0;
+  for (size_t i = 0; i < segs.size(); ++i) {
+    const RaySegment& s = segs[i];
+    if (!(s.b > s.a)) continue;
+    SweepEvent& e = ev[n++];
+    e.t = at_exit ? s.b : s.a;
+    e.id = s.id;
+    e.index = int(i);
+  }
+  ev.resize(n);
   // The BVH reports spheres roughly near to far, so an insertion sort moves
   // few events; one that has moved more than 8 per event (an order far
   // from sorted, where it would take quadratic time) leaves the rest to

@@ -8,6 +8,7 @@
 #include "trace/sphere_bins.h"
 #include "util/error.h"
 #include "util/plane.h"
+#include "util/table.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -18,6 +19,27 @@
 #include <memory>
 
 namespace sbv {
+
+const std::vector<SphereSearchInfo>& sphere_searches() {
+  static const std::vector<SphereSearchInfo> kSearches = {
+      {"bins", "by projection: each pixel's rays test the particles whose projected disc reaches them (every camera ray leaves the eye)",
+       SphereSearch::bins},
+      {"bvh", "Embree's all-hit traversal of a BVH of the slightly inflated spheres", SphereSearch::bvh},
+      {"all", "every particle on every ray that some particle's raster bounds cover (slow; a cross-check)", SphereSearch::all},
+  };
+  return kSearches;
+}
+
+SphereSearch sphere_search(const std::string& name) {
+  if (const SphereSearchInfo* r = find_row(sphere_searches(), name)) return r->search;
+  throw Error({"", "--spheres"}, "expected " + row_names(sphere_searches()) + "; got \"" + name + "\"");
+}
+
+const char* to_string(SphereSearch s) {
+  for (const SphereSearchInfo& r : sphere_searches())
+    if (r.search == s) return r.name;
+  return "?";
+}
 
 int checked_spp(int spp) {
   if (spp < 1 || spp > 16) throw Error({"", "--spp"}, "expected 1..16 samples per pixel side");
@@ -95,17 +117,16 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
   }
   const vec3 no_emission(0.0);
   const bool any_detail = std::any_of(particles.begin(), particles.end(), [](const ViewParticle& p) { return p.detail; });
-  // Where each particle's projection may fall: the bins' cells, and the
-  // coverage of the other searches.
-  std::vector<PixelRect> bounds(particles.size());
-  for (size_t i = 0; i < particles.size(); ++i) bounds[i] = sphere_raster_bounds(view, particles[i].p, particles[i].r);
+  const int spp = std::max(1, opt.spp);
+  // Where each particle's projection may fall: the bins, or the coverage of
+  // the other searches.
   const SphereSearch search = particles.empty() ? SphereSearch::all : opt.spheres;
   std::unique_ptr<SphereBvh> spheres;
   std::unique_ptr<SphereBins> bins;
   std::vector<unsigned> all_ids;
   Plane<int> cover(search == SphereSearch::bins ? 0 : width + 1, search == SphereSearch::bins ? 0 : height, 0);
   if (search == SphereSearch::bins) {
-    bins = std::make_unique<SphereBins>(particles, bounds, width, height);
+    bins = std::make_unique<SphereBins>(view, particles, spp);
   } else {
     if (search == SphereSearch::bvh) {
       spheres = std::make_unique<SphereBvh>(device, particles);
@@ -116,17 +137,18 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     }
     // Coverage: pixels some particle's projection may touch (difference
     // array over rows, then prefix sums). Rays elsewhere do no particle query.
-    for (const PixelRect& b : bounds)
+    for (const ViewParticle& p : particles) {
+      const PixelRect b = sphere_raster_bounds(view, p.p, p.r);
       for (int y = b.y0; y < b.y1; ++y) {
         cover(b.x0, y) += 1;
         cover(b.x1, y) -= 1;
       }
+    }
     for (int y = 0; y < height; ++y)
       for (int x = 1; x <= width; ++x) cover(x, y) += cover(x - 1, y);
   }
 
   const mat3 world_from_camera3(view.world_from_camera);
-  const int spp = std::max(1, opt.spp);
 
   // A pixel's candidate particles: a list (bins, all), or Embree's query per
   // ray (bvh); none where no projection covers the pixel.

@@ -11,17 +11,23 @@
 
 #include <cstdint>
 #include <functional>
+#include <string>
+#include <vector>
 
 namespace sbv {
 
 // How the reference finds the particles a camera ray may meet; each
 // candidate is then tested exactly (ray_sphere_chord, in double), so every
-// search gives the same image, bit for bit.
-enum class SphereSearch {
-  bins,  // by projection: the particles whose raster bounds hold the ray's pixel (every camera ray leaves the eye)
-  bvh,   // Embree's all-hit traversal of a BVH of the (slightly inflated) spheres
-  all,   // every particle on every ray whose pixel some projection covers: for tests and benchmarks
+// search gives the same image, bit for bit (`--spheres`).
+enum class SphereSearch { bins, bvh, all };
+struct SphereSearchInfo {
+  const char* name;
+  const char* help;
+  SphereSearch search;
 };
+const std::vector<SphereSearchInfo>& sphere_searches();  // bins (the default), bvh, all
+SphereSearch sphere_search(const std::string& name);     // throws sbv::Error at --spheres if unknown
+const char* to_string(SphereSearch s);
 
 struct ReferenceOptions {
   int spp = 1;  // N: N x N stratified samples per pixel (stratum centres)
