@@ -142,14 +142,17 @@ BENCHMARK(BM_ReferencePipelineNoBlend)->ArgsProduct({{1000, 10000, 100000}, {2}}
 // iteration on the same rays (2 threads). "Raw" is rtcIntersect1 over the
 // sphere BVH with the filter that collects every hit once, the BVH built
 // beforehand; the pipeline is render_reference without the sorted blend:
-// view setup, BVH build, traversal, exact chords, optical depths, the sorted
-// sweep of exact integration and the image. Counter `ratio` = raw time /
-// pipeline time (the goal: >= 0.85).
+// view setup, the sphere search (arg 2: 0 = bins, the default; 1 = Embree's
+// BVH, built in the pipeline's time), the exact chords, optical depths, the
+// sorted sweep of exact integration and the image. Counter `ratio` = raw
+// time / pipeline time (the goal: >= 0.85).
 void BM_ReferenceVsRaw(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
   RawCloud cloud(int(state.range(0)));
   ReferenceOptions o;
   o.blend = false;
+  o.spheres = state.range(1) == 0 ? SphereSearch::bins : SphereSearch::bvh;
+  state.SetLabel(to_string(o.spheres));
   double raw = 0, pipeline = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -164,7 +167,7 @@ void BM_ReferenceVsRaw(benchmark::State& state) {
   state.counters["raw_ms"] = 1e3 * raw / double(state.iterations());
   state.counters["pipeline_ms"] = 1e3 * pipeline / double(state.iterations());
 }
-BENCHMARK(BM_ReferenceVsRaw)->Arg(1000)->Arg(10000)->Arg(100000)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ReferenceVsRaw)->ArgsProduct({{1000, 10000, 100000}, {0, 1}})->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // The same image without a BVH: every particle tested on every ray.
 void BM_ReferenceBruteForce(benchmark::State& state) {
