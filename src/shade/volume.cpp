@@ -127,10 +127,11 @@ void sort_events(const std::vector<RaySegment>& segs, IntegrateScratch* scratch,
     e.index = int(i);
   }
   ev.resize(n);
-  // The BVH reports spheres roughly near to far, so an insertion sort moves
-  // few events; one that has moved more than 8 per event (an order far
-  // from sorted, where it would take quadratic time) leaves the rest to
-  // std::sort. Either gives the one order of (t, id), a total order.
+  // The reference lists a ray's particles nearest centre first (its bins;
+  // Embree's BVH roughly so), so an insertion sort moves few events; one
+  // that has moved more than 8 per event (an order far from sorted, where
+  // it would take quadratic time) leaves the rest to std::sort. Either
+  // gives the one order of (t, id), a total order.
   auto before = [](const SweepEvent& x, const SweepEvent& y) { return x.t != y.t ? x.t < y.t : x.id < y.id; };
   const size_t budget = 8 * ev.size();
   size_t moves = 0, i = 1;

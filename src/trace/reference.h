@@ -32,8 +32,8 @@ const char* to_string(SphereSearch s);
 struct ReferenceOptions {
   int spp = 1;  // N: N x N stratified samples per pixel (stratum centres)
   DensityModel density = density_model("article");
-  SphereSearch spheres = SphereSearch::bins;
-  bool blend = true;         // also the article's sorted blend (channels blend.R/G/B); off: those channels are 0
+  SphereSearch spheres = SphereSearch::bins;  // how rays find their particles (same image from each)
+  bool blend = true;  // also the article's sorted blend (channels blend.R/G/B); off: those channels are 0
 };
 
 // Checks a samples-per-pixel side (1..16); throws sbv::Error at --spp.
