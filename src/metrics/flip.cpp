@@ -121,9 +121,19 @@ double pixels_per_degree(const FlipViewing& v) {
   return v.distance_m * (v.resolution_x / v.width_m) * (pi / 180.0);
 }
 
+namespace {
+
+// X / Xn, Y / Yn and Z / Zn of linear sRGB (the D65 white).
+vec3 xyz_over_white(const vec3& rgb) { return linrgb_to_xyz(rgb) / kD65; }
+
+// The linear map of YCxCz from those, and of L*a*b* from their f().
+vec3 lab_of_f(double fx, double fy, double fz) { return vec3(116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)); }
+
+}  // namespace
+
 vec3 linrgb_to_ycxcz(const vec3& rgb) {
-  const vec3 n = linrgb_to_xyz(rgb) / kD65;
-  return vec3(116.0 * n.y - 16.0, 500.0 * (n.x - n.y), 200.0 * (n.y - n.z));
+  const vec3 n = xyz_over_white(rgb);
+  return lab_of_f(n.x, n.y, n.z);
 }
 
 vec3 ycxcz_to_linrgb(const vec3& c) {
@@ -218,13 +228,6 @@ const bool kHaveAvx2 = __builtin_cpu_supports("avx2");
 
 double lab_f(double t) { return t > kLabD3 ? lab_cbrt(t) : t / kLabSlope + kLabOffset; }
 
-namespace {
-
-// L*a*b* from f of X / Xn, Y / Yn and Z / Zn.
-vec3 lab_of_f(double fx, double fy, double fz) { return vec3(116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)); }
-
-}  // namespace
-
 void lab_f_in_place(double* v, size_t n) {
   if (kHaveAvx2) {
     lab_f_avx2(v, n);
@@ -234,7 +237,7 @@ void lab_f_in_place(double* v, size_t n) {
 }
 
 vec3 linrgb_to_lab(const vec3& rgb) {
-  const vec3 n = linrgb_to_xyz(rgb) / kD65;
+  const vec3 n = xyz_over_white(rgb);
   return lab_of_f(lab_f(n.x), lab_f(n.y), lab_f(n.z));
 }
 
@@ -322,7 +325,7 @@ FlipSide flip_side(const Plane<vec3f>& img, double ppd) {
       const size_t row = side.lab.index(0, y);
       for (size_t x = 0; x < size_t(W); ++x) {
         const size_t i = row + x;
-        const vec3 v = linrgb_to_xyz(glm::clamp(ycxcz_to_linrgb(vec3(f[0].data[i], f[1].data[i], f[2].data[i])), 0.0, 1.0)) / kD65;
+        const vec3 v = xyz_over_white(glm::clamp(ycxcz_to_linrgb(vec3(f[0].data[i], f[1].data[i], f[2].data[i])), 0.0, 1.0));
         n[3 * x] = v.x;
         n[3 * x + 1] = v.y;
         n[3 * x + 2] = v.z;
