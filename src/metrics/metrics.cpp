@@ -3,6 +3,7 @@
 #include "scene/animation.h"
 #include "shade/detail.h"
 #include "shade/volume.h"
+#include "trace/sphere_bins.h"
 #include "util/error.h"
 #include "util/radix_sort.h"
 #include "util/uninitialized.h"
@@ -236,43 +237,37 @@ std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double 
 
 void exact_pairs(const Scene& scene, const View& view, double t, const Plane<float>& distance, std::vector<ExactPair>& out) {
   const auto ps = view_particles(scene, scene_pose(scene, t), view, nullptr);  // in flat-id order
-  // Particles binned by bands of rows. Each band counts its rows' pairs,
-  // then, once every row's place in `out` is known, makes them row by row
-  // into its place, a row's sorted by x with a stable counting sort
-  // (particles stay in id order within a pixel): (y, x, particle) order
-  // with no global sort, and no copy of the pairs but `out`.
-  constexpr int kBandRows = 8;
-  const int bands = (view.height + kBandRows - 1) / kBandRows;
-  std::vector<PixelRect> bounds(ps.size());
   std::vector<int> ids(ps.size());
-  std::vector<std::vector<uint32_t>> in_band(size_t(std::max(bands, 0)));
-  for (size_t i = 0; i < ps.size(); ++i) {
-    bounds[i] = sphere_raster_bounds(view, ps[i].p, ps[i].r);
-    ids[i] = flat_particle_id(scene, ps[i].system, ps[i].index);
-    if (bounds[i].y0 >= bounds[i].y1 || bounds[i].x0 >= bounds[i].x1) continue;
-    for (int b = bounds[i].y0 / kBandRows; b <= (bounds[i].y1 - 1) / kBandRows; ++b) in_band[size_t(b)].push_back(uint32_t(i));
-  }
-  // The pixel rays of row y that cross particle i's sphere beyond the near
-  // plane: hit(x, ray direction, chord, near distance), in x order.
-  auto crossings = [&](int y, uint32_t i, auto&& hit) {
-    const PixelRect& r = bounds[i];
-    if (y < r.y0 || y >= r.y1) return;
-    const ViewParticle& p = ps[i];
-    for (int x = r.x0; x < r.x1; ++x) {
-      const vec3 v = camera_ray_direction(view, x + 0.5, y + 0.5);
-      const SphereChord ch = ray_sphere_chord(p.p, p.r, v);
+  for (size_t i = 0; i < ps.size(); ++i) ids[i] = flat_particle_id(scene, ps[i].system, ps[i].index);
+  // Each pixel's candidates in flat-id order (the bins of the pixel-centre
+  // rays), a band of rows at a time. Each band counts its rows' pairs,
+  // then, once every row's place in `out` is known, makes them pixel after
+  // pixel into its place: (y, x, particle) order with no sort, and no copy
+  // of the pairs but `out`.
+  const SphereBins bins(view, ps, 1, SphereBins::Order::index);
+  std::vector<SphereBins::Cells> cells(size_t(bins.bands()));
+  // The particles whose sphere the ray of pixel (x, y) crosses beyond the
+  // near plane: hit(particle, ray direction, chord, near distance), in id order.
+  auto crossings = [&](const SphereBins::Cells& c, int x, int y, auto&& hit) {
+    const SphereBins::Span candidates = c.at(x, y);
+    if (candidates.n == 0) return;
+    const vec3 v = camera_ray_direction(view, x + 0.5, y + 0.5);
+    const double t_near = view.znear / -v.z;
+    for (size_t k = 0; k < candidates.n; ++k) {
+      const unsigned i = candidates.ids[k];
+      const SphereChord ch = ray_sphere_chord(ps[i].p, ps[i].r, v);
       if (!ch.hit) continue;
-      const double t_near = view.znear / -v.z;
       if (!(ch.tc + ch.w > t_near)) continue;  // wholly in front of the near plane on this ray
-      hit(x, v, ch, t_near);
+      hit(i, v, ch, t_near);
     }
   };
   std::vector<size_t> row_start(size_t(std::max(view.height, 0)) + 1, 0);
-  tbb::parallel_for(size_t(0), in_band.size(), [&](size_t b) {
-    const int y1 = std::min(view.height, int(b + 1) * kBandRows);
-    for (int y = int(b) * kBandRows; y < y1; ++y) {
+  tbb::parallel_for(0, bins.bands(), [&](int b) {
+    SphereBins::Cells& c = cells[size_t(b)];
+    bins.fill(b, &c);
+    for (int y = c.y0; y < c.y0 + c.rows; ++y) {
       size_t n = 0;
-      for (uint32_t i : in_band[b]) crossings(y, i, [&](int, const vec3&, const SphereChord&, double) { ++n; });
+      for (int x = 0; x < view.width; ++x) crossings(c, x, y, [&](unsigned, const vec3&, const SphereChord&, double) { ++n; });
       row_start[size_t(y) + 1] = n;
     }
   });
@@ -285,27 +280,20 @@ void exact_pairs(const Scene& scene, const View& view, double t, const Plane<flo
     out.reserve(n + n / 4);
   }
   out.resize(n);
-  tbb::parallel_for(size_t(0), in_band.size(), [&](size_t b) {
-    std::vector<ExactPair> row;  // (particle, x) order
-    std::vector<uint32_t> start(size_t(view.width) + 1);
-    const int y1 = std::min(view.height, int(b + 1) * kBandRows);
-    for (int y = int(b) * kBandRows; y < y1; ++y) {
-      row.clear();
-      for (uint32_t i : in_band[b]) {
-        const ViewParticle& p = ps[i];
-        crossings(y, i, [&](int x, const vec3& v, const SphereChord& ch, double t_near) {
+  tbb::parallel_for(0, bins.bands(), [&](int b) {
+    SphereBins::Cells& c = cells[size_t(b)];
+    for (int y = c.y0; y < c.y0 + c.rows; ++y) {
+      ExactPair* into = out.data() + row_start[size_t(y)];
+      for (int x = 0; x < view.width; ++x)
+        crossings(c, x, y, [&](unsigned i, const vec3& v, const SphereChord& ch, double t_near) {
+          const ViewParticle& p = ps[i];
           const double D = distance(x, y);
           const double ds = clip_chord(ch, t_near, std::isfinite(D) ? D : inf).length;
           const double tau = p.detail ? p.tau * detail_density_factor(*p.detail, detail_on_view_ray(scene, p, v, t)) : p.tau;
-          row.push_back(ExactPair{x, y, ids[i], ds, -std::expm1(-tau * (p.r - ch.d) / p.r * ds), ch.tc - ch.w, ch.tc + ch.w});
+          *into++ = ExactPair{x, y, ids[i], ds, -std::expm1(-tau * (p.r - ch.d) / p.r * ds), ch.tc - ch.w, ch.tc + ch.w};
         });
-      }
-      std::fill(start.begin(), start.end(), 0u);
-      for (const ExactPair& e : row) ++start[size_t(e.x) + 1];
-      for (size_t x = 1; x < start.size(); ++x) start[x] += start[x - 1];
-      ExactPair* const into = out.data() + row_start[size_t(y)];
-      for (const ExactPair& e : row) into[start[size_t(e.x)]++] = e;
     }
+    c = SphereBins::Cells();  // freed as soon as the band is done
   });
 }
 

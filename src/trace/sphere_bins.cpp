@@ -69,13 +69,15 @@ bool roots_at(const SphereBins::Disc& d, double w, double* lo, double* hi) {
 
 }  // namespace
 
-SphereBins::SphereBins(const View& view, const std::vector<ViewParticle>& particles, int spp)
+SphereBins::SphereBins(const View& view, const std::vector<ViewParticle>& particles, int spp, Order pixel_order)
     : view_(view), spp_(std::max(1, spp)), bands_((view.height + kSphereBinRows - 1) / kSphereBinRows) {
   discs_.resize(particles.size());
   for (size_t i = 0; i < particles.size(); ++i) discs_[i] = make_disc(view, particles[i].p, particles[i].r);
-  // Nearest centre first; equal distances by index (a stable sort): one order.
+  // Nearest centre first, equal distances by index (a stable sort): one
+  // order. Or the index's.
   std::vector<RadixItem> order(particles.size()), tmp;
-  for (size_t i = 0; i < particles.size(); ++i) order[i] = RadixItem{radix_key(particles[i].distance), uint32_t(i)};
+  for (size_t i = 0; i < particles.size(); ++i)
+    order[i] = RadixItem{pixel_order == Order::nearest_first ? radix_key(particles[i].distance) : 0u, uint32_t(i)};
   radix_sort(order, tmp);
   // Each band's particles in that order: counted, then filled.
   band_start_.assign(size_t(bands_) + 1, 0);

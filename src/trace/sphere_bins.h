@@ -7,8 +7,9 @@
 // range reaches; spheres the conic cannot bound safely (crossing the eye
 // plane, or too small against their distance) take their raster bounds
 // (sphere_raster_bounds). Binned a band of rows at a time, each pixel's
-// list nearest centre first, so that a ray's chords arrive nearly in order
-// for the sweep. Callers confirm each candidate with the exact test
+// list nearest centre first (the reference: a ray's chords arrive nearly
+// in order for the sweep) or in index order (exact_pairs: its pairs in
+// particle order). Callers confirm each candidate with the exact test
 // (ray_sphere_chord).
 #pragma once
 
@@ -23,10 +24,13 @@ constexpr int kSphereBinRows = 8;  // rows per band
 
 class SphereBins {
  public:
+  // Each pixel's list nearest centre first (equal distances by index), or
+  // in index order.
+  enum class Order { nearest_first, index };
   // The rays of pixel (x, y) are those through (x + (i + 0.5) / spp,
   // y + (j + 0.5) / spp), 0 <= i, j < spp: the reference's samples, the
   // centre for spp 1.
-  SphereBins(const View& view, const std::vector<ViewParticle>& particles, int spp);
+  SphereBins(const View& view, const std::vector<ViewParticle>& particles, int spp, Order order = Order::nearest_first);
 
   // One band's pixels and their candidates; reused from band to band.
   struct Span {
@@ -70,7 +74,7 @@ class SphereBins {
   int spp_, bands_;
   std::vector<Disc> discs_;
   std::vector<uint32_t> band_start_;  // band k's particles: band_ids_[band_start_[k], band_start_[k + 1])
-  std::vector<unsigned> band_ids_;    // nearest centre first
+  std::vector<unsigned> band_ids_;    // in the pixels' order
 };
 
 }  // namespace sbv
