@@ -17,9 +17,32 @@ add_library(sbv_util STATIC
   util/atomic_file.cpp
   util/progress.cpp
   util/heap.cpp
-  util/version.cpp)
-target_link_libraries(sbv_util PUBLIC sbv_math PRIVATE nlohmann_json::nlohmann_json sbv_warnings)
-set_source_files_properties(util/version.cpp PROPERTIES COMPILE_DEFINITIONS SBV_VERSION="${PROJECT_VERSION}")
+  util/version.cpp
+  util/json_read.cpp
+  util/run_limits.cpp)
+target_link_libraries(sbv_util PUBLIC sbv_math nlohmann_json::nlohmann_json PRIVATE sbv_warnings)
+# The build id (util/version.h): the commit and whether tracked files
+# differ from it, read when the build is configured.
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  OUTPUT_VARIABLE sbv_commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE sbv_git_rc)
+if(sbv_git_rc EQUAL 0 AND sbv_commit)
+  set(sbv_commit "g${sbv_commit}")
+  execute_process(COMMAND git diff --quiet HEAD -- WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} RESULT_VARIABLE sbv_dirty ERROR_QUIET)
+  if(NOT sbv_dirty EQUAL 0)
+    string(APPEND sbv_commit ".dirty")
+  endif()
+else()
+  set(sbv_commit "unknown")
+endif()
+set(sbv_build_type "${CMAKE_BUILD_TYPE}")
+if(NOT sbv_build_type)
+  set(sbv_build_type "none")
+endif()
+if(SBV_SANITIZE)
+  string(APPEND sbv_build_type "-sanitize")
+endif()
+set_source_files_properties(util/version.cpp PROPERTIES COMPILE_DEFINITIONS
+  "SBV_VERSION=\"${PROJECT_VERSION}\";SBV_COMMIT=\"${sbv_commit}\";SBV_BUILD_TYPE=\"${sbv_build_type}\"")
 
 add_library(sbv_scene STATIC
   scene/scene.cpp
@@ -108,7 +131,7 @@ set(kSbvPublicHeaders
   shade/volume.h
   splat/method.h splat/splat.h
   trace/reference.h
-  util/error.h util/image.h util/plane.h util/progress.h util/version.h)
+  util/error.h util/image.h util/json_read.h util/plane.h util/progress.h util/run_limits.h util/version.h)
 foreach(h IN LISTS kSbvPublicHeaders)
   get_filename_component(dir "${h}" DIRECTORY)
   install(FILES ${h} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/sbv/${dir})

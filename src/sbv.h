@@ -20,4 +20,5 @@
 #include "trace/reference.h"
 #include "util/error.h"
 #include "util/image.h"
+#include "util/run_limits.h"
 #include "util/version.h"

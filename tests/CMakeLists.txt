@@ -21,7 +21,8 @@ add_executable(sbv_tests
   test_pareto.cpp
   test_shard.cpp
   test_progress.cpp
-  test_particle_schema.cpp)
+  test_particle_schema.cpp
+  test_guard.cpp)
 target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_report sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
@@ -130,6 +131,38 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_thresholds.json
   "{\"thresholds\": [{\"metric\": \"pixel.alpha.rmse\", \"method\": \"spherical\", \"bound\": 0.1, \"reason\": \"r\"}, {\"metric\": \"pixel.alpah.max\", \"bound\": 1, \"reason\": \"typo\"}]}")
 sbv_cli_test(thresholds_checked_first 4 "bad_thresholds.json: /thresholds/1/metric: unknown metric" validate ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duck-smoke.gltf --size 3072x2048 --frames 0:2:1 --thresholds ${CMAKE_CURRENT_BINARY_DIR}/bad_thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/thresholds_checked_first)
 set_tests_properties(cli.thresholds_checked_first PROPERTIES TIMEOUT 10)
+# Options and inputs as a hostile user gives them (README: Bad input):
+# overflowing sizes, NaN limits, keys given twice, FIFOs and devices.
+set(_ss ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf)
+sbv_cli_test(size_overflow 4 "--size: expected WIDTHxHEIGHT with each side 1 to 65536" reference ${_ss} --size 4294967312x16 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/size_overflow)
+sbv_cli_test(size_signed 4 "--size: expected WIDTHxHEIGHT" reference ${_ss} --size +16x16 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/size_signed)
+sbv_cli_test(max_memory_nan 4 "--max-memory" --max-memory nan reference ${_ss} --size 16x16 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/max_memory_nan)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/dup_thresholds.json
+  "{\"thresholds\": [{\"metric\": \"pixel.alpha.rmse\", \"bound\": 0, \"reason\": \"r\"}],\n \"thresholds\": []}")
+sbv_cli_test(thresholds_duplicate_keys 4 "dup_thresholds.json: /thresholds: the key .thresholds. is given twice" validate ${_ss} --size 16x16 --thresholds ${CMAKE_CURRENT_BINARY_DIR}/dup_thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/dup_thresholds)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/huge_bound.json
+  "{\"thresholds\": [{\"metric\": \"pixel.alpha.rmse\", \"bound\": 1e999, \"reason\": \"r\"}]}")
+sbv_cli_test(thresholds_huge_number 4 "huge_bound.json: line 1, column [0-9]+: a number outside the range of a double" validate ${_ss} --size 16x16 --thresholds ${CMAKE_CURRENT_BINARY_DIR}/huge_bound.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/huge_bound)
+execute_process(COMMAND rm -f ${CMAKE_CURRENT_BINARY_DIR}/fifo_thresholds.json)
+execute_process(COMMAND mkfifo ${CMAKE_CURRENT_BINARY_DIR}/fifo_thresholds.json)
+sbv_cli_test(thresholds_fifo 4 "fifo_thresholds.json: is a FIFO" validate ${_ss} --size 16x16 --thresholds ${CMAKE_CURRENT_BINARY_DIR}/fifo_thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/fifo_thresholds)
+sbv_cli_test(thresholds_dev_zero 4 "/dev/zero: is a character device" validate ${_ss} --size 16x16 --thresholds /dev/zero --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/dev_zero)
+sbv_cli_test(candidate_fifo 4 "fifo_thresholds.json: is a FIFO" check ${_ss} --candidate ${CMAKE_CURRENT_BINARY_DIR}/fifo_thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/candidate_fifo)
+sbv_cli_test(merge_fifo 4 "fifo_thresholds.json: is a FIFO" merge ${CMAKE_CURRENT_BINARY_DIR}/fifo_thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/merge_fifo)
+set_tests_properties(cli.thresholds_fifo cli.candidate_fifo cli.merge_fifo PROPERTIES TIMEOUT 20)
+sbv_cli_test(cache_is_a_file 4 "--reference-cache: .* exists and is not a folder" validate ${_ss} --size 16x16 --reference-cache ${_ss} --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/cache_is_a_file)
+sbv_cli_test(image_header_too_large 4 "/images/0: its header says 30000x30000 pixels" info ${PROJECT_SOURCE_DIR}/tests/data/hostile/png_header_30000.gltf)
+sbv_cli_test(data_uri_not_base64 4 "/buffers/0/uri: a data: URI that is not base64" info ${PROJECT_SOURCE_DIR}/tests/data/hostile/data_uri_not_base64.gltf)
+# A run under a 2 GB address-space limit (not in the sanitizer build,
+# whose shadow memory alone takes terabytes of address space).
+if(NOT SBV_SANITIZE)
+  add_test(NAME cli.reference_under_2gb_address_space
+    COMMAND sh -c "ulimit -v 2000000 && exec \"$0\" reference \"$1\" --size 64x64 --out \"$2\"" $<TARGET_FILE:sbv>
+            ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duck-smoke.gltf ${CMAKE_CURRENT_BINARY_DIR}/cli_out/under_2gb)
+  add_test(NAME cli.validate_under_2gb_address_space
+    COMMAND sh -c "ulimit -v 2000000 && exec \"$0\" validate \"$1\" --size 64x64 --out \"$2\"" $<TARGET_FILE:sbv>
+            ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duck-smoke.gltf ${CMAKE_CURRENT_BINARY_DIR}/cli_out/validate_under_2gb)
+endif()
 sbv_cli_test(stress_ok 0 "" stress)
 sbv_cli_test(camera_json 0 "" camera ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duck-smoke.gltf --size 96x64 --json)
 sbv_cli_test(reference_ok 0 "" reference ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --size 32x32 --json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_ref)

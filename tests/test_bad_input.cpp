@@ -187,7 +187,7 @@ TEST(BadInput, DetailTexturesSayWhatIsWrong) {
   expect_error("detail_bad_image", [](Builder& b) {
     add_detail(b);
     b.doc["images"][0]["uri"] = "data:image/png;base64,AAAA";
-  }, "", "image[0]");
+  }, "/images/0", "STB cannot decode");
 }
 
 TEST(BadInput, UnsupportedRequiredExtension) {

@@ -6,6 +6,7 @@
 #include "scene/gltf_load.h"
 #include "test_util.h"
 #include "util/error.h"
+#include "util/version.h"
 
 #include <gtest/gtest.h>
 
@@ -46,12 +47,18 @@ TEST(Shard, RangesCoverEveryFrameOnceAndWarmUpFromTheFramesBefore) {
 // Timings and bookkeeping left out: what two runs must agree on exactly.
 nlohmann::json comparable(nlohmann::json j) {
   if (j.is_object()) {
-    for (const char* k : {"seconds", "render_seconds", "metric_seconds", "shard", "cache"}) j.erase(k);
+    for (const char* k : {"seconds", "render_seconds", "metric_seconds", "shard", "cache", "provenance"}) j.erase(k);
     for (auto& [k, v] : j.items()) v = comparable(v);
   } else if (j.is_array()) {
     for (auto& v : j) v = comparable(v);
   }
   return j;
+}
+
+// What sbv validate records of where results came from (the CLI adds it).
+nlohmann::json test_provenance(const std::string& scene_hash = "0123456789abcdef") {
+  return {{"build", sbv_build_id()}, {"scene", {{"file", "a.gltf"}, {"hash", scene_hash}, {"files", nlohmann::json::array()}}},
+          {"options", {{"text", "sbv validate"}, {"hash", "fedcba9876543210"}}}};
 }
 
 // The flythrough over 8 frames in `count` shards, each with the warm-up the
@@ -65,7 +72,9 @@ nlohmann::json merged_shards(const Scene& scene, ValidateOptions opt, int count,
     o.times.assign(all.begin() + ptrdiff_t(r.first - r.warmup), all.begin() + ptrdiff_t(r.end));
     o.warmup = r.warmup;
     nlohmann::json j = run_validation(scene, o).results;
-    j["shard"] = {{"index", k}, {"count", count}};
+    const std::vector<double> warm(all.begin() + ptrdiff_t(r.first - r.warmup), all.begin() + ptrdiff_t(r.first));
+    j["shard"] = {{"index", k}, {"count", count}, {"frames", {r.first, r.end}}, {"warmup_times", warm}, {"all_times", all}};
+    j["provenance"] = test_provenance();
     files.push_back(ShardFile{"shard" + std::to_string(k) + ".json", j, k});
   }
   return merge_shards(files);
@@ -92,11 +101,15 @@ TEST(Shard, MergedShardsEqualTheWholeRunAndNeedTheirWarmUp) {
 
 TEST(Shard, MergeRefusesMissingDuplicateAndForeignShards) {
   auto shard = [](int k, int n, int size) {
+    nlohmann::json all = nlohmann::json::array();
+    for (int i = 1; i <= n; ++i) all.push_back(double(i));
     nlohmann::json j = {{"schema", "sbv-results/1"}, {"scene", "a.gltf"}, {"times", {double(k)}},
                         {"options", {{"size", {size, size}}, {"times", {double(k)}}, {"metrics", {"pixel"}}, {"methods", {"planar"}}}},
-                        {"reference", {{"frames", nlohmann::json::array()}}},
-                        {"results", {{"planar", {{"frames", nlohmann::json::array()}}}}},
-                        {"shard", {{"index", k}, {"count", n}}}};
+                        {"reference", {{"seconds", 0.0}, {"frames", {nlohmann::json::object()}}}},
+                        {"results", {{"planar", {{"frames", {nlohmann::json::object()}}}}}},
+                        {"shard", {{"index", k}, {"count", n}, {"frames", {k - 1, k}}, {"warmup_times", nlohmann::json::array()},
+                                   {"all_times", all}}},
+                        {"provenance", test_provenance()}};
     return ShardFile{"s" + std::to_string(k) + ".json", j, k};
   };
   auto message = [](std::vector<ShardFile> s) {
@@ -122,6 +135,37 @@ TEST(Shard, MergeRefusesMissingDuplicateAndForeignShards) {
   EXPECT_NE(message({lacking, popping}).find("s1.json: /options/metrics: is [\"pixel\"], expected [\"pixel\",\"popping\"]"),
             std::string::npos)
       << message({lacking, popping});
+  // Shards of another run: other --frames, an edited scene, another
+  // build; and shards whose fields a merge reads are missing or mistyped.
+  ShardFile foreign = shard(2, 2, 8);
+  foreign.j["shard"]["all_times"] = {1.0, 2.5};
+  EXPECT_NE(message({shard(1, 2, 8), foreign}).find("s2.json: /shard/all_times: differs"), std::string::npos) << message({shard(1, 2, 8), foreign});
+  ShardFile shifted = shard(2, 2, 8);
+  shifted.j["times"] = {2.5};
+  shifted.j["options"]["times"] = {2.5};
+  EXPECT_NE(message({shard(1, 2, 8), shifted}).find("s2.json: /times/0: is 2.5, the run's frame 1 is at 2.0"), std::string::npos)
+      << message({shard(1, 2, 8), shifted});
+  ShardFile edited = shard(2, 2, 8);
+  edited.j["provenance"] = test_provenance("aaaaaaaaaaaaaaaa");
+  EXPECT_NE(message({shard(1, 2, 8), edited}).find("s2.json: /provenance/scene/hash: is \"aaaaaaaaaaaaaaaa\""), std::string::npos)
+      << message({shard(1, 2, 8), edited});
+  ShardFile rebuilt = shard(2, 2, 8);
+  rebuilt.j["provenance"]["build"] = "0.0.1+gdeadbeef Debug";
+  EXPECT_NE(message({shard(1, 2, 8), rebuilt}).find("s2.json: /provenance/build"), std::string::npos);
+  ShardFile stringy = shard(2, 2, 8);
+  stringy.j["results"]["planar"]["popping"] = {{"score", "0.5"}, {"where", nullptr}};
+  EXPECT_NE(message({shard(1, 2, 8), stringy}).find("s2.json: /results/planar/popping/score: expected a number, got a string"),
+            std::string::npos)
+      << message({shard(1, 2, 8), stringy});
+  ShardFile short_frames = shard(2, 2, 8);
+  short_frames.j["results"]["planar"]["frames"] = nlohmann::json::array();
+  EXPECT_NE(message({shard(1, 2, 8), short_frames}).find("s2.json: /results/planar/frames: holds 0 frames"), std::string::npos);
+  ShardFile no_frames = shard(2, 2, 8);
+  no_frames.j["results"]["planar"].erase("frames");
+  EXPECT_NE(message({shard(1, 2, 8), no_frames}).find("s2.json: /results/planar/frames: missing"), std::string::npos);
+  ShardFile odd = shard(2, 2, 8);
+  odd.j["reference"]["frames"] = 7;
+  EXPECT_NE(message({shard(1, 2, 8), odd}).find("s2.json: /reference/frames: expected an array, got a number"), std::string::npos);
   const std::string f = test::temp_dir("shard") + "/not_a_shard.json";
   std::ofstream(f) << R"({"schema": "sbv-results/1", "results": {}})";
   try {

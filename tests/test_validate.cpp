@@ -567,7 +567,7 @@ TEST(Output, RunsAreStagedAndLeftoversOfKilledRunsCleaned) {
   const std::string root = test::temp_dir("output");
   const std::string dir = root + "/out";
   const std::string scene = test::source_path("scenes/single-sphere/single-sphere.gltf");
-  make_dirs(dir);
+  ASSERT_EQ(sbv("reference " + scene + " --size 16x16 --out " + dir), 0);  // a folder sbv made
   // What a killed run (pid 999999999 does not exist) leaves behind.
   make_dirs(root + "/.out.staging-999999999");
   write_file_atomic(dir + "/.render.tmp999999999_0.exr", "half");

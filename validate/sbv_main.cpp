@@ -28,7 +28,9 @@
 #include "util/error.h"
 #include "util/heap.h"
 #include "util/json_path.h"
+#include "util/json_read.h"
 #include "util/progress.h"
+#include "util/run_limits.h"
 #include "util/table.h"
 #include "util/version.h"
 
@@ -74,14 +76,20 @@ double g_max_memory_gib = 0.0;
 // headroom (README: Bad input): reference 64 B, render 256 B, validate
 // 1.4 KiB per pixel per method (frames are streamed) plus 64 KiB of results per frame and method.
 void check_memory(double bytes, const std::string& option, const std::string& what) {
-  double limit = g_max_memory_gib * 1073741824.0;
-  if (!(limit > 0)) limit = 0.8 * double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
-  if (bytes > limit) {
-    char msg[256];
-    std::snprintf(msg, sizeof msg, "%s needs about %.1f GiB, more than the limit of %.1f GiB (--max-memory)", what.c_str(),
-                  bytes / 1073741824.0, limit / 1073741824.0);
-    throw sbv::Error({"", option}, msg);
-  }
+  sbv::check_memory(bytes, g_max_memory_gib, {"", option}, what);
+}
+
+// The scene's share of a run's memory: its particles and triangles, once
+// for each of `renders` renderers holding them (a scene over the limit is
+// refused at the scene, not at --size).
+void check_scene_memory(const sbv::Scene& scene, double image_bytes, double renders, const std::string& what) {
+  size_t particles = 0, triangles = 0;
+  for (const auto& ps : scene.particles) particles += ps.positions.size();
+  for (const auto& m : scene.meshes) triangles += m.indices.size() / 3;
+  const double scene_bytes = (double(particles) * sbv::kBytesPerParticle + double(triangles) * sbv::kBytesPerTriangle) * renders;
+  if (scene_bytes > image_bytes)
+    sbv::check_memory(scene_bytes + image_bytes, g_max_memory_gib, {scene.path, ""},
+                      what + " with " + std::to_string(particles) + " particles and " + std::to_string(triangles) + " triangles");
 }
 
 // CLI11 check: a finite number (NaN and infinities are refused).
@@ -107,13 +115,23 @@ int run_info(const InfoArgs& a) {
 }
 
 // Parses "WxH"; throws sbv::Error naming the option.
+// Digits only, no sign, and at most 65536 a side (sscanf's %d wraps
+// 4294967312 to 16).
 void parse_size(const std::string& s, int* w, int* h) {
-  int a = 0, b = 0;
-  char x = 0, extra = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X') || a <= 0 || b <= 0)
-    throw sbv::Error({"", "--size"}, "expected WIDTHxHEIGHT (for example 512x512), got \"" + s + "\"");
-  *w = a;
-  *h = b;
+  const auto bad = [&s] {
+    return sbv::Error({"", "--size"}, "expected WIDTHxHEIGHT with each side 1 to 65536 (for example 512x512), got \"" + sbv::printable(s) + "\"");
+  };
+  const size_t x = s.find_first_of("xX");
+  if (x == std::string::npos) throw bad();
+  long side[2] = {0, 0};
+  const std::string parts[2] = {s.substr(0, x), s.substr(x + 1)};
+  for (int i = 0; i < 2; ++i) {
+    if (parts[i].empty() || parts[i].size() > 6 || parts[i].find_first_not_of("0123456789") != std::string::npos) throw bad();
+    side[i] = std::stol(parts[i]);
+    if (side[i] < 1 || side[i] > 65536) throw bad();
+  }
+  *w = int(side[0]);
+  *h = int(side[1]);
 }
 
 // A fraction of rows done as percent events of `printer`.
@@ -202,7 +220,8 @@ int run_reference(const ReferenceArgs& a, const std::string& out) {
   opt.spheres = sbv::sphere_search(a.spheres);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
-  check_memory(pixels(rv) * 64.0, "--size", "the reference at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
+  check_memory(pixels(rv) * sbv::kReferenceBytesPerPixel, "--size", "the reference at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
+  check_scene_memory(scene, pixels(rv) * sbv::kReferenceBytesPerPixel, 1.0, "the reference");
   sbv::ReferenceStats st;
   sbv::ProgressPrinter progress("reference", g_progress);
   const sbv::ChannelImage img =
@@ -238,7 +257,7 @@ std::vector<double> parse_frames(const std::string& s) {
   double a = 0, b = 0, step = 0;
   char c1 = 0, c2 = 0, extra = 0;
   if (std::sscanf(s.c_str(), "%lf%c%lf%c%lf%c", &a, &c1, &b, &c2, &step, &extra) != 5 || c1 != ':' || c2 != ':' ||
-      !(step > 0) || !(b >= a) || !std::isfinite(a) || !std::isfinite(b))
+      !(step > 0) || !(b >= a) || !std::isfinite(a) || !std::isfinite(b) || !std::isfinite(step))
     throw sbv::Error({"", "--frames"}, "expected START:END:STEP with END >= START and STEP > 0, got \"" + s + "\"");
   const double n = std::floor((b - a) / step + 1e-9) + 1;
   if (n > 100000) throw sbv::Error({"", "--frames"}, "more than 100000 frames");
@@ -262,7 +281,7 @@ void add_splat_options(CLI::App* cmd, RenderArgs* a) {
   cmd->add_option("--upsample", a->splat.upsample, "Particle target upsampling: bilinear (default) or nearest-depth");
   cmd->add_option("--distance-storage", a->splat.distance_storage, "Distance map: float32 (default) or float16");
   cmd->add_option("--target-storage", a->splat.target_storage, "Particle target: float (default), 8bit or half (float16, a GPU's RGBA16F)");
-  cmd->add_option("--fade", a->splat.fade, "Fade distance of the fading methods (soft, depth-fade), scene units (default 0.25)");
+  cmd->add_option("--fade", a->splat.fade, "Fade distance of the fading methods (soft, depth-fade), scene units (default 0.25)")->check(kFinite);
   cmd->add_option("--layers", a->splat.layers,
                   "Particle systems: joint (default: one target, every particle sorted) or separate (one target per system, composited back to front, as the article)");
 }
@@ -297,7 +316,8 @@ int run_render(const RenderArgs& a, const std::string& out) {
   check_backend(a.backend);
   const sbv::Scene scene = sbv::load_gltf(a.view.scene, g_load_limits);
   const ResolvedView rv = resolve_view(scene, a.view);
-  check_memory(pixels(rv) * 256.0, "--size", "rendering at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
+  check_memory(pixels(rv) * sbv::kRenderBytesPerPixel, "--size", "rendering at " + std::to_string(rv.width) + "x" + std::to_string(rv.height));
+  check_scene_memory(scene, pixels(rv) * sbv::kRenderBytesPerPixel, 1.0, "rendering");
   const std::vector<double> times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
   Backend backend;
 #ifdef SBV_HAVE_GL
@@ -545,12 +565,16 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
       throw sbv::Error({"", "--shard"}, "expected K/N (shard K of N, 1-based), got \"" + a.shard + "\"");
     const sbv::ShardRange r = sbv::shard_range(vo.times.size(), k, n, sbv::metrics_history(vo.metrics));
     std::vector<double> warm(vo.times.begin() + ptrdiff_t(r.first - r.warmup), vo.times.begin() + ptrdiff_t(r.first));
-    shard = {{"index", k}, {"count", n}, {"frames", {r.first, r.end}}, {"of_frames", vo.times.size()}, {"warmup_times", warm}};
+    shard = {{"index", k}, {"count", n}, {"frames", {r.first, r.end}}, {"of_frames", vo.times.size()}, {"warmup_times", warm},
+             {"all_times", vo.times}};
     vo.times = std::vector<double>(vo.times.begin() + ptrdiff_t(r.first - r.warmup), vo.times.begin() + ptrdiff_t(r.end));
     vo.warmup = r.warmup;
   }
   sbv::ReferenceCache cache;
   if (!a.reference_cache.empty()) {
+    std::error_code ec;
+    if (std::filesystem::exists(a.reference_cache, ec) && !std::filesystem::is_directory(a.reference_cache, ec))
+      throw sbv::Error({"", "--reference-cache"}, "\"" + sbv::printable(a.reference_cache) + "\" exists and is not a folder");
     cache.dir = a.reference_cache;
     cache.scene_key = sbv::scene_content_hash(a.view.scene, g_load_limits);
     vo.reference_cache = &cache;
@@ -562,6 +586,7 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   check_memory(image_bytes + results_bytes, results_bytes > image_bytes ? "--frames" : "--size",
                "validating " + std::to_string(vo.methods.size()) + " methods at " + std::to_string(rv.width) + "x" +
                    std::to_string(rv.height) + " over " + std::to_string(vo.times.size()) + " frame(s)");
+  check_scene_memory(scene, image_bytes + results_bytes, double(vo.methods.size()) + 1.0, "validating " + std::to_string(vo.methods.size()) + " methods");
   sbv::ProgressPrinter progress("validate", g_progress);
   vo.progress = progress.fn();
   const sbv::ExrProvenance prov = provenance(scene, vo.camera, vo.times[vo.warmup], vo.width, vo.height);
@@ -594,6 +619,7 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   nlohmann::json results = vr.results;
   results["heatmaps"] = write_heat_legends(out, scales, flip);
   if (!shard.is_null()) results["shard"] = shard;
+  results["provenance"] = sbv::run_provenance(a.view.scene, g_load_limits, a.thresholds, g_image_options);
   print_summary(results, vo.methods, a.json ? stderr : stdout);
   return finish_run(results, thresholds, out, a.out, a.junit, a.embed, a.json);
 }
@@ -612,6 +638,8 @@ int run_merge(const MergeArgs& a, const std::string& out) {
   std::vector<sbv::ShardFile> shards;
   for (const std::string& p : a.inputs) shards.push_back(sbv::read_shard(p));
   nlohmann::json merged = sbv::merge_shards(shards);
+  merged["provenance"]["thresholds"] =
+      a.thresholds.empty() ? nlohmann::json(nullptr) : sbv::file_provenance(a.thresholds, sbv::JsonLimits{}.max_bytes);
   // The pictures are the first frame's: shard 1's, copied beside the results.
   const sbv::ShardFile& first = *std::min_element(shards.begin(), shards.end(), [](const sbv::ShardFile& x, const sbv::ShardFile& y) { return x.index < y.index; });
   namespace fs = std::filesystem;
@@ -818,6 +846,9 @@ int run_check(const CheckArgs& a, const std::string& out) {
   std::printf("\n");
   nlohmann::json results = r.results;
   results["heatmaps"] = write_heat_legends(out, scales, r.flip.size() > 0);
+  results["provenance"] = sbv::run_provenance(a.view.scene, g_load_limits, a.thresholds, g_image_options);
+  results["provenance"]["candidates"] = nlohmann::json::array();
+  for (const std::string& f : co.files) results["provenance"]["candidates"].push_back(sbv::file_provenance(f, uint64_t(4) << 30));
   return finish_run(results, thresholds, out, a.out, a.junit, a.embed);
 }
 
@@ -910,7 +941,7 @@ int main(int argc, char** argv) {
   sbv::back_heap_with_huge_pages();
   CLI::App app{"sbv - how wrong is a particle-splatting renderer, where, and at what cost"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("sbv ") + sbv::sbv_version());
+  app.set_version_flag("--version", std::string("sbv ") + sbv::sbv_build_id());
   // Global options are accepted before or after the subcommand.
   app.fallthrough();
 
@@ -955,7 +986,7 @@ int main(int argc, char** argv) {
   val_cmd->add_option("--density", val.density, "Reference density model (default article): " + density_help());
   add_splat_options(val_cmd, &val.render);
   val_cmd->add_option("--ppd", val.ppd, "flip: pixels per degree of the observer (default 67.02: a 0.7 m wide 3840-pixel monitor at 0.7 m)")
-      ->check(CLI::PositiveNumber);
+      ->check(kFinite & CLI::PositiveNumber);
   val_cmd->add_option("--budget-scale", val.budget_scale,
                       "budget: its renders at 1/S of the output: auto (default: the least S giving at most " +
                           std::to_string(sbv::kBudgetAutoRows) + " rows), 1, 2, 4 or 8");
@@ -1033,7 +1064,7 @@ int main(int argc, char** argv) {
   stress_cmd->add_flag("--json", stress_json, "Print JSON rows instead of the table");
 
   app.add_option("--max-memory", g_max_memory_gib, "Refuse runs estimated to need more than this many GiB (default: 80% of physical memory)")
-      ->check(CLI::PositiveNumber);
+      ->check(kFinite & CLI::PositiveNumber);
   app.add_flag("--allow-outside-uris", g_load_limits.allow_outside_uris,
                "Let buffer and image URIs name files outside the scene's folder (default: only data: URIs and files below it)");
   int threads = 0;
@@ -1050,13 +1081,15 @@ int main(int argc, char** argv) {
   for (int i = 0; i < argc; ++i) {
     const std::string arg = argv[i];
     g_command_line += (i ? " " : "") + arg;
-    if (arg == "--out" || arg == "--threads" || arg == "--junit" || arg == "--progress") {
+    if (arg == "--out" || arg == "--threads" || arg == "--junit" || arg == "--progress" || arg == "--shard" || arg == "--reference-cache") {
       ++i;
       if (i < argc) g_command_line += " " + std::string(argv[i]);
       continue;
     }
-    if (arg == "--json" || arg == "--quiet" || arg.rfind("--progress=", 0) == 0 || arg.rfind("--out=", 0) == 0 || arg.rfind("--threads=", 0) == 0 || arg.rfind("--junit=", 0) == 0) continue;
-    g_image_options += (g_image_options.empty() ? "" : " ") + arg;
+    if (arg == "--json" || arg == "--quiet" || arg.rfind("--progress=", 0) == 0 || arg.rfind("--out=", 0) == 0 || arg.rfind("--threads=", 0) == 0 || arg.rfind("--junit=", 0) == 0 ||
+        arg.rfind("--shard=", 0) == 0 || arg.rfind("--reference-cache=", 0) == 0)
+      continue;
+    g_image_options += i == 0 ? std::string("sbv") : " " + arg;  // the same options from any path to sbv
   }
   try {
     app.parse(argc, argv);
@@ -1076,7 +1109,11 @@ int main(int argc, char** argv) {
       v.push_back(s);
       return v;
     };
-    auto staged = [](const std::string& dir, const std::vector<std::string>& inputs, const auto& run) {
+    // Output files beside the folder (--junit) are checked against the
+    // inputs and the folder before any work, as the folder is.
+    auto staged = [](const std::string& dir, const std::vector<std::string>& inputs, const auto& run,
+                     const std::vector<std::pair<std::string, std::string>>& files = {}) {
+      sbv::check_output_paths(dir, inputs, files);
       sbv::OutputRun out(dir, inputs);
       const int rc = run(out.path());
       if (rc == kExitOk || rc == kExitWarning || rc == kExitFailure) out.commit();
@@ -1084,12 +1121,20 @@ int main(int argc, char** argv) {
     };
     if (*ref_cmd) return staged(ref.out, {ref.view.scene}, [&](const std::string& o) { return run_reference(ref, o); });
     if (*render_cmd) return staged(rnd.out, {rnd.view.scene}, [&](const std::string& o) { return run_render(rnd, o); });
-    if (*val_cmd) return staged(val.out, {val.view.scene, val.thresholds, val.reference_cache}, [&](const std::string& o) { return run_validate(val, o); });
-    if (*chk_cmd) return staged(chk.out, {chk.view.scene, chk.candidate, chk.thresholds}, [&](const std::string& o) { return run_check(chk, o); });
-    if (*mrg_cmd) return staged(mrg.out, with(mrg.inputs, mrg.thresholds), [&](const std::string& o) { return run_merge(mrg, o); });
+    if (*val_cmd)
+      return staged(val.out, {val.view.scene, val.thresholds, val.reference_cache}, [&](const std::string& o) { return run_validate(val, o); },
+                    {{"--junit", val.junit}});
+    if (*chk_cmd)
+      return staged(chk.out, {chk.view.scene, chk.candidate, chk.thresholds}, [&](const std::string& o) { return run_check(chk, o); },
+                    {{"--junit", chk.junit}});
+    if (*mrg_cmd)
+      return staged(mrg.out, with(mrg.inputs, mrg.thresholds), [&](const std::string& o) { return run_merge(mrg, o); }, {{"--junit", mrg.junit}});
     if (*par_cmd) return staged(par.out, {par.view.scene}, [&](const std::string& o) { return run_pareto(par, o); });
     if (*sca_cmd) return staged(sca.out, {}, [&](const std::string& o) { return run_scaling(sca, o); });
-    if (*cam_cmd) return run_camera(cam);
+    if (*cam_cmd) {
+      sbv::check_output_paths("", {cam.view.scene}, {{"--particles", cam.particles}});
+      return run_camera(cam);
+    }
     if (*stress_cmd) return run_stress(stress_json);
     if (*methods_cmd) return run_methods(methods_format);
   } catch (const sbv::Error& e) {

@@ -1,5 +1,7 @@
 #include "io/image_io.h"
 
+#include "util/atomic_file.h"
+
 #include "io/image_backend.h"
 #include "util/error.h"
 
@@ -98,9 +100,19 @@ void write_exr_parts(const std::string& path, const std::vector<std::pair<std::s
   image_backend().write_exr_parts(path, parts);
 }
 
-ChannelImage read_image(const std::string& path) { return image_backend().read_image(path); }
+// Images sbv reads (candidates, cache entries) are regular files of at
+// most 4 GiB: a FIFO or device is refused before a decoder opens it.
+constexpr uint64_t kMaxImageFileBytes = uint64_t(4) << 30;
 
-std::string image_attribute(const std::string& path, const std::string& name) { return image_backend().image_attribute(path, name); }
+ChannelImage read_image(const std::string& path) {
+  check_input_file(path, kMaxImageFileBytes);
+  return image_backend().read_image(path);
+}
+
+std::string image_attribute(const std::string& path, const std::string& name) {
+  check_input_file(path, kMaxImageFileBytes);
+  return image_backend().image_attribute(path, name);
+}
 
 float linear_to_srgb(float c) {
   if (!(c > 0.0f)) return 0.0f;

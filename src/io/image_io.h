@@ -19,6 +19,9 @@ struct ExrProvenance {
   double world_to_camera[16] = {};
   double world_to_ndc[16] = {};
   std::string scene, camera, version, options;
+  std::string build;       // sbv_build_id()
+  std::string scene_hash;  // the content hash of the scene and the files it names
+  std::string cache_key;   // a reference-cache entry's key (its hash), or empty
   double time = 0.0;
 };
 

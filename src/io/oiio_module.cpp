@@ -22,7 +22,7 @@ namespace {
 void oiio_write_exr(const std::string& path, const ChannelImage& img, const ExrProvenance* prov) {
   write_atomic_with(path, [&](const std::string& tmp) {
     auto out = OIIO::ImageOutput::create(tmp);
-    if (!out) throw Error({path, ""}, "cannot create an EXR writer: " + OIIO::geterror());
+    if (!out) throw Error({path, ""}, "cannot create an EXR writer: " + OIIO::geterror(), ErrorKind::output);
     OIIO::ImageSpec spec(img.width, img.height, int(img.names.size()), OIIO::TypeDesc::FLOAT);
     spec.channelnames = img.names;
     spec.alpha_channel = -1;
@@ -53,17 +53,20 @@ void oiio_write_exr(const std::string& path, const ChannelImage& img, const ExrP
       spec.attribute("sbv:time", float(prov->time));
       spec.attribute("sbv:version", prov->version);
       spec.attribute("sbv:options", prov->options);
+      spec.attribute("sbv:build", prov->build);
+      if (!prov->scene_hash.empty()) spec.attribute("sbv:scene_hash", prov->scene_hash);
+      if (!prov->cache_key.empty()) spec.attribute("sbv:cache_key", prov->cache_key);
     }
-    if (!out->open(tmp, spec)) throw Error({path, ""}, "cannot open for writing: " + out->geterror());
-    if (!out->write_image(OIIO::TypeDesc::FLOAT, img.data.data())) throw Error({path, ""}, "write failed: " + out->geterror());
-    if (!out->close()) throw Error({path, ""}, "close failed: " + out->geterror());
+    if (!out->open(tmp, spec)) throw Error({path, ""}, "cannot open for writing: " + out->geterror(), ErrorKind::output);
+    if (!out->write_image(OIIO::TypeDesc::FLOAT, img.data.data())) throw Error({path, ""}, "write failed: " + out->geterror(), ErrorKind::output);
+    if (!out->close()) throw Error({path, ""}, "close failed: " + out->geterror(), ErrorKind::output);
   });
 }
 
 void oiio_write_exr_parts(const std::string& path, const std::vector<std::pair<std::string, ChannelImage>>& parts) {
   write_atomic_with(path, [&](const std::string& tmp) {
     auto out = OIIO::ImageOutput::create(tmp);
-    if (!out || !out->supports("multiimage")) throw Error({path, ""}, "cannot create a multi-part EXR writer: " + OIIO::geterror());
+    if (!out || !out->supports("multiimage")) throw Error({path, ""}, "cannot create a multi-part EXR writer: " + OIIO::geterror(), ErrorKind::output);
     std::vector<OIIO::ImageSpec> specs;
     for (const auto& [name, img] : parts) {
       OIIO::ImageSpec spec(img.width, img.height, int(img.names.size()), OIIO::TypeDesc::FLOAT);
@@ -74,13 +77,13 @@ void oiio_write_exr_parts(const std::string& path, const std::vector<std::pair<s
       spec.attribute("DateTime", "");
       specs.push_back(spec);
     }
-    if (!out->open(tmp, int(specs.size()), specs.data())) throw Error({path, ""}, "cannot open for writing: " + out->geterror());
+    if (!out->open(tmp, int(specs.size()), specs.data())) throw Error({path, ""}, "cannot open for writing: " + out->geterror(), ErrorKind::output);
     for (size_t i = 0; i < parts.size(); ++i) {
       if (i > 0 && !out->open(tmp, specs[i], OIIO::ImageOutput::AppendSubimage))
-        throw Error({path, ""}, "cannot append part: " + out->geterror());
-      if (!out->write_image(OIIO::TypeDesc::FLOAT, parts[i].second.data.data())) throw Error({path, ""}, "write failed: " + out->geterror());
+        throw Error({path, ""}, "cannot append part: " + out->geterror(), ErrorKind::output);
+      if (!out->write_image(OIIO::TypeDesc::FLOAT, parts[i].second.data.data())) throw Error({path, ""}, "write failed: " + out->geterror(), ErrorKind::output);
     }
-    if (!out->close()) throw Error({path, ""}, "close failed: " + out->geterror());
+    if (!out->close()) throw Error({path, ""}, "close failed: " + out->geterror(), ErrorKind::output);
   });
 }
 
@@ -133,12 +136,12 @@ std::string oiio_image_attribute(const std::string& path, const std::string& nam
 void oiio_write_png_rgb8(const std::string& path, int width, int height, const std::vector<uint8_t>& px, const std::string& description) {
   write_atomic_with(path, [&](const std::string& tmp) {
     auto out = OIIO::ImageOutput::create(tmp);
-    if (!out) throw Error({path, ""}, "cannot create a PNG writer: " + OIIO::geterror());
+    if (!out) throw Error({path, ""}, "cannot create a PNG writer: " + OIIO::geterror(), ErrorKind::output);
     OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
     spec.attribute("png:compressionLevel", 1);  // previews: fast over small
     if (!description.empty()) spec.attribute("ImageDescription", description);
     if (!out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close())
-      throw Error({path, ""}, "cannot write PNG: " + out->geterror());
+      throw Error({path, ""}, "cannot write PNG: " + out->geterror(), ErrorKind::output);
   });
 }
 

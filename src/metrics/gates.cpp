@@ -2,6 +2,7 @@
 
 #include "util/atomic_file.h"
 #include "util/error.h"
+#include "util/json_read.h"
 #include "util/json_path.h"
 
 #include <algorithm>
@@ -91,13 +92,7 @@ Threshold parse_threshold(const nlohmann::json& t, const std::string& path, cons
 }  // namespace
 
 ThresholdsFile load_thresholds(const std::string& path, const GateCatalog& cat) {
-  const std::string text = read_file(path);
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw Error({path, ""}, std::string("not valid JSON: ") + e.what());
-  }
+  const nlohmann::json j = read_json_file(path);
   if (!j.is_object() || !j.contains("thresholds") || !j["thresholds"].is_array())
     throw Error({path, "/thresholds"}, "expected an object with a \"thresholds\" array");
   for (auto it = j.begin(); it != j.end(); ++it)

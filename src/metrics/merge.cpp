@@ -3,6 +3,7 @@
 #include "metrics/validation.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
+#include "util/json_read.h"
 
 #include <algorithm>
 #include <map>
@@ -10,21 +11,75 @@
 
 namespace sbv {
 
+namespace {
+
+// Every field a merge reads, with its type: a shard is refused here,
+// located, rather than met as a library exception mid-merge.
+void check_shard_fields(const ShardFile& s) {
+  const std::string& f = s.path;
+  const nlohmann::json& j = s.j;
+  json_int(json_pointer_at(j, f, "/shard/index"), f, "/shard/index");
+  json_int(json_pointer_at(j, f, "/shard/count"), f, "/shard/count");
+  for (const char* k : {"/shard/frames", "/shard/warmup_times", "/shard/all_times", "/times", "/options/times"}) {
+    const nlohmann::json& a = json_array(json_pointer_at(j, f, k), f, k);
+    for (size_t i = 0; i < a.size(); ++i) json_number(a[i], f, std::string(k) + "/" + std::to_string(i));
+  }
+  if (j["shard"]["frames"].size() != 2) throw Error({f, "/shard/frames"}, "expected [first, end]");
+  json_object(json_pointer_at(j, f, "/options"), f, "/options");
+  const nlohmann::json& metrics = json_array(json_pointer_at(j, f, "/options/metrics"), f, "/options/metrics");
+  for (size_t i = 0; i < metrics.size(); ++i) json_string(metrics[i], f, "/options/metrics/" + std::to_string(i));
+  const nlohmann::json& methods = json_array(json_pointer_at(j, f, "/options/methods"), f, "/options/methods");
+  for (size_t i = 0; i < methods.size(); ++i) json_string(methods[i], f, "/options/methods/" + std::to_string(i));
+  json_number(json_pointer_at(j, f, "/reference/seconds"), f, "/reference/seconds");
+  const nlohmann::json& rf = json_array(json_pointer_at(j, f, "/reference/frames"), f, "/reference/frames");
+  if (rf.size() != j["times"].size())
+    throw Error({f, "/reference/frames"}, "holds " + std::to_string(rf.size()) + " frames, /times " + std::to_string(j["times"].size()));
+  if (j["reference"].contains("cache")) {
+    json_int(json_pointer_at(j, f, "/reference/cache/hits"), f, "/reference/cache/hits");
+    json_int(json_pointer_at(j, f, "/reference/cache/misses"), f, "/reference/cache/misses");
+  }
+  const nlohmann::json& results = json_object(json_pointer_at(j, f, "/results"), f, "/results");
+  for (auto it = results.begin(); it != results.end(); ++it) {
+    const std::string m = json_pointer_append("/results", it.key());
+    json_object(it.value(), f, m);
+    const nlohmann::json& frames = json_array(json_pointer_at(j, f, m + "/frames"), f, m + "/frames");
+    if (frames.size() != j["times"].size())
+      throw Error({f, m + "/frames"}, "holds " + std::to_string(frames.size()) + " frames, /times " + std::to_string(j["times"].size()));
+    for (size_t i = 0; i < frames.size(); ++i) {
+      const std::string fp = m + "/frames/" + std::to_string(i);
+      json_object(frames[i], f, fp);
+      if (frames[i].contains("flip") && frames[i]["flip"].contains("temporal")) {
+        const nlohmann::json& t = json_object(frames[i]["flip"]["temporal"], f, fp + "/flip/temporal");
+        for (auto g = t.begin(); g != t.end(); ++g) json_number(g.value(), f, json_pointer_append(fp + "/flip/temporal", g.key()));
+      }
+    }
+    if (it.value().contains("render_seconds")) json_number(it.value()["render_seconds"], f, m + "/render_seconds");
+    if (it.value().contains("popping")) {
+      json_number(json_pointer_at(j, f, m + "/popping/score"), f, m + "/popping/score");
+      json_pointer_at(j, f, m + "/popping/where");
+    }
+  }
+  const nlohmann::json& prov = json_object(json_pointer_at(j, f, "/provenance"), f, "/provenance");
+  json_string(json_pointer_at(prov, f, "/build"), f, "/provenance/build");
+  json_string(json_pointer_at(prov, f, "/scene/hash"), f, "/provenance/scene/hash");
+  json_string(json_pointer_at(prov, f, "/options/hash"), f, "/provenance/options/hash");
+}
+
+}  // namespace
+
 ShardFile read_shard(const std::string& path) {
-  ShardFile s{path, nlohmann::json::parse(read_file(path), nullptr, false), 0};
-  if (s.j.is_discarded() || !s.j.is_object()) throw Error({path, ""}, "not JSON");
+  ShardFile s{path, read_json_file(path), 0};
+  if (!s.j.is_object()) throw Error({path, ""}, "expected a results.json object");
   if (s.j.value("schema", "") != "sbv-results/1") throw Error({path, "/schema"}, "expected \"sbv-results/1\" (a results.json of sbv validate)");
   if (!s.j.contains("shard") || !s.j["shard"].is_object())
     throw Error({path, "/shard"}, "missing: not the results of a sharded run (sbv validate --shard K/N)");
-  for (const char* k : {"index", "count"})
-    if (!s.j["shard"].contains(k) || !s.j["shard"][k].is_number_integer()) throw Error({path, std::string("/shard/") + k}, "expected an integer");
-  for (const char* k : {"results", "reference", "times"})
-    if (!s.j.contains(k)) throw Error({path, std::string("/") + k}, "missing");
+  check_shard_fields(s);
   s.index = s.j["shard"]["index"].get<int>();
   return s;
 }
 
 nlohmann::json merge_shards(std::vector<ShardFile> shards) {
+  for (const ShardFile& s : shards) check_shard_fields(s);
   std::sort(shards.begin(), shards.end(), [](const ShardFile& a, const ShardFile& b) { return a.index < b.index; });
   const ShardFile& s0 = shards.front();
   const int count = s0.j["shard"]["count"].get<int>();
@@ -46,15 +101,49 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards) {
     if (s.j["scene"] != s0.j["scene"]) throw Error({s.path, "/scene"}, "differs from " + s0.path + "'s");
     if (s.j.value("sbv_version", "") != s0.j.value("sbv_version", ""))
       throw Error({s.path, "/sbv_version"}, "differs from " + s0.path + "'s: every shard must come from one sbv");
+    // What the results came from: one build, one scene's bytes, one set of
+    // image options; and one run's frames.
+    for (const char* p : {"/provenance/build", "/provenance/scene/hash", "/provenance/options/hash"}) {
+      const nlohmann::json& here = s.j.at(nlohmann::json::json_pointer(p));
+      const nlohmann::json& there = s0.j.at(nlohmann::json::json_pointer(p));
+      if (here != there)
+        throw Error({s.path, p}, "is " + here.dump() + ", " + s0.path + " has " + there.dump() + ": shards of different runs" +
+                                     (std::string(p) == "/provenance/scene/hash" ? " (the scene or a file it names changed)" : ""));
+    }
+    if (s.j["shard"]["all_times"] != s0.j["shard"]["all_times"])
+      throw Error({s.path, "/shard/all_times"}, "differs from " + s0.path + "'s: shards of runs over different --frames");
   }
   if (int(shards.size()) != count)
     throw Error({s0.path, "/shard/count"}, std::to_string(count) + " shards, " + std::to_string(shards.size()) + " given");
+  // Each shard's frames are its part of the run's, in order, and together
+  // they are every frame once.
+  {
+    const nlohmann::json& all = s0.j["shard"]["all_times"];
+    size_t next = 0;
+    for (const ShardFile& s : shards) {
+      const nlohmann::json& fr = s.j["shard"]["frames"];
+      const double first = fr[0].get<double>(), end = fr[1].get<double>();
+      if (first != double(next) || end <= first || end > double(all.size()))
+        throw Error({s.path, "/shard/frames"}, "is " + fr.dump() + ", expected to start at frame " + std::to_string(next) + " of " +
+                                                   std::to_string(all.size()));
+      const nlohmann::json& times = s.j["times"];
+      if (times.size() != size_t(end - first))
+        throw Error({s.path, "/times"}, "holds " + std::to_string(times.size()) + " times for frames " + fr.dump());
+      for (size_t i = 0; i < times.size(); ++i)
+        if (times[i] != all[next + i])
+          throw Error({s.path, "/times/" + std::to_string(i)}, "is " + times[i].dump() + ", the run's frame " + std::to_string(next + i) +
+                                                                 " is at " + all[next + i].dump());
+      next = size_t(end);
+    }
+    if (next != all.size()) throw Error({shards.back().path, "/shard/frames"}, "the shards end at frame " + std::to_string(next) + " of " + std::to_string(all.size()));
+  }
 
   nlohmann::json m = s0.j;
   for (const char* k : {"gates", "gate_summary", "pass", "run_differences", "command_line", "shard"}) m.erase(k);
   nlohmann::json times = nlohmann::json::array(), ref_frames = nlohmann::json::array();
   double ref_seconds = 0;
   uint64_t hits = 0, misses = 0;
+  nlohmann::json rejected = nlohmann::json::array();
   bool cached = false;
   std::set<std::string> metrics;
   for (const ShardFile& s : shards) {
@@ -65,6 +154,8 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards) {
       cached = true;
       hits += s.j["reference"]["cache"].value("hits", uint64_t(0));
       misses += s.j["reference"]["cache"].value("misses", uint64_t(0));
+      if (s.j["reference"]["cache"].contains("rejected") && s.j["reference"]["cache"]["rejected"].is_array())
+        for (const auto& r : s.j["reference"]["cache"]["rejected"]) rejected.push_back(r);
     }
     for (const auto& g : s.j["options"]["metrics"]) metrics.insert(g.get<std::string>());
   }
@@ -87,7 +178,7 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards) {
   m["metrics"] = metric_list;
   m["options"]["metrics"] = metric_list;
   m["reference"] = {{"seconds", ref_seconds}, {"frames", ref_frames}};
-  if (cached) m["reference"]["cache"] = {{"hits", hits}, {"misses", misses}};
+  if (cached) m["reference"]["cache"] = {{"hits", hits}, {"misses", misses}, {"rejected", rejected}};
 
   for (auto it = s0.j["results"].begin(); it != s0.j["results"].end(); ++it) {
     const std::string method = it.key();

@@ -9,6 +9,7 @@
 #include "util/error.h"
 #include "scene/gltf_safety.h"
 #include "util/hash.h"
+#include "util/json_read.h"
 #include "util/table.h"
 #include "util/version.h"
 
@@ -589,19 +590,33 @@ std::string cache_file(const ReferenceCache& c, const std::string& key, const ch
 }
 
 // A cached EXR with exactly the reference's channels, put back in their
-// order (EXR files keep channels sorted by name); nothing if the file is
-// missing, its key text differs (a hash collision) or a channel is not there.
-std::optional<ChannelImage> read_cached(const ReferenceCache& c, const std::string& key, int width, int height) {
-  std::ifstream kf(cache_file(c, key, ".key"), std::ios::binary);
-  const std::string stored((std::istreambuf_iterator<char>(kf)), std::istreambuf_iterator<char>());
-  if (stored != key) return std::nullopt;  // missing, or another key with the same hash
+// order (EXR files keep channels sorted by name). Nothing where the key
+// file is missing or holds another key (a hash collision); an entry whose
+// EXR does not carry this key, this scene hash and this build in its own
+// header, or lacks a channel, is a miss noted in c.rejected. A key or
+// image that is not a regular file is refused (read_input_file).
+std::optional<ChannelImage> read_cached(ReferenceCache& c, const std::string& key, int width, int height) {
+  const std::string key_path = cache_file(c, key, ".key"), exr_path = cache_file(c, key, ".exr");
+  std::error_code ec;
+  if (!std::filesystem::exists(std::filesystem::symlink_status(key_path, ec))) return std::nullopt;
+  const std::string stored = read_input_file(key_path, 4096);
+  if (stored != key) return std::nullopt;  // another key with the same hash
+  auto reject = [&](const std::string& why) -> std::optional<ChannelImage> {
+    c.rejected.push_back(exr_path + ": " + why);
+    return std::nullopt;
+  };
+  if (!std::filesystem::exists(std::filesystem::symlink_status(exr_path, ec))) return reject("missing beside its key");
+  const std::string quoted_key = "\"" + fnv1a_hex(key) + "\"";
+  if (image_attribute(exr_path, "sbv:cache_key") != quoted_key) return reject("its header holds another key (not the image of this key)");
+  if (image_attribute(exr_path, "sbv:scene_hash") != "\"" + c.scene_key + "\"") return reject("made from another scene");
+  if (image_attribute(exr_path, "sbv:build") != "\"" + std::string(sbv_build_id()) + "\"") return reject("made by another sbv build");
   ChannelImage in;
   try {
-    in = read_image(cache_file(c, key, ".exr"));
-  } catch (const Error&) {
-    return std::nullopt;
+    in = read_image(exr_path);
+  } catch (const Error& e) {
+    return reject(e.detail());
   }
-  if (in.width != width || in.height != height) return std::nullopt;
+  if (in.width != width || in.height != height) return reject("its size differs from the key's");
   const int n = kReferenceChannelCount;
   ChannelImage out;
   out.width = width;
@@ -610,7 +625,7 @@ std::optional<ChannelImage> read_cached(const ReferenceCache& c, const std::stri
   std::vector<int> from;
   for (const std::string& name : out.names) {
     from.push_back(in.channel(name));
-    if (from.back() < 0) return std::nullopt;
+    if (from.back() < 0) return reject("no channel " + name);
   }
   out.data.resize(size_t(width) * size_t(height) * size_t(n));
   const size_t nin = in.names.size();
@@ -639,9 +654,17 @@ ChannelImage cached_reference(const Scene& scene, const ValidateOptions& opt, co
   if (c) {
     if (!c->dir.empty()) {
       // The image first, then its key: a reader that finds the key finds
-      // the whole image (each file is renamed into place).
-      std::filesystem::create_directories(c->dir);
-      write_exr(cache_file(*c, key, ".exr"), ref);
+      // the whole image (each file is renamed into place), and the image
+      // names its key, scene and build in its own header.
+      ExrProvenance prov;
+      prov.scene = scene.path;
+      prov.time = t;
+      prov.version = sbv_version();
+      prov.build = sbv_build_id();
+      prov.scene_hash = c->scene_key;
+      prov.cache_key = fnv1a_hex(key);
+      make_dirs(c->dir);
+      write_exr(cache_file(*c, key, ".exr"), ref, &prov);
       write_file_atomic(cache_file(*c, key, ".key"), key);
     }
     c->frames[mem_key] = ref;
@@ -819,15 +842,15 @@ std::string fnv1a_hex(const std::string& text) {
   return h.hex();
 }
 
-std::string scene_content_hash(const std::string& path, const LoadLimits& limits) {
+nlohmann::json scene_provenance(const std::string& path, const LoadLimits& limits) {
   // The scene file as the loader reads it, refused as the loader refuses it.
   const SceneFile file = read_scene_file(path, limits);
   preflight(file, limits);
   Fnv1a h;
   h.add(file.bytes.data(), file.bytes.size());
-  const auto json_begin = file.bytes.begin() + ptrdiff_t(file.json_offset);
-  const nlohmann::json j = nlohmann::json::parse(json_begin, json_begin + ptrdiff_t(file.json_size), nullptr, false);
-  if (!j.is_object()) return h.hex();
+  nlohmann::json files = nlohmann::json::array();
+  const char* json_begin = reinterpret_cast<const char*>(file.bytes.data()) + file.json_offset;
+  const nlohmann::json j = parse_json(json_begin, file.json_size, path);
   for (const char* list : {"buffers", "images"}) {
     if (!j.contains(list) || !j[list].is_array()) continue;
     for (size_t i = 0; i < j[list].size(); ++i) {
@@ -837,24 +860,46 @@ std::string scene_content_hash(const std::string& path, const LoadLimits& limits
       if (uri.rfind("data:", 0) == 0) continue;
       h.add(uri);
       // The file as the loader resolves and reads it (read_scene_resource).
+      const std::string pointer = "/" + std::string(list) + "/" + std::to_string(i) + "/uri";
       const std::string rel = uri_decode(uri);
       const std::filesystem::path target =
           std::filesystem::path(rel).is_absolute() ? std::filesystem::path(rel) : std::filesystem::path(file.dir) / rel;
       std::vector<unsigned char> bytes;
       std::string why;
       if (!read_scene_resource(target.string(), file.dir, limits.allow_outside_uris, limits.max_file_bytes, &bytes, &why))
-        throw Error({path, "/" + std::string(list) + "/" + std::to_string(i) + "/uri"}, why);
+        throw Error({path, pointer}, why);
       h.add(bytes.data(), bytes.size());
+      Fnv1a one;
+      one.add(bytes.data(), bytes.size());
+      files.push_back({{"pointer", pointer}, {"uri", uri}, {"bytes", bytes.size()}, {"hash", one.hex()}});
     }
   }
-  return h.hex();
+  return {{"file", path}, {"hash", h.hex()}, {"files", files}};
+}
+
+std::string scene_content_hash(const std::string& path, const LoadLimits& limits) {
+  return scene_provenance(path, limits)["hash"].get<std::string>();
+}
+
+nlohmann::json file_provenance(const std::string& path, uint64_t max_bytes) {
+  const std::string bytes = read_input_file(path, max_bytes);
+  return {{"file", path}, {"hash", fnv1a_hex(bytes)}};
+}
+
+nlohmann::json run_provenance(const std::string& scene, const LoadLimits& limits, const std::string& thresholds,
+                              const std::string& options) {
+  nlohmann::json p = {{"build", sbv_build_id()},
+                      {"scene", scene_provenance(scene, limits)},
+                      {"options", {{"text", options}, {"hash", fnv1a_hex(options)}}}};
+  p["thresholds"] = thresholds.empty() ? nlohmann::json(nullptr) : file_provenance(thresholds, JsonLimits{}.max_bytes);
+  return p;
 }
 
 std::string reference_cache_key(const std::string& scene_key, int camera, double time, int width, int height, int spp,
                                 DensityModel density, bool blend) {
   char b[512];
-  std::snprintf(b, sizeof b, "sbv-reference/1 version=%s scene=%s camera=%d time=%.17g size=%dx%d spp=%d density=%s blend=%d\n",
-                sbv_version(), scene_key.c_str(), camera, time, width, height, spp, density->name, blend ? 1 : 0);
+  std::snprintf(b, sizeof b, "sbv-reference/2 build=%s scene=%s camera=%d time=%.17g size=%dx%d spp=%d density=%s blend=%d\n",
+                sbv_build_id(), scene_key.c_str(), camera, time, width, height, spp, density->name, blend ? 1 : 0);
   return b;
 }
 
@@ -914,7 +959,7 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   if (opt.progress) opt.progress({opt.times.size(), opt.times.size(), "", ""});
   out.results["reference"] = {{"seconds", ref_seconds}, {"frames", ref_frames}};
   if (const ReferenceCache* c = opt.reference_cache; c && !c->dir.empty())
-    out.results["reference"]["cache"] = {{"hits", c->hits}, {"misses", c->misses}};
+    out.results["reference"]["cache"] = {{"hits", c->hits}, {"misses", c->misses}, {"rejected", c->rejected}};
   nlohmann::json per_method = nlohmann::json::object();
   for (size_t mi = 0; mi < runs.size(); ++mi) {
     for (const MetricGroup* g : groups)

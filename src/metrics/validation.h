@@ -81,6 +81,10 @@ struct ReferenceCache {
   std::string dir;        // empty: memory only
   std::string scene_key;  // scene_content_hash of the scene file and what it names
   uint64_t hits = 0, misses = 0;  // disk lookups (memory hits are not counted)
+  // Entries found but not served (an EXR whose embedded key, scene hash or
+  // build differs from its .key, a wrong size or channel set): each
+  // "FILE: why", rendered again and overwritten; results.json lists them.
+  std::vector<std::string> rejected;
 };
 
 // FNV-1a 64 of `text` as 16 hex digits (cache file names).
@@ -93,7 +97,20 @@ std::string fnv1a_hex(const std::string& text);
 // (file and JSON pointer) where the loader would refuse the file.
 std::string scene_content_hash(const std::string& gltf_path, const LoadLimits& limits = {});
 
-// The cache key text of one reference frame: sbv version, scene hash,
+// The same digest with what went into it: {"file", "hash", "files": [{"pointer",
+// "uri", "bytes", "hash"}]} (results.json's provenance.scene).
+nlohmann::json scene_provenance(const std::string& gltf_path, const LoadLimits& limits = {});
+
+// {"file", "hash"} of an input file (a regular file of at most max_bytes).
+nlohmann::json file_provenance(const std::string& path, uint64_t max_bytes);
+
+// results.json's provenance: the build id, the scene's provenance, the
+// thresholds file's (null without one) and the image options' text and
+// hash (README: Provenance).
+nlohmann::json run_provenance(const std::string& scene, const LoadLimits& limits, const std::string& thresholds,
+                              const std::string& options);
+
+// The cache key text of one reference frame: sbv build id, scene hash,
 // camera, time, size, spp, density model, blend channels.
 std::string reference_cache_key(const std::string& scene_key, int camera, double time, int width, int height, int spp,
                                 DensityModel density, bool blend);

@@ -64,15 +64,20 @@ Size image_size(const sbv::Scene& scene, int camera, const py::object& size) {
   }
   const auto wh = size.cast<std::pair<int, int>>();
   if (wh.first < 1 || wh.second < 1 || wh.first > 65536 || wh.second > 65536)
-    throw sbv::Error({"", "--size"}, "expected width and height in 1..65536, got " + std::to_string(wh.first) + "x" +
+    throw sbv::Error({"", "size"}, "expected width and height in 1..65536, got " + std::to_string(wh.first) + "x" +
                                          std::to_string(wh.second));
   return {wh.first, wh.second};
 }
 
 std::vector<double> frame_times(const py::object& times, double time) {
-  if (times.is_none()) return {time};
+  if (times.is_none()) {
+    sbv::check_time(time, "time");
+    return {time};
+  }
+  sbv::check_time(time, "time");
   std::vector<double> t = times.cast<std::vector<double>>();
-  if (t.empty()) throw sbv::Error({"", "--frames"}, "expected at least one time");
+  if (t.empty()) throw sbv::Error({"", "times"}, "expected at least one time");
+  sbv::check_times(t.data(), t.size(), "times");
   return t;
 }
 
@@ -133,6 +138,9 @@ sbv::ChannelImage reference(const sbv::Scene& scene, const py::object& camera, d
   opt.spp = sbv::checked_spp(spp);
   const int cam = camera_index(scene, camera);
   const Size s = image_size(scene, cam, size);
+  sbv::check_time(time, "time");
+  sbv::check_memory(double(s.width) * double(s.height) * sbv::kReferenceBytesPerPixel, 0.0, {"", "size"},
+                    "the reference at " + std::to_string(s.width) + "x" + std::to_string(s.height));
   py::gil_scoped_release unlocked;
   return sbv::render_reference(scene, cam, time, s.width, s.height, opt, nullptr);
 }
@@ -142,6 +150,9 @@ sbv::ChannelImage render(const sbv::Scene& scene, const sbv::SplatSettings& sett
   const sbv::SplatOptions opt = sbv::splat_options(settings);
   const int cam = camera_index(scene, camera);
   const Size s = image_size(scene, cam, size);
+  sbv::check_time(time, "time");
+  sbv::check_memory(double(s.width) * double(s.height) * sbv::kRenderBytesPerPixel, 0.0, {"", "size"},
+                    "rendering at " + std::to_string(s.width) + "x" + std::to_string(s.height));
   py::gil_scoped_release unlocked;
   return sbv::render_splat(scene, cam, time, s.width, s.height, opt, nullptr);
 }
@@ -202,6 +213,11 @@ py::dict validate(const sbv::Scene& scene, const py::object& methods, const py::
   vo.width = s.width;
   vo.height = s.height;
   vo.times = frame_times(times, 0.0);
+  sbv::check_memory(double(s.width) * double(s.height) * sbv::kValidateBytesPerPixelMethod * double(vo.methods.size()) +
+                        sbv::kResultsBytesPerFrameMethod * double(vo.times.size() * vo.methods.size()),
+                    0.0, {"", "size"},
+                    "validating " + std::to_string(vo.methods.size()) + " methods at " + std::to_string(s.width) + "x" +
+                        std::to_string(s.height) + " over " + std::to_string(vo.times.size()) + " frame(s)");
   sbv::ValidateOutput vr = without_gil([&] { return sbv::run_validation(scene, vo); });
   py::dict d = with_verdict(std::move(vr.results), t);
   if (images) {

@@ -904,6 +904,32 @@ bool fs_exists(const std::string& abs, void* user) {
   return (c->allow_outside || inside_folder(abs, c->dir)) && std::filesystem::is_regular_file(abs, ec);
 }
 std::string fs_expand(const std::string& p, void*) { return p; }  // no ~ or $VAR expansion
+// tinygltf's error text as sbv's: its "image[N]" or "buffer[N]" as the
+// JSON pointer /images/N or /buffers/N, each line cut to 160 characters
+// (a message may quote a whole data: URI), the decoder's word for what
+// was wrong kept.
+Error parser_error(const std::string& path, std::string err) {
+  while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
+  std::string pointer;
+  for (const auto& [word, list] : {std::pair<const char*, const char*>{"image[", "/images/"}, {"buffer[", "/buffers/"}}) {
+    const size_t at = err.find(word);
+    if (at == std::string::npos || !pointer.empty()) continue;
+    const size_t num = at + std::strlen(word), close = err.find(']', num);
+    if (close != std::string::npos && close > num && err.find_first_not_of("0123456789", num) == close)
+      pointer = list + err.substr(num, close - num);
+  }
+  std::string shown;
+  for (size_t a = 0, b; a < err.size(); a = b + 1) {
+    b = err.find('\n', a);
+    if (b == std::string::npos) b = err.size();
+    std::string line = err.substr(a, b - a);
+    if (line.size() > 160) line = line.substr(0, 157) + "...";
+    if (!line.empty()) shown += (shown.empty() ? "" : "; ") + line;
+  }
+  if (shown.empty()) shown = "parse failed";
+  return Error({path, pointer}, "not a readable glTF 2.0 file: " + shown);
+}
+
 bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& abs, void* user) {
   const auto* c = static_cast<const FsContext*>(user);
   std::string why;
@@ -942,10 +968,7 @@ Scene load_gltf_memory(const SceneFile& file, const LoadLimits& limits) {
   const bool ok = file.glb ? gltf.LoadBinaryFromMemory(&model, &err, &warn, file.bytes.data(), unsigned(file.bytes.size()), file.dir)
                            : gltf.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(file.bytes.data()),
                                                       unsigned(file.bytes.size()), file.dir);
-  if (!ok) {
-    while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
-    throw Error({path, ""}, "not a readable glTF 2.0 file: " + (err.empty() ? std::string("parse failed") : err));
-  }
+  if (!ok) throw parser_error(path, err);
   if (model.asset.version.rfind("2.", 0) != 0)
     throw Error({path, "/asset/version"}, "expected glTF version 2.x, got \"" + model.asset.version + "\"");
   Scene scene;

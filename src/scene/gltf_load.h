@@ -22,6 +22,7 @@ struct LoadLimits {
   int max_nodes = 1 << 17;                      // 131072 nodes
   size_t max_instances = size_t(1) << 20;       // mesh and particle instances placed by nodes
   bool allow_outside_uris = false;              // buffer/image URIs may leave the scene's folder
+  uint64_t max_image_bytes = uint64_t(1) << 29; // one image decoded (its header's size, 512 MiB: 11585^2 RGBA8)
 };
 
 // Loads `path`. Meshes become triangle lists, POINTS primitives with the

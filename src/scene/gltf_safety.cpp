@@ -1,6 +1,7 @@
 #include "scene/gltf_safety.h"
 
 #include "util/error.h"
+#include "util/json_read.h"
 
 #include <nlohmann/json.hpp>
 
@@ -93,6 +94,88 @@ bool as_integer(const json& v, uint64_t max, uint64_t* out) {
     return false;
   }
   return *out <= max;
+}
+
+// A URI as messages show it: at most 80 characters, control characters
+// escaped (a data: URI may be megabytes long).
+std::string shown_uri(const std::string& uri) {
+  return printable(uri.size() > 80 ? uri.substr(0, 77) + "..." : uri);
+}
+
+// The decoded bytes of a data: URI ("data:[MEDIATYPE];base64,PAYLOAD", the
+// only form glTF uses), or "" and *why. Only the first `want` bytes are
+// decoded (an image's header); *size is the whole decoded length.
+bool decode_data_uri(const std::string& uri, size_t want, std::vector<unsigned char>* out, uint64_t* size, std::string* why) {
+  const size_t comma = uri.find(',');
+  if (comma == std::string::npos) return *why = "a data: URI without the ',' before its data", false;
+  const std::string head = uri.substr(5, comma - 5);
+  if (head.size() < 7 || head.compare(head.size() - 7, 7, ";base64") != 0)
+    return *why = "a data: URI that is not base64 (expected data:MEDIATYPE;base64,...)", false;
+  const size_t n = uri.size() - comma - 1;
+  if (n % 4 != 0) return *why = "its base64 data holds " + std::to_string(n) + " characters, not a multiple of 4", false;
+  auto value = [](unsigned char c) -> int {
+    if (c >= 'A' && c <= 'Z') return c - 'A';
+    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+    if (c >= '0' && c <= '9') return c - '0' + 52;
+    if (c == '+') return 62;
+    if (c == '/') return 63;
+    return -1;
+  };
+  size_t pad = 0;
+  for (size_t i = comma + 1; i < uri.size(); ++i) {
+    const unsigned char c = uri[i];
+    if (c == '=' && i + 2 >= uri.size()) {
+      ++pad;
+      continue;
+    }
+    if (value(c) < 0 || pad)
+      return *why = "its base64 data has the character " + printable(std::string(1, char(c))) + " at offset " + std::to_string(i - comma - 1), false;
+  }
+  *size = uint64_t(n / 4 * 3 - pad);
+  out->clear();
+  for (size_t i = comma + 1; i + 3 < uri.size() && out->size() < want; i += 4) {
+    int v[4];
+    for (int k = 0; k < 4; ++k) v[k] = uri[i + size_t(k)] == '=' ? 0 : value((unsigned char)uri[i + size_t(k)]);
+    const uint32_t w = uint32_t(v[0]) << 18 | uint32_t(v[1]) << 12 | uint32_t(v[2]) << 6 | uint32_t(v[3]);
+    out->push_back((unsigned char)(w >> 16));
+    out->push_back((unsigned char)(w >> 8));
+    out->push_back((unsigned char)w);
+  }
+  if (out->size() > *size) out->resize(size_t(*size));
+  return true;
+}
+
+// Width, height and bytes per pixel once decoded (as tinygltf's decoder
+// gives them: 4 channels, 8 or 16 bits) from a PNG's or JPEG's header;
+// false where the bytes are neither (the decoder then says what it can).
+bool image_header_size(const std::vector<unsigned char>& b, uint64_t* w, uint64_t* h, uint64_t* bytes_per_pixel) {
+  auto be32 = [&](size_t i) { return uint32_t(b[i]) << 24 | uint32_t(b[i + 1]) << 16 | uint32_t(b[i + 2]) << 8 | uint32_t(b[i + 3]); };
+  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G', 0x0d, 0x0a, 0x1a, 0x0a};
+  if (b.size() >= 26 && std::equal(kPng, kPng + 8, b.begin()) && std::equal(b.begin() + 12, b.begin() + 16, "IHDR")) {
+    *w = be32(16);
+    *h = be32(20);
+    *bytes_per_pixel = b[24] == 16 ? 8 : 4;
+    return true;
+  }
+  if (b.size() >= 4 && b[0] == 0xff && b[1] == 0xd8) {
+    for (size_t i = 2; i + 9 < b.size();) {
+      if (b[i] != 0xff) return false;
+      const unsigned char m = b[i + 1];
+      if (m == 0xff) {
+        ++i;
+        continue;
+      }
+      const size_t len = size_t(b[i + 2]) << 8 | b[i + 3];
+      if (m >= 0xc0 && m <= 0xcf && m != 0xc4 && m != 0xc8 && m != 0xcc) {
+        *h = uint64_t(b[i + 5]) << 8 | b[i + 6];
+        *w = uint64_t(b[i + 7]) << 8 | b[i + 8];
+        *bytes_per_pixel = 4;
+        return true;
+      }
+      i += 2 + len;
+    }
+  }
+  return false;
 }
 
 uint32_t le32(const unsigned char* p) { return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24; }
@@ -202,7 +285,14 @@ struct Checker {
       }
       if (!b["uri"].is_string()) fail(ptr + "/uri", "expected a string");
       const std::string uri = b["uri"].get<std::string>();
-      if (uri.rfind("data:", 0) == 0) continue;
+      if (uri.rfind("data:", 0) == 0) {
+        std::vector<unsigned char> head;
+        uint64_t size = 0;
+        std::string why;
+        if (!decode_data_uri(uri, 0, &head, &size, &why)) fail(ptr + "/uri", why + " (\"" + shown_uri(uri) + "\")");
+        if (size < len[i]) fail(ptr + "/byteLength", "is " + std::to_string(len[i]) + " but its data: URI holds " + std::to_string(size) + " bytes");
+        continue;
+      }
       const uint64_t size = check_uri(uri, ptr + "/uri");
       if (size < len[i]) fail(ptr + "/byteLength", "is " + std::to_string(len[i]) + " but '" + uri_decode(uri) + "' holds " + std::to_string(size) + " bytes");
     }
@@ -237,7 +327,34 @@ struct Checker {
       if (has(im, "uri")) {
         if (!im["uri"].is_string()) fail(ptr + "/uri", "expected a string");
         const std::string uri = im["uri"].get<std::string>();
-        if (uri.rfind("data:", 0) != 0) check_uri(uri, ptr + "/uri");
+        // The header's size, before anything is decoded.
+        std::vector<unsigned char> head;
+        if (uri.rfind("data:", 0) != 0) {
+          check_uri(uri, ptr + "/uri");
+          const std::string rel = uri_decode(uri);
+          const fs::path target = fs::path(rel).is_absolute() ? fs::path(rel) : fs::path(file.dir) / rel;
+          std::string why;
+          uint64_t size = 0;
+          const int fd = open_regular(target.string(), limits.max_file_bytes, &size, &why);
+          if (fd >= 0) {
+            head.resize(size_t(std::min<uint64_t>(size, 1 << 16)));
+            const ssize_t got = ::read(fd, head.data(), head.size());
+            head.resize(got > 0 ? size_t(got) : 0);
+            ::close(fd);
+          }
+        } else {
+          uint64_t size = 0;
+          std::string why;
+          if (!decode_data_uri(uri, 1 << 16, &head, &size, &why)) fail(ptr + "/uri", why + " (\"" + shown_uri(uri) + "\")");
+        }
+        uint64_t w = 0, h = 0, bpp = 0;
+        if (image_header_size(head, &w, &h, &bpp)) {
+          if (w == 0 || h == 0) fail(ptr, "its header says " + std::to_string(w) + "x" + std::to_string(h) + " pixels");
+          if (w > 65536 || h > 65536 || w * h * bpp > limits.max_image_bytes)
+            fail(ptr, "its header says " + std::to_string(w) + "x" + std::to_string(h) + " pixels, " +
+                          std::to_string((w * h * bpp) >> 20) + " MiB decoded, more than sbv's limit of " +
+                          std::to_string(limits.max_image_bytes >> 20) + " MiB for one image");
+        }
       }
     }
   }
@@ -561,8 +678,17 @@ void preflight(const SceneFile& file, const LoadLimits& limits) {
   if (nesting_depth(text, file.json_size, limits.max_json_depth, &where) > limits.max_json_depth)
     throw Error({file.path, ""}, "JSON nests deeper than sbv's limit of " + std::to_string(limits.max_json_depth) +
                                      " levels (at byte " + std::to_string(file.json_offset + where) + ")");
-  const json doc = json::parse(text, text + file.json_size, nullptr, false);
-  if (doc.is_discarded()) throw Error({file.path, ""}, "not a readable glTF 2.0 file: the JSON does not parse");
+  // The one JSON reader (util/json_read.h): syntax errors by line and
+  // column, keys given twice and numbers beyond a double refused, located.
+  JsonLimits jl;
+  jl.max_depth = limits.max_json_depth + 1;  // nesting_depth above has the last word, with its byte offset
+  jl.max_bytes = file.json_size;
+  json doc;
+  try {
+    doc = parse_json(reinterpret_cast<const char*>(text), file.json_size, file.path, jl);
+  } catch (const Error& e) {
+    throw Error(e.where(), "not a readable glTF 2.0 file: " + e.detail());
+  }
   if (!doc.is_object()) throw Error({file.path, ""}, "not a readable glTF 2.0 file: expected a JSON object at the top");
   const Checker c{file, limits, doc};
   c.shapes();

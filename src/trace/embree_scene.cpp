@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <mutex>
+#include <new>
 #include <string>
 
 namespace sbv {
@@ -18,19 +19,42 @@ struct EmbreeDevice::State {
   RTCDevice device = nullptr;
   mutable std::mutex mutex;
   std::string first_error;  // recorded by the callback, thrown by check()
+  bool out_of_memory = false;
 };
 
 namespace {
+// Embree's error codes in words (rtcore_device.h).
+const char* embree_error_words(RTCError code) {
+  switch (code) {
+    case RTC_ERROR_NONE: return "no error";
+    case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
+    case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
+    case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
+    case RTC_ERROR_UNSUPPORTED_CPU: return "this CPU is not supported (Embree 3 needs SSE2)";
+    case RTC_ERROR_CANCELLED: return "cancelled";
+    default: return "unknown error";
+  }
+}
+
 void record_error(void* user, RTCError code, const char* msg) {
   auto* s = static_cast<EmbreeDevice::State*>(user);
   std::lock_guard<std::mutex> lock(s->mutex);
-  if (s->first_error.empty()) s->first_error = "Embree error " + std::to_string(int(code)) + ": " + (msg ? msg : "");
+  if (s->first_error.empty())
+    s->first_error = std::string("Embree: ") + embree_error_words(code) + (msg && *msg ? std::string(" (") + msg + ")" : "");
+  if (code == RTC_ERROR_OUT_OF_MEMORY) s->out_of_memory = true;
 }
 }  // namespace
 
 EmbreeDevice::EmbreeDevice() : state_(std::make_unique<State>()) {
   state_->device = rtcNewDevice(nullptr);
-  if (!state_->device) throw Error({"", "embree"}, "cannot create an Embree device (error " + std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
+  if (!state_->device) {
+    // Out of memory (an address-space limit too small for Embree's thread
+    // pools) is what `new` would have thrown; anything else is the input's
+    // or the machine's, said in words.
+    const RTCError code = rtcGetDeviceError(nullptr);
+    if (code == RTC_ERROR_OUT_OF_MEMORY) throw std::bad_alloc();
+    throw Error({"", "embree"}, std::string("cannot create an Embree device: ") + embree_error_words(code));
+  }
   rtcSetDeviceErrorFunction(state_->device, record_error, state_.get());
 }
 
@@ -44,6 +68,7 @@ void* EmbreeDevice::handle() const { return state_->device; }
 
 void EmbreeDevice::check(const char* step) const {
   std::lock_guard<std::mutex> lock(state_->mutex);
+  if (state_->out_of_memory) throw std::bad_alloc();
   if (!state_->first_error.empty()) throw Error({"", std::string("embree/") + step}, state_->first_error);
 }
 

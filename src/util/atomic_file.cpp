@@ -12,7 +12,9 @@
 #include <fstream>
 #include <sstream>
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace sbv {
@@ -74,20 +76,54 @@ bool left_by_dead_process(const std::string& name, const std::string& prefix) {
 }
 }  // namespace
 
+namespace {
+// Whether `inner` is `outer` or below it, both made absolute and free of
+// "..", links resolved as far as they exist.
+bool same_or_below(const std::string& outer, const std::string& inner) {
+  std::error_code ec;
+  const fs::path o = fs::weakly_canonical(fs::absolute(outer, ec), ec);
+  const fs::path i = fs::weakly_canonical(fs::absolute(inner, ec), ec);
+  auto oe = o.end();
+  if (!o.empty() && o.filename().empty()) --oe;  // a trailing "/"
+  const auto mismatch = std::mismatch(o.begin(), oe, i.begin(), i.end());
+  return mismatch.first == oe;
+}
+}  // namespace
+
+const char* const kOutputMarker = ".sbv-output";
+
+void check_output_paths(const std::string& out_dir, const std::vector<std::string>& inputs,
+                        const std::vector<std::pair<std::string, std::string>>& outputs) {
+  for (const auto& [option, path] : outputs) {
+    if (path.empty()) continue;
+    for (const std::string& in : inputs)
+      if (!in.empty() && same_or_below(path, in))
+        throw Error({"", option}, "\"" + printable(path) + "\" is \"" + printable(in) +
+                                      "\", which this run reads; writing it would destroy the input: name another file");
+    if (!out_dir.empty() && same_or_below(out_dir, path))
+      throw Error({"", option}, "\"" + printable(path) + "\" is inside --out \"" + printable(out_dir) +
+                                    "\", which the run replaces whole when it finishes: write it outside that folder");
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) throw Error({"", option}, "\"" + printable(path) + "\" is a folder; expected a file name");
+  }
+}
+
 OutputRun::OutputRun(const std::string& dir, const std::vector<std::string>& inputs) : dir_(dir) {
   fs::path d(dir);
   if (d.filename().empty()) d = d.parent_path();  // "out/" -> "out"
   dir_ = d.string();
   std::error_code ec;
-  const fs::path out_abs = fs::weakly_canonical(fs::absolute(d, ec), ec);
   for (const std::string& in : inputs) {
     if (in.empty()) continue;
-    const fs::path p = fs::weakly_canonical(fs::absolute(in, ec), ec);
-    const auto mismatch = std::mismatch(out_abs.begin(), out_abs.end(), p.begin(), p.end());
-    if (mismatch.first == out_abs.end())  // the folder itself or inside it
+    if (same_or_below(dir_, in))  // the folder itself or inside it
       throw Error({"", "--out"}, "the folder \"" + printable(dir_) + "\" holds \"" + printable(in) +
                                       "\", which this run reads and its results would replace; write them to another folder");
   }
+  // Only a folder sbv made is replaced: one that holds anything but its
+  // marker is someone's, and stays as it is.
+  if (fs::is_directory(d, ec) && !fs::is_empty(d, ec) && !fs::is_regular_file(d / kOutputMarker, ec))
+    throw Error({"", "--out"}, "the folder \"" + printable(dir_) + "\" is not empty and was not made by sbv (it has no " + kOutputMarker +
+                                   "); sbv replaces only its own output folders: name a new or empty folder, or move this one away");
   const fs::path parent = d.parent_path().empty() ? fs::path(".") : d.parent_path();
   const std::string name = d.filename().string();
   if (fs::exists(d, ec) && !fs::is_directory(d, ec))
@@ -112,9 +148,10 @@ OutputRun::OutputRun(const std::string& dir, const std::vector<std::string>& inp
   fs::remove_all(staging_, ec);
   fs::create_directory(staging_, ec);
   if (ec) throw Error({dir_, ""}, "cannot write the output folder: " + ec.message(), ErrorKind::output);
-  // A probe file: a read-only or full file system fails here, before any work.
-  write_file_atomic(staging_ + "/.probe", "sbv\n");
-  fs::remove(staging_ + "/.probe", ec);
+  // The marker, which also probes the file system: a read-only or full
+  // one fails here, before any work.
+  write_file_atomic(staging_ + "/" + kOutputMarker,
+                    "This folder was written by sbv, which replaces it whole on its next run with this --out.\n");
 }
 
 OutputRun::~OutputRun() {
@@ -149,6 +186,65 @@ std::string read_file(const std::string& path) {
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+namespace {
+// Opens `path` without blocking (O_NONBLOCK: a FIFO with no writer does
+// not hang the open) and checks what it is; returns the descriptor and
+// its size.
+int open_regular(const std::string& path, uint64_t max_bytes, uint64_t* size) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw Error({path, ""}, std::string("cannot open for reading: ") + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const int err = errno;
+    ::close(fd);
+    throw Error({path, ""}, std::string("cannot read: ") + std::strerror(err));
+  }
+  const char* kind = S_ISDIR(st.st_mode)    ? "a folder"
+                     : S_ISFIFO(st.st_mode) ? "a FIFO (named pipe)"
+                     : S_ISCHR(st.st_mode)  ? "a character device"
+                     : S_ISBLK(st.st_mode)  ? "a block device"
+                     : S_ISSOCK(st.st_mode) ? "a socket"
+                     : S_ISREG(st.st_mode)  ? nullptr
+                                            : "not a regular file";
+  if (kind) {
+    ::close(fd);
+    throw Error({path, ""}, std::string("is ") + kind + ", expected a regular file");
+  }
+  if (uint64_t(st.st_size) > max_bytes) {
+    ::close(fd);
+    throw Error({path, ""}, "holds " + std::to_string(uint64_t(st.st_size)) + " bytes, more than sbv reads for this input (" +
+                                std::to_string(max_bytes) + ")");
+  }
+  *size = uint64_t(st.st_size);
+  return fd;
+}
+}  // namespace
+
+uint64_t check_input_file(const std::string& path, uint64_t max_bytes) {
+  uint64_t size = 0;
+  ::close(open_regular(path, max_bytes, &size));
+  return size;
+}
+
+std::string read_input_file(const std::string& path, uint64_t max_bytes) {
+  uint64_t size = 0;
+  const int fd = open_regular(path, max_bytes, &size);
+  std::string out(size_t(size), '\0');
+  size_t got = 0;
+  while (got < out.size()) {
+    const ssize_t n = ::read(fd, &out[got], out.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = errno;
+      ::close(fd);
+      throw Error({path, ""}, n == 0 ? "the file shrank while it was read" : std::string("cannot read: ") + std::strerror(err));
+    }
+    got += size_t(n);
+  }
+  ::close(fd);
+  return out;
 }
 
 }  // namespace sbv

@@ -3,7 +3,9 @@
 // and a failure leaves the previous file untouched.
 #pragma once
 
+#include <cstdint>
 #include <functional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -26,7 +28,8 @@ void write_atomic_with(const std::string& path, const std::function<void(const s
 // The constructor checks that the output can be written before any work
 // starts. Errors are sbv::Error of kind output; a folder that is or holds
 // one of `inputs` (what the run reads, which replacing the folder would
-// delete) is refused first, as an input error at --out.
+// delete), and an existing non-empty folder without kOutputMarker (not
+// sbv's), are refused first, as input errors at --out.
 class OutputRun {
  public:
   explicit OutputRun(const std::string& dir, const std::vector<std::string>& inputs = {});
@@ -42,10 +45,31 @@ class OutputRun {
   bool committed_ = false;
 };
 
+// The file every output folder holds ("made by sbv"): OutputRun replaces
+// an existing non-empty folder only where it is there.
+extern const char* const kOutputMarker;
+
+// Refuses, before any work, an output file (option, path) that is one of
+// the run's inputs, lies inside `out_dir` (replaced whole at the end) or
+// is a folder. Throws sbv::Error of kind input at the option.
+void check_output_paths(const std::string& out_dir, const std::vector<std::string>& inputs,
+                        const std::vector<std::pair<std::string, std::string>>& outputs);
+
 // Creates a folder and its parents; throws sbv::Error on failure.
 void make_dirs(const std::string& dir);
 
 // Reads a whole file; throws sbv::Error if it cannot be read.
 std::string read_file(const std::string& path);
+
+// An input file's size, after checking that `path` is a regular file (a
+// FIFO, device or folder is refused at once, never opened for a blocking
+// read) of at most `max_bytes`. Throws sbv::Error of kind input naming
+// the path.
+uint64_t check_input_file(const std::string& path, uint64_t max_bytes);
+
+// Reads a whole input file with check_input_file's checks, from the same
+// open descriptor (a file swapped for a FIFO after the check still cannot
+// block the read).
+std::string read_input_file(const std::string& path, uint64_t max_bytes);
 
 }  // namespace sbv

@@ -7,6 +7,7 @@
 
 #include <malloc.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 namespace sbv {
@@ -39,7 +40,11 @@ void keep_freed_memory() {
 // On the 4-frame flythrough at 512 x 512 the page faults fall from about
 // 0.36 M to 6 k, the peak unchanged. Where the heap cannot grow, or the
 // kernel has no such pages, nothing changes.
+// Under an address-space limit (ulimit -v) the heap is not grown: 1.75 GiB
+// of a 2 GB limit left Embree no room for its thread pools.
 void back_heap_with_huge_pages() {
+  struct rlimit as {};
+  if (getrlimit(RLIMIT_AS, &as) == 0 && as.rlim_cur != RLIM_INFINITY) return;
   const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
   if (pages <= 0 || page <= 0) return;
   const size_t bytes = std::min<size_t>(size_t(7) << 28, size_t(pages) / 4 * size_t(page));

@@ -230,7 +230,7 @@ class Errors(unittest.TestCase):
                 call()
             if pointer is not None:
                 self.assertEqual(caught.exception.pointer, pointer, str(caught.exception))
-        self.assertEqual(self.cli_error("render", scene_file("single-sphere"), "--method", "nope", "--out", out_dir("errors")),
+        self.assertEqual(self.cli_error("render", scene_file("single-sphere"), "--method", "nope", "--out", out_dir("errors", "render")),
                          "sbv: error: " + str(self._raised(lambda: sbv.render(scene, method="nope"))))
 
     def _raised(self, call):
