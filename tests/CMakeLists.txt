@@ -124,7 +124,7 @@ sbv_cli_test(info_outside_uri 4 "/buffers/0/uri: refers to a file outside the sc
 sbv_cli_test(info_escapes_names 0 "" info ${PROJECT_SOURCE_DIR}/tests/data/hostile/xss_names.gltf)
 sbv_cli_test(validate_memory_refused 4 "--size: validating 7 methods at 16384x16384 over 1 frame.s. needs about" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --size 16384x16384 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/validate_memory_refused)
 sbv_cli_test(validate_frames_refused 4 "--frames: validating 7 methods at 64x64 over 100000 frame.s. needs about" --max-memory 1 validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --size 64x64 --frames 0:99999:1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/validate_frames_refused)
-sbv_cli_test(reference_memory_limit 4 "--size: the reference at 4096x4096 needs about 1.0 GiB, more than the limit of 0.5 GiB" --max-memory 0.5 reference ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --size 4096x4096 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/reference_memory_limit)
+sbv_cli_test(reference_memory_limit 4 "--size: the reference at 4096x4096 needs about 1024.0 MiB, more than the limit of 512.0 MiB" --max-memory 0.5 reference ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --size 4096x4096 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/reference_memory_limit)
 # Thresholds are checked before any work: a run that would take minutes
 # refuses a bad file at once (the timeout proves it).
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_thresholds.json
@@ -150,9 +150,16 @@ sbv_cli_test(thresholds_dev_zero 4 "/dev/zero: is a character device" validate $
 sbv_cli_test(candidate_fifo 4 "fifo_thresholds.json: is a FIFO" check ${_ss} --candidate ${CMAKE_CURRENT_BINARY_DIR}/fifo_thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/candidate_fifo)
 sbv_cli_test(merge_fifo 4 "fifo_thresholds.json: is a FIFO" merge ${CMAKE_CURRENT_BINARY_DIR}/fifo_thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/merge_fifo)
 set_tests_properties(cli.thresholds_fifo cli.candidate_fifo cli.merge_fifo PROPERTIES TIMEOUT 20)
+sbv_cli_test(scene_memory_refused 4 "duck-smoke.gltf: validating 7 methods with 120 particles and 4212 triangles needs about [0-9.]+ MiB, more than the limit of 2.0 MiB" --max-memory 0.001953125 validate ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duck-smoke.gltf --size 1x1 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/scene_memory_refused)
 sbv_cli_test(cache_is_a_file 4 "--reference-cache: .* exists and is not a folder" validate ${_ss} --size 16x16 --reference-cache ${_ss} --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/cache_is_a_file)
 sbv_cli_test(image_header_too_large 4 "/images/0: its header says 30000x30000 pixels" info ${PROJECT_SOURCE_DIR}/tests/data/hostile/png_header_30000.gltf)
 sbv_cli_test(data_uri_not_base64 4 "/buffers/0/uri: a data: URI that is not base64" info ${PROJECT_SOURCE_DIR}/tests/data/hostile/data_uri_not_base64.gltf)
+# A full disk: exit 5 naming the file, nothing half-written (skipped
+# where a tmpfs cannot be mounted).
+add_test(NAME cli.full_disk_is_exit_5
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/full_disk.sh $<TARGET_FILE:sbv> ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duck-smoke.gltf
+          ${CMAKE_CURRENT_BINARY_DIR}/full_disk)
+set_tests_properties(cli.full_disk_is_exit_5 PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL ON)
 # A run under a 2 GB address-space limit (not in the sanitizer build,
 # whose shadow memory alone takes terabytes of address space).
 if(NOT SBV_SANITIZE)

@@ -1,6 +1,7 @@
 #!/bin/sh
 # The whole test suite: a Release build and an ASan+UBSan build, each built
-# and run under ctest, then the loader's libFuzzer target (clang, ASan+UBSan)
+# and run under ctest, then the libFuzzer targets of the loader and the JSON
+# readers (clang, ASan+UBSan)
 # for a bounded time; any failure, sanitizer report or fuzzer finding fails
 # the run.
 # Usage (from the repository root): sh tests/run.sh
@@ -25,8 +26,8 @@ cmake --build build-asan -j"$jobs"
 ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j"$jobs"
 
-echo "== Loader fuzzing (clang, libFuzzer + ASan + UBSan, ${SBV_FUZZ_SECONDS:-60} s)"
+echo "== Fuzzing the loader (${SBV_FUZZ_SECONDS:-60} s) and the JSON readers (30 s): clang, libFuzzer + ASan + UBSan"
 cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSBV_FUZZ=ON \
   -DSBV_FUZZ_SECONDS="${SBV_FUZZ_SECONDS:-60}"
-cmake --build build-fuzz -j"$jobs" --target sbv_fuzz_loader
+cmake --build build-fuzz -j"$jobs" --target sbv_fuzz_loader sbv_fuzz_json
 ctest --test-dir build-fuzz --output-on-failure -L fuzz

@@ -159,6 +159,27 @@ TEST(ReferenceCache, ASwappedImageIsRejectedAndRenderedAgain) {
   EXPECT_EQ(read_json_file(root + "/o5/results.json")["reference"]["cache"]["hits"], 1);
 }
 
+// A cache entry that is a FIFO or a folder is refused at once with its
+// path (a FIFO would block the read forever); the control is the hit above.
+TEST(ReferenceCache, AnEntryThatIsNotAFileIsRefusedAtOnce) {
+  const std::string root = test::temp_dir("cache_fifo");
+  const std::string scene = test::source_path("scenes/single-sphere/single-sphere.gltf");
+  const std::string run = "validate " + scene + " --size 16x16 --methods planar --metrics pixel --quiet --reference-cache " + root + "/c --out ";
+  ASSERT_EQ(test::run_sbv(run + root + "/o1"), 0);
+  std::string key;
+  for (const auto& e : std::filesystem::directory_iterator(root + "/c"))
+    if (e.path().extension() == ".key") key = e.path().string();
+  ASSERT_FALSE(key.empty());
+  std::filesystem::remove(key);
+  ASSERT_EQ(::mkfifo(key.c_str(), 0600), 0);
+  EXPECT_EQ(test::run_sbv(run + root + "/o2"), 4);
+  std::filesystem::remove(key);
+  make_dirs(key);
+  EXPECT_EQ(test::run_sbv(run + root + "/o3"), 4);
+  std::filesystem::remove(key);
+  EXPECT_EQ(test::run_sbv(run + root + "/o4"), 0);  // a plain miss again: rendered and added
+}
+
 // results.json says what it came from: the build, the scene's bytes and
 // every file it names, the options; an edited file changes its hash.
 TEST(Provenance, ResultsNameTheirInputsByContent) {

@@ -617,6 +617,8 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
   if (write_error) std::rethrow_exception(write_error);
   nlohmann::json results = vr.results;
+  for (const std::string& r : cache.rejected)
+    std::fprintf(stderr, "sbv: warning: --reference-cache: %s; rendered again and replaced\n", sbv::printable(r).c_str());
   results["heatmaps"] = write_heat_legends(out, scales, flip);
   if (!shard.is_null()) results["shard"] = shard;
   results["provenance"] = sbv::run_provenance(a.view.scene, g_load_limits, a.thresholds, g_image_options);
@@ -640,6 +642,17 @@ int run_merge(const MergeArgs& a, const std::string& out) {
   nlohmann::json merged = sbv::merge_shards(shards);
   merged["provenance"]["thresholds"] =
       a.thresholds.empty() ? nlohmann::json(nullptr) : sbv::file_provenance(a.thresholds, sbv::JsonLimits{}.max_bytes);
+  // Fraction gates read per-pixel counts that a shard computes only for the
+  // thresholds it was given: shards run without this file cannot be gated
+  // by it (every fraction gate would read "not computed").
+  if (!sbv::fraction_requests(thresholds).empty())
+    for (const sbv::ShardFile& s : shards) {
+      const nlohmann::json& t = s.j["provenance"].value("thresholds", nlohmann::json(nullptr));
+      if (!t.is_object() || t.value("hash", "") != merged["provenance"]["thresholds"]["hash"])
+        throw sbv::Error({"", "--thresholds"}, "its fraction gates need the per-pixel counts each shard computes for them, and " + s.path +
+                                                   " was run " + (t.is_object() ? "with other thresholds" : "without thresholds") +
+                                                   ": run every validate --shard with --thresholds " + a.thresholds);
+    }
   // The pictures are the first frame's: shard 1's, copied beside the results.
   const sbv::ShardFile& first = *std::min_element(shards.begin(), shards.end(), [](const sbv::ShardFile& x, const sbv::ShardFile& y) { return x.index < y.index; });
   namespace fs = std::filesystem;
@@ -1114,7 +1127,7 @@ int main(int argc, char** argv) {
     auto staged = [](const std::string& dir, const std::vector<std::string>& inputs, const auto& run,
                      const std::vector<std::pair<std::string, std::string>>& files = {}) {
       sbv::check_output_paths(dir, inputs, files);
-      sbv::OutputRun out(dir, inputs);
+      sbv::OutputRun out(dir, inputs, "build: " + std::string(sbv::sbv_build_id()) + "\ncommand: " + g_command_line);
       const int rc = run(out.path());
       if (rc == kExitOk || rc == kExitWarning || rc == kExitFailure) out.commit();
       return rc;

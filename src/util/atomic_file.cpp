@@ -108,7 +108,7 @@ void check_output_paths(const std::string& out_dir, const std::vector<std::strin
   }
 }
 
-OutputRun::OutputRun(const std::string& dir, const std::vector<std::string>& inputs) : dir_(dir) {
+OutputRun::OutputRun(const std::string& dir, const std::vector<std::string>& inputs, const std::string& run) : dir_(dir) {
   fs::path d(dir);
   if (d.filename().empty()) d = d.parent_path();  // "out/" -> "out"
   dir_ = d.string();
@@ -151,7 +151,8 @@ OutputRun::OutputRun(const std::string& dir, const std::vector<std::string>& inp
   // The marker, which also probes the file system: a read-only or full
   // one fails here, before any work.
   write_file_atomic(staging_ + "/" + kOutputMarker,
-                    "This folder was written by sbv, which replaces it whole on its next run with this --out.\n");
+                    "This folder was written by sbv, which replaces it whole on its next run with this --out.\n" +
+                        (run.empty() ? std::string() : run + "\n"));
 }
 
 OutputRun::~OutputRun() {

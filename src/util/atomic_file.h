@@ -32,7 +32,8 @@ void write_atomic_with(const std::string& path, const std::function<void(const s
 // sbv's), are refused first, as input errors at --out.
 class OutputRun {
  public:
-  explicit OutputRun(const std::string& dir, const std::vector<std::string>& inputs = {});
+  // `run` names the run in the folder's marker (the command line, the build).
+  explicit OutputRun(const std::string& dir, const std::vector<std::string>& inputs = {}, const std::string& run = "");
   ~OutputRun();
   OutputRun(const OutputRun&) = delete;
   OutputRun& operator=(const OutputRun&) = delete;

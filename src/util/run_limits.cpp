@@ -31,9 +31,12 @@ double memory_limit_bytes(double max_gib) {
 void check_memory(double bytes, double max_gib, const Location& where, const std::string& what) {
   const double limit = memory_limit_bytes(max_gib);
   if (bytes > limit) {
+    // GiB to one decimal, or MiB where the limit is below a GiB.
+    const bool mib = limit < 1073741824.0;
+    const double unit = mib ? 1048576.0 : 1073741824.0;
     char msg[256];
-    std::snprintf(msg, sizeof msg, "%s needs about %.1f GiB, more than the limit of %.1f GiB (--max-memory)", what.c_str(),
-                  bytes / 1073741824.0, limit / 1073741824.0);
+    std::snprintf(msg, sizeof msg, "%s needs about %.1f %s, more than the limit of %.1f %s (--max-memory)", what.c_str(), bytes / unit,
+                  mib ? "MiB" : "GiB", limit / unit, mib ? "MiB" : "GiB");
     throw Error(where, msg);
   }
 }

@@ -233,6 +233,21 @@ class Errors(unittest.TestCase):
         self.assertEqual(self.cli_error("render", scene_file("single-sphere"), "--method", "nope", "--out", out_dir("errors", "render")),
                          "sbv: error: " + str(self._raised(lambda: sbv.render(scene, method="nope"))))
 
+    def test_the_clis_limits_hold_with_its_messages(self):
+        scene = sbv.load(scene_file("single-sphere"))
+        for call, pointer, words in (
+                (lambda: sbv.reference(scene, time=float("nan"), size=(8, 8)), "time", "expected a finite number, got nan"),
+                (lambda: sbv.render(scene, time=float("inf"), size=(8, 8)), "time", "expected a finite number, got inf"),
+                (lambda: sbv.validate(scene, times=[0.0, float("nan")], size=(8, 8)), "times", "expected a finite number"),
+                (lambda: sbv.validate(scene, times=[0.0] * 100001, size=(8, 8)), "times", "more than 100000 frames"),
+                (lambda: sbv.validate(scene, size=(16384, 16384)), "size", "needs about")):
+            with self.subTest(pointer=pointer, words=words), self.assertRaises(sbv.Error) as caught:
+                call()
+            self.assertEqual(caught.exception.pointer, pointer, str(caught.exception))
+            self.assertIn(words, str(caught.exception))
+        # The control: a finite time within the limits renders.
+        self.assertEqual(sbv.reference(scene, time=0.5, size=(8, 8)).width, 8)
+
     def _raised(self, call):
         try:
             call()

@@ -9,6 +9,8 @@ shards) with --cores 2, then
   each frame rendered at least once; after a scene's outputs are deleted,
   the rerun renders no reference (misses = 0);
 * a rerun with nothing changed does nothing;
+* after one scene's camera is edited, exactly that scene's shards and
+  merge (and the index) would run again, none of the other scene's;
 * negative control: one scene's merge against the other's whole run differs.
 
 With --slurm (ctest sweep.slurm): the same sweep through Snakemake's Slurm
@@ -49,7 +51,11 @@ def shard_cache_counts(work, scene):
 
 
 def tiny_config(sbv, src, work):
-    scenes = {s: f"{src}/scenes/{s}/{s}.gltf" for s in ("flythrough", "explosion")}
+    # Copies of the scenes, which the test edits.
+    scenes = {}
+    for s in ("flythrough", "explosion"):
+        shutil.copytree(f"{src}/scenes/{s}", f"{work}/scenes/{s}")
+        scenes[s] = f"{work}/scenes/{s}/{s}.gltf"
     config = {"sbv": sbv, "out": "sweep", "scenes": scenes, "methods": ["spherical", "planar"],
               "metrics": ["pixel", "clipping", "popping"], "size": SIZE, "frames": FRAMES, "shards": 3, "options": {}}
     cfg = f"{work}/config.json"  # JSON is YAML
@@ -92,7 +98,8 @@ def slurm_sweep(sbv, src, work) -> int:
         subprocess.run(["sh", helper, "stop", state])
         shutil.rmtree(state, ignore_errors=True)
         return 77
-    env = dict(os.environ, SLURM_CONF=conf.stdout.strip().splitlines()[-1], USER=os.environ.get("USER", "root"))
+    env = dict(os.environ, SLURM_CONF=conf.stdout.strip().splitlines()[-1])
+    env.pop("USER", None)  # the workflow must not need it
     try:
         run(["snakemake", "--snakefile", f"{src}/report/sweep/Snakefile", "--configfile", cfg, "--directory", work,
              "--profile", f"{src}/report/sweep/profiles/slurm", "--quiet"], env=env)
@@ -148,6 +155,22 @@ def main() -> int:
     dry = subprocess.run(snake + ["--dry-run"], capture_output=True, text=True)
     if "Nothing to be done" not in dry.stdout + dry.stderr:
         failures.append("a rerun with nothing changed would run jobs:\n" + dry.stdout[-2000:])
+    # One scene edited (its camera's yfov): exactly its jobs are out of date.
+    with open(scenes["flythrough"]) as f:
+        doc = json.load(f)
+    doc["cameras"][0]["perspective"]["yfov"] *= 1.01
+    with open(scenes["flythrough"], "w") as f:
+        json.dump(doc, f)
+    dry = subprocess.run(snake + ["--dry-run"], capture_output=True, text=True).stdout
+    jobs = {}
+    for line in dry.splitlines():
+        if line.strip().startswith("wildcards:"):
+            scene = line.split("scene=")[1].split(",")[0] if "scene=" in line else ""
+            jobs[scene] = jobs.get(scene, 0) + 1
+    print(f"after editing flythrough's yfov, jobs to run per scene: {jobs}")
+    if jobs.get("flythrough") != 4 or jobs.get("explosion"):
+        failures.append(f"after editing flythrough, expected its 3 shards and its merge to rerun and nothing of explosion: {jobs}")
+    run(snake + ["--quiet"])
     # The scene's outputs gone: rerun, and every reference comes from the cache.
     shutil.rmtree(f"{work}/sweep/explosion")
     os.remove(f"{work}/sweep/index.html")
