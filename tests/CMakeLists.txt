@@ -145,6 +145,13 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/huge_bound.json
 sbv_cli_test(thresholds_huge_number 4 "huge_bound.json: line 1, column [0-9]+: a number outside the range of a double" validate ${_ss} --size 16x16 --thresholds ${CMAKE_CURRENT_BINARY_DIR}/huge_bound.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/huge_bound)
 execute_process(COMMAND rm -f ${CMAKE_CURRENT_BINARY_DIR}/fifo_thresholds.json)
 execute_process(COMMAND mkfifo ${CMAKE_CURRENT_BINARY_DIR}/fifo_thresholds.json)
+# Nesting 100k deep (a stack overflow before the one JSON reader).
+string(REPEAT "[" 100000 _deep_open)
+string(REPEAT "]" 100000 _deep_close)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/deep_thresholds.json "{\"run\": {\"size\": ${_deep_open}${_deep_close}}, \"thresholds\": []}")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/deep_shard.json "{\"schema\": \"sbv-results/1\", \"x\": ${_deep_open}${_deep_close}}")
+sbv_cli_test(thresholds_deep 4 "deep_thresholds.json: /run/size/0/0.*: nests deeper than sbv's limit of 128 levels" validate ${_ss} --size 16x16 --thresholds ${CMAKE_CURRENT_BINARY_DIR}/deep_thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/deep_thresholds)
+sbv_cli_test(merge_deep 4 "deep_shard.json: /x/0/0.*: nests deeper than sbv's limit of 128 levels" merge ${CMAKE_CURRENT_BINARY_DIR}/deep_shard.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/merge_deep)
 sbv_cli_test(thresholds_fifo 4 "fifo_thresholds.json: is a FIFO" validate ${_ss} --size 16x16 --thresholds ${CMAKE_CURRENT_BINARY_DIR}/fifo_thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/fifo_thresholds)
 sbv_cli_test(thresholds_dev_zero 4 "/dev/zero: is a character device" validate ${_ss} --size 16x16 --thresholds /dev/zero --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/dev_zero)
 sbv_cli_test(candidate_fifo 4 "fifo_thresholds.json: is a FIFO" check ${_ss} --candidate ${CMAKE_CURRENT_BINARY_DIR}/fifo_thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/candidate_fifo)
@@ -334,6 +341,19 @@ if(TARGET sbv_gl)
     ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;render;${_gc};--backend;gl;--out;${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_no_gl43"
     -DEXPECT=4 "-DSTDERR_HAS=--backend: gl: no OpenGL 4.3 core context" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
   set_tests_properties(cli.gl_no_egl_display cli.gl_no_gl43 PROPERTIES LABELS gl)
+  if(SBV_SANITIZE)
+    # The leak check stays on in these processes, with the driver's own
+    # blocks suppressed by library (lsan_gl.supp says why).
+    set(sbv_gl_lsan "ASAN_OPTIONS=abort_on_error=1:detect_leaks=1:fast_unwind_on_malloc=0"
+                    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_gl.supp:print_suppressions=0")
+    set_tests_properties(cli.gl_no_egl_display cli.gl_no_gl43 PROPERTIES ENVIRONMENT "${sbv_gl_lsan}")
+    # Negative control: without the suppressions the same run reports the
+    # driver's block, so the check is live in a GL process.
+    add_test(NAME cli.gl_leak_check_is_live COMMAND ${CMAKE_COMMAND} -E env MESA_GL_VERSION_OVERRIDE=3.3
+      "ASAN_OPTIONS=abort_on_error=0:detect_leaks=1:fast_unwind_on_malloc=0"
+      $<TARGET_FILE:sbv> render ${_gc} --backend gl --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_leak_live)
+    set_tests_properties(cli.gl_leak_check_is_live PROPERTIES LABELS gl PASS_REGULAR_EXPRESSION "LeakSanitizer: detected memory leaks.*libEGL_mesa")
+  endif()
 else()
   sbv_cli_test(gl_not_built 4 "--backend: this sbv was built without the OpenGL backend" render
     ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --backend gl --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_not_built)

@@ -4,10 +4,12 @@
 // wrong one; the camera export reproduces sbv's own rays.
 #include "io/image_io.h"
 #include "metrics/check.h"
+#include "metrics/validation.h"
 #include "scene/camera_export.h"
 #include "scene/gltf_load.h"
 #include "splat/splat.h"
 #include "test_util.h"
+#include "util/version.h"
 
 #include <cstdlib>
 #include <filesystem>
@@ -241,6 +243,8 @@ TEST(Conventions, EveryExrCarriesItsProvenance) {
     EXPECT_NE(image_attribute(path, "sbv:options").find("--size 48x32 --time 0.25"), std::string::npos) << f;
     EXPECT_EQ(image_attribute(path, "sbv:options").find("--out"), std::string::npos) << "the output folder never changes an image";
     EXPECT_FALSE(image_attribute(path, "sbv:version").empty());
+    EXPECT_EQ(image_attribute(path, "sbv:build"), "\"" + std::string(sbv_build_id()) + "\"") << f;
+    EXPECT_EQ(image_attribute(path, "sbv:scene_hash"), "\"" + scene_content_hash(scene) + "\"") << f;
     // worldToCamera: row vectors (p' = p M), so the translation is the last row.
     const std::string w2c = image_attribute(path, "worldToCamera");
     std::vector<double> m;

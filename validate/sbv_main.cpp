@@ -44,6 +44,7 @@
 #include <filesystem>
 #include <functional>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <new>
 #include <thread>
@@ -154,7 +155,7 @@ void write_preview(const std::string& path, const sbv::ChannelImage& img) {
 }
 
 // Provenance of an image sbv writes: the view's matrices, scene, camera,
-// time, version and the command line.
+// time, version, build id, the scene's content hash and the command line.
 sbv::ExrProvenance provenance(const sbv::Scene& scene, int camera, double t, int width, int height) {
   const sbv::View v = sbv::make_view(scene, camera, t, width, height);
   sbv::ExrProvenance p;
@@ -170,6 +171,11 @@ sbv::ExrProvenance provenance(const sbv::Scene& scene, int camera, double t, int
   p.time = t;
   p.version = sbv::sbv_version();
   p.options = g_image_options;
+  p.build = sbv::sbv_build_id();
+  // The scene's content hash, once per scene file (render calls this per frame).
+  static std::map<std::string, std::string> hashes;
+  if (!hashes.count(scene.path)) hashes[scene.path] = sbv::scene_content_hash(scene.path, g_load_limits);
+  p.scene_hash = hashes[scene.path];
   return p;
 }
 

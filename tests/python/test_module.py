@@ -245,6 +245,14 @@ class Errors(unittest.TestCase):
                 call()
             self.assertEqual(caught.exception.pointer, pointer, str(caught.exception))
             self.assertIn(words, str(caught.exception))
+        # A thresholds file nested 100k deep (it crashed the module): a located error.
+        deep = os.path.join(out_dir("limits"), "deep.json")
+        with open(deep, "w") as f:
+            f.write('{"run": {"size": ' + "[" * 100000 + "]" * 100000 + '}, "thresholds": []}')
+        with self.assertRaises(sbv.Error) as caught:
+            sbv.validate(scene, thresholds=deep, size=(8, 8), methods=["planar"], metrics=["pixel"])
+        self.assertIn("nests deeper than sbv's limit of 128 levels", str(caught.exception))
+        self.assertEqual(caught.exception.file, deep)
         # The control: a finite time within the limits renders.
         self.assertEqual(sbv.reference(scene, time=0.5, size=(8, 8)).width, 8)
 
