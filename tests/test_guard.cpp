@@ -94,12 +94,12 @@ TEST(Output, AFolderSbvDidNotMakeIsNeverReplaced) {
   // (the controls), even after a file was added to it.
   make_dirs(root + "/empty");
   EXPECT_EQ(test::run_sbv("reference " + scene + " --size 16x16 --out " + root + "/empty"), 0);
-  EXPECT_TRUE(std::filesystem::exists(root + "/empty/" + kOutputMarker));
+  EXPECT_TRUE(std::filesystem::exists(root + "/empty/" + output_marker()));
   write_file_atomic(root + "/empty/note.txt", "mine");
   EXPECT_EQ(test::run_sbv("reference " + scene + " --size 16x16 --out " + root + "/empty"), 0);
   EXPECT_FALSE(std::filesystem::exists(root + "/empty/note.txt"));
   // The marker is what makes a folder sbv's: without it, refused.
-  std::filesystem::remove(root + "/empty/" + kOutputMarker);
+  std::filesystem::remove(root + "/empty/" + output_marker());
   EXPECT_EQ(test::run_sbv("reference " + scene + " --size 16x16 --out " + root + "/empty"), 4);
   EXPECT_TRUE(std::filesystem::exists(root + "/empty/reference.exr"));
 }

@@ -72,7 +72,8 @@ Candidate adapt_candidate(const ChannelImage& in, const std::string& file, const
   for (const char* c : kContractChannels)
     if (in.channel(c) >= 0) source[c] = c;
   for (const auto& [contract, name] : conv.channels) {
-    if (std::find_if(std::begin(kContractChannels), std::end(kContractChannels), [&](const char* c) { return contract == c; }) ==
+    const std::string& wanted = contract;  // a lambda cannot capture a structured binding before C++20
+    if (std::find_if(std::begin(kContractChannels), std::end(kContractChannels), [&](const char* c) { return wanted == c; }) ==
         std::end(kContractChannels))
       throw Error({"", "--channel"}, "\"" + contract + "\" is not a channel sbv checks; expected A, transmittance, tau, distance, R, G or B");
     if (in.channel(name) < 0) {

@@ -90,7 +90,10 @@ bool same_or_below(const std::string& outer, const std::string& inner) {
 }
 }  // namespace
 
-const char* const kOutputMarker = ".sbv-output";
+// A function, not a global: the util objects are linked into libsbv.so and
+// into the image module, and two definitions of one global are an ODR
+// violation that ASan reports.
+const char* output_marker() { return ".sbv-output"; }
 
 void check_output_paths(const std::string& out_dir, const std::vector<std::string>& inputs,
                         const std::vector<std::pair<std::string, std::string>>& outputs) {
@@ -121,8 +124,8 @@ OutputRun::OutputRun(const std::string& dir, const std::vector<std::string>& inp
   }
   // Only a folder sbv made is replaced: one that holds anything but its
   // marker is someone's, and stays as it is.
-  if (fs::is_directory(d, ec) && !fs::is_empty(d, ec) && !fs::is_regular_file(d / kOutputMarker, ec))
-    throw Error({"", "--out"}, "the folder \"" + printable(dir_) + "\" is not empty and was not made by sbv (it has no " + kOutputMarker +
+  if (fs::is_directory(d, ec) && !fs::is_empty(d, ec) && !fs::is_regular_file(d / output_marker(), ec))
+    throw Error({"", "--out"}, "the folder \"" + printable(dir_) + "\" is not empty and was not made by sbv (it has no " + output_marker() +
                                    "); sbv replaces only its own output folders: name a new or empty folder, or move this one away");
   const fs::path parent = d.parent_path().empty() ? fs::path(".") : d.parent_path();
   const std::string name = d.filename().string();
@@ -150,7 +153,7 @@ OutputRun::OutputRun(const std::string& dir, const std::vector<std::string>& inp
   if (ec) throw Error({dir_, ""}, "cannot write the output folder: " + ec.message(), ErrorKind::output);
   // The marker, which also probes the file system: a read-only or full
   // one fails here, before any work.
-  write_file_atomic(staging_ + "/" + kOutputMarker,
+  write_file_atomic(staging_ + "/" + output_marker(),
                     "This folder was written by sbv, which replaces it whole on its next run with this --out.\n" +
                         (run.empty() ? std::string() : run + "\n"));
 }

@@ -28,7 +28,7 @@ void write_atomic_with(const std::string& path, const std::function<void(const s
 // The constructor checks that the output can be written before any work
 // starts. Errors are sbv::Error of kind output; a folder that is or holds
 // one of `inputs` (what the run reads, which replacing the folder would
-// delete), and an existing non-empty folder without kOutputMarker (not
+// delete), and an existing non-empty folder without output_marker() (not
 // sbv's), are refused first, as input errors at --out.
 class OutputRun {
  public:
@@ -48,7 +48,7 @@ class OutputRun {
 
 // The file every output folder holds ("made by sbv"): OutputRun replaces
 // an existing non-empty folder only where it is there.
-extern const char* const kOutputMarker;
+const char* output_marker();
 
 // Refuses, before any work, an output file (option, path) that is one of
 // the run's inputs, lies inside `out_dir` (replaced whole at the end) or
