@@ -70,12 +70,12 @@ TEST(InputFiles, OnlyRegularFilesAreRead) {
   const std::string fifo = dir + "/fifo.json";
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   // A FIFO with no writer would block a plain read forever.
-  EXPECT_EQ(error_of([&] { read_input_file(fifo, 1 << 20); }), fifo + ": is a FIFO (named pipe), expected a regular file");
-  EXPECT_EQ(error_of([&] { read_json_file(fifo); }), fifo + ": is a FIFO (named pipe), expected a regular file");
-  EXPECT_EQ(error_of([] { read_input_file("/dev/zero", 1 << 20); }), "/dev/zero: is a character device, expected a regular file");
-  EXPECT_EQ(error_of([&] { read_input_file(dir, 1 << 20); }), dir + ": is a folder, expected a regular file");
+  EXPECT_EQ(error_of([&] { read_input_file(fifo, 1 << 20); }), fifo + ": is not a regular file: a FIFO (named pipe)");
+  EXPECT_EQ(error_of([&] { read_json_file(fifo); }), fifo + ": is not a regular file: a FIFO (named pipe)");
+  EXPECT_EQ(error_of([] { read_input_file("/dev/zero", 1 << 20); }), "/dev/zero: is not a regular file: a character device");
+  EXPECT_EQ(error_of([&] { read_input_file(dir, 1 << 20); }), dir + ": is a folder, not a file");
   const std::string big = test::write_temp("big.json", std::string(100, ' ') + "{}");
-  EXPECT_TRUE(has(error_of([&] { read_input_file(big, 64); }), "holds 102 bytes, more than sbv reads for this input (64)"));
+  EXPECT_TRUE(has(error_of([&] { read_input_file(big, 64); }), "holds 102 bytes, more than sbv's limit of 64 bytes for it"));
   // The control: a regular file within the limit reads whole.
   EXPECT_EQ(read_input_file(big, 102).size(), 102u);
   EXPECT_EQ(read_json_file(big), nlohmann::json::object());

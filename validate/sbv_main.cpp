@@ -44,7 +44,6 @@
 #include <filesystem>
 #include <functional>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <new>
 #include <thread>
@@ -156,7 +155,7 @@ void write_preview(const std::string& path, const sbv::ChannelImage& img) {
 
 // Provenance of an image sbv writes: the view's matrices, scene, camera,
 // time, version, build id, the scene's content hash and the command line.
-sbv::ExrProvenance provenance(const sbv::Scene& scene, int camera, double t, int width, int height) {
+sbv::ExrProvenance provenance(const sbv::Scene& scene, const std::string& scene_hash, int camera, double t, int width, int height) {
   const sbv::View v = sbv::make_view(scene, camera, t, width, height);
   sbv::ExrProvenance p;
   const sbv::mat4 ndc = sbv::projection_gl(v) * v.camera_from_world;
@@ -172,10 +171,7 @@ sbv::ExrProvenance provenance(const sbv::Scene& scene, int camera, double t, int
   p.version = sbv::sbv_version();
   p.options = g_image_options;
   p.build = sbv::sbv_build_id();
-  // The scene's content hash, once per scene file (render calls this per frame).
-  static std::map<std::string, std::string> hashes;
-  if (!hashes.count(scene.path)) hashes[scene.path] = sbv::scene_content_hash(scene.path, g_load_limits);
-  p.scene_hash = hashes[scene.path];
+  p.scene_hash = scene_hash;
   return p;
 }
 
@@ -232,7 +228,7 @@ int run_reference(const ReferenceArgs& a, const std::string& out) {
   sbv::ProgressPrinter progress("reference", g_progress);
   const sbv::ChannelImage img =
       sbv::render_reference(scene, rv.camera, a.view.time, rv.width, rv.height, opt, &st, percent_progress(&progress));
-  const sbv::ExrProvenance prov = provenance(scene, rv.camera, a.view.time, rv.width, rv.height);
+  const sbv::ExrProvenance prov = provenance(scene, sbv::scene_content_hash(a.view.scene, g_load_limits), rv.camera, a.view.time, rv.width, rv.height);
   sbv::write_exr(out + "/reference.exr", img, &prov);
   write_preview(out + "/reference.png", img);
   const double mrays = st.seconds > 0 ? st.rays / st.seconds * 1e-6 : 0.0;
@@ -334,6 +330,7 @@ int run_render(const RenderArgs& a, const std::string& out) {
   }
 #endif
   nlohmann::json frames = nlohmann::json::array();
+  const std::string scene_hash = sbv::scene_content_hash(a.view.scene, g_load_limits);
   sbv::ProgressPrinter progress("render", g_progress);
   for (size_t f = 0; f < times.size(); ++f) {
     sbv::SplatStats st;
@@ -341,7 +338,7 @@ int run_render(const RenderArgs& a, const std::string& out) {
     char name[64];
     if (a.frames.empty()) std::snprintf(name, sizeof name, "render");
     else std::snprintf(name, sizeof name, "render_%04zu", f);
-    const sbv::ExrProvenance prov = provenance(scene, rv.camera, times[f], rv.width, rv.height);
+    const sbv::ExrProvenance prov = provenance(scene, scene_hash, rv.camera, times[f], rv.width, rv.height);
     sbv::write_exr(out + "/" + name + ".exr", img, &prov);
     write_preview(out + "/" + name + ".png", img);
     frames.push_back({{"time", times[f]}, {"exr", a.out + "/" + name + ".exr"}, {"seconds", st.seconds},
@@ -576,13 +573,17 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
     vo.times = std::vector<double>(vo.times.begin() + ptrdiff_t(r.first - r.warmup), vo.times.begin() + ptrdiff_t(r.end));
     vo.warmup = r.warmup;
   }
+  // What the results come from, read once before the work: its scene hash
+  // also keys the reference cache and goes into every EXR.
+  const nlohmann::json run_prov = sbv::run_provenance(a.view.scene, g_load_limits, a.thresholds, g_image_options);
+  const std::string scene_hash = run_prov["scene"]["hash"].get<std::string>();
   sbv::ReferenceCache cache;
   if (!a.reference_cache.empty()) {
     std::error_code ec;
     if (std::filesystem::exists(a.reference_cache, ec) && !std::filesystem::is_directory(a.reference_cache, ec))
       throw sbv::Error({"", "--reference-cache"}, "\"" + sbv::printable(a.reference_cache) + "\" exists and is not a folder");
     cache.dir = a.reference_cache;
-    cache.scene_key = sbv::scene_content_hash(a.view.scene, g_load_limits);
+    cache.scene_key = scene_hash;
     vo.reference_cache = &cache;
   }
   // Frames are streamed: images cost per pixel and method once; each frame
@@ -595,7 +596,7 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
   check_scene_memory(scene, image_bytes + results_bytes, double(vo.methods.size()) + 1.0, "validating " + std::to_string(vo.methods.size()) + " methods");
   sbv::ProgressPrinter progress("validate", g_progress);
   vo.progress = progress.fn();
-  const sbv::ExrProvenance prov = provenance(scene, vo.camera, vo.times[vo.warmup], vo.width, vo.height);
+  const sbv::ExrProvenance prov = provenance(scene, scene_hash, vo.camera, vo.times[vo.warmup], vo.width, vo.height);
   // The pictures (all of the first measured frame) and error images on
   // shared scales, written by a thread of their own while the other frames
   // are measured (mostly waiting on the file system, which the frames do
@@ -627,7 +628,7 @@ int run_validate(const ValidateArgs& a, const std::string& out) {
     std::fprintf(stderr, "sbv: warning: --reference-cache: %s; rendered again and replaced\n", sbv::printable(r).c_str());
   results["heatmaps"] = write_heat_legends(out, scales, flip);
   if (!shard.is_null()) results["shard"] = shard;
-  results["provenance"] = sbv::run_provenance(a.view.scene, g_load_limits, a.thresholds, g_image_options);
+  results["provenance"] = run_prov;
   print_summary(results, vo.methods, a.json ? stderr : stdout);
   return finish_run(results, thresholds, out, a.out, a.junit, a.embed, a.json);
 }
@@ -851,8 +852,10 @@ int run_check(const CheckArgs& a, const std::string& out) {
   const sbv::ChannelImage first = sbv::read_image(co.files.front());
   check_memory(double(first.width) * double(first.height) * 256.0, "--candidate",
                "checking a " + std::to_string(first.width) + "x" + std::to_string(first.height) + " candidate");
+  nlohmann::json run_prov = sbv::run_provenance(a.view.scene, g_load_limits, a.thresholds, g_image_options);
   const sbv::CheckOutput r = sbv::run_check(scene, co);
-  const sbv::ExrProvenance prov = provenance(scene, co.camera, co.times.front(), first.width, first.height);
+  const sbv::ExrProvenance prov =
+      provenance(scene, run_prov["scene"]["hash"].get<std::string>(), co.camera, co.times.front(), first.width, first.height);
   sbv::write_exr(out + "/reference.exr", r.reference, &prov);
   write_preview(out + "/reference.png", r.reference);
   HeatScales scales;
@@ -865,9 +868,9 @@ int run_check(const CheckArgs& a, const std::string& out) {
   std::printf("\n");
   nlohmann::json results = r.results;
   results["heatmaps"] = write_heat_legends(out, scales, r.flip.size() > 0);
-  results["provenance"] = sbv::run_provenance(a.view.scene, g_load_limits, a.thresholds, g_image_options);
-  results["provenance"]["candidates"] = nlohmann::json::array();
-  for (const std::string& f : co.files) results["provenance"]["candidates"].push_back(sbv::file_provenance(f, uint64_t(4) << 30));
+  run_prov["candidates"] = nlohmann::json::array();
+  for (const std::string& f : co.files) run_prov["candidates"].push_back(sbv::file_provenance(f, uint64_t(4) << 30));
+  results["provenance"] = run_prov;
   return finish_run(results, thresholds, out, a.out, a.junit, a.embed);
 }
 

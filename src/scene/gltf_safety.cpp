@@ -1,5 +1,6 @@
 #include "scene/gltf_safety.h"
 
+#include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_read.h"
 
@@ -39,44 +40,6 @@ namespace {
 
 // Compression extensions, named as such when required.
 const std::set<std::string> kCompression = {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression"};
-
-// Opens a regular file for reading without ever blocking (a FIFO or a
-// device is refused, not waited on). Returns -1 with *why set.
-int open_regular(const std::string& path, uint64_t max_bytes, uint64_t* size, std::string* why) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
-  if (fd < 0) {
-    *why = errno == ENOENT ? "no such file" : std::string("cannot open: ") + std::strerror(errno);
-    return -1;
-  }
-  struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    *why = S_ISDIR(st.st_mode) ? "is a folder, not a file" : "is not a regular file (a FIFO, device or socket)";
-    return -1;
-  }
-  if (uint64_t(st.st_size) > max_bytes) {
-    ::close(fd);
-    *why = "is larger than sbv's limit of " + std::to_string(max_bytes) + " bytes";
-    return -1;
-  }
-  *size = uint64_t(st.st_size);
-  return fd;
-}
-
-bool read_all(int fd, uint64_t size, std::vector<unsigned char>* out, std::string* why) {
-  out->resize(size_t(size));
-  size_t done = 0;
-  while (done < out->size()) {
-    const ssize_t n = ::read(fd, out->data() + done, out->size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      *why = n < 0 ? std::string("read failed: ") + std::strerror(errno) : "file shrank while being read";
-      return false;
-    }
-    done += size_t(n);
-  }
-  return true;
-}
 
 // A non-negative integer of at most `max` (integral floats accepted, as some
 // JSON writers emit them, up to 2^53); false for anything else.

@@ -192,63 +192,67 @@ std::string read_file(const std::string& path) {
   return ss.str();
 }
 
-namespace {
-// Opens `path` without blocking (O_NONBLOCK: a FIFO with no writer does
-// not hang the open) and checks what it is; returns the descriptor and
-// its size.
-int open_regular(const std::string& path, uint64_t max_bytes, uint64_t* size) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) throw Error({path, ""}, std::string("cannot open for reading: ") + std::strerror(errno));
-  struct stat st {};
-  if (::fstat(fd, &st) != 0) {
-    const int err = errno;
-    ::close(fd);
-    throw Error({path, ""}, std::string("cannot read: ") + std::strerror(err));
+int open_regular(const std::string& path, uint64_t max_bytes, uint64_t* size, std::string* why) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) {
+    *why = errno == ENOENT ? "no such file" : std::string("cannot open: ") + std::strerror(errno);
+    return -1;
   }
-  const char* kind = S_ISDIR(st.st_mode)    ? "a folder"
-                     : S_ISFIFO(st.st_mode) ? "a FIFO (named pipe)"
-                     : S_ISCHR(st.st_mode)  ? "a character device"
-                     : S_ISBLK(st.st_mode)  ? "a block device"
-                     : S_ISSOCK(st.st_mode) ? "a socket"
-                     : S_ISREG(st.st_mode)  ? nullptr
-                                            : "not a regular file";
-  if (kind) {
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
     ::close(fd);
-    throw Error({path, ""}, std::string("is ") + kind + ", expected a regular file");
+    *why = S_ISDIR(st.st_mode)    ? "is a folder, not a file"
+           : S_ISFIFO(st.st_mode) ? "is not a regular file: a FIFO (named pipe)"
+           : S_ISCHR(st.st_mode)  ? "is not a regular file: a character device"
+           : S_ISBLK(st.st_mode)  ? "is not a regular file: a block device"
+           : S_ISSOCK(st.st_mode) ? "is not a regular file: a socket"
+                                  : "is not a regular file";
+    return -1;
   }
   if (uint64_t(st.st_size) > max_bytes) {
     ::close(fd);
-    throw Error({path, ""}, "holds " + std::to_string(uint64_t(st.st_size)) + " bytes, more than sbv reads for this input (" +
-                                std::to_string(max_bytes) + ")");
+    *why = "holds " + std::to_string(uint64_t(st.st_size)) + " bytes, more than sbv's limit of " + std::to_string(max_bytes) +
+           " bytes for it";
+    return -1;
   }
   *size = uint64_t(st.st_size);
   return fd;
 }
-}  // namespace
+
+bool read_all(int fd, uint64_t size, std::vector<unsigned char>* out, std::string* why) {
+  out->resize(size_t(size));
+  size_t done = 0;
+  while (done < out->size()) {
+    const ssize_t n = ::read(fd, out->data() + done, out->size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      *why = n < 0 ? std::string("read failed: ") + std::strerror(errno) : "file shrank while being read";
+      return false;
+    }
+    done += size_t(n);
+  }
+  return true;
+}
 
 uint64_t check_input_file(const std::string& path, uint64_t max_bytes) {
   uint64_t size = 0;
-  ::close(open_regular(path, max_bytes, &size));
+  std::string why;
+  const int fd = open_regular(path, max_bytes, &size, &why);
+  if (fd < 0) throw Error({path, ""}, why);
+  ::close(fd);
   return size;
 }
 
 std::string read_input_file(const std::string& path, uint64_t max_bytes) {
   uint64_t size = 0;
-  const int fd = open_regular(path, max_bytes, &size);
-  std::string out(size_t(size), '\0');
-  size_t got = 0;
-  while (got < out.size()) {
-    const ssize_t n = ::read(fd, &out[got], out.size() - got);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const int err = errno;
-      ::close(fd);
-      throw Error({path, ""}, n == 0 ? "the file shrank while it was read" : std::string("cannot read: ") + std::strerror(err));
-    }
-    got += size_t(n);
-  }
+  std::string why;
+  const int fd = open_regular(path, max_bytes, &size, &why);
+  if (fd < 0) throw Error({path, ""}, why);
+  std::vector<unsigned char> bytes;
+  const bool ok = read_all(fd, size, &bytes, &why);
   ::close(fd);
-  return out;
+  if (!ok) throw Error({path, ""}, why);
+  return std::string(bytes.begin(), bytes.end());
 }
 
 }  // namespace sbv

@@ -62,14 +62,22 @@ void make_dirs(const std::string& dir);
 // Reads a whole file; throws sbv::Error if it cannot be read.
 std::string read_file(const std::string& path);
 
-// An input file's size, after checking that `path` is a regular file (a
-// FIFO, device or folder is refused at once, never opened for a blocking
-// read) of at most `max_bytes`. Throws sbv::Error of kind input naming
-// the path.
+// Opens a regular file for reading without ever blocking (a FIFO or a
+// device is refused, never waited on) and of at most `max_bytes`; its fd
+// and *size, or -1 with *why saying what the path is or why it cannot be
+// opened. The one way sbv opens an input (scenes and the files they name
+// included).
+int open_regular(const std::string& path, uint64_t max_bytes, uint64_t* size, std::string* why);
+
+// Reads `size` bytes of `fd` into *out; false with *why if it cannot.
+bool read_all(int fd, uint64_t size, std::vector<unsigned char>* out, std::string* why);
+
+// An input file's size, after open_regular's checks. Throws sbv::Error of
+// kind input naming the path.
 uint64_t check_input_file(const std::string& path, uint64_t max_bytes);
 
-// Reads a whole input file with check_input_file's checks, from the same
-// open descriptor (a file swapped for a FIFO after the check still cannot
+// Reads a whole input file with open_regular's checks, from the same open
+// descriptor (a file swapped for a FIFO after the check still cannot
 // block the read).
 std::string read_input_file(const std::string& path, uint64_t max_bytes);
 
