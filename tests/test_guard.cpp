@@ -199,5 +199,36 @@ TEST(Provenance, ResultsNameTheirInputsByContent) {
   EXPECT_EQ(p2["files"][1]["hash"], p1["files"][1]["hash"]);  // the control: the image is unchanged
 }
 
+// On every model under scenes/ (real models with external buffers and
+// textures, GLBs, data: URIs): provenance lists exactly the buffer and
+// image files the JSON names, each hashed as its own bytes hash (computed
+// here with the plain reader), and the scene's hash is its content hash.
+TEST(Provenance, EveryModelListsEveryFileItNames) {
+  size_t models = 0, files = 0;
+  for (const std::string& path : test::every_model()) {
+    SCOPED_TRACE(path);
+    const nlohmann::json p = scene_provenance(path);
+    EXPECT_EQ(p["hash"], scene_content_hash(path));
+    size_t expected = 0;
+    if (std::filesystem::path(path).extension() == ".gltf") {
+      const nlohmann::json doc = nlohmann::json::parse(read_file(path));
+      for (const char* list : {"buffers", "images"})
+        if (doc.contains(list))
+          for (const auto& item : doc[list])
+            if (item.contains("uri") && item["uri"].get<std::string>().rfind("data:", 0) != 0) ++expected;
+    }
+    ASSERT_EQ(p["files"].size(), expected);
+    for (const auto& f : p["files"]) {
+      const std::string bytes = read_file((std::filesystem::path(path).parent_path() / f["uri"].get<std::string>()).string());
+      EXPECT_EQ(f["bytes"], bytes.size()) << f["uri"];
+      EXPECT_EQ(f["hash"], fnv1a_hex(bytes)) << f["uri"];
+    }
+    ++models;
+    files += expected;
+  }
+  EXPECT_GT(models, 8u);
+  EXPECT_GT(files, 8u);  // the real models name their buffers and textures
+}
+
 }  // namespace
 }  // namespace sbv
