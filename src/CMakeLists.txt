@@ -126,6 +126,7 @@ set(kSbvPublicHeaders
   sbv.h
   io/image_io.h
   math/math.h
+  math/dd.h
   metrics/check.h metrics/flip.h metrics/gates.h metrics/metrics.h metrics/validation.h
   scene/animation.h scene/camera.h scene/gltf_load.h scene/scene.h scene/scene_info.h
   shade/volume.h

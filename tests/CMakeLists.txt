@@ -22,8 +22,13 @@ add_executable(sbv_tests
   test_shard.cpp
   test_progress.cpp
   test_particle_schema.cpp
-  test_guard.cpp)
-target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_report sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings)
+  test_guard.cpp
+  test_certified.cpp)
+# Boost.Multiprecision (headers only): the 50-digit side of the certified
+# reference's tests, in tests only.
+find_package(Boost 1.74 REQUIRED)
+target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_report sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings
+  Boost::headers)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
 # Under ASan the suite keeps the leak check, with TLS left out of its root

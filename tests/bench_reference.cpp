@@ -49,19 +49,20 @@ void set_rate(benchmark::State& state, size_t rays) {
   state.counters["Mrays"] = benchmark::Counter(double(rays) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// Nearest-hit triangle rays (Embree + double recompute), no particles.
+// Nearest-hit triangle rays (Embree's broad phase, each candidate decided
+// by the watertight test in double), no particles.
 void BM_Triangles(benchmark::State& state, const char* model) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, size_t(state.range(0)));
   const Scene s = load_gltf(source(model));
   const View v = make_view(s, 0, 0.0, kSide, kSide);
   EmbreeDevice dev;
-  TriangleBvh bvh(dev, s, world_from_nodes(s, 0.0), vec3(v.world_from_camera[3]));
+  TriangleBvh bvh(dev, s, scene_pose(s, 0.0), v.eye);
   const std::vector<vec3> rays = camera_rays(v);
   const mat3 rot(v.world_from_camera);
   for (auto _ : state) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t i = r.begin(); i != r.end(); ++i) {
-        SurfaceHit h;
+        NearestSurface h;
         benchmark::DoNotOptimize(bvh.intersect(rot * rays[i], 0.0, &h));
       }
     });

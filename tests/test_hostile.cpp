@@ -58,7 +58,7 @@ const Case kCases[] = {
     {"data_uri_not_base64.gltf", "/buffers/0/uri: a data: URI that is not base64"},
     {"png_header_30000.gltf", "/images/0: its header says 30000x30000 pixels, 3433 MiB decoded, more than sbv's limit of 512 MiB"},
     {"fuzz_glb_length_below_header.glb", "GLB header says 19 bytes, less than the header itself"},
-    {"fuzz_leak_placed_vertex_beyond_1e15.gltf", "/meshes/0/primitives/0: vertex 0 placed by node 0 lies beyond 1e15 of the eye"},
+    {"fuzz_leak_placed_vertex_beyond_1e15.gltf", "/meshes/0/primitives/0: vertex 0 placed by node 0 lies beyond 1e17 of the eye"},
     {"exit3_buffer_uri_is_directory.gltf", "/buffers/0/uri: '.' names the scene's folder, not a file"},
     {"mem_accessor_without_bufferview_134M.gltf", "/accessors/0/count: count 134217728 exceeds"},
     {"mem_particles_without_bufferview_134M.gltf", "/accessors/0/count: count 134217728 exceeds"},

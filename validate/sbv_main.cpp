@@ -37,6 +37,7 @@
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -904,19 +905,32 @@ int run_camera(const CameraArgs& a) {
 }  // namespace
 
 // The numerical stress table: every row of kStressCases, its worst error
-// and its bound; exit 2 (failure) if a row exceeds its bound.
-int run_stress(bool json) {
+// and its bound, then the same row under its planted fault, which must
+// exceed the bound; exit 2 (failure) if a row exceeds its bound or its
+// fault goes unseen. `scenes_dir`: also write each row's glTF file there.
+int run_stress(bool json, const std::string& scenes_dir) {
   nlohmann::json rows = nlohmann::json::array();
   bool ok = true;
-  if (!json) std::printf("%-22s %12s %10s %8s  %s\n", "case", "worst", "bound", "samples", "compared");
+  if (!scenes_dir.empty()) {
+    for (size_t i = 0; i < sbv::kStressCaseCount; ++i) {
+      std::string name = sbv::kStressCases[i].name;
+      for (char& ch : name)
+        if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '-';
+      sbv::write_file_atomic(scenes_dir + "/" + name + ".gltf", sbv::kStressCases[i].scene());
+    }
+  }
+  if (!json) std::printf("%-22s %10s %9s %7s  %-19s %10s  %s\n", "case", "worst", "bound", "samples", "planted fault", "its worst", "compared");
   for (size_t i = 0; i < sbv::kStressCaseCount; ++i) {
     const sbv::StressCase& c = sbv::kStressCases[i];
-    const sbv::StressResult r = c.run();
-    const bool pass = r.worst <= c.bound;
-    ok &= pass;
-    rows.push_back({{"case", c.name}, {"worst", r.worst}, {"bound", c.bound}, {"samples", r.samples}, {"what", c.what}, {"pass", pass}});
+    const sbv::StressResult r = c.run(sbv::Fault::none);
+    const sbv::StressResult f = c.run(c.fault);
+    const bool pass = r.worst <= c.bound, caught = f.worst > c.bound;
+    ok &= pass && caught;
+    rows.push_back({{"case", c.name}, {"worst", r.worst}, {"bound", c.bound}, {"samples", r.samples}, {"what", c.what}, {"pass", pass},
+                    {"fault", sbv::to_string(c.fault)}, {"fault_worst", f.worst}, {"fault_caught", caught}});
     if (!json)
-      std::printf("%-22s %12.3g %10.3g %8zu  %s%s\n", c.name, r.worst, c.bound, r.samples, c.what, pass ? "" : "  EXCEEDED");
+      std::printf("%-22s %10.3g %9.3g %7zu  %-19s %10.3g  %s%s%s\n", c.name, r.worst, c.bound, r.samples, sbv::to_string(c.fault), f.worst,
+                  c.what, pass ? "" : "  EXCEEDED", caught ? "" : "  FAULT NOT CAUGHT");
   }
   if (json) std::printf("%s\n", rows.dump(1).c_str());
   return ok ? kExitOk : kExitFailure;
@@ -1084,6 +1098,9 @@ int main(int argc, char** argv) {
   bool stress_json = false;
   CLI::App* stress_cmd = app.add_subcommand("stress", "Numerical stress table of the exact reference: worst relative error per case against long double, and its bound; exit 2 if one is exceeded");
   stress_cmd->add_flag("--json", stress_json, "Print JSON rows instead of the table");
+  std::string stress_scenes;
+  stress_cmd->add_option("--scenes", stress_scenes, "Also write each row's glTF file into this existing folder (for `sbv reference`)")
+      ->check(CLI::ExistingDirectory);
 
   app.add_option("--max-memory", g_max_memory_gib, "Refuse runs estimated to need more than this many GiB (default: 80% of physical memory)")
       ->check(kFinite & CLI::PositiveNumber);
@@ -1157,7 +1174,7 @@ int main(int argc, char** argv) {
       sbv::check_output_paths("", {cam.view.scene}, {{"--particles", cam.particles}});
       return run_camera(cam);
     }
-    if (*stress_cmd) return run_stress(stress_json);
+    if (*stress_cmd) return run_stress(stress_json, stress_scenes);
     if (*methods_cmd) return run_methods(methods_format);
   } catch (const sbv::Error& e) {
     // Library errors name the field; the front end names the option.

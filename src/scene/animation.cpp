@@ -4,13 +4,12 @@
 
 namespace sbv {
 
-mat4 local_transform(const Node& node) {
-  if (node.has_matrix) return node.matrix;
-  mat4 t = glm::translate(mat4(1.0), node.translation);
-  mat4 r = glm::mat4_cast(node.rotation);
-  mat4 s = glm::scale(mat4(1.0), node.scale);
-  return t * r * s;
+DAffine local_daffine(const Node& node) {
+  if (node.has_matrix) return to_daffine(node.matrix);
+  return trs_daffine(node.translation, node.rotation, node.scale);
 }
+
+mat4 local_transform(const Node& node) { return local_daffine(node).value(); }
 
 namespace {
 // Cubic Hermite basis, glTF 2.0 spec appendix C.
@@ -94,8 +93,12 @@ Pose scene_pose(const Scene& scene, double t) {
   Pose pose;
   pose.weights.resize(nodes.size());
   for (size_t i = 0; i < nodes.size(); ++i) pose.weights[i] = std::move(nodes[i].weights);
-  std::vector<mat4>& world = pose.world;
-  world.assign(nodes.size(), mat4(1.0));
+  // Composed in double-double (math/dd.h), then rounded: a child's large
+  // translation under a rotated parent keeps its precision, so that
+  // eye-relative placement is exact at any magnitude (docs/design.md,
+  // "Placement relative to the eye").
+  std::vector<DAffine>& world_dd = pose.world_dd;
+  world_dd.assign(nodes.size(), DAffine());
   std::vector<char> done(nodes.size(), 0);
   // Parents are resolved first through an explicit stack (no recursion
   // depth limit on deep hierarchies; the loader rejects cycles).
@@ -105,10 +108,12 @@ Pose scene_pose(const Scene& scene, double t) {
     for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
       const int n = *it;
       const int p = nodes[n].parent;
-      world[n] = (p >= 0 ? world[p] : mat4(1.0)) * local_transform(nodes[n]);
+      world_dd[n] = p >= 0 ? compose(world_dd[p], local_daffine(nodes[n])) : local_daffine(nodes[n]);
       done[n] = 1;
     }
   }
+  pose.world.resize(nodes.size());
+  for (size_t i = 0; i < nodes.size(); ++i) pose.world[i] = world_dd[i].value();
   return pose;
 }
 

@@ -1,6 +1,7 @@
 // Node transforms at a time t, with glTF animations applied.
 #pragma once
 
+#include "math/dd.h"
 #include "scene/scene.h"
 
 #include <vector>
@@ -9,6 +10,8 @@ namespace sbv {
 
 // The node's local transform from its TRS (or matrix), no animation.
 mat4 local_transform(const Node& node);
+// The same in double-double (math/dd.h).
+DAffine local_daffine(const Node& node);
 
 // Samples one channel at time t (seconds) into out[0..ch.width).
 // Before the first key: the first value; after the last: the last value.
@@ -18,7 +21,8 @@ void sample_channel(const AnimChannel& ch, double t, double* out);
 // The scene at one time, every animation applied: each node's world
 // transform and the morph weights of its mesh.
 struct Pose {
-  std::vector<mat4> world;                   // world_from_node, per node
+  std::vector<DAffine> world_dd;             // world_from_node, per node, composed in double-double
+  std::vector<mat4> world;                   // the same rounded to double
   std::vector<std::vector<double>> weights;  // per node (Node::weights when not animated)
 };
 Pose scene_pose(const Scene& scene, double t);

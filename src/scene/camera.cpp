@@ -22,7 +22,13 @@ View make_view(const Scene& scene, int camera, double t, int width, int height) 
   View v;
   v.width = width;
   v.height = height;
-  mat4 m = cam.node >= 0 ? world_from_nodes(scene, t)[cam.node] : cam.world_from_default;
+  dvec3 eye(vec3(cam.world_from_default[3]));
+  mat4 m = cam.world_from_default;
+  if (cam.node >= 0) {
+    const Pose pose = scene_pose(scene, t);
+    m = pose.world[size_t(cam.node)];
+    eye = pose.world_dd[size_t(cam.node)].t;
+  }
   // Cameras are rigid: drop any scale (or shear) the node hierarchy
   // applies, and make the axes orthonormal in double (Gram-Schmidt from the
   // view direction), so that the rigid inverse below is the inverse to
@@ -44,6 +50,7 @@ View make_view(const Scene& scene, int camera, double t, int width, int height) 
     }
   }
   v.world_from_camera = m;
+  v.eye = eye;
   // Rigid inverse: R^T and -R^T t, exact for large translations.
   const mat3 rt = glm::transpose(mat3(m));
   v.camera_from_world = mat4(rt);
@@ -106,13 +113,22 @@ void default_image_size(const Camera& cam, int height, int* w, int* h) {
 
 namespace sbv {
 
-std::vector<ViewParticle> view_particles(const Scene& scene, const Pose& pose, const View& view, ParticleCull* cull) {
+mat4 camera_from_object(const View& v, const DAffine& w) {
+  const mat3 rt(v.camera_from_world);
+  mat4 m(rt * mat3(w.value()));
+  m[3] = vec4(rt * (w.t - v.eye).value(), 1.0);
+  return m;
+}
+
+std::vector<ViewParticle> view_particles(const Scene& scene, const Pose& pose, const View& view, ParticleCull* cull,
+                                         Placement placement) {
   std::vector<ViewParticle> out;
-  view_particles(scene, pose, view, cull, out);
+  view_particles(scene, pose, view, cull, out, placement);
   return out;
 }
 
-void view_particles(const Scene& scene, const Pose& pose, const View& view, ParticleCull* cull, std::vector<ViewParticle>& out) {
+void view_particles(const Scene& scene, const Pose& pose, const View& view, ParticleCull* cull, std::vector<ViewParticle>& out,
+                    Placement placement) {
   const std::vector<mat4>& world = pose.world;
   out.clear();
   out.reserve(particle_count(scene));
@@ -122,7 +138,9 @@ void view_particles(const Scene& scene, const Pose& pose, const View& view, Part
                           glm::normalize(vec3(0.0, 1.0, view.tan_half_y)), glm::normalize(vec3(0.0, -1.0, view.tan_half_y))};
   for (size_t s = 0; s < scene.particles.size(); ++s) {
     const ParticleSystem& ps = scene.particles[s];
-    const mat4 camera_from_object = view.camera_from_world * world[ps.node];
+    const DAffine& world_dd = pose.world_dd[size_t(ps.node)];
+    const mat4 world_then_camera = view.camera_from_world * world[ps.node];
+    const bool eye_relative = placement == Placement::eye_relative;
     const double rs = radius_scale(world[ps.node]);
     // A singular transform (scale 0) flattens the spheres: radius 0 and an
     // infinite density per unit length. Such a particle has no volume for a
@@ -135,7 +153,7 @@ void view_particles(const Scene& scene, const Pose& pose, const View& view, Part
     for (size_t i = 0; i < ps.positions.size(); ++i) {
       const MorphedParticle mp = morphed_particle(ps, weights, i);
       ViewParticle vp;
-      vp.p = transform_point(camera_from_object, mp.position);
+      vp.p = eye_relative ? camera_point(view, world_dd, mp.position) : transform_point(world_then_camera, mp.position);
       vp.r = mp.radius * rs;
       if (!(vp.r > 0.0)) { ++c.degenerate; continue; }
       if (-vp.p.z + vp.r <= view.znear) { ++c.near; continue; }

@@ -1,5 +1,6 @@
 // A camera evaluated at a time t and an image size: the view that both the
-// splatting renderer and the exact reference use. Conventions (DESIGN §2):
+// splatting renderer and the exact reference use. Conventions
+// (docs/design.md, "Conventions"):
 // glTF camera space (eye at the origin, looking down -Z, +Y up); pixel
 // (i, j) has its centre at (i + 0.5, j + 0.5), row 0 on top.
 #pragma once
@@ -16,6 +17,7 @@ struct View {
   int height = 0;
   mat4 world_from_camera{1.0};  // rigid (scale removed)
   mat4 camera_from_world{1.0};
+  dvec3 eye;                    // the eye in world space, double-double (the camera node's composed translation)
   double yfov = 0.0;            // radians
   double tan_half_x = 0.0;      // tan(xfov/2) = aspect * tan(yfov/2)
   double tan_half_y = 0.0;
@@ -27,6 +29,21 @@ struct View {
 // The image aspect sets the horizontal field of view (yfov is kept).
 // Throws sbv::Error for an orthographic camera or a bad index or size.
 View make_view(const Scene& scene, int camera, double t, int width, int height);
+
+// Placement relative to the eye (docs/design.md): the point p of an object
+// whose world transform is `w`, in world orientation with the eye at the
+// origin, L p + (t - eye) in double-double, rounded once. A scene 1e15 from
+// the world origin keeps double precision near the eye.
+inline dvec3 eye_relative_dpoint(const DAffine& w, const vec3& p, const dvec3& eye) { return linear_apply(w, p) + (w.t - eye); }
+inline vec3 eye_relative_point(const DAffine& w, const vec3& p, const dvec3& eye) { return eye_relative_dpoint(w, p, eye).value(); }
+// The same in camera space: the camera's rotation applied to that.
+inline vec3 camera_point(const View& v, const DAffine& w, const vec3& p) {
+  return mat3(v.camera_from_world) * eye_relative_point(w, p, v.eye);
+}
+// camera_from_object as a double matrix for renderers that transform many
+// vertices: the translation relative to the eye in double-double, so no
+// large world translation is rounded before the eye's is taken off.
+mat4 camera_from_object(const View& v, const DAffine& world_from_object);
 
 // Unit direction, camera space, of the ray through raster point (x, y)
 // (pixel centres at half-integers).
@@ -77,6 +94,12 @@ struct ViewParticle {
 };
 
 // Why a particle was left out of a view before any ray or fragment.
+// How particles reach camera space. eye_relative is sbv's; world_then_camera
+// (camera_from_world x world_from_node in double, each translation rounded
+// at its own magnitude) is the fault the stress suite plants to prove that
+// its rows can fail (src/trace/stress.cpp).
+enum class Placement { eye_relative, world_then_camera };
+
 struct ParticleCull {
   size_t near = 0;     // wholly in front of the near plane
   size_t frustum = 0;  // wholly outside a side plane of the view frustum
@@ -87,10 +110,11 @@ struct ParticleCull {
 // weights at one time) in the view's camera space, minus those that cannot
 // touch any pixel ray (counted in `cull`). The test is conservative: a kept
 // particle may still miss every ray.
-std::vector<ViewParticle> view_particles(const Scene& scene, const Pose& pose, const View& view, ParticleCull* cull);
+std::vector<ViewParticle> view_particles(const Scene& scene, const Pose& pose, const View& view, ParticleCull* cull,
+                                         Placement placement = Placement::eye_relative);
 // The same into `out` (cleared first), reusing its storage.
 void view_particles(const Scene& scene, const Pose& pose, const View& view, ParticleCull* cull,
-                    std::vector<ViewParticle>& out);
+                    std::vector<ViewParticle>& out, Placement placement = Placement::eye_relative);
 
 // Pixels [x0, x1) x [y0, y1) of the image.
 struct PixelRect {

@@ -267,7 +267,7 @@ struct Loader {
       if (src.translation.size() == 3) n.translation = vec3(src.translation[0], src.translation[1], src.translation[2]);
       if (src.scale.size() == 3) n.scale = vec3(src.scale[0], src.scale[1], src.scale[2]);
       if (src.rotation.size() == 4)
-        n.rotation = glm::normalize(quat(src.rotation[3], src.rotation[0], src.rotation[1], src.rotation[2]));
+        n.rotation = quat(src.rotation[3], src.rotation[0], src.rotation[1], src.rotation[2]);  // normalised exactly where used (math/dd.h)
       for (const auto* v : {&src.matrix, &src.translation, &src.rotation, &src.scale})
         for (double x : *v)
           if (!std::isfinite(x)) fail(path, "transform is not finite");

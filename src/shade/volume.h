@@ -36,6 +36,17 @@ inline SphereChord ray_sphere_chord(const vec3& P, double r, const vec3& v) {
   return SphereChord{tc, d, std::sqrt(disc), true};
 }
 
+// The textbook discriminant r^2 - (|P|^2 - (P.v)^2), which cancels for
+// grazing rays far away: the fault the stress suite plants (Fault in
+// trace/reference.h) to prove its grazing row can fail. Not used otherwise.
+inline SphereChord ray_sphere_chord_naive(const vec3& P, double r, const vec3& v) {
+  const double tc = glm::dot(P, v);
+  const double d2 = glm::dot(P, P) - tc * tc;
+  const double disc = r * r - d2;
+  if (!(disc > 0.0)) return SphereChord{0.0, 0.0, 0.0, false};
+  return SphereChord{tc, std::sqrt(std::max(d2, 0.0)), std::sqrt(disc), true};
+}
+
 // The part [a, b] of the chord inside [lo, hi] (the near plane and the
 // surface) and its length: 2w when unclipped, so a tiny sphere far away
 // keeps full precision; 0 when nothing is left.

@@ -41,6 +41,25 @@ const char* to_string(SphereSearch s) {
   return "?";
 }
 
+const std::vector<FaultInfo>& faults() {
+  static const std::vector<FaultInfo> kFaults = {
+      {"world-then-camera", "particles placed by camera_from_world x world_from_node in double, each translation rounded at its own magnitude",
+       Fault::world_then_camera},
+      {"float-triangles", "each triangle candidate decided by Moller-Trumbore in float, as a float tracer decides", Fault::float_triangles},
+      {"naive-discriminant", "half chords from r^2 - (|P|^2 - (P.v)^2), which cancels for grazing rays and small far spheres",
+       Fault::naive_discriminant},
+      {"ignore-zfar", "the far plane ignored: surfaces and particles beyond it shown", Fault::ignore_zfar},
+      {"alpha-one-minus-t", "alpha as 1 - exp(-tau), which cancels for thin media", Fault::alpha_one_minus_t},
+  };
+  return kFaults;
+}
+
+const char* to_string(Fault f) {
+  for (const FaultInfo& r : faults())
+    if (r.fault == f) return r.name;
+  return "none";
+}
+
 int checked_spp(int spp) {
   if (spp < 1 || spp > 16) throw Error({"", "--spp"}, "expected 1..16 samples per pixel side");
   return spp;
@@ -84,7 +103,6 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
   const auto start = std::chrono::steady_clock::now();
   const View view = make_view(scene, camera, t, width, height);
   const Pose pose = scene_pose(scene, t);
-  const std::vector<mat4>& world = pose.world;
   const Lighting lighting = scene_lighting(scene, t);
   ReferenceStats st;
   st.particles = particle_count(scene);
@@ -93,11 +111,13 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
   EmbreeDevice device;
   std::unique_ptr<TriangleBvh> tris;
   if (!scene.instances.empty()) {
-    tris = std::make_unique<TriangleBvh>(device, scene, world, vec3(view.world_from_camera[3]));
+    tris = std::make_unique<TriangleBvh>(device, scene, pose, view.eye,
+                                         opt.fault == Fault::float_triangles ? TriangleTest::float_moller : TriangleTest::watertight);
     st.triangle_bvh = true;
     st.triangles = tris->triangles();
   }
-  const std::vector<ViewParticle> particles = view_particles(scene, pose, view, &st.culled);
+  const std::vector<ViewParticle> particles = view_particles(
+      scene, pose, view, &st.culled, opt.fault == Fault::world_then_camera ? Placement::world_then_camera : Placement::eye_relative);
   st.particles_in_view = particles.size();
   // What each ray reads of a particle, packed in one cache line; the black
   // body is evaluated once per fire particle (none without fire).
@@ -149,6 +169,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
   }
 
   const mat3 world_from_camera3(view.world_from_camera);
+  const bool naive = opt.fault == Fault::naive_discriminant;
 
   // A pixel's candidate particles: a list (bins, all), or Embree's query per
   // ray (bvh); none where no projection covers the pixel.
@@ -164,12 +185,15 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     SampleResult out;
     const vec3 dir_world = world_from_camera3 * v;
     vec3 background(0.0);
+    // The near and far planes clip surfaces and particles alike
+    // (docs/design.md, "Conventions"): nothing in front of view depth znear
+    // or beyond zfar shows or occludes, as in a GL renderer.
+    const double t_near = view.znear / -v.z,
+                 t_far = std::isfinite(view.zfar) && opt.fault != Fault::ignore_zfar ? view.zfar / -v.z : inf;
     if (tris) {
       ++rs.triangle_rays;
-      SurfaceHit hit;
-      // The near plane clips surfaces as it clips particles (DESIGN §2):
-      // a surface in front of it neither shows nor occludes.
-      if (tris->intersect(dir_world, view.znear / -v.z, &hit)) {
+      NearestSurface hit;
+      if (tris->intersect(dir_world, t_near, t_far, &hit)) {
         out.distance = hit.t;
         const MeshInstance& inst = scene.instances[hit.instance];
         const Mesh& mesh = scene.meshes[inst.mesh];
@@ -177,7 +201,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
         background = shade_surface(lighting, base, hit.normal, dir_world);
       }
     }
-    const double t_near = view.znear / -v.z;
+    const double t_end = std::min(out.distance, t_far);
     sc.segs.clear();
     if (cand.any()) {
       ++rs.particle_rays;
@@ -185,9 +209,9 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
       double phase_g = std::nan(""), phase = 0.0;
       auto consider = [&](unsigned id) {
         const Hot& p = hot[id];
-        const SphereChord ch = ray_sphere_chord(p.p, p.r, v);
+        const SphereChord ch = naive ? ray_sphere_chord_naive(p.p, p.r, v) : ray_sphere_chord(p.p, p.r, v);
         if (!ch.hit) return;
-        const ChordPiece piece = clip_chord(ch, t_near, out.distance);
+        const ChordPiece piece = clip_chord(ch, t_near, t_end);
         if (!(piece.length > 0.0)) return;
         RaySegment s;
         s.a = piece.a;
@@ -219,7 +243,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
         sc.segs.push_back(s);
       };
       if (cand.query) {
-        spheres->candidates(v, out.distance, &sc.query);
+        spheres->candidates(v, t_end, &sc.query);
         rs.candidates += sc.query.ids.size();
         for (unsigned id : sc.query.ids) consider(id);
       } else {
@@ -235,7 +259,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     out.radiance = exact.radiance + exact.transmittance * background;
     out.tau = exact.tau;
     out.transmittance = exact.transmittance;
-    out.alpha = exact.alpha;
+    out.alpha = opt.fault == Fault::alpha_one_minus_t ? 1.0 - std::exp(-exact.tau) : exact.alpha;
     if (opt.blend) {
       const RayIntegral blend = blend_sorted(sc.segs, &sc.integrate);
       out.blend = blend.radiance + blend.transmittance * background;

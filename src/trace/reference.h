@@ -29,11 +29,24 @@ const std::vector<SphereSearchInfo>& sphere_searches();  // bins (the default), 
 SphereSearch sphere_search(const std::string& name);     // throws sbv::Error at --spheres if unknown
 const char* to_string(SphereSearch s);
 
+// Faults the stress suite plants in the reference to prove that each of
+// its rows can fail (src/trace/stress.cpp, README: Numerical stress); none
+// outside it.
+enum class Fault { none, world_then_camera, float_triangles, naive_discriminant, ignore_zfar, alpha_one_minus_t };
+struct FaultInfo {
+  const char* name;
+  const char* help;
+  Fault fault;
+};
+const std::vector<FaultInfo>& faults();  // every Fault but none
+const char* to_string(Fault f);
+
 struct ReferenceOptions {
   int spp = 1;  // N: N x N stratified samples per pixel (stratum centres)
   DensityModel density = density_model("article");
   SphereSearch spheres = SphereSearch::bins;  // how rays find their particles (same image from each)
   bool blend = true;  // also the article's sorted blend (channels blend.R/G/B); off: those channels are 0
+  Fault fault = Fault::none;
 };
 
 // Checks a samples-per-pixel side (1..16); throws sbv::Error at --spp.
