@@ -127,6 +127,15 @@ void Page::summary() {
          num(json_get(it.value(), "popping.score")) + "</td><td>" + num(json_get(it.value(), "render_seconds")) + "</td></tr>\n";
   }
   h += "</table>\n";
+  // The yardstick's own certified error (docs/design.md, "Error bounds").
+  if (const nlohmann::json* b = r.contains("reference") ? json_at(r["reference"], "bounds") : nullptr) {
+    h += "<p>The reference's certified error bounds (largest over every pixel measured; channels distance.bound, tau.bound, "
+         "A.bound): distance &le; " + num(json_get(*b, "distance.max")) + ", &tau; &le; " + num(json_get(*b, "tau.max")) +
+         ", &alpha; &le; " + num(json_get(*b, "A.max"));
+    const double unbounded = json_get(*b, "distance.unbounded_pixels").is_number() ? json_get(*b, "distance.unbounded_pixels").get<double>() : 0;
+    if (unbounded > 0) h += "; " + num(unbounded) + " pixels have no distance bound (a hit or miss that rounding could flip)";
+    h += ".</p>\n";
+  }
 }
 
 // Inline SVG: alpha RMSE per method (first frame) as bars on a log scale,

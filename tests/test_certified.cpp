@@ -4,15 +4,20 @@
 // fail; mirrored cameras; the far plane.
 #include "gltf_builder.h"
 #include "math/dd.h"
+#include "metrics/gates.h"
+#include "metrics/validation.h"
 #include "scene/animation.h"
 #include "scene/camera.h"
 #include "scene/gltf_load.h"
 #include "test_util.h"
+#include "shade/volume.h"
 #include "trace/reference.h"
 
+#include <boost/math/constants/constants.hpp>
 #include <boost/multiprecision/cpp_bin_float.hpp>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <random>
 
 namespace sbv {
@@ -208,6 +213,189 @@ TEST(Placement, WorldThenCameraFailsFarOut) {  // the negative control: the same
   EXPECT_GT(worst, 1e-6);
 }
 
+// ---- certified bounds ------------------------------------------------------
+
+// The camera of `s` in 50 digits: its frame (Gram-Schmidt of its world
+// columns, as glTF cameras are rigid) and eye, and pixel rays.
+struct BigView {
+  big col[3][3], eye[3], tan_half;
+  int w, h;
+  BigView(const Scene& s, int width, int height) : w(width), h(height) {
+    const BigAffine cw = big_world(s, s.cameras[0].node);
+    for (int c = 0; c < 3; ++c)
+      for (int r = 0; r < 3; ++r) col[c][r] = cw.l[r][c];
+    for (int r = 0; r < 3; ++r) eye[r] = cw.t[r];
+    norm(col[2]);
+    big k = dot3(col[1], col[2]);
+    for (int r = 0; r < 3; ++r) col[1][r] -= k * col[2][r];
+    norm(col[1]);
+    const big k0 = dot3(col[0], col[2]), k1 = dot3(col[0], col[1]);
+    for (int r = 0; r < 3; ++r) col[0][r] -= k0 * col[2][r] + k1 * col[1][r];
+    norm(col[0]);
+    tan_half = tan(big(s.cameras[0].yfov) / 2);
+  }
+  static big dot3(const big* a, const big* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+  static void norm(big* a) {
+    const big n = sqrt(dot3(a, a));
+    for (int r = 0; r < 3; ++r) a[r] /= n;
+  }
+  // A world point (node world transform `m`, object point p) in camera space.
+  void to_camera(const BigAffine& m, const vec3& p, big* out) const {
+    big d[3];
+    for (int r = 0; r < 3; ++r) d[r] = m.l[r][0] * p.x + m.l[r][1] * p.y + m.l[r][2] * p.z + m.t[r] - eye[r];
+    for (int c = 0; c < 3; ++c) out[c] = dot3(col[c], d);
+  }
+  void ray(int x, int y, big* v) const {
+    v[0] = (2 * (big(x) + big(0.5)) / w - 1) * tan_half * big(w) / big(h);
+    v[1] = (1 - 2 * (big(y) + big(0.5)) / h) * tan_half;
+    v[2] = -1;
+    norm(v);
+  }
+};
+
+// random_far_scene with a triangle behind the particles (a wall 20 across,
+// 2 beyond the content leaf's origin, facing the camera's side).
+Scene far_scene_with_wall(std::mt19937_64& rng, double o, int depth) {
+  Scene s = random_far_scene(rng, o, depth);
+  Mesh m;
+  m.name = "wall";
+  m.positions = {vec3f(-20, -20, -2.5f), vec3f(20, -20, -2.5f), vec3f(0, 25, -2.5f)};
+  m.indices = {0, 1, 2};
+  s.meshes.push_back(m);
+  // Under the camera's parent chain so that it sits behind the particles as
+  // the camera sees them: the camera's parent is the root.
+  Node wall;
+  wall.name = "wall";
+  wall.parent = s.nodes[size_t(s.cameras[0].node)].parent;
+  wall.translation = s.nodes[size_t(s.cameras[0].node)].translation - vec3(0.0, 0.0, 6.0);
+  s.nodes.push_back(wall);
+  const int id = int(s.nodes.size()) - 1;
+  s.nodes[size_t(wall.parent)].children.push_back(id);
+  s.instances.push_back({0, id});
+  return s;
+}
+
+struct BoundCheck {
+  size_t pixels = 0, hits = 0, surface = 0, violations = 0;
+  double worst_ratio = 0;        // |error| / (bound + float rounding), worst
+  std::vector<double> rel_bound; // tau.bound / tau on hit pixels
+};
+
+// Every pixel's tau, A and distance against 50 digits: the error of each
+// float channel must stay within its bound channel plus the float's own
+// rounding (2^-24 relative).
+BoundCheck check_bounds(const Scene& s, Fault fault) {
+  const int side = 16;
+  ReferenceOptions ro;
+  ro.density = density_model("constant");
+  ro.blend = false;
+  ro.fault = fault;
+  const ChannelImage img = render_reference(s, 0, 0.0, side, side, ro, nullptr);
+  const BigView bv(s, side, side);
+  const ParticleSystem& ps = s.particles[0];
+  const BigAffine pw = big_world(s, ps.node);
+  const big det = pw.l[0][0] * (pw.l[1][1] * pw.l[2][2] - pw.l[1][2] * pw.l[2][1]) -
+                  pw.l[0][1] * (pw.l[1][0] * pw.l[2][2] - pw.l[1][2] * pw.l[2][0]) +
+                  pw.l[0][2] * (pw.l[1][0] * pw.l[2][1] - pw.l[1][1] * pw.l[2][0]);
+  const big rs = cbrt(abs(det));
+  std::vector<std::array<big, 3>> P(ps.positions.size());
+  for (size_t i = 0; i < P.size(); ++i) bv.to_camera(pw, ps.positions[i], P[i].data());
+  std::array<big, 3> T[3];
+  const BigAffine ww = big_world(s, s.instances[0].node);
+  for (int k = 0; k < 3; ++k) bv.to_camera(ww, vec3(s.meshes[0].positions[size_t(k)]), T[k].data());
+  const big znear = s.cameras[0].znear;
+  BoundCheck out;
+  auto score = [&](double got, const big& want, double bound) {
+    const big slack = big(bound) + abs(big(got)) * big(0x1p-24) + big(1e-300);
+    const double ratio = double(abs(big(got) - want) / slack);
+    out.worst_ratio = std::max(out.worst_ratio, ratio);
+    if (ratio > 1) ++out.violations;
+  };
+  for (int y = 0; y < side; ++y)
+    for (int x = 0; x < side; ++x) {
+      big v[3];
+      bv.ray(x, y, v);
+      const big tnear = znear / -v[2];
+      // The wall (Moller-Trumbore in 50 digits).
+      big e1[3], e2[3], pv[3], sv[3], qv[3];
+      for (int r = 0; r < 3; ++r) {
+        e1[r] = T[1][size_t(r)] - T[0][size_t(r)];
+        e2[r] = T[2][size_t(r)] - T[0][size_t(r)];
+        sv[r] = -T[0][size_t(r)];
+      }
+      auto cross = [](const big* a, const big* b, big* c) {
+        c[0] = a[1] * b[2] - a[2] * b[1];
+        c[1] = a[2] * b[0] - a[0] * b[2];
+        c[2] = a[0] * b[1] - a[1] * b[0];
+      };
+      cross(v, e2, pv);
+      cross(sv, e1, qv);
+      const big dt = BigView::dot3(e1, pv);
+      const big b1 = BigView::dot3(sv, pv) / dt, b2 = BigView::dot3(v, qv) / dt, tw = BigView::dot3(e2, qv) / dt;
+      const bool wall = b1 >= 0 && b2 >= 0 && b1 + b2 <= 1 && tw > tnear;
+      const big tend = wall ? tw : big(1e300);
+      big tau = 0;
+      for (size_t i = 0; i < P.size(); ++i) {
+        const big tc = BigView::dot3(P[i].data(), v);
+        big d2 = 0;
+        for (int r = 0; r < 3; ++r) d2 += (P[i][size_t(r)] - tc * v[r]) * (P[i][size_t(r)] - tc * v[r]);
+        const big rr = big(ps.radius[i]) * rs;
+        if (d2 >= rr * rr) continue;
+        const big w = sqrt(rr * rr - d2);
+        const big a = std::max(tc - w, tnear), b = std::min(tc + w, tend);
+        if (b > a) tau += big(ps.density[i]) / rs * (b - a);
+      }
+      ++out.pixels;
+      const double got_tau = img.at(x, y, img.channel("tau")), got_a = img.at(x, y, img.channel("A"));
+      score(got_tau, tau, img.at(x, y, img.channel("tau.bound")));
+      score(got_a, -boost::multiprecision::expm1(-tau), img.at(x, y, img.channel("A.bound")));
+      const double got_d = img.at(x, y, img.channel("distance")), bound_d = img.at(x, y, img.channel("distance.bound"));
+      if (wall) {
+        ++out.surface;
+        if (std::isfinite(got_d)) score(got_d, tw, bound_d);
+        else if (std::isfinite(bound_d)) score(1.0, big(0), 0.0);  // a miss that the bound does not allow
+      } else if (std::isfinite(got_d) && std::isfinite(bound_d)) {
+        score(1.0, big(0), 0.0);  // a hit where there is none, with a finite bound
+      }
+      if (tau > 0) {
+        ++out.hits;
+        out.rel_bound.push_back(double(big(img.at(x, y, img.channel("tau.bound"))) / tau));
+      }
+    }
+  return out;
+}
+
+TEST(Bounds, HoldAgainst50DigitsAtEveryMagnitude) {
+  std::mt19937_64 rng(17);
+  for (double o : {1.0, 1e5, 1e9, 1e12, 1e15}) {
+    BoundCheck all;
+    for (int trial = 0; trial < 3; ++trial) {
+      const BoundCheck c = check_bounds(far_scene_with_wall(rng, o, 1 + trial), Fault::none);
+      all.pixels += c.pixels;
+      all.hits += c.hits;
+      all.surface += c.surface;
+      all.violations += c.violations;
+      all.worst_ratio = std::max(all.worst_ratio, c.worst_ratio);
+      all.rel_bound.insert(all.rel_bound.end(), c.rel_bound.begin(), c.rel_bound.end());
+    }
+    EXPECT_EQ(all.violations, 0u) << "at " << o << ": worst error / bound " << all.worst_ratio;
+    ASSERT_GT(all.hits, 50u) << "at " << o;
+    ASSERT_GT(all.surface, 50u) << "at " << o;
+    // Not vacuous: the median bound is a few hundred ulps of tau at most.
+    std::nth_element(all.rel_bound.begin(), all.rel_bound.begin() + all.rel_bound.size() / 2, all.rel_bound.end());
+    EXPECT_LT(all.rel_bound[all.rel_bound.size() / 2], 1e-12) << "at " << o;
+    std::printf("bounds at %g: %zu pixels, worst error / bound %.3g, median tau.bound / tau %.3g\n", o, all.pixels, all.worst_ratio,
+                all.rel_bound[all.rel_bound.size() / 2]);
+  }
+}
+
+TEST(Bounds, AFaultyPlacementBreaksThem) {  // the negative control: the check sees a reference outside its bounds
+  std::mt19937_64 rng(17);
+  size_t violations = 0;
+  for (int trial = 0; trial < 3; ++trial) violations += check_bounds(far_scene_with_wall(rng, 1e12, 1 + trial), Fault::world_then_camera).violations;
+  EXPECT_GT(violations, 0u);
+}
+
 // ---- mirrors and the far plane --------------------------------------------
 
 // A scene with an off-centre particle and a quad, its camera under a node
@@ -270,6 +458,154 @@ TEST(Camera, TheFarPlaneClipsSurfacesAndParticles) {
     }
   EXPECT_GT(wall, size_t(100));     // without zfar the wall shows: the check has something to clip
   EXPECT_GT(cut_particle, size_t(0));  // the particle behind depth 4 lost its far half
+}
+
+// ---- radiance where density is linear and sources differ ------------------
+
+namespace {
+big big_G(const big& s, const big& d) { return (s * sqrt(s * s + d * d) + (d > 0 ? d * d * asinh(s / d) : big(0))) / 2; }
+// Linear model, 50 digits: depth over [a, b] of a chord (tc, d), and extinction at t.
+big big_depth(const RaySegment& g, const big& a, const big& b) {
+  const big lo = std::max(a, big(g.a)), hi = std::min(b, big(g.b));
+  if (!(hi > lo)) return 0;
+  const big d = g.chord.d, s1 = lo - g.chord.tc, s2 = hi - g.chord.tc;
+  return big(g.tau) * ((s2 - s1) - (big_G(s2, d) - big_G(s1, d)) / big(g.r));
+}
+big big_sigma(const RaySegment& g, const big& t) {
+  if (t < big(g.a) || t > big(g.b)) return 0;
+  const big s = t - g.chord.tc, h = sqrt(s * s + big(g.chord.d) * big(g.chord.d));
+  return big(g.tau) * std::max(big(0), 1 - h / big(g.r));
+}
+// The red radiance of the segments, 50 digits: composite 12-point
+// Gauss-Legendre between every breakpoint (segment ends and closest
+// points), far past the double answer's digits.
+big big_radiance(const std::vector<RaySegment>& segs) {
+  std::vector<big> cuts;
+  for (const RaySegment& g : segs) {
+    cuts.push_back(g.a);
+    cuts.push_back(g.b);
+    if (g.chord.tc > g.a && g.chord.tc < g.b) cuts.push_back(g.chord.tc);
+  }
+  std::sort(cuts.begin(), cuts.end());
+  // Gauss-Legendre nodes on [-1, 1] by Newton on P_12 in 50 digits.
+  const int n = 12;
+  std::vector<big> x(n), w(n);
+  const big pi = boost::math::constants::pi<big>();
+  for (int i = 0; i < n; ++i) {
+    big z = cos(pi * (i + big(0.75)) / (n + big(0.5))), dp = 0;
+    for (int it = 0; it < 100; ++it) {
+      big p0 = 1, p1 = z;
+      for (int k = 2; k <= n; ++k) {
+        const big p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
+        p0 = p1;
+        p1 = p2;
+      }
+      dp = n * (z * p1 - p0) / (z * z - 1);
+      const big dz = p1 / dp;
+      z -= dz;
+      if (abs(dz) < big("1e-45")) break;
+    }
+    x[size_t(i)] = z;
+    w[size_t(i)] = 2 / ((1 - z * z) * dp * dp);
+  }
+  // Panels graded geometrically towards both ends of every piece (halving
+  // 40 times), so that the near-kink of sqrt(s^2 + d^2) at a closest point
+  // with d ~ 1e-6 r is resolved.
+  big L = 0;
+  for (size_t c = 0; c + 1 < cuts.size(); ++c) {
+    const big lo0 = cuts[c], hi0 = cuts[c + 1];
+    if (!(hi0 > lo0)) continue;
+    std::vector<big> edges = {lo0, hi0, (lo0 + hi0) / 2};
+    big f = (hi0 - lo0) / 2;
+    for (int k = 0; k < 40; ++k) {
+      f /= 2;
+      edges.push_back(lo0 + f);
+      edges.push_back(hi0 - f);
+    }
+    std::sort(edges.begin(), edges.end());
+    for (size_t p = 0; p + 1 < edges.size(); ++p) {
+      const big lo = edges[p], hi = edges[p + 1];
+      const big m = (lo + hi) / 2, h = (hi - lo) / 2;
+      for (int i = 0; i < n; ++i) {
+        const big t = m + h * x[size_t(i)];
+        big depth = 0, emit = 0;
+        for (const RaySegment& g : segs) {
+          depth += big_depth(g, big(cuts.front()), t);
+          emit += big_sigma(g, t) * big(g.source.x);
+        }
+        L += h * w[size_t(i)] * exp(-depth) * emit;
+      }
+    }
+  }
+  return L;
+}
+
+// Two or three overlapping particles on one ray, linear density, different
+// red sources, chords from near-axis (d ~ 1e-6 r) to near-tangent.
+std::vector<RaySegment> random_overlap(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<RaySegment> segs;
+  const int n = 2 + int(rng() % 2);
+  for (int i = 0; i < n; ++i) {
+    RaySegment g;
+    g.r = 0.5 + u(rng);
+    const double tc = 5.0 + 0.8 * u(rng);
+    const double d = g.r * (u(rng) < 0.3 ? 1e-6 * u(rng) : 0.95 * u(rng));
+    g.chord = SphereChord{tc, d, std::sqrt((g.r - d) * (g.r + d)), true};
+    g.a = tc - g.chord.w;
+    g.b = tc + g.chord.w;
+    g.tau = 0.2 + 3.0 * u(rng);
+    g.source = vec3(0.1 + u(rng), 0.5, 0.5);
+    g.depth = optical_depth(density_model("linear"), g.tau, g.r, g.chord, g.a, g.b);
+    g.id = i;
+    segs.push_back(g);
+  }
+  return segs;
+}
+}  // namespace
+
+TEST(Radiance, LinearDensityWithDifferentSourcesIsExactTo1e12) {
+  std::mt19937_64 rng(5);
+  IntegrateScratch scratch;
+  double worst = 0, worst_gauss8 = 0, worst_tau = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    const std::vector<RaySegment> segs = random_overlap(rng);
+    const big want = big_radiance(segs);
+    const RayIntegral got = integrate_exact(segs, density_model("linear"), &scratch);
+    big tau_want = 0;
+    for (const RaySegment& g : segs) tau_want += big_depth(g, big(g.a), big(g.b));
+    worst_tau = std::max(worst_tau, rel_err(big(got.tau), tau_want));
+    worst = std::max(worst, rel_err(big(got.radiance.x), want));
+    worst_gauss8 = std::max(
+        worst_gauss8, rel_err(big(integrate_exact(segs, density_model("linear"), &scratch, SourceQuadrature::gauss8).radiance.x), want));
+  }
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_LT(worst_tau, 1e-14);    // the summed depth of the pieces, closed form or quadrature
+  EXPECT_GT(worst_gauss8, 1e-9);  // negative control: the fixed rule the reference used before
+  std::printf("radiance: adaptive %.3g, gauss8 %.3g; tau %.3g (worst relative, 12 rays)\n", worst, worst_gauss8, worst_tau);
+}
+
+}  // namespace
+}  // namespace sbv
+
+namespace sbv {
+namespace {
+
+// A gate on the reference's bounds: held, failed when set below them (the
+// negative control), and refused on a method or a metric it does not fit.
+TEST(Bounds, AGateCanRequireThem) {
+  nlohmann::json results = {{"results", nlohmann::json::object()}, {"metrics", nlohmann::json::array()}, {"times", {0.0}}};
+  results["reference"]["seconds"] = 1.0;
+  results["reference"]["frames"] = nlohmann::json::array();
+  results["reference"]["bounds"]["tau"] = {{"max", 3e-11}, {"unbounded_pixels", 0}};
+  auto gates = [&](const std::string& entry) {
+    const std::string path = test::write_temp("bound_gate.json", "{\"thresholds\": [" + entry + "]}");
+    return summarize(evaluate_gates(results, load_thresholds(path, validate_gate_catalog())));
+  };
+  EXPECT_EQ(gates(R"({"metric": "bounds.tau.max", "method": "reference", "bound": 1e-9, "reason": "r"})").failed, 0);
+  EXPECT_EQ(gates(R"({"metric": "bounds.tau.max", "method": "reference", "bound": 1e-12, "reason": "r"})").failed, 1);
+  EXPECT_THROW(gates(R"({"metric": "bounds.tau.max", "method": "planar", "bound": 1, "reason": "r"})"), Error);
+  EXPECT_THROW(gates(R"({"metric": "pixel.alpha.rmse", "method": "reference", "bound": 1, "reason": "r"})"), Error);
 }
 
 }  // namespace

@@ -74,6 +74,10 @@ Threshold parse_threshold(const nlohmann::json& t, const std::string& path, cons
     if (!g->second.count(th.metric))
       throw Error({path, p + "/metric"}, "unknown metric \"" + th.metric + "\" (group " + group + " has " + join(g->second) + ")");
   }
+  // The reference's bounds are gated as "method": "reference", and only they.
+  if (cat.paths.count("bounds") && (th.method == "reference") != (th.metric.rfind("bounds.", 0) == 0))
+    throw Error({path, p + "/method"}, th.method == "reference" ? "method \"reference\" gates the reference's bounds only (metric \"bounds.tau.max\" and the like)"
+                                                                : "the reference's bounds are gated with \"method\": \"reference\"");
   if (t.contains("bound")) th.bound = finite_number(t, "bound", path, p, "a finite number");
   if (t.contains("warn")) th.warn = finite_number(t, "warn", path, p, "a finite number");
   if (std::isnan(th.bound) && std::isnan(th.warn)) throw Error({path, p + "/bound"}, "expected a finite number (or a \"warn\" bound)");
@@ -161,6 +165,8 @@ bool gate_value(const nlohmann::json& obj, const Threshold& th, double* value, u
 
 // Why a gate on `th` for `method` has nothing to evaluate, or "".
 std::string not_computed(const nlohmann::json& results, const Threshold& th, const std::string& method) {
+  if (method == "reference")
+    return results.contains("reference") && results["reference"].contains("bounds") ? "" : "the run has no reference bounds";
   if (!results["results"].contains(method)) return "method " + method + " was not run (--methods)";
   const std::string group = th.metric.substr(0, th.metric.find('.'));
   const auto& computed = results["metrics"];
@@ -207,7 +213,7 @@ nlohmann::json evaluate_gates(const nlohmann::json& results, const ThresholdsFil
       uint64_t nonfinite = 0;
       nlohmann::json where = nullptr;
       if (why.empty()) {
-        const auto& mr = per_method[method];
+        const auto& mr = method == "reference" ? results["reference"] : per_method[method];
         auto consider = [&](const nlohmann::json& obj, const nlohmann::json& time) {
           double v;
           uint64_t nf;

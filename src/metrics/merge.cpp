@@ -146,6 +146,22 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards) {
   nlohmann::json rejected = nlohmann::json::array();
   bool cached = false;
   std::set<std::string> metrics;
+  // The reference's bounds: the largest over the shards' frames, the
+  // unbounded pixels summed.
+  nlohmann::json bounds = nlohmann::json::object();
+  for (const ShardFile& s : shards) {
+    if (const nlohmann::json* b = s.j["reference"].contains("bounds") ? &s.j["reference"]["bounds"] : nullptr) {
+      for (auto it = b->begin(); it != b->end(); ++it) {
+        const std::string p = json_pointer_append("/reference/bounds", it.key());
+        const double mx = json_number(json_pointer_at(s.j, s.path, p + "/max"), s.path, p + "/max");
+        const uint64_t un = uint64_t(json_number(json_pointer_at(s.j, s.path, p + "/unbounded_pixels"), s.path, p + "/unbounded_pixels"));
+        nlohmann::json& o = bounds[it.key()];
+        if (o.is_null()) o = {{"max", 0.0}, {"unbounded_pixels", uint64_t(0)}};
+        o["max"] = std::max(o["max"].get<double>(), mx);
+        o["unbounded_pixels"] = o["unbounded_pixels"].get<uint64_t>() + un;
+      }
+    }
+  }
   for (const ShardFile& s : shards) {
     for (const auto& t : s.j["times"]) times.push_back(t);
     for (const auto& f : s.j["reference"]["frames"]) ref_frames.push_back(f);
@@ -178,6 +194,7 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards) {
   m["metrics"] = metric_list;
   m["options"]["metrics"] = metric_list;
   m["reference"] = {{"seconds", ref_seconds}, {"frames", ref_frames}};
+  if (!bounds.empty()) m["reference"]["bounds"] = bounds;
   if (cached) m["reference"]["cache"] = {{"hits", hits}, {"misses", misses}, {"rejected", rejected}};
 
   for (auto it = s0.j["results"].begin(); it != s0.j["results"].end(); ++it) {

@@ -757,6 +757,11 @@ GateCatalog validate_gate_catalog() {
   GateCatalog c;
   for (const SplatMethodInfo& m : splat_methods()) c.methods.insert(m.name);
   for (const MetricGroup& g : table()) add_group(c, g);
+  // The reference's certified error bounds (results.json reference.bounds):
+  // gates with "method": "reference".
+  c.methods.insert("reference");
+  for (const char* ch : {"distance", "tau", "A"})
+    for (const char* f : {"max", "unbounded_pixels"}) c.paths["bounds"].insert(std::string("bounds.") + ch + "." + f);
   c.run_keys = {"size", "camera", "times", "methods", "metrics", "density", "particle_scale", "upsample", "distance_storage",
                 "target_storage", "fade", "layers", "budget_scale"};
   return c;
@@ -936,6 +941,14 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     ~PicturesWait() { finish(); }
   } pictures;
   double ref_seconds = 0;
+  // The largest certified error bound of each bound channel over every
+  // measured frame (trace/bounds.h), and how many pixels had none (a
+  // decision that rounding could flip).
+  struct BoundMax {
+    const char* channel;
+    double max = 0.0;
+    uint64_t unbounded = 0;
+  } bound_max[] = {{"distance.bound"}, {"tau.bound"}, {"A.bound"}};
   if (opt.warmup >= opt.times.size()) throw Error({"", "warmup"}, "every frame is a warm-up frame: nothing to measure");
   for (size_t fi = 0; fi < opt.times.size(); ++fi) {
     const bool owned = fi >= opt.warmup;
@@ -946,7 +959,18 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     const FrameRef f = reference_frame(scene, opt, groups, ro, opt.times[fi], owned, previous, store);
     ref_seconds += seconds_since(t0);
     if (opt.progress) opt.progress({fi, opt.times.size(), item, "methods"});
-    if (owned) ref_frames.push_back(f.reference_stages);
+    if (owned) {
+      ref_frames.push_back(f.reference_stages);
+      for (BoundMax& b : bound_max) {
+        const int c = f.ref.channel(b.channel);
+        if (c < 0) continue;
+        for (size_t p = 0; p < size_t(f.ref.width) * size_t(f.ref.height); ++p) {
+          const double v = f.ref.data[p * f.ref.names.size() + size_t(c)];
+          if (std::isfinite(v)) b.max = std::max(b.max, v);
+          else ++b.unbounded;
+        }
+      }
+    }
     const bool first = fi == opt.warmup;  // the pictures are of the first frame measured
     if (first) out.reference = f.ref;
     tbb::parallel_for(size_t(0), runs.size(), [&](size_t mi) { method_frame(scene, opt, f, groups, first, runs[mi], pool); });
@@ -958,6 +982,9 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   pictures.finish();
   if (opt.progress) opt.progress({opt.times.size(), opt.times.size(), "", ""});
   out.results["reference"] = {{"seconds", ref_seconds}, {"frames", ref_frames}};
+  for (const BoundMax& b : bound_max)
+    out.results["reference"]["bounds"][std::string(b.channel).substr(0, std::string(b.channel).find('.'))] = {
+        {"max", b.max}, {"unbounded_pixels", b.unbounded}};
   if (const ReferenceCache* c = opt.reference_cache; c && !c->dir.empty())
     out.results["reference"]["cache"] = {{"hits", c->hits}, {"misses", c->misses}, {"rejected", c->rejected}};
   nlohmann::json per_method = nlohmann::json::object();

@@ -18,16 +18,86 @@ double G(double s, double d) {
   return 0.5 * (s * h + as);
 }
 
-// 1 - sqrt(s^2 + d^2) / r written as (r^2 - s^2 - d^2) / (r (r + h)), free
-// of cancellation where it is small.
-double linear_profile(double s, double d, double r) {
-  const double h = std::sqrt(s * s + d * d);
-  return (r - h) * (r + h) / (r * (r + h));
+// 1 - sqrt(s^2 + d^2) / r written as ((r - d)(r + d) - s^2) / (r (r + h)):
+// its error is a few ulps of w^2 = r^2 - d^2, where (r - h)(r + h) would
+// lose a few ulps of r^2, (r / w)^2 times more on a near-tangent chord.
+double linear_profile(double s, const SphereChord& ch, double r) {
+  const double h = std::sqrt(s * s + ch.d * ch.d);
+  return ((r - ch.d) * (r + ch.d) - s * s) / (r * (r + h));
 }
 
 // 8-point Gauss-Legendre nodes and weights on [-1, 1].
 constexpr double kGLx[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267, 0.9602898564975363};
 constexpr double kGLw[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763};
+
+// Gauss-Kronrod 7-15 (QUADPACK's qk15): Kronrod nodes, their weights, and
+// the Gauss weights of the odd-indexed nodes (the last is the centre).
+constexpr double kXgk[8] = {0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
+                            0.864864423359769072789712788640926, 0.741531185599394439863864773280788,
+                            0.586087235467691130294144845693013, 0.405845151377397166906606412076961,
+                            0.207784955007898467600689403773245, 0.0};
+constexpr double kWgk[8] = {0.022935322010529224963732008058970, 0.063092092629978553290700663189204,
+                            0.104790010322250183839876322541518, 0.140653259715525918745189590510238,
+                            0.169004726639267902826583426598550, 0.190350578064785409913256402421014,
+                            0.204432940075298892414161999234649, 0.209482141084727828012999174891714};
+constexpr double kWg[4] = {0.129484966168869693270611432679082, 0.279705391489276667901467771423780,
+                           0.381830050505118944950369775488975, 0.417959183673469387755102040816327};
+
+double max_abs(const vec3& v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
+double max_abs(double v) { return std::abs(v); }
+
+// The 15-point Kronrod estimate on [lo, hi] and |K15 - G7| (QUADPACK's raw
+// error estimate, before its heuristic rescaling) in *err.
+template <class F>
+auto kronrod15(const F& f, double lo, double hi, double* err) {
+  const double m = 0.5 * (lo + hi), h = 0.5 * (hi - lo);
+  const auto fc = f(m);
+  auto k = kWgk[7] * fc, g = kWg[3] * fc;
+  for (int i = 0; i < 7; ++i) {
+    const auto f1 = f(m - h * kXgk[i]), f2 = f(m + h * kXgk[i]);
+    k += kWgk[i] * (f1 + f2);
+    if (i % 2 == 1) g += kWg[i / 2] * (f1 + f2);
+  }
+  *err = max_abs(h * (k - g));
+  return decltype(fc)(h * k);
+}
+
+// Adaptive Gauss-Kronrod (scalar or vec3 integrands): a piece is halved until each part's |K15 - G7|
+// is below kSourceTolerance of the whole piece's estimate times the part's
+// share of the length (so the parts' estimates sum under the tolerance),
+// at most 2^20 parts. For smooth integrands |K15 - G7| bounds the error
+// of G7 and K15 is far closer still: the bound stated for the radiance is
+// kSourceTolerance relative (tests/test_certified.cpp measures it against
+// 50 digits).
+constexpr double kSourceTolerance = 1e-13;
+template <class F>
+auto adaptive_kronrod(const F& f, double a, double b) {
+  double err = 0.0;
+  const auto whole = kronrod15(f, a, b, &err);
+  const double scale = max_abs(whole);
+  if (err <= kSourceTolerance * scale || !(scale > 0.0)) return whole;
+  struct Part {
+    double lo, hi;
+    int depth;
+  };
+  Part stack[64];
+  int n = 0;
+  stack[n++] = {a, b, 0};
+  auto total = decltype(whole)(0.0);
+  const double length = b - a;
+  while (n > 0) {
+    const Part p = stack[--n];
+    const auto est = kronrod15(f, p.lo, p.hi, &err);
+    const double mid = 0.5 * (p.lo + p.hi);
+    if (err <= kSourceTolerance * scale * ((p.hi - p.lo) / length) || p.depth >= 20 || !(mid > p.lo && mid < p.hi) || n + 2 > 64) {
+      total += est;
+      continue;
+    }
+    stack[n++] = {mid, p.hi, p.depth + 1};
+    stack[n++] = {p.lo, mid, p.depth + 1};
+  }
+  return total;
+}
 
 double constant_depth(double tau, double, const SphereChord&, double a, double b) {
   const double len = b - a;
@@ -46,19 +116,14 @@ double linear_depth(double tau, double r, const SphereChord& ch, double a, doubl
   if (!(len > 0.0)) return 0.0;
   const double s1 = a - ch.tc, s2 = b - ch.tc;
   // Short pieces (near tangency, or thin clips): the closed form loses
-  // digits to cancellation; the integrand is smooth there and 8-point
-  // Gauss-Legendre is exact to rounding.
-  if (len < 0.125 * r) {
-    const double m = 0.5 * (s1 + s2), h = 0.5 * len;
-    double sum = 0.0;
-    for (int i = 0; i < 4; ++i)
-      sum += kGLw[i] * (linear_profile(m - h * kGLx[i], ch.d, r) + linear_profile(m + h * kGLx[i], ch.d, r));
-    return tau * h * sum;
-  }
+  // digits to cancellation; the profile is integrated directly, by
+  // adaptive Gauss-Kronrod, which also resolves its near-kink where a
+  // piece starts at the closest point of a chord with d << len.
+  if (len < 0.125 * r) return tau * adaptive_kronrod([&](double s) { return linear_profile(s, ch, r); }, s1, s2);
   return tau * (len - (G(s2, ch.d) - G(s1, ch.d)) / r);
 }
 double linear_extinction(double tau, double r, const SphereChord& ch, double t) {
-  return tau * std::max(0.0, linear_profile(t - ch.tc, ch.d, r));
+  return tau * std::max(0.0, linear_profile(t - ch.tc, ch, r));
 }
 
 }  // namespace
@@ -235,9 +300,21 @@ RayIntegral integrate_constant_pieces(const std::vector<RaySegment>& segs, Densi
 
 // Extinction varying along each chord: the active set kept sorted by (b,
 // id); where particles overlap, the source integral T(t) sum_j sigma_j(t)
-// S_j is taken by 8-point Gauss-Legendre on sub-pieces split at every active
-// closest point (where sigma_j has its kink); depths stay in closed form.
-RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch) {
+// S_j is taken by adaptive Gauss-Kronrod on sub-pieces split at every
+// active closest point (where sigma_j has its kink); depths stay in closed
+// form.
+// The fixed 8-point Gauss-Legendre rule sbv used before (6.5e-7 relative
+// on overlapping linear particles): SourceQuadrature::gauss8, the fault.
+template <class F>
+vec3 gauss8(const F& f, double a, double b) {
+  const double m = 0.5 * (a + b), h = 0.5 * (b - a);
+  vec3 sum(0.0);
+  for (int q = 0; q < 4; ++q) sum += kGLw[q] * (f(m - h * kGLx[q]) + f(m + h * kGLx[q]));
+  return h * sum;
+}
+
+RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch,
+                                     SourceQuadrature quadrature) {
   auto& order = scratch->order;
   sort_events(segs, scratch, false, &order);
   auto exits_before = [&](int x, int y) {
@@ -286,11 +363,10 @@ RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, Densit
             tau_sum += depth;
             continue;
           }
-          const double m = 0.5 * (a + b), h = 0.5 * (b - a);
-          vec3 sum(0.0);
-          for (int q = 0; q < 8; ++q) {
-            const double x = q < 4 ? -kGLx[3 - q] : kGLx[q - 4], w = q < 4 ? kGLw[3 - q] : kGLw[q - 4];
-            const double tq = m + h * x;
+          // The source integral from the piece's start a: e^{-depth(a, t)}
+          // sum_j sigma_j(t) S_j, by adaptive Gauss-Kronrod (or the old
+          // fixed rule, the stress suite's fault).
+          auto integrand = [&](double tq) {
             double depth_to = 0.0;
             vec3 emit(0.0);
             for (int j : act) {
@@ -298,9 +374,10 @@ RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, Densit
               depth_to += optical_depth(model, s.tau, s.r, s.chord, a, tq);
               emit += extinction_at(model, s.tau, s.r, s.chord, tq) * s.source;
             }
-            sum += w * std::exp(-depth_to) * emit;
-          }
-          L += T * h * sum;
+            return std::exp(-depth_to) * emit;
+          };
+          const vec3 sum = quadrature == SourceQuadrature::gauss8 ? gauss8(integrand, a, b) : adaptive_kronrod(integrand, a, b);
+          L += T * sum;
           T *= std::exp(-depth);
           tau_sum += depth;
         }
@@ -337,10 +414,11 @@ RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, Densit
 
 }  // namespace
 
-RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch) {
+RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch,
+                            SourceQuadrature quadrature) {
   if (segs.empty()) return RayIntegral{};
   if (segs.size() == 1) return integrate_one(segs[0]);
-  return model->varies_along_ray ? integrate_varying_pieces(segs, model, scratch)
+  return model->varies_along_ray ? integrate_varying_pieces(segs, model, scratch, quadrature)
                                  : integrate_constant_pieces(segs, model, scratch);
 }
 

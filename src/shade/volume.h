@@ -142,11 +142,16 @@ struct IntegrateScratch {
 // L_out = L_in e^{-sigma l} + S (1 - e^{-sigma l}) with S the
 // extinction-weighted mean source, both sums kept running across the sweep
 // (O(n log n)). Where extinction varies along the ray and particles
-// overlap, the source integral is taken by Gauss-Legendre on pieces split
-// at every active closest point, depths in closed form
+// overlap, the source integral is taken by adaptive Gauss-Kronrod on
+// pieces split at every active closest point, depths in closed form
 // (O(n log n + pieces x overlap)). The result does not depend on the order
 // of `segs` (ties are broken by id).
-RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch);
+// How overlapping particles' source integral is taken where extinction
+// varies along the ray: adaptive Gauss-Kronrod to 1e-13 relative (sbv's),
+// or the fixed 8-point rule, the stress suite's fault (trace/reference.h).
+enum class SourceQuadrature { adaptive, gauss8 };
+RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch,
+                            SourceQuadrature quadrature = SourceQuadrature::adaptive);
 
 // The article's compositing with exact per-particle alpha: sort by
 // sort_key, far to near, and blend L = L (1 - a) + a S, a = 1 - e^{-depth}.

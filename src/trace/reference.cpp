@@ -4,6 +4,7 @@
 
 #include "scene/animation.h"
 #include "shade/shade.h"
+#include "trace/bounds.h"
 #include "trace/embree_scene.h"
 #include "trace/sphere_bins.h"
 #include "util/error.h"
@@ -16,6 +17,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <memory>
 
 namespace sbv {
@@ -66,12 +69,12 @@ int checked_spp(int spp) {
 }
 
 const char* const kReferenceChannels[] = {"R", "G", "B", "A", "distance", "tau", "transmittance", "hits",
-                                          "blend.R", "blend.G", "blend.B"};
-const int kReferenceChannelCount = 11;
+                                          "blend.R", "blend.G", "blend.B", "distance.bound", "tau.bound", "A.bound"};
+const int kReferenceChannelCount = 14;
 
 namespace {
 
-enum Ch { kR, kG, kB, kA, kDistance, kTau, kTransmittance, kHits, kBlendR, kBlendG, kBlendB };
+enum Ch { kR, kG, kB, kA, kDistance, kTau, kTransmittance, kHits, kBlendR, kBlendG, kBlendB, kDistanceBound, kTauBound, kABound };
 
 // Per-thread buffers, sized once, reused for every ray.
 struct Scratch {
@@ -94,7 +97,15 @@ struct SampleResult {
   double transmittance = 1.0;
   double alpha = 0.0;  // -expm1(-tau), not 1 - transmittance
   int hits = 0;
+  // Forward error bounds (trace/bounds.h) of distance, tau and alpha.
+  double distance_bound = 0.0, tau_bound = 0.0, alpha_bound = 0.0;
 };
+
+// A float channel that is a bound: rounded up, never down.
+float bound_up(double b) {
+  const float f = float(b);
+  return double(f) < b ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
 
 }  // namespace
 
@@ -193,7 +204,9 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     if (tris) {
       ++rs.triangle_rays;
       NearestSurface hit;
-      if (tris->intersect(dir_world, t_near, t_far, &hit)) {
+      const bool surface = tris->intersect(dir_world, t_near, t_far, &hit);
+      out.distance_bound = hit.t_bound;  // inf where a nearer decision could flip, also on a miss
+      if (surface) {
         out.distance = hit.t;
         const MeshInstance& inst = scene.instances[hit.instance];
         const Mesh& mesh = scene.meshes[inst.mesh];
@@ -202,6 +215,11 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
       }
     }
     const double t_end = std::min(out.distance, t_far);
+    // Errors of the clip points: the near plane's and the far plane's
+    // distance (a division and the direction's rounding), the surface's.
+    const double near_err = 8 * bound::kEps * t_near,
+                 end_err = out.distance <= t_far ? out.distance_bound : 8 * bound::kEps * t_far;
+    double tau_bound = 0.0;
     sc.segs.clear();
     if (cand.any()) {
       ++rs.particle_rays;
@@ -210,9 +228,20 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
       auto consider = [&](unsigned id) {
         const Hot& p = hot[id];
         const SphereChord ch = naive ? ray_sphere_chord_naive(p.p, p.r, v) : ray_sphere_chord(p.p, p.r, v);
-        if (!ch.hit) return;
+        const ViewParticle& vp = particles[id];
+        const double tau_max = vp.detail ? p.tau * (1.0 + std::abs(vp.detail->amplitude)) : p.tau;
+        if (!ch.hit) {
+          tau_bound += near_miss_bound(p.p, p.r, v, tau_max);  // a chord the exact ray may have
+          return;
+        }
         const ChordPiece piece = clip_chord(ch, t_near, t_end);
-        if (!(piece.length > 0.0)) return;
+        const ChordBound cb = chord_bound(p.p, p.r, ch);
+        if (!(piece.length > 0.0)) {
+          // Clipped away: the exact chord may still reach past the clip points.
+          const double reach = std::min(ch.tc + ch.w + cb.ends, t_end + end_err) - std::max(ch.tc - ch.w - cb.ends, t_near - near_err);
+          if (reach > 0.0) tau_bound += tau_max * reach;
+          return;
+        }
         RaySegment s;
         s.a = piece.a;
         s.b = piece.b;
@@ -221,7 +250,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
         s.chord = ch;
         const vec3* emitted = emission.empty() ? &no_emission : &emission[id];
         vec3 detail_emission;
-        if (const ViewParticle& vp = particles[id]; any_detail && vp.detail) {
+        if (any_detail && vp.detail) {
           // The detail texture at the ray's billboard point (shade/detail.h,
           // in double): the density scaled, fire's temperature perturbed
           // and its colour exact.
@@ -233,6 +262,7 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
           }
         }
         s.depth = optical_depth(opt.density, s.tau, p.r, ch, s.a, s.b);
+        tau_bound += piece_depth_bound(opt.density, tau_max, p.r, ch, cb, piece, s.depth, near_err, end_err);
         if (p.g != phase_g) {  // one phase evaluation per ray and g
           phase_g = p.g;
           phase = phase_cornette_shanks(cos_theta, p.g);
@@ -260,6 +290,10 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     out.tau = exact.tau;
     out.transmittance = exact.transmittance;
     out.alpha = opt.fault == Fault::alpha_one_minus_t ? 1.0 - std::exp(-exact.tau) : exact.alpha;
+    // The sum's own rounding; alpha moves by e^{-tau} per unit of tau at
+    // most e^{-(tau - bound)}.
+    out.tau_bound = tau_bound + 2.0 * double(sc.segs.size() + 1) * bound::kEps * exact.tau;
+    out.alpha_bound = std::min(1.0, std::exp(-std::max(0.0, exact.tau - out.tau_bound)) * out.tau_bound + 2 * bound::kEps * exact.alpha);
     if (opt.blend) {
       const RayIntegral blend = blend_sorted(sc.segs, &sc.integrate);
       out.blend = blend.radiance + blend.transmittance * background;
@@ -283,6 +317,8 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
           sum.tau += s.tau;
           sum.transmittance += s.transmittance;
           sum.alpha += s.alpha;
+          sum.tau_bound += s.tau_bound;
+          sum.alpha_bound += s.alpha_bound;
         }
       const double n = double(spp) * spp;
       sum.radiance /= n;
@@ -290,6 +326,9 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
       sum.tau /= n;
       sum.transmittance /= n;
       sum.alpha /= n;
+      // A mean is off by at most the mean of its terms' bounds, plus its rounding.
+      sum.tau_bound = sum.tau_bound / n + 2 * n * bound::kEps * sum.tau;
+      sum.alpha_bound = sum.alpha_bound / n + 2 * n * bound::kEps * sum.alpha;
     }
     px[kR] = float(sum.radiance.x);
     px[kG] = float(sum.radiance.y);
@@ -302,6 +341,9 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     px[kBlendR] = float(sum.blend.x);
     px[kBlendG] = float(sum.blend.y);
     px[kBlendB] = float(sum.blend.z);
+    px[kDistanceBound] = bound_up(centre.distance_bound);
+    px[kTauBound] = bound_up(sum.tau_bound);
+    px[kABound] = bound_up(sum.alpha_bound);
   };
 
   ChannelImage img;
