@@ -297,6 +297,11 @@ add_test(NAME api.consumer
 # The numerical stress suite (README: Numerical stress): its own label.
 add_test(NAME stress.reference COMMAND sbv stress)
 set_tests_properties(stress.reference PROPERTIES LABELS stress)
+# Its rows' files are glTF that `sbv reference` renders like any other scene.
+add_test(NAME stress.scenes_render
+  COMMAND sh -c "rm -rf \"$1\" && mkdir -p \"$1\" && \"$2\" stress --scenes \"$1\" >/dev/null && \"$2\" reference \"$1/far-triangle-1e9.gltf\" --size 32x32 --out \"$1/out\" && test -s \"$1/out/reference.exr\"" _
+          ${CMAKE_CURRENT_BINARY_DIR}/stress-scenes $<TARGET_FILE:sbv>)
+set_tests_properties(stress.scenes_render PROPERTIES LABELS stress)
 
 # In the ASan build, the tests that run the sbv executable check for
 # memory errors and undefined behaviour but not for leaks: GCC 12's

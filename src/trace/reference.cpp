@@ -294,6 +294,8 @@ ChannelImage render_reference(const Scene& scene, int camera, double t, int widt
     // most e^{-(tau - bound)}.
     out.tau_bound = tau_bound + 2.0 * double(sc.segs.size() + 1) * bound::kEps * exact.tau;
     out.alpha_bound = std::min(1.0, std::exp(-std::max(0.0, exact.tau - out.tau_bound)) * out.tau_bound + 2 * bound::kEps * exact.alpha);
+    // A surface decision too close to call leaves what it occludes open.
+    if (!std::isfinite(out.distance_bound)) out.tau_bound = out.alpha_bound = inf;
     if (opt.blend) {
       const RayIntegral blend = blend_sorted(sc.segs, &sc.integrate);
       out.blend = blend.radiance + blend.transmittance * background;

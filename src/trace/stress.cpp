@@ -373,13 +373,16 @@ StressResult score_distance(const Spec& s, Fault fault) {
 quat rotation(double angle, vec3 axis) { return glm::angleAxis(angle, glm::normalize(axis)); }
 
 // Particles under two rotated ancestors `o` from the origin, seen by a
-// camera under a rotated chain of its own that shares their numbers.
-Spec nested_particles(double o) {
+// camera under a rotated chain of its own that shares their numbers; the
+// particles' node scales them (and the camera's distance) by `unit`, so
+// that a small scene at 1e5 is as hard as a unit one at 1e5 / unit.
+Spec nested_particles(double o, double unit = 1.0) {
   Spec s;
   const NodeSpec a{o * vec3(0.61, -0.37, 0.83), rotation(0.7, vec3(1, 2, 3)), vec3(1.0)};
   const NodeSpec b{o * vec3(-0.29, 0.74, 0.45), rotation(-1.3, vec3(-2, 1, 0.5)), vec3(1.0)};
-  s.content = {a, b, NodeSpec{vec3(0.3, 0.2, -0.4), rotation(0.4, vec3(0, 1, 1)), vec3(1.5)}};
-  s.camera = {a, b, NodeSpec{vec3(0.2, -0.1, 6.0), rotation(0.05, vec3(1, -1, 0)), vec3(1.0)}};
+  s.content = {a, b, NodeSpec{unit * vec3(0.3, 0.2, -0.4), rotation(0.4, vec3(0, 1, 1)), vec3(1.5 * unit)}};
+  s.camera = {a, b, NodeSpec{unit * vec3(0.2, -0.1, 6.0), rotation(0.05, vec3(1, -1, 0)), vec3(1.0)}};
+  s.znear = 0.1 * unit;
   s.particles = {f32(vec3(0.0, 0.0, 0.0)), f32(vec3(0.7, -0.4, 0.3)), f32(vec3(-0.6, 0.5, -0.2)), f32(vec3(0.1, 0.8, 0.6))};
   s.radii = {0.9, 0.55, 0.7, 0.45};
   s.density = 0.8;
@@ -519,6 +522,9 @@ constexpr double kChannel = 6e-8;
 }  // namespace
 
 const StressCase kStressCases[] = {
+    {"nested 1e5, small", "tau vs binary128: a scene 1e-5 across under rotated nested nodes, 1e5 out", kChannel,
+     Fault::world_then_camera, [](Fault f) { return score_tau(nested_particles(1e5, 1e-5), f); },
+     [] { return to_gltf(nested_particles(1e5, 1e-5)); }},
     {"nested particles 1e9", "tau vs binary128: rotated nested nodes and camera 1e9 out", kChannel, Fault::world_then_camera,
      [](Fault f) { return score_tau(nested_particles(1e9), f); }, [] { return to_gltf(nested_particles(1e9)); }},
     {"nested particles 1e12", "tau vs binary128, 1e12 out", kChannel, Fault::world_then_camera,
