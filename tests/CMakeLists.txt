@@ -357,12 +357,16 @@ if(TARGET sbv_gl)
     set(sbv_gl_lsan "ASAN_OPTIONS=abort_on_error=1:detect_leaks=1:fast_unwind_on_malloc=0"
                     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_gl.supp:print_suppressions=0")
     set_tests_properties(cli.gl_no_egl_display cli.gl_no_gl43 PROPERTIES ENVIRONMENT "${sbv_gl_lsan}")
-    # Negative control: without the suppressions the same run reports the
-    # driver's block, so the check is live in a GL process.
+    # Negative control: a block lost outside the driver (a library that
+    # loses one when it loads, preloaded) is still reported in the same GL
+    # run under the same suppressions, so the check is live there.
+    add_library(sbv_test_leak SHARED leak_preload.cpp)
     add_test(NAME cli.gl_leak_check_is_live COMMAND ${CMAKE_COMMAND} -E env MESA_GL_VERSION_OVERRIDE=3.3
-      "ASAN_OPTIONS=abort_on_error=0:detect_leaks=1:fast_unwind_on_malloc=0"
+      "LD_PRELOAD=$<TARGET_FILE:sbv_test_leak>"
+      "ASAN_OPTIONS=abort_on_error=0:detect_leaks=1:fast_unwind_on_malloc=0:verify_asan_link_order=0"
+      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_gl.supp:print_suppressions=0"
       $<TARGET_FILE:sbv> render ${_gc} --backend gl --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_leak_live)
-    set_tests_properties(cli.gl_leak_check_is_live PROPERTIES LABELS gl PASS_REGULAR_EXPRESSION "LeakSanitizer: detected memory leaks.*libEGL_mesa")
+    set_tests_properties(cli.gl_leak_check_is_live PROPERTIES LABELS gl PASS_REGULAR_EXPRESSION "LeakSanitizer: detected memory leaks.*libsbv_test_leak")
   endif()
 else()
   sbv_cli_test(gl_not_built 4 "--backend: this sbv was built without the OpenGL backend" render

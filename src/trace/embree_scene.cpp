@@ -259,7 +259,7 @@ void triangle_intersect(const RTCIntersectFunctionNArguments* args) {
 }  // namespace
 
 TriangleBvh::TriangleBvh(const EmbreeDevice& device, const Scene& scene, const Pose& pose, const dvec3& eye, TriangleTest test)
-    : scene_(scene), rtc_scene_(nullptr, release_embree_scene), test_(test) {
+    : rtc_scene_(nullptr, release_embree_scene), test_(test) {
   RTCDevice dev = static_cast<RTCDevice>(device.handle());
   RTCScene rs = rtcNewScene(dev);
   rtc_scene_.reset(rs);

@@ -87,7 +87,6 @@ class TriangleBvh {
   };
 
  private:
-  const Scene& scene_;
   std::vector<Placed> placed_;             // per instance
   EmbreeSceneHandle rtc_scene_;            // released even when the constructor throws
   size_t triangles_ = 0;
