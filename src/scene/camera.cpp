@@ -113,13 +113,6 @@ void default_image_size(const Camera& cam, int height, int* w, int* h) {
 
 namespace sbv {
 
-mat4 camera_from_object(const View& v, const DAffine& w) {
-  const mat3 rt(v.camera_from_world);
-  mat4 m(rt * mat3(w.value()));
-  m[3] = vec4(rt * (w.t - v.eye).value(), 1.0);
-  return m;
-}
-
 std::vector<ViewParticle> view_particles(const Scene& scene, const Pose& pose, const View& view, ParticleCull* cull,
                                          Placement placement) {
   std::vector<ViewParticle> out;

@@ -40,11 +40,6 @@ inline vec3 eye_relative_point(const DAffine& w, const vec3& p, const dvec3& eye
 inline vec3 camera_point(const View& v, const DAffine& w, const vec3& p) {
   return mat3(v.camera_from_world) * eye_relative_point(w, p, v.eye);
 }
-// camera_from_object as a double matrix for renderers that transform many
-// vertices: the translation relative to the eye in double-double, so no
-// large world translation is rounded before the eye's is taken off.
-mat4 camera_from_object(const View& v, const DAffine& world_from_object);
-
 // Unit direction, camera space, of the ray through raster point (x, y)
 // (pixel centres at half-integers).
 inline vec3 camera_ray_direction(const View& v, double x, double y) {
