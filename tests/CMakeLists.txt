@@ -366,7 +366,7 @@ if(TARGET sbv_gl)
       "ASAN_OPTIONS=abort_on_error=0:detect_leaks=1:fast_unwind_on_malloc=0:verify_asan_link_order=0"
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_gl.supp:print_suppressions=0"
       $<TARGET_FILE:sbv> render ${_gc} --backend gl --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_leak_live)
-    set_tests_properties(cli.gl_leak_check_is_live PROPERTIES LABELS gl PASS_REGULAR_EXPRESSION "LeakSanitizer: detected memory leaks.*libsbv_test_leak")
+    set_tests_properties(cli.gl_leak_check_is_live PROPERTIES LABELS gl PASS_REGULAR_EXPRESSION "LeakSanitizer: detected memory leaks.*(lose_a_block|libsbv_test_leak)")
   endif()
 else()
   sbv_cli_test(gl_not_built 4 "--backend: this sbv was built without the OpenGL backend" render

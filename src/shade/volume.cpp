@@ -62,10 +62,10 @@ auto kronrod15(const F& f, double lo, double hi, double* err) {
   return decltype(fc)(h * k);
 }
 
-// Adaptive Gauss-Kronrod (scalar or vec3 integrands): a piece is halved until each part's |K15 - G7|
-// is below kSourceTolerance of the whole piece's estimate times the part's
-// share of the length (so the parts' estimates sum under the tolerance),
-// at most 2^20 parts. For smooth integrands |K15 - G7| bounds the error
+// Adaptive Gauss-Kronrod (scalar or vec3 integrands): a piece is halved
+// until each part's |K15 - G7| is below kSourceTolerance of the whole
+// piece's estimate times the part's share of the length (so the parts'
+// estimates sum under the tolerance), at most 20 halvings deep. For smooth integrands |K15 - G7| bounds the error
 // of G7 and K15 is far closer still: the bound stated for the radiance is
 // kSourceTolerance relative (tests/test_certified.cpp measures it against
 // 50 digits).
@@ -298,13 +298,9 @@ RayIntegral integrate_constant_pieces(const std::vector<RaySegment>& segs, Densi
   return out;
 }
 
-// Extinction varying along each chord: the active set kept sorted by (b,
-// id); where particles overlap, the source integral T(t) sum_j sigma_j(t)
-// S_j is taken by adaptive Gauss-Kronrod on sub-pieces split at every
-// active closest point (where sigma_j has its kink); depths stay in closed
-// form.
-// The fixed 8-point Gauss-Legendre rule sbv used before (6.5e-7 relative
-// on overlapping linear particles): SourceQuadrature::gauss8, the fault.
+// The fixed 8-point Gauss-Legendre rule sbv used before (3.9e-7 relative
+// on overlapping linear particles): SourceQuadrature::gauss8, kept as the
+// negative control of tests/test_certified.cpp.
 template <class F>
 vec3 gauss8(const F& f, double a, double b) {
   const double m = 0.5 * (a + b), h = 0.5 * (b - a);
@@ -313,6 +309,11 @@ vec3 gauss8(const F& f, double a, double b) {
   return h * sum;
 }
 
+// Extinction varying along each chord: the active set kept sorted by (b,
+// id); where particles overlap, the source integral T(t) sum_j sigma_j(t)
+// S_j is taken by adaptive Gauss-Kronrod on sub-pieces split at every
+// active closest point (where sigma_j has its kink); depths stay in closed
+// form.
 RayIntegral integrate_varying_pieces(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch,
                                      SourceQuadrature quadrature) {
   auto& order = scratch->order;

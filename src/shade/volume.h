@@ -148,7 +148,7 @@ struct IntegrateScratch {
 // of `segs` (ties are broken by id).
 // How overlapping particles' source integral is taken where extinction
 // varies along the ray: adaptive Gauss-Kronrod to 1e-13 relative (sbv's),
-// or the fixed 8-point rule, the stress suite's fault (trace/reference.h).
+// or the fixed 8-point rule it replaced (a negative control for tests).
 enum class SourceQuadrature { adaptive, gauss8 };
 RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel model, IntegrateScratch* scratch,
                             SourceQuadrature quadrature = SourceQuadrature::adaptive);
