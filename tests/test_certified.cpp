@@ -153,68 +153,6 @@ Scene random_far_scene(std::mt19937_64& rng, double o, int depth) {
   return s;
 }
 
-// Worst |P - P_exact| / |P_exact| of every camera-space particle.
-double worst_placement(const Scene& s, Placement placement) {
-  const Pose pose = scene_pose(s, 0.0);
-  const View view = make_view(s, 0, 0.0, 8, 8);
-  // Every particle, none culled: a huge frustum.
-  View all = view;
-  all.tan_half_x = all.tan_half_y = 1e30;
-  all.znear = -1e30;
-  const std::vector<ViewParticle> got = view_particles(s, pose, all, nullptr, placement);
-  const BigAffine pw = big_world(s, s.particles[0].node), cw = big_world(s, s.cameras[0].node);
-  // The camera frame: Gram-Schmidt of the (rigid) camera's columns.
-  big col[3][3];
-  for (int c = 0; c < 3; ++c)
-    for (int r = 0; r < 3; ++r) col[c][r] = cw.l[r][c];
-  auto dotb = [](const big* a, const big* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
-  auto norm = [&](big* a) {
-    const big n = sqrt(dotb(a, a));
-    for (int r = 0; r < 3; ++r) a[r] /= n;
-  };
-  norm(col[2]);
-  {
-    const big k = dotb(col[1], col[2]);
-    for (int r = 0; r < 3; ++r) col[1][r] -= k * col[2][r];
-    norm(col[1]);
-    const big k0 = dotb(col[0], col[2]), k1 = dotb(col[0], col[1]);
-    for (int r = 0; r < 3; ++r) col[0][r] -= k0 * col[2][r] + k1 * col[1][r];
-    norm(col[0]);
-  }
-  EXPECT_EQ(got.size(), s.particles[0].positions.size());
-  double worst = 0;
-  for (const ViewParticle& vp : got) {
-    const vec3& p = s.particles[0].positions[size_t(vp.index)];
-    big world[3], d[3];
-    for (int r = 0; r < 3; ++r) world[r] = pw.l[r][0] * p.x + pw.l[r][1] * p.y + pw.l[r][2] * p.z + pw.t[r];
-    for (int r = 0; r < 3; ++r) d[r] = world[r] - cw.t[r];
-    big want[3], err = 0;
-    for (int c = 0; c < 3; ++c) want[c] = dotb(col[c], d);
-    for (int c = 0; c < 3; ++c) err += (big(vp.p[c]) - want[c]) * (big(vp.p[c]) - want[c]);
-    worst = std::max(worst, double(sqrt(err / dotb(want, want))));
-  }
-  return worst;
-}
-
-TEST(Placement, EyeRelativeIsExactToDoubleAtEveryMagnitude) {
-  std::mt19937_64 rng(3);
-  for (double o : {1.0, 1e5, 1e9, 1e12, 1e15}) {
-    double worst = 0;
-    for (int trial = 0; trial < 8; ++trial) worst = std::max(worst, worst_placement(random_far_scene(rng, o, 1 + trial % 4), Placement::eye_relative));
-    // A few ulps of the distance from the eye, whatever the distance from the origin.
-    EXPECT_LT(worst, 8 * 0x1p-53) << "at " << o;
-  }
-}
-
-TEST(Placement, WorldThenCameraFailsFarOut) {  // the negative control: the same check catches the old composition
-  std::mt19937_64 rng(3);
-  double worst = 0;
-  for (int trial = 0; trial < 8; ++trial) worst = std::max(worst, worst_placement(random_far_scene(rng, 1e12, 1 + trial % 4), Placement::world_then_camera));
-  EXPECT_GT(worst, 1e-6);
-}
-
-// ---- certified bounds ------------------------------------------------------
-
 // The camera of `s` in 50 digits: its frame (Gram-Schmidt of its world
 // columns, as glTF cameras are rigid) and eye, and pixel rays.
 struct BigView {
@@ -252,6 +190,47 @@ struct BigView {
     norm(v);
   }
 };
+
+// Worst |P - P_exact| / |P_exact| of every camera-space particle.
+double worst_placement(const Scene& s, Placement placement) {
+  const Pose pose = scene_pose(s, 0.0);
+  const View view = make_view(s, 0, 0.0, 8, 8);
+  // Every particle, none culled: a huge frustum.
+  View all = view;
+  all.tan_half_x = all.tan_half_y = 1e30;
+  all.znear = -1e30;
+  const std::vector<ViewParticle> got = view_particles(s, pose, all, nullptr, placement);
+  const BigAffine pw = big_world(s, s.particles[0].node);
+  const BigView bv(s, view.width, view.height);
+  EXPECT_EQ(got.size(), s.particles[0].positions.size());
+  double worst = 0;
+  for (const ViewParticle& vp : got) {
+    big want[3], err = 0;
+    bv.to_camera(pw, s.particles[0].positions[size_t(vp.index)], want);
+    for (int c = 0; c < 3; ++c) err += (big(vp.p[c]) - want[c]) * (big(vp.p[c]) - want[c]);
+    worst = std::max(worst, double(sqrt(err / BigView::dot3(want, want))));
+  }
+  return worst;
+}
+
+TEST(Placement, EyeRelativeIsExactToDoubleAtEveryMagnitude) {
+  std::mt19937_64 rng(3);
+  for (double o : {1.0, 1e5, 1e9, 1e12, 1e15}) {
+    double worst = 0;
+    for (int trial = 0; trial < 8; ++trial) worst = std::max(worst, worst_placement(random_far_scene(rng, o, 1 + trial % 4), Placement::eye_relative));
+    // A few ulps of the distance from the eye, whatever the distance from the origin.
+    EXPECT_LT(worst, 8 * 0x1p-53) << "at " << o;
+  }
+}
+
+TEST(Placement, WorldThenCameraFailsFarOut) {  // the negative control: the same check catches the old composition
+  std::mt19937_64 rng(3);
+  double worst = 0;
+  for (int trial = 0; trial < 8; ++trial) worst = std::max(worst, worst_placement(random_far_scene(rng, 1e12, 1 + trial % 4), Placement::world_then_camera));
+  EXPECT_GT(worst, 1e-6);
+}
+
+// ---- certified bounds ------------------------------------------------------
 
 // random_far_scene with a triangle behind the particles (a wall 20 across,
 // 2 beyond the content leaf's origin, facing the camera's side).

@@ -1,4 +1,5 @@
-// Error metrics of a renderer against the exact reference (DESIGN §5, §6):
+// Error metrics of a renderer against the exact reference (docs/design.md,
+// "Metrics"):
 // statistics of per-pixel and per-fragment errors, coverage, and the
 // clipping and popping scores. Sums in double; NaN and Inf are counted,
 // never skipped silently.
@@ -116,7 +117,7 @@ struct Worst {
   PixelXY at;
 };
 
-// Clipping score (DESIGN §6): the largest jump of A between 4-neighbours,
+// Clipping score (docs/design.md, "Metrics"): the largest jump of A between 4-neighbours,
 // both in `mask`, beyond the reference's jump there.
 Worst clipping_score(const ChannelImage& m, const ChannelImage& ref, const Plane<char>& mask);
 

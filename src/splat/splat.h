@@ -2,7 +2,8 @@
 // opaque pass (software rasterizer: colour and a distance map), a particle
 // pass (camera-facing quads sorted back to front, one of the fragment
 // methods of splat/method.h), a particle target at 1/s of the output resolution, and
-// composition (DESIGN §3, §5). Output channels match `sbv reference`.
+// composition (docs/design.md, "The renderer under test"). Output channels
+// match `sbv reference`.
 #pragma once
 
 #include "scene/camera.h"

@@ -1,6 +1,7 @@
 #include "trace/embree_scene.h"
 
 #include "shade/shade.h"
+#include "trace/bounds.h"
 
 #include "util/error.h"
 
@@ -92,7 +93,7 @@ struct GeometryRef {
 
 namespace {
 
-constexpr double kEps = 0x1p-53;  // unit roundoff of double
+using bound::kEps;  // unit roundoff of double (trace/bounds.h)
 
 // The ray of one intersect() call, carried into Embree's callbacks, and the
 // nearest hit so far in double.

@@ -1,4 +1,5 @@
-// The exact reference (DESIGN §4): per pixel ray, the exact distance to the
+// The exact reference (docs/design.md, "Placement relative to the eye",
+// "Triangles", "Error bounds", "Radiance"): per pixel ray, the exact distance to the
 // first opaque surface, every particle interval on the ray in double,
 // optical depth under the chosen density model, and radiance by exact
 // integration along the ray (with the sorted blend of exact alphas beside
