@@ -374,3 +374,17 @@ else()
 endif()
 sbv_cli_test(render_bad_backend 4 "--backend: expected cpu or gl" render ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf --backend vk
   --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/bad_backend)
+
+# Output identity through the command line (outputs/outputs.cmake): the
+# digests of every results.json, EXR and PNG of the bundled scenes'
+# validate, reference, render, check and merge runs against
+# outputs/digests.txt; the control plants a half-resolution particle target
+# in the validate runs and must differ.
+add_executable(sbv_output_digest outputs/output_digest.cpp)
+target_link_libraries(sbv_output_digest PRIVATE sbv_io sbv_warnings)
+add_test(NAME outputs.identical COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DDIGEST=$<TARGET_FILE:sbv_output_digest>
+  -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/outputs_identical -P ${CMAKE_CURRENT_SOURCE_DIR}/outputs/outputs.cmake)
+add_test(NAME outputs.identical_control COMMAND ${CMAKE_COMMAND} -E env SBV_UPDATE_GOLDEN=0
+  ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DDIGEST=$<TARGET_FILE:sbv_output_digest> "-DPLANT=--particle-scale;2"
+  -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/outputs_control -P ${CMAKE_CURRENT_SOURCE_DIR}/outputs/outputs.cmake)
+set_tests_properties(outputs.identical_control PROPERTIES WILL_FAIL ON)
