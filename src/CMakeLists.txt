@@ -1,18 +1,70 @@
-# One target per module; the link graph enforces the layering
-# math <- util <- scene <- shade <- trace / io. The modules are static
-# libraries compiled position-independent, so that libsbv.so (below) is
-# made of the same objects as the sbv executable.
+# The layering, written once: each module and the modules its code may
+# include (the rule is closed downward: a module may use what its
+# dependencies use). sbv_module() below builds each module against only
+# these: a module's headers are reachable as "MODULE/file.h" through an
+# include root of its own (a link to src/MODULE), given to the modules
+# that link it, so an include the table does not allow fails to compile.
+# tests/layering checks the includes against the same table
+# (layering.txt, written here) and shows a forbidden one fails.
+set(sbv_layer_math "")
+set(sbv_layer_util math)
+set(sbv_layer_scene util math)
+set(sbv_layer_shade scene util math)
+set(sbv_layer_io util math)
+set(sbv_layer_trace shade scene util math)
+set(sbv_layer_splat shade scene util math)
+set(sbv_layer_metrics trace splat shade scene util math)
+set(sbv_layer_app metrics trace splat shade scene io util math)
+set(sbv_layer_gl splat shade scene util math)
+set(sbv_layers math util scene shade io trace splat metrics app gl)
+set(sbv_layering_file ${PROJECT_BINARY_DIR}/layering.txt)
+file(WRITE ${sbv_layering_file} "")
+foreach(m IN LISTS sbv_layers)
+  string(REPLACE ";" " " uses "${sbv_layer_${m}}")
+  file(APPEND ${sbv_layering_file} "${m}: ${uses}\n")
+endforeach()
+set(SBV_LAYERING_FILE ${sbv_layering_file} PARENT_SCOPE)
+
 include(GNUInstallDirs)
+# The modules are static libraries compiled position-independent, so that
+# libsbv.so (below) is made of the same objects as the sbv executable.
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
-add_library(sbv_math INTERFACE)
-target_include_directories(sbv_math INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+# sbv_include_root(MODULE VAR): the folder holding only the link MODULE ->
+# src/MODULE.
+function(sbv_include_root m var)
+  set(root ${PROJECT_BINARY_DIR}/layers/${m})
+  if(NOT EXISTS ${root}/${m})
+    file(MAKE_DIRECTORY ${root})
+    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${m} ${root}/${m} SYMBOLIC)
+  endif()
+  set(${var} ${root} PARENT_SCOPE)
+endfunction()
+
+# sbv_module(MODULE SOURCES...): the target sbv_MODULE, its own headers
+# public through its include root, linked to the modules the table allows.
+function(sbv_module m)
+  sbv_include_root(${m} root)
+  if(ARGN)
+    add_library(sbv_${m} STATIC ${ARGN})
+    target_include_directories(sbv_${m} PUBLIC ${root})
+    target_link_libraries(sbv_${m} PRIVATE sbv_warnings)
+    foreach(d IN LISTS sbv_layer_${m})
+      target_link_libraries(sbv_${m} PUBLIC sbv_${d})
+    endforeach()
+  else()
+    add_library(sbv_${m} INTERFACE)
+    target_include_directories(sbv_${m} INTERFACE ${root})
+  endif()
+endfunction()
+
+sbv_module(math)
 target_link_libraries(sbv_math INTERFACE glm::glm)
 # How GLM is configured for sbv's types; libsbv.so's users get the same.
 set(sbv_glm_definitions GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 target_compile_definitions(sbv_math INTERFACE ${sbv_glm_definitions})
 
-add_library(sbv_util STATIC
+sbv_module(util
   util/error.cpp
   util/atomic_file.cpp
   util/progress.cpp
@@ -20,7 +72,7 @@ add_library(sbv_util STATIC
   util/version.cpp
   util/json_read.cpp
   util/run_limits.cpp)
-target_link_libraries(sbv_util PUBLIC sbv_math nlohmann_json::nlohmann_json PRIVATE sbv_warnings)
+target_link_libraries(sbv_util PUBLIC nlohmann_json::nlohmann_json)
 # The build id (util/version.h): the commit and whether tracked files
 # differ from it, read when the build is configured.
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
@@ -44,7 +96,7 @@ endif()
 set_source_files_properties(util/version.cpp PROPERTIES COMPILE_DEFINITIONS
   "SBV_VERSION=\"${PROJECT_VERSION}\";SBV_COMMIT=\"${sbv_commit}\";SBV_BUILD_TYPE=\"${sbv_build_type}\"")
 
-add_library(sbv_scene STATIC
+sbv_module(scene
   scene/scene.cpp
   scene/animation.cpp
   scene/camera.cpp
@@ -52,56 +104,64 @@ add_library(sbv_scene STATIC
   scene/gltf_load.cpp
   scene/gltf_safety.cpp
   scene/scene_info.cpp)
-target_link_libraries(sbv_scene PUBLIC sbv_util nlohmann_json::nlohmann_json
-  PRIVATE TinyGLTF::TinyGLTF sbv_warnings)
+target_link_libraries(sbv_scene PRIVATE TinyGLTF::TinyGLTF)
 
-add_library(sbv_shade STATIC
+sbv_module(shade
   shade/shade.cpp
   shade/volume.cpp)
-target_link_libraries(sbv_shade PUBLIC sbv_scene PRIVATE sbv_warnings)
 
+sbv_module(io
+  io/image_io.cpp
+  io/heatmap.cpp)
+target_link_libraries(sbv_io PRIVATE ${CMAKE_DL_LIBS})
 # OpenImageIO lives in a module that sbv_io loads on the first image it
 # reads or writes (io/image_backend.h): commands that touch no image start
 # without OpenImageIO's few hundred libraries.
 add_library(sbv_oiio MODULE io/oiio_module.cpp)
+sbv_include_root(io sbv_io_root)
+target_include_directories(sbv_oiio PRIVATE ${sbv_io_root})
 target_link_libraries(sbv_oiio PRIVATE sbv_util OpenImageIO::OpenImageIO sbv_warnings)
-set_target_properties(sbv_util PROPERTIES POSITION_INDEPENDENT_CODE ON)
-
-add_library(sbv_io STATIC
-  io/image_io.cpp
-  io/heatmap.cpp)
-target_link_libraries(sbv_io PUBLIC sbv_util PRIVATE ${CMAKE_DL_LIBS} sbv_warnings)
 # Where an installed sbv finds the module: LIBDIR/sbv, from BINDIR.
 file(RELATIVE_PATH sbv_module_from_bin "/prefix/${CMAKE_INSTALL_BINDIR}" "/prefix/${CMAKE_INSTALL_LIBDIR}/sbv")
 target_compile_definitions(sbv_io PRIVATE SBV_OIIO_MODULE_BUILD_PATH="$<TARGET_FILE:sbv_oiio>"
   SBV_MODULE_FROM_BIN="${sbv_module_from_bin}")
 add_dependencies(sbv_io sbv_oiio)
 
-
-add_library(sbv_trace STATIC
+sbv_module(trace
   trace/embree_scene.cpp
   trace/reference.cpp
   trace/sphere_bins.cpp
   trace/stress.cpp)
-target_link_libraries(sbv_trace PUBLIC sbv_shade PRIVATE embree TBB::tbb sbv_warnings)
+target_link_libraries(sbv_trace PRIVATE embree TBB::tbb)
 
-add_library(sbv_splat STATIC
+sbv_module(splat
   splat/raster.cpp
   splat/methods.cpp
-  splat/splat.cpp)
-target_link_libraries(sbv_splat PUBLIC sbv_shade PRIVATE TBB::tbb sbv_warnings)
+  splat/splat.cpp
+  splat/budget.cpp)
+target_link_libraries(sbv_splat PRIVATE TBB::tbb)
 
-add_library(sbv_metrics STATIC
-  metrics/metrics.cpp)
-target_link_libraries(sbv_metrics PUBLIC sbv_splat nlohmann_json::nlohmann_json PRIVATE sbv_warnings)
-target_sources(sbv_metrics PRIVATE metrics/budget.cpp metrics/check.cpp metrics/flip.cpp metrics/gates.cpp metrics/merge.cpp metrics/pareto.cpp metrics/scaling.cpp metrics/validation.cpp)
-target_link_libraries(sbv_metrics PUBLIC sbv_trace sbv_util PRIVATE sbv_io TBB::tbb)
+# The computations over images and fragment logs; nothing of files.
+sbv_module(metrics
+  metrics/metrics.cpp
+  metrics/flip.cpp)
+target_link_libraries(sbv_metrics PUBLIC nlohmann_json::nlohmann_json PRIVATE TBB::tbb)
+
+# The application layer: validate, check, gates, merge, pareto, scaling.
+sbv_module(app
+  app/validation.cpp
+  app/check.cpp
+  app/gates.cpp
+  app/merge.cpp
+  app/pareto.cpp
+  app/scaling.cpp)
+target_link_libraries(sbv_app PRIVATE TBB::tbb)
 
 # sbv as a library other projects link (README: "The C++ API"): libsbv.so,
 # every module's objects whole, with Embree, TinyGLTF and TBB as private
 # dependencies; its public headers (kSbvPublicHeaders) use only GLM and
 # nlohmann-json. Installed with an exported sbv::sbv target.
-set(sbv_lib_modules sbv_util sbv_scene sbv_shade sbv_io sbv_trace sbv_splat sbv_metrics)
+set(sbv_lib_modules sbv_util sbv_scene sbv_shade sbv_io sbv_trace sbv_splat sbv_metrics sbv_app)
 add_library(sbv_lib SHARED sbv.cpp)
 foreach(m IN LISTS sbv_lib_modules)
   target_sources(sbv_lib PRIVATE $<TARGET_OBJECTS:${m}>)
@@ -127,7 +187,7 @@ set(kSbvPublicHeaders
   io/image_io.h
   math/math.h
   math/dd.h
-  metrics/check.h metrics/flip.h metrics/gates.h metrics/metrics.h metrics/validation.h
+  app/check.h metrics/flip.h app/gates.h metrics/metrics.h app/validation.h
   scene/animation.h scene/camera.h scene/gltf_load.h scene/scene.h scene/scene_info.h
   shade/volume.h
   splat/method.h splat/splat.h
@@ -160,8 +220,8 @@ if(SBV_BUILD_GL)
   endif()
   find_path(SBV_EGL_PLATFORM_HEADER EGL/eglplatform.h)
   if(EPOXY_FOUND AND SBV_EGL_PLATFORM_HEADER)
-    add_library(sbv_gl STATIC gl/gl_renderer.cpp)
-    target_link_libraries(sbv_gl PUBLIC sbv_splat PRIVATE PkgConfig::EPOXY ${CMAKE_DL_LIBS} sbv_warnings)
+    sbv_module(gl gl/gl_renderer.cpp)
+    target_link_libraries(sbv_gl PRIVATE PkgConfig::EPOXY ${CMAKE_DL_LIBS})
     target_compile_definitions(sbv_gl PUBLIC SBV_HAVE_GL)
   else()
     message(STATUS "sbv: the OpenGL backend is left out: libepoxy-dev with libegl-dev and libgl-dev not found (cmake/install-deps.sh installs them)")

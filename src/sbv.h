@@ -9,9 +9,9 @@
 #pragma once
 
 #include "io/image_io.h"
-#include "metrics/check.h"
+#include "app/check.h"
 #include "metrics/metrics.h"
-#include "metrics/validation.h"
+#include "app/validation.h"
 #include "scene/camera.h"
 #include "scene/gltf_load.h"
 #include "scene/scene.h"

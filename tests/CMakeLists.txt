@@ -27,7 +27,7 @@ add_executable(sbv_tests
 # Boost.Multiprecision (headers only): the 50-digit side of the certified
 # reference's tests, in tests only.
 find_package(Boost 1.74 REQUIRED)
-target_link_libraries(sbv_tests PRIVATE sbv_metrics sbv_report sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings
+target_link_libraries(sbv_tests PRIVATE sbv_app sbv_metrics sbv_report sbv_trace sbv_splat sbv_io TBB::tbb sbv_gltf_builder GTest::gtest_main sbv_warnings
   Boost::headers)
 target_compile_definitions(sbv_tests PRIVATE SBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SBV_BINARY="$<TARGET_FILE:sbv>")
@@ -272,7 +272,7 @@ if(SBV_BUILD_BENCH)
 endif()
 if(SBV_BUILD_BENCH)
   add_executable(sbv_bench_splat bench_splat.cpp)
-  target_link_libraries(sbv_bench_splat PRIVATE sbv_splat sbv_metrics TBB::tbb benchmark::benchmark sbv_warnings)
+  target_link_libraries(sbv_bench_splat PRIVATE sbv_splat sbv_app sbv_metrics TBB::tbb benchmark::benchmark sbv_warnings)
   if(TARGET sbv_gl)
     add_executable(sbv_bench_gl bench_gl.cpp)
     target_link_libraries(sbv_bench_gl PRIVATE sbv_gl sbv_splat TBB::tbb benchmark::benchmark sbv_warnings)
@@ -388,3 +388,30 @@ add_test(NAME outputs.identical_control COMMAND ${CMAKE_COMMAND} -E env SBV_UPDA
   ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DDIGEST=$<TARGET_FILE:sbv_output_digest> "-DPLANT=--particle-scale;2"
   -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/outputs_control -P ${CMAKE_CURRENT_SOURCE_DIR}/outputs/outputs.cmake)
 set_tests_properties(outputs.identical_control PROPERTIES WILL_FAIL ON)
+
+# The layering (src/CMakeLists.txt's table): every module include allowed;
+# the scanner fails on a planted forbidden include; and the build itself
+# refuses one (a file built against sbv_scene that includes
+# trace/reference.h does not compile, its twin with allowed includes does).
+add_test(NAME layering.includes COMMAND ${CMAKE_COMMAND} -DLAYERING=${SBV_LAYERING_FILE} -DSRC=${PROJECT_SOURCE_DIR}/src
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.cmake)
+add_test(NAME layering.includes_control COMMAND ${CMAKE_COMMAND} -DLAYERING=${SBV_LAYERING_FILE}
+  -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/layering/planted -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.cmake)
+set_tests_properties(layering.includes_control PROPERTIES PASS_REGULAR_EXPRESSION "scene/planted.cpp: #include \"trace/reference.h\"")
+foreach(kind forbidden allowed)
+  add_library(sbv_layering_${kind} OBJECT EXCLUDE_FROM_ALL layering/${kind}.cpp)
+  target_link_libraries(sbv_layering_${kind} PRIVATE sbv_scene)
+  add_test(NAME layering.build_${kind} COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target sbv_layering_${kind})
+endforeach()
+set_tests_properties(layering.build_forbidden PROPERTIES PASS_REGULAR_EXPRESSION "trace/reference.h: No such file")
+set_tests_properties(layering.build_allowed layering.build_forbidden PROPERTIES RESOURCE_LOCK build_tree)
+
+# Every citation of docs/design.md names one of its sections, and none
+# cites a document outside the repository; the control plants one that
+# names no section and must fail.
+add_test(NAME design.citations_resolve COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/citations/check_citations.py
+  ${PROJECT_SOURCE_DIR}/docs/design.md ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/validate ${PROJECT_SOURCE_DIR}/report
+  ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/scenes ${PROJECT_SOURCE_DIR}/cmake ${PROJECT_SOURCE_DIR}/README.md)
+add_test(NAME design.citations_control COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/citations/check_citations.py
+  ${PROJECT_SOURCE_DIR}/docs/design.md ${CMAKE_CURRENT_SOURCE_DIR}/citations/planted)
+set_tests_properties(design.citations_control PROPERTIES PASS_REGULAR_EXPRESSION "\"The missing section\" is not a section")

@@ -1,11 +1,11 @@
-// The certified reference (docs/design.md): double-double arithmetic and
+// The certified reference (docs/design.md, "Error bounds"): double-double arithmetic and
 // eye-relative placement against Boost.Multiprecision at 50 digits, at
 // every magnitude glTF can hold, each with a negative control that must
 // fail; mirrored cameras; the far plane.
 #include "gltf_builder.h"
 #include "math/dd.h"
-#include "metrics/gates.h"
-#include "metrics/validation.h"
+#include "app/gates.h"
+#include "app/validation.h"
 #include "scene/animation.h"
 #include "scene/camera.h"
 #include "scene/gltf_load.h"

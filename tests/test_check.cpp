@@ -3,8 +3,8 @@
 // multi-part EXR, passes with the matching options and fails with each
 // wrong one; the camera export reproduces sbv's own rays.
 #include "io/image_io.h"
-#include "metrics/check.h"
-#include "metrics/validation.h"
+#include "app/check.h"
+#include "app/validation.h"
 #include "scene/camera_export.h"
 #include "scene/gltf_load.h"
 #include "splat/splat.h"

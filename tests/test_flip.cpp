@@ -3,7 +3,7 @@
 // integrate to 1, detectors that respond where they should, zero error for
 // identical images, and an edge shifted by one pixel.
 #include "metrics/flip.h"
-#include "metrics/validation.h"
+#include "app/validation.h"
 #include "scene/gltf_load.h"
 #include "splat/splat.h"
 #include "test_util.h"

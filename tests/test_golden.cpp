@@ -4,7 +4,7 @@
 // compared with tests/data/golden.txt. A line that changes means an output
 // bit changed; a change that is meant must say so in its commit and rewrite
 // the file with SBV_UPDATE_GOLDEN=1. New rows (a new method) only add lines.
-#include "metrics/validation.h"
+#include "app/validation.h"
 #include "scene/gltf_load.h"
 #include "splat/splat.h"
 #include "test_util.h"

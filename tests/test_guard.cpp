@@ -2,7 +2,7 @@
 // regular files, output folders sbv replaces only where it made them,
 // output files checked against the inputs, and reference-cache entries
 // served only when their own header matches their key.
-#include "metrics/validation.h"
+#include "app/validation.h"
 #include "test_util.h"
 #include "util/atomic_file.h"
 #include "util/error.h"

@@ -1,8 +1,8 @@
 // Sharded validation: shard ranges, warm-up frames, the merge of shards'
 // results (equal to one run over all frames, bit for bit) and the reference
 // cache on disk.
-#include "metrics/merge.h"
-#include "metrics/validation.h"
+#include "app/merge.h"
+#include "app/validation.h"
 #include "scene/gltf_load.h"
 #include "test_util.h"
 #include "util/error.h"

@@ -2,10 +2,10 @@
 // that must fail them, thresholds-file errors, and `sbv check` end to end.
 #include "gltf_builder.h"
 #include "io/image_io.h"
-#include "metrics/budget.h"
-#include "metrics/gates.h"
+#include "splat/budget.h"
+#include "app/gates.h"
 #include "metrics/metrics.h"
-#include "metrics/validation.h"
+#include "app/validation.h"
 #include "scene/gltf_load.h"
 #include "splat/splat.h"
 #include "test_util.h"

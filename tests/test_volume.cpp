@@ -172,7 +172,7 @@ TEST(OpticalDepth, LinearFullChordClosedFormAndArticleRatio) {
     const double w = std::sqrt((r - d) * (r + d));
     SphereChord ch{5.0, d, w};
     const double lin = optical_depth(density_model("linear"), tau, r, ch, 5.0 - w, 5.0 + w);
-    // DESIGN §3.5: tau (w - (d^2 / r) ln((r + w) / d)), in long double (it
+    // docs/design.md, "Optical depth along a chord": tau (w - (d^2 / r) ln((r + w) / d)), in long double (it
     // cancels near tangency).
     const long double dl = (long double)d, rl = r, wl = std::sqrt((rl - dl) * (rl + dl));
     const double closed = double(tau * (wl - dl * dl / rl * std::log((rl + wl) / dl)));

@@ -3,6 +3,7 @@
 #include "gl/glsl.h"
 #include "scene/animation.h"
 #include "shade/detail.h"
+#include "splat/budget.h"
 #include "splat/frame.h"
 #include "util/error.h"
 
@@ -26,15 +27,17 @@ GlslError::GlslError(const std::string& program, int line, const std::string& so
       line_(line) {}
 
 void check_gl_support(const SplatOptions& opt) {
-  if (!opt.phase_table || !opt.blackbody_table || opt.exact_d || opt.exact_centre || opt.exact_coverage || opt.exact_fragment || opt.distance_map)
-    throw Error({"", "--backend"}, "the error budget's exact stages are the CPU renderer's; the OpenGL backend draws the methods as they are");
+  for (const BudgetStage& s : budget_stages())
+    if (s.made_exact && !s.gl_draws_exact && s.made_exact(opt))
+      throw Error({"", "backend"}, std::string("the error budget's exact stages are the CPU renderer's (here: ") + s.label +
+                                       "); the OpenGL backend draws the methods as they are");
 }
 
 namespace {
 
 // ---- the context -----------------------------------------------------------
 
-Error no_gl(const std::string& what) { return Error({"", "--backend"}, "gl: " + what + " (README: Checking a GPU renderer)"); }
+Error no_gl(const std::string& what) { return Error({"", "backend"}, "gl: " + what + " (README: Checking a GPU renderer)"); }
 
 struct Context {
   EGLDisplay display = EGL_NO_DISPLAY;
@@ -508,7 +511,7 @@ struct GlRenderer::Impl {
     GLint max_size = 0;
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
     if (w > max_size || h > max_size)
-      throw Error({"", "--backend"}, "gl: the scene's detail textures need a " + std::to_string(w) + "x" + std::to_string(h) +
+      throw Error({"", "backend"}, "gl: the scene's detail textures need a " + std::to_string(w) + "x" + std::to_string(h) +
                                          " texture, beyond this device's GL_MAX_TEXTURE_SIZE " + std::to_string(max_size));
     detail.ensure(w, std::max(h, 1), GL_R32F);
     std::vector<float> texels(size_t(w) * size_t(std::max(h, 1)), 0.5f);
@@ -742,9 +745,9 @@ unsigned GlRenderer::compile_program(const std::string& name, const std::string&
 const ChannelImage& GlRenderer::render(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,
                                        SplatStats* stats_out) {
   const auto start = std::chrono::steady_clock::now();
-  if (!opt.method) throw Error({"", "--method"}, "no splatting method given");
+  if (!opt.method) throw Error({"", "method"}, "no splatting method given");
   if (opt.particle_scale != 1 && opt.particle_scale != 2 && opt.particle_scale != 4 && opt.particle_scale != 8)
-    throw Error({"", "--particle-scale"}, "expected 1, 2, 4 or 8, got " + std::to_string(opt.particle_scale));
+    throw Error({"", "particle_scale"}, "expected 1, 2, 4 or 8, got " + std::to_string(opt.particle_scale));
   check_gl_support(opt);
   SplatStats st;
   st.particles = particle_count(scene);

@@ -181,7 +181,7 @@ py::dict check(const sbv::Scene& scene, const py::object& candidates, const py::
                                                   : candidates.cast<std::vector<std::string>>();
   co.times = frame_times(times, 0.0);
   if (co.files.size() != co.times.size())
-    throw sbv::Error({"", "--candidate"}, "expected one candidate file per time: " + std::to_string(co.files.size()) + " files, " +
+    throw sbv::Error({"", "candidate"}, "expected one candidate file per time: " + std::to_string(co.files.size()) + " files, " +
                                               std::to_string(co.times.size()) + " times");
   co.camera = camera_index(scene, camera);
   sbv::CheckOutput r = without_gil([&] { return sbv::run_check(scene, co); });

@@ -30,7 +30,8 @@ struct View {
 // Throws sbv::Error for an orthographic camera or a bad index or size.
 View make_view(const Scene& scene, int camera, double t, int width, int height);
 
-// Placement relative to the eye (docs/design.md): the point p of an object
+// Placement relative to the eye (docs/design.md, "Placement relative to
+// the eye"): the point p of an object
 // whose world transform is `w`, in world orientation with the eye at the
 // origin, L p + (t - eye) in double-double, rounded once. A scene 1e15 from
 // the world origin keeps double precision near the eye.

@@ -10,7 +10,7 @@
 
 namespace sbv {
 
-// Cornette-Shanks phase function (DESIGN §3.6), normalised over the
+// Cornette-Shanks phase function (docs/design.md, "Shading"), normalised over the
 // sphere: p = 3/(8 pi) (1-g^2)/(2+g^2) (1+c^2)/(1+g^2-2gc)^1.5, with c the
 // cosine between the light's travel direction and the scattered direction.
 // g > 0 scatters forward (peak at c = 1).
@@ -36,7 +36,7 @@ struct PhaseTable {
 PhaseTable make_phase_table(double g, int n = 256);
 
 // Planck spectral radiance B(lambda, T) in W sr^-1 m^-3, SI constants,
-// expm1 for cold temperatures (DESIGN §3.7).
+// expm1 for cold temperatures (docs/design.md, "Shading").
 double planck(double lambda_m, double kelvin);
 
 // Black-body tristimulus XYZ: Planck summed against the tabulated CIE 1931

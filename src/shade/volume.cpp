@@ -144,7 +144,7 @@ std::string density_model_names() { return row_names(density_models()); }
 
 DensityModel density_model(const std::string& name) {
   if (DensityModel m = find_density_model(name)) return m;
-  throw Error({"", "--density"}, "expected " + density_model_names() + "; got \"" + name + "\"");
+  throw Error({"", "density"}, "expected " + density_model_names() + "; got \"" + name + "\"");
 }
 
 namespace {

@@ -85,7 +85,7 @@ inline const char* to_string(DensityModel m) { return m->name; }
 // Optical depth of one particle along [a, b] of its chord (a, b ray
 // distances inside [tc - w, tc + w]) under `model`. For `linear` this is
 // tau [(s2 - s1) - (G(s2) - G(s1)) / r], s = t - tc,
-// G(s) = (s sqrt(s^2 + d^2) + d^2 asinh(s / d)) / 2 (DESIGN §3.5), with a
+// G(s) = (s sqrt(s^2 + d^2) + d^2 asinh(s / d)) / 2 (docs/design.md, "Optical depth along a chord"), with a
 // cancellation-free quadrature on short pieces.
 inline double optical_depth(DensityModel model, double tau, double r, const SphereChord& ch, double a, double b) {
   return model->depth(tau, r, ch, a, b);
@@ -136,7 +136,7 @@ struct IntegrateScratch {
   std::vector<double> sigma; // per-segment extinction of a constant-extinction sweep
 };
 
-// Exact emission-absorption integral along the ray (DESIGN §4): splits at
+// Exact emission-absorption integral along the ray (docs/design.md, "The exact integral"): splits at
 // every segment end point; inside a piece each particle's extinction is
 // constant (a model without varies_along_ray), so
 // L_out = L_in e^{-sigma l} + S (1 - e^{-sigma l}) with S the

@@ -43,14 +43,14 @@ const std::vector<SplatMethodInfo>& table() {
      {}, spherical_article_fragment, shade_band<spherical_article_fragment>, kSphericalArticleGlsl},
     {"spherical", QuadPlacement::far, true, "the far quad's disc",
      "spherical billboard, fixed: Q at the centre's depth, near plane f sec, Delta s >= 0",
-     "article with DESIGN.md section 3's corrections",
+     "article with the corrections of docs/design.md, \"The article's model, corrected\"",
      "d in the quad plane instead of to the ray, the interval centred at |Q|, quad-edge coverage",
      nullptr,
      {{"intrinsic approximation", "none beyond the ray-centre distance and interval-centre stages"}},
      spherical_fragment, shade_band<spherical_fragment>, kSphericalGlsl},
     {"spherical-exact", QuadPlacement::silhouette, true, "the sphere's perspective silhouette",
      "exact per-ray d and interval in float, quad covering the silhouette",
-     "DESIGN.md section 4 (the reference's geometry, in float)",
+     "the reference's geometry in float (docs/design.md, \"Optical depth along a chord\")",
      "only float rounding, the distance map and the target's storage and resolution",
      nullptr,
      {{"ray-centre distance", "exact already: d from the pixel ray"},
@@ -105,7 +105,7 @@ std::vector<SplatMethod> splat_methods_named(const std::vector<std::string>& nam
   std::vector<SplatMethod> out;
   for (const std::string& m : names) {
     const SplatMethod sm = find_splat_method(m);
-    if (!sm) throw Error({"", "--methods"}, "unknown method \"" + m + "\"; expected " + splat_method_names());
+    if (!sm) throw Error({"", "methods"}, "unknown method \"" + m + "\"; expected " + splat_method_names());
     out.push_back(sm);
   }
   return out;
@@ -113,7 +113,7 @@ std::vector<SplatMethod> splat_methods_named(const std::vector<std::string>& nam
 
 SplatMethod splat_method(const std::string& name) {
   if (SplatMethod m = find_splat_method(name)) return m;
-  throw Error({"", "--method"}, "expected " + splat_method_names() + "; got \"" + name + "\"");
+  throw Error({"", "method"}, "expected " + splat_method_names() + "; got \"" + name + "\"");
 }
 
 }  // namespace sbv

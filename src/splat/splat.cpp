@@ -758,15 +758,15 @@ SplatOptions splat_options(const SplatSettings& s) {
   o.particle_scale = s.particle_scale;
   if (s.upsample == "bilinear") o.upsample = Upsample::bilinear;
   else if (s.upsample == "nearest-depth") o.upsample = Upsample::nearest_depth;
-  else throw Error({"", "--upsample"}, "expected bilinear or nearest-depth, got \"" + s.upsample + "\"");
+  else throw Error({"", "upsample"}, "expected bilinear or nearest-depth, got \"" + s.upsample + "\"");
   if (s.distance_storage == "float16") o.distance_half = true;
-  else if (s.distance_storage != "float32") throw Error({"", "--distance-storage"}, "expected float32 or float16");
+  else if (s.distance_storage != "float32") throw Error({"", "distance_storage"}, "expected float32 or float16");
   if (s.target_storage == "8bit") o.target_8bit = true;
   else if (s.target_storage == "half") o.target_half = true;
-  else if (s.target_storage != "float") throw Error({"", "--target-storage"}, "expected float, 8bit or half");
+  else if (s.target_storage != "float") throw Error({"", "target_storage"}, "expected float, 8bit or half");
   o.soft_fade = s.fade;
   if (s.layers == "separate") o.separate_layers = true;
-  else if (s.layers != "joint") throw Error({"", "--layers"}, "expected joint or separate, got \"" + s.layers + "\"");
+  else if (s.layers != "joint") throw Error({"", "layers"}, "expected joint or separate, got \"" + s.layers + "\"");
   return o;
 }
 

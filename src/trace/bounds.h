@@ -1,7 +1,8 @@
 // Forward error bounds of the reference (docs/design.md, "Error bounds"):
 // how far each double it computes for a ray may lie from the exact answer
 // for the exact pixel ray, from the rounding of what it computed. The
-// placement of a particle centre (eye-relative, docs/design.md) is off by
+// placement of a particle centre (docs/design.md, "Placement relative to
+// the eye") is off by
 // under kPlaced |P|, a pixel ray's direction by under kDirection, a
 // radius by under kPlaced r; each step adds its own rounding. The bounds
 // are first order in eps = 2^-53 with generous constants (twice the

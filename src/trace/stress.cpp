@@ -139,7 +139,8 @@ Rendered render(const Spec& s, Fault fault) {
 }
 
 // ---- independent expected values in binary128 ------------------------------
-// Written from the glTF conventions (docs/design.md), sharing no code with
+// Written from the glTF conventions (docs/design.md, "Conventions"),
+// sharing no code with
 // the pipeline: the spec's numbers in, 113-bit arithmetic throughout.
 
 using Q = __float128;

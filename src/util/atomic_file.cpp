@@ -119,13 +119,13 @@ OutputRun::OutputRun(const std::string& dir, const std::vector<std::string>& inp
   for (const std::string& in : inputs) {
     if (in.empty()) continue;
     if (same_or_below(dir_, in))  // the folder itself or inside it
-      throw Error({"", "--out"}, "the folder \"" + printable(dir_) + "\" holds \"" + printable(in) +
+      throw Error({"", "out"}, "the folder \"" + printable(dir_) + "\" holds \"" + printable(in) +
                                       "\", which this run reads and its results would replace; write them to another folder");
   }
   // Only a folder sbv made is replaced: one that holds anything but its
   // marker is someone's, and stays as it is.
   if (fs::is_directory(d, ec) && !fs::is_empty(d, ec) && !fs::is_regular_file(d / output_marker(), ec))
-    throw Error({"", "--out"}, "the folder \"" + printable(dir_) + "\" is not empty and was not made by sbv (it has no " + output_marker() +
+    throw Error({"", "out"}, "the folder \"" + printable(dir_) + "\" is not empty and was not made by sbv (it has no " + output_marker() +
                                    "); sbv replaces only its own output folders: name a new or empty folder, or move this one away");
   const fs::path parent = d.parent_path().empty() ? fs::path(".") : d.parent_path();
   const std::string name = d.filename().string();

@@ -20,7 +20,7 @@ set_tests_properties(fuzz.loader PROPERTIES LABELS fuzz TIMEOUT 900)
 # results.json (tests/fuzz/fuzz_json.cpp), seeded with the bundled
 # thresholds and a shard of the flythrough.
 add_executable(sbv_fuzz_json fuzz_json.cpp)
-target_link_libraries(sbv_fuzz_json PRIVATE sbv_metrics sbv_warnings)
+target_link_libraries(sbv_fuzz_json PRIVATE sbv_app sbv_warnings)
 target_link_options(sbv_fuzz_json PRIVATE -fsanitize=fuzzer)
 set(SBV_FUZZ_JSON_SECONDS 30 CACHE STRING "Seconds the fuzz.json ctest runs")
 file(GLOB _thresholds ${PROJECT_SOURCE_DIR}/scenes/*/thresholds.json)

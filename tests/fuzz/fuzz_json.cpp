@@ -7,9 +7,9 @@
 //   build:  cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DSBV_FUZZ=ON
 //           cmake --build build-fuzz --target sbv_fuzz_json
 //   run:    build-fuzz/tests/fuzz/sbv_fuzz_json CORPUS tests/fuzz/json-corpus
-#include "metrics/gates.h"
-#include "metrics/merge.h"
-#include "metrics/validation.h"
+#include "app/gates.h"
+#include "app/merge.h"
+#include "app/validation.h"
 #include "util/error.h"
 
 #include <cstdint>

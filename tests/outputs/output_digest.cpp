@@ -1,6 +1,6 @@
 // Digests of a folder of sbv outputs, one line per file, sorted by path:
 // results.json with what differs between identical runs removed (timings,
-// the command line, the build id), every EXR by its size, channel names,
+// the command line, the build id, hashes of files this build wrote), every EXR by its size, channel names,
 // pixels and provenance attributes (not sbv:build), every PNG by its bytes.
 // tests/outputs/outputs.cmake compares them with digests.txt.
 #include "io/image_io.h"
@@ -25,6 +25,16 @@ bool volatile_key(const std::string& k) {
   return k == "command_line" || k == "build" || (k.size() >= 7 && k.compare(k.size() - 7, 7, "seconds") == 0);
 }
 
+// The candidate `check` reads here is an EXR this build wrote, whose bytes
+// hold the build id: its file hash follows the build, not the outputs.
+void strip_candidate_hashes(nlohmann::json& results) {
+  if (!results.is_object() || !results.contains("provenance")) return;
+  nlohmann::json& p = results["provenance"];
+  if (p.is_object() && p.contains("candidates"))
+    for (auto& c : p["candidates"])
+      if (c.is_object()) c.erase("hash");
+}
+
 void strip(nlohmann::json& j) {
   if (j.is_object()) {
     for (auto it = j.begin(); it != j.end();)
@@ -46,6 +56,7 @@ std::string digest(const fs::path& p) {
   if (ext == ".json") {
     nlohmann::json j = nlohmann::json::parse(file_bytes(p));
     strip(j);
+    strip_candidate_hashes(j);
     h.add(j.dump());
   } else if (ext == ".exr") {
     const sbv::ChannelImage img = sbv::read_image(p.string());

@@ -219,19 +219,19 @@ class Errors(unittest.TestCase):
 
     def test_bad_options_name_the_option(self):
         scene = sbv.load(scene_file("single-sphere"))
-        for call, pointer in ((lambda: sbv.render(scene, method="nope"), "--method"),
-                              (lambda: sbv.render(scene, upsample="cubic"), "--upsample"),
+        for call, pointer in ((lambda: sbv.render(scene, method="nope"), "method"),
+                              (lambda: sbv.render(scene, upsample="cubic"), "upsample"),
                               (lambda: sbv.render(scene, particle_scale=3, size=(8, 8)), "particle_scale"),
-                              (lambda: sbv.reference(scene, spp=0), "--spp"),
-                              (lambda: sbv.reference(scene, density="fog"), "--density"),
+                              (lambda: sbv.reference(scene, spp=0), "spp"),
+                              (lambda: sbv.reference(scene, density="fog"), "density"),
                               (lambda: sbv.reference(scene, camera="nope"), None),
-                              (lambda: sbv.validate(scene, metrics=["nope"]), "--metrics")):
+                              (lambda: sbv.validate(scene, metrics=["nope"]), "metrics")):
             with self.assertRaises(sbv.Error) as caught:
                 call()
             if pointer is not None:
                 self.assertEqual(caught.exception.pointer, pointer, str(caught.exception))
         self.assertEqual(self.cli_error("render", scene_file("single-sphere"), "--method", "nope", "--out", out_dir("errors", "render")),
-                         "sbv: error: " + str(self._raised(lambda: sbv.render(scene, method="nope"))))
+                         "sbv: error: --" + str(self._raised(lambda: sbv.render(scene, method="nope"))))
 
     def test_the_clis_limits_hold_with_its_messages(self):
         scene = sbv.load(scene_file("single-sphere"))

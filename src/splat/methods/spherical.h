@@ -1,4 +1,4 @@
-// spherical: the article's method with its slips fixed (DESIGN §3). The
+// spherical: the article's method with its slips fixed (docs/design.md, "The article's model, corrected"). The
 // far quad is rasterised so near clipping keeps it, Q is the ray's point
 // at the centre's view depth, the near plane is f sec along the ray, and
 // Delta s is clamped at 0.

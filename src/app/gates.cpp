@@ -1,4 +1,4 @@
-#include "metrics/gates.h"
+#include "app/gates.h"
 
 #include "util/atomic_file.h"
 #include "util/error.h"

@@ -1,13 +1,13 @@
-#include "metrics/merge.h"
-
-#include "metrics/validation.h"
-#include "util/atomic_file.h"
-#include "util/error.h"
-#include "util/json_read.h"
+#include "app/merge.h"
 
 #include <algorithm>
 #include <map>
 #include <set>
+
+#include "app/validation.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+#include "util/json_read.h"
 
 namespace sbv {
 
@@ -70,7 +70,8 @@ void check_shard_fields(const ShardFile& s) {
 ShardFile read_shard(const std::string& path) {
   ShardFile s{path, read_json_file(path), 0};
   if (!s.j.is_object()) throw Error({path, ""}, "expected a results.json object");
-  if (s.j.value("schema", "") != "sbv-results/1") throw Error({path, "/schema"}, "expected \"sbv-results/1\" (a results.json of sbv validate)");
+  if (s.j.value("schema", "") != "sbv-results/1")
+    throw Error({path, "/schema"}, "expected \"sbv-results/1\" (a results.json of sbv validate)");
   if (!s.j.contains("shard") || !s.j["shard"].is_object())
     throw Error({path, "/shard"}, "missing: not the results of a sharded run (sbv validate --shard K/N)");
   check_shard_fields(s);
@@ -78,9 +79,11 @@ ShardFile read_shard(const std::string& path) {
   return s;
 }
 
-nlohmann::json merge_shards(std::vector<ShardFile> shards) {
-  for (const ShardFile& s : shards) check_shard_fields(s);
-  std::sort(shards.begin(), shards.end(), [](const ShardFile& a, const ShardFile& b) { return a.index < b.index; });
+namespace {
+
+// One run's shards, sorted by index: the same count, options, scene, build
+// and frames, every index once.
+void check_shard_set(const std::vector<ShardFile>& shards) {
   const ShardFile& s0 = shards.front();
   const int count = s0.j["shard"]["count"].get<int>();
   for (size_t i = 0; i < shards.size(); ++i) {
@@ -88,8 +91,9 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards) {
     if (s.j["shard"]["count"].get<int>() != count)
       throw Error({s.path, "/shard/count"}, "differs from " + s0.path + "'s " + std::to_string(count) + ": shards of different runs");
     if (s.index != int(i) + 1)
-      throw Error({s.path, "/shard/index"}, s.index == int(i) ? "shard " + std::to_string(s.index) + " given twice"
-                                                                     : "shard " + std::to_string(i + 1) + " of " + std::to_string(count) + " is missing");
+      throw Error({s.path, "/shard/index"}, s.index == int(i)
+                                                ? "shard " + std::to_string(s.index) + " given twice"
+                                                : "shard " + std::to_string(i + 1) + " of " + std::to_string(count) + " is missing");
     nlohmann::json a = s.j["options"], b = s0.j["options"];
     a.erase("times");
     b.erase("times");
@@ -97,7 +101,8 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards) {
     b.erase("metrics");
     for (auto it = b.begin(); it != b.end(); ++it)
       if (!a.contains(it.key()) || a[it.key()] != it.value())
-        throw Error({s.path, "/options/" + it.key()}, "differs from " + s0.path + "'s (" + it.value().dump() + "): shards of different runs");
+        throw Error({s.path, "/options/" + it.key()},
+                    "differs from " + s0.path + "'s (" + it.value().dump() + "): shards of different runs");
     if (s.j["scene"] != s0.j["scene"]) throw Error({s.path, "/scene"}, "differs from " + s0.path + "'s");
     if (s.j.value("sbv_version", "") != s0.j.value("sbv_version", ""))
       throw Error({s.path, "/sbv_version"}, "differs from " + s0.path + "'s: every shard must come from one sbv");
@@ -115,39 +120,37 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards) {
   }
   if (int(shards.size()) != count)
     throw Error({s0.path, "/shard/count"}, std::to_string(count) + " shards, " + std::to_string(shards.size()) + " given");
-  // Each shard's frames are its part of the run's, in order, and together
-  // they are every frame once.
-  {
-    const nlohmann::json& all = s0.j["shard"]["all_times"];
-    size_t next = 0;
-    for (const ShardFile& s : shards) {
-      const nlohmann::json& fr = s.j["shard"]["frames"];
-      const double first = fr[0].get<double>(), end = fr[1].get<double>();
-      if (first != double(next) || end <= first || end > double(all.size()))
-        throw Error({s.path, "/shard/frames"}, "is " + fr.dump() + ", expected to start at frame " + std::to_string(next) + " of " +
-                                                   std::to_string(all.size()));
-      const nlohmann::json& times = s.j["times"];
-      if (times.size() != size_t(end - first))
-        throw Error({s.path, "/times"}, "holds " + std::to_string(times.size()) + " times for frames " + fr.dump());
-      for (size_t i = 0; i < times.size(); ++i)
-        if (times[i] != all[next + i])
-          throw Error({s.path, "/times/" + std::to_string(i)}, "is " + times[i].dump() + ", the run's frame " + std::to_string(next + i) +
-                                                                 " is at " + all[next + i].dump());
-      next = size_t(end);
-    }
-    if (next != all.size()) throw Error({shards.back().path, "/shard/frames"}, "the shards end at frame " + std::to_string(next) + " of " + std::to_string(all.size()));
-  }
+}
 
-  nlohmann::json m = s0.j;
-  for (const char* k : {"gates", "gate_summary", "pass", "run_differences", "command_line", "shard"}) m.erase(k);
-  nlohmann::json times = nlohmann::json::array(), ref_frames = nlohmann::json::array();
-  double ref_seconds = 0;
-  uint64_t hits = 0, misses = 0;
-  nlohmann::json rejected = nlohmann::json::array();
-  bool cached = false;
-  std::set<std::string> metrics;
-  // The reference's bounds: the largest over the shards' frames, the
-  // unbounded pixels summed.
+// Each shard's frames are its part of the run's, in order, and together
+// they are every frame once.
+void check_shard_frames(const std::vector<ShardFile>& shards) {
+  const ShardFile& s0 = shards.front();
+  const nlohmann::json& all = s0.j["shard"]["all_times"];
+  size_t next = 0;
+  for (const ShardFile& s : shards) {
+    const nlohmann::json& fr = s.j["shard"]["frames"];
+    const double first = fr[0].get<double>(), end = fr[1].get<double>();
+    if (first != double(next) || end <= first || end > double(all.size()))
+      throw Error({s.path, "/shard/frames"},
+                  "is " + fr.dump() + ", expected to start at frame " + std::to_string(next) + " of " + std::to_string(all.size()));
+    const nlohmann::json& times = s.j["times"];
+    if (times.size() != size_t(end - first))
+      throw Error({s.path, "/times"}, "holds " + std::to_string(times.size()) + " times for frames " + fr.dump());
+    for (size_t i = 0; i < times.size(); ++i)
+      if (times[i] != all[next + i])
+        throw Error({s.path, "/times/" + std::to_string(i)},
+                    "is " + times[i].dump() + ", the run's frame " + std::to_string(next + i) + " is at " + all[next + i].dump());
+    next = size_t(end);
+  }
+  if (next != all.size())
+    throw Error({shards.back().path, "/shard/frames"},
+                "the shards end at frame " + std::to_string(next) + " of " + std::to_string(all.size()));
+}
+
+// The reference's bounds: the largest over the shards' frames, the
+// unbounded pixels summed.
+nlohmann::json merge_bounds(const std::vector<ShardFile>& shards) {
   nlohmann::json bounds = nlohmann::json::object();
   for (const ShardFile& s : shards) {
     if (const nlohmann::json* b = s.j["reference"].contains("bounds") ? &s.j["reference"]["bounds"] : nullptr) {
@@ -162,6 +165,22 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards) {
       }
     }
   }
+  return bounds;
+}
+
+// The merged run's header, reference and metric groups; the methods'
+// results are joined by merge_methods.
+nlohmann::json merge_reference(const std::vector<ShardFile>& shards, std::set<std::string>* metrics_out) {
+  const ShardFile& s0 = shards.front();
+  nlohmann::json m = s0.j;
+  for (const char* k : {"gates", "gate_summary", "pass", "run_differences", "command_line", "shard"}) m.erase(k);
+  nlohmann::json times = nlohmann::json::array(), ref_frames = nlohmann::json::array();
+  double ref_seconds = 0;
+  uint64_t hits = 0, misses = 0;
+  nlohmann::json rejected = nlohmann::json::array();
+  bool cached = false;
+  std::set<std::string>& metrics = *metrics_out;
+  const nlohmann::json bounds = merge_bounds(shards);
   for (const ShardFile& s : shards) {
     for (const auto& t : s.j["times"]) times.push_back(t);
     for (const auto& f : s.j["reference"]["frames"]) ref_frames.push_back(f);
@@ -197,37 +216,43 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards) {
   if (!bounds.empty()) m["reference"]["bounds"] = bounds;
   if (cached) m["reference"]["cache"] = {{"hits", hits}, {"misses", misses}, {"rejected", rejected}};
 
+  return m;
+}
+
+// Each method's frames in order, its render time summed, and each metric
+// group's method-level results joined by its row (MetricGroup::merge).
+void merge_methods(const std::vector<ShardFile>& shards, const std::set<std::string>& metrics, nlohmann::json& m) {
+  const ShardFile& s0 = shards.front();
   for (auto it = s0.j["results"].begin(); it != s0.j["results"].end(); ++it) {
     const std::string method = it.key();
     nlohmann::json r = {{"frames", nlohmann::json::array()}};
     double render_seconds = 0;
-    nlohmann::json pop = nullptr;
+    std::vector<const nlohmann::json*> shard_results;
     for (const ShardFile& s : shards) {
       if (!s.j["results"].contains(method)) throw Error({s.path, "/results/" + method}, "missing: the shards ran different methods");
       const nlohmann::json& sr = s.j["results"][method];
       for (const auto& f : sr["frames"]) r["frames"].push_back(f);
       render_seconds += sr.value("render_seconds", 0.0);
-      // The first strictly worse pair wins, as in one run over the frames.
-      if (sr.contains("popping") && !sr["popping"]["where"].is_null() &&
-          (pop.is_null() || sr["popping"]["score"].get<double>() > pop["score"].get<double>()))
-        pop = sr["popping"];
+      shard_results.push_back(&sr);
     }
-    if (metrics.count("popping")) r["popping"] = pop.is_null() ? nlohmann::json{{"score", 0.0}, {"where", nullptr}} : pop;
-    std::map<std::string, std::pair<double, int>> temporal;
-    for (const auto& f : r["frames"])
-      if (f.contains("flip") && f["flip"].contains("temporal"))
-        for (auto t = f["flip"]["temporal"].begin(); t != f["flip"]["temporal"].end(); ++t) {
-          temporal[t.key()].first += t.value().get<double>();
-          temporal[t.key()].second += 1;
-        }
-    if (!temporal.empty()) {
-      nlohmann::json t = nlohmann::json::object();
-      for (const auto& [gap, sum] : temporal) t[gap] = sum.first / sum.second;
-      r["flip"] = {{"temporal", t}};
-    }
+    // Each group joins its own method-level results (MetricGroup::merge).
+    for (const MetricGroup& g : metric_groups())
+      if (g.merge && metrics.count(g.name)) g.merge(shard_results, r);
     r["render_seconds"] = render_seconds;
     m["results"][method] = r;
   }
+}
+
+}  // namespace
+
+nlohmann::json merge_shards(std::vector<ShardFile> shards) {
+  for (const ShardFile& s : shards) check_shard_fields(s);
+  std::sort(shards.begin(), shards.end(), [](const ShardFile& a, const ShardFile& b) { return a.index < b.index; });
+  check_shard_set(shards);
+  check_shard_frames(shards);
+  std::set<std::string> metrics;
+  nlohmann::json m = merge_reference(shards, &metrics);
+  merge_methods(shards, metrics, m);
   return m;
 }
 

@@ -1,4 +1,4 @@
-#include "metrics/check.h"
+#include "app/check.h"
 
 #include "io/image_io.h"
 #include "trace/reference.h"
@@ -45,7 +45,7 @@ std::string depth_convention_names() { return row_names(depth_conventions()); }
 
 const DepthConvention* depth_convention(const std::string& name) {
   if (const DepthConvention* d = find_depth_convention(name)) return d;
-  throw Error({"", "--depth"}, "expected " + depth_convention_names() + "; got \"" + name + "\"");
+  throw Error({"", "depth"}, "expected " + depth_convention_names() + "; got \"" + name + "\"");
 }
 
 std::string candidate_file(const std::string& pattern, int index) {
@@ -60,7 +60,7 @@ std::string candidate_file(const std::string& pattern, int index) {
   int width = 0;
   while (i < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[i])) && width < 100) width = width * 10 + (pattern[i++] - '0');
   if (i >= pattern.size() || pattern[i] != 'd' || pattern.find('%', i + 1) != std::string::npos)
-    throw Error({"", "--candidate"}, "expected one integer conversion such as %04d in \"" + pattern + "\"");
+    throw Error({"", "candidate"}, "expected one integer conversion such as %04d in \"" + pattern + "\"");
   std::string num = std::to_string(index);
   if (int(num.size()) < width) num = std::string(size_t(width) - num.size(), zero ? '0' : ' ') + num;
   return pattern.substr(0, pc) + num + pattern.substr(i + 1);
@@ -75,7 +75,7 @@ Candidate adapt_candidate(const ChannelImage& in, const std::string& file, const
     const std::string& wanted = contract;  // a lambda cannot capture a structured binding before C++20
     if (std::find_if(std::begin(kContractChannels), std::end(kContractChannels), [&](const char* c) { return wanted == c; }) ==
         std::end(kContractChannels))
-      throw Error({"", "--channel"}, "\"" + contract + "\" is not a channel sbv checks; expected A, transmittance, tau, distance, R, G or B");
+      throw Error({"", "channel"}, "\"" + contract + "\" is not a channel sbv checks; expected A, transmittance, tau, distance, R, G or B");
     if (in.channel(name) < 0) {
       std::string have;
       for (const std::string& n : in.names) have += (have.empty() ? "" : ", ") + n;

@@ -1,6 +1,6 @@
-#include "metrics/scaling.h"
+#include "app/scaling.h"
 
-#include "metrics/timing.h"
+#include "app/timing.h"
 #include "splat/splat.h"
 #include "trace/reference.h"
 #include "util/error.h"

@@ -33,6 +33,12 @@ struct BudgetStage {
   // The Shapley split renders a set of stages with a moot one once, as
   // the set without it (the same bits: test Budget.MootStagesChangeNoBit).
   const char* moot_with;
+  // Whether `so` has this stage made exact (nullptr: no switch, as
+  // make_exact), and whether the OpenGL backend draws that exact version:
+  // it refuses options with a stage made exact that it does not draw
+  // (check_gl_support, gl/gl_renderer.h), reading these two fields.
+  bool (*made_exact)(const SplatOptions& so);
+  bool gl_draws_exact;
 };
 
 // In report order; the budget ends with "all of the above" (every stage exact).

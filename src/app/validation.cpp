@@ -1,9 +1,9 @@
-#include "metrics/validation.h"
+#include "app/validation.h"
 
-#include "metrics/timing.h"
+#include "app/timing.h"
 
 #include "io/image_io.h"
-#include "metrics/budget.h"
+#include "splat/budget.h"
 #include "trace/reference.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
@@ -477,6 +477,15 @@ void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json&) {
 }
 
 void popping_sequence(const Sequence& seq, nlohmann::json& mj) { mj["popping"] = {{"score", seq.pop}, {"where", seq.pop_where}}; }
+// The first strictly worse pair wins, as in one run over the frames.
+void popping_merge(const std::vector<const nlohmann::json*>& shards, nlohmann::json& merged) {
+  nlohmann::json pop = nullptr;
+  for (const nlohmann::json* sr : shards)
+    if (sr->contains("popping") && !(*sr)["popping"]["where"].is_null() &&
+        (pop.is_null() || (*sr)["popping"]["score"].get<double>() > pop["score"].get<double>()))
+      pop = (*sr)["popping"];
+  merged["popping"] = pop.is_null() ? nlohmann::json{{"score", 0.0}, {"where", nullptr}} : pop;
+}
 
 void cut_prepare(FrameRef& f) { f.cut_mask(); }
 
@@ -526,28 +535,42 @@ void flip_sequence(const Sequence& seq, nlohmann::json& mj) {
   for (const auto& [n, sum] : seq.temporal) t["n" + std::to_string(n)] = sum.second ? sum.first / sum.second : 0.0;
   if (!t.empty()) mj["flip"] = {{"temporal", t}};
 }
+// Temporal FLIP of the whole run: the mean over every frame that has it.
+void flip_merge(const std::vector<const nlohmann::json*>&, nlohmann::json& merged) {
+  std::map<std::string, std::pair<double, int>> temporal;
+  for (const auto& f : merged["frames"])
+    if (f.contains("flip") && f["flip"].contains("temporal"))
+      for (auto t = f["flip"]["temporal"].begin(); t != f["flip"]["temporal"].end(); ++t) {
+        temporal[t.key()].first += t.value().get<double>();
+        temporal[t.key()].second += 1;
+      }
+  if (temporal.empty()) return;
+  nlohmann::json t = nlohmann::json::object();
+  for (const auto& [gap, sum] : temporal) t[gap] = sum.first / sum.second;
+  merged["flip"] = {{"temporal", t}};
+}
 void target_prepare(FrameRef& f) { f.target_index(); }
 
 const std::vector<MetricGroup>& table() {
   static const std::vector<MetricGroup> kMetricGroups = {
-      {"pixel", "per-pixel errors of A, tau, transmittance, radiance and distance", 1, 0, false, nullptr, pixel_frame, nullptr,
+      {"pixel", "per-pixel errors of A, tau, transmittance, radiance and distance", 1, 0, false, nullptr, pixel_frame, nullptr, nullptr,
        {{"alpha rmse", "pixel.alpha.rmse", false}, {"alpha max", "pixel.alpha.max", false}, {"tau rmse", "pixel.tau.rmse", false},
         {"PSNR dB", "pixel.radiance.psnr", false}},
        {"pixel.alpha", "pixel.transmittance", "pixel.tau", "pixel.radiance", "pixel.distance_rel"}, {"pixel.radiance.psnr"}, true},
-      {"fragment", "per-fragment Delta s and alpha against the exact pairs", 1, 0, true, target_prepare, fragment_frame, nullptr,
+      {"fragment", "per-fragment Delta s and alpha against the exact pairs", 1, 0, true, target_prepare, fragment_frame, nullptr, nullptr,
        {{"neg alpha", "fragment.negative_alpha", false}},
        {"fragment.ds_abs", "fragment.ds_rel", "fragment.alpha"}, {"fragment.fragments", "fragment.negative_alpha"}, false},
-      {"coverage", "exact (pixel, particle) pairs no fragment covers", 1, 0, true, target_prepare, coverage_frame, nullptr, {}, {},
+      {"coverage", "exact (pixel, particle) pairs no fragment covers", 1, 0, true, target_prepare, coverage_frame, nullptr, nullptr, {}, {},
        {"coverage.missed_pairs", "coverage.missed_pixels", "coverage.missed_fraction", "coverage.exact_pairs", "coverage.extra_fragments"},
        false},
-      {"budget", "the error budget: each approximation made exact in turn", 1, 0, false, budget_prepare, budget_frame, nullptr, {}, {},
+      {"budget", "the error budget: each approximation made exact in turn", 1, 0, false, budget_prepare, budget_frame, nullptr, nullptr, {}, {},
        {"budget.alpha_rmse", "budget.radiance_rmse"}, false},
-      {"clipping", "A jumps where a surface cuts particles, beyond the reference's", 1, 0, false, cut_prepare, clipping_frame, nullptr,
+      {"clipping", "A jumps where a surface cuts particles, beyond the reference's", 1, 0, false, cut_prepare, clipping_frame, nullptr, nullptr,
        {{"clipping", "clipping.score", false}}, {}, {"clipping.score"}, false},
-      {"popping", "A changes between frames, beyond the reference's", 2, 1, false, nullptr, popping_frame, popping_sequence,
+      {"popping", "A changes between frames, beyond the reference's", 2, 1, false, nullptr, popping_frame, popping_sequence, popping_merge,
        {{"popping", "popping.score", true}}, {}, {"popping.score"}, false},
       {"flip", "HDR- and LDR-FLIP of the radiance, and temporal FLIP (frames 1 and 7 apart) beyond the reference's", 1, 7, false,
-       nullptr, flip_frame, flip_sequence, {{"HDR-FLIP", "flip.hdr.mean", false}},
+       nullptr, flip_frame, flip_sequence, flip_merge, {{"HDR-FLIP", "flip.hdr.mean", false}},
        {}, {"flip.hdr.mean", "flip.hdr.weighted_median", "flip.hdr.max", "flip.ldr.mean", "flip.ldr.weighted_median", "flip.ldr.max",
             "flip.temporal.n1", "flip.temporal.n7"}, false},
   };
@@ -814,7 +837,7 @@ std::string metric_group_names() { return row_names(table()); }
 std::set<std::string> metric_groups_named(const std::vector<std::string>& names) {
   std::set<std::string> out;
   for (const std::string& g : names) {
-    if (!find_metric_group(g)) throw Error({"", "--metrics"}, "unknown metric group \"" + g + "\"; expected " + metric_group_names());
+    if (!find_metric_group(g)) throw Error({"", "metrics"}, "unknown metric group \"" + g + "\"; expected " + metric_group_names());
     out.insert(g);
   }
   return out;

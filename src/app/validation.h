@@ -5,7 +5,7 @@
 #pragma once
 
 #include "metrics/flip.h"
-#include "metrics/gates.h"
+#include "app/gates.h"
 #include "metrics/metrics.h"
 #include "scene/gltf_load.h"
 #include "shade/volume.h"
@@ -42,6 +42,10 @@ struct MetricGroup {
   void (*prepare)(FrameRef&);                                  // per frame, shared by methods; may be nullptr
   void (*frame)(MethodFrame&, Sequence&, nlohmann::json& frame_results);  // per method and frame
   void (*sequence)(const Sequence&, nlohmann::json& method_results);      // after the last frame; may be nullptr
+  // `sbv merge`: the group's method-level results of the whole run from the
+  // shards' (each shard's method results, in frame order); `merged` holds
+  // every frame already. nullptr: the group has only per-frame results.
+  void (*merge)(const std::vector<const nlohmann::json*>& shards, nlohmann::json& merged);
   std::vector<ConsoleColumn> columns;
   // What gates may name: statistics (each with count nan inf nonfinite mean
   // rmse max p50 p95 p99) and plain numbers, as dotted paths.

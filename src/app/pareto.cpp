@@ -1,6 +1,6 @@
-#include "metrics/pareto.h"
+#include "app/pareto.h"
 
-#include "metrics/timing.h"
+#include "app/timing.h"
 #include "util/error.h"
 #include "util/json_path.h"
 #include "util/table.h"

@@ -4,7 +4,7 @@
 // your own renderer").
 #pragma once
 
-#include "metrics/validation.h"
+#include "app/validation.h"
 
 #include <map>
 #include <string>

@@ -1,0 +1,281 @@
+// The subcommands' shared helpers (cli_common.h).
+#include "cli_common.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+
+#include "app/check.h"
+#include "app/validation.h"
+#include "html_report.h"
+#include "html_util.h"
+#include "scene/camera.h"
+#include "scene/camera_export.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+#include "util/json_path.h"
+#include "util/json_read.h"
+#include "util/run_limits.h"
+#include "util/table.h"
+#include "util/version.h"
+
+namespace sbv::cli {
+
+const CLI::Validator kFinite(
+    [](std::string& s) {
+      char* end = nullptr;
+      const double v = std::strtod(s.c_str(), &end);
+      return end != s.c_str() && *end == '\0' && std::isfinite(v) ? std::string() : "expected a finite number, got " + s;
+    },
+    "FINITE");
+
+void check_memory(const Context& ctx, double bytes, const std::string& option, const std::string& what) {
+  sbv::check_memory(bytes, ctx.max_memory_gib, {"", option}, what);
+}
+
+void check_scene_memory(const Context& ctx, const Scene& scene, double image_bytes, double renders, const std::string& what) {
+  size_t particles = 0, triangles = 0;
+  for (const auto& ps : scene.particles) particles += ps.positions.size();
+  for (const auto& m : scene.meshes) triangles += m.indices.size() / 3;
+  const double scene_bytes = (double(particles) * kBytesPerParticle + double(triangles) * kBytesPerTriangle) * renders;
+  if (scene_bytes > image_bytes)
+    sbv::check_memory(scene_bytes + image_bytes, ctx.max_memory_gib, {scene.path, ""},
+                      what + " with " + std::to_string(particles) + " particles and " + std::to_string(triangles) + " triangles");
+}
+
+void add_view_options(CLI::App& cmd, ViewArgs* a, bool with_size) {
+  cmd.add_option("scene", a->scene, "glTF 2.0 scene (.gltf or .glb)")->required();
+  cmd.add_option("--camera", a->camera, "Camera name or index (default: the first)");
+  cmd.add_option("--time", a->time, "Animation time in seconds (default 0)")->check(kFinite);
+  if (with_size) cmd.add_option("--size", a->size, "Image size WIDTHxHEIGHT (default: 512 rows, width from the camera's aspect ratio)");
+}
+
+ResolvedView resolve_view(const Scene& scene, const ViewArgs& a, int rows) {
+  ResolvedView r;
+  r.camera = find_camera(scene, a.camera);
+  if (a.size.empty())
+    default_image_size(scene.cameras[size_t(r.camera)], rows, &r.width, &r.height);
+  else
+    parse_size(a.size, &r.width, &r.height);
+  return r;
+}
+
+void parse_size(const std::string& s, int* w, int* h) {
+  const auto bad = [&s] {
+    return Error({"", "--size"}, "expected WIDTHxHEIGHT with each side 1 to 65536 (for example 512x512), got \"" + printable(s) + "\"");
+  };
+  const size_t x = s.find_first_of("xX");
+  if (x == std::string::npos) throw bad();
+  long side[2] = {0, 0};
+  const std::string parts[2] = {s.substr(0, x), s.substr(x + 1)};
+  for (int i = 0; i < 2; ++i) {
+    if (parts[i].empty() || parts[i].size() > 6 || parts[i].find_first_not_of("0123456789") != std::string::npos) throw bad();
+    side[i] = std::stol(parts[i]);
+    if (side[i] < 1 || side[i] > 65536) throw bad();
+  }
+  *w = int(side[0]);
+  *h = int(side[1]);
+}
+
+std::vector<double> parse_frames(const std::string& s) {
+  double a = 0, b = 0, step = 0;
+  char c1 = 0, c2 = 0, extra = 0;
+  if (std::sscanf(s.c_str(), "%lf%c%lf%c%lf%c", &a, &c1, &b, &c2, &step, &extra) != 5 || c1 != ':' || c2 != ':' || !(step > 0) ||
+      !(b >= a) || !std::isfinite(a) || !std::isfinite(b) || !std::isfinite(step))
+    throw Error({"", "--frames"}, "expected START:END:STEP with END >= START and STEP > 0, got \"" + s + "\"");
+  const double n = std::floor((b - a) / step + 1e-9) + 1;
+  if (n > 100000) throw Error({"", "--frames"}, "more than 100000 frames");
+  std::vector<double> t;
+  for (int i = 0; i < int(n); ++i) t.push_back(a + i * step);
+  return t;
+}
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (start <= s.size()) {
+    const size_t comma = s.find(',', start);
+    const std::string item = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (!item.empty()) out.push_back(item);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+void add_splat_options(CLI::App& cmd, SplatSettings* s) {
+  cmd.add_option("--particle-scale", s->particle_scale, "Particle target at 1/S of the output: 1 (default), 2, 4 or 8");
+  cmd.add_option("--upsample", s->upsample, "Particle target upsampling: bilinear (default) or nearest-depth");
+  cmd.add_option("--distance-storage", s->distance_storage, "Distance map: float32 (default) or float16");
+  cmd.add_option("--target-storage", s->target_storage, "Particle target: float (default), 8bit or half (float16, a GPU's RGBA16F)");
+  cmd.add_option("--fade", s->fade, "Fade distance of the fading methods (soft, depth-fade), scene units (default 0.25)")->check(kFinite);
+  cmd.add_option("--layers", s->layers,
+                 "Particle systems: joint (default: one target, every particle sorted) or separate (one target per system, composited back "
+                 "to front, as the article)");
+}
+
+std::string density_help() { return row_help(density_models()); }
+std::string depth_help() { return row_help(depth_conventions()); }
+
+std::function<void(double)> percent_progress(ProgressPrinter* printer) {
+  return [printer](double f) { (*printer)({size_t(f * 100.0 + 0.5), 100, "percent of the rows", ""}); };
+}
+
+void write_preview(const std::string& path, const ChannelImage& img) {
+  std::vector<float> rgb(size_t(img.width) * size_t(img.height) * 3, 0.0f);
+  int ch[3] = {img.channel("R"), img.channel("G"), img.channel("B")};
+  if (ch[0] < 0 || ch[1] < 0 || ch[2] < 0) ch[0] = ch[1] = ch[2] = img.channel("A");
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      float* o = &rgb[(size_t(y) * size_t(img.width) + size_t(x)) * 3];
+      for (int c = 0; c < 3; ++c) o[c] = ch[c] >= 0 ? img.at(x, y, ch[c]) : 0.0f;
+    }
+  write_png_srgb(path, img.width, img.height, rgb);
+}
+
+ExrProvenance provenance(const Context& ctx, const Scene& scene, const std::string& scene_hash, int camera, double t, int width,
+                         int height) {
+  const View v = make_view(scene, camera, t, width, height);
+  ExrProvenance p;
+  const mat4 ndc = projection_gl(v) * v.camera_from_world;
+  // glm's column-major storage is Imath's row-vector row-major layout.
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) {
+      p.world_to_camera[4 * c + r] = v.camera_from_world[c][r];
+      p.world_to_ndc[4 * c + r] = ndc[c][r];
+    }
+  p.scene = scene.path;
+  p.camera = scene.cameras[size_t(camera)].name;
+  p.time = t;
+  p.version = sbv_version();
+  p.options = ctx.image_options;
+  p.build = sbv_build_id();
+  p.scene_hash = scene_hash;
+  return p;
+}
+
+namespace {
+constexpr ColourMap kAlphaMap = ColourMap::inferno, kFlipMap = ColourMap::magma;
+}  // namespace
+
+double max_abs_alpha_error(const ChannelImage& error) {
+  double m = 0;
+  const int ca = error.channel("A_error");
+  for (int y = 0; y < error.height; ++y)
+    for (int x = 0; x < error.width; ++x) {
+      const double e = std::abs(error.at(x, y, ca));
+      if (std::isfinite(e)) m = std::max(m, e);
+    }
+  return m;
+}
+
+nlohmann::json write_heat_legends(const std::string& out, const HeatScales& s, bool flip) {
+  auto scale = [](const HeatScale& h, ColourMap m, const std::string& file) {
+    return nlohmann::json{{"max", h.max}, {"decades", h.decades}, {"colour_map", to_string(m)}, {"legend", file}};
+  };
+  nlohmann::json j = {{"alpha_error", scale(s.alpha, kAlphaMap, "legend_inferno.png")}};
+  write_colour_bar_png(out + "/legend_inferno.png", kAlphaMap);
+  if (flip) {
+    j["flip"] = scale(s.flip, kFlipMap, "legend_magma.png");
+    write_colour_bar_png(out + "/legend_magma.png", kFlipMap);
+  }
+  return j;
+}
+
+void write_method_images(const std::string& dir, const ChannelImage& render, ChannelImage error, const ExrProvenance& prov,
+                         const HeatScales& scales, const Plane<float>& flip) {
+  make_dirs(dir);
+  write_exr(dir + "/render.exr", render, &prov);
+  write_preview(dir + "/render.png", render);
+  if (flip.size() == size_t(error.width) * size_t(error.height) && flip.size() > 0) {
+    // HDR-FLIP: a channel of error.exr and a magma map.
+    ChannelImage e = error;
+    e.names.push_back("flip");
+    e.data.resize(0);
+    for (size_t p = 0; p < flip.size(); ++p) {
+      for (size_t c = 0; c < error.names.size(); ++c) e.data.push_back(error.data[p * error.names.size() + c]);
+      e.data.push_back(flip.data[p]);
+    }
+    error = std::move(e);
+    const std::vector<double> fv(flip.data.begin(), flip.data.end());
+    write_heatmap_png(dir + "/flip.png", fv, flip.width, flip.height, scales.flip, kFlipMap, "HDR-FLIP, 0 to 1 linear, magma");
+  }
+  write_exr(dir + "/error.exr", error, &prov);
+  std::vector<double> ae(size_t(error.width) * size_t(error.height));
+  const int ca = error.channel("A_error");
+  for (int y = 0; y < error.height; ++y)
+    for (int x = 0; x < error.width; ++x) ae[size_t(y) * size_t(error.width) + size_t(x)] = std::abs(error.at(x, y, ca));
+  char desc[160];
+  std::snprintf(desc, sizeof desc, "|alpha error|, log scale from %.3g to %.3g (%d decades), inferno",
+                scales.alpha.max * std::pow(10.0, -scales.alpha.decades), scales.alpha.max, scales.alpha.decades);
+  write_heatmap_png(dir + "/alpha_error.png", ae, error.width, error.height, scales.alpha, kAlphaMap, desc);
+}
+
+ThresholdsFile thresholds_of(const std::string& path, const GateCatalog& catalog) {
+  return path.empty() ? ThresholdsFile{} : load_thresholds(path, catalog);
+}
+
+Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsFile& thresholds, const std::string& out,
+                   const std::string& shown, const ReportArgs& report) {
+  const std::string& junit = report.junit;
+  const bool embed = report.embed, json = report.json;
+  // --json: stdout carries one JSON summary; the text goes to stderr.
+  std::FILE* text = json ? stderr : stdout;
+  results["sbv_version"] = sbv_version();
+  results["command_line"] = ctx.command_line;
+  const GateSummary sum = add_verdict(results, thresholds);
+  const std::vector<std::string> diffs = results["run_differences"];
+  for (const auto& g : results["gates"]) {
+    const std::string st = g.value("status", "failed");
+    if (st != "failed" && st != "warned") continue;
+    std::fprintf(
+        text, "%s  %s  %s = %s, bound %s %s (%s)%s%s\n", st == "failed" ? "FAIL" : "WARN", g["method"].get<std::string>().c_str(),
+        g["metric"].get<std::string>().c_str(), g.value("value", nlohmann::json(nullptr)).dump().c_str(),
+        g["kind"] == "min" ? ">=" : "<=", (st == "warned" && g.contains("warn") ? g["warn"] : g["bound"]).dump().c_str(),
+        g["reason"].get<std::string>().c_str(), g.contains("why") ? ("; " + g["why"].get<std::string>()).c_str() : "",
+        g.contains("worst") ? ("; worst at t = " + g["worst"]["time"].dump() + ", pixel " + g["worst"]["pixel"].dump()).c_str() : "");
+  }
+  for (const std::string& d : diffs) std::fprintf(text, "WARN  run differs from the thresholds' run: %s\n", d.c_str());
+  // --embed: every image inlined as a data: URI, one file to mail or attach.
+  ImageSource src;
+  if (embed) src = [&out](const std::string& rel) { return "data:image/png;base64," + html::base64(read_file(out + "/" + rel)); };
+  write_file_atomic(out + "/report.html", html_report(results, src));
+  if (!junit.empty()) write_file_atomic(junit, junit_xml(results["gates"], diffs, "sbv"));
+  write_file_atomic(out + "/results.json", results.dump(1) + "\n");
+  std::fprintf(text, "%zu gates: %d held, %d failed, %d warned, %d skipped; wrote %s/results.json and %s/report.html\n",
+               results["gates"].size(), sum.held, sum.failed, sum.warned, sum.skipped, shown.c_str(), shown.c_str());
+  if (json) {
+    nlohmann::json j = {{"results", shown + "/results.json"},
+                        {"report", shown + "/report.html"},
+                        {"pass", results["pass"]},
+                        {"gate_summary", results["gate_summary"]},
+                        {"times", results["times"].size()}};
+    if (results.contains("reference") && results["reference"].contains("cache")) j["reference_cache"] = results["reference"]["cache"];
+    if (results.contains("shard")) j["shard"] = results["shard"];
+    std::cout << j.dump(2) << "\n";
+  }
+  if (sum.failed) return Outcome::failure;
+  return sum.warned || !diffs.empty() ? Outcome::warning : Outcome::ok;
+}
+
+void print_summary(const nlohmann::json& results, const std::vector<SplatMethod>& methods, std::FILE* text) {
+  std::vector<const ConsoleColumn*> cols;
+  for (const MetricGroup& g : metric_groups())
+    for (const ConsoleColumn& c : g.columns) cols.push_back(&c);
+  std::fprintf(text, "%-18s", "method");
+  for (const ConsoleColumn* c : cols) std::fprintf(text, " %10s", c->label);
+  std::fprintf(text, "\n");
+  for (const SplatMethod m : methods) {
+    const nlohmann::json& r = results["results"][m->name];
+    std::fprintf(text, "%-18s", m->name);
+    for (const ConsoleColumn* c : cols) {
+      const nlohmann::json* v = json_at(c->method_level ? r : r["frames"][0], c->path);
+      char b[32] = "-";
+      if (v && v->is_number()) std::snprintf(b, sizeof b, v->is_number_integer() ? "%.0f" : "%.4g", v->get<double>());
+      std::fprintf(text, " %10s", b);
+    }
+    std::fprintf(text, "\n");
+  }
+}
+
+}  // namespace sbv::cli

@@ -1,0 +1,131 @@
+// What several subcommands share: the view options, list and frame
+// parsing, memory checks, previews and provenance, the heatmaps, and the
+// end of a gated run (results.json, report.html, JUnit).
+#pragma once
+
+#include <cstdio>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "app/gates.h"
+#include "command.h"
+#include "io/heatmap.h"
+#include "io/image_io.h"
+#include "scene/scene.h"
+#include "splat/splat.h"
+#include "util/error.h"
+#include "util/plane.h"
+#include "util/run_limits.h"
+#include "util/table.h"
+
+namespace sbv::cli {
+
+// CLI11 check: a finite number (NaN and infinities are refused).
+extern const CLI::Validator kFinite;
+
+// Refuses, before any work, a run whose estimated peak memory exceeds the
+// limit (README: Bad input); `option` is the one to lower.
+void check_memory(const Context& ctx, double bytes, const std::string& option, const std::string& what);
+// The scene's share of a run's memory: its particles and triangles, once
+// for each of `renders` renderers holding them.
+void check_scene_memory(const Context& ctx, const Scene& scene, double image_bytes, double renders, const std::string& what);
+
+struct ViewArgs {
+  std::string scene;
+  std::string camera;
+  double time = 0.0;
+  std::string size;  // empty: 512 rows, width from the camera's aspect
+};
+// Scene, camera and time; --size unless the image size comes from elsewhere.
+void add_view_options(CLI::App& cmd, ViewArgs* a, bool with_size = true);
+
+struct ResolvedView {
+  int camera = 0;
+  int width = 0;
+  int height = 0;
+};
+inline double pixels(const ResolvedView& rv) { return double(rv.width) * double(rv.height); }
+// The camera and size; no --size: `rows` rows, width from the aspect.
+ResolvedView resolve_view(const Scene& scene, const ViewArgs& a, int rows = 512);
+
+// Parses "WxH" (digits only, 1 to 65536 a side); throws naming --size.
+void parse_size(const std::string& s, int* w, int* h);
+// Parses A:B:STEP into the times A, A+STEP, ... <= B (at most 100000).
+std::vector<double> parse_frames(const std::string& s);
+// The non-empty items of a comma-separated list.
+std::vector<std::string> split_list(const std::string& s);
+
+// A comma-separated option's items, each one of `names` (mapped to its
+// value); throws sbv::Error naming the option.
+template <class T>
+std::vector<T> list_option(const std::string& text, const std::string& option, const std::vector<std::pair<std::string, T>>& names) {
+  std::vector<T> out;
+  for (const std::string& item : split_list(text)) {
+    bool found = false;
+    for (const auto& [n, v] : names)
+      if (item == n) out.push_back(v), found = true;
+    if (!found) {
+      std::string expected;
+      for (const auto& nv : names) expected += (expected.empty() ? "" : ", ") + nv.first;
+      throw Error({"", option}, "unknown value \"" + item + "\"; expected a comma-separated list of " + expected);
+    }
+  }
+  if (out.empty()) throw Error({"", option}, "expected at least one value");
+  return out;
+}
+
+// The renderer's options shared by `render` and `validate`.
+void add_splat_options(CLI::App& cmd, SplatSettings* s);
+// The density models' and depth conventions' tables for --help.
+std::string density_help();
+std::string depth_help();
+
+// A fraction of rows done as percent events of `printer`.
+std::function<void(double)> percent_progress(ProgressPrinter* printer);
+// Writes img's R G B as an sRGB PNG; without them, its opacity in grey.
+void write_preview(const std::string& path, const ChannelImage& img);
+// Provenance of an image sbv writes: the view's matrices, scene, camera,
+// time, version, build id, the scene's content hash and the options.
+ExrProvenance provenance(const Context& ctx, const Scene& scene, const std::string& scene_hash, int camera, double t, int width,
+                         int height);
+
+// The heatmaps' scales, shared by every method of a run so that colours
+// compare: |alpha error| on a log scale over 4 decades below the largest
+// over all methods (first frame), inferno; HDR-FLIP linear over [0, 1],
+// magma (as NVIDIA's tool shows it).
+struct HeatScales {
+  HeatScale alpha{1e-6, 4};
+  HeatScale flip{1.0, 0};
+};
+double max_abs_alpha_error(const ChannelImage& error);
+// Writes the colour bars beside results.json; returns what results.json
+// records of the scales ("heatmaps").
+nlohmann::json write_heat_legends(const std::string& out, const HeatScales& s, bool flip);
+// One method's (or a candidate's) pictures: render.exr/.png, error.exr and
+// alpha_error.png (and flip.png), colour-mapped on the run's shared scales.
+void write_method_images(const std::string& dir, const ChannelImage& render, ChannelImage error, const ExrProvenance& prov,
+                         const HeatScales& scales, const Plane<float>& flip = {});
+
+// A thresholds file checked against what the run can gate on, before any
+// work; no file: no gates.
+ThresholdsFile thresholds_of(const std::string& path, const GateCatalog& catalog);
+
+// How a gated run reports: --junit, --embed, --json.
+struct ReportArgs {
+  std::string junit;
+  bool embed = false;
+  bool json = false;
+};
+// Writes results.json (last, atomically), report.html and, with --junit,
+// JUnit XML; prints failures, warnings and the gate summary. failure if a
+// gate failed; warning if one warned or the run differs from the one the
+// thresholds were set for.
+Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsFile& thresholds, const std::string& out,
+                   const std::string& shown, const ReportArgs& report);
+// The console summary: one row per method, the metric groups' columns.
+void print_summary(const nlohmann::json& results, const std::vector<SplatMethod>& methods, std::FILE* text);
+
+}  // namespace sbv::cli

@@ -1,0 +1,90 @@
+// sbv merge: the results of validate --shard runs joined into one (app/merge.h).
+#include "app/merge.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <iostream>
+
+#include "app/validation.h"
+#include "cli_common.h"
+#include "util/atomic_file.h"
+#include "util/json_read.h"
+
+namespace sbv::cli {
+namespace {
+
+struct Args {
+  std::vector<std::string> inputs;
+  std::string thresholds;
+  std::string out;
+  ReportArgs report;
+};
+
+class Merge final : public Command {
+ public:
+  void add_options(CLI::App& cmd) override {
+    cmd.add_option("results", a.inputs, "The shards' results.json files (every shard of one run, any order)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    cmd.add_option("--thresholds", a.thresholds, "Thresholds file (JSON, README: Thresholds), evaluated on the merged results");
+    cmd.add_option("--junit", a.report.junit, "Also write the gates as JUnit XML to this file");
+    cmd.add_flag("--embed", a.report.embed, "report.html with its images inlined: one self-contained file");
+    cmd.add_flag("--json", a.report.json, "Print a JSON summary on stdout");
+    cmd.add_option("--out", a.out, "Output folder (created if missing)")->required();
+  }
+  Outputs outputs() const override {
+    {
+      std::vector<std::string> inputs = a.inputs;
+      inputs.push_back(a.thresholds);
+      return {a.out, inputs, {{"--junit", a.report.junit}}};
+    }
+  }
+  Outcome run(const Context& ctx, const std::string& out) override {
+    const sbv::ThresholdsFile thresholds = thresholds_of(a.thresholds, sbv::validate_gate_catalog());
+    std::vector<sbv::ShardFile> shards;
+    for (const std::string& p : a.inputs) shards.push_back(sbv::read_shard(p));
+    nlohmann::json merged = sbv::merge_shards(shards);
+    merged["provenance"]["thresholds"] =
+        a.thresholds.empty() ? nlohmann::json(nullptr) : sbv::file_provenance(a.thresholds, sbv::JsonLimits{}.max_bytes);
+    // Fraction gates read per-pixel counts that a shard computes only for the
+    // thresholds it was given: shards run without this file cannot be gated
+    // by it (every fraction gate would read "not computed").
+    if (!sbv::fraction_requests(thresholds).empty())
+      for (const sbv::ShardFile& s : shards) {
+        const nlohmann::json& t = s.j["provenance"].value("thresholds", nlohmann::json(nullptr));
+        if (!t.is_object() || t.value("hash", "") != merged["provenance"]["thresholds"]["hash"])
+          throw sbv::Error({"", "--thresholds"}, "its fraction gates need the per-pixel counts each shard computes for them, and " +
+                                                     s.path + " was run " +
+                                                     (t.is_object() ? "with other thresholds" : "without thresholds") +
+                                                     ": run every validate --shard with --thresholds " + a.thresholds);
+      }
+    // The pictures are the first frame's: shard 1's, copied beside the results.
+    const sbv::ShardFile& first =
+        *std::min_element(shards.begin(), shards.end(), [](const sbv::ShardFile& x, const sbv::ShardFile& y) { return x.index < y.index; });
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::path(first.path).parent_path();
+    std::error_code ec;
+    for (const fs::directory_entry& e : fs::directory_iterator(dir.empty() ? fs::path(".") : dir, ec)) {
+      const std::string name = e.path().filename().string();
+      if (name == "results.json" || name == "report.html" || name.rfind(".", 0) == 0) continue;
+      fs::copy(e.path(), fs::path(out) / name, fs::copy_options::recursive | fs::copy_options::overwrite_existing, ec);
+      if (ec)
+        throw sbv::Error({out + "/" + name, ""}, "cannot copy from " + e.path().string() + ": " + ec.message(), sbv::ErrorKind::output);
+    }
+    std::vector<sbv::SplatMethod> methods;
+    for (const auto& name : merged["options"]["methods"])
+      if (const sbv::SplatMethod sm = sbv::find_splat_method(name.get<std::string>())) methods.push_back(sm);
+    std::fprintf(stderr, "merge: %zu shards, %zu frames, %zu methods\n", shards.size(), merged["times"].size(), methods.size());
+    print_summary(merged, methods, a.report.json ? stderr : stdout);
+    return finish_run(ctx, merged, thresholds, out, a.out, a.report);
+  }
+
+ private:
+  Args a;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> make_merge() { return std::make_unique<Merge>(); }
+
+}  // namespace sbv::cli
