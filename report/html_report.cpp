@@ -1,6 +1,6 @@
 #include "html_report.h"
 
-#include "html_util.h"
+#include "util/html.h"
 #include "svg_plot.h"
 
 #include "util/json_path.h"
@@ -240,7 +240,7 @@ void Page::pictures() {
 
 }  // namespace
 
-std::string html_report(const nlohmann::json& r, const ImageSource& src) {
+std::string html_report(const nlohmann::json& r, const ImageSource& src, const std::vector<ReportSection>& sections) {
   Page page{r, src, {}};
   page.header();
   page.gates();
@@ -248,99 +248,8 @@ std::string html_report(const nlohmann::json& r, const ImageSource& src) {
   page.plots();
   page.pictures();
   std::string& h = page.h;
-  // The budget that adds up: one stacked bar per method (Shapley shares of
-  // the alpha MSE, plus the residual), as inline SVG.
-  {
-    static const char* const kColours[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f", "#edc948", "#b07aa1", "#ff9da7", "#9c755f"};
-    std::string bars;
-    std::map<std::string, int> colour_of;
-    int row = 0;
-    for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
-      const auto& sh = json_get(it.value()["frames"][0], "budget.shapley");
-      if (sh.is_null()) continue;
-      const double total = sh.value("total", 0.0);
-      double x = 0;
-      const int y = 22 * row++;
-      bars += "<text x=\"0\" y=\"" + std::to_string(y + 14) + "\" font-size=\"12\">" + esc(it.key()) + "</text>";
-      auto segment = [&](const std::string& stage, double value) {
-        if (!(total > 0) || !(value > 0)) return;
-        if (!colour_of.count(stage)) colour_of[stage] = int(colour_of.size());
-        const double w = 400.0 * value / total;
-        char rect[256];
-        std::snprintf(rect, sizeof rect, "<rect x=\"%.2f\" y=\"%d\" width=\"%.2f\" height=\"16\" fill=\"%s\"><title>", 140 + x, y + 2, w,
-                      kColours[colour_of[stage] % 9]);
-        bars += rect + esc(stage) + ": " + num(value / total) + "</title></rect>";
-        x += w;
-      };
-      for (const auto& st : sh["stages"]) segment(st.value("stage", ""), st.value("alpha_mse", 0.0));
-      segment("residual (float rounding)", sh.value("residual", 0.0));
-      bars += "<text x=\"548\" y=\"" + std::to_string(y + 14) + "\" font-size=\"12\">MSE " + num(sh["total"]) + "</text>";
-    }
-    if (row > 0) {
-      h += "<h2>Error budget that adds up (first frame)</h2>\n<p>Shapley shares of each method's &alpha; MSE: every stage's average "
-           "reduction over all orders in which the stages are made exact; the shares and the residual sum to the total.</p>\n"
-           "<svg id=\"budget-bars\" width=\"640\" height=\"" + std::to_string(22 * row + 4) + "\">" + bars + "</svg>\n<p>";
-      for (const auto& [stage, c] : colour_of)
-        h += "<span style=\"display:inline-block;width:10px;height:10px;background:" + std::string(kColours[c % 9]) + "\"></span> " +
-             esc(stage) + " &nbsp; ";
-      h += "</p>\n";
-    }
-  }
-  // FLIP histograms (first frame, HDR-FLIP, error-weighted), inline SVG.
-  {
-    std::string plots;
-    for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
-      const auto& wh = json_get(it.value()["frames"][0], "flip.hdr.weighted_histogram");
-      if (!wh.is_array() || wh.empty()) continue;
-      double top = 0;
-      for (const auto& v : wh) top = std::max(top, v.get<double>());
-      std::string bars;
-      for (size_t b = 0; b < wh.size(); ++b) {
-        const double hgt = top > 0 ? 60.0 * wh[b].get<double>() / top : 0.0;
-        char rect[160];
-        std::snprintf(rect, sizeof rect, "<rect x=\"%zu\" y=\"%.2f\" width=\"9\" height=\"%.2f\" fill=\"#7a5cc7\"/>", 10 * b, 64 - hgt, hgt);
-        bars += rect;
-      }
-      plots += "<figure><svg class=\"flip-histogram\" width=\"200\" height=\"80\">" + bars +
-               "<text x=\"0\" y=\"78\" font-size=\"10\">0</text><text x=\"190\" y=\"78\" font-size=\"10\">1</text></svg><figcaption>" +
-               esc(it.key()) + ": HDR-&#42763;LIP mean " + num(json_get(it.value()["frames"][0], "flip.hdr.mean")) + "</figcaption></figure>";
-    }
-    if (!plots.empty())
-      h += "<h2>&#42763;LIP (first frame)</h2>\n<p>Error-weighted histograms of HDR-&#42763;LIP over [0, 1] (20 bins), as NVIDIA's tool "
-           "shows them; the maps are <code>METHOD/flip.png</code>.</p>\n<div>" + plots + "</div>\n";
-  }
-  // Error budget, one stage at a time.
-  bool any_budget = false;
-  for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
-    const auto& b = json_get(it.value()["frames"][0], "budget");
-    if (b.is_null()) continue;
-    if (!any_budget) {
-      h += "<h2>Error budget (first frame)</h2>\n<p>Each row replaces one approximation by its exact counterpart; <em>share</em> is the "
-           "fraction of the method's &alpha; RMSE that goes away. Shares need not add up to 1: stages interact.</p>\n";
-      any_budget = true;
-    }
-    // The budget may run at a fraction of the output (--budget-scale).
-    const std::string at = b.contains("size") && b["size"] != r["size"]
-                               ? " at " + std::to_string(b["size"][0].get<int>()) + "&times;" + std::to_string(b["size"][1].get<int>())
-                               : std::string();
-    h += "<h3>" + esc(it.key()) + ": &alpha; RMSE " + num(b["alpha_rmse"]) + ", radiance RMSE " + num(b["radiance_rmse"]) + at +
-         "</h3>\n<table><tr><th class=l>stage made exact</th><th>&alpha; RMSE</th><th>radiance RMSE</th><th>share</th><th class=l></th><th class=l>note</th></tr>\n";
-    for (const auto& s : b["stages"]) {
-      const double share = s.value("share", 0.0);
-      h += "<tr><td class=l>" + esc(s.value("stage", "")) + "</td><td>" + num(s["alpha_rmse"]) + "</td><td>" + num(s["radiance_rmse"]) +
-           "</td><td>" + num(s["share"]) + "</td><td class=l><span class=bar style=\"width:" +
-           std::to_string(int(std::round(std::max(0.0, std::min(1.0, share)) * 200))) + "px\"></span></td><td class=l>" +
-           esc(s.value("note", "")) + "</td></tr>\n";
-    }
-    h += "</table>\n";
-  }
-  const auto& rf = json_get(r, "reference.frames");
-  if (rf.is_array() && !rf.empty() && rf[0].contains("density_model")) {
-    h += "<h2>Method-independent stages</h2>\n<table><tr><th class=l>stage</th><th>RMSE</th><th>max</th></tr>\n<tr><td class=l>density model "
-         "(article &tau;(1&minus;d/r) vs true linear falloff), &alpha;</td><td>" + num(rf[0]["density_model"]["alpha"]["rmse"]) + "</td><td>" +
-         num(rf[0]["density_model"]["alpha"]["max"]) + "</td></tr>\n<tr><td class=l>compositing (sorted blend vs exact integration), radiance</td><td>" +
-         num(rf[0]["compositing"]["radiance"]["rmse"]) + "</td><td>" + num(rf[0]["compositing"]["radiance"]["max"]) + "</td></tr>\n</table>\n";
-  }
+  // The metric groups' own sections (MetricGroup::report), in table order.
+  for (const ReportSection& section : sections) h += section(r);
   h += "<p>Machine-readable: <a href=\"results.json\">results.json</a> (schema " + esc(r.value("schema", "")) + ").</p>\n</body></html>\n";
   return h;
 }

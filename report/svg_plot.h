@@ -3,7 +3,7 @@
 // plot area.
 #pragma once
 
-#include "html_util.h"
+#include "util/html.h"
 
 #include <algorithm>
 #include <cmath>

@@ -154,7 +154,14 @@ sbv_module(app
   app/gates.cpp
   app/merge.cpp
   app/pareto.cpp
-  app/scaling.cpp)
+  app/scaling.cpp
+  app/groups/pixel.cpp
+  app/groups/fragment.cpp
+  app/groups/coverage.cpp
+  app/groups/budget.cpp
+  app/groups/clipping.cpp
+  app/groups/popping.cpp
+  app/groups/flip.cpp)
 target_link_libraries(sbv_app PRIVATE TBB::tbb)
 
 # sbv as a library other projects link (README: "The C++ API"): libsbv.so,

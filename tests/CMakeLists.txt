@@ -23,7 +23,8 @@ add_executable(sbv_tests
   test_progress.cpp
   test_particle_schema.cpp
   test_guard.cpp
-  test_certified.cpp)
+  test_certified.cpp
+  test_groups.cpp)
 # Boost.Multiprecision (headers only): the 50-digit side of the certified
 # reference's tests, in tests only.
 find_package(Boost 1.74 REQUIRED)
@@ -415,3 +416,17 @@ add_test(NAME design.citations_resolve COMMAND ${Python3_EXECUTABLE} ${CMAKE_CUR
 add_test(NAME design.citations_control COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/citations/check_citations.py
   ${PROJECT_SOURCE_DIR}/docs/design.md ${CMAKE_CURRENT_SOURCE_DIR}/citations/planted)
 set_tests_properties(design.citations_control PROPERTIES PASS_REGULAR_EXPRESSION "\"The missing section\" is not a section")
+
+# The results' schema follows the metric groups' rows: each row carries
+# its part of report/schemas/results.schema.json, and the file is what
+# the rows make of it (SBV_UPDATE_GOLDEN=1 rewrites it after a row changes).
+add_executable(sbv_schema_rows outputs/schema_rows.cpp)
+target_link_libraries(sbv_schema_rows PRIVATE sbv_app sbv_warnings)
+add_test(NAME schemas.results_follow_rows COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:sbv_schema_rows>
+  -DFILE=${PROJECT_SOURCE_DIR}/report/schemas/results.schema.json -DOUT=${CMAKE_CURRENT_BINARY_DIR}/results.schema.rows.json
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/outputs/schema_rows.cmake)
+# Control: a table whose budget row is gone no longer makes the file.
+add_test(NAME schemas.results_follow_rows_control COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:sbv_schema_rows> "-DWITHOUT=--without;budget"
+  -DFILE=${PROJECT_SOURCE_DIR}/report/schemas/results.schema.json -DOUT=${CMAKE_CURRENT_BINARY_DIR}/results.schema.control.json
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/outputs/schema_rows.cmake)
+set_tests_properties(schemas.results_follow_rows_control PROPERTIES PASS_REGULAR_EXPRESSION "results.schema.json is not what the metric")

@@ -8,7 +8,7 @@
 #include "app/check.h"
 #include "app/validation.h"
 #include "html_report.h"
-#include "html_util.h"
+#include "util/html.h"
 #include "scene/camera.h"
 #include "scene/camera_export.h"
 #include "util/atomic_file.h"
@@ -239,7 +239,7 @@ Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsF
   // --embed: every image inlined as a data: URI, one file to mail or attach.
   ImageSource src;
   if (embed) src = [&out](const std::string& rel) { return "data:image/png;base64," + html::base64(read_file(out + "/" + rel)); };
-  write_file_atomic(out + "/report.html", html_report(results, src));
+  write_file_atomic(out + "/report.html", html_report(results, src, report_sections()));
   if (!junit.empty()) write_file_atomic(junit, junit_xml(results["gates"], diffs, "sbv"));
   write_file_atomic(out + "/results.json", results.dump(1) + "\n");
   std::fprintf(text, "%zu gates: %d held, %d failed, %d warned, %d skipped; wrote %s/results.json and %s/report.html\n",

@@ -170,7 +170,8 @@ nlohmann::json merge_bounds(const std::vector<ShardFile>& shards) {
 
 // The merged run's header, reference and metric groups; the methods'
 // results are joined by merge_methods.
-nlohmann::json merge_reference(const std::vector<ShardFile>& shards, std::set<std::string>* metrics_out) {
+nlohmann::json merge_reference(const std::vector<ShardFile>& shards, const std::vector<MetricGroup>& groups,
+                               std::set<std::string>* metrics_out) {
   const ShardFile& s0 = shards.front();
   nlohmann::json m = s0.j;
   for (const char* k : {"gates", "gate_summary", "pass", "run_differences", "command_line", "shard"}) m.erase(k);
@@ -195,14 +196,14 @@ nlohmann::json merge_reference(const std::vector<ShardFile>& shards, std::set<st
     for (const auto& g : s.j["options"]["metrics"]) metrics.insert(g.get<std::string>());
   }
   nlohmann::json metric_list = nlohmann::json::array();
-  for (const MetricGroup& g : metric_groups())
+  for (const MetricGroup& g : groups)
     if (metrics.count(g.name)) metric_list.push_back(g.name);
   // A shard may lack a group of the others only where its frames (with its
   // warm-up frames) are too few for it (a one-frame first shard: no popping).
   for (const ShardFile& s : shards) {
     const size_t frames = s.j["times"].size() + s.j["shard"].value("warmup_times", nlohmann::json::array()).size();
     nlohmann::json expected = nlohmann::json::array();
-    for (const MetricGroup& g : metric_groups())
+    for (const MetricGroup& g : groups)
       if (metrics.count(g.name) && frames >= size_t(g.min_frames)) expected.push_back(g.name);
     if (s.j["options"].value("metrics", nlohmann::json::array()) != expected)
       throw Error({s.path, "/options/metrics"}, "is " + s.j["options"].value("metrics", nlohmann::json::array()).dump() + ", expected " +
@@ -221,7 +222,8 @@ nlohmann::json merge_reference(const std::vector<ShardFile>& shards, std::set<st
 
 // Each method's frames in order, its render time summed, and each metric
 // group's method-level results joined by its row (MetricGroup::merge).
-void merge_methods(const std::vector<ShardFile>& shards, const std::set<std::string>& metrics, nlohmann::json& m) {
+void merge_methods(const std::vector<ShardFile>& shards, const std::vector<MetricGroup>& groups, const std::set<std::string>& metrics,
+                   nlohmann::json& m) {
   const ShardFile& s0 = shards.front();
   for (auto it = s0.j["results"].begin(); it != s0.j["results"].end(); ++it) {
     const std::string method = it.key();
@@ -236,7 +238,7 @@ void merge_methods(const std::vector<ShardFile>& shards, const std::set<std::str
       shard_results.push_back(&sr);
     }
     // Each group joins its own method-level results (MetricGroup::merge).
-    for (const MetricGroup& g : metric_groups())
+    for (const MetricGroup& g : groups)
       if (g.merge && metrics.count(g.name)) g.merge(shard_results, r);
     r["render_seconds"] = render_seconds;
     m["results"][method] = r;
@@ -245,14 +247,14 @@ void merge_methods(const std::vector<ShardFile>& shards, const std::set<std::str
 
 }  // namespace
 
-nlohmann::json merge_shards(std::vector<ShardFile> shards) {
+nlohmann::json merge_shards(std::vector<ShardFile> shards, const std::vector<MetricGroup>& groups) {
   for (const ShardFile& s : shards) check_shard_fields(s);
   std::sort(shards.begin(), shards.end(), [](const ShardFile& a, const ShardFile& b) { return a.index < b.index; });
   check_shard_set(shards);
   check_shard_frames(shards);
   std::set<std::string> metrics;
-  nlohmann::json m = merge_reference(shards, &metrics);
-  merge_methods(shards, metrics, m);
+  nlohmann::json m = merge_reference(shards, groups, &metrics);
+  merge_methods(shards, groups, metrics, m);
   return m;
 }
 

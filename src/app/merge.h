@@ -2,6 +2,8 @@
 // the results of one run over all their frames.
 #pragma once
 
+#include "app/validation.h"
+
 #include <nlohmann/json.hpp>
 
 #include <string>
@@ -31,6 +33,8 @@ ShardFile read_shard(const std::string& path);
 // the merged numbers are those of the unsharded run, bit for bit. Throws
 // sbv::Error (file and pointer) when a shard is missing or given twice, or
 // the shards come from different runs (scene, options, sbv version).
-nlohmann::json merge_shards(std::vector<ShardFile> shards);
+// Each metric group of `groups` joins its own method-level results (its
+// row's merge).
+nlohmann::json merge_shards(std::vector<ShardFile> shards, const std::vector<MetricGroup>& groups = metric_groups());
 
 }  // namespace sbv

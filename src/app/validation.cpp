@@ -1,4 +1,5 @@
 #include "app/validation.h"
+#include "app/pipeline.h"
 
 #include "app/timing.h"
 
@@ -61,10 +62,6 @@ nlohmann::json pixel_stats_json(const Plane<double>& errors, const std::string& 
   return j;
 }
 
-namespace {
-
-// The pixel group: per-pixel errors of every contract channel the image
-// has (A and transmittance always; tau, distance and, if asked, R G B).
 nlohmann::json pixel_metrics(const ChannelImage& a, const ChannelImage& ref, bool radiance,
                              const std::map<std::string, std::set<double>>& fraction) {
   nlohmann::json px;
@@ -90,8 +87,6 @@ nlohmann::json pixel_metrics(const ChannelImage& a, const ChannelImage& ref, boo
   return px;
 }
 
-}  // namespace
-
 ChannelImage with_alpha_and_transmittance(const ChannelImage& c, const std::string& file) {
   const bool has_a = c.channel("A") >= 0, has_t = c.channel("transmittance") >= 0;
   if (!has_a && !has_t) throw Error({file, "channels"}, "the candidate needs an A or a transmittance channel");
@@ -116,471 +111,27 @@ nlohmann::json candidate_metrics(const ChannelImage& c, const ChannelImage& ref,
   return pixel_metrics(with_alpha_and_transmittance(c, file), ref, radiance, fraction);
 }
 
-// ---- what a frame shares, what a method's frame computes -------------------
 
-// Where a frame's exact pairs are made, kept from frame to frame: their
-// hundreds of megabytes are the same storage each frame (a fresh block
-// of a slightly different size each frame would grow the heap).
-struct FrameStorage {
-  std::vector<ExactPair> exact, target_exact;
-};
-
-// The reference of one frame and what every method shares, each computed
-// once (by the metric groups' prepare hooks, before the methods run).
-struct FrameRef {
-  FrameRef(const Scene& s, const ValidateOptions& o, double time, FrameStorage& st)
-      : scene(s), opt(o), t(time), budget(budget_size(o)), store(st) {}
-
-  const Scene& scene;
-  const ValidateOptions& opt;
-  double t = 0;
-  bool owned = true;            // measured and reported; false: a shard's warm-up frame
-  ChannelImage ref;             // the chosen density model, output resolution
-  Plane<float> distance;  // exact distance map
-  nlohmann::json reference_stages = nlohmann::json::object();  // its time and the method-independent budget stages
-
-  // The budget's view: its size, and where that is smaller than the
-  // output its own reference and exact distance map (budget group).
-  TargetSize budget{0, 0};
-  ChannelImage budget_ref_;
-  Plane<float> budget_distance_;
-  bool budget_scaled() const { return budget.width != opt.width || budget.height != opt.height; }
-  const ChannelImage& budget_ref() const { return budget_scaled() ? budget_ref_ : ref; }
-  const Plane<float>& budget_distance() const { return budget_scaled() ? budget_distance_ : distance; }
-
-  const std::vector<ExactPair>& exact() {  // exact (pixel, particle) pairs, output resolution
-    if (!exact_) {
-      exact_pairs(scene, make_view(scene, opt.camera, t, opt.width, opt.height), t, distance, store.exact);
-      exact_ = &store.exact;
-    }
-    return *exact_;
-  }
-  const Plane<char>& cut_mask() {  // pixels where the surface cuts a chord
-    if (!cut_) cut_ = surface_cut_mask(exact(), distance);
-    return *cut_;
-  }
-  // The view of the particle target (the same for every method: they share
-  // the particle scale).
-  View target_view() const {
-    const TargetSize ts = particle_target_size(opt.width, opt.height, opt.base.particle_scale);
-    return make_view(scene, opt.camera, t, ts.width, ts.height);
-  }
-  // The exact pairs at the particle target's resolution.
-  const std::vector<ExactPair>& target_exact() {
-    if (!target_) {
-      const View tv = target_view();
-      if (tv.width == opt.width && tv.height == opt.height) {
-        target_ = &exact();
-      } else {
-        ReferenceOptions ro;
-        ro.density = opt.density;
-        ro.blend = false;  // only the distance map is read
-        const ChannelImage tref = render_reference(scene, opt.camera, t, tv.width, tv.height, ro, nullptr);
-        exact_pairs(scene, tv, t, channel_plane(tref, "distance"), store.target_exact);
-        target_ = &store.target_exact;
-      }
-    }
-    return *target_;
-  }
-  const std::vector<ExactPair>& target_exact() const { return *target_; }
-  // target_exact() by pixel, for every method's fragment log.
-  const PairIndex& target_index() {
-    if (!target_index_) target_index_ = index_pairs(target_view(), target_exact());
-    return *target_index_;
-  }
-  const PairIndex& target_index() const { return *target_index_; }
-  const Plane<char>& cut_mask() const { return *cut_; }
-
-  FrameStorage& store;
-  const std::vector<ExactPair>* exact_ = nullptr;   // store.exact once made
-  const std::vector<ExactPair>* target_ = nullptr;  // exact_ or store.target_exact
-  std::optional<PairIndex> target_index_;
-  std::optional<Plane<char>> cut_;
-  // The reference's own frame-to-frame LDR-FLIP (mean) with the frame n
-  // before, for the temporal FLIP of each method, and the reference
-  // prepared for FLIP once for every method (flip group).
-  std::map<int, double> ref_temporal_flip;
-  std::optional<FlipReference> flip;
-};
-
-// A renderer and a fragment log, lent to one method's frame at a time: their
-// storage is kept from one render and frame to the next (fresh pages are
-// dear), and there are only as many as method tasks run at once.
-struct Workspace {
-  SplatRenderer renderer;
-  std::vector<FragmentSpan> log;  // the renderer's own, where it made it
-};
-class WorkspacePool {
- public:
-  std::unique_ptr<Workspace> take() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (free_.empty()) return std::make_unique<Workspace>();
-    std::unique_ptr<Workspace> w = std::move(free_.back());
-    free_.pop_back();
-    return w;
-  }
-  void give(std::unique_ptr<Workspace> w) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    free_.push_back(std::move(w));
-  }
-
- private:
-  std::mutex mutex_;
-  std::vector<std::unique_ptr<Workspace>> free_;
-};
-
-// One method on one frame: its render, and what metrics derive from it,
-// each computed on first use.
-struct MethodFrame {
-  const Scene& scene;
-  const ValidateOptions& opt;
-  const FrameRef& frame;
-  SplatOptions so;  // the method's options
-  ChannelImage img;
-  SplatStats stats;
-  std::vector<FragmentSpan>& log;  // when a group needs it, in `renderer` (valid until its next render with a log)
-  SplatRenderer& renderer;          // every render of this method and frame, its targets reused
-  Plane<float> flip_map;            // HDR-FLIP of this frame (flip group)
-
-  // The frame rendered with options o, at the output's size or w x h
-  // (valid until the next render).
-  const ChannelImage& render(const SplatOptions& o) { return render(o, opt.width, opt.height); }
-  const ChannelImage& render(const SplatOptions& o, int w, int h) { return renderer.render(scene, opt.camera, frame.t, w, h, o, nullptr); }
-  // The coverage-exact render: the budget's coverage stage, and the artifact
-  // scores are taken on it so that quad-edge coverage error (scored on its
-  // own) does not count as clipping or popping.
-  // A method whose quads are the silhouette already (or a run with exact
-  // coverage) would render the same bits again: its frame is copied.
-  const ChannelImage& coverage_render() {
-    if (!cov_) {
-      if (so.exact_coverage || so.method->quad == QuadPlacement::silhouette) {
-        cov_ = img;
-      } else {
-        SplatOptions o = so;
-        o.exact_coverage = true;
-        cov_ = render(o);
-      }
-    }
-    return *cov_;
-  }
-  // Per-fragment figures at the particle target's resolution.
-  const FragmentMetrics& fragments() {
-    if (!fm_) fm_ = fragment_metrics(scene, frame.target_view(), log, frame.target_exact(), frame.target_index());
-    return *fm_;
-  }
-  ChannelImage take_coverage_render() { return cov_ ? std::move(*cov_) : ChannelImage(); }
-
-  std::optional<ChannelImage> cov_;
-  std::optional<FragmentMetrics> fm_;
-};
-
-// What a method carries from frame to frame (popping).
-struct Sequence {
-  ChannelImage prev_cov;  // the previous frame's coverage-exact render
-  ChannelImage prev_ref;  // and its reference (frames are not kept)
-  bool has_prev = false;
-  double pop = 0;
-  nlohmann::json pop_where = nullptr;
-  std::deque<Plane<vec3f>> past_radiance;  // the method's last frames, newest last (temporal FLIP)
-  std::optional<FlipSide> prev_side;       // the LDR-FLIP side of the frame before, where it was measured
-  std::map<int, std::pair<double, int>> temporal;  // gap n -> (sum of per-pair differences, pairs)
-};
+// The metric groups' table: one file each in app/groups/, one row here.
+const MetricGroup& pixel_group();
+const MetricGroup& fragment_group();
+const MetricGroup& coverage_group();
+const MetricGroup& budget_group();
+const MetricGroup& clipping_group();
+const MetricGroup& popping_group();
+const MetricGroup& flip_group();
 
 namespace {
 
-// ---- the metric groups ------------------------------------------------------
-
-void pixel_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) { fj["pixel"] = pixel_metrics(m.img, m.frame.ref, true, m.opt.fraction); }
-
-void fragment_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
-  const nlohmann::json all = to_json(m.fragments());
-  fj["fragment"] = {{"fragments", all["fragments"]}, {"ds_abs", all["ds_abs"]}, {"ds_rel", all["ds_rel"]},
-                    {"alpha", all["alpha"]}, {"negative_alpha", all["negative_alpha"]}};
-}
-
-void coverage_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
-  const nlohmann::json all = to_json(m.fragments());
-  fj["coverage"] = {{"missed_pairs", all["coverage_missed_pairs"]}, {"missed_pixels", all["coverage_missed_pixels"]},
-                    {"missed_fraction", all["coverage_missed_fraction"]}, {"exact_pairs", all["exact_pairs"]},
-                    {"extra_fragments", all["extra_fragments"]}};
-}
-
-double rmse_alpha(const ChannelImage& img, const ChannelImage& ref) { return finite_rmse(channel_error(img, "A", ref, "A")); }
-double rmse_radiance(const ChannelImage& img, const ChannelImage& ref) { return finite_rmse(radiance_error(img, ref)); }
-
-double alpha_mse(const ChannelImage& img, const ChannelImage& ref) {
-  const double r = rmse_alpha(img, ref);
-  return r * r;
-}
-
-// The budget that adds up: the alpha MSE split over the method's stages by
-// Shapley values, each stage's average marginal reduction over every order
-// in which the stages are made exact (all 2^k subsets rendered, k <= 7:
-// the stages that can change alpha), plus what is left with every such
-// stage exact (float rounding). The contributions and the residual sum to
-// the total. `single` holds the alpha MSE of the one-stage renders the
-// budget already made, by label.
-nlohmann::json shapley_budget(MethodFrame& m, const std::map<std::string, double>& single, const ChannelImage& img) {
-  const FrameRef& f = m.frame;
-  const ChannelImage& ref = f.budget_ref();
-  std::vector<const BudgetStage*> active;
-  for (const BudgetStage& st : budget_stages())
-    if ((!st.present || st.present(m.scene, m.so)) && st.make_exact && !st.radiance_only && !m.so.method->absent_note(st.label))
-      active.push_back(&st);
-  const int k = int(active.size());
-  // moot[i]: the stages that make stage i moot (BudgetStage::moot_with).
-  std::vector<size_t> moot(size_t(k), 0);
-  for (int i = 0; i < k; ++i)
-    for (int j = 0; j < k; ++j)
-      if (active[size_t(i)]->moot_with && std::string(active[size_t(i)]->moot_with) == active[size_t(j)]->label) moot[size_t(i)] |= size_t(1) << j;
-  std::vector<double> mse(size_t(1) << k);
-  for (size_t mask = 0; mask < mse.size(); ++mask) {
-    if (mask == 0) {
-      mse[0] = alpha_mse(img, ref);
-      continue;
-    }
-    // A set holding a moot stage renders the bits of the set without it,
-    // a smaller mask, measured already.
-    size_t needed = mask;
-    for (int i = 0; i < k; ++i)
-      if ((mask & (size_t(1) << i)) && (mask & moot[size_t(i)])) needed &= ~(size_t(1) << i);
-    if (needed != mask) {
-      mse[mask] = mse[needed];
-      continue;
-    }
-    if ((mask & (mask - 1)) == 0) {  // one stage: rendered already, one at a time
-      int i = 0;
-      while (!(mask & (size_t(1) << i))) ++i;
-      const auto it = single.find(active[size_t(i)]->label);
-      if (it != single.end()) {
-        mse[mask] = it->second;
-        continue;
-      }
-    }
-    SplatOptions o = m.so;
-    for (int i = 0; i < k; ++i)
-      if (mask & (size_t(1) << i)) active[size_t(i)]->make_exact(o, &f.budget_distance().data);
-    mse[mask] = alpha_mse(m.render(o, f.budget.width, f.budget.height), ref);
-  }
-  // w(s) = s! (k - s - 1)! / k!
-  auto weight = [&](int s) {
-    double w = 1.0;
-    for (int j = 1; j <= s; ++j) w *= double(j);
-    for (int j = 1; j <= k - s - 1; ++j) w *= double(j);
-    for (int j = 1; j <= k; ++j) w /= double(j);
-    return w;
-  };
-  nlohmann::json contributions = nlohmann::json::array();
-  const double total = mse[0], residual = mse.back();
-  std::string top;
-  double top_value = -inf;
-  for (int i = 0; i < k; ++i) {
-    double phi = 0;
-    for (size_t mask = 0; mask < mse.size(); ++mask) {
-      if (mask & (size_t(1) << i)) continue;
-      int bits = 0;
-      for (size_t b = mask; b; b >>= 1) bits += int(b & 1);
-      phi += weight(bits) * (mse[mask] - mse[mask | (size_t(1) << i)]);
-    }
-    contributions.push_back({{"stage", active[size_t(i)]->label}, {"alpha_mse", phi}, {"fraction", total > 0 ? phi / total : 0.0}});
-    if (phi > top_value) {
-      top_value = phi;
-      top = active[size_t(i)]->label;
-    }
-  }
-  if (residual > top_value) top = "residual";
-  return {{"measure", "alpha_mse"}, {"total", total}, {"stages", contributions}, {"residual", residual},
-          {"residual_fraction", total > 0 ? residual / total : 0.0}, {"renders", mse.size() - 1},
-          {"top", total > 0 ? nlohmann::json(top) : nlohmann::json(nullptr)}};
-}
-
-// Each stage of kBudgetStages made exact on its own, then all together, at
-// the budget's size (the method's frame, or a render of its own).
-void budget_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
-  const FrameRef& f = m.frame;
-  const ChannelImage& ref = f.budget_ref();
-  const int W = f.budget.width, H = f.budget.height;
-  const ChannelImage own = f.budget_scaled() ? m.render(m.so, W, H) : ChannelImage();
-  const ChannelImage& img = f.budget_scaled() ? own : m.img;
-  const double total_a = rmse_alpha(img, ref), total_r = rmse_radiance(img, ref);
-  nlohmann::json stages = nlohmann::json::array();
-  std::map<std::string, double> single;  // alpha MSE of each one-stage render, for the Shapley split
-  auto measured = [&](const char* label, const ChannelImage& e) {
-    const double a = rmse_alpha(e, ref);
-    single[label] = a * a;
-    stages.push_back({{"stage", label}, {"alpha_rmse", a}, {"radiance_rmse", rmse_radiance(e, ref)},
-                      {"share", total_a > 0 ? (total_a - a) / total_a : 0.0}});
-  };
-  // A stage the method does not have changes nothing: reported, not rendered.
-  auto unchanged = [&](const char* label, const char* note) {
-    stages.push_back({{"stage", label}, {"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"share", 0.0}, {"note", note}});
-  };
-  for (const BudgetStage& st : budget_stages()) {
-    if (st.present && !st.present(m.scene, m.so)) continue;
-    if (const char* note = m.so.method->absent_note(st.label)) unchanged(st.label, note);
-    else if (!st.make_exact) unchanged(st.label, st.note);
-    else if (st.is_coverage_render && !f.budget_scaled()) measured(st.label, m.coverage_render());
-    else {
-      SplatOptions o = m.so;
-      st.make_exact(o, &f.budget_distance().data);
-      measured(st.label, m.render(o, W, H));
-    }
-  }
-  measured("all of the above", m.render(all_exact(m.so, &f.budget_distance().data), W, H));
-  fj["budget"] = {{"size", {W, H}}, {"alpha_rmse", total_a}, {"radiance_rmse", total_r}, {"stages", stages},
-                  {"reference_stages", f.reference_stages}, {"shapley", shapley_budget(m, single, img)}};
-}
-
-// Method-independent stages: the density model (article heuristic against
-// the true linear falloff) and compositing (sorted blend of exact alphas
-// against exact integration).
-void budget_prepare(FrameRef& f) {
-  const int W = f.budget.width, H = f.budget.height;
-  if (f.budget_scaled()) {
-    ReferenceOptions ro;
-    ro.density = f.opt.density;
-    ro.blend = true;  // the compositing stage
-    f.budget_ref_ = render_reference(f.scene, f.opt.camera, f.t, W, H, ro, nullptr);
-    f.budget_distance_ = channel_plane(f.budget_ref_, "distance");
-  }
-  const ChannelImage& ref = f.budget_ref();
-  ReferenceOptions lin;
-  lin.density = density_model("linear");
-  lin.blend = false;
-  ReferenceOptions art;
-  art.density = density_model("article");
-  const ChannelImage a = f.opt.density == density_model("article") ? ref : render_reference(f.scene, f.opt.camera, f.t, W, H, art, nullptr);
-  const ChannelImage l = f.opt.density == density_model("linear") ? ref : render_reference(f.scene, f.opt.camera, f.t, W, H, lin, nullptr);
-  f.reference_stages["size"] = {W, H};
-  f.reference_stages["density_model"] = {{"alpha", to_json(error_stats(channel_error(a, "A", l, "A")))},
-                                         {"tau", to_json(error_stats(channel_error(a, "tau", l, "tau")))}};
-  f.reference_stages["compositing"] = {{"radiance", to_json(error_stats(radiance_error(ref, ref, "blend.")))}};
-}
-
-void clipping_frame(MethodFrame& m, Sequence&, nlohmann::json& fj) {
-  const Worst c = clipping_score(m.coverage_render(), m.frame.ref, m.frame.cut_mask());
-  fj["clipping"] = {{"score", c.score}, {"pixel", {c.at.x, c.at.y}}};
-}
-
-void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json&) {
-  const ChannelImage& cov = m.coverage_render();
-  if (seq.has_prev && m.frame.owned) {
-    const Worst p = popping_score(seq.prev_cov, cov, seq.prev_ref, m.frame.ref);
-    if (seq.pop_where.is_null() || p.score > seq.pop) {
-      seq.pop = p.score;
-      seq.pop_where = {{"time", m.frame.t}, {"pixel", {p.at.x, p.at.y}}};
-    }
-  }
-  seq.prev_cov = m.take_coverage_render();
-  seq.prev_ref = m.frame.ref;
-  seq.has_prev = true;
-}
-
-void popping_sequence(const Sequence& seq, nlohmann::json& mj) { mj["popping"] = {{"score", seq.pop}, {"where", seq.pop_where}}; }
-// The first strictly worse pair wins, as in one run over the frames.
-void popping_merge(const std::vector<const nlohmann::json*>& shards, nlohmann::json& merged) {
-  nlohmann::json pop = nullptr;
-  for (const nlohmann::json* sr : shards)
-    if (sr->contains("popping") && !(*sr)["popping"]["where"].is_null() &&
-        (pop.is_null() || (*sr)["popping"]["score"].get<double>() > pop["score"].get<double>()))
-      pop = (*sr)["popping"];
-  merged["popping"] = pop.is_null() ? nlohmann::json{{"score", 0.0}, {"where", nullptr}} : pop;
-}
-
-void cut_prepare(FrameRef& f) { f.cut_mask(); }
-
-// The gaps n of temporal FLIP (frames n apart), as StopThePop reports.
-constexpr int kTemporalGaps[] = {1, 7};
-
-double mean_of(const Plane<float>& p) {
-  double s = 0;
-  for (float v : p.data) s += v;
-  return p.size() ? s / double(p.size()) : 0.0;
-}
-
-// ꟻLIP of the method's radiance against the reference's: HDR-ꟻLIP (the
-// exposure range from the reference) and LDR-ꟻLIP (radiance clamped to
-// [0, 1]); and the temporal ꟻLIP: the method's own frame-to-frame LDR-ꟻLIP
-// n frames apart minus the reference's, per frame pair.
-void flip_frame(MethodFrame& m, Sequence& seq, nlohmann::json& fj) {
-  const double ppd = m.frame.flip->ppd;
-  Plane<vec3f> img = rgb_plane(m.img);
-  if (m.frame.owned) {
-    FlipSide now;
-    fj["flip"] = flip_metrics(*m.frame.flip, img, &m.flip_map, &now);
-    // Each pair's difference is kept with its later frame, so that merged
-    // shards sum the same numbers in the same order (sbv merge).
-    for (int n : kTemporalGaps) {
-      if (int(seq.past_radiance.size()) < n) continue;
-      // The frame before's side was this group's `now` there (same input,
-      // same bits); older frames' sides are made again from their radiance.
-      std::optional<FlipSide> made;
-      if (n != 1 || !seq.prev_side) made = flip_side(seq.past_radiance[seq.past_radiance.size() - size_t(n)], ppd);
-      const double d = mean_of(ldr_flip(made ? *made : *seq.prev_side, now)) - m.frame.ref_temporal_flip.at(n);
-      fj["flip"]["temporal"]["n" + std::to_string(n)] = d;
-      auto& t = seq.temporal[n];
-      t.first += d;
-      t.second += 1;
-    }
-    seq.prev_side = std::move(now);
-  } else {
-    seq.prev_side.reset();
-  }
-  seq.past_radiance.push_back(std::move(img));
-  if (seq.past_radiance.size() > 7) seq.past_radiance.pop_front();
-}
-
-void flip_sequence(const Sequence& seq, nlohmann::json& mj) {
-  nlohmann::json t = nlohmann::json::object();
-  for (const auto& [n, sum] : seq.temporal) t["n" + std::to_string(n)] = sum.second ? sum.first / sum.second : 0.0;
-  if (!t.empty()) mj["flip"] = {{"temporal", t}};
-}
-// Temporal FLIP of the whole run: the mean over every frame that has it.
-void flip_merge(const std::vector<const nlohmann::json*>&, nlohmann::json& merged) {
-  std::map<std::string, std::pair<double, int>> temporal;
-  for (const auto& f : merged["frames"])
-    if (f.contains("flip") && f["flip"].contains("temporal"))
-      for (auto t = f["flip"]["temporal"].begin(); t != f["flip"]["temporal"].end(); ++t) {
-        temporal[t.key()].first += t.value().get<double>();
-        temporal[t.key()].second += 1;
-      }
-  if (temporal.empty()) return;
-  nlohmann::json t = nlohmann::json::object();
-  for (const auto& [gap, sum] : temporal) t[gap] = sum.first / sum.second;
-  merged["flip"] = {{"temporal", t}};
-}
-void target_prepare(FrameRef& f) { f.target_index(); }
-
 const std::vector<MetricGroup>& table() {
-  static const std::vector<MetricGroup> kMetricGroups = {
-      {"pixel", "per-pixel errors of A, tau, transmittance, radiance and distance", 1, 0, false, nullptr, pixel_frame, nullptr, nullptr,
-       {{"alpha rmse", "pixel.alpha.rmse", false}, {"alpha max", "pixel.alpha.max", false}, {"tau rmse", "pixel.tau.rmse", false},
-        {"PSNR dB", "pixel.radiance.psnr", false}},
-       {"pixel.alpha", "pixel.transmittance", "pixel.tau", "pixel.radiance", "pixel.distance_rel"}, {"pixel.radiance.psnr"}, true},
-      {"fragment", "per-fragment Delta s and alpha against the exact pairs", 1, 0, true, target_prepare, fragment_frame, nullptr, nullptr,
-       {{"neg alpha", "fragment.negative_alpha", false}},
-       {"fragment.ds_abs", "fragment.ds_rel", "fragment.alpha"}, {"fragment.fragments", "fragment.negative_alpha"}, false},
-      {"coverage", "exact (pixel, particle) pairs no fragment covers", 1, 0, true, target_prepare, coverage_frame, nullptr, nullptr, {}, {},
-       {"coverage.missed_pairs", "coverage.missed_pixels", "coverage.missed_fraction", "coverage.exact_pairs", "coverage.extra_fragments"},
-       false},
-      {"budget", "the error budget: each approximation made exact in turn", 1, 0, false, budget_prepare, budget_frame, nullptr, nullptr, {}, {},
-       {"budget.alpha_rmse", "budget.radiance_rmse"}, false},
-      {"clipping", "A jumps where a surface cuts particles, beyond the reference's", 1, 0, false, cut_prepare, clipping_frame, nullptr, nullptr,
-       {{"clipping", "clipping.score", false}}, {}, {"clipping.score"}, false},
-      {"popping", "A changes between frames, beyond the reference's", 2, 1, false, nullptr, popping_frame, popping_sequence, popping_merge,
-       {{"popping", "popping.score", true}}, {}, {"popping.score"}, false},
-      {"flip", "HDR- and LDR-FLIP of the radiance, and temporal FLIP (frames 1 and 7 apart) beyond the reference's", 1, 7, false,
-       nullptr, flip_frame, flip_sequence, flip_merge, {{"HDR-FLIP", "flip.hdr.mean", false}},
-       {}, {"flip.hdr.mean", "flip.hdr.weighted_median", "flip.hdr.max", "flip.ldr.mean", "flip.ldr.weighted_median", "flip.ldr.max",
-            "flip.temporal.n1", "flip.temporal.n7"}, false},
-  };
+  static const std::vector<MetricGroup> kMetricGroups = {pixel_group(), fragment_group(), coverage_group(), budget_group(), clipping_group(), popping_group(), flip_group()};
   return kMetricGroups;
 }
 
 // The metric groups of a run, in table order.
 std::vector<const MetricGroup*> groups_of(const ValidateOptions& opt) {
   std::vector<const MetricGroup*> g;
-  for (const MetricGroup& m : table())
+  for (const MetricGroup& m : opt.groups ? *opt.groups : table())
     if ((opt.metrics.empty() || opt.metrics.count(m.name)) && opt.times.size() >= size_t(m.min_frames)) g.push_back(&m);
   return g;
 }
@@ -760,6 +311,30 @@ const std::vector<MetricGroup>& metric_groups() { return table(); }
 
 const MetricGroup* find_metric_group(const std::string& name) { return find_row(table(), name); }
 
+nlohmann::ordered_json results_schema(nlohmann::ordered_json base, const std::vector<MetricGroup>& groups) {
+  nlohmann::ordered_json& frame = base["definitions"]["frame"]["properties"];
+  nlohmann::ordered_json& method = base["definitions"]["method"]["properties"];
+  nlohmann::ordered_json& names = base["properties"]["metrics"]["items"]["enum"];
+  for (const auto& n : names) {
+    frame.erase(n.get<std::string>());
+    method.erase(n.get<std::string>());
+  }
+  names = nlohmann::ordered_json::array();
+  for (const MetricGroup& g : groups) {
+    names.push_back(g.name);
+    if (g.frame_schema) frame[g.name] = nlohmann::ordered_json::parse(g.frame_schema);
+    if (g.method_schema) method[g.name] = nlohmann::ordered_json::parse(g.method_schema);
+  }
+  return base;
+}
+
+std::vector<std::string (*)(const nlohmann::json&)> report_sections(const std::vector<MetricGroup>& groups) {
+  std::vector<std::string (*)(const nlohmann::json&)> s;
+  for (const MetricGroup& g : groups)
+    if (g.report) s.push_back(g.report);
+  return s;
+}
+
 namespace {
 
 const char* const kStatFields[] = {"count", "nan", "inf", "nonfinite", "mean", "rmse", "max", "p50", "p95", "p99"};
@@ -776,10 +351,10 @@ void add_group(GateCatalog& c, const MetricGroup& g) {
 
 }  // namespace
 
-GateCatalog validate_gate_catalog() {
+GateCatalog validate_gate_catalog(const std::vector<MetricGroup>& groups) {
   GateCatalog c;
   for (const SplatMethodInfo& m : splat_methods()) c.methods.insert(m.name);
-  for (const MetricGroup& g : table()) add_group(c, g);
+  for (const MetricGroup& g : groups) add_group(c, g);
   // The reference's certified error bounds (results.json reference.bounds):
   // gates with "method": "reference".
   c.methods.insert("reference");
@@ -843,9 +418,9 @@ std::set<std::string> metric_groups_named(const std::vector<std::string>& names)
   return out;
 }
 
-int metrics_history(const std::set<std::string>& metrics) {
+int metrics_history(const std::set<std::string>& metrics, const std::vector<MetricGroup>& groups) {
   int h = 0;
-  for (const MetricGroup& g : table())
+  for (const MetricGroup& g : groups)
     if (metrics.empty() || metrics.count(g.name)) h = std::max(h, g.history);
   return h;
 }

@@ -52,11 +52,31 @@ struct MetricGroup {
   std::vector<const char*> stats;
   std::vector<const char*> scalars;
   bool per_pixel = false;  // its statistics are per pixel: fraction gates may use them
+  // Its section of report.html, from the results alone (report/html_report.h);
+  // nullptr: the summary table and the pictures show it.
+  std::string (*report)(const nlohmann::json& results);
+  // Its part of the results' JSON Schema: of a frame's and of a method's
+  // results under its name (JSON text; nullptr: none). results_schema()
+  // writes them into report/schemas/results.schema.json.
+  const char* frame_schema;
+  const char* method_schema;
 };
 
+
+
 // Every group, in table order (the order of results.json's "metrics").
+// Each is one file in app/groups/ and one row of this table; a run may be
+// given another table (ValidateOptions::groups), as a test adding a group
+// of its own does.
 const std::vector<MetricGroup>& metric_groups();
 const MetricGroup* find_metric_group(const std::string& name);  // nullptr if unknown
+// The results' JSON Schema with the groups' parts: `base` (the schema
+// file) with each group's frame and method parts and the list of group
+// names replaced by the rows' (ctest schemas.results_follow_rows keeps the
+// file equal to what this makes of it).
+nlohmann::ordered_json results_schema(nlohmann::ordered_json base, const std::vector<MetricGroup>& groups = metric_groups());
+// The report sections of a table's groups, in table order.
+std::vector<std::string (*)(const nlohmann::json&)> report_sections(const std::vector<MetricGroup>& groups = metric_groups());
 std::string metric_group_names();                               // "pixel, fragment, ..."
 // The groups named in `names`; throws sbv::Error at --metrics for a name that is none.
 std::set<std::string> metric_groups_named(const std::vector<std::string>& names);
@@ -64,7 +84,7 @@ std::set<std::string> metric_groups_named(const std::vector<std::string>& names)
 // What thresholds may name in a `validate` run: every method of the table
 // and every group's paths; and in a `check` run: method "candidate" and
 // the pixel group.
-GateCatalog validate_gate_catalog();
+GateCatalog validate_gate_catalog(const std::vector<MetricGroup>& groups = metric_groups());
 GateCatalog check_gate_catalog();
 
 // The per-pixel error statistic of `errors` as JSON, with, for each
@@ -130,7 +150,7 @@ struct ShardRange {
 ShardRange shard_range(size_t frames, int index, int count, int history);
 
 // The most history any of these metric groups needs (empty: all groups).
-int metrics_history(const std::set<std::string>& metrics);
+int metrics_history(const std::set<std::string>& metrics, const std::vector<MetricGroup>& groups = metric_groups());
 
 struct ValidateOutput;
 
@@ -140,6 +160,8 @@ struct ValidateOptions {
   int width = 0, height = 0;
   std::vector<SplatMethod> methods;
   std::set<std::string> metrics;  // empty: all
+  // The metric groups' table the run measures with (nullptr: metric_groups()).
+  const std::vector<MetricGroup>* groups = nullptr;
   SplatOptions base;              // particle scale, storage, upsampling, fade (method is overridden)
   DensityModel density = density_model("article");
   ProgressFn progress;  // frames done of all, the frame, its stage (reference, methods)

@@ -1,4 +1,5 @@
-// What the HTML pages share: escaping and number formatting.
+// What the HTML pages share (report/, and the metric groups' report
+// sections): escaping and number formatting.
 #pragma once
 
 #include <nlohmann/json.hpp>

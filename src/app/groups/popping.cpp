@@ -1,0 +1,59 @@
+// The popping metric group: alpha changes between frames, beyond the reference's. One file and
+// one row: its compute, merge, console columns and gate paths are the row
+// below; the table (metric_groups(), validation.cpp) lists it.
+#include "app/pipeline.h"
+
+namespace sbv {
+namespace {
+
+void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json&) {
+  const ChannelImage& cov = m.coverage_render();
+  if (seq.has_prev && m.frame.owned) {
+    const Worst p = popping_score(seq.prev_cov, cov, seq.prev_ref, m.frame.ref);
+    if (seq.pop_where.is_null() || p.score > seq.pop) {
+      seq.pop = p.score;
+      seq.pop_where = {{"time", m.frame.t}, {"pixel", {p.at.x, p.at.y}}};
+    }
+  }
+  seq.prev_cov = m.take_coverage_render();
+  seq.prev_ref = m.frame.ref;
+  seq.has_prev = true;
+}
+
+void popping_sequence(const Sequence& seq, nlohmann::json& mj) { mj["popping"] = {{"score", seq.pop}, {"where", seq.pop_where}}; }
+// The first strictly worse pair wins, as in one run over the frames.
+void popping_merge(const std::vector<const nlohmann::json*>& shards, nlohmann::json& merged) {
+  nlohmann::json pop = nullptr;
+  for (const nlohmann::json* sr : shards)
+    if (sr->contains("popping") && !(*sr)["popping"]["where"].is_null() &&
+        (pop.is_null() || (*sr)["popping"]["score"].get<double>() > pop["score"].get<double>()))
+      pop = (*sr)["popping"];
+  merged["popping"] = pop.is_null() ? nlohmann::json{{"score", 0.0}, {"where", nullptr}} : pop;
+}
+
+}  // namespace
+
+// Its part of results.schema.json (report/schemas/): the schema of a
+// frame's "popping" and of a method's (nullptr: none there).
+constexpr const char* kFrameSchema = nullptr;
+constexpr const char* kMethodSchema = R"json({"type": "object", "required": ["score", "where"], "additionalProperties": false, "properties": {"score": {"type": "number", "minimum": 0}, "where": {"oneOf": [{"type": "null"}, {"type": "object", "required": ["time", "pixel"]}]}}})json";
+
+const MetricGroup& popping_group() {
+  static const MetricGroup row = {"popping",
+                                  "A changes between frames, beyond the reference's",
+                                  2,
+                                  1,
+                                  false,
+                                  nullptr,
+                                  popping_frame,
+                                  popping_sequence,
+                                  popping_merge,
+                                  {{"popping", "popping.score", true}},
+                                  {},
+                                  {"popping.score"},
+                                  false,
+                                  nullptr, kFrameSchema, kMethodSchema};
+  return row;
+}
+
+}  // namespace sbv
