@@ -147,7 +147,10 @@ sbv_module(metrics
   metrics/flip.cpp)
 target_link_libraries(sbv_metrics PUBLIC nlohmann_json::nlohmann_json PRIVATE TBB::tbb)
 
-# The application layer: validate, check, gates, merge, pareto, scaling.
+# The application layer: validate, check, gates, merge, pareto, scaling,
+# and the metric groups (every file in app/groups/ is built: a new group
+# is its file and its row).
+file(GLOB sbv_group_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/groups/*.cpp)
 sbv_module(app
   app/validation.cpp
   app/check.cpp
@@ -155,13 +158,7 @@ sbv_module(app
   app/merge.cpp
   app/pareto.cpp
   app/scaling.cpp
-  app/groups/pixel.cpp
-  app/groups/fragment.cpp
-  app/groups/coverage.cpp
-  app/groups/budget.cpp
-  app/groups/clipping.cpp
-  app/groups/popping.cpp
-  app/groups/flip.cpp)
+  ${sbv_group_files})
 target_link_libraries(sbv_app PRIVATE TBB::tbb)
 
 # sbv as a library other projects link (README: "The C++ API"): libsbv.so,

@@ -131,35 +131,36 @@ std::vector<bool> pareto_front(const std::vector<std::pair<double, double>>& p) 
   return front;
 }
 
-nlohmann::json run_pareto(const Scene& scene, const ParetoOptions& opt_in) {
-  ParetoOptions opt = opt_in;
-  if (opt.methods.empty())
-    for (const SplatMethodInfo& m : splat_methods()) opt.methods.push_back(&m);
-  check_grid(opt);
-  const std::vector<const ParetoMeasure*> measures = measures_of(opt);
-  std::set<std::string> groups;
-  for (const ParetoMeasure* m : measures) groups.insert(m->group);
+namespace {
 
-  // The non-method options, one validation run each (every method at
-  // once), all against the same references.
-  struct Group {
-    int scale;
-    Upsample up;
-    bool t8, dh;
-  };
-  std::vector<Group> grid;
-  // A full-resolution target is not upsampled: one filter there.
+// One point of the grid of non-method options: one validation run each
+// (every method at once), all against the same references.
+struct GridPoint {
+  int scale;
+  Upsample up;
+  bool t8, dh;
+};
+
+// The grid; a full-resolution target is not upsampled: one filter there.
+std::vector<GridPoint> grid_of(const ParetoOptions& opt) {
+  std::vector<GridPoint> grid;
   for (int s : opt.scales)
     for (size_t ui = 0; ui < (s == 1 ? 1 : opt.upsample.size()); ++ui)
       for (bool t8 : opt.target_8bit)
         for (bool dh : opt.distance_half) grid.push_back({s, opt.upsample[ui], t8, dh});
+  return grid;
+}
 
+// Every (grid point, method): validated (per grid point) and timed.
+nlohmann::json measure_points(const Scene& scene, const ParetoOptions& opt, const std::vector<GridPoint>& grid,
+                              const std::vector<const ParetoMeasure*>& measures, const std::set<std::string>& groups,
+                              double* validate_seconds_out) {
   ReferenceCache cache;
   nlohmann::json points = nlohmann::json::array();
-  double validate_seconds = 0;
+  double& validate_seconds = *validate_seconds_out;
   const size_t total = grid.size() * opt.methods.size();
   for (size_t gi = 0; gi < grid.size(); ++gi) {
-    const Group& g = grid[gi];
+    const GridPoint& g = grid[gi];
     ValidateOptions vo;
     vo.camera = opt.camera;
     vo.times = opt.times;
@@ -203,8 +204,15 @@ nlohmann::json run_pareto(const Scene& scene, const ParetoOptions& opt_in) {
   }
   if (opt.progress) opt.progress({size_t(total), size_t(total), "", ""});
 
-  // The front per measure, over (median time, error): PSNR is maximised.
-  nlohmann::json fronts = nlohmann::json::object(), mj = nlohmann::json::array();
+  return points;
+}
+
+// The front per measure, over (median time, error): PSNR is maximised.
+// Returns the fronts; `measures_out` gets the measures' descriptions.
+nlohmann::json fronts_of(const std::vector<const ParetoMeasure*>& measures, const nlohmann::json& points, nlohmann::json* measures_out) {
+  nlohmann::json fronts = nlohmann::json::object();
+  nlohmann::json& mj = *measures_out;
+  mj = nlohmann::json::array();
   for (const ParetoMeasure* m : measures) {
     std::vector<std::pair<double, double>> xy;
     for (const nlohmann::json& p : points) {
@@ -221,9 +229,13 @@ nlohmann::json run_pareto(const Scene& scene, const ParetoOptions& opt_in) {
                   {"log_axis", m->log_axis}});
   }
 
+  return fronts;
+}
+
   // Fig. 5.1.8: per method, at the grid's first upsampling and storage, the
   // frame rate per particle target against full resolution, beside the
   // article's 30 : 40 : 50 : 60 fps for 512, 256, 128, 64.
+nlohmann::json figure_5_1_8(const ParetoOptions& opt, const nlohmann::json& points) {
   nlohmann::json fig = nlohmann::json::array();
   for (SplatMethod sm : opt.methods) {
     nlohmann::json rows = nlohmann::json::array();
@@ -243,6 +255,24 @@ nlohmann::json run_pareto(const Scene& scene, const ParetoOptions& opt_in) {
     fig.push_back({{"method", sm->name}, {"targets", rows}});
   }
 
+  return fig;
+}
+
+}  // namespace
+
+nlohmann::json run_pareto(const Scene& scene, const ParetoOptions& opt_in) {
+  ParetoOptions opt = opt_in;
+  if (opt.methods.empty())
+    for (const SplatMethodInfo& m : splat_methods()) opt.methods.push_back(&m);
+  check_grid(opt);
+  const std::vector<const ParetoMeasure*> measures = measures_of(opt);
+  std::set<std::string> groups;
+  for (const ParetoMeasure* m : measures) groups.insert(m->group);
+  double validate_seconds = 0;
+  const nlohmann::json points = measure_points(scene, opt, grid_of(opt), measures, groups, &validate_seconds);
+  nlohmann::json mj;
+  const nlohmann::json fronts = fronts_of(measures, points, &mj);
+  const nlohmann::json fig = figure_5_1_8(opt, points);
   nlohmann::json methods = nlohmann::json::array(), scales = opt.scales, ups = nlohmann::json::array(),
                  t8 = nlohmann::json::array(), dh = nlohmann::json::array();
   for (SplatMethod m : opt.methods) methods.push_back(m->name);

@@ -39,12 +39,12 @@ namespace {
 
 Error no_gl(const std::string& what) { return Error({"", "backend"}, "gl: " + what + " (README: Checking a GPU renderer)"); }
 
-struct Context {
+struct EglContext {
   EGLDisplay display = EGL_NO_DISPLAY;
   EGLContext context = EGL_NO_CONTEXT;
   GlDevice device;
 
-  Context() {
+  EglContext() {
     // libepoxy aborts the process when it cannot load libEGL: look first.
     void* egl = dlopen("libEGL.so.1", RTLD_LAZY | RTLD_LOCAL);
     if (!egl) throw no_gl("no libEGL.so.1 (Debian: libegl1 and a driver, libegl-mesa0)");
@@ -102,7 +102,7 @@ struct Context {
       throw no_gl("clip control (OpenGL 4.5 or ARB_clip_control) is needed, " + device.renderer + " has " + device.version);
     }
   }
-  ~Context() { release(); }
+  ~EglContext() { release(); }
   void release() {
     if (display == EGL_NO_DISPLAY) return;
     eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
@@ -252,7 +252,7 @@ struct Framebuffer {
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, depth ? depth->id : 0, 0);
     glDrawBuffers(k, bufs);
     const GLenum st = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-    if (st != GL_FRAMEBUFFER_COMPLETE) throw std::runtime_error("gl: incomplete framebuffer (status 0x" + Context::hex(EGLint(st)) + ")");
+    if (st != GL_FRAMEBUFFER_COMPLETE) throw std::runtime_error("gl: incomplete framebuffer (status 0x" + EglContext::hex(EGLint(st)) + ")");
   }
 };
 
@@ -272,7 +272,7 @@ void read_rgba(int k, int w, int h, std::vector<float>& out) {
 
 void check_gl(const char* where) {
   const GLenum e = glGetError();
-  if (e != GL_NO_ERROR) throw std::runtime_error(std::string("gl: error 0x") + Context::hex(EGLint(e)) + " in " + where);
+  if (e != GL_NO_ERROR) throw std::runtime_error(std::string("gl: error 0x") + EglContext::hex(EGLint(e)) + " in " + where);
 }
 
 // One instance of the particle pass: what kParticleVertex reads.
@@ -296,7 +296,7 @@ constexpr int kInstanceAttributes = 10;
 // ---- the renderer ------------------------------------------------------------
 
 struct GlRenderer::Impl {
-  Context ctx;
+  EglContext ctx;
   GLuint vao = 0, particle_vao = 0, empty_vao = 0;
   GLuint mesh_vbo = 0, mesh_ibo = 0, particle_vbo = 0;
   GLuint opaque_prog = 0, distance_prog = 0, target_distance_prog = 0, compose_prog = 0;

@@ -57,45 +57,14 @@ class Validate final : public Command {
   Outputs outputs() const override { return {a.out, {a.view.scene, a.thresholds, a.reference_cache}, {{"--junit", a.report.junit}}}; }
   Outcome run(const Context& ctx, const std::string& out) override {
     const sbv::ThresholdsFile thresholds = thresholds_of(a.thresholds, sbv::validate_gate_catalog());
-    sbv::ValidateOptions vo;
-    vo.fraction = sbv::fraction_requests(thresholds);
-    vo.flip_viewing.ppd_override = a.ppd;
-    if (a.budget_scale != "auto") {
-      const std::string& b = a.budget_scale;
-      if (b != "1" && b != "2" && b != "4" && b != "8")
-        throw sbv::Error({"", "--budget-scale"}, "expected auto, 1, 2, 4 or 8; got \"" + b + "\"");
-      vo.budget_scale = std::stoi(b);
-    }
-    SplatSettings base = a.splat;
-    base.method = "spherical";
-    vo.base = sbv::splat_options(base);
-    vo.methods = sbv::splat_methods_named(split_list(a.methods));
-    if (vo.methods.empty())
-      for (const sbv::SplatMethodInfo& m : sbv::splat_methods()) vo.methods.push_back(&m);
-    vo.metrics = sbv::metric_groups_named(split_list(a.metrics));
-    vo.density = sbv::density_model(a.density);
+    sbv::ValidateOptions vo = options(thresholds);
     const sbv::Scene scene = sbv::load_gltf(a.view.scene, ctx.load_limits);
     const ResolvedView rv = resolve_view(scene, a.view);
     vo.camera = rv.camera;
     vo.width = rv.width;
     vo.height = rv.height;
     vo.times = a.frames.empty() ? std::vector<double>{a.view.time} : parse_frames(a.frames);
-    nlohmann::json shard = nullptr;
-    if (!a.shard.empty()) {
-      // Shard K of N owns a contiguous run of the frames and starts as many
-      // frames early as popping and temporal FLIP read back (warm-up frames,
-      // rendered, not reported): merged shards equal the whole run.
-      int k = 0, n = 0;
-      char extra = 0;
-      if (std::sscanf(a.shard.c_str(), "%d/%d%c", &k, &n, &extra) != 2)
-        throw sbv::Error({"", "--shard"}, "expected K/N (shard K of N, 1-based), got \"" + a.shard + "\"");
-      const sbv::ShardRange r = sbv::shard_range(vo.times.size(), k, n, sbv::metrics_history(vo.metrics));
-      std::vector<double> warm(vo.times.begin() + ptrdiff_t(r.first - r.warmup), vo.times.begin() + ptrdiff_t(r.first));
-      shard = {{"index", k},           {"count", n},           {"frames", {r.first, r.end}}, {"of_frames", vo.times.size()},
-               {"warmup_times", warm}, {"all_times", vo.times}};
-      vo.times = std::vector<double>(vo.times.begin() + ptrdiff_t(r.first - r.warmup), vo.times.begin() + ptrdiff_t(r.end));
-      vo.warmup = r.warmup;
-    }
+    const nlohmann::json shard = take_shard(&vo);
     // What the results come from, read once before the work: its scene hash
     // also keys the reference cache and goes into every EXR.
     const nlohmann::json run_prov = sbv::run_provenance(a.view.scene, ctx.load_limits, a.thresholds, ctx.image_options);
@@ -109,15 +78,7 @@ class Validate final : public Command {
       cache.scene_key = scene_hash;
       vo.reference_cache = &cache;
     }
-    // Frames are streamed: images cost per pixel and method once; each frame
-    // adds only its results (about 64 KiB per method).
-    const double image_bytes = pixels(rv) * 1434.0 * double(vo.methods.size());
-    const double results_bytes = 65536.0 * double(vo.times.size()) * double(vo.methods.size());
-    check_memory(ctx, image_bytes + results_bytes, results_bytes > image_bytes ? "--frames" : "--size",
-                 "validating " + std::to_string(vo.methods.size()) + " methods at " + std::to_string(rv.width) + "x" +
-                     std::to_string(rv.height) + " over " + std::to_string(vo.times.size()) + " frame(s)");
-    check_scene_memory(ctx, scene, image_bytes + results_bytes, double(vo.methods.size()) + 1.0,
-                       "validating " + std::to_string(vo.methods.size()) + " methods");
+    check_run_memory(ctx, scene, rv, vo);
     sbv::ProgressPrinter progress("validate", ctx.progress);
     vo.progress = progress.fn();
     const sbv::ExrProvenance prov = provenance(ctx, scene, scene_hash, vo.camera, vo.times[vo.warmup], vo.width, vo.height);
@@ -155,6 +116,62 @@ class Validate final : public Command {
     results["provenance"] = run_prov;
     print_summary(results, vo.methods, a.report.json ? stderr : stdout);
     return finish_run(ctx, results, thresholds, out, a.out, a.report);
+  }
+
+  // The run's options from the command line, before the scene is read.
+  sbv::ValidateOptions options(const sbv::ThresholdsFile& thresholds) const {
+    sbv::ValidateOptions vo;
+    vo.fraction = sbv::fraction_requests(thresholds);
+    vo.flip_viewing.ppd_override = a.ppd;
+    if (a.budget_scale != "auto") {
+      const std::string& b = a.budget_scale;
+      if (b != "1" && b != "2" && b != "4" && b != "8")
+        throw sbv::Error({"", "--budget-scale"}, "expected auto, 1, 2, 4 or 8; got \"" + b + "\"");
+      vo.budget_scale = std::stoi(b);
+    }
+    SplatSettings base = a.splat;
+    base.method = "spherical";
+    vo.base = sbv::splat_options(base);
+    vo.methods = sbv::splat_methods_named(split_list(a.methods));
+    if (vo.methods.empty())
+      for (const sbv::SplatMethodInfo& m : sbv::splat_methods()) vo.methods.push_back(&m);
+    vo.metrics = sbv::metric_groups_named(split_list(a.metrics));
+    vo.density = sbv::density_model(a.density);
+    return vo;
+  }
+
+  // --shard K/N: shard K of N owns a contiguous run of the frames and
+  // starts as many frames early as popping and temporal FLIP read back
+  // (warm-up frames, rendered, not reported): merged shards equal the whole
+  // run. Narrows vo's times; returns results.json's "shard" (null without).
+  nlohmann::json take_shard(sbv::ValidateOptions* vo_out) const {
+    sbv::ValidateOptions& vo = *vo_out;
+    nlohmann::json shard = nullptr;
+    if (!a.shard.empty()) {
+      int k = 0, n = 0;
+      char extra = 0;
+      if (std::sscanf(a.shard.c_str(), "%d/%d%c", &k, &n, &extra) != 2)
+        throw sbv::Error({"", "--shard"}, "expected K/N (shard K of N, 1-based), got \"" + a.shard + "\"");
+      const sbv::ShardRange r = sbv::shard_range(vo.times.size(), k, n, sbv::metrics_history(vo.metrics));
+      std::vector<double> warm(vo.times.begin() + ptrdiff_t(r.first - r.warmup), vo.times.begin() + ptrdiff_t(r.first));
+      shard = {{"index", k},           {"count", n},           {"frames", {r.first, r.end}}, {"of_frames", vo.times.size()},
+               {"warmup_times", warm}, {"all_times", vo.times}};
+      vo.times = std::vector<double>(vo.times.begin() + ptrdiff_t(r.first - r.warmup), vo.times.begin() + ptrdiff_t(r.end));
+      vo.warmup = r.warmup;
+    }
+    return shard;
+  }
+
+  // Frames are streamed: images cost per pixel and method once; each frame
+  // adds only its results (about 64 KiB per method).
+  static void check_run_memory(const Context& ctx, const sbv::Scene& scene, const ResolvedView& rv, const sbv::ValidateOptions& vo) {
+    const double image_bytes = pixels(rv) * 1434.0 * double(vo.methods.size());
+    const double results_bytes = 65536.0 * double(vo.times.size()) * double(vo.methods.size());
+    check_memory(ctx, image_bytes + results_bytes, results_bytes > image_bytes ? "--frames" : "--size",
+                 "validating " + std::to_string(vo.methods.size()) + " methods at " + std::to_string(rv.width) + "x" +
+                     std::to_string(rv.height) + " over " + std::to_string(vo.times.size()) + " frame(s)");
+    check_scene_memory(ctx, scene, image_bytes + results_bytes, double(vo.methods.size()) + 1.0,
+                       "validating " + std::to_string(vo.methods.size()) + " methods");
   }
 
  private:
