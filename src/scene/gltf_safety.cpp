@@ -428,9 +428,22 @@ struct Checker {
     for (size_t i = 0; i < a.size(); ++i) f(a[i], std::string("/") + key + "/" + std::to_string(i));
   }
 
+  // Every object's fields have the type the glTF 2.0 schema gives them,
+  // array by array (the loader reads them after this).
   void shapes() const {
     props(doc, "", {{"asset", Kind::object, true}, {"scene", Kind::index}});
     props(doc["asset"], "/asset", {{"version", Kind::string, true}});
+    accessor_shapes();
+    animation_shapes();
+    buffer_view_camera_image_shapes();
+    material_shapes();
+    mesh_shapes();
+    node_sampler_scene_skin_texture_shapes();
+    light_shapes();
+  }
+
+  // Accessors: component type, type, sparse storage.
+  void accessor_shapes() const {
     each("accessors", [&](const json& a, const std::string& p) {
       props(a, p, {{"bufferView", Kind::index}, {"byteOffset", Kind::size}, {"componentType", Kind::index, true},
                    {"normalized", Kind::boolean}, {"count", Kind::size, true}, {"type", Kind::string, true},
@@ -446,6 +459,10 @@ struct Checker {
         props(a["sparse"]["values"], p + "/sparse/values", {{"bufferView", Kind::index, true}, {"byteOffset", Kind::size}});
       }
     });
+  }
+
+  // Animations: channels and samplers.
+  void animation_shapes() const {
     each("animations", [&](const json& a, const std::string& p) {
       props(a, p, {{"channels", Kind::objects, true}, {"samplers", Kind::objects, true}, {"name", Kind::string}});
       for (size_t i = 0; i < a["channels"].size(); ++i) {
@@ -457,6 +474,10 @@ struct Checker {
         props(a["samplers"][i], p + "/samplers/" + std::to_string(i),
               {{"input", Kind::index, true}, {"output", Kind::index, true}, {"interpolation", Kind::string}});
     });
+  }
+
+  // Buffer views, cameras (by type) and images.
+  void buffer_view_camera_image_shapes() const {
     each("bufferViews", [&](const json& v, const std::string& p) {
       props(v, p, {{"buffer", Kind::index, true}, {"byteOffset", Kind::size}, {"byteLength", Kind::size, true},
                    {"byteStride", Kind::size}, {"target", Kind::index}});
@@ -477,6 +498,10 @@ struct Checker {
     each("images", [&](const json& im, const std::string& p) {
       props(im, p, {{"uri", Kind::string}, {"mimeType", Kind::string}, {"bufferView", Kind::index}, {"name", Kind::string}});
     });
+  }
+
+  // Materials and their texture references.
+  void material_shapes() const {
     auto texture_ref = [&](const json& m, const std::string& p, const char* key) {
       if (m.contains(key)) props(m[key], p + "/" + key, {{"index", Kind::index, true}, {"texCoord", Kind::index}});
     };
@@ -494,6 +519,10 @@ struct Checker {
         texture_ref(m["pbrMetallicRoughness"], pp, "metallicRoughnessTexture");
       }
     });
+  }
+
+  // Meshes: at least one primitive, attributes naming accessors.
+  void mesh_shapes() const {
     each("meshes", [&](const json& m, const std::string& p) {
       props(m, p, {{"primitives", Kind::objects, true}, {"weights", Kind::numbers}, {"name", Kind::string}});
       if (m["primitives"].empty()) fail(p + "/primitives", "expected at least one primitive");
@@ -506,6 +535,10 @@ struct Checker {
           if (!is_index(v)) fail(pp + "/attributes/" + name, "expected an accessor index, got " + brief(v));
       }
     });
+  }
+
+  // Nodes, samplers, scenes, skins and textures.
+  void node_sampler_scene_skin_texture_shapes() const {
     each("nodes", [&](const json& n, const std::string& p) {
       props(n, p, {{"camera", Kind::index}, {"children", Kind::indices}, {"skin", Kind::index}, {"matrix", Kind::numbers, false, 16},
                    {"mesh", Kind::index}, {"rotation", Kind::numbers, false, 4}, {"scale", Kind::numbers, false, 3},
@@ -519,6 +552,10 @@ struct Checker {
       props(s, p, {{"inverseBindMatrices", Kind::index}, {"skeleton", Kind::index}, {"joints", Kind::indices, true}});
     });
     each("textures", [&](const json& t, const std::string& p) { props(t, p, {{"sampler", Kind::index}, {"source", Kind::index}}); });
+  }
+
+  // KHR_lights_punctual lights.
+  void light_shapes() const {
     if (doc.contains("extensions") && doc["extensions"].is_object() && doc["extensions"].contains("KHR_lights_punctual")) {
       const std::string lp = "/extensions/KHR_lights_punctual";
       props(doc["extensions"]["KHR_lights_punctual"], lp, {{"lights", Kind::objects, true}});

@@ -9,7 +9,97 @@
 namespace sbv {
 
 namespace {
+
 nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+
+// The mesh instances, and their triangles in all.
+nlohmann::json instances_json(const Scene& scene, size_t* triangles) {
+  nlohmann::json instances = nlohmann::json::array();
+  for (const auto& inst : scene.instances) {
+    const Mesh& m = scene.meshes[inst.mesh];
+    *triangles += triangle_count(m);
+    instances.push_back({{"node", scene.nodes[inst.node].name},
+                         {"mesh", m.gltf_mesh},
+                         {"primitive", m.gltf_primitive},
+                         {"triangles", triangle_count(m)}});
+  }
+  return instances;
+}
+
+// Which attributes a system's morph targets move, and whether an
+// animation weighs them.
+nlohmann::json morph_json(const Scene& scene, const ParticleSystem& ps) {
+  std::vector<std::string> moved;
+  auto add = [&](bool any, const char* name) {
+    if (any) moved.push_back(name);
+  };
+  bool pos = false, rad = false, den = false, alb = false, tem = false;
+  for (const ParticleMorphTarget& t : ps.targets) {
+    pos |= !t.position.empty(), rad |= !t.radius.empty(), den |= !t.density.empty();
+    alb |= !t.albedo.empty(), tem |= !t.temperature.empty();
+  }
+  add(pos, "POSITION"), add(rad, "_RADIUS"), add(den, "_DENSITY"), add(alb, "_ALBEDO"), add(tem, "_TEMPERATURE");
+  bool animated = false;
+  for (const auto& a : scene.animations)
+    for (const auto& ch : a.channels) animated |= ch.path == AnimPath::weights && ch.node == ps.node;
+  return {{"targets", ps.targets.size()}, {"attributes", moved}, {"weights", scene.nodes[ps.node].weights}, {"animated", animated}};
+}
+
+// The particle systems, and their particles per kind.
+nlohmann::json systems_json(const Scene& scene, std::map<std::string, size_t>* per_kind) {
+  nlohmann::json systems = nlohmann::json::array();
+  for (const auto& ps : scene.particles) {
+    (*per_kind)[to_string(ps.kind)] += ps.positions.size();
+    systems.push_back({{"name", ps.name},
+                       {"node", scene.nodes[ps.node].name},
+                       {"kind", to_string(ps.kind)},
+                       {"g", ps.g},
+                       {"count", ps.positions.size()}});
+    if (ps.detail.texture >= 0)
+      systems.back()["detail"] = {{"texture", ps.detail.texture}, {"scale", ps.detail.scale}, {"amplitude", ps.detail.amplitude}, {"T1", ps.detail.t1}};
+    if (!ps.targets.empty()) systems.back()["morph"] = morph_json(scene, ps);
+  }
+  return systems;
+}
+
+nlohmann::json cameras_json(const Scene& scene) {
+  nlohmann::json cams = nlohmann::json::array();
+  for (const auto& c : scene.cameras) {
+    nlohmann::json cj = {{"name", c.name},
+                         {"type", to_string(c.type)},
+                         {"znear", c.znear},
+                         {"zfar", number_or_null(c.zfar)},
+                         {"animated", c.node >= 0 && node_is_animated(scene, c.node)},
+                         {"default", c.node < 0}};
+    if (c.type == CameraType::perspective) {
+      cj["yfov_deg"] = c.yfov * 180.0 / pi;
+      cj["aspect"] = c.aspect > 0 ? nlohmann::json(c.aspect) : nlohmann::json(nullptr);
+    }
+    cams.push_back(cj);
+  }
+  return cams;
+}
+
+// Nodes whose world transform at t = 0 is singular (a scale of 0): their
+// meshes have no area and their particles no volume, so nothing is drawn.
+nlohmann::json degenerate_json(const Scene& scene) {
+  nlohmann::json degenerate = nlohmann::json::array();
+  const std::vector<mat4> world = world_from_nodes(scene, 0.0);
+  std::vector<bool> listed(scene.nodes.size(), false);
+  auto check = [&](int node, const std::string& what) {
+    if (node < 0 || listed[size_t(node)]) return;
+    const double det = linear_det(world[size_t(node)]);
+    if (det != 0.0 && std::isfinite(det)) return;
+    listed[size_t(node)] = true;
+    degenerate.push_back("/nodes/" + std::to_string(node) + ": singular transform (determinant " +
+                         (std::isfinite(det) ? std::string("0") : std::string("not finite")) + ") at t = 0: its " + what +
+                         " is not drawn");
+  };
+  for (const auto& inst : scene.instances) check(inst.node, "mesh");
+  for (const auto& ps : scene.particles) check(ps.node, "particle system");
+  return degenerate;
+}
+
 }  // namespace
 
 nlohmann::json scene_info(const Scene& scene) {
@@ -19,68 +109,16 @@ nlohmann::json scene_info(const Scene& scene) {
   j["nodes"] = scene.nodes.size();
   j["meshes"] = scene.meshes.size();
   size_t tris = 0;
-  json instances = json::array();
-  for (const auto& inst : scene.instances) {
-    const Mesh& m = scene.meshes[inst.mesh];
-    tris += triangle_count(m);
-    instances.push_back({{"node", scene.nodes[inst.node].name},
-                         {"mesh", m.gltf_mesh},
-                         {"primitive", m.gltf_primitive},
-                         {"triangles", triangle_count(m)}});
-  }
-  j["instances"] = instances;
+  j["instances"] = instances_json(scene, &tris);
   j["triangles"] = tris;
-  json systems = json::array();
   std::map<std::string, size_t> per_kind = {{"smoke", 0}, {"dust", 0}, {"fire", 0}};
-  for (const auto& ps : scene.particles) {
-    per_kind[to_string(ps.kind)] += ps.positions.size();
-    systems.push_back({{"name", ps.name},
-                       {"node", scene.nodes[ps.node].name},
-                       {"kind", to_string(ps.kind)},
-                       {"g", ps.g},
-                       {"count", ps.positions.size()}});
-    if (ps.detail.texture >= 0)
-      systems.back()["detail"] = {{"texture", ps.detail.texture}, {"scale", ps.detail.scale}, {"amplitude", ps.detail.amplitude}, {"T1", ps.detail.t1}};
-    if (!ps.targets.empty()) {
-      // Which attributes the targets move, and whether an animation weighs them.
-      std::vector<std::string> moved;
-      auto add = [&](bool any, const char* name) {
-        if (any) moved.push_back(name);
-      };
-      bool pos = false, rad = false, den = false, alb = false, tem = false;
-      for (const ParticleMorphTarget& t : ps.targets) {
-        pos |= !t.position.empty(), rad |= !t.radius.empty(), den |= !t.density.empty();
-        alb |= !t.albedo.empty(), tem |= !t.temperature.empty();
-      }
-      add(pos, "POSITION"), add(rad, "_RADIUS"), add(den, "_DENSITY"), add(alb, "_ALBEDO"), add(tem, "_TEMPERATURE");
-      bool animated = false;
-      for (const auto& a : scene.animations)
-        for (const auto& ch : a.channels) animated |= ch.path == AnimPath::weights && ch.node == ps.node;
-      systems.back()["morph"] = {{"targets", ps.targets.size()}, {"attributes", moved}, {"weights", scene.nodes[ps.node].weights},
-                                 {"animated", animated}};
-    }
-  }
-  j["particle_systems"] = systems;
+  j["particle_systems"] = systems_json(scene, &per_kind);
   json details = json::array();
   for (const DetailTexture& d : scene.details)
     details.push_back({{"image", d.image}, {"width", d.width}, {"height", d.height}, {"frames", d.frames}, {"fps", d.fps}});
   j["detail_textures"] = details;
   j["particles"] = {{"total", particle_count(scene)}, {"smoke", per_kind["smoke"]}, {"dust", per_kind["dust"]}, {"fire", per_kind["fire"]}};
-  json cams = json::array();
-  for (const auto& c : scene.cameras) {
-    json cj = {{"name", c.name},
-               {"type", to_string(c.type)},
-               {"znear", c.znear},
-               {"zfar", number_or_null(c.zfar)},
-               {"animated", c.node >= 0 && node_is_animated(scene, c.node)},
-               {"default", c.node < 0}};
-    if (c.type == CameraType::perspective) {
-      cj["yfov_deg"] = c.yfov * 180.0 / pi;
-      cj["aspect"] = c.aspect > 0 ? json(c.aspect) : json(nullptr);
-    }
-    cams.push_back(cj);
-  }
-  j["cameras"] = cams;
+  j["cameras"] = cameras_json(scene);
   json lights = json::array();
   for (const auto& l : scene.lights)
     lights.push_back({{"name", l.name}, {"type", to_string(l.type)}, {"intensity", l.intensity},
@@ -94,25 +132,7 @@ nlohmann::json scene_info(const Scene& scene) {
   const Bounds3 b = world_bounds(scene, 0.0);
   if (empty(b)) j["bounds"] = nullptr;
   else j["bounds"] = {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}};
-  // Nodes whose world transform at t = 0 is singular (a scale of 0): their
-  // meshes have no area and their particles no volume, so nothing is drawn.
-  json degenerate = json::array();
-  {
-    const std::vector<mat4> world = world_from_nodes(scene, 0.0);
-    std::vector<bool> listed(scene.nodes.size(), false);
-    auto check = [&](int node, const std::string& what) {
-      if (node < 0 || listed[size_t(node)]) return;
-      const double det = linear_det(world[size_t(node)]);
-      if (det != 0.0 && std::isfinite(det)) return;
-      listed[size_t(node)] = true;
-      degenerate.push_back("/nodes/" + std::to_string(node) + ": singular transform (determinant " +
-                           (std::isfinite(det) ? std::string("0") : std::string("not finite")) + ") at t = 0: its " + what +
-                           " is not drawn");
-    };
-    for (const auto& inst : scene.instances) check(inst.node, "mesh");
-    for (const auto& ps : scene.particles) check(ps.node, "particle system");
-  }
-  j["degenerate"] = degenerate;
+  j["degenerate"] = degenerate_json(scene);
   j["ignored"] = scene.ignored;
   j["warnings"] = scene.warnings;
   return j;
