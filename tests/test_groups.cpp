@@ -11,6 +11,7 @@
 #include "app/pipeline.h"
 #include "html_report.h"
 #include "scene/gltf_load.h"
+#include "shard_util.h"
 #include "test_util.h"
 #include "util/version.h"
 
@@ -76,22 +77,6 @@ ValidateOptions flythrough_options(const std::vector<MetricGroup>* groups) {
   return opt;
 }
 
-nlohmann::json merged_halves(const Scene& scene, ValidateOptions opt, const std::vector<MetricGroup>& groups) {
-  const std::vector<double> all = opt.times;
-  std::vector<ShardFile> files;
-  for (int k = 1; k <= 2; ++k) {
-    const ShardRange r = shard_range(all.size(), k, 2, 0);
-    opt.times.assign(all.begin() + ptrdiff_t(r.first), all.begin() + ptrdiff_t(r.end));
-    nlohmann::json j = run_validation(scene, opt).results;
-    j["shard"] = {{"index", k}, {"count", 2}, {"frames", {r.first, r.end}}, {"warmup_times", nlohmann::json::array()}, {"all_times", all}};
-    j["provenance"] = {{"build", sbv_build_id()},
-                       {"scene", {{"file", "a.gltf"}, {"hash", "0123456789abcdef"}, {"files", nlohmann::json::array()}}},
-                       {"options", {{"text", "sbv validate"}, {"hash", "fedcba9876543210"}}}};
-    files.push_back(ShardFile{"shard" + std::to_string(k) + ".json", j, k});
-  }
-  return merge_shards(files, groups);
-}
-
 TEST(MetricGroups, AGroupOfATestIsOneFileAndOneRow) {
   const Scene scene = load_gltf(test::source_path("scenes/flythrough/flythrough.gltf"));
   const std::vector<MetricGroup> table = with_peak();
@@ -110,11 +95,11 @@ TEST(MetricGroups, AGroupOfATestIsOneFileAndOneRow) {
   EXPECT_EQ(planar["peak"]["worst"].get<double>(), worst);
 
   // Its merge: two shards joined equal the whole run.
-  const nlohmann::json merged = merged_halves(scene, flythrough_options(&table), table);
+  const nlohmann::json merged = merged_shards(scene, flythrough_options(&table), 2, false, table);
   EXPECT_EQ(merged["results"]["planar"]["peak"], planar["peak"]);
   // Control: the table without the row cannot join these shards (it
   // refuses their list of groups rather than drop one).
-  EXPECT_THROW(merged_halves(scene, flythrough_options(&table), metric_groups()), Error);
+  EXPECT_THROW(merged_shards(scene, flythrough_options(&table), 2, false, metric_groups()), Error);
 
   // Its gate paths: thresholds may name them, and they hold or fail.
   const GateCatalog catalog = validate_gate_catalog(table);

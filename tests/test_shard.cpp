@@ -4,6 +4,7 @@
 #include "app/merge.h"
 #include "app/validation.h"
 #include "scene/gltf_load.h"
+#include "shard_util.h"
 #include "test_util.h"
 #include "util/error.h"
 #include "util/version.h"
@@ -53,31 +54,6 @@ nlohmann::json comparable(nlohmann::json j) {
     for (auto& v : j) v = comparable(v);
   }
   return j;
-}
-
-// What sbv validate records of where results came from (the CLI adds it).
-nlohmann::json test_provenance(const std::string& scene_hash = "0123456789abcdef") {
-  return {{"build", sbv_build_id()}, {"scene", {{"file", "a.gltf"}, {"hash", scene_hash}, {"files", nlohmann::json::array()}}},
-          {"options", {{"text", "sbv validate"}, {"hash", "fedcba9876543210"}}}};
-}
-
-// The flythrough over 8 frames in `count` shards, each with the warm-up the
-// groups need (or none), merged.
-nlohmann::json merged_shards(const Scene& scene, ValidateOptions opt, int count, bool warmup) {
-  const std::vector<double> all = opt.times;
-  std::vector<ShardFile> files;
-  for (int k = count; k >= 1; --k) {  // any order
-    const ShardRange r = shard_range(all.size(), k, count, warmup ? metrics_history(opt.metrics) : 0);
-    ValidateOptions o = opt;
-    o.times.assign(all.begin() + ptrdiff_t(r.first - r.warmup), all.begin() + ptrdiff_t(r.end));
-    o.warmup = r.warmup;
-    nlohmann::json j = run_validation(scene, o).results;
-    const std::vector<double> warm(all.begin() + ptrdiff_t(r.first - r.warmup), all.begin() + ptrdiff_t(r.first));
-    j["shard"] = {{"index", k}, {"count", count}, {"frames", {r.first, r.end}}, {"warmup_times", warm}, {"all_times", all}};
-    j["provenance"] = test_provenance();
-    files.push_back(ShardFile{"shard" + std::to_string(k) + ".json", j, k});
-  }
-  return merge_shards(files);
 }
 
 TEST(Shard, MergedShardsEqualTheWholeRunAndNeedTheirWarmUp) {

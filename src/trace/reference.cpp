@@ -181,6 +181,7 @@ class ReferenceTracer {
   std::vector<ViewParticle> particles_;
   std::vector<Hot> hot_;
   std::vector<vec3> emission_;  // per fire particle's black body; empty without fire
+  const vec3 no_emission_{0.0};
   bool any_detail_ = false;
   std::unique_ptr<SphereBvh> spheres_;
   std::unique_ptr<SphereBins> bins_;
@@ -302,8 +303,7 @@ void ReferenceTracer::add_segment(unsigned id, const vec3& v, const RayClip& cli
   s.tau = p.tau;
   s.r = p.r;
   s.chord = ch;
-  static const vec3 no_emission(0.0);
-  const vec3* emitted = emission_.empty() ? &no_emission : &emission_[id];
+  const vec3* emitted = emission_.empty() ? &no_emission_ : &emission_[id];
   vec3 detail_emission;
   if (any_detail_ && vp.detail) {
     // The detail texture at the ray's billboard point (shade/detail.h, in

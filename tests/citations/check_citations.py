@@ -4,8 +4,9 @@
 A citation is `docs/design.md` followed by a quoted section title,
 ("docs/design.md, "Error bounds"" in a comment, a string or the README; a
 comment may wrap it over lines). Each title must be a `## ` heading of
-DESIGN. A citation of the old outside document (DESIGN.md, "DESIGN §")
-fails too. Usage: check_citations.py DESIGN ROOT... (files or folders;
+DESIGN_DOC. A citation of the former design document outside the
+repository (its capitalised file name, or its numbered sections) fails
+too. Usage: check_citations.py DESIGN_DOC ROOT... (files or folders;
 a folder's planted/ controls only when named).
 """
 import pathlib

@@ -33,11 +33,9 @@ class Merge final : public Command {
     cmd.add_option("--out", a.out, "Output folder (created if missing)")->required();
   }
   Outputs outputs() const override {
-    {
-      std::vector<std::string> inputs = a.inputs;
-      inputs.push_back(a.thresholds);
-      return {a.out, inputs, {{"--junit", a.report.junit}}};
-    }
+    std::vector<std::string> inputs = a.inputs;
+    inputs.push_back(a.thresholds);
+    return {a.out, inputs, {{"--junit", a.report.junit}}};
   }
   Outcome run(const Context& ctx, const std::string& out) override {
     const sbv::ThresholdsFile thresholds = thresholds_of(a.thresholds, sbv::validate_gate_catalog());
