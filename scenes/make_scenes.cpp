@@ -27,7 +27,7 @@ using sbv::scenes::look_at;
 // One smoke particle of radius 1 at the origin, the camera 5 units away on +Z.
 std::string single_sphere() {
   Builder b(sbv::scenes::new_doc());
-  Builder::Particles ps{{vec3(0.0)}, {1.0}, {1.0}, {0.2}, {}, {}};
+  Builder::Particles ps{{vec3(0.0)}, {1.0}, {1.0}, {0.2}, {}, {}, {}};
   const int m = b.add_particles("sphere", "smoke", 0.0, ps);
   b.add_node({{"name", "sphere"}, {"mesh", m}});
   const int cam = b.add_camera("camera", 0.5, 1.0, 0.1, 0.0);

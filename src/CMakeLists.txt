@@ -103,7 +103,8 @@ sbv_module(scene
   scene/camera_export.cpp
   scene/gltf_load.cpp
   scene/gltf_safety.cpp
-  scene/scene_info.cpp)
+  scene/scene_info.cpp
+  scene/gltf_write.cpp)
 target_link_libraries(sbv_scene PRIVATE TinyGLTF::TinyGLTF)
 
 sbv_module(shade
@@ -192,7 +193,7 @@ set(kSbvPublicHeaders
   math/math.h
   math/dd.h
   app/check.h metrics/flip.h app/gates.h metrics/metrics.h app/validation.h
-  scene/animation.h scene/camera.h scene/gltf_load.h scene/scene.h scene/scene_info.h
+  scene/animation.h scene/camera.h scene/gltf_load.h scene/gltf_write.h scene/scene.h scene/scene_info.h
   shade/volume.h
   splat/method.h splat/splat.h
   trace/reference.h

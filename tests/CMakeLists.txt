@@ -87,6 +87,15 @@ add_test(NAME schemas.outputs
 add_test(NAME schemas.particles_extension
   COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scenes/extensions/SBV_particles/check_scenes.py ${_bundled_scenes})
 
+# Every example in the extension's README is a file that loads, and info
+# names its attributes as the file does; the control edits a block.
+add_test(NAME schemas.extension_examples
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/extension/check_examples.py $<TARGET_FILE:sbv>
+          ${PROJECT_SOURCE_DIR}/scenes/extensions/SBV_particles/README.md)
+add_test(NAME schemas.extension_examples_control
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/extension/check_examples.py $<TARGET_FILE:sbv>
+          ${PROJECT_SOURCE_DIR}/scenes/extensions/SBV_particles/README.md --control)
+
 # The README's method table is the method table's own print.
 add_test(NAME readme.methods
   COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;methods;--format;markdown" -DREADME=${PROJECT_SOURCE_DIR}/README.md

@@ -26,7 +26,7 @@ std::string make_file(const std::function<void(Builder&)>& breakit) {
   const int mat = b.add_material("m", vec3(0.5));
   const int quad = b.add_quad("quad", vec3(0.0), vec3(1, 0, 0), vec3(0, 1, 0), mat);
   b.add_node({{"name", "quad"}, {"mesh", quad}});
-  Builder::Particles ps{{vec3(0, 0, 1), vec3(1, 0, 1), vec3(0, 1, 1)}, {0.5, 0.5, 0.5}, {1.0, 1.0, 1.0}, {0.2, 0.3, 0.4}, {}, {}};
+  Builder::Particles ps{{vec3(0, 0, 1), vec3(1, 0, 1), vec3(0, 1, 1)}, {0.5, 0.5, 0.5}, {1.0, 1.0, 1.0}, {0.2, 0.3, 0.4}, {}, {}, {}};
   const int m = b.add_particles("ps", "smoke", 0.0, ps);
   b.add_node({{"name", "ps"}, {"mesh", m}});
   const int cam = b.add_camera("cam", 0.8, 1.0, 0.1, 0.0);

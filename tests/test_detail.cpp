@@ -96,7 +96,7 @@ std::string detailed_scene(const std::string& kind, double offset_u, double t1) 
   std::vector<uint8_t> grey(32 * 4 * 32);
   for (uint8_t& v : grey) v = uint8_t(rng() % 256);
   b.doc["images"] = {{{"uri", "data:image/png;base64," + scenes::base64(scenes::png_grey8(128, 32, grey))}}};
-  Builder::Particles ps{{vec3(0.0)}, {1.0}, {1.5}, {kind == "fire" ? 0.0 : 0.5}, {}, {vec3(offset_u, 0.4, 0.25)}};
+  Builder::Particles ps{{vec3(0.0)}, {1.0}, {1.5}, {kind == "fire" ? 0.0 : 0.5}, {}, {vec3(offset_u, 0.4, 0.25)}, {}};
   if (kind == "fire") ps.temperature = {1300.0};
   json d = {{"image", 0}, {"frames", 4}, {"fps", 2.0}, {"scale", 0.5}, {"amplitude", 0.8}};
   if (t1 != 0) d["T1"] = t1;

@@ -324,7 +324,7 @@ json camera_node(Builder& b, vec3 cam, double pitch, double znear) {
 // properties `node`, seen along its axis from z = 5 (near plane 0.1).
 Scene axis_particle_scene(const std::string& file, double tau, json node = json::object()) {
   Builder b(scenes::new_doc());
-  Builder::Particles ps{{vec3(0.0)}, {1.0}, {tau}, {0.5}, {}, {}};
+  Builder::Particles ps{{vec3(0.0)}, {1.0}, {tau}, {0.5}, {}, {}, {}};
   node["name"] = "p";
   node["mesh"] = b.add_particles("p", "smoke", 0.0, ps);
   b.add_node(node);
@@ -338,7 +338,7 @@ TEST(Exact, EyeInsideAParticleWithASurfaceInsideIt) {
   Builder b(scenes::new_doc());
   const int mat = b.add_material("ground", vec3(0.5));
   b.add_node({{"name", "ground"}, {"mesh", b.add_quad("ground", vec3(0, 0, 0), vec3(20, 0, 0), vec3(0, 0, -20), mat)}});
-  Builder::Particles ps{{vec3(0.0, 1.0, 0.0)}, {3.0}, {0.8}, {0.5}, {}, {}};
+  Builder::Particles ps{{vec3(0.0, 1.0, 0.0)}, {3.0}, {0.8}, {0.5}, {}, {}, {}};
   b.add_node({{"name", "cloud"}, {"mesh", b.add_particles("c", "smoke", 0.0, ps)}});
   b.add_node(camera_node(b, vec3(0, 1, 0.5), -0.6, 0.01));
   const json doc = json::parse(b.finish());

@@ -30,7 +30,7 @@ float channel(const ChannelImage& img, int x, int y, const char* name) {
 // (1, 0) at t = 1; 4 CUBICSPLINE with zero tangents from (0, 0) to (1, 2).
 std::string morph_scene() {
   Builder b(scenes::new_doc());
-  Builder::Particles ps{{vec3(0.0), vec3(2, 0, 0)}, {1.0, 0.5}, {1.0, 2.0}, {0.25, 0.5}, {1000.0, 1200.0}, {}};
+  Builder::Particles ps{{vec3(0.0), vec3(2, 0, 0)}, {1.0, 0.5}, {1.0, 2.0}, {0.25, 0.5}, {1000.0, 1200.0}, {}, {}};
   std::vector<Builder::ParticleTarget> targets(2);
   targets[0].p = {vec3(0, 1, 0), vec3(0, 0, 1)};
   targets[0].r = {1.0, -1.0};
@@ -126,7 +126,7 @@ TEST_F(Morph, AParticleMorphedToNoRadiusIsNotDrawn) {
 // at z = 5 looks down -Z: the centre pixel's chord is 2 r.
 Scene growing_sphere() {
   Builder b(scenes::new_doc());
-  Builder::Particles ps{{vec3(0.0)}, {1.0}, {1.0}, {0.5}, {}, {}};
+  Builder::Particles ps{{vec3(0.0)}, {1.0}, {1.0}, {0.5}, {}, {}, {}};
   std::vector<Builder::ParticleTarget> targets(1);
   targets[0].p = {vec3(0, 0, -1)};
   targets[0].r = {1.0};

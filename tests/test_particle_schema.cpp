@@ -89,6 +89,17 @@ TEST(ParticleSchema, ExtrasFormLoadsTheSameParticlesWithAWarning) {
     }
     EXPECT_EQ(scene_info(old)["warnings"].size(), old.warnings.size()) << path;
     EXPECT_NE(scene_info_text(scene_info(old)).find("warning     /meshes/"), std::string::npos) << path;
+    // info names morph attributes as each file does: _SBV_ in the
+    // extension, _ in the older form (the same systems, so the same order).
+    const json a = scene_info(ext)["particle_systems"], b = scene_info(old)["particle_systems"];
+    for (size_t i = 0; i < a.size() && i < b.size(); ++i) {
+      if (!a[i].contains("morph")) continue;
+      for (const auto& n : a[i]["morph"]["attributes"])
+        EXPECT_TRUE(n == "POSITION" || n.get<std::string>().rfind("_SBV_", 0) == 0) << path << ": " << n;
+      for (const auto& n : b[i]["morph"]["attributes"])
+        EXPECT_TRUE(n == "POSITION" || n.get<std::string>().rfind("_SBV_", 0) != 0) << path << ": " << n;
+      EXPECT_EQ(a[i]["morph"]["attributes"].size(), b[i]["morph"]["attributes"].size()) << path;
+    }
     for (const ParticleSystem& ps : ext.particles) {
       with_targets += !ps.targets.empty();
       with_detail += ps.detail.texture >= 0;

@@ -33,7 +33,7 @@ float channel(const ChannelImage& img, int x, int y, const char* name) {
 // optionally a wall quad at z = wall_z facing the camera.
 Scene sphere_scene(double r, double cam_z, double znear, double wall_z = std::nan("")) {
   Builder b(scenes::new_doc());
-  Builder::Particles ps{{vec3(0.0)}, {r}, {1.0}, {0.5}, {}, {}};
+  Builder::Particles ps{{vec3(0.0)}, {r}, {1.0}, {0.5}, {}, {}, {}};
   b.add_node({{"name", "sphere"}, {"mesh", b.add_particles("s", "smoke", 0.0, ps)}});
   if (!std::isnan(wall_z)) {
     const int mat = b.add_material("wall", vec3(0.5));
@@ -113,7 +113,7 @@ TEST(Reference, TinySphereFarFromTheOriginOnTheDoublePath) {
   // Camera and sphere both about 1e5 from the world origin.
   Builder b(scenes::new_doc());
   const vec3 centre(1e5 + 0.123456789, 1e5 + 0.2, 1e5 - 1.3);
-  Builder::Particles ps{{centre}, {0.01}, {1.0}, {0.5}, {}, {}};
+  Builder::Particles ps{{centre}, {0.01}, {1.0}, {0.5}, {}, {}, {}};
   b.add_node({{"name", "s"}, {"mesh", b.add_particles("s", "smoke", 0.0, ps)}});
   b.add_node({{"name", "cam"}, {"translation", {1e5, 1e5, 1e5}}, {"camera", b.add_camera("cam", 0.5, 1.0, 0.01, 0.0)}});
   const Scene s = load_gltf(test::write_temp("far.gltf", b.finish()));

@@ -217,7 +217,7 @@ TEST(Splat, SingleSphereTauOfEachMethodByHand) {
 // optionally with a wall at z = wall_z.
 Scene sphere_at_depth(double w, double wall_z = std::nan("")) {
   Builder b(scenes::new_doc());
-  Builder::Particles ps{{vec3(0.0, 0.0, 5.0 - w)}, {1.0}, {1.0}, {0.5}, {}, {}};
+  Builder::Particles ps{{vec3(0.0, 0.0, 5.0 - w)}, {1.0}, {1.0}, {0.5}, {}, {}, {}};
   b.add_node({{"name", "sphere"}, {"mesh", b.add_particles("s", "smoke", 0.0, ps)}});
   if (!std::isnan(wall_z)) {
     const int mat = b.add_material("wall", vec3(0.5));

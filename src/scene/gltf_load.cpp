@@ -546,6 +546,7 @@ struct Loader {
     ps.node = node;
     ps.gltf_mesh = mi;
     ps.gltf_primitive = pi;
+    ps.attribute_prefix = sc.extension ? "_SBV_" : "_";
     // Kind and phase parameter from the schema's parameters object.
     const bool extension = sc.extension;
     const std::string params = path + sc.params;

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <set>
 
 namespace sbv {
@@ -585,6 +586,11 @@ struct Checker {
 };
 
 }  // namespace
+
+bool data_uri_bytes(const std::string& uri, std::vector<unsigned char>* out, std::string* why) {
+  uint64_t size = 0;
+  return decode_data_uri(uri, std::numeric_limits<size_t>::max(), out, &size, why);
+}
 
 const std::vector<std::string>& supported_extensions() {
   static const std::vector<std::string> kSupported = {"KHR_texture_transform", "KHR_lights_punctual", "SBV_particles"};

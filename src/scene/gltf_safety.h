@@ -51,6 +51,10 @@ bool read_scene_resource(const std::string& abs, const std::string& dir, bool al
 const std::vector<std::string>& supported_extensions();
 bool extension_supported(const std::string& name);
 
+// The bytes of a data: URI ("data:MEDIATYPE;base64,..."); false with *why
+// for anything else.
+bool data_uri_bytes(const std::string& uri, std::vector<unsigned char>* out, std::string* why);
+
 // Percent-decoding of a URI path (RFC 3986); invalid escapes stay as they are.
 std::string uri_decode(const std::string& s);
 

@@ -105,6 +105,7 @@ struct ParticleSystem {
   ParticleDetail detail;
   std::vector<vec3> detail_at;      // with a detail texture: per particle u, v offset (tiles) and start time (s)
   std::vector<ParticleMorphTarget> targets;  // morph targets; their weights are the node's (Node::weights, animated)
+  std::string attribute_prefix = "_SBV_";    // how the file names the attributes: "_SBV_", or "_" in the older form
 };
 
 enum class CameraType { perspective, orthographic };

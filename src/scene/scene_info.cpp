@@ -30,15 +30,16 @@ nlohmann::json instances_json(const Scene& scene, size_t* triangles) {
 // animation weighs them.
 nlohmann::json morph_json(const Scene& scene, const ParticleSystem& ps) {
   std::vector<std::string> moved;
+  // The names the file uses (the extension's, or the older form's).
   auto add = [&](bool any, const char* name) {
-    if (any) moved.push_back(name);
+    if (any) moved.push_back(std::string(name) == "POSITION" ? name : ps.attribute_prefix + name);
   };
   bool pos = false, rad = false, den = false, alb = false, tem = false;
   for (const ParticleMorphTarget& t : ps.targets) {
     pos |= !t.position.empty(), rad |= !t.radius.empty(), den |= !t.density.empty();
     alb |= !t.albedo.empty(), tem |= !t.temperature.empty();
   }
-  add(pos, "POSITION"), add(rad, "_RADIUS"), add(den, "_DENSITY"), add(alb, "_ALBEDO"), add(tem, "_TEMPERATURE");
+  add(pos, "POSITION"), add(rad, "RADIUS"), add(den, "DENSITY"), add(alb, "ALBEDO"), add(tem, "TEMPERATURE");
   bool animated = false;
   for (const auto& a : scene.animations)
     for (const auto& ch : a.channels) animated |= ch.path == AnimPath::weights && ch.node == ps.node;
