@@ -268,6 +268,12 @@ if(TARGET sbv_python)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_module.py $<TARGET_FILE:sbv> ${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/python)
   set_tests_properties(python.module PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 600 LABELS python)
+  # sbv.SceneBuilder: a scene from arrays passes the Khronos validator,
+  # loads back identically and its reference is a brute force's.
+  add_test(NAME python.scene_builder
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_scene_builder.py $<TARGET_FILE:sbv>
+                   ${CMAKE_CURRENT_BINARY_DIR}/scene_builder "$<$<BOOL:${SBV_NODE}>:${SBV_GLTF_VALIDATOR_DIR}>")
+  set_tests_properties(python.scene_builder PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 300 LABELS python)
 else()
   add_test(NAME python.module COMMAND ${CMAKE_COMMAND} -E echo "the Python module was not built: install python3-dev, python3-numpy and pybind11-dev")
   set_tests_properties(python.module PROPERTIES WILL_FAIL ON)

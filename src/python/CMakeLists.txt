@@ -22,7 +22,7 @@ if(NOT Python3_Development.Module_FOUND OR NOT Python3_NumPy_FOUND OR NOT pybind
   return()
 endif()
 
-pybind11_add_module(sbv_python MODULE NO_EXTRAS module.cpp)
+pybind11_add_module(sbv_python MODULE NO_EXTRAS module.cpp scene_builder.cpp)
 target_link_libraries(sbv_python PRIVATE sbv_lib sbv_warnings)
 # pybind11's own headers are not ours to warn about.
 target_compile_options(sbv_python PRIVATE -Wno-unused-parameter)

@@ -42,6 +42,42 @@ py::object to_python(const nlohmann::json& j) {
   }
 }
 
+// A list as a float64 array (copied): (N,) for numbers, (N, 3) for points.
+py::array_t<double> array_of(const std::vector<double>& v) {
+  py::array_t<double> a(py::ssize_t(v.size()));
+  std::copy(v.begin(), v.end(), a.mutable_data());
+  return a;
+}
+py::array_t<double> array_of(const std::vector<sbv::vec3>& v) {
+  py::array_t<double> a({py::ssize_t(v.size()), py::ssize_t(3)});
+  double* d = a.mutable_data();
+  for (size_t i = 0; i < v.size(); ++i) d[3 * i] = v[i].x, d[3 * i + 1] = v[i].y, d[3 * i + 2] = v[i].z;
+  return a;
+}
+
+// Scene.particle_systems: each system's values as the loader read them.
+py::list particle_systems(const sbv::Scene& s) {
+  static const char* kinds[] = {"smoke", "dust", "fire"};
+  py::list out;
+  for (const sbv::ParticleSystem& ps : s.particles) {
+    py::dict d;
+    d["name"] = ps.name, d["kind"] = kinds[int(ps.kind)], d["g"] = ps.g;
+    d["node"] = ps.node < 0 ? std::string() : s.nodes[size_t(ps.node)].name;
+    d["positions"] = array_of(ps.positions), d["radius"] = array_of(ps.radius), d["density"] = array_of(ps.density);
+    d["albedo"] = array_of(ps.albedo), d["temperature"] = array_of(ps.temperature);
+    py::list targets;
+    for (const sbv::ParticleMorphTarget& t : ps.targets) {
+      py::dict td;
+      td["positions"] = array_of(t.position), td["radius"] = array_of(t.radius), td["density"] = array_of(t.density);
+      td["albedo"] = array_of(t.albedo), td["temperature"] = array_of(t.temperature);
+      targets.append(td);
+    }
+    d["targets"] = targets;
+    out.append(d);
+  }
+  return out;
+}
+
 // ---- arguments ------------------------------------------------------------
 
 // A camera given as None (the first), an index or a name.
@@ -261,6 +297,8 @@ void raise_error(const sbv::Error& e) {
 
 }  // namespace
 
+void bind_scene_builder(py::module_& m);  // scene_builder.cpp
+
 PYBIND11_MODULE(sbv, m) {
   m.doc() = "sbv: exact references and validation for particle-splatting renderers (README: The Python module)";
   m.attr("__version__") = sbv::sbv_version();
@@ -275,6 +313,8 @@ PYBIND11_MODULE(sbv, m) {
       raise_error(e);
     }
   });
+
+  bind_scene_builder(m);
 
   py::class_<sbv::ChannelImage>(m, "Image", py::buffer_protocol(),
                                 "A float image with named channels; np.asarray(image) is (height, width, channels) float32, shared")
@@ -304,6 +344,9 @@ PYBIND11_MODULE(sbv, m) {
       })
       .def_readonly("warnings", &sbv::Scene::warnings)
       .def_readonly("ignored", &sbv::Scene::ignored)
+      .def_property_readonly("particle_systems", &particle_systems,
+                             "Each system as loaded (object space): name, kind, g, node, positions (N, 3), radius, density, "
+                             "albedo, temperature (float64 arrays; temperature empty unless given) and targets (their deltas)")
       .def("info", [](const sbv::Scene& s) { return to_python(sbv::scene_info(s)); }, "What `sbv info --json` prints")
       .def("__repr__", [](const sbv::Scene& s) { return "<sbv.Scene " + s.path + ">"; });
 

@@ -6,6 +6,7 @@
 #include "util/error.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 namespace sbv {
@@ -316,6 +317,25 @@ std::string GltfBuilder::finish_glb() {
 void GltfBuilder::write(const std::string& path) {
   const bool glb = path.size() >= 4 && path.compare(path.size() - 4, 4, ".glb") == 0;
   write_file_atomic(path, glb ? finish_glb() : finish());
+}
+
+void check_particles(const std::string& name, const std::string& kind, double g, const GltfBuilder::Particles& ps) {
+  const std::string where = "particles " + name;
+  if (kind != "smoke" && kind != "dust" && kind != "fire")
+    throw Error({where, "kind"}, "expected smoke, dust or fire, got \"" + kind + "\"");
+  if (!(g > -1.0 && g < 1.0)) throw Error({where, "g"}, "expected a phase asymmetry in (-1, 1), got " + std::to_string(g));
+  auto each = [&](const std::vector<double>& v, const char* what, auto ok, const char* expected) {
+    for (size_t i = 0; i < v.size(); ++i)
+      if (!ok(v[i])) throw Error({where, what}, "particle " + std::to_string(i) + " is " + std::to_string(v[i]) + ": expected " + expected);
+  };
+  for (size_t i = 0; i < ps.p.size(); ++i)
+    if (!std::isfinite(ps.p[i].x) || !std::isfinite(ps.p[i].y) || !std::isfinite(ps.p[i].z))
+      throw Error({where, "position"}, "particle " + std::to_string(i) + " is not finite");
+  each(ps.r, "radius", [](double v) { return std::isfinite(v) && v > 0; }, "a finite radius > 0");
+  each(ps.tau, "density", [](double v) { return std::isfinite(v) && v >= 0; }, "a finite density >= 0");
+  each(ps.albedo, "albedo", [](double v) { return v >= 0 && v <= 1; }, "an albedo in [0, 1]");
+  each(ps.temperature, "temperature", [](double v) { return std::isfinite(v) && v > 0; }, "a temperature > 0 K");
+  if (kind == "fire" && ps.temperature.empty()) throw Error({where, "temperature"}, "fire needs a temperature per particle (kelvin)");
 }
 
 ParticleKeyframes particle_keyframes(const std::vector<GltfBuilder::Particles>& frames, const std::vector<double>& times) {

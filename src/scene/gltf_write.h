@@ -98,6 +98,13 @@ class GltfBuilder {
   void write(const std::string& path);
 };
 
+// Refuses what the loader would refuse (README, "Particle schema"): an
+// unknown kind, g outside (-1, 1), a non-finite position, radius <= 0,
+// density < 0, albedo outside [0, 1], temperature <= 0 or missing for
+// fire. The error names the system ("particles NAME"), the attribute and
+// the particle.
+void check_particles(const std::string& name, const std::string& kind, double g, const GltfBuilder::Particles& ps);
+
 // Particle keyframes as morph targets: frames[k] holds every particle's
 // values at times[k] (same count, same lists present); frame 0 is the base
 // and frame k > 0 target k − 1, and the returned weights (one key per
