@@ -104,7 +104,8 @@ sbv_module(scene
   scene/gltf_load.cpp
   scene/gltf_safety.cpp
   scene/scene_info.cpp
-  scene/gltf_write.cpp)
+  scene/gltf_write.cpp
+  scene/point_import.cpp)
 target_link_libraries(sbv_scene PRIVATE TinyGLTF::TinyGLTF)
 
 sbv_module(shade
@@ -193,7 +194,7 @@ set(kSbvPublicHeaders
   math/math.h
   math/dd.h
   app/check.h metrics/flip.h app/gates.h metrics/metrics.h app/validation.h
-  scene/animation.h scene/camera.h scene/gltf_load.h scene/gltf_write.h scene/scene.h scene/scene_info.h
+  scene/animation.h scene/camera.h scene/gltf_load.h scene/gltf_write.h scene/point_import.h scene/scene.h scene/scene_info.h
   shade/volume.h
   splat/method.h splat/splat.h
   trace/reference.h

@@ -274,6 +274,12 @@ if(TARGET sbv_python)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_scene_builder.py $<TARGET_FILE:sbv>
                    ${CMAKE_CURRENT_BINARY_DIR}/scene_builder "$<$<BOOL:${SBV_NODE}>:${SBV_GLTF_VALIDATOR_DIR}>")
   set_tests_properties(python.scene_builder PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 300 LABELS python)
+  # sbv import: PLY and CSV against particles computed by hand, malformed
+  # files refused at their line or vertex.
+  add_test(NAME python.import
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_import.py $<TARGET_FILE:sbv>
+                   ${CMAKE_CURRENT_BINARY_DIR}/import)
+  set_tests_properties(python.import PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 300 LABELS python)
 else()
   add_test(NAME python.module COMMAND ${CMAKE_COMMAND} -E echo "the Python module was not built: install python3-dev, python3-numpy and pybind11-dev")
   set_tests_properties(python.module PROPERTIES WILL_FAIL ON)

@@ -15,9 +15,12 @@ std::unique_ptr<Command> make_scaling();
 std::unique_ptr<Command> make_camera();
 std::unique_ptr<Command> make_methods();
 std::unique_ptr<Command> make_stress();
+std::unique_ptr<Command> make_import();
 
 const std::vector<CommandRow>& commands() {
   static const std::vector<CommandRow> rows = {
+      {"import", "A point cloud (PLY, e.g. 3D Gaussian splats, or CSV) as SBV_particles, with an opaque scene and a camera: writes SCENE.gltf or .glb",
+       make_import},
       {"info", "Summarise a glTF scene: meshes, particles, cameras, lights, animations", make_info},
       {"reference", "Exact reference (surfaces on Embree, particles in double): writes DIR/reference.exr and DIR/reference.png",
        make_reference},
