@@ -6,7 +6,8 @@ pkgs="cmake g++ make pkg-config libembree-dev libglm-dev libopenimageio-dev open
 libtinygltf-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libtbb-dev
 clang libclang-rt-14-dev python3 python3-jsonschema chromium snakemake
 slurm-wlm munge python3-dev pybind11-dev python3-numpy
-libepoxy-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libboost-dev"
+libepoxy-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libboost-dev
+blender"
 missing=""
 for p in $pkgs; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

@@ -280,6 +280,13 @@ if(TARGET sbv_python)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_import.py $<TARGET_FILE:sbv>
                    ${CMAKE_CURRENT_BINARY_DIR}/import)
   set_tests_properties(python.import PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 300 LABELS python)
+  # The Blender add-on under Blender's glTF exporter (skipped, saying why,
+  # where blender is not installed: exit 77).
+  add_test(NAME blender.export
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/blender/test_blender_export.py $<TARGET_FILE:sbv>
+                   ${CMAKE_CURRENT_BINARY_DIR}/blender "$<$<BOOL:${SBV_NODE}>:${SBV_GLTF_VALIDATOR_DIR}>")
+  set_tests_properties(blender.export PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 600 LABELS "blender;python"
+                       SKIP_RETURN_CODE 77)
 else()
   add_test(NAME python.module COMMAND ${CMAKE_COMMAND} -E echo "the Python module was not built: install python3-dev, python3-numpy and pybind11-dev")
   set_tests_properties(python.module PROPERTIES WILL_FAIL ON)

@@ -48,6 +48,10 @@ def build(shift=0.0):
     return b
 
 
+# Node is not built with the sanitizers: run it without the preloaded ASan.
+NODE_ENV = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+
+
 def check(ok, what):
     if not ok:
         print("FAIL", what)
@@ -61,7 +65,7 @@ build().write(gltf)
 build().write(glb)
 if VALIDATOR:
     v = subprocess.run(["node", os.path.join(os.path.dirname(__file__), "..", "gltf_validate.js"), VALIDATOR, gltf, glb],
-                       capture_output=True, text=True)
+                       capture_output=True, text=True, env=NODE_ENV)
     print(v.stdout.strip())
     check(v.returncode == 0, "the Khronos glTF-Validator reports no errors")
 else:
@@ -82,7 +86,7 @@ for ext in ("gltf", "glb"):
     check(len([f for f in os.listdir(OUT) if f.endswith((".bin", ".png"))]) == 0, f"the output needs no file beside it ({ext})")
 if VALIDATOR:
     v = subprocess.run(["node", os.path.join(os.path.dirname(__file__), "..", "gltf_validate.js"), VALIDATOR,
-                        os.path.join(OUT, "duck-plus.gltf"), os.path.join(OUT, "duck-plus.glb")], capture_output=True, text=True)
+                        os.path.join(OUT, "duck-plus.gltf"), os.path.join(OUT, "duck-plus.glb")], capture_output=True, text=True, env=NODE_ENV)
     print(v.stdout.strip())
     check(v.returncode == 0, "the Khronos glTF-Validator passes the scenes built on a base")
 
