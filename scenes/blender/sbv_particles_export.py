@@ -10,6 +10,10 @@ to the meshes, cameras, lights and animations the exporter writes itself:
   sphere of radius = its size (Blender's particle Size) at its location;
 * every point cloud (geometry nodes' points, evaluated), radius = its
   `radius` attribute;
+* every instance (geometry nodes' Instance on Points) of a prototype
+  object that has the custom property `sbv_kind`: a sphere at the
+  instance's origin, radius = the prototype's farthest vertex from its
+  origin times the instance's scale;
 
 each as one POINTS primitive with the SBV_particles extension, on a root
 node in world space (converted to glTF's +Y up as the exporter converts).
@@ -59,6 +63,14 @@ def _yup(p, export_settings):
     return (x, z, -y) if export_settings.get("gltf_yup", True) else (x, y, z)
 
 
+def _prototype_radius(obj):
+    """An instanced prototype's radius: its farthest vertex from its origin
+    (a mesh), else half its largest dimension."""
+    if obj.type == "MESH" and len(obj.data.vertices):
+        return max(v.co.length for v in obj.data.vertices)
+    return max(obj.dimensions) / 2 or 1.0
+
+
 def _sample(scene, frames, export_settings):
     """Every system's particles at each frame: {key: (name, settings, [[(pos, radius)] per frame])}."""
     systems = {}
@@ -77,6 +89,18 @@ def _sample(scene, frames, export_settings):
                 systems.setdefault(key, (f"{obj.name}.{ps.name}", _settings(ps.settings), [[] for _ in frames]))[2][k] = parts
         for inst in depsgraph.object_instances:
             o = inst.object
+            if o.type != "POINTCLOUD" and inst.is_instance and inst.particle_system is None and "sbv_kind" in o.original.keys():
+                # An instance of a prototype marked with sbv_kind (geometry
+                # nodes' Instance on Points): a sphere of the prototype's
+                # radius about its origin, scaled as the instance is.
+                proto = o.original
+                key = ("inst", inst.parent.name if inst.parent else "", proto.name)
+                m = inst.matrix_world
+                scale = abs(m.to_3x3().determinant()) ** (1 / 3)
+                parts = (_yup(m.translation, export_settings), _prototype_radius(proto) * scale)
+                entry = systems.setdefault(key, (f"{key[1]}.{proto.name}", _settings(proto), [[] for _ in frames]))
+                entry[2][k].append(parts)
+                continue
             if o.type != "POINTCLOUD":
                 continue
             key = ("pc", inst.parent.name if inst.parent else o.name)
@@ -151,7 +175,8 @@ class glTF2ExportUserExtension:
         if "temperature" in s:
             attrs["_SBV_TEMPERATURE"] = _accessor([s["temperature"]] * n, 1, io, const, binary)
         targets = None
-        if len(frames) > 1:
+        static = all(frame_of(f) == frame_of(per_frame[0]) for f in per_frame)
+        if len(frames) > 1 and not static:
             targets = []
             for f in per_frame:
                 cur = frame_of(f)

@@ -46,9 +46,18 @@ if VALIDATOR:
 
 expected = json.load(open(os.path.splitext(out)[0] + ".expected.json"))
 scene = sbv.load(out)
-systems = scene.particle_systems
-check(len(systems) == 1 and systems[0]["kind"] == "smoke" and len(systems[0]["radius"]) == 25, "one smoke system of 25 particles")
-s = systems[0]
+systems = {s["name"]: s for s in scene.particle_systems}
+check(sorted(systems) == ["cloud.points", "emitter.smoke", "host.puff"], "three systems: " + ", ".join(sorted(systems)))
+s = systems["emitter.smoke"]
+check(s["kind"] == "smoke" and len(s["radius"]) == 25, "the particle system: 25 smoke particles")
+# The point cloud and the instances on points hold still: no targets, and
+# their spheres are where Blender's vertices are (in any order).
+for name, key, kind, tau in (("cloud.points", "cloud", "dust", 0.5), ("host.puff", "host", "smoke", 3.0)):
+    sys_, e = systems[name], np.array(expected[key])
+    got = np.column_stack([sys_["positions"], sys_["radius"]])
+    order = lambda a: a[np.lexsort(a.T[::-1])]
+    check(sys_["kind"] == kind and np.allclose(sys_["density"], tau) and not sys_["targets"], f"{name}: {kind}, density {tau}, static")
+    check(got.shape == e.shape and np.abs(order(got) - order(e)).max() < 1e-5, f"{name}: {len(e)} spheres at Blender's points, radius {e[0, 3]}")
 check(np.allclose(s["density"], 2.0) and np.allclose(s["albedo"], 0.6), "density and albedo from the custom properties")
 info = scene.info()
 check(any(c["name"] == "Camera" for c in info["cameras"]) and info["triangles"] > 0, "the exporter's camera and meshes are there")
