@@ -1,5 +1,6 @@
 #include "scene/point_import.h"
 
+#include "scene/gltf_safety.h"
 #include "util/error.h"
 
 #include <algorithm>
@@ -7,7 +8,6 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 
 namespace sbv {
@@ -177,12 +177,13 @@ bool parse_number(const std::string& text, double* out) {
   return end == t.c_str() + t.size();
 }
 
-std::string read_all(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw Error({path, ""}, "cannot be opened: " + std::string(std::strerror(errno)));
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
+// The file's bytes, read as the loader reads scene files: a regular file
+// (a FIFO or device is refused without blocking) of at most `max_bytes`.
+std::string read_all(const std::string& path, uint64_t max_bytes) {
+  std::vector<unsigned char> bytes;
+  std::string why;
+  if (!read_scene_resource(path, "", true, max_bytes, &bytes, &why)) throw Error({path, ""}, "cannot be read: " + why);
+  return std::string(bytes.begin(), bytes.end());
 }
 
 // ---- CSV --------------------------------------------------------------------
@@ -195,10 +196,11 @@ std::vector<std::string> split_csv(const std::string& line) {
   return f;
 }
 
-ImportedPoints read_csv(const std::string& path, const PointDefaults& d, size_t max_points) {
+ImportedPoints read_csv(const std::string& path, const PointDefaults& d, const LoadLimits& limits) {
+  const size_t max_points = limits.max_elements;
   ImportedPoints out;
   out.format = "csv";
-  const std::string text = read_all(path);
+  const std::string text = read_all(path, limits.max_file_bytes);
   std::istringstream in(text);
   std::string line;
   size_t n = 0;
@@ -276,9 +278,10 @@ double ply_value(const unsigned char* p, int bytes, char kind, bool big) {
   }
 }
 
-ImportedPoints read_ply(const std::string& path, const PointDefaults& d, size_t max_points) {
+ImportedPoints read_ply(const std::string& path, const PointDefaults& d, const LoadLimits& limits) {
+  const size_t max_points = limits.max_elements;
   ImportedPoints out;
-  const std::string text = read_all(path);
+  const std::string text = read_all(path, limits.max_file_bytes);
   // Stage 1: the header, line by line.
   size_t pos = 0, line_no = 0;
   auto next_line = [&](std::string* line) {
@@ -404,11 +407,11 @@ ImportedPoints read_ply(const std::string& path, const PointDefaults& d, size_t 
 
 }  // namespace
 
-ImportedPoints read_points(const std::string& path, const PointDefaults& defaults, size_t max_points) {
+ImportedPoints read_points(const std::string& path, const PointDefaults& defaults, const LoadLimits& limits) {
   std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.'));
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == ".ply") return read_ply(path, defaults, max_points);
-  if (ext == ".csv") return read_csv(path, defaults, max_points);
+  if (ext == ".ply") return read_ply(path, defaults, limits);
+  if (ext == ".csv") return read_csv(path, defaults, limits);
   throw Error({path, ""}, "expected a .ply or .csv file of points");
 }
 

@@ -5,6 +5,7 @@
 // --help` and the docs read that table.
 #pragma once
 
+#include "scene/gltf_load.h"
 #include "scene/gltf_write.h"
 
 #include <string>
@@ -38,8 +39,10 @@ struct ImportedPoints {
   std::vector<std::string> ignored;    // columns read past
 };
 
-// Reads `path` (.ply or .csv, by its extension). A bad header or row is an
-// sbv::Error at the file and "line N" (ASCII) or "vertex N" (binary PLY).
-ImportedPoints read_points(const std::string& path, const PointDefaults& defaults, size_t max_points = size_t(1) << 26);
+// Reads `path` (.ply or .csv, by its extension): a regular file of at most
+// limits.max_file_bytes, at most limits.max_elements points. A bad header
+// or row is an sbv::Error at the file and "line N" (ASCII) or "vertex N"
+// (binary PLY).
+ImportedPoints read_points(const std::string& path, const PointDefaults& defaults, const LoadLimits& limits = {});
 
 }  // namespace sbv

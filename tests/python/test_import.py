@@ -155,6 +155,10 @@ bad("badascii.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\n
     "property float density\nend_header\n0 0 0 1 1\n0 0 nan? 1 1\n", "line 11: property z")
 bad("notply.ply", "plx\n", "notply.ply: line 1: expected a PLY file")
 bad("camera.csv", "x,y,z,radius,density\n0,0,0,1,1\n", "--camera: eye needs three numbers", "--camera", "eye=0,1:target=0,0,0")
+folder = os.path.join(OUT, "folder.csv")
+os.makedirs(folder, exist_ok=True)
+r, out = run_import(folder)
+check(r.returncode != 0 and "folder.csv: cannot be read" in r.stderr and not os.path.exists(out), "refused a folder: " + r.stderr.strip())
 # Control: the same file with the bad row removed imports.
 with open(os.path.join(OUT, "ok.csv"), "w") as f:
     f.write("x,y,z,radius,density\n0,0,0,1,1\n1,1,1,1,1\n")

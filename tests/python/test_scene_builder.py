@@ -90,6 +90,15 @@ if VALIDATOR:
     print(v.stdout.strip())
     check(v.returncode == 0, "the Khronos glTF-Validator passes the scenes built on a base")
 
+# A GLB base (the BIN chunk): the builder's own output, one more system.
+b = sbv.SceneBuilder(base=glb)
+b.add_particles("extra", kind="dust", positions=[[0, 3, 0]], radius=0.5, density=1.0)
+b.write(os.path.join(OUT, "glb-plus.glb"))
+plus = sbv.load(os.path.join(OUT, "glb-plus.glb"))
+names = sorted(s_["name"] for s_ in plus.particle_systems)
+check(names == ["extra", "fire", "smoke"] and np.array_equal(
+    {s_["name"]: s_ for s_ in plus.particle_systems}["smoke"]["positions"], P0.astype(np.float64)), "a GLB base keeps its systems")
+
 # ---- loads back identically, every attribute -------------------------------
 for path in (gltf, glb):
     scene = sbv.load(path)

@@ -99,7 +99,7 @@ class Import final : public Command {
     const bool gltf = a.out.size() > 5 && a.out.compare(a.out.size() - 5, 5, ".gltf") == 0;
     if (!glb && !gltf) throw Error({"", "out"}, "expected SCENE.gltf or SCENE.glb, got \"" + printable(a.out) + "\"");
     const LookAt cam = a.camera.empty() ? LookAt{} : parse_camera(a.camera);
-    const ImportedPoints pts = read_points(a.points, a.defaults, ctx.load_limits.max_elements);
+    const ImportedPoints pts = read_points(a.points, a.defaults, ctx.load_limits);
     check_particles(a.name, a.defaults.kind, a.g, pts.particles);
     GltfBuilder b = a.scene.empty() ? GltfBuilder(empty_doc()) : GltfBuilder::from_file(a.scene, ctx.load_limits);
     if (!b.doc.contains("scenes") || b.doc["scenes"].empty()) b.doc["scenes"] = nlohmann::json::array({{{"nodes", nlohmann::json::array()}}}), b.doc["scene"] = 0;
