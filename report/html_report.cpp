@@ -33,6 +33,7 @@ struct Page {
   }
 
   void header();
+  void differences();
   void gates();
   void summary();
   void plots();
@@ -70,6 +71,16 @@ void Page::header() {
 
 // The gates, failures first; a failed gate with a worst pixel links to it,
 // shown magnified (8 pixels a pixel) in the method's error and render.
+// Options that differ from those the thresholds were set for, at the top:
+// they change what the gates measure, so they come before the verdict.
+void Page::differences() {
+  if (!r.contains("run_differences") || r["run_differences"].empty()) return;
+  h += "<div class=\"warn\" id=\"run-differences\"><b>This run differs from the run its thresholds were set for</b>, so its gated "
+       "values are not comparable with the bounds' measurements:<ul>";
+  for (const auto& d : r["run_differences"]) h += "<li>" + esc(d.get<std::string>()) + "</li>";
+  h += "</ul></div>\n";
+}
+
 void Page::gates() {
   if (!r.contains("gates")) return;
   const bool pass = r.value("pass", true);
@@ -243,6 +254,7 @@ void Page::pictures() {
 std::string html_report(const nlohmann::json& r, const ImageSource& src, const std::vector<ReportSection>& sections) {
   Page page{r, src, {}};
   page.header();
+  page.differences();
   page.gates();
   page.summary();
   page.plots();

@@ -157,6 +157,7 @@ sbv_module(app
   app/validation.cpp
   app/check.cpp
   app/gates.cpp
+  app/baseline.cpp
   app/merge.cpp
   app/pareto.cpp
   app/scaling.cpp

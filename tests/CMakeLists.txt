@@ -24,7 +24,8 @@ add_executable(sbv_tests
   test_particle_schema.cpp
   test_guard.cpp
   test_certified.cpp
-  test_groups.cpp)
+  test_groups.cpp
+  test_baseline.cpp)
 # Boost.Multiprecision (headers only): the 50-digit side of the certified
 # reference's tests, in tests only.
 find_package(Boost 1.74 REQUIRED)

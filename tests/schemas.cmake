@@ -1,4 +1,5 @@
 # Every results.json sbv writes, in each mode, pareto.json, scaling.json,
+# the thresholds files sbv baseline writes (of validate and of check)
 # and every bundled thresholds file conform to the JSON Schemas in
 # report/schemas/.
 # -DSBV=... -DPY=python3 -DSRC=source dir -DOUT=scratch dir
@@ -19,7 +20,9 @@ set(runs
   "scaling|--quick|--axes|pixels,triangles|--repeats|1|--out|${OUT}/s"
   "validate|${scene}|--size|16x16|--frames|1.5:1.56:0.02|--methods|planar|--shard|1/2|--reference-cache|${OUT}/cache|--out|${OUT}/sh1"
   "validate|${scene}|--size|16x16|--frames|1.5:1.56:0.02|--methods|planar|--shard|2/2|--reference-cache|${OUT}/cache|--out|${OUT}/sh2"
-  "merge|${OUT}/sh2/results.json|${OUT}/sh1/results.json|--out|${OUT}/m")
+  "merge|${OUT}/sh2/results.json|${OUT}/sh1/results.json|--out|${OUT}/m"
+  "baseline|${OUT}/v1|--out|${OUT}/baseline-validate.json"
+  "baseline|${OUT}/c1|--out|${OUT}/baseline-check.json")
 foreach(run IN LISTS runs)
   string(REPLACE "|" ";" args "${run}")
   execute_process(COMMAND ${SBV} ${args} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
@@ -37,7 +40,7 @@ endfunction()
 file(GLOB thresholds ${SRC}/scenes/*/thresholds.json)
 conform(results.schema.json ${OUT}/v1/results.json ${OUT}/v2/results.json ${OUT}/c1/results.json ${OUT}/sh1/results.json
         ${OUT}/sh2/results.json ${OUT}/m/results.json)
-conform(thresholds.schema.json ${thresholds} ${OUT}/th.json)
+conform(thresholds.schema.json ${thresholds} ${OUT}/th.json ${OUT}/baseline-validate.json ${OUT}/baseline-check.json)
 conform(pareto.schema.json ${OUT}/p/pareto.json)
 conform(scaling.schema.json ${OUT}/s/scaling.json)
 # Negative controls: a drifted field must be caught. drifted(FILE SCHEMA

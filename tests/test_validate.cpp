@@ -495,6 +495,23 @@ TEST(Gates, RunDifferencesAreListed) {
   EXPECT_TRUE(run_differences(r, t).empty());
 }
 
+// Extra metric groups or methods change nothing that was gated; a missing
+// one does, and so does a different one (the controls).
+TEST(Gates, MoreGroupsOrMethodsThanRecordedAreNoDifference) {
+  nlohmann::json r = results_with({{"alpha", {{"max", 0.0}, {"nonfinite", 0}}}});
+  const ThresholdsFile t =
+      thresholds_text(R"({"run": {"metrics": ["pixel", "clipping"], "methods": ["planar"]}, "thresholds": []})");
+  r["options"] = {{"metrics", {"pixel", "clipping", "budget"}}, {"methods", {"spherical", "planar"}}};
+  EXPECT_TRUE(run_differences(r, t).empty());
+  r["options"]["metrics"] = {"pixel"};
+  ASSERT_EQ(run_differences(r, t).size(), 1u);
+  EXPECT_NE(run_differences(r, t)[0].find("metrics"), std::string::npos);
+  r["options"]["metrics"] = {"pixel", "clipping"};
+  r["options"]["methods"] = {"spherical"};
+  ASSERT_EQ(run_differences(r, t).size(), 1u);
+  EXPECT_NE(run_differences(r, t)[0].find("methods"), std::string::npos);
+}
+
 int sbv(const std::string& args) { return test::run_sbv(args); }
 
 TEST(Check, ReferencePassesShiftFailsRenderEndToEnd) {
@@ -520,6 +537,26 @@ TEST(Check, ReferencePassesShiftFailsRenderEndToEnd) {
   EXPECT_EQ(sbv("check " + scene + " --candidate " + dir + "/p/render.exr --thresholds " + dir + "/loose.json --junit " + dir +
                 "/junit.xml --out " + dir + "/c5"), 2);
   EXPECT_NE(read_file(dir + "/junit.xml").find("<failure"), std::string::npos);
+}
+
+// A run with more metric groups than its thresholds recorded passes (exit
+// 0); a run at another size warns (exit 1) and its report says so above
+// the gates.
+TEST(Gates, OnlyDifferencesInWhatWasGatedWarnEndToEnd) {
+  const std::string dir = test::temp_dir("run_diff");
+  const std::string scene = test::source_path("scenes/single-sphere/single-sphere.gltf");
+  write_text(dir + "/t.json", R"({"run": {"size": [32, 32], "metrics": ["pixel"]}, "thresholds": [
+    {"metric": "pixel.alpha.max", "method": "spherical-exact", "bound": 1e-3, "reason": "exact method"}]})");
+  const std::string common = "validate " + scene + " --methods spherical-exact --thresholds " + dir + "/t.json";
+  EXPECT_EQ(sbv(common + " --size 32x32 --metrics pixel,clipping,budget --out " + dir + "/more"), 0);
+  EXPECT_EQ(read_file(dir + "/more/report.html").find("run-differences"), std::string::npos);
+  // Control: another size changes what was gated.
+  EXPECT_EQ(sbv(common + " --size 24x24 --metrics pixel --out " + dir + "/size"), 1);
+  const std::string html = read_file(dir + "/size/report.html");
+  const size_t diff = html.find("id=\"run-differences\""), gates = html.find("Regression gates");
+  ASSERT_NE(diff, std::string::npos);
+  EXPECT_LT(diff, gates);
+  EXPECT_NE(html.find("size: thresholds set for [32,32]"), std::string::npos);
 }
 
 TEST(Check, BadCandidatesAreRefused) {

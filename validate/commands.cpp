@@ -16,6 +16,7 @@ std::unique_ptr<Command> make_camera();
 std::unique_ptr<Command> make_methods();
 std::unique_ptr<Command> make_stress();
 std::unique_ptr<Command> make_import();
+std::unique_ptr<Command> make_baseline();
 
 const std::vector<CommandRow>& commands() {
   static const std::vector<CommandRow> rows = {
@@ -39,6 +40,10 @@ const std::vector<CommandRow>& commands() {
        "Cost of the reference and the renderer against particle count, pixels and triangles on generated scenes: fitted exponents, "
        "peak memory; scaling.json, scaling.html, a plot per axis",
        make_scaling},
+      {"baseline",
+       "Thresholds from a run: each measured headline value a gate at the value plus a margin, the run recorded; --update keeps "
+       "hand-written gates",
+       make_baseline},
       {"camera",
        "The view as sbv renders it: matrices (OpenGL and zero-to-one), fov, near/far, pixel-centre rule; optionally the visible "
        "particles",

@@ -259,6 +259,11 @@ std::vector<std::string> run_differences(const nlohmann::json& results, const Th
   for (auto it = t.run.begin(); it != t.run.end(); ++it) {
     if (it.key() == "command") continue;
     const nlohmann::json have = opt.value(it.key(), nlohmann::json(nullptr));
+    // More metric groups or methods than the thresholds recorded change
+    // nothing that was gated: only a missing one is a difference.
+    if ((it.key() == "metrics" || it.key() == "methods") && have.is_array() && it.value().is_array() &&
+        std::all_of(it.value().begin(), it.value().end(), [&](const nlohmann::json& x) { return std::find(have.begin(), have.end(), x) != have.end(); }))
+      continue;
     if (have != it.value())
       out.push_back(it.key() + ": thresholds set for " + it.value().dump() + ", this run has " + have.dump());
   }

@@ -70,6 +70,8 @@ nlohmann::json evaluate_gates(const nlohmann::json& results, const ThresholdsFil
 
 // Options of results["options"] that differ from the thresholds' "run":
 // one line each ("size: thresholds set for [256,256], run [128,128]").
+// A run with more metric groups or methods than "run" records does not
+// differ (what was gated is unchanged); one with fewer does.
 std::vector<std::string> run_differences(const nlohmann::json& results, const ThresholdsFile& thresholds);
 
 struct GateSummary {
