@@ -71,5 +71,41 @@ TEST(Baseline, SameRunPassesWorseRendererFailsUpdateKeepsHandWritten) {
   EXPECT_EQ(test::run_sbv(run + " --particle-scale 2 --thresholds " + dir + "/t.json --out " + dir + "/d"), 0);
 }
 
+// sbv diff: a run against itself holds everything (exit 0); against a
+// worse renderer it flags regressions (exit 2) and the option that
+// differs; a wide margin lets the same pair through with a warning
+// (exit 1: the runs differ) -- the control that the margin is read.
+TEST(Diff, RunsAgainstEachOther) {
+  const std::string dir = test::temp_dir("diff");
+  const std::string scene = test::source_path("scenes/ground-clip/ground-clip.gltf");
+  const std::string run = "validate " + scene + " --size 40x40 --metrics pixel --methods spherical,planar";
+  ASSERT_EQ(test::run_sbv(run + " --out " + dir + "/a"), 0);
+  ASSERT_EQ(test::run_sbv(run + " --particle-scale 2 --out " + dir + "/b"), 0);
+  const std::string out = dir + "/d.json";
+  EXPECT_EQ(test::run_sbv("diff " + dir + "/a " + dir + "/a/results.json --format json", out), 0);
+  nlohmann::json d = nlohmann::json::parse(read(out));
+  EXPECT_EQ(d["summary"]["compared"], 2 * 4 + 3);  // 4 pixel columns per method, 3 reference bounds
+  EXPECT_EQ(d["summary"]["regressed"], 0);
+  EXPECT_EQ(test::run_sbv("diff " + dir + "/a " + dir + "/b --format json", out), 2);
+  d = nlohmann::json::parse(read(out));
+  EXPECT_GT(d["summary"]["regressed"].get<int>(), 0);
+  bool spherical_rmse = false;
+  for (const auto& r : d["rows"])
+    if (r["method"] == "spherical" && r["metric"] == "pixel.alpha.rmse") {
+      spherical_rmse = r["status"] == "regressed";
+      EXPECT_DOUBLE_EQ(r["change"].get<double>(), r["b"].get<double>() - r["a"].get<double>());
+    }
+  EXPECT_TRUE(spherical_rmse);
+  ASSERT_EQ(d["option_differences"].size(), 1u);
+  EXPECT_NE(d["option_differences"][0].get<std::string>().find("particle_scale"), std::string::npos);
+  EXPECT_EQ(test::run_sbv("diff " + dir + "/a " + dir + "/b --margin rel=1000 --format json", out), 1);
+  EXPECT_EQ(nlohmann::json::parse(read(out))["summary"]["regressed"], 0);
+  // The markdown table for a pull request: a header and a flagged row.
+  EXPECT_EQ(test::run_sbv("diff " + dir + "/a " + dir + "/b --format markdown", out), 2);
+  const std::string md = read(out);
+  EXPECT_EQ(md.rfind("| method | metric |", 0), 0u) << md;
+  EXPECT_NE(md.find("**regressed**"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace sbv

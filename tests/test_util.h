@@ -56,13 +56,14 @@ inline void sbv_child_environment() {
 }
 
 // Runs the sbv binary with `args` (output discarded); returns its exit code.
-inline int run_sbv(const std::string& args) {
+// `stdout_to`: a file for its standard output (else it is discarded).
+inline int run_sbv(const std::string& args, const std::string& stdout_to = "") {
 #if defined(__SANITIZE_ADDRESS__)
   const std::string env = "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0 ";
 #else
   const std::string env;
 #endif
-  const std::string cmd = env + std::string(SBV_BINARY) + " " + args + " > /dev/null 2>&1";
+  const std::string cmd = env + std::string(SBV_BINARY) + " " + args + " > " + (stdout_to.empty() ? "/dev/null" : stdout_to) + " 2>/dev/null";
   const int rc = std::system(cmd.c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }

@@ -17,6 +17,7 @@ std::unique_ptr<Command> make_methods();
 std::unique_ptr<Command> make_stress();
 std::unique_ptr<Command> make_import();
 std::unique_ptr<Command> make_baseline();
+std::unique_ptr<Command> make_diff();
 
 const std::vector<CommandRow>& commands() {
   static const std::vector<CommandRow> rows = {
@@ -44,6 +45,8 @@ const std::vector<CommandRow>& commands() {
        "Thresholds from a run: each measured headline value a gate at the value plus a margin, the run recorded; --update keeps "
        "hand-written gates",
        make_baseline},
+      {"diff", "Compare two runs' results.json: each headline value of A and B, regressions beyond a margin flagged (exit 2)",
+       make_diff},
       {"camera",
        "The view as sbv renders it: matrices (OpenGL and zero-to-one), fov, near/far, pixel-centre rule; optionally the visible "
        "particles",

@@ -103,11 +103,9 @@ std::string shown(double v) {
 
 }  // namespace
 
-nlohmann::json make_baseline(const nlohmann::json& results, const BaselineMargin& margin, const std::string& date,
-                             const nlohmann::json& previous) {
+std::vector<HeadlineValue> headline_values(const nlohmann::json& results) {
   if (!results.contains("results") || !results["results"].is_object())
     throw Error({"", "results"}, "expected a results.json of sbv validate or sbv check (no \"results\" object)");
-  // Stage 1: the worst value of each candidate, as its gate would read it.
   ThresholdsFile probe;
   const std::vector<Candidate> cands = candidates(results);
   for (const Candidate& c : cands) {
@@ -117,7 +115,54 @@ nlohmann::json make_baseline(const nlohmann::json& results, const BaselineMargin
     t.optional = true, t.reason = "probe";
     probe.thresholds.push_back(t);
   }
+  // One gate entry per threshold (each names its method).
   const nlohmann::json measured = evaluate_gates(results, probe);
+  std::vector<HeadlineValue> out;
+  for (size_t i = 0; i < measured.size() && i < cands.size(); ++i) {
+    const nlohmann::json& g = measured[i];
+    if (!g.contains("value") || !g["value"].is_number() || !std::isfinite(g["value"].get<double>())) continue;
+    out.push_back({cands[i].metric, cands[i].method, cands[i].higher_is_better, g["value"].get<double>()});
+  }
+  return out;
+}
+
+nlohmann::json diff_results(const nlohmann::json& a, const nlohmann::json& b, const BaselineMargin& margin) {
+  const std::vector<HeadlineValue> va = headline_values(a), vb = headline_values(b);
+  nlohmann::json rows = nlohmann::json::array(), only = nlohmann::json::array();
+  int regressed = 0, improved = 0;
+  for (const HeadlineValue& x : va) {
+    const auto y = std::find_if(vb.begin(), vb.end(), [&](const HeadlineValue& v) { return v.metric == x.metric && v.method == x.method; });
+    if (y == vb.end()) {
+      only.push_back({{"metric", x.metric}, {"method", x.method}, {"in", "a"}});
+      continue;
+    }
+    const bool up = x.higher_is_better;
+    const bool worse = up ? y->value < margin_bound(x.value, true, margin) : y->value > margin_bound(x.value, false, margin);
+    const bool better = up ? x.value < margin_bound(y->value, true, margin) : x.value > margin_bound(y->value, false, margin);
+    const char* status = worse ? "regressed" : better ? "improved" : "held";
+    regressed += worse, improved += better && !worse;
+    rows.push_back({{"metric", x.metric}, {"method", x.method}, {"a", x.value}, {"b", y->value}, {"change", y->value - x.value},
+                    {"higher_is_better", up}, {"status", status}});
+  }
+  for (const HeadlineValue& y : vb)
+    if (std::none_of(va.begin(), va.end(), [&](const HeadlineValue& v) { return v.metric == y.metric && v.method == y.method; }))
+      only.push_back({{"metric", y.metric}, {"method", y.method}, {"in", "b"}});
+  // The options that differ: the values are not measured the same way.
+  nlohmann::json differs = nlohmann::json::array();
+  const nlohmann::json oa = a.value("options", nlohmann::json::object()), ob = b.value("options", nlohmann::json::object());
+  for (auto it = oa.begin(); it != oa.end(); ++it)
+    if (ob.value(it.key(), nlohmann::json(nullptr)) != it.value())
+      differs.push_back(it.key() + ": a has " + it.value().dump() + ", b has " + ob.value(it.key(), nlohmann::json(nullptr)).dump());
+  for (auto it = ob.begin(); it != ob.end(); ++it)
+    if (!oa.contains(it.key())) differs.push_back(it.key() + ": a has null, b has " + it.value().dump());
+  return {{"rows", rows}, {"only_in_one", only}, {"option_differences", differs},
+          {"summary", {{"compared", rows.size()}, {"regressed", regressed}, {"improved", improved}}}};
+}
+
+nlohmann::json make_baseline(const nlohmann::json& results, const BaselineMargin& margin, const std::string& date,
+                             const nlohmann::json& previous) {
+  // Stage 1: the worst value of each headline metric, as its gate reads it.
+  const std::vector<HeadlineValue> measured = headline_values(results);
   // Stage 2: the hand-written gates an update keeps.
   nlohmann::json kept = nlohmann::json::array();
   std::set<std::pair<std::string, std::string>> covered;
@@ -130,13 +175,9 @@ nlohmann::json make_baseline(const nlohmann::json& results, const BaselineMargin
   // Stage 3: one gate per measured, finite value not covered by hand.
   nlohmann::json gates = kept;
   const std::string build = provenance_build(results);
-  for (size_t i = 0; i < measured.size(); ++i) {
-    const nlohmann::json& g = measured[i];
-    if (!g.contains("value") || !g["value"].is_number()) continue;  // not computed, or NaN
-    const Candidate& c = cands[i < cands.size() ? i : 0];
+  for (const HeadlineValue& c : measured) {
     if (covered.count({c.metric, c.method}) || covered.count({c.metric, "*"})) continue;
-    const double v = g["value"].get<double>();
-    if (!std::isfinite(v)) continue;
+    const double v = c.value;
     nlohmann::json t = {{"metric", c.metric}, {"method", c.method}, {"bound", readable(margin_bound(v, c.higher_is_better, margin), c.higher_is_better)},
                         {"reason", std::string(baseline_reason_prefix()) + build + " on " + date + ": measured " + shown(v)}};
     if (c.higher_is_better) t["kind"] = "min";

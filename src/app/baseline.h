@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <vector>
 
 namespace sbv {
 
@@ -22,6 +23,23 @@ struct BaselineMargin {
 };
 BaselineMargin parse_margin(const std::string& text);  // throws sbv::Error at --margin
 double margin_bound(double value, bool higher_is_better, const BaselineMargin& m);
+
+// A run's headline values: each metric group's console columns per
+// method, and the reference's certified bounds, at their worst frame (as
+// a gate reads them); not computed or non-finite values are left out.
+struct HeadlineValue {
+  std::string metric, method;
+  bool higher_is_better = false;
+  double value = 0.0;
+};
+std::vector<HeadlineValue> headline_values(const nlohmann::json& results);
+
+// Two runs compared (`sbv diff A B`): for each headline value both
+// measured, A's and B's value and whether B regressed (worse than A
+// beyond `margin`, as a baseline of A would bound it), improved (A worse
+// than B beyond it) or held; values only one run has are listed, and the
+// options that differ. Rows: metric, method, a, b, change, status.
+nlohmann::json diff_results(const nlohmann::json& a, const nlohmann::json& b, const BaselineMargin& margin);
 
 // The reason every generated gate carries starts with this; an update
 // replaces exactly those gates.
