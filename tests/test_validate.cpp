@@ -559,6 +559,52 @@ TEST(Gates, OnlyDifferencesInWhatWasGatedWarnEndToEnd) {
   EXPECT_NE(html.find("size: thresholds set for [32,32]"), std::string::npos);
 }
 
+// --gate: each kind of the grammar parses into the gate a file would
+// hold, and what a file would refuse is refused, at --gate.
+TEST(Gates, CommandLineGates) {
+  const GateCatalog cat = validate_gate_catalog();
+  const Threshold mx = parse_gate("spherical:pixel.alpha.rmse<=0.02", cat);
+  EXPECT_EQ(mx.method, "spherical");
+  EXPECT_EQ(mx.metric, "pixel.alpha.rmse");
+  EXPECT_EQ(mx.kind, "max");
+  EXPECT_EQ(mx.bound, 0.02);
+  EXPECT_EQ(mx.reason, "--gate spherical:pixel.alpha.rmse<=0.02");
+  const Threshold mn = parse_gate("pixel.radiance.psnr>=30", cat);
+  EXPECT_EQ(mn.kind, "min");
+  EXPECT_EQ(mn.method, "*");
+  const Threshold fr = parse_gate("planar:pixel.alpha>0.05<=1.5%", cat);
+  EXPECT_EQ(fr.kind, "fraction");
+  EXPECT_EQ(fr.above, 0.05);
+  EXPECT_EQ(fr.bound, 1.5);
+  EXPECT_EQ(fr.per, "percent");
+  const Threshold px = parse_gate("pixel.tau>0.1<=12px", cat);
+  EXPECT_EQ(px.per, "pixels");
+  EXPECT_EQ(px.bound, 12);
+  for (const char* bad : {"pixel.alpha.rmse", "pixel.alpha.rmse<=x", "pixel.alpha.nope<=1", "nomethod:pixel.alpha.rmse<=1",
+                          "pixel.alpha>0.1<=5", "pixel.alpha>0.1>=5%", "pixel.alpha>0.1<=150%", "pixel.alpha.rmse<=inf"}) {
+    try {
+      parse_gate(bad, cat);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.where().path, "gate") << bad;
+    }
+  }
+}
+
+// --gate composes with a thresholds file: both files' and the command
+// line's gates are evaluated; a failing quick gate fails the run (exit 2).
+TEST(Gates, CommandLineGatesComposeWithAFile) {
+  const std::string dir = test::temp_dir("quick_gates");
+  const std::string scene = test::source_path("scenes/ground-clip/ground-clip.gltf");
+  write_text(dir + "/t.json", R"({"thresholds": [{"metric": "pixel.alpha.max", "method": "spherical-exact", "bound": 1e-3, "reason": "exact"}]})");
+  const std::string run = "validate " + scene + " --size 32x32 --metrics pixel --methods spherical-exact,planar --thresholds " + dir + "/t.json";
+  EXPECT_EQ(sbv(run + " --gate 'spherical-exact:pixel.alpha.rmse<=1e-4' --gate 'pixel.alpha>0.5<=100%' --out " + dir + "/ok"), 0);
+  const nlohmann::json ok = nlohmann::json::parse(read_file(dir + "/ok/results.json"));
+  EXPECT_EQ(ok["gates"].size(), 1u + 1u + 2u);  // the file's, one for spherical-exact, one per method
+  // Control: planar's clipping seam fails a tight fraction gate.
+  EXPECT_EQ(sbv(run + " --gate 'planar:pixel.alpha>0.05<=1%' --out " + dir + "/fail"), 2);
+}
+
 TEST(Check, BadCandidatesAreRefused) {
   const std::string dir = test::temp_dir("check_bad");
   const std::string scene = test::source_path("scenes/duck-smoke/duck-smoke.gltf");

@@ -215,6 +215,19 @@ ThresholdsFile thresholds_of(const std::string& path, const GateCatalog& catalog
   return path.empty() ? ThresholdsFile{} : load_thresholds(path, catalog);
 }
 
+void add_gate_option(CLI::App& cmd, std::vector<std::string>* gates) {
+  cmd.add_option("--gate", *gates,
+                 "A gate on the command line, added to the thresholds file's (repeatable): [METHOD:]METRIC<=BOUND, "
+                 "[METHOD:]METRIC>=BOUND, or [METHOD:]STAT>EPS<=P% / <=Npx (at most P percent / N pixels above EPS); "
+                 "e.g. spherical:pixel.alpha.rmse<=0.02, pixel.alpha>0.05<=1%")
+      ->take_all();
+}
+
+ThresholdsFile with_gates(ThresholdsFile t, const std::vector<std::string>& gates, const GateCatalog& catalog) {
+  for (const std::string& g : gates) t.thresholds.push_back(parse_gate(g, catalog));
+  return t;
+}
+
 Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsFile& thresholds, const std::string& out,
                    const std::string& shown, const ReportArgs& report) {
   const std::string& junit = report.junit;

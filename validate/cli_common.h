@@ -112,6 +112,10 @@ void write_method_images(const std::string& dir, const ChannelImage& render, Cha
 // A thresholds file checked against what the run can gate on, before any
 // work; no file: no gates.
 ThresholdsFile thresholds_of(const std::string& path, const GateCatalog& catalog);
+// --gate (repeatable): quick gates on the command line, added to the
+// thresholds file's (parse_gate).
+void add_gate_option(CLI::App& cmd, std::vector<std::string>* gates);
+ThresholdsFile with_gates(ThresholdsFile t, const std::vector<std::string>& gates, const GateCatalog& catalog);
 
 // How a gated run reports: --junit, --embed, --json.
 struct ReportArgs {

@@ -120,6 +120,46 @@ ThresholdsFile load_thresholds(const std::string& path, const GateCatalog& cat) 
   return out;
 }
 
+Threshold parse_gate(const std::string& text, const GateCatalog& cat) {
+  auto fail = [&](const std::string& why) -> Error {
+    return Error({"", "gate"}, "\"" + printable(text) + "\": " + why +
+                                   " (expected [METHOD:]METRIC<=BOUND, [METHOD:]METRIC>=BOUND or [METHOD:]STAT>EPS<=BOUND% / <=Npx)");
+  };
+  auto number = [&](const std::string& s, const char* what) {
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v)) throw fail(std::string(what) + " \"" + printable(s) + "\" is not a finite number");
+    return v;
+  };
+  nlohmann::json t = {{"reason", "--gate " + text}};
+  std::string rest = text;
+  const size_t colon = rest.find(':');
+  if (colon != std::string::npos) t["method"] = rest.substr(0, colon), rest = rest.substr(colon + 1);
+  const size_t le = rest.find("<="), ge = rest.find(">=");
+  if (le == std::string::npos && ge == std::string::npos) throw fail("no <= or >=");
+  const size_t op = le != std::string::npos ? le : ge;
+  std::string lhs = rest.substr(0, op), bound = rest.substr(op + 2);
+  const size_t gt = lhs.find('>');
+  if (gt != std::string::npos) {  // a fraction: STAT>EPS<=BOUND
+    if (ge != std::string::npos && le == std::string::npos) throw fail("a fraction gate bounds the share from above: use <=");
+    t["kind"] = "fraction";
+    t["above"] = number(lhs.substr(gt + 1), "the error threshold");
+    lhs = lhs.substr(0, gt);
+    if (bound.size() > 2 && bound.compare(bound.size() - 2, 2, "px") == 0) t["per"] = "pixels", bound.pop_back(), bound.pop_back();
+    else if (!bound.empty() && bound.back() == '%') bound.pop_back();
+    else throw fail("a fraction's bound ends in % (of the pixels) or px (pixels)");
+  } else if (op == ge) {
+    t["kind"] = "min";
+  }
+  t["metric"] = lhs;
+  t["bound"] = number(bound, "the bound");
+  try {
+    return parse_threshold(t, "", "", cat);
+  } catch (const Error& e) {
+    throw fail(e.detail());
+  }
+}
+
 std::map<std::string, std::set<double>> fraction_requests(const ThresholdsFile& t) {
   std::map<std::string, std::set<double>> r;
   for (const Threshold& th : t.thresholds)

@@ -56,6 +56,13 @@ struct ThresholdsFile {
 // pointer of the bad field, before any rendering.
 ThresholdsFile load_thresholds(const std::string& path, const GateCatalog& catalog);
 
+// A gate from the command line (`--gate`, idiff's -fail / -failpercent in
+// one grammar): "[METHOD:]METRIC<=BOUND" (kind max), "[METHOD:]METRIC>=BOUND"
+// (min), "[METHOD:]STAT>EPS<=BOUND%" or "…<=Npx" (fraction: at most BOUND
+// percent, or N pixels, above EPS). Checked as a file's gate is; its
+// reason is "--gate TEXT". Throws sbv::Error at --gate.
+Threshold parse_gate(const std::string& text, const GateCatalog& catalog);
+
 // The per-pixel error thresholds the fraction gates need: statistic path
 // ("pixel.alpha") -> epsilons, for the metrics to count.
 std::map<std::string, std::set<double>> fraction_requests(const ThresholdsFile& t);

@@ -16,6 +16,7 @@ struct Args {
   std::string candidate;
   std::string frames;
   std::string thresholds;
+  std::vector<std::string> gates;  // --gate
   std::string out;
   ReportArgs report;
   bool flip_y = false;
@@ -43,6 +44,7 @@ class Check final : public Command {
     cmd.add_option("--spp", a.spp, "Reference samples per pixel: N x N stratified (default 1: the pixel centre)");
     cmd.add_flag("--radiance", a.radiance, "Also check R G B (they can only match sbv's own shading model; off by default)");
     cmd.add_option("--thresholds", a.thresholds, "Thresholds file (default bounds: README)");
+    add_gate_option(cmd, &a.gates);
     cmd.add_option("--junit", a.report.junit, "Also write the gates as JUnit XML to this file");
     cmd.add_flag("--embed", a.report.embed, "report.html with its images inlined: one self-contained file");
     cmd.add_option("--out", a.out, "Output folder (created if missing)")->required();
@@ -50,7 +52,8 @@ class Check final : public Command {
   Outputs outputs() const override { return {a.out, {a.view.scene, a.candidate, a.thresholds}, {{"--junit", a.report.junit}}}; }
   Outcome run(const Context& ctx, const std::string& out) override {
     const sbv::ThresholdsFile thresholds =
-        a.thresholds.empty() ? sbv::default_check_thresholds(a.radiance) : thresholds_of(a.thresholds, sbv::check_gate_catalog());
+        with_gates(a.thresholds.empty() ? sbv::default_check_thresholds(a.radiance) : thresholds_of(a.thresholds, sbv::check_gate_catalog()),
+                   a.gates, sbv::check_gate_catalog());
     sbv::CheckOptions co;
     co.fraction = sbv::fraction_requests(thresholds);
     co.radiance = a.radiance;

@@ -16,6 +16,7 @@ namespace {
 struct Args {
   std::vector<std::string> inputs;
   std::string thresholds;
+  std::vector<std::string> gates;  // --gate
   std::string out;
   ReportArgs report;
 };
@@ -27,6 +28,7 @@ class Merge final : public Command {
         ->required()
         ->check(CLI::ExistingFile);
     cmd.add_option("--thresholds", a.thresholds, "Thresholds file (JSON, README: Thresholds), evaluated on the merged results");
+    add_gate_option(cmd, &a.gates);
     cmd.add_option("--junit", a.report.junit, "Also write the gates as JUnit XML to this file");
     cmd.add_flag("--embed", a.report.embed, "report.html with its images inlined: one self-contained file");
     cmd.add_flag("--json", a.report.json, "Print a JSON summary on stdout");
@@ -38,7 +40,7 @@ class Merge final : public Command {
     return {a.out, inputs, {{"--junit", a.report.junit}}};
   }
   Outcome run(const Context& ctx, const std::string& out) override {
-    const sbv::ThresholdsFile thresholds = thresholds_of(a.thresholds, sbv::validate_gate_catalog());
+    const sbv::ThresholdsFile thresholds = with_gates(thresholds_of(a.thresholds, sbv::validate_gate_catalog()), a.gates, sbv::validate_gate_catalog());
     std::vector<sbv::ShardFile> shards;
     for (const std::string& p : a.inputs) shards.push_back(sbv::read_shard(p));
     nlohmann::json merged = sbv::merge_shards(shards);

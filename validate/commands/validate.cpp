@@ -16,6 +16,7 @@ struct Args {
   std::string frames;
   std::string methods;
   std::string thresholds;
+  std::vector<std::string> gates;  // --gate
   std::string metrics;
   std::string density = "article";
   SplatSettings splat;  // particle scale, storage, upsampling, fade
@@ -35,6 +36,7 @@ class Validate final : public Command {
     cmd.add_option("--methods", a.methods, "Comma-separated methods (default all): " + sbv::splat_method_names());
     cmd.add_option("--thresholds", a.thresholds,
                    "Thresholds file (JSON, README: Thresholds); exit 2 if a bound is exceeded, 1 if only a warning bound is");
+    add_gate_option(cmd, &a.gates);
     cmd.add_option("--metrics", a.metrics, "Comma-separated metric groups (default all): " + sbv::metric_group_names());
     cmd.add_option("--density", a.density, "Reference density model (default article): " + density_help());
     add_splat_options(cmd, &a.splat);
@@ -56,7 +58,7 @@ class Validate final : public Command {
   }
   Outputs outputs() const override { return {a.out, {a.view.scene, a.thresholds, a.reference_cache}, {{"--junit", a.report.junit}}}; }
   Outcome run(const Context& ctx, const std::string& out) override {
-    const sbv::ThresholdsFile thresholds = thresholds_of(a.thresholds, sbv::validate_gate_catalog());
+    const sbv::ThresholdsFile thresholds = with_gates(thresholds_of(a.thresholds, sbv::validate_gate_catalog()), a.gates, sbv::validate_gate_catalog());
     sbv::ValidateOptions vo = options(thresholds);
     const sbv::Scene scene = sbv::load_gltf(a.view.scene, ctx.load_limits);
     const ResolvedView rv = resolve_view(scene, a.view);
