@@ -158,6 +158,7 @@ sbv_module(app
   app/check.cpp
   app/gates.cpp
   app/baseline.cpp
+  app/summary.cpp
   app/merge.cpp
   app/pareto.cpp
   app/scaling.cpp

@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <fcntl.h>
 #include <sys/resource.h>
@@ -603,6 +604,48 @@ TEST(Gates, CommandLineGatesComposeWithAFile) {
   EXPECT_EQ(ok["gates"].size(), 1u + 1u + 2u);  // the file's, one for spherical-exact, one per method
   // Control: planar's clipping seam fails a tight fraction gate.
   EXPECT_EQ(sbv(run + " --gate 'planar:pixel.alpha>0.05<=1%' --out " + dir + "/fail"), 2);
+}
+
+// --summary and --csv: the markdown verdict names the failed gate first;
+// each CSV row's value reads back as the results.json's, bit for bit. The
+// control: a passing run's summary says pass and has no failed row.
+TEST(Gates, MarkdownSummaryAndCsvOfEveryGate) {
+  const std::string dir = test::temp_dir("summary");
+  const std::string scene = test::source_path("scenes/ground-clip/ground-clip.gltf");
+  const std::string run = "validate " + scene + " --size 32x32 --metrics pixel --methods spherical,planar --gate 'pixel.alpha>0.05<=5%'"
+                          " --gate 'spherical:pixel.radiance.psnr>=20'";
+  EXPECT_EQ(sbv(run + " --summary " + dir + "/s.md --csv " + dir + "/s.csv --out " + dir + "/a"), 2);
+  const nlohmann::json r = nlohmann::json::parse(read_file(dir + "/a/results.json"));
+  const std::string md = read_file(dir + "/s.md");
+  EXPECT_EQ(md.rfind("### sbv: **FAIL**", 0), 0u) << md;
+  const size_t first_row = md.find("| **FAIL** | planar | `pixel.alpha` |");
+  EXPECT_NE(first_row, std::string::npos) << md;
+  EXPECT_LT(first_row, md.find("| ok |"));
+  std::istringstream csv(read_file(dir + "/s.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "scene,method,metric,kind,bound,warn,value,status,worst_time,worst_x,worst_y,reason");
+  size_t rows = 0;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    ASSERT_GE(f.size(), 12u) << line;
+    bool found = false;
+    for (const auto& g : r["gates"])
+      if (g["method"] == f[1] && g["metric"] == f[2]) {
+        found = true;
+        EXPECT_EQ(std::strtod(f[6].c_str(), nullptr), g["value"].get<double>()) << line;
+      }
+    EXPECT_TRUE(found) << line;
+    ++rows;
+  }
+  EXPECT_EQ(rows, r["gates"].size());
+  EXPECT_EQ(sbv("validate " + scene + " --size 32x32 --metrics pixel --methods spherical --gate 'pixel.alpha>0.05<=50%' --summary " + dir +
+                "/p.md --out " + dir + "/b"), 0);
+  const std::string pass = read_file(dir + "/p.md");
+  EXPECT_EQ(pass.rfind("### sbv: pass", 0), 0u) << pass;
+  EXPECT_EQ(pass.find("**FAIL**"), std::string::npos);
 }
 
 TEST(Check, BadCandidatesAreRefused) {

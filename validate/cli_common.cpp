@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "app/check.h"
+#include "app/summary.h"
 #include "app/validation.h"
 #include "html_report.h"
 #include "util/html.h"
@@ -215,6 +216,17 @@ ThresholdsFile thresholds_of(const std::string& path, const GateCatalog& catalog
   return path.empty() ? ThresholdsFile{} : load_thresholds(path, catalog);
 }
 
+void add_report_files(CLI::App& cmd, ReportArgs* report) {
+  cmd.add_option("--junit", report->junit, "Also write the gates as JUnit XML to this file");
+  cmd.add_option("--summary", report->summary,
+                 "Also write the verdict and the gates as markdown to this file (GitHub's $GITHUB_STEP_SUMMARY, a pull-request comment)");
+  cmd.add_option("--csv", report->csv, "Also write every gated value as CSV to this file (full precision, worst frame and pixel)");
+}
+
+std::vector<std::pair<std::string, std::string>> report_files(const ReportArgs& report) {
+  return {{"--junit", report.junit}, {"--summary", report.summary}, {"--csv", report.csv}};
+}
+
 void add_gate_option(CLI::App& cmd, std::vector<std::string>* gates) {
   cmd.add_option("--gate", *gates,
                  "A gate on the command line, added to the thresholds file's (repeatable): [METHOD:]METRIC<=BOUND, "
@@ -243,10 +255,10 @@ Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsF
     if (st != "failed" && st != "warned") continue;
     std::fprintf(
         text, "%s  %s  %s = %s, bound %s %s (%s)%s%s\n", st == "failed" ? "FAIL" : "WARN", g["method"].get<std::string>().c_str(),
-        g["metric"].get<std::string>().c_str(), g.value("value", nlohmann::json(nullptr)).dump().c_str(),
-        g["kind"] == "min" ? ">=" : "<=", (st == "warned" && g.contains("warn") ? g["warn"] : g["bound"]).dump().c_str(),
+        g["metric"].get<std::string>().c_str(), short_number(g.value("value", nlohmann::json(nullptr))).c_str(),
+        g["kind"] == "min" ? ">=" : "<=", short_number(st == "warned" && g.contains("warn") ? g["warn"] : g["bound"]).c_str(),
         g["reason"].get<std::string>().c_str(), g.contains("why") ? ("; " + g["why"].get<std::string>()).c_str() : "",
-        g.contains("worst") ? ("; worst at t = " + g["worst"]["time"].dump() + ", pixel " + g["worst"]["pixel"].dump()).c_str() : "");
+        g.contains("worst") ? ("; worst at t = " + short_number(g["worst"]["time"], 6) + ", pixel " + g["worst"]["pixel"].dump()).c_str() : "");
   }
   for (const std::string& d : diffs) std::fprintf(text, "WARN  run differs from the thresholds' run: %s\n", d.c_str());
   // --embed: every image inlined as a data: URI, one file to mail or attach.
@@ -254,6 +266,8 @@ Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsF
   if (embed) src = [&out](const std::string& rel) { return "data:image/png;base64," + html::base64(read_file(out + "/" + rel)); };
   write_file_atomic(out + "/report.html", html_report(results, src, report_sections()));
   if (!junit.empty()) write_file_atomic(junit, junit_xml(results["gates"], diffs, "sbv"));
+  if (!report.summary.empty()) write_file_atomic(report.summary, gates_markdown(results));
+  if (!report.csv.empty()) write_file_atomic(report.csv, gates_csv(results));
   write_file_atomic(out + "/results.json", results.dump(1) + "\n");
   std::fprintf(text, "%zu gates: %d held, %d failed, %d warned, %d skipped; wrote %s/results.json and %s/report.html\n",
                results["gates"].size(), sum.held, sum.failed, sum.warned, sum.skipped, shown.c_str(), shown.c_str());
@@ -289,6 +303,11 @@ void print_summary(const nlohmann::json& results, const std::vector<SplatMethod>
     }
     std::fprintf(text, "\n");
   }
+  // The per-frame columns show one frame: say which.
+  const size_t frames = results.value("times", nlohmann::json::array()).size();
+  if (frames > 1)
+    std::fprintf(text, "(per-frame columns: the first frame, t = %s, of %zu; results.json and the gates have every frame)\n",
+                 short_number(results["times"][0], 6).c_str(), frames);
 }
 
 }  // namespace sbv::cli

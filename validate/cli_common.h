@@ -117,14 +117,20 @@ ThresholdsFile thresholds_of(const std::string& path, const GateCatalog& catalog
 void add_gate_option(CLI::App& cmd, std::vector<std::string>* gates);
 ThresholdsFile with_gates(ThresholdsFile t, const std::vector<std::string>& gates, const GateCatalog& catalog);
 
-// How a gated run reports: --junit, --embed, --json.
+// How a gated run reports: --junit, --summary, --csv, --embed, --json.
 struct ReportArgs {
   std::string junit;
+  std::string summary;  // markdown
+  std::string csv;
   bool embed = false;
   bool json = false;
 };
+// --junit, --summary and --csv: the gates for CI tools, as files beside
+// the output folder; report_files() lists them for Outputs::files.
+void add_report_files(CLI::App& cmd, ReportArgs* report);
+std::vector<std::pair<std::string, std::string>> report_files(const ReportArgs& report);
 // Writes results.json (last, atomically), report.html and, with --junit,
-// JUnit XML; prints failures, warnings and the gate summary. failure if a
+// --summary or --csv, those files; prints failures, warnings and the gate summary. failure if a
 // gate failed; warning if one warned or the run differs from the one the
 // thresholds were set for.
 Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsFile& thresholds, const std::string& out,

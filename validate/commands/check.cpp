@@ -45,11 +45,11 @@ class Check final : public Command {
     cmd.add_flag("--radiance", a.radiance, "Also check R G B (they can only match sbv's own shading model; off by default)");
     cmd.add_option("--thresholds", a.thresholds, "Thresholds file (default bounds: README)");
     add_gate_option(cmd, &a.gates);
-    cmd.add_option("--junit", a.report.junit, "Also write the gates as JUnit XML to this file");
+    add_report_files(cmd, &a.report);
     cmd.add_flag("--embed", a.report.embed, "report.html with its images inlined: one self-contained file");
     cmd.add_option("--out", a.out, "Output folder (created if missing)")->required();
   }
-  Outputs outputs() const override { return {a.out, {a.view.scene, a.candidate, a.thresholds}, {{"--junit", a.report.junit}}}; }
+  Outputs outputs() const override { return {a.out, {a.view.scene, a.candidate, a.thresholds}, report_files(a.report)}; }
   Outcome run(const Context& ctx, const std::string& out) override {
     const sbv::ThresholdsFile thresholds =
         with_gates(a.thresholds.empty() ? sbv::default_check_thresholds(a.radiance) : thresholds_of(a.thresholds, sbv::check_gate_catalog()),

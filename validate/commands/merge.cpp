@@ -29,7 +29,7 @@ class Merge final : public Command {
         ->check(CLI::ExistingFile);
     cmd.add_option("--thresholds", a.thresholds, "Thresholds file (JSON, README: Thresholds), evaluated on the merged results");
     add_gate_option(cmd, &a.gates);
-    cmd.add_option("--junit", a.report.junit, "Also write the gates as JUnit XML to this file");
+    add_report_files(cmd, &a.report);
     cmd.add_flag("--embed", a.report.embed, "report.html with its images inlined: one self-contained file");
     cmd.add_flag("--json", a.report.json, "Print a JSON summary on stdout");
     cmd.add_option("--out", a.out, "Output folder (created if missing)")->required();
@@ -37,7 +37,7 @@ class Merge final : public Command {
   Outputs outputs() const override {
     std::vector<std::string> inputs = a.inputs;
     inputs.push_back(a.thresholds);
-    return {a.out, inputs, {{"--junit", a.report.junit}}};
+    return {a.out, inputs, report_files(a.report)};
   }
   Outcome run(const Context& ctx, const std::string& out) override {
     const sbv::ThresholdsFile thresholds = with_gates(thresholds_of(a.thresholds, sbv::validate_gate_catalog()), a.gates, sbv::validate_gate_catalog());

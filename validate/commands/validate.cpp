@@ -51,12 +51,12 @@ class Validate final : public Command {
     cmd.add_option("--reference-cache", a.reference_cache,
                    "Folder of exact reference frames shared between runs and jobs: a frame found there is read, one missing is "
                    "rendered and added (keyed by scene content, camera, time, size, density, sbv version)");
-    cmd.add_option("--junit", a.report.junit, "Also write the gates as JUnit XML to this file");
+    add_report_files(cmd, &a.report);
     cmd.add_flag("--embed", a.report.embed, "report.html with its images inlined: one self-contained file");
     cmd.add_flag("--json", a.report.json, "Print a JSON summary on stdout (outputs, gate summary, shard, reference cache hits and misses)");
     cmd.add_option("--out", a.out, "Output folder (created if missing)")->required();
   }
-  Outputs outputs() const override { return {a.out, {a.view.scene, a.thresholds, a.reference_cache}, {{"--junit", a.report.junit}}}; }
+  Outputs outputs() const override { return {a.out, {a.view.scene, a.thresholds, a.reference_cache}, report_files(a.report)}; }
   Outcome run(const Context& ctx, const std::string& out) override {
     const sbv::ThresholdsFile thresholds = with_gates(thresholds_of(a.thresholds, sbv::validate_gate_catalog()), a.gates, sbv::validate_gate_catalog());
     sbv::ValidateOptions vo = options(thresholds);
