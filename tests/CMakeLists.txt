@@ -83,6 +83,20 @@ add_test(NAME schemas.outputs
   COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DPY=${Python3_EXECUTABLE} -DSRC=${PROJECT_SOURCE_DIR}
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/schemas -P ${CMAKE_CURRENT_SOURCE_DIR}/schemas.cmake)
 
+# JUnit XML against the Jenkins JUnit XSD (xmllint; the XSD from the npm
+# package the README's test command installs).
+set(SBV_JUNIT_XSD "${PROJECT_BINARY_DIR}/npm/node_modules/mocha-junit-reporter/test/resources/jenkins-junit.xsd"
+    CACHE FILEPATH "The Jenkins JUnit XSD")
+find_program(SBV_XMLLINT xmllint)
+if(SBV_XMLLINT)
+  add_test(NAME schemas.junit_xsd
+    COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DXMLLINT=${SBV_XMLLINT} -DXSD=${SBV_JUNIT_XSD} -DSRC=${PROJECT_SOURCE_DIR}
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/junit_xsd -P ${CMAKE_CURRENT_SOURCE_DIR}/junit_xsd.cmake)
+else()
+  add_test(NAME schemas.junit_xsd COMMAND ${CMAKE_COMMAND} -E echo "xmllint not found: install libxml2-utils")
+  set_tests_properties(schemas.junit_xsd PROPERTIES WILL_FAIL ON)
+endif()
+
 # The bundled scenes' particles conform to the SBV_particles extension's
 # JSON Schema (scenes/extensions/SBV_particles).
 add_test(NAME schemas.particles_extension

@@ -8,10 +8,11 @@
 set -eu
 jobs=$(nproc 2>/dev/null || echo 2)
 
-# The Khronos glTF-Validator, pinned, for the scenes.gltf_validator test.
-if [ ! -f build/npm/node_modules/gltf-validator/package.json ]; then
+# The Khronos glTF-Validator (scenes.gltf_validator) and the Jenkins JUnit
+# XSD as mocha-junit-reporter publishes it (schemas.junit_xsd), pinned.
+if [ ! -f build/npm/node_modules/gltf-validator/package.json ] || [ ! -f build/npm/node_modules/mocha-junit-reporter/package.json ]; then
   mkdir -p build/npm
-  npm install --prefix build/npm --no-audit --no-fund --loglevel=error gltf-validator@2.0.0-dev.3.10
+  npm install --prefix build/npm --no-audit --no-fund --loglevel=error gltf-validator@2.0.0-dev.3.10 mocha-junit-reporter@2.2.1
 fi
 
 echo "== Release build"

@@ -458,10 +458,15 @@ TEST(Gates, WarningBoundWarnsAndSummaryCountsEachStatus) {
   EXPECT_EQ(s.warned, 1);
   EXPECT_EQ(s.failed, 1);
   // JUnit: one testcase per gate, the failure and the warning shown.
-  const std::string x = junit_xml(g, {"size: thresholds set for [1,1], this run has [2,2]"}, "sbv");
-  EXPECT_NE(x.find("tests=\"5\" failures=\"1\""), std::string::npos) << x;
-  EXPECT_NE(x.find("<failure"), std::string::npos);
-  EXPECT_NE(x.find("warning: size"), std::string::npos);
+  const nlohmann::json res = {{"scene", "scenes/ground-clip/ground-clip.gltf"}, {"gates", g},
+                              {"run_differences", {"size: thresholds set for [1,1], this run has [2,2]"}}};
+  const std::string x = junit_xml(res);
+  EXPECT_NE(x.find("<testsuite name=\"ground-clip\" tests=\"5\" failures=\"1\" errors=\"0\" skipped=\"2\""), std::string::npos) << x;
+  EXPECT_NE(x.find("classname=\"ground-clip.spherical\" name=\"pixel.alpha.max\""), std::string::npos) << x;
+  EXPECT_NE(x.find("<failure message=\"pixel.alpha.max = 0.5, bound &lt;= 0.1 at t = 0"), std::string::npos) << x;
+  EXPECT_NE(x.find("name=\"pixel.alpha.max min\""), std::string::npos) << x;
+  EXPECT_NE(x.find("warning: the run differs from the thresholds' run: size"), std::string::npos);
+  EXPECT_EQ(x.find("message=\"\""), std::string::npos);  // no empty messages
 }
 
 TEST(Gates, PixelFractionGates) {

@@ -265,7 +265,7 @@ Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsF
   ImageSource src;
   if (embed) src = [&out](const std::string& rel) { return "data:image/png;base64," + html::base64(read_file(out + "/" + rel)); };
   write_file_atomic(out + "/report.html", html_report(results, src, report_sections()));
-  if (!junit.empty()) write_file_atomic(junit, junit_xml(results["gates"], diffs, "sbv"));
+  if (!junit.empty()) write_file_atomic(junit, junit_xml(results));
   if (!report.summary.empty()) write_file_atomic(report.summary, gates_markdown(results));
   if (!report.csv.empty()) write_file_atomic(report.csv, gates_csv(results));
   write_file_atomic(out + "/results.json", results.dump(1) + "\n");

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace sbv {
 
@@ -347,27 +348,88 @@ std::string xml_escape(const std::string& s) {
 }
 }  // namespace
 
-std::string junit_xml(const nlohmann::json& gates, const std::vector<std::string>& diffs, const std::string& suite) {
+namespace {
+
+std::string short_num(const nlohmann::json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (!v.is_number()) return "null";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v.get<double>());
+  return b;
+}
+
+std::string seconds(double s) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f", s);
+  return b;
+}
+
+// The scene's name for suites and class names: its file name without the
+// extension ("ground-clip").
+std::string scene_name(const nlohmann::json& results) {
+  std::string s = results.value("scene", std::string("scene"));
+  s = s.substr(s.find_last_of('/') == std::string::npos ? 0 : s.find_last_of('/') + 1);
+  return s.substr(0, s.find_last_of('.') == std::string::npos || s.find_last_of('.') == 0 ? s.size() : s.find_last_of('.'));
+}
+
+// What a method's gates cost: its render time, or the reference's.
+double method_seconds(const nlohmann::json& results, const std::string& method) {
+  const nlohmann::json& r = method == "reference" ? results.value("reference", nlohmann::json::object())
+                                                  : results.value("results", nlohmann::json::object()).value(method, nlohmann::json::object());
+  const char* key = method == "reference" ? "seconds" : "render_seconds";
+  return r.contains(key) && r[key].is_number() ? r[key].get<double>() : 0.0;
+}
+
+}  // namespace
+
+std::string junit_xml(const nlohmann::json& results) {
+  const nlohmann::json gates = results.value("gates", nlohmann::json::array());
+  const std::vector<std::string> diffs = results.value("run_differences", std::vector<std::string>{});
+  const std::string scene = scene_name(results);
   const GateSummary s = summarize(gates);
-  std::string x = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
-  x += "<testsuites>\n<testsuite name=\"" + xml_escape(suite) + "\" tests=\"" + std::to_string(gates.size() + diffs.size()) +
-       "\" failures=\"" + std::to_string(s.failed) + "\" errors=\"0\" skipped=\"" + std::to_string(s.skipped) + "\">\n";
+  // Each method's time once: on its first testcase.
+  std::set<std::string> timed;
+  double total = 0;
+  std::string cases;
   for (const auto& g : gates) {
-    const std::string name = g.value("metric", "") + " " + g.value("kind", "") + " " + g["bound"].dump();
-    x += "  <testcase classname=\"" + xml_escape(suite + "." + g.value("method", "")) + "\" name=\"" + xml_escape(name) + "\">\n";
+    const std::string method = g.value("method", ""), metric = g.value("metric", ""), kind = g.value("kind", "max");
+    std::string name = metric;
+    if (kind == "min") name += " min";
+    if (kind == "fraction") name += " above " + short_num(g.value("above", nlohmann::json(nullptr)));
+    double t = 0;
+    if (timed.insert(method).second) t = method_seconds(results, method), total += t;
+    cases += "  <testcase classname=\"" + xml_escape(scene + "." + method) + "\" name=\"" + xml_escape(name) + "\" time=\"" + seconds(t) + "\">\n";
     const std::string st = g.value("status", "failed");
-    const std::string detail = "value " + g.value("value", nlohmann::json(nullptr)).dump() + "; " + g.value("why", std::string()) +
-                               (g.contains("worst") ? "; worst " + g["worst"].dump() : "") + "; reason: " + g.value("reason", "");
-    if (st == "failed") x += "    <failure message=\"" + xml_escape(detail) + "\"/>\n";
-    else if (st == "skipped") x += "    <skipped message=\"" + xml_escape(g.value("why", "")) + "\"/>\n";
-    else if (st == "warned") x += "    <system-out>warning: " + xml_escape(detail) + "</system-out>\n";
-    x += "  </testcase>\n";
+    const std::string op = kind == "min" ? ">=" : "<=";
+    const std::string bound = short_num(st == "warned" && g.contains("warn") ? g["warn"] : g.value("bound", nlohmann::json(nullptr)));
+    std::string where;
+    if (g.contains("worst")) {
+      const auto& w = g["worst"];
+      if (w.contains("time") && w["time"].is_number()) where += " at t = " + short_num(w["time"]);
+      if (w.contains("pixel") && w["pixel"].is_array() && w["pixel"].size() == 2)
+        where += ", pixel (" + w["pixel"][0].dump() + ", " + w["pixel"][1].dump() + ")";
+    }
+    const std::string value = g.contains("value") ? short_num(g["value"]) : "not computed";
+    const std::string message = metric + " = " + value + ", bound " + op + " " + bound + where;
+    const std::string detail = "reason: " + g.value("reason", "") + (g.contains("why") ? "\nwhy: " + g["why"].get<std::string>() : "");
+    if (st == "failed")
+      cases += "    <failure message=\"" + xml_escape(message) + "\" type=\"" + xml_escape(kind) + "\">" + xml_escape(message + "\n" + detail) + "</failure>\n";
+    else if (st == "warned")
+      cases += "    <skipped/>\n    <system-out>warning: " + xml_escape(message + "\n" + detail) + "</system-out>\n";
+    else if (st == "skipped")
+      cases += "    <skipped/>\n    <system-out>skipped: " + xml_escape(g.value("why", std::string("not computed")) + "\n" + detail) + "</system-out>\n";
+    cases += "  </testcase>\n";
   }
   for (const std::string& d : diffs)
-    x += "  <testcase classname=\"" + xml_escape(suite) + ".run\" name=\"" + xml_escape(d.substr(0, d.find(':'))) +
-         "\">\n    <system-out>warning: " + xml_escape(d) + "</system-out>\n  </testcase>\n";
-  x += "</testsuite>\n</testsuites>\n";
-  return x;
+    cases += "  <testcase classname=\"" + xml_escape(scene + ".run") + "\" name=\"" + xml_escape(d.substr(0, d.find(':'))) +
+             "\" time=\"0.000\">\n    <skipped/>\n    <system-out>warning: the run differs from the thresholds' run: " + xml_escape(d) +
+             "</system-out>\n  </testcase>\n";
+  const std::string tests = "tests=\"" + std::to_string(gates.size() + diffs.size()) + "\" failures=\"" + std::to_string(s.failed) + "\" errors=\"0\"";
+  const std::string time = " time=\"" + seconds(total) + "\"";
+  // (The XSD has no skipped count on testsuites.)
+  return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"sbv\" " + tests + time + ">\n<testsuite name=\"" + xml_escape(scene) +
+         "\" " + tests + " skipped=\"" + std::to_string(s.skipped + s.warned + int(diffs.size())) + "\"" + time + ">\n" + cases +
+         "</testsuite>\n</testsuites>\n";
 }
 
 }  // namespace sbv

@@ -92,9 +92,13 @@ GateSummary summarize(const nlohmann::json& gates);
 // module returns.
 GateSummary add_verdict(nlohmann::json& results, const ThresholdsFile& thresholds);
 
-// JUnit XML: one testcase per gate (failed: <failure>, skipped: <skipped>,
-// warned: passes with the warning in <system-out>), and one per run
-// difference as a warning.
-std::string junit_xml(const nlohmann::json& gates, const std::vector<std::string>& run_differences, const std::string& suite);
+// JUnit XML as CI tools read it (checked against the Jenkins JUnit XSD):
+// a testsuite per scene (its file name), a testcase per gate, classname
+// SCENE.METHOD and name METRIC (" min", " above EPS" for other kinds),
+// each method's render time on its first testcase; a failure's message
+// has the value, the bound and the worst frame and pixel; warned and
+// skipped gates and run differences are <skipped/> with the text in
+// <system-out>.
+std::string junit_xml(const nlohmann::json& results);
 
 }  // namespace sbv
