@@ -295,6 +295,13 @@ if(TARGET sbv_python)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_import.py $<TARGET_FILE:sbv>
                    ${CMAKE_CURRENT_BINARY_DIR}/import)
   set_tests_properties(python.import PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 300 LABELS python)
+  # The CI recipes of docs/ci: workflows parsed, their sbv commands run,
+  # the CTest project and the pytest file pass a good candidate and fail
+  # a planar one.
+  add_test(NAME docs.ci_recipes
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/ci/check_recipes.py $<TARGET_FILE:sbv> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/ci_recipes)
+  set_tests_properties(docs.ci_recipes PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 600 LABELS python)
   # The Blender add-on under Blender's glTF exporter (skipped, saying why,
   # where blender is not installed: exit 77).
   add_test(NAME blender.export
