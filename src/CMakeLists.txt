@@ -156,6 +156,7 @@ file(GLOB sbv_group_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/grou
 sbv_module(app
   app/validation.cpp
   app/check.cpp
+  app/check_slips.cpp
   app/gates.cpp
   app/baseline.cpp
   app/summary.cpp

@@ -25,7 +25,8 @@ add_executable(sbv_tests
   test_guard.cpp
   test_certified.cpp
   test_groups.cpp
-  test_baseline.cpp)
+  test_baseline.cpp
+  test_check_slips.cpp)
 # Boost.Multiprecision (headers only): the 50-digit side of the certified
 # reference's tests, in tests only.
 find_package(Boost 1.74 REQUIRED)
@@ -82,6 +83,18 @@ find_package(Python3 COMPONENTS Interpreter)
 add_test(NAME schemas.outputs
   COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DPY=${Python3_EXECUTABLE} -DSRC=${PROJECT_SOURCE_DIR}
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/schemas -P ${CMAKE_CURRENT_SOURCE_DIR}/schemas.cmake)
+
+# sbv check's refusals of an alpha channel not named A and of an EXR data
+# window that is not the display window (oiiotool makes the candidates).
+find_program(SBV_OIIOTOOL oiiotool)
+if(SBV_OIIOTOOL)
+  add_test(NAME check.refused_inputs
+    COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DOIIOTOOL=${SBV_OIIOTOOL} -DSRC=${PROJECT_SOURCE_DIR}
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/check_inputs -P ${CMAKE_CURRENT_SOURCE_DIR}/check_inputs.cmake)
+else()
+  add_test(NAME check.refused_inputs COMMAND ${CMAKE_COMMAND} -E echo "oiiotool not found: install openimageio-tools")
+  set_tests_properties(check.refused_inputs PROPERTIES WILL_FAIL ON)
+endif()
 
 # JUnit XML against the Jenkins JUnit XSD (xmllint; the XSD from the npm
 # package the README's test command installs).

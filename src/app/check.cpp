@@ -83,6 +83,20 @@ Candidate adapt_candidate(const ChannelImage& in, const std::string& file, const
     }
     source[contract] = name;
   }
+  // A channel that looks like alpha but is not named A is refused rather
+  // than read past (the check would fall back on transmittance, or find
+  // no alpha at all, and say nothing).
+  if (!source.count("A") && !conv.channels.count("A"))
+    for (const std::string& n : in.names) {
+      std::string last = n.substr(n.find_last_of('.') == std::string::npos ? 0 : n.find_last_of('.') + 1);
+      for (char& c : last) c = char(std::tolower(static_cast<unsigned char>(c)));
+      if (last == "alpha" || last == "a") {
+        std::string have;
+        for (const std::string& h : in.names) have += (have.empty() ? "" : ", ") + h;
+        throw Error({file, "channels"}, "the channel \"" + n + "\" looks like alpha, but sbv reads alpha from \"A\": map it with --channel A=" + n +
+                                            " (the file has " + have + ")");
+      }
+    }
   Candidate out;
   ChannelImage& img = out.image;
   img.width = in.width;

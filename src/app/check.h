@@ -73,6 +73,30 @@ struct CheckOutput {
 
 CheckOutput run_check(const Scene& scene, const CheckOptions& opt);
 
+// The usual slips of a candidate, one row each (README: "Checking your own
+// renderer"): a way the file may differ from sbv's conventions, and how to
+// read it with the slip undone. Each variant is the file and conventions
+// with one slip undone, and the hint that names the fix.
+struct SlipVariant {
+  std::string hint;
+  ChannelImage image;
+  CandidateConventions conventions;
+};
+struct CheckSlip {
+  const char* name;
+  const char* help;
+  std::vector<SlipVariant> (*variants)(const ChannelImage& file, const CandidateConventions& conventions);
+};
+const std::vector<CheckSlip>& check_slips();
+
+// When a check's gates failed: the first frame re-read under every slip's
+// variants and gated again with the same thresholds; one entry per
+// variant that fixes what failed ({slip, hint, failed_before,
+// failed_after, would_pass}), the best first. Empty for a candidate no
+// slip explains. Per-pixel gates only (popping and FLIP need more frames
+// or radiance).
+nlohmann::json diagnose_check(const Scene& scene, const CheckOptions& opt, const ChannelImage& reference, const ThresholdsFile& thresholds);
+
 // The gates of `sbv check` without a thresholds file (README: Checking your
 // own renderer): alpha and transmittance within 1e-3 everywhere, tau and
 // distance where the candidate has them, radiance with `radiance`.

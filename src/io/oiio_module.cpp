@@ -101,6 +101,15 @@ ChannelImage oiio_read_image(const std::string& path) {
     const OIIO::ImageSpec& spec = in->spec();
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.width > 65536 || spec.height > 65536)
       throw Error({path, ""}, "image size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " is not supported");
+    // sbv compares whole frames pixel for pixel: a data window that is
+    // not the display window (an offset or a crop) is refused, not shifted.
+    if (spec.x != spec.full_x || spec.y != spec.full_y || spec.width != spec.full_width || spec.height != spec.full_height)
+      throw Error({path, "data window"},
+                  "(" + std::to_string(spec.x) + ", " + std::to_string(spec.y) + ") to (" + std::to_string(spec.x + spec.width - 1) + ", " +
+                      std::to_string(spec.y + spec.height - 1) + ") is not the display window (" + std::to_string(spec.full_x) + ", " +
+                      std::to_string(spec.full_y) + ") to (" + std::to_string(spec.full_x + spec.full_width - 1) + ", " +
+                      std::to_string(spec.full_y + spec.full_height - 1) +
+                      "); sbv checks whole frames: write the data window as the whole display window (oiiotool IN --fullpixels -o OUT)");
     if (part == 0) {
       img.width = spec.width;
       img.height = spec.height;

@@ -95,6 +95,13 @@ class Check final : public Command {
     run_prov["candidates"] = nlohmann::json::array();
     for (const std::string& f : co.files) run_prov["candidates"].push_back(sbv::file_provenance(f, uint64_t(4) << 30));
     results["provenance"] = run_prov;
+    // A failed gate: which of the usual slips would explain it.
+    nlohmann::json verdict = results;
+    if (sbv::add_verdict(verdict, thresholds).failed) {
+      results["diagnoses"] = sbv::diagnose_check(scene, co, r.reference, thresholds);
+      for (const auto& d : results["diagnoses"])
+        std::printf("HINT  %s %s\n", d["would_pass"].get<bool>() ? "would pass with" : "closer with", d["hint"].get<std::string>().c_str());
+    }
     return finish_run(ctx, results, thresholds, out, a.out, a.report);
   }
 

@@ -1,0 +1,32 @@
+# sbv check refuses, with the file and what to do, a candidate whose alpha
+# channel is not named A (it would have fallen back on transmittance) and
+# one whose EXR data window is not its display window (it would have been
+# read shifted); the controls, the same pixels written plainly, pass.
+# -DSBV=... -DOIIOTOOL=... -DSRC=source dir -DOUT=scratch dir
+file(REMOVE_RECURSE ${OUT})
+file(MAKE_DIRECTORY ${OUT})
+set(scene ${SRC}/scenes/ground-clip/ground-clip.gltf)
+function(run expect_rc expect_text)
+  execute_process(COMMAND ${SBV} ${ARGN} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL expect_rc)
+    message(FATAL_ERROR "sbv ${ARGN}: exit ${rc}, expected ${expect_rc}\n${err}")
+  endif()
+  if(expect_text)
+    string(FIND "${err}" "${expect_text}" at)
+    if(at EQUAL -1)
+      message(FATAL_ERROR "sbv ${ARGN}: the message lacks \"${expect_text}\":\n${err}")
+    endif()
+  endif()
+endfunction()
+run(0 "" reference ${scene} --size 32x32 --out ${OUT}/ref)
+set(ref ${OUT}/ref/reference.exr)
+execute_process(COMMAND ${OIIOTOOL} ${ref} --ch "Alpha=A,transmittance,distance,tau" -o ${OUT}/alpha.exr RESULT_VARIABLE rc)
+execute_process(COMMAND ${OIIOTOOL} ${ref} --origin +5+5 --fullsize 32x32+0+0 -o ${OUT}/offset.exr RESULT_VARIABLE rc2)
+if(rc OR rc2)
+  message(FATAL_ERROR "oiiotool could not write the test candidates")
+endif()
+run(4 "the channel \"Alpha\" looks like alpha, but sbv reads alpha from \"A\": map it with --channel A=Alpha" check ${scene} --candidate ${OUT}/alpha.exr --out ${OUT}/c1)
+run(0 "" check ${scene} --candidate ${OUT}/alpha.exr --channel A=Alpha --out ${OUT}/c2)
+run(4 "data window: (5, 5) to (36, 36) is not the display window (0, 0) to (31, 31)" check ${scene} --candidate ${OUT}/offset.exr --out ${OUT}/c3)
+run(0 "" check ${scene} --candidate ${ref} --out ${OUT}/c4)
+message(STATUS "refused with their fixes; the controls pass")
