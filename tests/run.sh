@@ -22,7 +22,8 @@ ctest --test-dir build --output-on-failure -j"$jobs"
 
 echo "== ASan+UBSan build"
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSBV_SANITIZE=ON -DSBV_BUILD_BENCH=OFF \
-  -DSBV_GLTF_VALIDATOR_DIR="$(pwd)/build/npm/node_modules"
+  -DSBV_GLTF_VALIDATOR_DIR="$(pwd)/build/npm/node_modules" \
+  -DSBV_JUNIT_XSD="$(pwd)/build/npm/node_modules/mocha-junit-reporter/test/resources/jenkins-junit.xsd"
 cmake --build build-asan -j"$jobs"
 ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j"$jobs"
