@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 
 #include "app/check.h"
@@ -214,6 +215,10 @@ void write_method_images(const std::string& dir, const ChannelImage& render, Cha
 
 ThresholdsFile thresholds_of(const std::string& path, const GateCatalog& catalog) {
   return path.empty() ? ThresholdsFile{} : load_thresholds(path, catalog);
+}
+
+std::string results_file(const std::string& path) {
+  return std::filesystem::is_directory(path) ? path + "/results.json" : path;
 }
 
 void add_report_files(CLI::App& cmd, ReportArgs* report) {

@@ -117,6 +117,9 @@ ThresholdsFile thresholds_of(const std::string& path, const GateCatalog& catalog
 void add_gate_option(CLI::App& cmd, std::vector<std::string>* gates);
 ThresholdsFile with_gates(ThresholdsFile t, const std::vector<std::string>& gates, const GateCatalog& catalog);
 
+// A run's results.json: `path` itself, or results.json in the --out folder it names.
+std::string results_file(const std::string& path);
+
 // How a gated run reports: --junit, --summary, --csv, --embed, --json.
 struct ReportArgs {
   std::string junit;

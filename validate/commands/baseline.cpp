@@ -39,10 +39,10 @@ class Baseline final : public Command {
                  "--out exists: replace its baseline gates (reason \"baseline of ...\") and keep the hand-written ones, "
                  "which also take the place of a generated gate on the same metric and method");
   }
-  Outputs outputs() const override { return {"", {results_path()}, {{"--out", a.out}}}; }
+  Outputs outputs() const override { return {"", {results_file(a.results)}, {{"--out", a.out}}}; }
   Outcome run(const Context& /*ctx*/, const std::string& /*out*/) override {
     const BaselineMargin margin = a.margin.empty() ? BaselineMargin{} : parse_margin(a.margin);
-    const std::string path = results_path();
+    const std::string path = results_file(a.results);
     const nlohmann::json results = read_json_file(path);
     nlohmann::json previous = nullptr;
     const bool exists = std::filesystem::exists(a.out);
@@ -63,9 +63,6 @@ class Baseline final : public Command {
   }
 
  private:
-  std::string results_path() const {
-    return std::filesystem::is_directory(a.results) ? a.results + "/results.json" : a.results;
-  }
   // One gate per line, as the bundled thresholds files are written.
   static std::string thresholds_text(const nlohmann::json& doc) {
     std::string s = "{\n  \"version\": 1,\n  \"run\": " + doc["run"].dump() + ",\n  \"thresholds\": [\n";

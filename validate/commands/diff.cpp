@@ -3,7 +3,6 @@
 #include "app/baseline.h"
 
 #include <cmath>
-#include <filesystem>
 #include <iostream>
 
 #include "cli_common.h"
@@ -16,8 +15,6 @@ struct Args {
   std::string a, b, margin, format = "text";
   bool all = false;
 };
-
-std::string results_of(const std::string& p) { return std::filesystem::is_directory(p) ? p + "/results.json" : p; }
 
 std::string num(double v) {
   char s[32];
@@ -47,7 +44,7 @@ class Diff final : public Command {
   Outputs outputs() const override { return {"", {}, {}}; }
   Outcome run(const Context& /*ctx*/, const std::string& /*out*/) override {
     const BaselineMargin margin = a.margin.empty() ? BaselineMargin{} : parse_margin(a.margin);
-    const nlohmann::json d = diff_results(read_json_file(results_of(a.a)), read_json_file(results_of(a.b)), margin);
+    const nlohmann::json d = diff_results(read_json_file(results_file(a.a)), read_json_file(results_file(a.b)), margin);
     const int regressed = d["summary"]["regressed"], improved = d["summary"]["improved"];
     if (a.format == "json") {
       std::cout << d.dump(2) << "\n";
