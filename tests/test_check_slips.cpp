@@ -32,21 +32,23 @@ struct Fixture {
     ref = render_reference(scene, 0, 0.0, w, h, ro, nullptr);
   }
   // The diagnoses of `candidate` under sbv check's default gates.
-  nlohmann::json diagnose(const ChannelImage& candidate, const std::string& name, CandidateConventions conv = {}) {
+  nlohmann::json diagnose(const ChannelImage& candidate, const std::string& name, CandidateConventions conv = {}, bool radiance = false) {
     const std::string path = dir + "/" + name + ".exr";
     write_exr(path, candidate);
     CheckOptions opt;
     opt.files = {path};
     opt.conventions = conv;
-    return diagnose_check(scene, opt, ref, default_check_thresholds(false));
+    opt.radiance = radiance;
+    return diagnose_check(scene, opt, ref, default_check_thresholds(radiance));
   }
-  ChannelImage only(const std::vector<std::string>& channels) const {
+  ChannelImage only(const std::vector<std::string>& channels) const { return only(channels, ref); }
+  ChannelImage only(const std::vector<std::string>& channels, const ChannelImage& from) const {
     ChannelImage c;
     c.width = w, c.height = h, c.names = channels;
     c.data.resize(size_t(w) * size_t(h) * channels.size());
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x)
-        for (size_t k = 0; k < channels.size(); ++k) c.at(x, y, int(k)) = ref.at(x, y, ref.channel(channels[k]));
+        for (size_t k = 0; k < channels.size(); ++k) c.at(x, y, int(k)) = from.at(x, y, from.channel(channels[k]));
     return c;
   }
 };
@@ -99,6 +101,100 @@ TEST(CheckSlips, EachSlipIsNamedAndTheControlsAreNot) {
   for (int y = 0; y < f.h; ++y)
     for (int x = 0; x < f.w; ++x) pc.at(x, y, 0) = planar.at(x, y, planar.channel("A"));
   for (const auto& d : f.diagnose(pc, "planar")) EXPECT_FALSE(d["would_pass"].get<bool>()) << d.dump();
+}
+
+// The widened camera of check_reference puts pixel x' + 0.5 of the
+// (W+1)x(H+1) view on raster point x' of the W x H view, in x and y.
+TEST(CheckSlips, TheWidenedViewSamplesIntegerRasterPoints) {
+  Fixture f;
+  Scene wide = f.scene;
+  Camera& cam = wide.cameras[0];
+  cam.yfov = 2.0 * std::atan(std::tan(0.5 * cam.yfov) * double(f.h + 1) / f.h);
+  const View v = make_view(f.scene, 0, 0.0, f.w, f.h), vw = make_view(wide, 0, 0.0, f.w + 1, f.h + 1);
+  double worst = 0.0, control = 0.0;
+  for (int y = 0; y <= f.h; ++y)
+    for (int x = 0; x <= f.w; ++x) {
+      worst = std::max(worst, glm::length(camera_ray_direction(vw, x + 0.5, y + 0.5) - camera_ray_direction(v, x, y)));
+      control = std::max(control, glm::length(camera_ray_direction(vw, x + 0.5, y + 0.5) - camera_ray_direction(v, x + 0.5, y + 0.5)));
+    }
+  EXPECT_LT(worst, 1e-14);
+  EXPECT_GT(control, 1e-3);  // the control: sbv's own centres are elsewhere
+}
+
+TEST(CheckSlips, HalfPixelAndPremultipliedSlipsAreNamed) {
+  Fixture f;
+  CheckOptions opt;
+  // A renderer sampling at integer raster coordinates, and one at x + 1.
+  for (int s : {-1, 1}) {
+    const ChannelImage shifted = check_reference(f.scene, opt, 0.0, f.w, f.h, s);
+    const ChannelImage cand = f.only({"A", "transmittance", "tau", "distance"}, shifted);
+    const nlohmann::json d = f.diagnose(cand, "half" + std::to_string(s));
+    ASSERT_FALSE(d.empty()) << s;
+    EXPECT_EQ(d[0]["slip"], "half-pixel") << d.dump(1);
+    EXPECT_TRUE(d[0]["would_pass"].get<bool>()) << d.dump(1);
+    EXPECT_NE(d[0]["hint"].get<std::string>().find(s < 0 ? "integer coordinates" : "(x + 1, y + 1)"), std::string::npos) << d.dump(1);
+  }
+  // Radiance: sbv's R G B are L + T x surface. Straight colour is L / A;
+  // the particles alone are L.
+  Scene opaque = f.scene;
+  opaque.particles.clear();
+  const ChannelImage surface = check_reference(opaque, opt, 0.0, f.w, f.h);
+  const ChannelImage good = f.only({"R", "G", "B", "A"});
+  EXPECT_TRUE(f.diagnose(good, "radiance_good", {}, true).empty());  // the control
+  ChannelImage straight = good, alone = good;
+  for (int y = 0; y < f.h; ++y)
+    for (int x = 0; x < f.w; ++x) {
+      const double a = good.at(x, y, 3);
+      for (int c = 0; c < 3; ++c) {
+        const double particles = good.at(x, y, c) - (1.0 - a) * surface.at(x, y, surface.channel(good.names[size_t(c)]));
+        alone.at(x, y, c) = float(particles);
+        straight.at(x, y, c) = float(a > 0 ? particles / a : 0.0);
+      }
+    }
+  const nlohmann::json ds = f.diagnose(straight, "straight", {}, true), da = f.diagnose(alone, "alone", {}, true);
+  ASSERT_FALSE(ds.empty());
+  ASSERT_FALSE(da.empty());
+  EXPECT_EQ(ds[0]["slip"], "premultiplied") << ds.dump(1);
+  EXPECT_NE(ds[0]["hint"].get<std::string>().find("straight colour"), std::string::npos) << ds.dump(1);
+  EXPECT_TRUE(ds[0]["would_pass"].get<bool>()) << ds.dump(1);
+  EXPECT_EQ(da[0]["slip"], "premultiplied") << da.dump(1);
+  EXPECT_NE(da[0]["hint"].get<std::string>().find("particles alone"), std::string::npos) << da.dump(1);
+  EXPECT_TRUE(da[0]["would_pass"].get<bool>()) << da.dump(1);
+  // Without --radiance nothing is gated on R G B, so no premultiplied hint.
+  EXPECT_TRUE(f.diagnose(straight, "straight_unchecked").empty());
+}
+
+// A gate failing on NaNs points at the first NaN (row-major, the first
+// frame with one); without NaNs, at the worst value (the control).
+TEST(CheckSlips, NanGatesPointAtTheFirstNan) {
+  Fixture f;
+  ChannelImage cand = f.only({"A"});
+  ChannelImage clean = cand;
+  clean.at(3, 2, 0) += 0.5f;  // the worst value, before the NaNs in row-major order
+  cand = clean;
+  cand.at(9, 4, 0) = std::numeric_limits<float>::quiet_NaN();
+  cand.at(2, 7, 0) = std::numeric_limits<float>::quiet_NaN();
+  for (const bool nan : {true, false}) {
+    const std::string path = f.dir + (nan ? "/nan.exr" : "/clean.exr");
+    write_exr(path, nan ? cand : clean);
+    CheckOptions opt;
+    opt.files = {path};
+    const CheckOutput out = run_check(f.scene, opt);
+    const nlohmann::json stat = out.results["results"]["candidate"]["frames"][0]["pixel"]["alpha"];
+    nlohmann::json alpha_gate;
+    for (const auto& g : evaluate_gates(out.results, default_check_thresholds(false)))
+      if (g["metric"] == "pixel.alpha.max") alpha_gate = g;
+    ASSERT_FALSE(alpha_gate.is_null());
+    EXPECT_EQ(alpha_gate["status"], "failed");
+    if (nan) {
+      EXPECT_EQ(stat["nonfinite_pixel"], nlohmann::json({9, 4})) << stat.dump();
+      EXPECT_EQ(alpha_gate["worst"]["pixel"], nlohmann::json({9, 4})) << alpha_gate.dump();
+      EXPECT_NE(alpha_gate["why"].get<std::string>().find("2 non-finite"), std::string::npos) << alpha_gate.dump();
+    } else {
+      EXPECT_FALSE(stat.contains("nonfinite_pixel"));
+      EXPECT_EQ(alpha_gate["worst"]["pixel"], nlohmann::json({3, 2})) << alpha_gate.dump();
+    }
+  }
 }
 
 }  // namespace

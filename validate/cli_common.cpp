@@ -92,13 +92,13 @@ std::vector<double> parse_frames(const std::string& s) {
   return t;
 }
 
-std::vector<std::string> split_list(const std::string& s) {
+std::vector<std::string> split_list(const std::string& s, char sep, bool keep_empty) {
   std::vector<std::string> out;
   size_t start = 0;
   while (start <= s.size()) {
-    const size_t comma = s.find(',', start);
+    const size_t comma = s.find(sep, start);
     const std::string item = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (!item.empty()) out.push_back(item);
+    if (keep_empty || !item.empty()) out.push_back(item);
     if (comma == std::string::npos) break;
     start = comma + 1;
   }

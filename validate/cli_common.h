@@ -55,8 +55,9 @@ ResolvedView resolve_view(const Scene& scene, const ViewArgs& a, int rows = 512)
 void parse_size(const std::string& s, int* w, int* h);
 // Parses A:B:STEP into the times A, A+STEP, ... <= B (at most 100000).
 std::vector<double> parse_frames(const std::string& s);
-// The non-empty items of a comma-separated list.
-std::vector<std::string> split_list(const std::string& s);
+// The items of a list separated by `sep`: the non-empty ones, or with
+// `keep_empty` every one (so that "1,,2" can be refused).
+std::vector<std::string> split_list(const std::string& s, char sep = ',', bool keep_empty = false);
 
 // A comma-separated option's items, each one of `names` (mapped to its
 // value); throws sbv::Error naming the option.

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 
 namespace sbv {
 
@@ -141,10 +142,6 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
   res["density"] = opt.density->name;
   res["particle_scale"] = 1;
   res["candidates"] = opt.files;
-  ReferenceOptions ro;
-  ro.blend = false;  // a candidate is compared with the exact integral only
-  ro.density = opt.density;
-  ro.spp = opt.spp;
   nlohmann::json frames = nlohmann::json::array();
   ChannelImage prev_cand, prev_ref;
   double pop = 0;
@@ -174,7 +171,7 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
         for (const char* c : {"R", "G", "B"})
           if (cand.image.channel(c) >= 0) ignored.push_back(std::string(c) + " (radiance: --radiance)");
     }
-    ChannelImage ref = render_reference(scene, opt.camera, opt.times[fi], width, height, ro, nullptr);
+    ChannelImage ref = check_reference(scene, opt, opt.times[fi], width, height);
     nlohmann::json fj = {{"time", opt.times[fi]}, {"file", file}, {"pixel", candidate_metrics(cand.image, ref, file, opt.radiance, opt.fraction)}};
     if (opt.radiance && cand.image.channel("R") >= 0 && cand.image.channel("G") >= 0 && cand.image.channel("B") >= 0) {
       // ꟻLIP of the radiance (opt-in: it depends on sbv's shading).
@@ -213,6 +210,34 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
   res["options"] = {{"size", {width, height}}, {"camera", cam.name}, {"times", opt.times}, {"density", opt.density->name},
                     {"spp", opt.spp}, {"depth", opt.conventions.depth ? opt.conventions.depth->name : "euclidean"},
                     {"flip_y", opt.conventions.flip_y}, {"radiance", opt.radiance}, {"channels", channels}};
+  return out;
+}
+
+ChannelImage check_reference(const Scene& scene, const CheckOptions& opt, double t, int width, int height, int half_pixels) {
+  ReferenceOptions ro;
+  ro.blend = false;  // a candidate is compared with the exact integral only
+  ro.density = opt.density;
+  ro.spp = opt.spp;
+  if (half_pixels == 0) return render_reference(scene, opt.camera, t, width, height, ro, nullptr);
+  // Pixel x' of a (W+1)-wide view with tan_half_x' = tan_half_x (W+1)/W
+  // looks along (2 (x' + 0.5)/(W+1) - 1) tan_half_x' = (2 x'/W - 1)
+  // tan_half_x: this view's raster point x = x'; the same in y. The image
+  // aspect keeps tan_half_x' = (W+1)/(H+1) tan_half_y' (make_view).
+  if (opt.camera < 0 || opt.camera >= int(scene.cameras.size())) throw Error({scene.path, "/cameras"}, "no camera " + std::to_string(opt.camera));
+  Scene wide = scene;
+  Camera& cam = wide.cameras[size_t(opt.camera)];
+  cam.yfov = 2.0 * std::atan(std::tan(0.5 * cam.yfov) * double(height + 1) / height);
+  const ChannelImage big = render_reference(wide, opt.camera, t, width + 1, height + 1, ro, nullptr);
+  const int o = half_pixels < 0 ? 0 : 1;
+  ChannelImage out;
+  out.width = width;
+  out.height = height;
+  out.names = big.names;
+  const size_t nch = big.names.size();
+  out.data.resize(size_t(width) * size_t(height) * nch);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x)
+      for (size_t c = 0; c < nch; ++c) out.at(x, y, int(c)) = big.at(x + o, y + o, int(c));
   return out;
 }
 

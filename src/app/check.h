@@ -6,6 +6,7 @@
 
 #include "app/validation.h"
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -73,19 +74,36 @@ struct CheckOutput {
 
 CheckOutput run_check(const Scene& scene, const CheckOptions& opt);
 
+// The exact reference a check compares frame `t` with, sampled at raster
+// points (x + 0.5 + s/2, y + 0.5 + s/2): s = 0 at sbv's pixel centres;
+// s = -1 or 1 at those of a renderer half a pixel off (centres at integer
+// coordinates, or at x + 1). Off by half a pixel, it is a (W+1)x(H+1)
+// render of the camera widened so that its centres fall on this view's
+// integer raster points, cropped (docs/design.md, "Checking a renderer").
+ChannelImage check_reference(const Scene& scene, const CheckOptions& opt, double t, int width, int height, int half_pixels = 0);
+
 // The usual slips of a candidate, one row each (README: "Checking your own
 // renderer"): a way the file may differ from sbv's conventions, and how to
 // read it with the slip undone. Each variant is the file and conventions
 // with one slip undone, and the hint that names the fix.
+// A variant may also say the file was sampled half a pixel off; it is
+// then compared with check_reference(..., half_pixels).
+struct SlipInput {
+  const ChannelImage& file;
+  const CandidateConventions& conventions;
+  bool radiance;  // R G B are gated (--radiance)
+  std::function<const ChannelImage&()> surface;  // the opaque scene alone (the reference without particles), rows top-down
+};
 struct SlipVariant {
   std::string hint;
   ChannelImage image;
   CandidateConventions conventions;
+  int half_pixels = 0;  // -1, 0, 1: check_reference's
 };
 struct CheckSlip {
   const char* name;
   const char* help;
-  std::vector<SlipVariant> (*variants)(const ChannelImage& file, const CandidateConventions& conventions);
+  std::vector<SlipVariant> (*variants)(const SlipInput& in);
 };
 const std::vector<CheckSlip>& check_slips();
 

@@ -1,5 +1,6 @@
 #include "app/gates.h"
 
+#include "app/summary.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_read.h"
@@ -179,7 +180,8 @@ nlohmann::json number_or_word(double x) {
 
 // The gate's value in one results object (a frame or the method level),
 // and the non-finite count of its statistic; false if absent.
-bool gate_value(const nlohmann::json& obj, const Threshold& th, double* value, uint64_t* nonfinite, nlohmann::json* pixel) {
+bool gate_value(const nlohmann::json& obj, const Threshold& th, double* value, uint64_t* nonfinite, nlohmann::json* pixel,
+                nlohmann::json* nonfinite_pixel) {
   if (th.kind == "fraction") {
     const nlohmann::json* stat = json_at(obj, th.metric);
     if (!stat || !stat->contains("above")) return false;
@@ -187,6 +189,7 @@ bool gate_value(const nlohmann::json& obj, const Threshold& th, double* value, u
       if (a.value("epsilon", double(NAN)) == th.above) {
         *value = a.value(th.per == "pixels" ? "pixels" : "percent", double(NAN));
         *nonfinite = 0;  // non-finite pixels are counted as above
+        *nonfinite_pixel = nullptr;
         *pixel = stat->value("max_pixel", nlohmann::json(nullptr));
         return true;
       }
@@ -198,6 +201,7 @@ bool gate_value(const nlohmann::json& obj, const Threshold& th, double* value, u
   const std::string base = th.metric.substr(0, th.metric.rfind('.'));
   const nlohmann::json* stat = json_at(obj, base);
   *nonfinite = stat && stat->is_object() && stat->contains("nonfinite") && (*stat)["nonfinite"].is_number() ? uint64_t((*stat)["nonfinite"].get<double>()) : 0;
+  *nonfinite_pixel = stat && stat->is_object() ? stat->value("nonfinite_pixel", nlohmann::json(nullptr)) : nlohmann::json(nullptr);
   const nlohmann::json* px = json_at(obj, base + ".max_pixel");
   if (!px) px = json_at(obj, base + ".pixel");
   *pixel = px ? *px : nlohmann::json(nullptr);
@@ -252,15 +256,16 @@ nlohmann::json evaluate_gates(const nlohmann::json& results, const ThresholdsFil
       bool found = false;
       double worst = 0;
       uint64_t nonfinite = 0;
-      nlohmann::json where = nullptr;
+      nlohmann::json where = nullptr, first_nonfinite = nullptr;
       if (why.empty()) {
         const auto& mr = method == "reference" ? results["reference"] : per_method[method];
         auto consider = [&](const nlohmann::json& obj, const nlohmann::json& time) {
           double v;
           uint64_t nf;
-          nlohmann::json px;
-          if (!gate_value(obj, th, &v, &nf, &px)) return;
+          nlohmann::json px, nf_px;
+          if (!gate_value(obj, th, &v, &nf, &px, &nf_px)) return;
           nonfinite += nf;
+          if (nf > 0 && first_nonfinite.is_null()) first_nonfinite = {{"time", time}, {"pixel", nf_px}};
           const bool worse = std::isnan(v) || !found || (th.kind == "min" ? v < worst : v > worst);
           if (worse && !(found && std::isnan(worst))) {
             worst = v;
@@ -280,9 +285,10 @@ nlohmann::json evaluate_gates(const nlohmann::json& results, const ThresholdsFil
       g["value"] = number_or_word(worst);
       g["worst"] = where;
       if (nonfinite > 0) g["nonfinite"] = nonfinite;
-      if (nonfinite > 0 && !th.allow_nonfinite)
-        finish("failed", std::to_string(nonfinite) + " non-finite value(s) in the statistic (allow with \"allow_nonfinite\": true)");
-      else if (std::isnan(worst) || !within(th.kind == "fraction" ? "max" : th.kind, worst, th.bound))
+      if (nonfinite > 0 && !th.allow_nonfinite) {
+        g["worst"] = first_nonfinite;  // where to look: the first non-finite pixel of the first frame with one
+        finish("failed", std::to_string(nonfinite) + " non-finite value(s) in the statistic, the first at the pixel given (allow with \"allow_nonfinite\": true)");
+      } else if (std::isnan(worst) || !within(th.kind == "fraction" ? "max" : th.kind, worst, th.bound))
         finish("failed", "");
       else if (!within(th.kind == "fraction" ? "max" : th.kind, worst, th.warn))
         finish("warned", "beyond the warning bound");
@@ -350,14 +356,6 @@ std::string xml_escape(const std::string& s) {
 
 namespace {
 
-std::string short_num(const nlohmann::json& v) {
-  if (v.is_string()) return v.get<std::string>();
-  if (!v.is_number()) return "null";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.4g", v.get<double>());
-  return b;
-}
-
 std::string seconds(double s) {
   char b[32];
   std::snprintf(b, sizeof b, "%.3f", s);
@@ -395,21 +393,21 @@ std::string junit_xml(const nlohmann::json& results) {
     const std::string method = g.value("method", ""), metric = g.value("metric", ""), kind = g.value("kind", "max");
     std::string name = metric;
     if (kind == "min") name += " min";
-    if (kind == "fraction") name += " above " + short_num(g.value("above", nlohmann::json(nullptr)));
+    if (kind == "fraction") name += " above " + short_number(g.value("above", nlohmann::json(nullptr)));
     double t = 0;
     if (timed.insert(method).second) t = method_seconds(results, method), total += t;
     cases += "  <testcase classname=\"" + xml_escape(scene + "." + method) + "\" name=\"" + xml_escape(name) + "\" time=\"" + seconds(t) + "\">\n";
     const std::string st = g.value("status", "failed");
     const std::string op = kind == "min" ? ">=" : "<=";
-    const std::string bound = short_num(st == "warned" && g.contains("warn") ? g["warn"] : g.value("bound", nlohmann::json(nullptr)));
+    const std::string bound = short_number(st == "warned" && g.contains("warn") ? g["warn"] : g.value("bound", nlohmann::json(nullptr)));
     std::string where;
     if (g.contains("worst")) {
       const auto& w = g["worst"];
-      if (w.contains("time") && w["time"].is_number()) where += " at t = " + short_num(w["time"]);
+      if (w.contains("time") && w["time"].is_number()) where += " at t = " + short_number(w["time"]);
       if (w.contains("pixel") && w["pixel"].is_array() && w["pixel"].size() == 2)
         where += ", pixel (" + w["pixel"][0].dump() + ", " + w["pixel"][1].dump() + ")";
     }
-    const std::string value = g.contains("value") ? short_num(g["value"]) : "not computed";
+    const std::string value = g.contains("value") ? short_number(g["value"]) : "not computed";
     const std::string message = metric + " = " + value + ", bound " + op + " " + bound + where;
     const std::string detail = "reason: " + g.value("reason", "") + (g.contains("why") ? "\nwhy: " + g["why"].get<std::string>() : "");
     if (st == "failed")

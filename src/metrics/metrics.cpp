@@ -91,8 +91,15 @@ class StatsAccumulator {
   // the largest so far comes from at(), called only when v is a new max.
   template <class At>
   bool add(double v, At&& at) {
-    if (std::isnan(v)) { ++s_.nan; return false; }
-    if (std::isinf(v)) { ++s_.inf; return false; }
+    if (!std::isfinite(v)) {
+      ++(std::isnan(v) ? s_.nan : s_.inf);
+      if (s_.nonfinite_x < 0) {
+        const PixelXY p = at();
+        s_.nonfinite_x = p.x;
+        s_.nonfinite_y = p.y;
+      }
+      return false;
+    }
     sum_ += v;
     sum2_ += v * v;
     lowest_ = std::min(lowest_, v);
@@ -168,8 +175,10 @@ ErrorStats error_stats(const std::vector<double>& values, const std::vector<Pixe
 }
 
 nlohmann::json to_json(const ErrorStats& s) {
-  return {{"count", s.count}, {"nan", s.nan}, {"inf", s.inf}, {"nonfinite", s.nan + s.inf}, {"mean", s.mean},
-          {"rmse", s.rmse}, {"max", s.max}, {"max_pixel", {s.max_x, s.max_y}}, {"p50", s.p50}, {"p95", s.p95}, {"p99", s.p99}};
+  nlohmann::json j = {{"count", s.count}, {"nan", s.nan}, {"inf", s.inf}, {"nonfinite", s.nan + s.inf}, {"mean", s.mean},
+                      {"rmse", s.rmse}, {"max", s.max}, {"max_pixel", {s.max_x, s.max_y}}, {"p50", s.p50}, {"p95", s.p95}, {"p99", s.p99}};
+  if (s.nan + s.inf > 0) j["nonfinite_pixel"] = {s.nonfinite_x, s.nonfinite_y};
+  return j;
 }
 
 namespace {

@@ -23,6 +23,7 @@ struct ErrorStats {
   uint64_t nan = 0, inf = 0;
   double mean = 0, rmse = 0, max = 0;
   int max_x = -1, max_y = -1;  // where the max is (-1: not a pixel)
+  int nonfinite_x = -1, nonfinite_y = -1;  // the first NaN or Inf (-1: none)
   double p50 = 0, p95 = 0, p99 = 0;
 };
 

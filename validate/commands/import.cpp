@@ -17,14 +17,6 @@ struct Args {
   double g = 0.0;
 };
 
-std::vector<std::string> split_list_by(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  size_t a = 0;
-  for (size_t b; (b = s.find(sep, a)) != std::string::npos; a = b + 1) out.push_back(s.substr(a, b - a));
-  out.push_back(s.substr(a));
-  return out;
-}
-
 // "eye=X,Y,Z:target=X,Y,Z[:yfov=DEG][:znear=N]": a look-at camera.
 struct LookAt {
   vec3 eye{0.0}, target{0.0};
@@ -36,11 +28,11 @@ LookAt parse_camera(const std::string& s) {
   auto fail = [&](const std::string& why) -> void {
     throw Error({"", "camera"}, why + " (expected eye=X,Y,Z:target=X,Y,Z[:yfov=DEGREES][:znear=DISTANCE])");
   };
-  for (const std::string& part : split_list_by(s, ':')) {
+  for (const std::string& part : split_list(s, ':', true)) {
     const size_t eq = part.find('=');
     if (eq == std::string::npos) fail("\"" + printable(part) + "\" is not KEY=VALUE");
     const std::string key = part.substr(0, eq), value = part.substr(eq + 1);
-    const std::vector<std::string> nums = split_list_by(value, ',');
+    const std::vector<std::string> nums = split_list(value, ',', true);
     std::vector<double> v;
     for (const std::string& n : nums) {
       char* end = nullptr;
