@@ -1,9 +1,9 @@
 #include "html_report.h"
 
-#include "util/html.h"
+#include <sbv/util/html.h>
 #include "svg_plot.h"
 
-#include "util/json_path.h"
+#include <sbv/util/json_path.h>
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 #include "pareto_report.h"
 
-#include "util/html.h"
+#include <sbv/util/html.h>
 #include "svg_plot.h"
 
 #include <algorithm>

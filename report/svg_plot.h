@@ -3,7 +3,7 @@
 // plot area.
 #pragma once
 
-#include "util/html.h"
+#include <sbv/util/html.h>
 
 #include <algorithm>
 #include <cmath>

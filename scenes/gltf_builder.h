@@ -2,9 +2,9 @@
 // writer (the tests build malformed variants of valid files).
 #pragma once
 
-#include "math/math.h"
-#include "scene/gltf_write.h"
-#include "util/base64.h"
+#include <sbv/math/math.h>
+#include <sbv/scene/gltf_write.h>
+#include <sbv/util/base64.h>
 
 #include <nlohmann/json.hpp>
 

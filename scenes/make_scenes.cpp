@@ -4,8 +4,8 @@
 // under scenes/ are this program's output (a test regenerates and compares).
 #include "gltf_builder.h"
 #include "png.h"
-#include "util/atomic_file.h"
-#include "util/error.h"
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/error.h>
 
 #include <nlohmann/json.hpp>
 

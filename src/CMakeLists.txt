@@ -1,7 +1,7 @@
 # The layering, written once: each module and the modules its code may
 # include (the rule is closed downward: a module may use what its
 # dependencies use). sbv_module() below builds each module against only
-# these: a module's headers are reachable as "MODULE/file.h" through an
+# these: a module's headers are reachable as <sbv/MODULE/file.h> through an
 # include root of its own (a link to src/MODULE), given to the modules
 # that link it, so an include the table does not allow fails to compile.
 # tests/layering checks the includes against the same table
@@ -30,13 +30,19 @@ include(GNUInstallDirs)
 # libsbv.so (below) is made of the same objects as the sbv executable.
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
-# sbv_include_root(MODULE VAR): the folder holding only the link MODULE ->
-# src/MODULE.
+# Symbols are hidden unless a public header declares them between
+# SBV_API_BEGIN and SBV_API_END (util/api.h): libsbv.so exports sbv's API
+# and nothing of Embree, TBB, TinyGLTF or OpenImageIO (test api.symbols).
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+
+# sbv_include_root(MODULE VAR): the folder holding only the link
+# sbv/MODULE -> src/MODULE, so that its headers are <sbv/MODULE/file.h>.
 function(sbv_include_root m var)
   set(root ${PROJECT_BINARY_DIR}/layers/${m})
-  if(NOT EXISTS ${root}/${m})
-    file(MAKE_DIRECTORY ${root})
-    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${m} ${root}/${m} SYMBOLIC)
+  if(NOT EXISTS ${root}/sbv/${m})
+    file(MAKE_DIRECTORY ${root}/sbv)
+    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${m} ${root}/sbv/${m} SYMBOLIC)
   endif()
   set(${var} ${root} PARENT_SCOPE)
 endfunction()
@@ -59,10 +65,9 @@ function(sbv_module m)
 endfunction()
 
 sbv_module(math)
+# GLM as its users have it: sbv sets none of its configuration macros, so
+# that a consumer's own (.r, .a, swizzles) still compile (api.consumer).
 target_link_libraries(sbv_math INTERFACE glm::glm)
-# How GLM is configured for sbv's types; libsbv.so's users get the same.
-set(sbv_glm_definitions GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
-target_compile_definitions(sbv_math INTERFACE ${sbv_glm_definitions})
 
 sbv_module(util
   util/error.cpp
@@ -71,8 +76,15 @@ sbv_module(util
   util/heap.cpp
   util/version.cpp
   util/json_read.cpp
-  util/run_limits.cpp)
-target_link_libraries(sbv_util PUBLIC nlohmann_json::nlohmann_json)
+  util/run_limits.cpp
+  util/data_dir.cpp)
+target_link_libraries(sbv_util PUBLIC nlohmann_json::nlohmann_json PRIVATE ${CMAKE_DL_LIBS})
+# Where the bundled scenes, thresholds and schemas are (util/data_dir.h):
+# share/sbv beside an installed libsbv.so or sbv, else this source tree.
+file(RELATIVE_PATH sbv_data_from_lib "/prefix/${CMAKE_INSTALL_LIBDIR}" "/prefix/${CMAKE_INSTALL_DATADIR}/sbv")
+file(RELATIVE_PATH sbv_data_from_bin "/prefix/${CMAKE_INSTALL_BINDIR}" "/prefix/${CMAKE_INSTALL_DATADIR}/sbv")
+set_source_files_properties(util/data_dir.cpp PROPERTIES COMPILE_DEFINITIONS
+  "SBV_SOURCE_DATA_DIR=\"${PROJECT_SOURCE_DIR}\";SBV_DATA_FROM_LIB=\"${sbv_data_from_lib}\";SBV_DATA_FROM_BIN=\"${sbv_data_from_bin}\"")
 # The build id (util/version.h): the commit and whether tracked files
 # differ from it, read when the build is configured.
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
@@ -178,10 +190,16 @@ endforeach()
 target_link_libraries(sbv_lib PUBLIC glm::glm nlohmann_json::nlohmann_json
   PRIVATE embree TBB::tbb TinyGLTF::TinyGLTF ${CMAKE_DL_LIBS} sbv_warnings)
 add_dependencies(sbv_lib ${sbv_lib_modules} sbv_oiio)
-target_compile_definitions(sbv_lib PUBLIC ${sbv_glm_definitions})
+# <sbv/sbv.h> and every <sbv/MODULE/...>: the build's root holds the link
+# sbv -> src, the installed one include/sbv; nothing else goes on a
+# consumer's include path.
+set(sbv_all_root ${PROJECT_BINARY_DIR}/layers/all)
+if(NOT EXISTS ${sbv_all_root}/sbv)
+  file(MAKE_DIRECTORY ${sbv_all_root})
+  file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR} ${sbv_all_root}/sbv SYMBOLIC)
+endif()
 target_include_directories(sbv_lib PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/sbv>
+  $<BUILD_INTERFACE:${sbv_all_root}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 set_target_properties(sbv_lib PROPERTIES OUTPUT_NAME sbv EXPORT_NAME sbv
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
@@ -196,12 +214,12 @@ set(kSbvPublicHeaders
   io/image_io.h
   math/math.h
   math/dd.h
-  app/check.h metrics/flip.h app/gates.h metrics/metrics.h app/validation.h
-  scene/animation.h scene/camera.h scene/gltf_load.h scene/gltf_write.h scene/point_import.h scene/scene.h scene/scene_info.h
+  app/baseline.h app/check.h app/gates.h app/merge.h app/validation.h metrics/flip.h metrics/metrics.h
+  scene/animation.h scene/camera.h scene/camera_export.h scene/gltf_load.h scene/gltf_write.h scene/point_import.h scene/scene.h scene/scene_info.h
   shade/volume.h
   splat/method.h splat/splat.h
   trace/reference.h
-  util/error.h util/image.h util/json_read.h util/plane.h util/progress.h util/run_limits.h util/version.h)
+  util/api.h util/data_dir.h util/error.h util/image.h util/json_read.h util/plane.h util/progress.h util/run_limits.h util/version.h)
 foreach(h IN LISTS kSbvPublicHeaders)
   get_filename_component(dir "${h}" DIRECTORY)
   install(FILES ${h} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/sbv/${dir})
@@ -209,6 +227,10 @@ endforeach()
 install(TARGETS sbv_lib EXPORT sbvTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS sbv_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/sbv)
+# The bundled scenes (each with its thresholds.json) and the schemas.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sbv/scenes
+  FILES_MATCHING PATTERN "*.gltf" PATTERN "*.glb" PATTERN "*.bin" PATTERN "*.png" PATTERN "*.json" PATTERN "LICENSE*" PATTERN "README.md")
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/report/schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sbv/schemas FILES_MATCHING PATTERN "*.json")
 install(EXPORT sbvTargets NAMESPACE sbv:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sbv)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/sbvConfig.cmake.in
@@ -241,4 +263,5 @@ option(SBV_BUILD_PYTHON "Build the Python module (needs pybind11-dev, python3-nu
 if(SBV_BUILD_PYTHON)
   add_subdirectory(python)
   set(SBV_PYTHON_MODULE_DIR ${SBV_PYTHON_MODULE_DIR} PARENT_SCOPE)
+  set(SBV_PYTHON_INSTALL_DIR ${SBV_PYTHON_INSTALL_DIR} PARENT_SCOPE)
 endif()

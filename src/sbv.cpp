@@ -1,3 +1,3 @@
 // libsbv.so: the modules' objects are linked in whole (src/CMakeLists.txt);
 // this file only proves that the public header compiles on its own.
-#include "sbv.h"
+#include <sbv/sbv.h>

@@ -308,6 +308,28 @@ if(TARGET sbv_python)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_import.py $<TARGET_FILE:sbv>
                    ${CMAKE_CURRENT_BINARY_DIR}/import)
   set_tests_properties(python.import PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 300 LABELS python)
+  # sbv.pyi names what the module defines (the control drops a name).
+  add_test(NAME python.stubs COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_stubs.py ${PROJECT_SOURCE_DIR}/src/python/sbv.pyi)
+  add_test(NAME python.stubs_control
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_stubs.py ${PROJECT_SOURCE_DIR}/src/python/sbv.pyi --drop camera)
+  set_tests_properties(python.stubs python.stubs_control PROPERTIES ENVIRONMENT "${sbv_python_env}" LABELS python)
+  set_tests_properties(python.stubs_control PROPERTIES PASS_REGULAR_EXPRESSION "not in the stubs: camera")
+  # `pip install src/python` in a fresh venv: the wheel works on its own
+  # (Release only: an ASan module needs the sanitizer preloaded).
+  if(NOT SBV_SANITIZE)
+    add_test(NAME python.wheel COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_wheel.py ${PROJECT_SOURCE_DIR}
+                                       ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/wheel)
+    set_tests_properties(python.wheel PROPERTIES TIMEOUT 600 LABELS python)
+  endif()
+  # The Python examples of the docs run and print what the text says (the
+  # control alters one expected output).
+  set(sbv_doc_example_files ${PROJECT_SOURCE_DIR}/docs/api.md ${PROJECT_SOURCE_DIR}/docs/your-own-scene.md)
+  add_test(NAME docs.examples COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_examples.py
+                                      ${CMAKE_CURRENT_BINARY_DIR}/doc_examples ${sbv_doc_example_files})
+  add_test(NAME docs.examples_control COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_examples.py
+                                              ${CMAKE_CURRENT_BINARY_DIR}/doc_examples_control ${PROJECT_SOURCE_DIR}/docs/api.md --control)
+  set_tests_properties(docs.examples docs.examples_control PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 600 LABELS python)
+  set_tests_properties(docs.examples_control PROPERTIES PASS_REGULAR_EXPRESSION "but the text says\n\\(altered\\)")
   # The CI recipes of docs/ci: workflows parsed, their sbv commands run,
   # the CTest project and the pytest file pass a good candidate and fail
   # a planar one.
@@ -354,9 +376,21 @@ add_test(NAME determinism.validate_outputs COMMAND ${CMAKE_COMMAND} -DSBV=$<TARG
 # The installed package, used from outside (README: "The C++ API").
 add_test(NAME api.consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/consumer
-          -DSCENE=${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf -DCXX=${CMAKE_CXX_COMPILER} -DSANITIZE=${SBV_SANITIZE}
-          "-DPYTHON=$<$<TARGET_EXISTS:sbv_python>:${Python3_EXECUTABLE}>" "-DPYTHON_ENV=${sbv_python_sanitizer_env}"
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer.cmake)
+          -DCXX=${CMAKE_CXX_COMPILER} -DSANITIZE=${SBV_SANITIZE}
+          "-DPYTHON=$<$<TARGET_EXISTS:sbv_python>:${Python3_EXECUTABLE}>" "-DPYTHON_DIR=${SBV_PYTHON_INSTALL_DIR}"
+          "-DPYTHON_ENV=${sbv_python_sanitizer_env}" -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer.cmake)
+# Its control: the same consumer with GLM configured as sbv once forced it
+# on its users does not compile (its own .r).
+add_test(NAME api.consumer_control
+  COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/consumer_control
+          -DCXX=${CMAKE_CXX_COMPILER} -DSANITIZE=${SBV_SANITIZE} -DCONTROL=ON -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer.cmake)
+set_tests_properties(api.consumer_control PROPERTIES PASS_REGULAR_EXPRESSION "consumer.cpp:[0-9]+:[0-9]+: error: [^ ]*glm::vec4")
+# What libsbv.so exports: sbv's API, nothing of a dependency; the control
+# runs the same check on Embree's library, which must fail it.
+add_test(NAME api.symbols COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/api/check_symbols.py $<TARGET_FILE:sbv_lib>)
+add_test(NAME api.symbols_control COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/api/check_symbols.py --library-of embree3
+         $<TARGET_FILE:sbv_lib>)
+set_tests_properties(api.symbols_control PROPERTIES PASS_REGULAR_EXPRESSION "exports [0-9]+ symbol.s. of a dependency")
 
 # The numerical stress suite (README: Numerical stress): its own label.
 add_test(NAME stress.reference COMMAND sbv stress)
@@ -461,13 +495,13 @@ add_test(NAME layering.includes COMMAND ${CMAKE_COMMAND} -DLAYERING=${SBV_LAYERI
   -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.cmake)
 add_test(NAME layering.includes_control COMMAND ${CMAKE_COMMAND} -DLAYERING=${SBV_LAYERING_FILE}
   -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/layering/planted -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.cmake)
-set_tests_properties(layering.includes_control PROPERTIES PASS_REGULAR_EXPRESSION "scene/planted.cpp: #include \"trace/reference.h\"")
+set_tests_properties(layering.includes_control PROPERTIES PASS_REGULAR_EXPRESSION "scene/planted.cpp: #include <sbv/trace/reference.h>")
 foreach(kind forbidden allowed)
   add_library(sbv_layering_${kind} OBJECT EXCLUDE_FROM_ALL layering/${kind}.cpp)
   target_link_libraries(sbv_layering_${kind} PRIVATE sbv_scene)
   add_test(NAME layering.build_${kind} COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target sbv_layering_${kind})
 endforeach()
-set_tests_properties(layering.build_forbidden PROPERTIES PASS_REGULAR_EXPRESSION "trace/reference.h: No such file")
+set_tests_properties(layering.build_forbidden PROPERTIES PASS_REGULAR_EXPRESSION "sbv/trace/reference.h: No such file")
 set_tests_properties(layering.build_allowed layering.build_forbidden PROPERTIES RESOURCE_LOCK build_tree)
 
 # Every citation of docs/design.md names one of its sections, and none

@@ -7,8 +7,8 @@
 // as `sbv render --backend gl` runs it: the draw list on the CPU, the
 // three passes, and the read-back of every output channel.
 #include "bench_scenes.h"
-#include "gl/gl_renderer.h"
-#include "splat/splat.h"
+#include <sbv/gl/gl_renderer.h>
+#include <sbv/splat/splat.h>
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>

@@ -2,11 +2,11 @@
 //   build/tests/sbv_bench_reference --benchmark_counters_tabular=true
 // Counters: Mrays = millions of camera rays per second.
 #include "bench_scenes.h"
-#include "scene/animation.h"
-#include "scene/gltf_load.h"
-#include "trace/embree_scene.h"
-#include "trace/reference.h"
-#include "util/heap.h"
+#include <sbv/scene/animation.h>
+#include <sbv/scene/gltf_load.h>
+#include <sbv/trace/embree_scene.h>
+#include <sbv/trace/reference.h>
+#include <sbv/util/heap.h>
 
 #include <benchmark/benchmark.h>
 #include <tbb/enumerable_thread_specific.h>

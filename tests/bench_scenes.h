@@ -2,7 +2,7 @@
 // node, a camera at the origin looking down -Z (yfov 60 degrees).
 #pragma once
 
-#include "scene/scene.h"
+#include <sbv/scene/scene.h>
 
 #include <functional>
 #include <random>

@@ -4,10 +4,10 @@
 // screen; counters: fps (frames per second) and Mfrag (million particle
 // fragments per second).
 #include "bench_scenes.h"
-#include "metrics/metrics.h"
-#include "scene/camera.h"
-#include "splat/splat.h"
-#include "util/heap.h"
+#include <sbv/metrics/metrics.h>
+#include <sbv/scene/camera.h>
+#include <sbv/splat/splat.h>
+#include <sbv/util/heap.h>
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>

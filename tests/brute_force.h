@@ -5,7 +5,7 @@
 // wrong composition in sbv cannot hide in both sides at once.
 #pragma once
 
-#include "scene/camera.h"
+#include <sbv/scene/camera.h>
 
 #include <nlohmann/json.hpp>
 

@@ -3,9 +3,9 @@
 // test_groups.cpp).
 #pragma once
 
-#include "app/merge.h"
-#include "app/validation.h"
-#include "util/version.h"
+#include <sbv/app/merge.h>
+#include <sbv/app/validation.h>
+#include <sbv/util/version.h>
 
 #include <string>
 #include <vector>

@@ -1,9 +1,9 @@
 // Node animations sampled at key times and between them, against values
 // computed by hand from the glTF interpolation rules.
 #include "gltf_builder.h"
-#include "scene/animation.h"
-#include "scene/camera.h"
-#include "scene/gltf_load.h"
+#include <sbv/scene/animation.h>
+#include <sbv/scene/camera.h>
+#include <sbv/scene/gltf_load.h>
 #include "test_util.h"
 
 namespace sbv {

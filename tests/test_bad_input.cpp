@@ -3,9 +3,9 @@
 // (checked first) and breaks one thing.
 #include "gltf_builder.h"
 #include "png.h"
-#include "scene/animation.h"
-#include "scene/camera.h"
-#include "scene/gltf_load.h"
+#include <sbv/scene/animation.h>
+#include <sbv/scene/camera.h>
+#include <sbv/scene/gltf_load.h>
 #include "test_util.h"
 
 #include <cstring>

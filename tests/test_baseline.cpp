@@ -1,9 +1,9 @@
 // sbv baseline: margins in closed form, and baseline -> the same run
 // passes -> a worse renderer fails; an update keeps hand-written gates.
-#include "app/baseline.h"
+#include <sbv/app/baseline.h>
 
 #include "test_util.h"
-#include "util/error.h"
+#include <sbv/util/error.h>
 
 #include <gtest/gtest.h>
 

@@ -3,15 +3,15 @@
 // every magnitude glTF can hold, each with a negative control that must
 // fail; mirrored cameras; the far plane.
 #include "gltf_builder.h"
-#include "math/dd.h"
-#include "app/gates.h"
-#include "app/validation.h"
-#include "scene/animation.h"
-#include "scene/camera.h"
-#include "scene/gltf_load.h"
+#include <sbv/math/dd.h>
+#include <sbv/app/gates.h>
+#include <sbv/app/validation.h>
+#include <sbv/scene/animation.h>
+#include <sbv/scene/camera.h>
+#include <sbv/scene/gltf_load.h>
 #include "test_util.h"
-#include "shade/volume.h"
-#include "trace/reference.h"
+#include <sbv/shade/volume.h>
+#include <sbv/trace/reference.h>
 
 #include <boost/math/constants/constants.hpp>
 #include <boost/multiprecision/cpp_bin_float.hpp>

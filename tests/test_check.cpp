@@ -2,14 +2,14 @@
 // rewritten in each depth convention and as a y-flipped, Blender-named
 // multi-part EXR, passes with the matching options and fails with each
 // wrong one; the camera export reproduces sbv's own rays.
-#include "io/image_io.h"
-#include "app/check.h"
-#include "app/validation.h"
-#include "scene/camera_export.h"
-#include "scene/gltf_load.h"
-#include "splat/splat.h"
+#include <sbv/io/image_io.h>
+#include <sbv/app/check.h>
+#include <sbv/app/validation.h>
+#include <sbv/scene/camera_export.h>
+#include <sbv/scene/gltf_load.h>
+#include <sbv/splat/splat.h>
 #include "test_util.h"
-#include "util/version.h"
+#include <sbv/util/version.h>
 
 #include <cstdlib>
 #include <filesystem>

@@ -1,15 +1,15 @@
 // sbv check's diagnoses: each usual slip planted in the exact reference is
 // named by the hint that fixes it; the controls, the reference itself and
 // a planar render (wrong, but no slip), get no hint that would pass.
-#include "app/check.h"
-#include "app/gates.h"
-#include "io/image_io.h"
-#include "scene/camera.h"
-#include "scene/gltf_load.h"
+#include <sbv/app/check.h>
+#include <sbv/app/gates.h>
+#include <sbv/io/image_io.h>
+#include <sbv/scene/camera.h>
+#include <sbv/scene/gltf_load.h>
 #include "test_util.h"
-#include "splat/splat.h"
-#include "trace/reference.h"
-#include "util/error.h"
+#include <sbv/splat/splat.h>
+#include <sbv/trace/reference.h>
+#include <sbv/util/error.h>
 
 #include <gtest/gtest.h>
 

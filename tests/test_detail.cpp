@@ -3,12 +3,12 @@
 // detailed particle where they should, and disagreeing where they should.
 #include "gltf_builder.h"
 #include "png.h"
-#include "scene/gltf_load.h"
-#include "shade/detail.h"
-#include "shade/shade.h"
-#include "splat/splat.h"
+#include <sbv/scene/gltf_load.h>
+#include <sbv/shade/detail.h>
+#include <sbv/shade/shade.h>
+#include <sbv/splat/splat.h>
 #include "test_util.h"
-#include "trace/reference.h"
+#include <sbv/trace/reference.h>
 
 #include <algorithm>
 #include <cmath>

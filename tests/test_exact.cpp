@@ -5,12 +5,12 @@
 // plane, singular transforms).
 #include "brute_force.h"
 #include "gltf_builder.h"
-#include "scene/animation.h"
-#include "scene/gltf_load.h"
-#include "scene/scene_info.h"
-#include "splat/splat.h"
+#include <sbv/scene/animation.h>
+#include <sbv/scene/gltf_load.h>
+#include <sbv/scene/scene_info.h>
+#include <sbv/splat/splat.h>
 #include "test_util.h"
-#include "trace/reference.h"
+#include <sbv/trace/reference.h>
 
 #include <algorithm>
 #include <filesystem>

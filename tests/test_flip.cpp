@@ -2,12 +2,12 @@
 // colour pipeline on the sRGB primaries' CIE L*a*b* values, filters that
 // integrate to 1, detectors that respond where they should, zero error for
 // identical images, and an edge shifted by one pixel.
-#include "metrics/flip.h"
-#include "app/validation.h"
-#include "scene/gltf_load.h"
-#include "splat/splat.h"
+#include <sbv/metrics/flip.h>
+#include <sbv/app/validation.h>
+#include <sbv/scene/gltf_load.h>
+#include <sbv/splat/splat.h>
 #include "test_util.h"
-#include "trace/reference.h"
+#include <sbv/trace/reference.h>
 
 #include <gtest/gtest.h>
 

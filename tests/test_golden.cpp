@@ -4,12 +4,12 @@
 // compared with tests/data/golden.txt. A line that changes means an output
 // bit changed; a change that is meant must say so in its commit and rewrite
 // the file with SBV_UPDATE_GOLDEN=1. New rows (a new method) only add lines.
-#include "app/validation.h"
-#include "scene/gltf_load.h"
-#include "splat/splat.h"
+#include <sbv/app/validation.h>
+#include <sbv/scene/gltf_load.h>
+#include <sbv/splat/splat.h>
 #include "test_util.h"
-#include "trace/reference.h"
-#include "util/hash.h"
+#include <sbv/trace/reference.h>
+#include <sbv/util/hash.h>
 
 #include <algorithm>
 #include <cstdlib>

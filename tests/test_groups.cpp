@@ -6,14 +6,14 @@
 // the pipeline measures it, `merge` joins its shards, the report shows it
 // and thresholds may gate on it, with no other file touched. The controls: without the row
 // nothing measures, merges or gates it.
-#include "app/gates.h"
-#include "app/merge.h"
-#include "app/pipeline.h"
+#include <sbv/app/gates.h>
+#include <sbv/app/merge.h>
+#include <sbv/app/pipeline.h>
 #include "html_report.h"
-#include "scene/gltf_load.h"
+#include <sbv/scene/gltf_load.h>
 #include "shard_util.h"
 #include "test_util.h"
-#include "util/version.h"
+#include <sbv/util/version.h>
 
 #include <gtest/gtest.h>
 

@@ -2,11 +2,11 @@
 // regular files, output folders sbv replaces only where it made them,
 // output files checked against the inputs, and reference-cache entries
 // served only when their own header matches their key.
-#include "app/validation.h"
+#include <sbv/app/validation.h>
 #include "test_util.h"
-#include "util/atomic_file.h"
-#include "util/error.h"
-#include "util/json_read.h"
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/error.h>
+#include <sbv/util/json_read.h>
 
 #include <gtest/gtest.h>
 

@@ -4,12 +4,12 @@
 // folder, FIFOs, counts, quadratic graphs, unprintable names) has a test
 // of its own on files made here.
 #include "gltf_builder.h"
-#include "scene/gltf_load.h"
-#include "scene/gltf_safety.h"
-#include "scene/scene_info.h"
-#include "splat/splat.h"
+#include <sbv/scene/gltf_load.h>
+#include <sbv/scene/gltf_safety.h>
+#include <sbv/scene/scene_info.h>
+#include <sbv/splat/splat.h>
 #include "test_util.h"
-#include "trace/reference.h"
+#include <sbv/trace/reference.h>
 
 #include <sys/stat.h>
 

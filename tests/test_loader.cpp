@@ -1,8 +1,8 @@
 // The loader against real Khronos sample models (scenes/real), with the
 // expected values read independently from the files' JSON.
-#include "scene/animation.h"
-#include "scene/camera.h"
-#include "scene/gltf_load.h"
+#include <sbv/scene/animation.h>
+#include <sbv/scene/camera.h>
+#include <sbv/scene/gltf_load.h>
 #include "test_util.h"
 
 #include <nlohmann/json.hpp>

@@ -2,11 +2,11 @@
 // worked out by hand: statistics, channel errors, fragment matching, and
 // the clipping and popping scores (including the negative cases that must
 // score 0).
-#include "metrics/metrics.h"
-#include "scene/animation.h"
-#include "scene/gltf_load.h"
-#include "shade/detail.h"
-#include "shade/volume.h"
+#include <sbv/metrics/metrics.h>
+#include <sbv/scene/animation.h>
+#include <sbv/scene/gltf_load.h>
+#include <sbv/shade/detail.h>
+#include <sbv/shade/volume.h>
 #include "test_util.h"
 
 #include <cmath>

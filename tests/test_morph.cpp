@@ -2,12 +2,12 @@
 // the morph rule against values worked out by hand, both renderers seeing
 // the same morphed sphere, and the explosion's fire cooling into soot.
 #include "gltf_builder.h"
-#include "scene/animation.h"
-#include "scene/camera.h"
-#include "scene/gltf_load.h"
-#include "splat/splat.h"
+#include <sbv/scene/animation.h>
+#include <sbv/scene/camera.h>
+#include <sbv/scene/gltf_load.h>
+#include <sbv/splat/splat.h>
 #include "test_util.h"
-#include "trace/reference.h"
+#include <sbv/trace/reference.h>
 
 namespace sbv {
 namespace {

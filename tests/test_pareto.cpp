@@ -3,10 +3,10 @@
 // plain validation of the same options; its pages drawn from its JSON.
 // `sbv scaling`: the fit against a power law, the generated scenes' sizes,
 // and a scene that lacks meshes or particles paying nothing for them.
-#include "app/pareto.h"
-#include "app/scaling.h"
+#include <sbv/app/pareto.h>
+#include <sbv/app/scaling.h>
 #include "pareto_report.h"
-#include "scene/gltf_load.h"
+#include <sbv/scene/gltf_load.h>
 #include "test_util.h"
 
 #include <algorithm>

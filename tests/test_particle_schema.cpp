@@ -2,10 +2,10 @@
 // SBV_particles extension every bundled scene is written in, and the
 // older extras form, still read with a warning. On every model under
 // scenes/ the extras form loads into the same particles as the extension.
-#include "scene/gltf_load.h"
-#include "scene/scene_info.h"
+#include <sbv/scene/gltf_load.h>
+#include <sbv/scene/scene_info.h>
 #include "test_util.h"
-#include "util/atomic_file.h"
+#include <sbv/util/atomic_file.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

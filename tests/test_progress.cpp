@@ -1,7 +1,7 @@
 // Progress on stderr: the printer's three styles against a clock we set,
 // its ETA, and that it never goes backwards.
-#include "util/error.h"
-#include "util/progress.h"
+#include <sbv/util/error.h>
+#include <sbv/util/progress.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -1,13 +1,13 @@
 // The exact reference on Embree: known answers, a brute-force cross-check,
 // EXR round trip and determinism.
 #include "gltf_builder.h"
-#include "io/image_io.h"
-#include "scene/animation.h"
-#include "scene/gltf_load.h"
+#include <sbv/io/image_io.h>
+#include <sbv/scene/animation.h>
+#include <sbv/scene/gltf_load.h>
 #include "test_util.h"
-#include "trace/embree_scene.h"
-#include "trace/reference.h"
-#include "trace/sphere_bins.h"
+#include <sbv/trace/embree_scene.h>
+#include <sbv/trace/reference.h>
+#include <sbv/trace/sphere_bins.h>
 
 #include <tbb/global_control.h>
 

@@ -1,8 +1,8 @@
 // The bundled scenes round-trip: what `sbv info` reports matches how
 // scenes/make_scenes.cpp made them.
-#include "scene/camera.h"
-#include "scene/gltf_load.h"
-#include "scene/scene_info.h"
+#include <sbv/scene/camera.h>
+#include <sbv/scene/gltf_load.h>
+#include <sbv/scene/scene_info.h>
 #include "test_util.h"
 
 namespace sbv {

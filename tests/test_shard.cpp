@@ -1,13 +1,13 @@
 // Sharded validation: shard ranges, warm-up frames, the merge of shards'
 // results (equal to one run over all frames, bit for bit) and the reference
 // cache on disk.
-#include "app/merge.h"
-#include "app/validation.h"
-#include "scene/gltf_load.h"
+#include <sbv/app/merge.h>
+#include <sbv/app/validation.h>
+#include <sbv/scene/gltf_load.h>
 #include "shard_util.h"
 #include "test_util.h"
-#include "util/error.h"
-#include "util/version.h"
+#include <sbv/util/error.h>
+#include <sbv/util/version.h>
 
 #include <gtest/gtest.h>
 

@@ -2,15 +2,15 @@
 // the distance map against the exact reference, the two artifacts, and
 // determinism.
 #include "gltf_builder.h"
-#include "metrics/metrics.h"
-#include "scene/animation.h"
-#include "scene/gltf_load.h"
-#include "shade/volume.h"
-#include "splat/raster.h"
-#include "splat/splat.h"
+#include <sbv/metrics/metrics.h>
+#include <sbv/scene/animation.h>
+#include <sbv/scene/gltf_load.h>
+#include <sbv/shade/volume.h>
+#include <sbv/splat/raster.h>
+#include <sbv/splat/splat.h>
 #include "test_util.h"
-#include "trace/reference.h"
-#include "util/radix_sort.h"
+#include <sbv/trace/reference.h>
+#include <sbv/util/radix_sort.h>
 
 #include <tbb/global_control.h>
 

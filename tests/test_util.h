@@ -1,12 +1,12 @@
 // Helpers shared by the tests.
 #pragma once
 
-#include "util/atomic_file.h"
-#include "util/error.h"
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/error.h>
 
-#include "scene/scene.h"
-#include "splat/method.h"
-#include "util/image.h"
+#include <sbv/scene/scene.h>
+#include <sbv/splat/method.h>
+#include <sbv/util/image.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

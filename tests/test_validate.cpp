@@ -1,15 +1,15 @@
 // The validator: gates on the bundled scenes' thresholds, negative controls
 // that must fail them, thresholds-file errors, and `sbv check` end to end.
 #include "gltf_builder.h"
-#include "io/image_io.h"
-#include "splat/budget.h"
-#include "app/gates.h"
-#include "metrics/metrics.h"
-#include "app/validation.h"
-#include "scene/gltf_load.h"
-#include "splat/splat.h"
+#include <sbv/io/image_io.h>
+#include <sbv/splat/budget.h>
+#include <sbv/app/gates.h>
+#include <sbv/metrics/metrics.h>
+#include <sbv/app/validation.h>
+#include <sbv/scene/gltf_load.h>
+#include <sbv/splat/splat.h>
 #include "test_util.h"
-#include "trace/reference.h"
+#include <sbv/trace/reference.h>
 
 #include <algorithm>
 #include <cstdlib>

@@ -1,9 +1,9 @@
 // Exact per-ray optics against closed forms, long double and adaptive
 // quadrature.
-#include "shade/cie1931.h"
-#include "shade/shade.h"
-#include "shade/volume.h"
-#include "util/error.h"
+#include <sbv/shade/cie1931.h>
+#include <sbv/shade/shade.h>
+#include <sbv/shade/volume.h>
+#include <sbv/util/error.h>
 
 #include <gtest/gtest.h>
 

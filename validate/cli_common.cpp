@@ -6,20 +6,20 @@
 #include <filesystem>
 #include <iostream>
 
-#include "app/check.h"
-#include "app/summary.h"
-#include "app/validation.h"
+#include <sbv/app/check.h>
+#include <sbv/app/summary.h>
+#include <sbv/app/validation.h>
 #include "html_report.h"
-#include "util/html.h"
-#include "scene/camera.h"
-#include "scene/camera_export.h"
-#include "util/atomic_file.h"
-#include "util/error.h"
-#include "util/json_path.h"
-#include "util/json_read.h"
-#include "util/run_limits.h"
-#include "util/table.h"
-#include "util/version.h"
+#include <sbv/util/html.h>
+#include <sbv/scene/camera.h>
+#include <sbv/scene/camera_export.h>
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/error.h>
+#include <sbv/util/json_path.h>
+#include <sbv/util/json_read.h>
+#include <sbv/util/run_limits.h>
+#include <sbv/util/table.h>
+#include <sbv/util/version.h>
 
 namespace sbv::cli {
 

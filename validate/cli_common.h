@@ -10,16 +10,16 @@
 #include <utility>
 #include <vector>
 
-#include "app/gates.h"
+#include <sbv/app/gates.h>
 #include "command.h"
-#include "io/heatmap.h"
-#include "io/image_io.h"
-#include "scene/scene.h"
-#include "splat/splat.h"
-#include "util/error.h"
-#include "util/plane.h"
-#include "util/run_limits.h"
-#include "util/table.h"
+#include <sbv/io/heatmap.h>
+#include <sbv/io/image_io.h>
+#include <sbv/scene/scene.h>
+#include <sbv/splat/splat.h>
+#include <sbv/util/error.h>
+#include <sbv/util/plane.h>
+#include <sbv/util/run_limits.h>
+#include <sbv/util/table.h>
 
 namespace sbv::cli {
 

@@ -11,8 +11,8 @@
 #include <utility>
 #include <vector>
 
-#include "scene/gltf_load.h"
-#include "util/progress.h"
+#include <sbv/scene/gltf_load.h>
+#include <sbv/util/progress.h>
 
 namespace sbv::cli {
 

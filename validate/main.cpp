@@ -6,7 +6,11 @@
 // error; 5 the output cannot be written, 6 internal error (README:
 // Commands). Exit codes live here and nowhere else.
 #include <tbb/global_control.h>
+#include <tbb/version.h>
 #include <unistd.h>
+
+#include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cstdio>
@@ -16,10 +20,12 @@
 
 #include "cli_common.h"
 #include "command.h"
-#include "util/atomic_file.h"
-#include "util/error.h"
-#include "util/heap.h"
-#include "util/version.h"
+#include <sbv/io/image_io.h>
+#include <sbv/trace/reference.h>
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/error.h>
+#include <sbv/util/heap.h>
+#include <sbv/util/version.h>
 
 namespace {
 
@@ -118,6 +124,24 @@ int report_error(std::exception_ptr e, const CLI::App& cmd) {
   return kExitInternal;
 }
 
+std::string version_text(bool verbose) {
+  std::string t = std::string("sbv ") + sbv::sbv_build_id();
+  if (!verbose) return t;
+  auto line = [&](const std::string& s) { t += "\n  " + s; };
+  line(sbv::embree_version());
+  line("oneTBB " + std::string(TBB_runtime_version()) + " (built with " TBB_VERSION_STRING ")");
+  try {
+    line(sbv::image_library_version() + " (" + sbv::image_module_path() + ")");
+  } catch (const sbv::Error& e) {
+    line(std::string("OpenImageIO: not loaded: ") + e.what());
+  }
+  line("GLM " + std::to_string(GLM_VERSION_MAJOR) + "." + std::to_string(GLM_VERSION_MINOR) + "." + std::to_string(GLM_VERSION_PATCH));
+  line("nlohmann-json " + std::to_string(NLOHMANN_JSON_VERSION_MAJOR) + "." + std::to_string(NLOHMANN_JSON_VERSION_MINOR) + "." +
+       std::to_string(NLOHMANN_JSON_VERSION_PATCH));
+  line("CLI11 " CLI11_VERSION);
+  return t;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -125,7 +149,10 @@ int main(int argc, char** argv) {
   sbv::back_heap_with_huge_pages();
   CLI::App app{"sbv - how wrong is a particle-splatting renderer, where, and at what cost"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("sbv ") + sbv::sbv_build_id());
+  // --version: version, commit and build type; with --verbose also the
+  // libraries' versions.
+  const bool verbose = std::any_of(argv + 1, argv + argc, [](const char* a) { return std::string(a) == "--verbose"; });
+  app.set_version_flag("--version", [verbose] { return version_text(verbose); });
   app.fallthrough();
   std::vector<std::pair<CLI::App*, std::unique_ptr<sbv::cli::Command>>> commands;
   for (const sbv::cli::CommandRow& row : sbv::cli::commands()) {

@@ -1,7 +1,7 @@
-#include "app/baseline.h"
+#include <sbv/app/baseline.h>
 
-#include "app/validation.h"
-#include "util/error.h"
+#include <sbv/app/validation.h>
+#include <sbv/util/error.h>
 
 #include <algorithm>
 #include <cmath>

@@ -4,7 +4,9 @@
 // margin, with a generated reason; an update keeps hand-written gates.
 #pragma once
 
-#include "app/gates.h"
+#include <sbv/util/api.h>
+
+#include <sbv/app/gates.h>
 
 #include <nlohmann/json.hpp>
 
@@ -12,6 +14,7 @@
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // How far above a measured value v (below, for a value where higher is
 // better) a baseline bound lies: v + max(relative |v|, absolute, ulps x
@@ -54,4 +57,5 @@ const char* baseline_reason_prefix();
 nlohmann::json make_baseline(const nlohmann::json& results, const BaselineMargin& margin, const std::string& date,
                              const nlohmann::json& previous = nullptr);
 
+SBV_API_END
 }  // namespace sbv

@@ -1,9 +1,9 @@
-#include "app/check.h"
+#include <sbv/app/check.h>
 
-#include "io/image_io.h"
-#include "trace/reference.h"
-#include "util/error.h"
-#include "util/table.h"
+#include <sbv/io/image_io.h>
+#include <sbv/trace/reference.h>
+#include <sbv/util/error.h>
+#include <sbv/util/table.h>
 
 #include <algorithm>
 #include <cctype>
@@ -131,6 +131,25 @@ Candidate adapt_candidate(const ChannelImage& in, const std::string& file, const
   return out;
 }
 
+std::string check_candidate_name(const CheckOptions& opt, size_t i) {
+  if (i < opt.files.size()) return opt.files[i];
+  return "candidate " + std::to_string(i);
+}
+
+ChannelImage check_candidate(const CheckOptions& opt, size_t i) {
+  const size_t n = opt.images.empty() ? opt.files.size() : opt.images.size();
+  if (n != opt.times.size())
+    throw Error({"", "candidate"}, "expected one candidate per time: " + std::to_string(n) + " candidates, " + std::to_string(opt.times.size()) +
+                                       " times");
+  if (!opt.images.empty()) {
+    const ChannelImage& img = opt.images[i];
+    if (img.width <= 0 || img.height <= 0 || img.data.size() != size_t(img.width) * size_t(img.height) * img.names.size())
+      throw Error({check_candidate_name(opt, i), "size"}, "an in-memory candidate needs width x height x channels values");
+    return img;
+  }
+  return read_image(opt.files[i]);
+}
+
 CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
   CheckOutput out;
   nlohmann::json& res = out.results;
@@ -141,7 +160,8 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
   res["times"] = opt.times;
   res["density"] = opt.density->name;
   res["particle_scale"] = 1;
-  res["candidates"] = opt.files;
+  res["candidates"] = nlohmann::json::array();
+  for (size_t i = 0; i < opt.times.size(); ++i) res["candidates"].push_back(check_candidate_name(opt, i));
   nlohmann::json frames = nlohmann::json::array();
   ChannelImage prev_cand, prev_ref;
   double pop = 0;
@@ -149,8 +169,8 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
   int width = 0, height = 0;
   std::vector<std::string> ignored;
   for (size_t fi = 0; fi < opt.times.size(); ++fi) {
-    const std::string& file = opt.files[fi];
-    const ChannelImage raw = read_image(file);
+    const std::string file = check_candidate_name(opt, fi);
+    const ChannelImage raw = check_candidate(opt, fi);
     if (fi == 0) {
       width = raw.width;
       height = raw.height;
@@ -210,6 +230,9 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
   res["options"] = {{"size", {width, height}}, {"camera", cam.name}, {"times", opt.times}, {"density", opt.density->name},
                     {"spp", opt.spp}, {"depth", opt.conventions.depth ? opt.conventions.depth->name : "euclidean"},
                     {"flip_y", opt.conventions.flip_y}, {"radiance", opt.radiance}, {"channels", channels}};
+  const ThresholdsFile thresholds = opt.thresholds ? *opt.thresholds : default_check_thresholds(opt.radiance);
+  out.passed = add_verdict(res, thresholds).failed == 0;
+  if (!out.passed && opt.diagnose) res["diagnoses"] = diagnose_check(scene, opt, out.reference, thresholds);
   return out;
 }
 

@@ -4,14 +4,18 @@
 // your own renderer").
 #pragma once
 
-#include "app/validation.h"
+#include <sbv/util/api.h>
+
+#include <sbv/app/validation.h>
 
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // How a candidate's depth channel encodes the surface, one row each: the
 // conversion to sbv's distance (Euclidean, along the pixel-centre ray)
@@ -56,12 +60,18 @@ struct CheckOptions {
   int camera = 0;
   std::vector<double> times{0.0};
   std::vector<std::string> files;  // one per time
+  // Or the candidates in memory, one per time (files, if given, name them).
+  std::vector<ChannelImage> images;
   CandidateConventions conventions;
   DensityModel density = density_model("article");
   int spp = 1;
   bool radiance = false;  // also R G B against sbv's own shading, and their FLIP
   FlipViewing flip_viewing;
   std::map<std::string, std::set<double>> fraction;
+  // The gates run_check applies (results "gates", "gate_summary", "pass");
+  // unset: default_check_thresholds(radiance).
+  std::optional<ThresholdsFile> thresholds;
+  bool diagnose = true;  // when a gate fails, results "diagnoses" (diagnose_check)
 };
 
 struct CheckOutput {
@@ -70,9 +80,18 @@ struct CheckOutput {
   ChannelImage candidate;  // first frame, adapted
   ChannelImage error;      // first frame
   Plane<float> flip;       // first frame's HDR-FLIP (with radiance), else empty
+  bool passed = false;     // no gate failed
 };
 
+// The candidate's metrics against the exact reference, gated
+// (opt.thresholds), with the usual slips tried when a gate fails.
 CheckOutput run_check(const Scene& scene, const CheckOptions& opt);
+
+// Frame i's candidate as a check reads it, and its name: opt.images[i]
+// when given, else the file opt.files[i]. Throws sbv::Error when the
+// counts do not match opt.times.
+ChannelImage check_candidate(const CheckOptions& opt, size_t i);
+std::string check_candidate_name(const CheckOptions& opt, size_t i);
 
 // The exact reference a check compares frame `t` with, sampled at raster
 // points (x + 0.5 + s/2, y + 0.5 + s/2): s = 0 at sbv's pixel centres;
@@ -120,4 +139,5 @@ nlohmann::json diagnose_check(const Scene& scene, const CheckOptions& opt, const
 // distance where the candidate has them, radiance with `radiance`.
 ThresholdsFile default_check_thresholds(bool radiance);
 
+SBV_API_END
 }  // namespace sbv

@@ -1,11 +1,11 @@
 // The slips `sbv check` tries when a gate fails (check.h: check_slips):
 // each row one file, hint and variants; diagnose_check re-measures them.
-#include "app/check.h"
+#include <sbv/app/check.h>
 
-#include "app/gates.h"
-#include "io/image_io.h"
-#include "scene/camera.h"
-#include "util/error.h"
+#include <sbv/app/gates.h>
+#include <sbv/io/image_io.h>
+#include <sbv/scene/camera.h>
+#include <sbv/util/error.h>
 
 #include <algorithm>
 #include <cmath>
@@ -155,8 +155,8 @@ Verdict gate_frame(const nlohmann::json& pixel, double time, const ThresholdsFil
 }  // namespace
 
 nlohmann::json diagnose_check(const Scene& scene, const CheckOptions& opt, const ChannelImage& reference, const ThresholdsFile& thresholds) {
-  const std::string& file = opt.files.front();
-  const ChannelImage raw = read_image(file);
+  const std::string file = check_candidate_name(opt, 0);
+  const ChannelImage raw = check_candidate(opt, 0);
   const double t = opt.times.front();
   const View view = make_view(scene, opt.camera, t, raw.width, raw.height);
   // The references a variant may need, each rendered once when first asked.

@@ -1,10 +1,10 @@
-#include "app/gates.h"
+#include <sbv/app/gates.h>
 
-#include "app/summary.h"
-#include "util/atomic_file.h"
-#include "util/error.h"
-#include "util/json_read.h"
-#include "util/json_path.h"
+#include <sbv/app/summary.h>
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/error.h>
+#include <sbv/util/json_read.h>
+#include <sbv/util/json_path.h>
 
 #include <algorithm>
 #include <cmath>

@@ -2,6 +2,8 @@
 // evaluation on results (README: "Thresholds").
 #pragma once
 
+#include <sbv/util/api.h>
+
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -11,6 +13,7 @@
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // One bound. `metric` is a dotted path into a method's per-frame results
 // ("pixel.alpha.rmse", "fragment.negative_alpha") or a method-level one
@@ -101,4 +104,5 @@ GateSummary add_verdict(nlohmann::json& results, const ThresholdsFile& threshold
 // <system-out>.
 std::string junit_xml(const nlohmann::json& results);
 
+SBV_API_END
 }  // namespace sbv

@@ -1,13 +1,13 @@
-#include "app/merge.h"
+#include <sbv/app/merge.h>
 
 #include <algorithm>
 #include <map>
 #include <set>
 
-#include "app/validation.h"
-#include "util/atomic_file.h"
-#include "util/error.h"
-#include "util/json_read.h"
+#include <sbv/app/validation.h>
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/error.h>
+#include <sbv/util/json_read.h>
 
 namespace sbv {
 

@@ -2,7 +2,9 @@
 // the results of one run over all their frames.
 #pragma once
 
-#include "app/validation.h"
+#include <sbv/util/api.h>
+
+#include <sbv/app/validation.h>
 
 #include <nlohmann/json.hpp>
 
@@ -10,6 +12,7 @@
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // One shard's results.json.
 struct ShardFile {
@@ -37,4 +40,5 @@ ShardFile read_shard(const std::string& path);
 // row's merge).
 nlohmann::json merge_shards(std::vector<ShardFile> shards, const std::vector<MetricGroup>& groups = metric_groups());
 
+SBV_API_END
 }  // namespace sbv

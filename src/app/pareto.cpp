@@ -1,10 +1,10 @@
-#include "app/pareto.h"
+#include <sbv/app/pareto.h>
 
-#include "app/timing.h"
-#include "util/error.h"
-#include "util/json_path.h"
-#include "util/table.h"
-#include "util/version.h"
+#include <sbv/app/timing.h>
+#include <sbv/util/error.h>
+#include <sbv/util/json_path.h>
+#include <sbv/util/table.h>
+#include <sbv/util/version.h>
 
 #include <tbb/task_arena.h>
 

@@ -6,7 +6,7 @@
 // error measure; the article's Fig. 5.1.8 (frame rate per particle target).
 #pragma once
 
-#include "app/validation.h"
+#include <sbv/app/validation.h>
 
 #include <nlohmann/json.hpp>
 

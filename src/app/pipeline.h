@@ -4,12 +4,12 @@
 // frame (Sequence). Not a public header.
 #pragma once
 
-#include "app/validation.h"
-#include "metrics/flip.h"
-#include "metrics/metrics.h"
-#include "splat/budget.h"
-#include "splat/splat.h"
-#include "trace/reference.h"
+#include <sbv/app/validation.h>
+#include <sbv/metrics/flip.h>
+#include <sbv/metrics/metrics.h>
+#include <sbv/splat/budget.h>
+#include <sbv/splat/splat.h>
+#include <sbv/trace/reference.h>
 
 #include <deque>
 #include <map>

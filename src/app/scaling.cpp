@@ -1,11 +1,11 @@
-#include "app/scaling.h"
+#include <sbv/app/scaling.h>
 
-#include "app/timing.h"
-#include "splat/splat.h"
-#include "trace/reference.h"
-#include "util/error.h"
-#include "util/table.h"
-#include "util/version.h"
+#include <sbv/app/timing.h>
+#include <sbv/splat/splat.h>
+#include <sbv/trace/reference.h>
+#include <sbv/util/error.h>
+#include <sbv/util/table.h>
+#include <sbv/util/version.h>
 
 #include <tbb/task_arena.h>
 

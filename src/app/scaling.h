@@ -7,8 +7,8 @@
 // nothing (no triangle BVH, no particle query).
 #pragma once
 
-#include "scene/scene.h"
-#include "util/progress.h"
+#include <sbv/scene/scene.h>
+#include <sbv/util/progress.h>
 
 #include <nlohmann/json.hpp>
 

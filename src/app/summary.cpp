@@ -1,4 +1,4 @@
-#include "app/summary.h"
+#include <sbv/app/summary.h>
 
 #include <algorithm>
 #include <cstdio>

@@ -1,18 +1,18 @@
-#include "app/validation.h"
-#include "app/pipeline.h"
+#include <sbv/app/validation.h>
+#include <sbv/app/pipeline.h>
 
-#include "app/timing.h"
+#include <sbv/app/timing.h>
 
-#include "io/image_io.h"
-#include "splat/budget.h"
-#include "trace/reference.h"
-#include "util/atomic_file.h"
-#include "util/error.h"
-#include "scene/gltf_safety.h"
-#include "util/hash.h"
-#include "util/json_read.h"
-#include "util/table.h"
-#include "util/version.h"
+#include <sbv/io/image_io.h>
+#include <sbv/splat/budget.h>
+#include <sbv/trace/reference.h>
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/error.h>
+#include <sbv/scene/gltf_safety.h>
+#include <sbv/util/hash.h>
+#include <sbv/util/json_read.h>
+#include <sbv/util/table.h>
+#include <sbv/util/version.h>
 
 #include <tbb/parallel_for.h>
 

@@ -4,12 +4,14 @@
 // as JSON (schema "sbv-results/1", README) and error images.
 #pragma once
 
-#include "metrics/flip.h"
-#include "app/gates.h"
-#include "metrics/metrics.h"
-#include "scene/gltf_load.h"
-#include "shade/volume.h"
-#include "util/progress.h"
+#include <sbv/util/api.h>
+
+#include <sbv/metrics/flip.h>
+#include <sbv/app/gates.h>
+#include <sbv/metrics/metrics.h>
+#include <sbv/scene/gltf_load.h>
+#include <sbv/shade/volume.h>
+#include <sbv/util/progress.h>
 
 #include <functional>
 #include <map>
@@ -17,6 +19,7 @@
 #include <string>
 
 namespace sbv {
+SBV_API_BEGIN
 
 struct FrameRef;     // one frame's exact reference and what methods share
 struct MethodFrame;  // one method's render of one frame and what derives from it
@@ -231,4 +234,5 @@ nlohmann::json candidate_metrics(const ChannelImage& candidate, const ChannelIma
 // The error image of m against ref: A_error, tau_error (m - ref), radiance_error.
 ChannelImage error_image(const ChannelImage& m, const ChannelImage& ref);
 
+SBV_API_END
 }  // namespace sbv

@@ -1,11 +1,11 @@
-#include "gl/gl_renderer.h"
+#include <sbv/gl/gl_renderer.h>
 
-#include "gl/glsl.h"
-#include "scene/animation.h"
-#include "shade/detail.h"
-#include "splat/budget.h"
-#include "splat/frame.h"
-#include "util/error.h"
+#include <sbv/gl/glsl.h>
+#include <sbv/scene/animation.h>
+#include <sbv/shade/detail.h>
+#include <sbv/splat/budget.h>
+#include <sbv/splat/frame.h>
+#include <sbv/util/error.h>
 
 #include <epoxy/egl.h>
 #include <epoxy/gl.h>

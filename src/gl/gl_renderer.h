@@ -23,8 +23,8 @@
 // render_splat's: R G B A distance tau transmittance hits fragments.
 #pragma once
 
-#include "splat/splat.h"
-#include "util/image.h"
+#include <sbv/splat/splat.h>
+#include <sbv/util/image.h>
 
 #include <memory>
 #include <stdexcept>

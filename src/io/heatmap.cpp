@@ -1,7 +1,7 @@
-#include "io/heatmap.h"
+#include <sbv/io/heatmap.h>
 
-#include "io/image_backend.h"
-#include "util/error.h"
+#include <sbv/io/image_backend.h>
+#include <sbv/util/error.h>
 
 #include <algorithm>
 #include <array>

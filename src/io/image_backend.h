@@ -4,7 +4,7 @@
 // start without loading OpenImageIO's libraries. Internal to src/io.
 #pragma once
 
-#include "io/image_io.h"
+#include <sbv/io/image_io.h>
 
 #include <cstdint>
 #include <string>
@@ -13,7 +13,7 @@
 
 namespace sbv {
 
-constexpr int kImageBackendVersion = 2;  // bumped with any change to ImageBackend
+constexpr int kImageBackendVersion = 3;  // bumped with any change to ImageBackend
 
 struct ImageBackend {
   int version;
@@ -26,6 +26,7 @@ struct ImageBackend {
   // OpenImageIO's ImageBufAlgo::color_map `name` ("inferno", "magma",
   // "viridis") sampled at 256 levels: 256 RGB entries.
   std::vector<uint8_t> (*colour_map_lut)(const char* name);
+  const char* (*library_version)();  // "OpenImageIO 2.4.7.1"
 };
 
 // The module's table, loaded once (thread-safe). Looked for, in order: the

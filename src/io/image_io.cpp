@@ -1,9 +1,9 @@
-#include "io/image_io.h"
+#include <sbv/io/image_io.h>
 
-#include "util/atomic_file.h"
+#include <sbv/util/atomic_file.h>
 
-#include "io/image_backend.h"
-#include "util/error.h"
+#include <sbv/io/image_backend.h>
+#include <sbv/util/error.h>
 
 #include <dlfcn.h>
 #include <unistd.h>
@@ -91,6 +91,8 @@ const LoadedBackend& loaded_backend() {
 const ImageBackend& image_backend() { return *loaded_backend().backend; }
 
 const std::string& image_module_path() { return loaded_backend().path; }
+
+std::string image_library_version() { return image_backend().library_version(); }
 
 void write_exr(const std::string& path, const ChannelImage& img, const ExrProvenance* provenance) {
   image_backend().write_exr(path, img, provenance);

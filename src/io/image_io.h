@@ -3,13 +3,16 @@
 // module libsbv_oiio.so (io/oiio_module.cpp), loaded on first use.
 #pragma once
 
-#include "util/image.h"
+#include <sbv/util/api.h>
+
+#include <sbv/util/image.h>
 
 #include <string>
 #include <utility>
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // Where an image came from, written into its EXR header: the standard
 // worldToCamera and worldToNDC matrices (row-major, row vectors: p' = p M,
@@ -48,8 +51,12 @@ void write_png_srgb(const std::string& path, int width, int height, const std::v
 // The image module's file, loading it if no image was read or written yet
 // (throws sbv::Error listing the paths tried where none loads).
 const std::string& image_module_path();
+// The image library the module was built with ("OpenImageIO 2.4.7");
+// loads the module.
+std::string image_library_version();
 
 // sRGB transfer function (IEC 61966-2-1), linear -> encoded.
 float linear_to_srgb(float c);
 
+SBV_API_END
 }  // namespace sbv

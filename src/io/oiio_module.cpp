@@ -2,11 +2,11 @@
 // that sbv loads on the first image it reads or writes (io/image_backend.h):
 // a command that touches no image, such as `sbv --help` or `sbv info`,
 // never loads OpenImageIO and its few hundred libraries.
-#include "io/image_backend.h"
-#include "io/image_io.h"
+#include <sbv/io/image_backend.h>
+#include <sbv/io/image_io.h>
 
-#include "util/atomic_file.h"
-#include "util/error.h"
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/error.h>
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
@@ -173,8 +173,10 @@ std::vector<uint8_t> oiio_colour_map_lut(const char* name) {
   return out;
 }
 
+const char* oiio_library_version() { return "OpenImageIO " OIIO_VERSION_STRING; }
+
 const ImageBackend kBackend = {kImageBackendVersion, oiio_write_exr, oiio_write_exr_parts, oiio_read_image, oiio_image_attribute,
-                               oiio_write_png_rgb8, oiio_colour_map_lut};
+                               oiio_write_png_rgb8, oiio_colour_map_lut, oiio_library_version};
 
 }  // namespace
 }  // namespace sbv

@@ -11,7 +11,7 @@
 // Dekker's split.
 #pragma once
 
-#include "math/math.h"
+#include <sbv/math/math.h>
 
 #include <cmath>
 

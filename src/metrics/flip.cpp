@@ -1,6 +1,6 @@
-#include "metrics/flip.h"
+#include <sbv/metrics/flip.h>
 
-#include "util/parallel.h"
+#include <sbv/util/parallel.h>
 
 #include <algorithm>
 #include <cmath>

@@ -7,14 +7,17 @@
 // Inputs are linear RGB radiance (sbv's R G B).
 #pragma once
 
-#include "math/math.h"
-#include "util/plane.h"
+#include <sbv/util/api.h>
+
+#include <sbv/math/math.h>
+#include <sbv/util/plane.h>
 
 #include <nlohmann/json.hpp>
 
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // The observer: pixels per degree of visual angle for a monitor of
 // `width_m` metres and `resolution_x` pixels seen from `distance_m`
@@ -116,4 +119,5 @@ struct FlipPool {
 FlipPool pool_flip(const Plane<float>& flip);
 nlohmann::json to_json(const FlipPool& p);
 
+SBV_API_END
 }  // namespace sbv

@@ -1,12 +1,12 @@
-#include "metrics/metrics.h"
+#include <sbv/metrics/metrics.h>
 
-#include "scene/animation.h"
-#include "shade/detail.h"
-#include "shade/volume.h"
-#include "trace/sphere_bins.h"
-#include "util/error.h"
-#include "util/radix_sort.h"
-#include "util/uninitialized.h"
+#include <sbv/scene/animation.h>
+#include <sbv/shade/detail.h>
+#include <sbv/shade/volume.h>
+#include <sbv/trace/sphere_bins.h>
+#include <sbv/util/error.h>
+#include <sbv/util/radix_sort.h>
+#include <sbv/util/uninitialized.h>
 
 #include <tbb/parallel_for.h>
 

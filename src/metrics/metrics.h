@@ -5,10 +5,12 @@
 // never skipped silently.
 #pragma once
 
-#include "scene/camera.h"
-#include "splat/splat.h"
-#include "util/image.h"
-#include "util/plane.h"
+#include <sbv/util/api.h>
+
+#include <sbv/scene/camera.h>
+#include <sbv/splat/splat.h>
+#include <sbv/util/image.h>
+#include <sbv/util/plane.h>
 
 #include <nlohmann/json.hpp>
 
@@ -16,6 +18,7 @@
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // Statistics of absolute errors, one per pixel (or fragment).
 struct ErrorStats {
@@ -126,4 +129,5 @@ Worst clipping_score(const ChannelImage& m, const ChannelImage& ref, const Plane
 // beyond the reference's change.
 Worst popping_score(const ChannelImage& m0, const ChannelImage& m1, const ChannelImage& r0, const ChannelImage& r1);
 
+SBV_API_END
 }  // namespace sbv

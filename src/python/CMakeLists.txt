@@ -29,9 +29,17 @@ target_compile_options(sbv_python PRIVATE -Wno-unused-parameter)
 set_target_properties(sbv_python PROPERTIES OUTPUT_NAME sbv
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python
   INSTALL_RPATH "$ORIGIN/../..")
-# Installed beside Debian's own modules' layout: LIBDIR/python3/dist-packages
-# (on the default prefix /usr/local/lib/python3/dist-packages; set
-# SBV_PYTHON_INSTALL_DIR for another), libsbv.so two folders up.
-set(SBV_PYTHON_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages" CACHE STRING "Where cmake --install puts the sbv module")
+# Installed where the interpreter looks under the prefix: Debian's python3
+# reads PREFIX/lib/python3.X/dist-packages (for /usr/local), others
+# site-packages; libsbv.so is two folders up (lib/). Set
+# SBV_PYTHON_INSTALL_DIR for another place.
+execute_process(COMMAND ${Python3_EXECUTABLE} -c
+  "import sys, sysconfig; v = sys.version_info; print('lib/python%d.%d/%s' % (v[0], v[1], 'dist-packages' if 'dist-packages' in sysconfig.get_path('platlib') else 'site-packages'))"
+  OUTPUT_VARIABLE sbv_python_dir OUTPUT_STRIP_TRAILING_WHITESPACE)
+set(SBV_PYTHON_INSTALL_DIR "${sbv_python_dir}" CACHE STRING "Where cmake --install puts the sbv module, relative to the prefix")
 install(TARGETS sbv_python LIBRARY DESTINATION ${SBV_PYTHON_INSTALL_DIR})
+# The type stubs, beside the module.
+install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/sbv.pyi DESTINATION ${SBV_PYTHON_INSTALL_DIR})
 set(SBV_PYTHON_MODULE_DIR ${PROJECT_BINARY_DIR}/python PARENT_SCOPE)
+set(SBV_PYTHON_INSTALL_DIR ${SBV_PYTHON_INSTALL_DIR} PARENT_SCOPE)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/sbv.pyi ${PROJECT_BINARY_DIR}/python/sbv.pyi COPYONLY)

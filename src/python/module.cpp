@@ -5,12 +5,14 @@
 // verdict of their gates. Options have the command line's names and
 // values (particle_scale= for --particle-scale) and are checked by the
 // same library code, so errors are sbv.Error with the same location text.
-#include "sbv.h"
+#include <sbv/sbv.h>
+#include <sbv/util/json_read.h>
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -158,6 +160,51 @@ sbv::ChannelImage image_from_array(py::array_t<float, py::array::c_style | py::a
   return img;
 }
 
+// One candidate in memory: an sbv.Image, or a dict of (height, width)
+// arrays by channel name ({"A": a, "distance": d}).
+sbv::ChannelImage candidate_image(const py::handle& h, size_t index) {
+  if (py::isinstance<sbv::ChannelImage>(h)) return h.cast<sbv::ChannelImage>();
+  if (!py::isinstance<py::dict>(h))
+    throw py::type_error("candidate " + std::to_string(index) + ": expected a file name, an sbv.Image or a dict of (height, width) arrays");
+  sbv::ChannelImage img;
+  std::vector<py::array_t<float, py::array::c_style | py::array::forcecast>> planes;
+  for (const auto& [k, v] : h.cast<py::dict>()) {
+    auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(v);
+    const std::string name = py::str(k).cast<std::string>();
+    if (!a || a.ndim() != 2) throw py::value_error("candidate " + std::to_string(index) + ": channel " + name + " is not a (height, width) array");
+    if (planes.empty()) {
+      img.height = int(a.shape(0));
+      img.width = int(a.shape(1));
+    } else if (a.shape(0) != img.height || a.shape(1) != img.width) {
+      throw py::value_error("candidate " + std::to_string(index) + ": channel " + name + " is " + std::to_string(a.shape(0)) + "x" +
+                            std::to_string(a.shape(1)) + ", the first was " + std::to_string(img.height) + "x" + std::to_string(img.width));
+    }
+    img.names.push_back(name);
+    planes.push_back(a);
+  }
+  if (planes.empty()) throw py::value_error("candidate " + std::to_string(index) + ": no channels");
+  img.data.resize(size_t(img.width) * size_t(img.height) * planes.size());
+  for (size_t c = 0; c < planes.size(); ++c) {
+    const float* p = planes[c].data();
+    for (size_t i = 0; i < size_t(img.width) * size_t(img.height); ++i) img.data[i * planes.size() + c] = p[i];
+  }
+  return img;
+}
+
+// A dict (or any JSON-able Python value) as JSON, through Python's json.
+nlohmann::json from_python(const py::handle& obj) {
+  const std::string text = py::module_::import("json").attr("dumps")(obj).cast<std::string>();
+  return nlohmann::json::parse(text);
+}
+
+// A results.json given as a dict, a file name or an output folder.
+nlohmann::json results_of(const py::object& r) {
+  if (py::isinstance<py::dict>(r)) return from_python(r);
+  std::string path = r.cast<std::string>();
+  if (std::filesystem::is_directory(path)) path += "/results.json";
+  return sbv::read_json_file(path);
+}
+
 // ---- the commands ---------------------------------------------------------
 
 // Runs `f` with the GIL released (sbv's threads never touch Python).
@@ -213,15 +260,28 @@ py::dict check(const sbv::Scene& scene, const py::object& candidates, const py::
   co.conventions.flip_y = flip_y;
   co.conventions.depth = sbv::depth_convention(depth);
   co.conventions.channels = channels;
-  co.files = py::isinstance<py::str>(candidates) ? std::vector<std::string>{candidates.cast<std::string>()}
-                                                  : candidates.cast<std::vector<std::string>>();
+  // A file name, an image or a dict of arrays; or a list of them, one per time.
+  const bool one = py::isinstance<py::str>(candidates) || py::isinstance<sbv::ChannelImage>(candidates) || py::isinstance<py::dict>(candidates);
+  std::vector<py::object> items;
+  if (one) {
+    items.push_back(candidates);
+  } else {
+    for (const auto& c : candidates) items.push_back(py::reinterpret_borrow<py::object>(c));
+  }
+  const bool files = !items.empty() && py::isinstance<py::str>(items.front());
+  for (size_t i = 0; i < items.size(); ++i) {
+    if (files != py::isinstance<py::str>(items[i])) throw py::type_error("candidates: all file names or all images, not a mix");
+    if (files)
+      co.files.push_back(items[i].cast<std::string>());
+    else
+      co.images.push_back(candidate_image(items[i], i));
+  }
   co.times = frame_times(times, 0.0);
-  if (co.files.size() != co.times.size())
-    throw sbv::Error({"", "candidate"}, "expected one candidate file per time: " + std::to_string(co.files.size()) + " files, " +
-                                              std::to_string(co.times.size()) + " times");
+  co.thresholds = t;
   co.camera = camera_index(scene, camera);
   sbv::CheckOutput r = without_gil([&] { return sbv::run_check(scene, co); });
-  py::dict d = with_verdict(std::move(r.results), t);
+  r.results["sbv_version"] = sbv::sbv_version();
+  py::dict d = to_python(r.results);
   if (images) {
     py::dict im;
     im["reference"] = py::cast(std::move(r.reference));
@@ -301,7 +361,11 @@ void bind_scene_builder(py::module_& m);  // scene_builder.cpp
 
 PYBIND11_MODULE(sbv, m) {
   m.doc() = "sbv: exact references and validation for particle-splatting renderers (README: The Python module)";
-  m.attr("__version__") = sbv::sbv_version();
+  // PEP 440: the version and, as its local label, the commit ("0.1.0+g1a2b3c4d5e6f").
+  {
+    const std::string id = sbv::sbv_build_id();
+    m.attr("__version__") = id.substr(0, id.find(' '));
+  }
 
   g_error_type = PyErr_NewExceptionWithDoc("sbv.Error", "An sbv error: str() is 'file: pointer: what'; .file, .pointer, .detail, .kind",
                                            PyExc_ValueError, nullptr);
@@ -374,7 +438,9 @@ PYBIND11_MODULE(sbv, m) {
         py::arg("camera") = py::none(), py::arg("spp") = 1, py::arg("density") = "article", py::arg("radiance") = false,
         py::arg("flip_y") = false, py::arg("depth") = "euclidean", py::arg("channels") = std::map<std::string, std::string>{},
         py::arg("thresholds") = py::none(), py::arg("images") = false,
-        "Another renderer's EXR file(s) against the exact reference (`sbv check`): results.json as a dict, with gates and pass");
+        "Another renderer's output against the exact reference (`sbv check`): candidates are EXR file names, sbv.Images or dicts "
+        "of (height, width) arrays by channel (A, transmittance, tau, distance, R, G, B), one or a list with one per time; "
+        "results.json as a dict, with gates, pass and, when a gate fails, diagnoses");
 
   m.def("validate", [](const sbv::Scene& scene, const py::object& methods, const py::object& metrics, const py::object& times,
                        const py::object& camera, const py::object& size, const std::string& density, int particle_scale,
@@ -397,6 +463,40 @@ PYBIND11_MODULE(sbv, m) {
     py::gil_scoped_release unlocked;
     sbv::write_exr(path, img);
   }, py::arg("path"), py::arg("image"), "Writes a float EXR, atomically");
+
+  m.def("camera", [](const sbv::Scene& scene, const py::object& camera, double time, const py::object& size) {
+    const int cam = camera_index(scene, camera);
+    const Size sz = image_size(scene, cam, size);
+    sbv::check_time(time, "time");
+    return to_python(sbv::camera_json(scene, cam, time, sz.width, sz.height));
+  }, py::arg("scene"), py::kw_only(), py::arg("camera") = py::none(), py::arg("time") = 0.0, py::arg("size") = py::none(),
+        "The view exactly as sbv renders it (`sbv camera --json`): matrices, projections, rays");
+
+  m.def("merge", [](const std::vector<std::string>& shards, const py::object& thresholds) {
+    std::vector<sbv::ShardFile> files;
+    for (const std::string& p : shards) files.push_back(sbv::read_shard(std::filesystem::is_directory(p) ? p + "/results.json" : p));
+    nlohmann::json merged = sbv::merge_shards(files);
+    return with_verdict(std::move(merged), thresholds_file(thresholds, sbv::validate_gate_catalog()));
+  }, py::arg("shards"), py::kw_only(), py::arg("thresholds") = py::none(),
+        "The results of `sbv validate --shard K/N` runs (their results.json or folders) joined into one run's (`sbv merge`), gated");
+
+  m.def("baseline", [](const py::object& results, const std::string& margin, const std::string& date, const py::object& previous) {
+    const nlohmann::json prev = previous.is_none() ? nlohmann::json(nullptr)
+                                : py::isinstance<py::dict>(previous) ? from_python(previous)
+                                                                      : sbv::read_json_file(previous.cast<std::string>());
+    return to_python(sbv::make_baseline(results_of(results), sbv::parse_margin(margin), date, prev));
+  }, py::arg("results"), py::kw_only(), py::arg("margin") = "rel=0.1,abs=1e-7,ulps=16", py::arg("date") = "", py::arg("previous") = py::none(),
+        "Thresholds from a run (`sbv baseline`): results as a dict, results.json or output folder; previous thresholds are updated");
+
+  m.def("diff", [](const py::object& a, const py::object& b, const std::string& margin) {
+    return to_python(sbv::diff_results(results_of(a), results_of(b), sbv::parse_margin(margin)));
+  }, py::arg("a"), py::arg("b"), py::kw_only(), py::arg("margin") = "rel=0.1,abs=1e-7,ulps=16",
+        "Two runs compared (`sbv diff A B`): each headline value's change, regressions flagged");
+
+  m.def("data_dir", &sbv::data_dir, "The folder of sbv's bundled scenes and schemas (share/sbv when installed)");
+  m.def("bundled_scene", &sbv::bundled_scene, py::arg("name"), "A bundled scene's .gltf by name ('duck-smoke')");
+  m.def("bundled_thresholds", &sbv::bundled_thresholds, py::arg("name"), "A bundled scene's thresholds.json");
+  m.attr("build_id") = sbv::sbv_build_id();
 
   m.def("image_module_path", &sbv::image_module_path, "The OpenImageIO module sbv loaded for images ('' before the first)");
 

@@ -2,8 +2,8 @@
 // SBV_particles (docs/your-own-scene.md). A thin layer over the library's
 // GltfBuilder (src/scene/gltf_write.h): arrays become its lists, and what
 // it refuses is an sbv.Error naming the system and the attribute.
-#include "scene/gltf_write.h"
-#include "util/error.h"
+#include <sbv/scene/gltf_write.h>
+#include <sbv/util/error.h>
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -216,7 +216,7 @@ class PyBuilder {
     if (!direction.is_none()) {
       const std::vector<vec3> d = points(direction, where, "direction");
       if (d.size() != 1 || glm::length(d[0]) == 0) throw sbv::Error({where, "direction"}, "expected a non-zero direction (x, y, z)");
-      const sbv::quat q = glm::rotation(vec3(0, 0, -1), glm::normalize(d[0]));
+      const sbv::quat q = sbv::rotation_onto(vec3(0, 0, -1), glm::normalize(d[0]));
       node["rotation"] = {q.x, q.y, q.z, q.w};
     }
     if (!position.is_none()) {

@@ -1,4 +1,4 @@
-#include "scene/animation.h"
+#include <sbv/scene/animation.h>
 
 #include <algorithm>
 

@@ -1,12 +1,15 @@
 // Node transforms at a time t, with glTF animations applied.
 #pragma once
 
-#include "math/dd.h"
-#include "scene/scene.h"
+#include <sbv/util/api.h>
+
+#include <sbv/math/dd.h>
+#include <sbv/scene/scene.h>
 
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // The node's local transform from its TRS (or matrix), no animation.
 mat4 local_transform(const Node& node);
@@ -49,4 +52,5 @@ Bounds3 world_bounds(const Scene& scene, double t);
 // cbrt(|det|) of its linear part (exact for uniform scale).
 double radius_scale(const mat4& world_from_object);
 
+SBV_API_END
 }  // namespace sbv

@@ -1,7 +1,7 @@
-#include "scene/camera.h"
+#include <sbv/scene/camera.h>
 
-#include "scene/animation.h"
-#include "util/error.h"
+#include <sbv/scene/animation.h>
+#include <sbv/util/error.h>
 
 #include <algorithm>
 #include <cstdlib>

@@ -5,12 +5,15 @@
 // (i, j) has its centre at (i + 0.5, j + 0.5), row 0 on top.
 #pragma once
 
-#include "scene/animation.h"
-#include "scene/scene.h"
+#include <sbv/util/api.h>
+
+#include <sbv/scene/animation.h>
+#include <sbv/scene/scene.h>
 
 #include <string>
 
 namespace sbv {
+SBV_API_BEGIN
 
 struct View {
   int width = 0;
@@ -69,9 +72,11 @@ void add_default_camera(Scene& scene);
 // round(height * aspect) columns (aspect 1 if the camera gives none).
 void default_image_size(const Camera& cam, int height, int* width_out, int* height_out);
 
+SBV_API_END
 }  // namespace sbv
 
 namespace sbv {
+SBV_API_BEGIN
 
 // A particle placed in camera space for one view (all systems flattened).
 struct ViewParticle {
@@ -123,4 +128,5 @@ struct PixelRect {
 // plane.
 PixelRect sphere_raster_bounds(const View& view, const vec3& p, double r);
 
+SBV_API_END
 }  // namespace sbv

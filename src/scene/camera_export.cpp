@@ -1,6 +1,6 @@
-#include "scene/camera_export.h"
+#include <sbv/scene/camera_export.h>
 
-#include "scene/animation.h"
+#include <sbv/scene/animation.h>
 
 #include <cstring>
 

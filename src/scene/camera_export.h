@@ -4,7 +4,9 @@
 // renderer").
 #pragma once
 
-#include "scene/camera.h"
+#include <sbv/util/api.h>
+
+#include <sbv/scene/camera.h>
 
 #include <nlohmann/json.hpp>
 
@@ -12,6 +14,7 @@
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // Perspective projections of a view (camera looks down -Z, +Y up, glTF),
 // column vectors: clip = P * camera. An infinite far plane (glTF without
@@ -34,4 +37,5 @@ nlohmann::json particles_json(const Scene& scene, int camera, double t, int widt
 // kelvin) and 2 uint32 (kind: 0 smoke, 1 dust, 2 fire; flat particle id).
 std::string particles_blob(const Scene& scene, int camera, double t, int width, int height);
 
+SBV_API_END
 }  // namespace sbv

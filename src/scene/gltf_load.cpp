@@ -1,8 +1,8 @@
-#include "scene/gltf_load.h"
+#include <sbv/scene/gltf_load.h>
 
-#include "scene/camera.h"
-#include "scene/gltf_safety.h"
-#include "util/error.h"
+#include <sbv/scene/camera.h>
+#include <sbv/scene/gltf_safety.h>
+#include <sbv/util/error.h>
 
 #include <tiny_gltf.h>
 

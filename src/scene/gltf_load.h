@@ -1,7 +1,9 @@
 // Loads a glTF 2.0 file (.gltf or .glb) into sbv's scene model.
 #pragma once
 
-#include "scene/scene.h"
+#include <sbv/util/api.h>
+
+#include <sbv/scene/scene.h>
 
 #include <cstddef>
 #include <cstdint>
@@ -9,6 +11,7 @@
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // Limits that bound what a file can make sbv read, allocate and recurse
 // into (README: Bad input). Every limit is checked before the work it
@@ -41,4 +44,5 @@ Scene load_gltf_memory(const std::string& name, const std::string& dir, const st
 struct SceneFile;
 Scene load_gltf_memory(const SceneFile& file, const LoadLimits& limits);
 
+SBV_API_END
 }  // namespace sbv

@@ -1,8 +1,8 @@
-#include "scene/gltf_safety.h"
+#include <sbv/scene/gltf_safety.h>
 
-#include "util/atomic_file.h"
-#include "util/error.h"
-#include "util/json_read.h"
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/error.h>
+#include <sbv/util/json_read.h>
 
 #include <nlohmann/json.hpp>
 

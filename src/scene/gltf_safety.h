@@ -5,7 +5,7 @@
 // failure a located sbv::Error (file and JSON pointer). README: Bad input.
 #pragma once
 
-#include "scene/gltf_load.h"
+#include <sbv/scene/gltf_load.h>
 
 #include <cstdint>
 #include <string>

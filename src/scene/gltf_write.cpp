@@ -1,9 +1,14 @@
-#include "scene/gltf_write.h"
+#include <sbv/scene/gltf_write.h>
 
-#include "scene/gltf_safety.h"
-#include "util/atomic_file.h"
-#include "util/base64.h"
-#include "util/error.h"
+#include <sbv/scene/gltf_safety.h>
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/base64.h>
+#include <sbv/util/error.h>
+
+// glm::rotation (GLM's experimental extensions: enabled for this file
+// only, never in a header sbv installs).
+#define GLM_ENABLE_EXPERIMENTAL
+#include <glm/gtx/quaternion.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -235,7 +240,7 @@ int GltfBuilder::add_light(const std::string& name, const std::string& type, vec
 
 void GltfBuilder::add_sun(vec3 travel, double intensity) {
   // A directional light shines along the node's -Z: rotate -Z onto `travel`.
-  const quat q = glm::rotation(vec3(0, 0, -1), glm::normalize(travel));
+  const quat q = rotation_onto(vec3(0, 0, -1), glm::normalize(travel));
   const int light = add_light("sun", "directional", vec3(1.0, 0.97, 0.9), intensity);
   add_node({{"name", "sun"}, {"rotation", {q.x, q.y, q.z, q.w}}, {"extensions", {{"KHR_lights_punctual", {{"light", light}}}}}});
 }
@@ -367,6 +372,8 @@ ParticleKeyframes particle_keyframes(const std::vector<GltfBuilder::Particles>& 
   }
   return k;
 }
+
+quat rotation_onto(vec3 from, vec3 to) { return glm::rotation(from, to); }
 
 json look_at_rotation(vec3 eye, vec3 target, vec3 up) {
   const mat4 view = glm::lookAt(eye, target, up);  // camera_from_world

@@ -10,8 +10,10 @@
 // the output does not depend on files beside the input.
 #pragma once
 
-#include "math/math.h"
-#include "scene/gltf_load.h"
+#include <sbv/util/api.h>
+
+#include <sbv/math/math.h>
+#include <sbv/scene/gltf_load.h>
 
 #include <nlohmann/json.hpp>
 
@@ -20,6 +22,7 @@
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 class GltfBuilder {
  public:
@@ -120,5 +123,9 @@ ParticleKeyframes particle_keyframes(const std::vector<GltfBuilder::Particles>& 
 // Rotation (glTF x, y, z, w) that turns a camera at `eye` to look at
 // `target`, `up` towards the image's top.
 nlohmann::json look_at_rotation(vec3 eye, vec3 target, vec3 up = vec3(0, 1, 0));
+// The shortest rotation taking unit `from` onto unit `to` (GLM's
+// glm::rotation, kept out of the headers for its experimental flag).
+quat rotation_onto(vec3 from, vec3 to);
 
+SBV_API_END
 }  // namespace sbv

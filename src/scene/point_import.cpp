@@ -1,7 +1,7 @@
-#include "scene/point_import.h"
+#include <sbv/scene/point_import.h>
 
-#include "scene/gltf_safety.h"
-#include "util/error.h"
+#include <sbv/scene/gltf_safety.h>
+#include <sbv/util/error.h>
 
 #include <algorithm>
 #include <cmath>

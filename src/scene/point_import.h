@@ -5,13 +5,16 @@
 // --help` and the docs read that table.
 #pragma once
 
-#include "scene/gltf_load.h"
-#include "scene/gltf_write.h"
+#include <sbv/util/api.h>
+
+#include <sbv/scene/gltf_load.h>
+#include <sbv/scene/gltf_write.h>
 
 #include <string>
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // One recognised column: its name(s) in the file and what it becomes.
 struct PointColumn {
@@ -45,4 +48,5 @@ struct ImportedPoints {
 // (binary PLY).
 ImportedPoints read_points(const std::string& path, const PointDefaults& defaults, const LoadLimits& limits = {});
 
+SBV_API_END
 }  // namespace sbv

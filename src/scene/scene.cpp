@@ -1,4 +1,4 @@
-#include "scene/scene.h"
+#include <sbv/scene/scene.h>
 
 namespace sbv {
 

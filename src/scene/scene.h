@@ -3,13 +3,16 @@
 // at a time t by the functions in animation.h and camera.h.
 #pragma once
 
-#include "math/math.h"
+#include <sbv/util/api.h>
+
+#include <sbv/math/math.h>
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // An 8-bit RGBA image as stored in the file (base colour: sRGB-encoded).
 struct Texture {
@@ -201,4 +204,5 @@ const char* to_string(ParticleKind k);
 const char* to_string(LightType t);
 const char* to_string(CameraType t);
 
+SBV_API_END
 }  // namespace sbv

@@ -1,7 +1,7 @@
-#include "scene/scene_info.h"
+#include <sbv/scene/scene_info.h>
 
-#include "scene/animation.h"
-#include "util/error.h"
+#include <sbv/scene/animation.h>
+#include <sbv/util/error.h>
 
 #include <cstdio>
 #include <map>

@@ -7,9 +7,9 @@
 // a difference between them measures precision, not two textures.
 #pragma once
 
-#include "math/math.h"
-#include "scene/camera.h"
-#include "scene/scene.h"
+#include <sbv/math/math.h>
+#include <sbv/scene/camera.h>
+#include <sbv/scene/scene.h>
 
 #include <algorithm>
 #include <cmath>

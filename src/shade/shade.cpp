@@ -1,9 +1,9 @@
-#include "shade/shade.h"
+#include <sbv/shade/shade.h>
 
-#include "shade/detail.h"
+#include <sbv/shade/detail.h>
 
-#include "scene/animation.h"
-#include "shade/cie1931.h"
+#include <sbv/scene/animation.h>
+#include <sbv/shade/cie1931.h>
 
 #include <algorithm>
 

@@ -3,7 +3,7 @@
 // geometry, not two shaders. Radiance is linear and scene-referred.
 #pragma once
 
-#include "scene/scene.h"
+#include <sbv/scene/scene.h>
 
 #include <algorithm>
 #include <vector>

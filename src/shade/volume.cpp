@@ -1,7 +1,7 @@
-#include "shade/volume.h"
+#include <sbv/shade/volume.h>
 
-#include "util/error.h"
-#include "util/table.h"
+#include <sbv/util/error.h>
+#include <sbv/util/table.h>
 
 #include <algorithm>
 #include <string>

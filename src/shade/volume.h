@@ -4,12 +4,15 @@
 // All distances are along a ray from the eye with a unit direction.
 #pragma once
 
-#include "math/math.h"
+#include <sbv/util/api.h>
+
+#include <sbv/math/math.h>
 
 #include <string>
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // A ray's passage through a sphere: closest-point parameter tc = P.v, its
 // distance d to the centre, half chord w = sqrt(r^2 - d^2). The chord is
@@ -157,4 +160,5 @@ RayIntegral integrate_exact(const std::vector<RaySegment>& segs, DensityModel mo
 // sort_key, far to near, and blend L = L (1 - a) + a S, a = 1 - e^{-depth}.
 RayIntegral blend_sorted(const std::vector<RaySegment>& segs, IntegrateScratch* scratch);
 
+SBV_API_END
 }  // namespace sbv

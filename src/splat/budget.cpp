@@ -1,4 +1,4 @@
-#include "splat/budget.h"
+#include <sbv/splat/budget.h>
 
 namespace sbv {
 

@@ -4,7 +4,7 @@
 // the stages it has no approximation for in its own row (splat/method.h).
 #pragma once
 
-#include "splat/splat.h"
+#include <sbv/splat/splat.h>
 
 #include <vector>
 

@@ -6,10 +6,10 @@
 // arithmetic, not two scene set-ups. Internal: not installed.
 #pragma once
 
-#include "scene/animation.h"
-#include "shade/shade.h"
-#include "splat/passes.h"
-#include "util/plane.h"
+#include <sbv/scene/animation.h>
+#include <sbv/shade/shade.h>
+#include <sbv/splat/passes.h>
+#include <sbv/util/plane.h>
 
 #include <vector>
 

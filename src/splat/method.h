@@ -8,13 +8,16 @@
 // against that print).
 #pragma once
 
-#include "math/math.h"
+#include <sbv/util/api.h>
+
+#include <sbv/math/math.h>
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // What a fragment reads. The pixel ray is (sx, sy, -1) / sec in camera
 // space (sec = |(sx, sy, 1)|): a point of it at view depth z is at distance
@@ -198,4 +201,5 @@ FullChord full_chord(FragmentIn f) {
 }
 )glsl";
 
+SBV_API_END
 }  // namespace sbv

@@ -1,18 +1,18 @@
 // The splatting methods' table: one row per method. To add a method, write
 // its fragment function in methods/NAME.h, include it here and add its row;
 // nothing else in sbv names methods.
-#include "splat/method.h"
+#include <sbv/splat/method.h>
 
-#include "splat/methods/depth_fade.h"
-#include "splat/methods/planar.h"
-#include "splat/methods/soft.h"
-#include "splat/methods/spherical.h"
-#include "splat/methods/spherical_article.h"
-#include "splat/methods/spherical_exact.h"
-#include "splat/methods/unreal.h"
-#include "splat/passes.h"
-#include "util/error.h"
-#include "util/table.h"
+#include <sbv/splat/methods/depth_fade.h>
+#include <sbv/splat/methods/planar.h>
+#include <sbv/splat/methods/soft.h>
+#include <sbv/splat/methods/spherical.h>
+#include <sbv/splat/methods/spherical_article.h>
+#include <sbv/splat/methods/spherical_exact.h>
+#include <sbv/splat/methods/unreal.h>
+#include <sbv/splat/passes.h>
+#include <sbv/util/error.h>
+#include <sbv/util/table.h>
 
 namespace sbv {
 

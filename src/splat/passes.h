@@ -3,12 +3,12 @@
 // itself, written once.
 #pragma once
 
-#include "shade/detail.h"
-#include "shade/shade.h"
-#include "splat/method.h"
-#include "splat/raster.h"
-#include "splat/splat.h"
-#include "util/plane.h"
+#include <sbv/shade/detail.h>
+#include <sbv/shade/shade.h>
+#include <sbv/splat/method.h>
+#include <sbv/splat/raster.h>
+#include <sbv/splat/splat.h>
+#include <sbv/util/plane.h>
 
 #include <algorithm>
 #include <array>

@@ -1,4 +1,4 @@
-#include "splat/raster.h"
+#include <sbv/splat/raster.h>
 
 namespace sbv {
 

@@ -4,7 +4,7 @@
 // camera-space polygons against the near plane.
 #pragma once
 
-#include "math/math.h"
+#include <sbv/math/math.h>
 
 #include <algorithm>
 #include <cmath>

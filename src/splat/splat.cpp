@@ -1,14 +1,14 @@
-#include "splat/splat.h"
+#include <sbv/splat/splat.h>
 
-#include "scene/animation.h"
-#include "splat/frame.h"
-#include "shade/shade.h"
-#include "splat/passes.h"
-#include "splat/raster.h"
-#include "util/parallel.h"
-#include "util/plane.h"
-#include "util/radix_sort.h"
-#include "util/error.h"
+#include <sbv/scene/animation.h>
+#include <sbv/splat/frame.h>
+#include <sbv/shade/shade.h>
+#include <sbv/splat/passes.h>
+#include <sbv/splat/raster.h>
+#include <sbv/util/parallel.h>
+#include <sbv/util/plane.h>
+#include <sbv/util/radix_sort.h>
+#include <sbv/util/error.h>
 
 #include <algorithm>
 #include <chrono>

@@ -6,9 +6,11 @@
 // match `sbv reference`.
 #pragma once
 
-#include "scene/camera.h"
-#include "splat/method.h"
-#include "util/image.h"
+#include <sbv/util/api.h>
+
+#include <sbv/scene/camera.h>
+#include <sbv/splat/method.h>
+#include <sbv/util/image.h>
 
 #include <cstdint>
 #include <memory>
@@ -16,6 +18,7 @@
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 enum class Upsample { bilinear, nearest_depth };
 const char* to_string(Upsample u);  // "bilinear", "nearest-depth" (the option values)
@@ -138,4 +141,5 @@ class SplatRenderer {
   std::unique_ptr<Frame> frame_;
 };
 
+SBV_API_END
 }  // namespace sbv

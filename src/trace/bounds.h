@@ -10,7 +10,7 @@
 // 50-digit arithmetic at every magnitude, and that they are not vacuous.
 #pragma once
 
-#include "shade/volume.h"
+#include <sbv/shade/volume.h>
 
 #include <algorithm>
 #include <cmath>

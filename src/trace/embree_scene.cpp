@@ -1,9 +1,9 @@
-#include "trace/embree_scene.h"
+#include <sbv/trace/embree_scene.h>
 
-#include "shade/shade.h"
-#include "trace/bounds.h"
+#include <sbv/shade/shade.h>
+#include <sbv/trace/bounds.h>
 
-#include "util/error.h"
+#include <sbv/util/error.h>
 
 #include <embree3/rtcore.h>
 #include <glm/gtx/component_wise.hpp>
@@ -17,6 +17,8 @@
 #include <string>
 
 namespace sbv {
+
+const char* embree_version() { return "Embree " RTC_VERSION_STRING; }
 
 struct EmbreeDevice::State {
   RTCDevice device = nullptr;

@@ -5,8 +5,8 @@
 // Embree's headers stay in the .cpp.
 #pragma once
 
-#include "scene/animation.h"
-#include "scene/camera.h"
+#include <sbv/scene/animation.h>
+#include <sbv/scene/camera.h>
 
 #include <cstdint>
 #include <memory>

@@ -1,15 +1,15 @@
-#include "trace/reference.h"
+#include <sbv/trace/reference.h>
 
-#include "shade/detail.h"
+#include <sbv/shade/detail.h>
 
-#include "scene/animation.h"
-#include "shade/shade.h"
-#include "trace/bounds.h"
-#include "trace/embree_scene.h"
-#include "trace/sphere_bins.h"
-#include "util/error.h"
-#include "util/plane.h"
-#include "util/table.h"
+#include <sbv/scene/animation.h>
+#include <sbv/shade/shade.h>
+#include <sbv/trace/bounds.h>
+#include <sbv/trace/embree_scene.h>
+#include <sbv/trace/sphere_bins.h>
+#include <sbv/util/error.h>
+#include <sbv/util/plane.h>
+#include <sbv/util/table.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>

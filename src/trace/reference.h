@@ -6,9 +6,11 @@
 // it, so compositing error can be isolated).
 #pragma once
 
-#include "scene/camera.h"
-#include "shade/volume.h"
-#include "util/image.h"
+#include <sbv/util/api.h>
+
+#include <sbv/scene/camera.h>
+#include <sbv/shade/volume.h>
+#include <sbv/util/image.h>
 
 #include <cstdint>
 #include <functional>
@@ -16,6 +18,7 @@
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // How the reference finds the particles a camera ray may meet; each
 // candidate is then tested exactly (ray_sphere_chord, in double), so every
@@ -50,6 +53,9 @@ struct ReferenceOptions {
   Fault fault = Fault::none;
 };
 
+// The Embree the reference was built with ("Embree 3.13.5").
+const char* embree_version();
+
 // Checks a samples-per-pixel side (1..16); throws sbv::Error at --spp.
 int checked_spp(int spp);
 
@@ -79,4 +85,5 @@ extern const int kReferenceChannelCount;
 ChannelImage render_reference(const Scene& scene, int camera, double t, int width, int height, const ReferenceOptions& opt,
                               ReferenceStats* stats, const std::function<void(double)>& progress = {});
 
+SBV_API_END
 }  // namespace sbv

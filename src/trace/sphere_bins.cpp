@@ -1,6 +1,6 @@
-#include "trace/sphere_bins.h"
+#include <sbv/trace/sphere_bins.h>
 
-#include "util/radix_sort.h"
+#include <sbv/util/radix_sort.h>
 
 #include <algorithm>
 #include <cmath>

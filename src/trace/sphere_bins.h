@@ -13,7 +13,7 @@
 // (ray_sphere_chord).
 #pragma once
 
-#include "scene/camera.h"
+#include <sbv/scene/camera.h>
 
 #include <cstdint>
 #include <vector>

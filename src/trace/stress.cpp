@@ -1,7 +1,7 @@
-#include "trace/stress.h"
+#include <sbv/trace/stress.h>
 
-#include "scene/gltf_load.h"
-#include "util/base64.h"
+#include <sbv/scene/gltf_load.h>
+#include <sbv/util/base64.h>
 
 #include <nlohmann/json.hpp>
 

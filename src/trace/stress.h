@@ -11,7 +11,7 @@
 // One row per case in kStressCases: `sbv stress` and ctest read the table.
 #pragma once
 
-#include "trace/reference.h"
+#include <sbv/trace/reference.h>
 
 #include <string>
 #include <vector>

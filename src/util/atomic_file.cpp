@@ -1,6 +1,6 @@
-#include "util/atomic_file.h"
+#include <sbv/util/atomic_file.h>
 
-#include "util/error.h"
+#include <sbv/util/error.h>
 
 #include <algorithm>
 #include <atomic>

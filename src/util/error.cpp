@@ -1,4 +1,4 @@
-#include "util/error.h"
+#include <sbv/util/error.h>
 
 namespace sbv {
 

@@ -3,10 +3,13 @@
 // main() turns it into an exit code.
 #pragma once
 
+#include <sbv/util/api.h>
+
 #include <stdexcept>
 #include <string>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // Where an error happened. `file` is a path as given by the user; `path` a
 // JSON pointer into it (for example "/accessors/3/count") or empty.
@@ -41,4 +44,5 @@ std::string format_error(const Location& where, const std::string& what);
 // as \xNN, so a name in a file cannot move the cursor or forge a line.
 std::string printable(const std::string& s);
 
+SBV_API_END
 }  // namespace sbv

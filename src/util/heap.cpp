@@ -1,4 +1,4 @@
-#include "util/heap.h"
+#include <sbv/util/heap.h>
 
 #include <algorithm>
 #include <cstdint>

@@ -2,10 +2,13 @@
 // EXR files sbv reads and writes hold.
 #pragma once
 
+#include <sbv/util/api.h>
+
 #include <string>
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // A float image with named channels, interleaved, row 0 on top.
 struct ChannelImage {
@@ -23,4 +26,5 @@ struct ChannelImage {
   float& at(int x, int y, int c) { return data[(size_t(y) * size_t(width) + size_t(x)) * names.size() + size_t(c)]; }
 };
 
+SBV_API_END
 }  // namespace sbv

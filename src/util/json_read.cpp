@@ -1,7 +1,7 @@
-#include "util/json_read.h"
+#include <sbv/util/json_read.h>
 
-#include "util/atomic_file.h"
-#include "util/error.h"
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/error.h>
 
 #include <algorithm>
 #include <cmath>

@@ -7,12 +7,15 @@
 // the JSON library leaves this file.
 #pragma once
 
+#include <sbv/util/api.h>
+
 #include <nlohmann/json.hpp>
 
 #include <cstddef>
 #include <string>
 
 namespace sbv {
+SBV_API_BEGIN
 
 struct JsonLimits {
   int max_depth = 128;                       // objects and arrays nested at most this deep
@@ -47,4 +50,5 @@ const std::string& json_string(const nlohmann::json& v, const std::string& file,
 const nlohmann::json& json_array(const nlohmann::json& v, const std::string& file, const std::string& pointer);
 const nlohmann::json& json_object(const nlohmann::json& v, const std::string& file, const std::string& pointer);
 
+SBV_API_END
 }  // namespace sbv

@@ -2,10 +2,13 @@
 // rows in bands is util/parallel.h).
 #pragma once
 
+#include <sbv/util/api.h>
+
 #include <cstddef>
 #include <vector>
 
 namespace sbv {
+SBV_API_BEGIN
 
 template <class T>
 struct Plane {
@@ -38,4 +41,5 @@ struct Plane {
   const T* row(int y) const { return data.data() + size_t(y) * size_t(width); }
 };
 
+SBV_API_END
 }  // namespace sbv

@@ -1,6 +1,6 @@
-#include "util/progress.h"
+#include <sbv/util/progress.h>
 
-#include "util/error.h"
+#include <sbv/util/error.h>
 
 #include <nlohmann/json.hpp>
 

@@ -4,12 +4,15 @@
 // plain line per event otherwise, or one JSON object per line.
 #pragma once
 
+#include <sbv/util/api.h>
+
 #include <cstdio>
 #include <functional>
 #include <mutex>
 #include <string>
 
 namespace sbv {
+SBV_API_BEGIN
 
 struct Progress {
   size_t done = 0;    // items finished
@@ -54,4 +57,5 @@ class ProgressPrinter {
   std::mutex mutex_;
 };
 
+SBV_API_END
 }  // namespace sbv

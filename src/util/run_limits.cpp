@@ -1,6 +1,6 @@
-#include "util/run_limits.h"
+#include <sbv/util/run_limits.h>
 
-#include "util/error.h"
+#include <sbv/util/error.h>
 
 #include <cmath>
 #include <cstdio>

@@ -3,10 +3,13 @@
 // messages (README: Bad input).
 #pragma once
 
+#include <sbv/util/api.h>
+
 #include <cstddef>
 #include <string>
 
 namespace sbv {
+SBV_API_BEGIN
 
 struct Location;
 
@@ -38,4 +41,5 @@ constexpr double kResultsBytesPerFrameMethod = 65536.0;
 constexpr double kBytesPerParticle = 256.0;
 constexpr double kBytesPerTriangle = 128.0;
 
+SBV_API_END
 }  // namespace sbv

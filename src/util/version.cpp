@@ -1,4 +1,4 @@
-#include "util/version.h"
+#include <sbv/util/version.h>
 
 namespace sbv {
 

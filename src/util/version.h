@@ -1,7 +1,10 @@
 // sbv's version and build id (recorded in every output and cache key).
 #pragma once
 
+#include <sbv/util/api.h>
+
 namespace sbv {
+SBV_API_BEGIN
 
 // The CMake project's version, for example "0.1.0".
 const char* sbv_version();
@@ -12,4 +15,5 @@ const char* sbv_version();
 // builds with different ids never share a reference-cache entry or merge.
 const char* sbv_build_id();
 
+SBV_API_END
 }  // namespace sbv

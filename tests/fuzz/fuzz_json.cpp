@@ -7,10 +7,10 @@
 //   build:  cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DSBV_FUZZ=ON
 //           cmake --build build-fuzz --target sbv_fuzz_json
 //   run:    build-fuzz/tests/fuzz/sbv_fuzz_json CORPUS tests/fuzz/json-corpus
-#include "app/gates.h"
-#include "app/merge.h"
-#include "app/validation.h"
-#include "util/error.h"
+#include <sbv/app/gates.h>
+#include <sbv/app/merge.h>
+#include <sbv/app/validation.h>
+#include <sbv/util/error.h>
 
 #include <cstdint>
 #include <cstdio>

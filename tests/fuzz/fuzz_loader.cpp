@@ -6,11 +6,11 @@
 //   build:  cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DSBV_FUZZ=ON
 //           cmake --build build-fuzz --target sbv_fuzz_loader
 //   run:    build-fuzz/tests/fuzz/sbv_fuzz_loader CORPUS scenes tests/data/hostile
-#include "scene/gltf_load.h"
-#include "scene/scene_info.h"
-#include "splat/splat.h"
-#include "trace/reference.h"
-#include "util/error.h"
+#include <sbv/scene/gltf_load.h>
+#include <sbv/scene/scene_info.h>
+#include <sbv/splat/splat.h>
+#include <sbv/trace/reference.h>
+#include <sbv/util/error.h>
 
 #include <cstdint>
 #include <cstdio>

@@ -5,10 +5,10 @@
 // exp/log; edge pixels may differ (two rasterisers, the same pixel-centre
 // rule), and only they may differ in coverage. Prints the agreement figures
 // the README quotes.
-#include "gl/gl_renderer.h"
+#include <sbv/gl/gl_renderer.h>
 
-#include "scene/gltf_load.h"
-#include "splat/splat.h"
+#include <sbv/scene/gltf_load.h>
+#include <sbv/splat/splat.h>
 #include "test_util.h"
 
 #include <cmath>

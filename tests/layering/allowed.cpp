@@ -1,4 +1,4 @@
 // Built against sbv_scene only, including what scene may use: must compile.
-#include "math/math.h"
-#include "scene/scene.h"
-#include "util/error.h"
+#include <sbv/math/math.h>
+#include <sbv/scene/scene.h>
+#include <sbv/util/error.h>

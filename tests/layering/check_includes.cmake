@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-# Every `#include "MODULE/..."` under SRC/MODULE must name MODULE itself or
+# Every `#include <sbv/MODULE/...>` under SRC/MODULE must name MODULE itself or
 # a module that the layering table (LAYERING, written by src/CMakeLists.txt)
 # lets it use. Fails listing each include that breaks the rule.
 file(STRINGS ${LAYERING} rows)
@@ -15,9 +15,9 @@ set(count 0)
 foreach(m IN LISTS modules)
   file(GLOB_RECURSE files ${SRC}/${m}/*.h ${SRC}/${m}/*.cpp)
   foreach(f IN LISTS files)
-    file(STRINGS ${f} lines REGEX "^[ \t]*#[ \t]*include[ \t]*\"")
+    file(STRINGS ${f} lines REGEX "^[ \t]*#[ \t]*include[ \t]*<sbv/")
     foreach(l IN LISTS lines)
-      if(NOT l MATCHES "include[ \t]*\"([a-z_]+)/")
+      if(NOT l MATCHES "include[ \t]*<sbv/([a-z_]+)/")
         continue()
       endif()
       set(used ${CMAKE_MATCH_1})

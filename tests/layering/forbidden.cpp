@@ -1,4 +1,4 @@
 // Built against sbv_scene only: trace/reference.h is not reachable from
 // it, so this file must not compile (tests/layering, the build's control).
-#include "scene/scene.h"
-#include "trace/reference.h"
+#include <sbv/scene/scene.h>
+#include <sbv/trace/reference.h>

@@ -3,8 +3,8 @@
 // the command line, the build id, hashes of files this build wrote), every EXR by its size, channel names,
 // pixels and provenance attributes (not sbv:build), every PNG by its bytes.
 // tests/outputs/outputs.cmake compares them with digests.txt.
-#include "io/image_io.h"
-#include "util/hash.h"
+#include <sbv/io/image_io.h>
+#include <sbv/util/hash.h>
 
 #include <nlohmann/json.hpp>
 

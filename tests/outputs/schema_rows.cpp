@@ -3,7 +3,7 @@
 // schemas.results_follow_rows compares it with the file. With --without
 // GROUP, the table less that row (the test's control: a row the file does
 // not follow).
-#include "app/validation.h"
+#include <sbv/app/validation.h>
 
 #include <cstdio>
 #include <fstream>

@@ -1,14 +1,14 @@
 // sbv baseline: thresholds from a run's results.json (app/baseline.h).
-#include "app/baseline.h"
+#include <sbv/app/baseline.h>
 
 #include <ctime>
 #include <filesystem>
 #include <iostream>
 
-#include "app/validation.h"
+#include <sbv/app/validation.h>
 #include "cli_common.h"
-#include "util/atomic_file.h"
-#include "util/json_read.h"
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/json_read.h>
 
 namespace sbv::cli {
 namespace {

@@ -1,11 +1,11 @@
 // sbv camera: the view as sbv renders it, for another renderer (scene/camera_export.h).
-#include "scene/camera.h"
+#include <sbv/scene/camera.h>
 
 #include <iostream>
 
 #include "cli_common.h"
-#include "scene/camera_export.h"
-#include "util/atomic_file.h"
+#include <sbv/scene/camera_export.h>
+#include <sbv/util/atomic_file.h>
 
 namespace sbv::cli {
 namespace {

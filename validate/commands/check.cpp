@@ -1,12 +1,12 @@
 // sbv check: another renderer's EXR against the exact reference (app/check.h).
-#include "app/check.h"
-#include "trace/reference.h"
+#include <sbv/app/check.h>
+#include <sbv/trace/reference.h>
 
 #include <iostream>
 
-#include "app/validation.h"
+#include <sbv/app/validation.h>
 #include "cli_common.h"
-#include "util/json_read.h"
+#include <sbv/util/json_read.h>
 
 namespace sbv::cli {
 namespace {
@@ -77,6 +77,7 @@ class Check final : public Command {
     check_memory(ctx, double(first.width) * double(first.height) * 256.0, "--candidate",
                  "checking a " + std::to_string(first.width) + "x" + std::to_string(first.height) + " candidate");
     nlohmann::json run_prov = sbv::run_provenance(a.view.scene, ctx.load_limits, a.thresholds, ctx.image_options);
+    co.thresholds = thresholds;
     const sbv::CheckOutput r = sbv::run_check(scene, co);
     const sbv::ExrProvenance prov =
         provenance(ctx, scene, run_prov["scene"]["hash"].get<std::string>(), co.camera, co.times.front(), first.width, first.height);
@@ -96,12 +97,9 @@ class Check final : public Command {
     for (const std::string& f : co.files) run_prov["candidates"].push_back(sbv::file_provenance(f, uint64_t(4) << 30));
     results["provenance"] = run_prov;
     // A failed gate: which of the usual slips would explain it.
-    nlohmann::json verdict = results;
-    if (sbv::add_verdict(verdict, thresholds).failed) {
-      results["diagnoses"] = sbv::diagnose_check(scene, co, r.reference, thresholds);
+    if (results.contains("diagnoses"))
       for (const auto& d : results["diagnoses"])
         std::printf("HINT  %s %s\n", d["would_pass"].get<bool>() ? "would pass with" : "closer with", d["hint"].get<std::string>().c_str());
-    }
     return finish_run(ctx, results, thresholds, out, a.out, a.report);
   }
 

@@ -1,12 +1,12 @@
 // sbv diff A B: two runs' headline values side by side, regressions
 // flagged (app/baseline.h: diff_results).
-#include "app/baseline.h"
+#include <sbv/app/baseline.h>
 
 #include <cmath>
 #include <iostream>
 
 #include "cli_common.h"
-#include "util/json_read.h"
+#include <sbv/util/json_read.h>
 
 namespace sbv::cli {
 namespace {

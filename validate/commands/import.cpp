@@ -1,12 +1,12 @@
 // sbv import: a point cloud (PLY, CSV) as an SBV_particles system, with
 // an opaque scene and a camera, written as glTF or GLB (scene/point_import.h).
-#include "scene/point_import.h"
+#include <sbv/scene/point_import.h>
 
 #include <cmath>
 #include <iostream>
 
 #include "cli_common.h"
-#include "scene/gltf_write.h"
+#include <sbv/scene/gltf_write.h>
 
 namespace sbv::cli {
 namespace {

@@ -2,7 +2,7 @@
 #include <iostream>
 
 #include "cli_common.h"
-#include "scene/scene_info.h"
+#include <sbv/scene/scene_info.h>
 
 namespace sbv::cli {
 namespace {

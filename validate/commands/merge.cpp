@@ -1,14 +1,14 @@
 // sbv merge: the results of validate --shard runs joined into one (app/merge.h).
-#include "app/merge.h"
+#include <sbv/app/merge.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
 
-#include "app/validation.h"
+#include <sbv/app/validation.h>
 #include "cli_common.h"
-#include "util/atomic_file.h"
-#include "util/json_read.h"
+#include <sbv/util/atomic_file.h>
+#include <sbv/util/json_read.h>
 
 namespace sbv::cli {
 namespace {

@@ -2,7 +2,7 @@
 #include <iostream>
 
 #include "cli_common.h"
-#include "splat/method.h"
+#include <sbv/splat/method.h>
 
 namespace sbv::cli {
 namespace {

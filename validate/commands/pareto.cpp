@@ -1,11 +1,11 @@
 // sbv pareto: run time against error over a grid of configurations (app/pareto.h).
-#include "app/pareto.h"
+#include <sbv/app/pareto.h>
 
 #include <iostream>
 
 #include "cli_common.h"
 #include "pareto_report.h"
-#include "util/atomic_file.h"
+#include <sbv/util/atomic_file.h>
 
 namespace sbv::cli {
 namespace {

@@ -1,12 +1,12 @@
 // sbv reference: the exact reference image (trace/reference.h).
-#include "trace/reference.h"
+#include <sbv/trace/reference.h>
 
 #include <iostream>
 
-#include "app/validation.h"
+#include <sbv/app/validation.h>
 #include "cli_common.h"
-#include "util/json_read.h"
-#include "util/version.h"
+#include <sbv/util/json_read.h>
+#include <sbv/util/version.h>
 
 namespace sbv::cli {
 namespace {

@@ -1,13 +1,13 @@
 // sbv render: the splatting renderer on the CPU or in OpenGL (splat/splat.h, gl/gl_renderer.h).
 #include <iostream>
 
-#include "app/validation.h"
+#include <sbv/app/validation.h>
 #include "cli_common.h"
-#include "splat/splat.h"
+#include <sbv/splat/splat.h>
 #ifdef SBV_HAVE_GL
-#include "gl/gl_renderer.h"
+#include <sbv/gl/gl_renderer.h>
 #endif
-#include "util/json_read.h"
+#include <sbv/util/json_read.h>
 
 namespace sbv::cli {
 namespace {

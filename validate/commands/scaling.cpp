@@ -1,11 +1,11 @@
 // sbv scaling: cost against particles, pixels and triangles (app/scaling.h).
-#include "app/scaling.h"
+#include <sbv/app/scaling.h>
 
 #include <iostream>
 
 #include "cli_common.h"
 #include "pareto_report.h"
-#include "util/atomic_file.h"
+#include <sbv/util/atomic_file.h>
 
 namespace sbv::cli {
 namespace {

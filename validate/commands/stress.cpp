@@ -1,11 +1,11 @@
 // sbv stress: the numerical stress table of the exact reference (trace/stress.h): every row, its worst error and its bound, then the same
 // row under its planted fault, which must exceed the bound; failure if a row exceeds its bound or its fault goes unseen.
-#include "trace/stress.h"
+#include <sbv/trace/stress.h>
 
 #include <iostream>
 
 #include "cli_common.h"
-#include "util/atomic_file.h"
+#include <sbv/util/atomic_file.h>
 
 namespace sbv::cli {
 namespace {

@@ -3,10 +3,10 @@
 #include <iostream>
 #include <thread>
 
-#include "app/validation.h"
+#include <sbv/app/validation.h>
 #include "cli_common.h"
-#include "util/json_read.h"
-#include "util/run_limits.h"
+#include <sbv/util/json_read.h>
+#include <sbv/util/run_limits.h>
 
 namespace sbv::cli {
 namespace {

@@ -1,7 +1,7 @@
 // The clipping metric group: alpha jumps where a surface cuts particles, beyond the reference's. One file and
 // one row: its compute, merge, console columns and gate paths are the row
 // below; the table (metric_groups(), validation.cpp) lists it.
-#include "app/pipeline.h"
+#include <sbv/app/pipeline.h>
 
 namespace sbv {
 namespace {

@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <map>
 
-#include "app/pipeline.h"
-#include "util/html.h"
-#include "util/json_path.h"
+#include <sbv/app/pipeline.h>
+#include <sbv/util/html.h>
+#include <sbv/util/json_path.h>
 
 namespace sbv {
 namespace {

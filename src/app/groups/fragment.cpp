@@ -1,7 +1,7 @@
 // The fragment metric group: per-fragment Delta s and alpha against the exact pairs. One file and
 // one row: its compute, merge, console columns and gate paths are the row
 // below; the table (metric_groups(), validation.cpp) lists it.
-#include "app/pipeline.h"
+#include <sbv/app/pipeline.h>
 
 namespace sbv {
 namespace {

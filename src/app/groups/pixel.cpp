@@ -1,7 +1,7 @@
 // The pixel metric group: per-pixel errors of A, tau, transmittance, radiance and distance (metrics/metrics.h). One file and
 // one row: its compute, merge, console columns and gate paths are the row
 // below; the table (metric_groups(), validation.cpp) lists it.
-#include "app/pipeline.h"
+#include <sbv/app/pipeline.h>
 
 namespace sbv {
 namespace {

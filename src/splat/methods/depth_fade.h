@@ -5,7 +5,7 @@
 // the fade does not grow towards the image edges.
 #pragma once
 
-#include "splat/method.h"
+#include <sbv/splat/method.h>
 
 #include <algorithm>
 

@@ -3,7 +3,7 @@
 // sphere were never cut (article, Fig. 5.1.3).
 #pragma once
 
-#include "splat/method.h"
+#include <sbv/splat/method.h>
 
 #include <algorithm>
 #include <cmath>

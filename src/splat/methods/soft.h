@@ -2,7 +2,7 @@
 // Euclidean distance along the ray (soft particles, Lorach 2007).
 #pragma once
 
-#include "splat/method.h"
+#include <sbv/splat/method.h>
 
 #include <algorithm>
 

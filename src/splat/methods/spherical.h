@@ -4,7 +4,7 @@
 // Delta s is clamped at 0.
 #pragma once
 
-#include "splat/method.h"
+#include <sbv/splat/method.h>
 
 #include <algorithm>
 

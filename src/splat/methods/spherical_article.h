@@ -5,7 +5,7 @@
 // surface is in front of the entry point).
 #pragma once
 
-#include "splat/method.h"
+#include <sbv/splat/method.h>
 
 #include <algorithm>
 

@@ -4,7 +4,7 @@
 // rounding, the distance map and the target's storage and resolution.
 #pragma once
 
-#include "splat/method.h"
+#include <sbv/splat/method.h>
 
 #include <algorithm>
 

@@ -10,7 +10,7 @@
 // fade over one radius as the particle reaches the camera.
 #pragma once
 
-#include "splat/method.h"
+#include <sbv/splat/method.h>
 
 #include <algorithm>
 

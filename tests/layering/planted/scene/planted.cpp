@@ -1,3 +1,3 @@
 // The layering's negative control: scene may not use trace.
-#include "scene/scene.h"
-#include "trace/reference.h"
+#include <sbv/scene/scene.h>
+#include <sbv/trace/reference.h>
