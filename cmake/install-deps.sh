@@ -7,7 +7,8 @@ libtinygltf-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev li
 clang libclang-rt-14-dev python3 python3-jsonschema chromium snakemake
 slurm-wlm munge python3-dev pybind11-dev python3-numpy
 libepoxy-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libboost-dev
-blender libxml2-utils python3-pytest python3-yaml"
+blender libxml2-utils python3-pytest python3-yaml
+python3-venv python3-pip python3-setuptools python3-wheel mkdocs"
 missing=""
 for p in $pkgs; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

@@ -178,7 +178,7 @@ sbv_module(app
   ${sbv_group_files})
 target_link_libraries(sbv_app PRIVATE TBB::tbb)
 
-# sbv as a library other projects link (README: "The C++ API"): libsbv.so,
+# sbv as a library other projects link (docs/api.md): libsbv.so,
 # every module's objects whole, with Embree, TinyGLTF and TBB as private
 # dependencies; its public headers (kSbvPublicHeaders) use only GLM and
 # nlohmann-json. Installed with an exported sbv::sbv target.

@@ -1,4 +1,4 @@
-// sbv's public API, in one include (README: "The C++ API"): load a glTF
+// sbv's public API, in one include (docs/api.md): load a glTF
 // scene, render its exact reference and the splatting renderer, compare
 // images, check another renderer's EXRs, run the validator, make
 // baselines and compare runs. Errors are sbv::Error, with the file and

@@ -124,9 +124,33 @@ add_test(NAME schemas.extension_examples_control
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/extension/check_examples.py $<TARGET_FILE:sbv>
           ${PROJECT_SOURCE_DIR}/scenes/extensions/SBV_particles/README.md --control)
 
-# The README's method table is the method table's own print.
-add_test(NAME readme.methods
-  COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;methods;--format;markdown" -DREADME=${PROJECT_SOURCE_DIR}/README.md
+# The documentation site builds strictly (MkDocs: broken links and pages
+# outside the navigation fail; the control plants a broken link); the
+# command reference is the program's --help (the control drops a line);
+# every shell block of the docs runs or is marked (the control runs one
+# that fails).
+add_test(NAME docs.site COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/build_site.py ${PROJECT_SOURCE_DIR}
+                                ${CMAKE_CURRENT_BINARY_DIR}/site)
+add_test(NAME docs.site_control COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/build_site.py ${PROJECT_SOURCE_DIR}
+                                        ${CMAKE_CURRENT_BINARY_DIR}/site_control --control)
+set_tests_properties(docs.site_control PROPERTIES PASS_REGULAR_EXPRESSION "no-such-page.md")
+add_test(NAME docs.cli_reference COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/cli_reference.py $<TARGET_FILE:sbv>
+                                         ${PROJECT_SOURCE_DIR}/docs/cli.md)
+add_test(NAME docs.cli_reference_control COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/cli_reference.py
+                                                 $<TARGET_FILE:sbv> ${PROJECT_SOURCE_DIR}/docs/cli.md --control)
+set_tests_properties(docs.cli_reference_control PROPERTIES PASS_REGULAR_EXPRESSION "differs from the program's --help")
+file(GLOB sbv_doc_pages ${PROJECT_SOURCE_DIR}/docs/*.md)
+add_test(NAME docs.commands COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_commands.py ${PROJECT_SOURCE_DIR}
+                                    ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/doc_commands ${PROJECT_SOURCE_DIR}/README.md ${sbv_doc_pages})
+add_test(NAME docs.commands_control COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_commands.py ${PROJECT_SOURCE_DIR}
+                                            ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/doc_commands_control
+                                            ${PROJECT_SOURCE_DIR}/README.md --control)
+set_tests_properties(docs.commands_control PROPERTIES PASS_REGULAR_EXPRESSION "\\(control\\): exit 1, the text expects 0")
+set_tests_properties(docs.commands PROPERTIES TIMEOUT 900)
+
+# The commands page's method table is the method table's own print.
+add_test(NAME docs.methods
+  COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;methods;--format;markdown" -DREADME=${PROJECT_SOURCE_DIR}/docs/commands.md
           "-DMARKER=sbv methods --format markdown" -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_block.cmake)
 
 # Start-up: OpenImageIO is loaded only by commands that read or write images.
@@ -134,9 +158,9 @@ add_test(NAME cli.lazy_image_io
   COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DSCENE=${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/lazy_image_io -P ${CMAKE_CURRENT_SOURCE_DIR}/lazy_oiio.cmake)
 
-# The README's walkthrough for outside renderers works as written.
-add_test(NAME readme.walkthrough
-  COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DREADME=${PROJECT_SOURCE_DIR}/README.md -DSRC=${PROJECT_SOURCE_DIR}
+# The walkthrough for outside renderers works as written.
+add_test(NAME docs.walkthrough
+  COMMAND ${CMAKE_COMMAND} -DSBV=$<TARGET_FILE:sbv> -DREADME=${PROJECT_SOURCE_DIR}/docs/checking-a-renderer.md -DSRC=${PROJECT_SOURCE_DIR}
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/walkthrough -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_walkthrough.cmake)
 
 # The command-line front end: exit codes and messages.
@@ -174,7 +198,7 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_thresholds.json
   "{\"thresholds\": [{\"metric\": \"pixel.alpha.rmse\", \"method\": \"spherical\", \"bound\": 0.1, \"reason\": \"r\"}, {\"metric\": \"pixel.alpah.max\", \"bound\": 1, \"reason\": \"typo\"}]}")
 sbv_cli_test(thresholds_checked_first 4 "bad_thresholds.json: /thresholds/1/metric: unknown metric" validate ${PROJECT_SOURCE_DIR}/scenes/duck-smoke/duck-smoke.gltf --size 3072x2048 --frames 0:2:1 --thresholds ${CMAKE_CURRENT_BINARY_DIR}/bad_thresholds.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/thresholds_checked_first)
 set_tests_properties(cli.thresholds_checked_first PROPERTIES TIMEOUT 10)
-# Options and inputs as a hostile user gives them (README: Bad input):
+# Options and inputs as a hostile user gives them (docs/bad-input.md):
 # overflowing sizes, NaN limits, keys given twice, FIFOs and devices.
 set(_ss ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf)
 sbv_cli_test(size_overflow 4 "--size: expected WIDTHxHEIGHT with each side 1 to 65536" reference ${_ss} --size 4294967312x16 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/size_overflow)
@@ -240,7 +264,7 @@ sbv_cli_test(validate_bad_shard 4 "--shard: expected K/N" validate ${PROJECT_SOU
 sbv_cli_test(validate_shard_out_of_range 4 "--shard: 3 shards of 1 frame" validate ${PROJECT_SOURCE_DIR}/scenes/single-sphere/single-sphere.gltf --shard 1/3 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/validate_shard_out_of_range)
 sbv_cli_test(merge_not_a_shard 4 "results.schema.json: /schema: expected" merge ${PROJECT_SOURCE_DIR}/report/schemas/results.schema.json --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out/merge_not_a_shard)
 
-# Sweeps (README: Sweeps at scale): report/sweep's Snakefile on a tiny
+# Sweeps (docs/sweeps.md): report/sweep's Snakefile on a tiny
 # sweep with --cores 2; the merged results must equal unsharded runs and
 # the reference cache must skip recomputation (tests/sweep/check_sweep.py).
 find_program(SBV_SNAKEMAKE snakemake)
@@ -288,7 +312,7 @@ if(SBV_SANITIZE)
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so OUTPUT_VARIABLE sbv_libstdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
   set(sbv_python_sanitizer_env "LD_PRELOAD=${sbv_libasan}:${sbv_libstdcxx}" "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
 endif()
-# The Python module (README: The Python module) against the executable:
+# The Python module (docs/api.md) against the executable:
 # the same bits, statistics, verdicts and error text (tests/python).
 if(TARGET sbv_python)
   set(sbv_python_env "PYTHONPATH=${SBV_PYTHON_MODULE_DIR}" ${sbv_python_sanitizer_env})
@@ -373,7 +397,7 @@ add_test(NAME determinism.validate_outputs COMMAND ${CMAKE_COMMAND} -DSBV=$<TARG
   "-DARGS=validate;${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf;--size;64x64" -DOUT=${CMAKE_CURRENT_BINARY_DIR}/det_val
   "-DFILES=spherical/render.exr;spherical/error.exr;planar/alpha_error.png;reference.exr" -P ${CMAKE_CURRENT_SOURCE_DIR}/same_bytes.cmake)
 
-# The installed package, used from outside (README: "The C++ API").
+# The installed package, used from outside (docs/api.md).
 add_test(NAME api.consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/consumer
           -DCXX=${CMAKE_CXX_COMPILER} -DSANITIZE=${SBV_SANITIZE}
@@ -392,7 +416,7 @@ add_test(NAME api.symbols_control COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_
          $<TARGET_FILE:sbv_lib>)
 set_tests_properties(api.symbols_control PROPERTIES PASS_REGULAR_EXPRESSION "exports [0-9]+ symbol.s. of a dependency")
 
-# The numerical stress suite (README: Numerical stress): its own label.
+# The numerical stress suite (docs/stress.md): its own label.
 add_test(NAME stress.reference COMMAND sbv stress)
 set_tests_properties(stress.reference PROPERTIES LABELS stress)
 # Its rows' files are glTF that `sbv reference` renders like any other scene.

@@ -131,7 +131,7 @@ struct BruteHit {
 };
 
 // A particle's detail value on a ray, written out here in world space (the
-// README's definition, not shade/detail.h): the billboard plane through the
+// docs/scenes.md's definition, not shade/detail.h): the billboard plane through the
 // centre with the camera's back axis as normal, the point's offset along
 // the camera's right and up axes over r, the texture sampled bilinearly in
 // a frame and linearly between frames, repeating.

@@ -1,4 +1,4 @@
-// The particle schema's two spellings (README: Particle schema): the
+// The particle schema's two spellings (docs/scenes.md, "Particle schema"): the
 // SBV_particles extension every bundled scene is written in, and the
 // older extras form, still read with a warning. On every model under
 // scenes/ the extras form loads into the same particles as the extension.

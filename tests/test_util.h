@@ -124,7 +124,7 @@ inline bool same_bits_on_1_and_2_threads(const std::function<ChannelImage()>& re
 }
 
 // Rewrites one glTF primitive of the SBV_particles extension into the
-// deprecated extras form (README: Particle schema): the extension's
+// deprecated extras form (docs/scenes.md, "Particle schema"): the extension's
 // parameters become its extras, _SBV_X attributes and morph-target entries
 // become _X. Returns false (and changes nothing) for any other primitive.
 inline bool particles_to_extras_form(nlohmann::json& prim) {

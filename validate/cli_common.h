@@ -27,7 +27,7 @@ namespace sbv::cli {
 extern const CLI::Validator kFinite;
 
 // Refuses, before any work, a run whose estimated peak memory exceeds the
-// limit (README: Bad input); `option` is the one to lower.
+// limit (docs/bad-input.md); `option` is the one to lower.
 void check_memory(const Context& ctx, double bytes, const std::string& option, const std::string& what);
 // The scene's share of a run's memory: its particles and triangles, once
 // for each of `renders` renderers holding them.

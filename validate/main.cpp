@@ -3,8 +3,7 @@
 // parses the command line, runs the chosen command into a staged output
 // folder and maps the outcome to an exit code, as OpenImageIO's idiff
 // does: 0 pass, 1 warning, 2 failure, 3 size mismatch, 4 file or usage
-// error; 5 the output cannot be written, 6 internal error (README:
-// Commands). Exit codes live here and nowhere else.
+// error; 5 the output cannot be written, 6 internal error (docs/commands.md). Exit codes live here and nowhere else.
 #include <tbb/global_control.h>
 #include <tbb/version.h>
 #include <unistd.h>

@@ -1,4 +1,4 @@
-// Thresholds from a run (`sbv baseline`, README: "Thresholds"): every
+// Thresholds from a run (`sbv baseline`, docs/commands.md, "Thresholds"): every
 // headline value a run measured (each metric group's console columns, and
 // the reference's certified bounds) becomes a gate at that value plus a
 // margin, with a generated reason; an update keeps hand-written gates.

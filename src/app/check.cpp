@@ -264,7 +264,7 @@ ChannelImage check_reference(const Scene& scene, const CheckOptions& opt, double
   return out;
 }
 
-// The defaults (README: Checking your own renderer): tight enough that the
+// The defaults (docs/checking-a-renderer.md): tight enough that the
 // exact reference passes and the same image shifted by one pixel fails;
 // radiance only with --radiance.
 ThresholdsFile default_check_thresholds(bool radiance) {

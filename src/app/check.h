@@ -1,7 +1,6 @@
 // `sbv check`: another renderer's EXRs against the exact reference, read
 // in the conventions engines write (row order, depth encoding, channel
-// names, multi-part files), one frame or a sequence (README: "Checking
-// your own renderer").
+// names, multi-part files), one frame or a sequence (docs/checking-a-renderer.md).
 #pragma once
 
 #include <sbv/util/api.h>
@@ -101,8 +100,7 @@ std::string check_candidate_name(const CheckOptions& opt, size_t i);
 // integer raster points, cropped (docs/design.md, "Checking a renderer").
 ChannelImage check_reference(const Scene& scene, const CheckOptions& opt, double t, int width, int height, int half_pixels = 0);
 
-// The usual slips of a candidate, one row each (README: "Checking your own
-// renderer"): a way the file may differ from sbv's conventions, and how to
+// The usual slips of a candidate, one row each (docs/checking-a-renderer.md): a way the file may differ from sbv's conventions, and how to
 // read it with the slip undone. Each variant is the file and conventions
 // with one slip undone, and the hint that names the fix.
 // A variant may also say the file was sampled half a pixel off; it is
@@ -134,8 +132,7 @@ const std::vector<CheckSlip>& check_slips();
 // or radiance).
 nlohmann::json diagnose_check(const Scene& scene, const CheckOptions& opt, const ChannelImage& reference, const ThresholdsFile& thresholds);
 
-// The gates of `sbv check` without a thresholds file (README: Checking your
-// own renderer): alpha and transmittance within 1e-3 everywhere, tau and
+// The gates of `sbv check` without a thresholds file (docs/checking-a-renderer.md): alpha and transmittance within 1e-3 everywhere, tau and
 // distance where the candidate has them, radiance with `radiance`.
 ThresholdsFile default_check_thresholds(bool radiance);
 

@@ -82,8 +82,7 @@ std::vector<SlipVariant> half_pixel(const SlipInput& in) {
 
 // Colour that is straight (not multiplied by alpha), or the particles
 // without the opaque scene behind them: sbv's R G B are the particles'
-// radiance plus the transmittance times the surface's (README: "Checking
-// your own renderer").
+// radiance plus the transmittance times the surface's (docs/checking-a-renderer.md).
 std::vector<SlipVariant> premultiplied(const SlipInput& in) {
   const ChannelImage& file = in.file;
   if (!in.radiance) return {};

@@ -1,5 +1,5 @@
 // Regression gates: thresholds files, checked before any work, and their
-// evaluation on results (README: "Thresholds").
+// evaluation on results (docs/commands.md, "Thresholds").
 #pragma once
 
 #include <sbv/util/api.h>

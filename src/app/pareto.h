@@ -1,4 +1,4 @@
-// Run time against error (`sbv pareto`, README: Run time against error):
+// Run time against error (`sbv pareto`, docs/run-time-vs-error.md):
 // every configuration of a grid of renderer options (method x particle
 // scale x upsampling x target storage x distance storage), each timed in
 // one process at one thread count (the median over repeats after a

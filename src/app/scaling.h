@@ -1,4 +1,4 @@
-// Cost against scene size (`sbv scaling`, README: Run time against error):
+// Cost against scene size (`sbv scaling`, docs/run-time-vs-error.md):
 // the exact reference and the renderer timed on generated scenes along
 // three axes (particle count, pixels, triangles), with peak memory per
 // point and the exponent of a power law fitted to each curve. The scenes

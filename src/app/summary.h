@@ -1,4 +1,4 @@
-// A gated run's verdict for CI tools (README: "Thresholds"): a markdown
+// A gated run's verdict for CI tools (docs/commands.md, "Thresholds"): a markdown
 // summary (GitHub's step summary, a pull-request comment) and a CSV of
 // every gated value.
 #pragma once

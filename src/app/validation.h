@@ -1,7 +1,7 @@
 // The validation pipeline behind `sbv validate` and `sbv check`: the exact
 // reference once per camera and time, shared by every method; each method
 // rendered and measured; the error budget; clipping and popping; results
-// as JSON (schema "sbv-results/1", README) and error images.
+// as JSON (schema "sbv-results/1", docs/commands.md) and error images.
 #pragma once
 
 #include <sbv/util/api.h>
@@ -133,7 +133,7 @@ nlohmann::json file_provenance(const std::string& path, uint64_t max_bytes);
 
 // results.json's provenance: the build id, the scene's provenance, the
 // thresholds file's (null without one) and the image options' text and
-// hash (README: Provenance).
+// hash (docs/commands.md, "Provenance").
 nlohmann::json run_provenance(const std::string& scene, const LoadLimits& limits, const std::string& thresholds,
                               const std::string& options);
 
@@ -172,8 +172,7 @@ struct ValidateOptions {
   // Fraction gates' per-pixel error thresholds (gates.h: fraction_requests).
   std::map<std::string, std::set<double>> fraction;
   // The budget group's renders at 1/S of the output (S = 1, 2, 4 or 8);
-  // 0: the least S that gives at most kBudgetAutoRows rows (README: Error
-  // budget).
+  // 0: the least S that gives at most kBudgetAutoRows rows (docs/budget.md).
   int budget_scale = 0;
   // Optional: references are taken from and added to it (the caller
   // keeps scene, camera, size and density the same across runs).

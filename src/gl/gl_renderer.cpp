@@ -37,7 +37,7 @@ namespace {
 
 // ---- the context -----------------------------------------------------------
 
-Error no_gl(const std::string& what) { return Error({"", "backend"}, "gl: " + what + " (README: Checking a GPU renderer)"); }
+Error no_gl(const std::string& what) { return Error({"", "backend"}, "gl: " + what + " (docs/checking-a-renderer.md, Checking a GPU renderer)"); }
 
 struct EglContext {
   EGLDisplay display = EGL_NO_DISPLAY;

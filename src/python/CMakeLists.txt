@@ -1,4 +1,4 @@
-# `import sbv` (README: "The Python module"): pybind11 over libsbv.so.
+# `import sbv` (docs/api.md): pybind11 over libsbv.so.
 # Needs Debian's python3-dev, pybind11-dev and python3-numpy; without
 # them the module is left out with a message (SBV_BUILD_PYTHON=OFF skips
 # the search).

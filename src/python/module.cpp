@@ -1,4 +1,4 @@
-// `import sbv`: the library from Python (README: "The Python module").
+// `import sbv`: the library from Python (docs/api.md).
 // Scenes load as sbv.Scene; reference() and render() return sbv.Image,
 // whose pixels numpy reads in place (np.asarray(image), image["A"]);
 // check() and validate() return their results.json as dicts, with the
@@ -360,7 +360,7 @@ void raise_error(const sbv::Error& e) {
 void bind_scene_builder(py::module_& m);  // scene_builder.cpp
 
 PYBIND11_MODULE(sbv, m) {
-  m.doc() = "sbv: exact references and validation for particle-splatting renderers (README: The Python module)";
+  m.doc() = "sbv: exact references and validation for particle-splatting renderers (docs/api.md)";
   // PEP 440: the version and, as its local label, the commit ("0.1.0+g1a2b3c4d5e6f").
   {
     const std::string id = sbv::sbv_build_id();

@@ -62,7 +62,7 @@ inline vec2 camera_to_raster(const View& v, const vec3& p) {
 // Throws sbv::Error listing the cameras there are.
 int find_camera(const Scene& scene, const std::string& name_or_index);
 
-// Gives a scene without a camera sbv's default one (README): yfov 45 degrees,
+// Gives a scene without a camera sbv's default one (docs/commands.md): yfov 45 degrees,
 // aspect 1, on the +Z side of the world bounds at t=0, looking down -Z at
 // their centre, far enough that the bounding sphere fits the view;
 // znear = 1e-3 of the distance, zfar infinite.

@@ -1,7 +1,6 @@
 // The view exactly as sbv renders it, for another renderer to reproduce:
 // matrices in the usual conventions, the pixel-centre rule, and the visible
-// particles in camera space (`sbv camera`, README: "Checking your own
-// renderer").
+// particles in camera space (`sbv camera`, docs/checking-a-renderer.md).
 #pragma once
 
 #include <sbv/util/api.h>

@@ -20,7 +20,7 @@ namespace {
 
 std::string idx_path(const std::string& base, size_t i) { return base + "/" + std::to_string(i); }
 
-// The two spellings of the particle schema (README: Particle schema): the
+// The two spellings of the particle schema (docs/scenes.md, "Particle schema"): the
 // SBV_particles extension, with its attributes named under it and its
 // parameters in the primitive's extensions.SBV_particles, and the older
 // form in extras with plain underscore attributes, still read (with a
@@ -40,7 +40,7 @@ const ParticleSchema kExtensionSchema{true, "SBV_particles", "/extensions/SBV_pa
 const ParticleSchema kExtrasSchema{false, "extras", "/extras", "_RADIUS", "_DENSITY", "_ALBEDO", "_TEMPERATURE", "_DETAIL"};
 
 // Object-space coordinates beyond this are refused: they cannot be placed
-// for float traversal or rasterisation (README: Bad input).
+// for float traversal or rasterisation (docs/bad-input.md).
 constexpr double kMaxVertexCoordinate = 1e15;
 
 // A number as the file gave it (shortest round-trip form, not an int cast).
@@ -618,7 +618,7 @@ struct Loader {
 
   // Morph target k of a particle primitive: deltas of POSITION and the
   // schema's radius, density, albedo and temperature, each optional, each
-  // one per particle (README: Particle schema). A delta of an attribute the
+  // one per particle (docs/scenes.md, "Particle schema"). A delta of an attribute the
   // primitive does not have would morph a default; temperature needs the
   // attribute.
   ParticleMorphTarget load_particle_target(const tinygltf::Primitive& prim, const ParticleSystem& ps, size_t k, const std::string& path,

@@ -14,7 +14,7 @@ namespace sbv {
 SBV_API_BEGIN
 
 // Limits that bound what a file can make sbv read, allocate and recurse
-// into (README: Bad input). Every limit is checked before the work it
+// into (docs/bad-input.md). Every limit is checked before the work it
 // bounds, and exceeding one is a located sbv::Error.
 struct LoadLimits {
   uint64_t max_file_bytes = uint64_t(1) << 31;  // the scene file and each file it refers to (2 GiB)
@@ -30,8 +30,8 @@ struct LoadLimits {
 
 // Loads `path`. Meshes become triangle lists, POINTS primitives with the
 // SBV_particles extension (or the deprecated extras form, with a
-// Scene::warnings entry) become particle systems (README: "Particle
-// schema"), everything left out is listed in Scene::ignored. If the scene has no
+// Scene::warnings entry) become particle systems (docs/scenes.md,
+// "Particle schema"), everything left out is listed in Scene::ignored. If the scene has no
 // camera, sbv's default camera is added (camera.h). Throws sbv::Error with
 // the file and the JSON pointer of the offending value.
 Scene load_gltf(const std::string& path, const LoadLimits& limits = {});

@@ -2,7 +2,7 @@
 // opened without blocking and bounded in size; JSON nesting bounded before
 // any recursive parser runs; every buffer, buffer view, image and accessor
 // range, every count and every URI checked against the file itself, each
-// failure a located sbv::Error (file and JSON pointer). README: Bad input.
+// failure a located sbv::Error (file and JSON pointer). docs/bad-input.md.
 #pragma once
 
 #include <sbv/scene/gltf_load.h>

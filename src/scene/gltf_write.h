@@ -28,7 +28,7 @@ class GltfBuilder {
  public:
   using json = nlohmann::json;
 
-  // Per-particle values of one system (README, "Particle schema"): p, r and
+  // Per-particle values of one system (docs/scenes.md, "Particle schema"): p, r and
   // tau are required; each other list is empty or has one value per
   // particle. `color` (linear RGB in [0, 1]) is written as glTF's COLOR_0,
   // which viewers show and sbv does not read (its media scatter grey).
@@ -101,7 +101,7 @@ class GltfBuilder {
   void write(const std::string& path);
 };
 
-// Refuses what the loader would refuse (README, "Particle schema"): an
+// Refuses what the loader would refuse (docs/scenes.md, "Particle schema"): an
 // unknown kind, g outside (-1, 1), a non-finite position, radius <= 0,
 // density < 0, albedo outside [0, 1], temperature <= 0 or missing for
 // fire. The error names the system ("particles NAME"), the attribute and

@@ -63,7 +63,7 @@ struct MeshInstance {
 
 enum class ParticleKind { smoke, dust, fire };
 
-// An animated greyscale detail texture (README: Particle schema): `frames`
+// An animated greyscale detail texture (docs/scenes.md, "Particle schema"): `frames`
 // frames of width x height texels side by side in one glTF image (a frame
 // atlas), played at `fps` and looping; values in [0, 1].
 struct DetailTexture {

@@ -11,7 +11,7 @@
 namespace sbv {
 SBV_API_BEGIN
 
-// Counts and parameters of the scene (schema in the README, "sbv info").
+// Counts and parameters of the scene (docs/commands.md, "sbv info").
 nlohmann::json scene_info(const Scene& scene);
 
 // The same as a short human-readable text.

@@ -1,4 +1,4 @@
-// The error budget's stages as a table (README: "Error budget"): each
+// The error budget's stages as a table (docs/budget.md): each
 // replaces one approximation of the renderer by its exact counterpart, so
 // the validator can tell how much of the error it causes. A method names
 // the stages it has no approximation for in its own row (splat/method.h).

@@ -4,7 +4,7 @@
 // coverage rule, whether it clips a ray interval, the error-budget stages it
 // has no approximation for, its source and its help text. The CLI, --help,
 // the validator's budget, the tests and the benchmarks read the table;
-// `sbv methods` prints it (and the README's method table is checked
+// `sbv methods` prints it (and docs/commands.md's method table is checked
 // against that print).
 #pragma once
 
@@ -73,7 +73,7 @@ struct SplatMethodInfo {
   QuadPlacement quad;
   bool has_interval;         // clips a ray interval against near plane and surface (else the full chord and a depth test)
   const char* coverage;      // which pixels get fragments
-  const char* help;          // one line for --help and the README
+  const char* help;          // one line for --help and docs/commands.md
   const char* source;        // where the formula comes from
   const char* expected;      // what it is expected to get wrong
   const char* intrinsic;     // its own approximation beyond the shared stages (the budget's "intrinsic approximation"), or nullptr

@@ -103,7 +103,7 @@ TargetSize particle_target_size(int width, int height, int scale);
 float round_to_half(float x);
 
 // Renders scene.cameras[camera] at time t: channels R G B A distance tau
-// transmittance hits fragments (README: "sbv render").
+// transmittance hits fragments (docs/commands.md, "sbv render").
 // With `fragments`, every shaded fragment is also recorded there, in a
 // deterministic order.
 ChannelImage render_splat(const Scene& scene, int camera, double t, int width, int height, const SplatOptions& opt,

@@ -34,7 +34,7 @@ SphereSearch sphere_search(const std::string& name);     // throws sbv::Error at
 const char* to_string(SphereSearch s);
 
 // Faults the stress suite plants in the reference to prove that each of
-// its rows can fail (src/trace/stress.cpp, README: Numerical stress); none
+// its rows can fail (src/trace/stress.cpp, docs/stress.md); none
 // outside it.
 enum class Fault { none, world_then_camera, float_triangles, naive_discriminant, ignore_zfar, alpha_one_minus_t };
 struct FaultInfo {
@@ -76,7 +76,7 @@ struct ReferenceStats {
   bool sphere_bvh = false;         // an Embree sphere BVH was built (SphereSearch::bvh with a particle in view)
 };
 
-// Channel names of the reference image, in order (README: "Channels").
+// Channel names of the reference image, in order (docs/commands.md, "Channels").
 extern const char* const kReferenceChannels[];
 extern const int kReferenceChannelCount;
 

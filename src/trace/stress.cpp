@@ -261,8 +261,8 @@ struct Expected {
       particles.push_back(to_camera(obj.apply(q3(f32(s.particles[i])))));
       radii.push_back(Q(f32(s.radii[i])) * radius_scale);
     }
-    // Density is per unit length of the particle's own space (README:
-    // Particle schema): a scale of k makes the sphere k times larger and
+    // Density is per unit length of the particle's own space (docs/scenes.md,
+    // "Particle schema"): a scale of k makes the sphere k times larger and
     // k times thinner, its optical depth unchanged.
     density = Q(f32(s.density)) / radius_scale;
     for (const vec3& v : s.triangles) tris.push_back(to_camera(obj.apply(q3(f32(v)))));

@@ -1,6 +1,6 @@
 // The limits a run is checked against before any work, shared by the CLI
 // and the Python module so that both refuse the same runs with the same
-// messages (README: Bad input).
+// messages (docs/bad-input.md).
 #pragma once
 
 #include <sbv/util/api.h>

@@ -1,5 +1,5 @@
 # A project outside sbv that uses the installed package, as a renderer's
-# own test suite would (README: "The C++ API"). Built by the ctest
+# own test suite would (docs/api.md). Built by the ctest
 # api.consumer (tests/consumer.cmake) against a fresh `cmake --install`.
 cmake_minimum_required(VERSION 3.25)
 project(sbv_consumer LANGUAGES CXX)

@@ -7,7 +7,7 @@ target_link_options(sbv_fuzz_loader PRIVATE -fsanitize=fuzzer)
 
 # Bounded run in CI: SBV_FUZZ_SECONDS (default 60) from a seed corpus of
 # every bundled and real scene and every hostile case. A finding fails the
-# test and leaves crash-* files in the build folder (README: Fuzzing).
+# test and leaves crash-* files in the build folder (docs/bad-input.md, "Fuzzing").
 set(SBV_FUZZ_SECONDS 60 CACHE STRING "Seconds the fuzz.loader ctest runs")
 add_test(NAME fuzz.loader
   COMMAND ${CMAKE_COMMAND} -DFUZZER=$<TARGET_FILE:sbv_fuzz_loader> -DSECONDS=${SBV_FUZZ_SECONDS}

@@ -1,7 +1,7 @@
 """`sbv check` on the OpenGL backend's renders: the first outside client of
 the harness. For every bundled scene the GL backend draws and every method,
 `sbv render --backend gl` and `--backend cpu` are checked against the exact
-reference with check's default bounds (README: Checking a GPU renderer):
+reference with check's default bounds (docs/checking-a-renderer.md, "Checking a GPU renderer"):
 every gate must get the same verdict for both renderers and the same value
 to float rounding; spherical-exact must pass every gate on every scene, and
 planar must fail pixel.alpha.max on ground-clip at its seam.

@@ -22,7 +22,7 @@ class Camera final : public Command {
     add_view_options(cmd, &a.view);
     cmd.add_flag("--json", a.json, "Print JSON (the matrices) instead of a summary");
     cmd.add_option("--particles", a.particles,
-                   "Write the view's particles in camera space to FILE.json, or FILE.bin (binary, layout in README)");
+                   "Write the view's particles in camera space to FILE.json, or FILE.bin (binary, layout in docs/commands.md)");
   }
   Outputs outputs() const override { return {"", {a.view.scene}, {{"--particles", a.particles}}}; }
   Outcome run(const Context& ctx, const std::string& /*out*/) override {

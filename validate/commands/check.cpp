@@ -43,7 +43,7 @@ class Check final : public Command {
     cmd.add_option("--density", a.density, "Reference density model (default article): " + density_help());
     cmd.add_option("--spp", a.spp, "Reference samples per pixel: N x N stratified (default 1: the pixel centre)");
     cmd.add_flag("--radiance", a.radiance, "Also check R G B (they can only match sbv's own shading model; off by default)");
-    cmd.add_option("--thresholds", a.thresholds, "Thresholds file (default bounds: README)");
+    cmd.add_option("--thresholds", a.thresholds, "Thresholds file (default bounds: docs/commands.md, sbv check)");
     add_gate_option(cmd, &a.gates);
     add_report_files(cmd, &a.report);
     cmd.add_flag("--embed", a.report.embed, "report.html with its images inlined: one self-contained file");

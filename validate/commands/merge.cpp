@@ -27,7 +27,7 @@ class Merge final : public Command {
     cmd.add_option("results", a.inputs, "The shards' results.json files (every shard of one run, any order)")
         ->required()
         ->check(CLI::ExistingFile);
-    cmd.add_option("--thresholds", a.thresholds, "Thresholds file (JSON, README: Thresholds), evaluated on the merged results");
+    cmd.add_option("--thresholds", a.thresholds, "Thresholds file (JSON, docs/commands.md, Thresholds), evaluated on the merged results");
     add_gate_option(cmd, &a.gates);
     add_report_files(cmd, &a.report);
     cmd.add_flag("--embed", a.report.embed, "report.html with its images inlined: one self-contained file");

@@ -1,4 +1,4 @@
-// sbv methods: the method table (splat/method.h) as text, the README's Markdown table, or JSON.
+// sbv methods: the method table (splat/method.h) as text, docs/commands.md's Markdown table, or JSON.
 #include <iostream>
 
 #include "cli_common.h"

@@ -61,7 +61,7 @@ class Pareto final : public Command {
     ViewArgs view = a.view;
     const ResolvedView rv = [&] {
       if (!view.size.empty()) return resolve_view(scene, view);
-      ResolvedView r;  // the sweep's default: 256 rows (README: Run time against error)
+      ResolvedView r;  // the sweep's default: 256 rows (docs/run-time-vs-error.md)
       r.camera = sbv::find_camera(scene, view.camera);
       sbv::default_image_size(scene.cameras[size_t(r.camera)], 256, &r.width, &r.height);
       return r;

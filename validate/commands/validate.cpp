@@ -35,7 +35,7 @@ class Validate final : public Command {
     cmd.add_option("--frames", a.frames, "Times START:END:STEP (seconds) instead of --time; popping needs two or more");
     cmd.add_option("--methods", a.methods, "Comma-separated methods (default all): " + sbv::splat_method_names());
     cmd.add_option("--thresholds", a.thresholds,
-                   "Thresholds file (JSON, README: Thresholds); exit 2 if a bound is exceeded, 1 if only a warning bound is");
+                   "Thresholds file (JSON, docs/commands.md, Thresholds); exit 2 if a bound is exceeded, 1 if only a warning bound is");
     add_gate_option(cmd, &a.gates);
     cmd.add_option("--metrics", a.metrics, "Comma-separated metric groups (default all): " + sbv::metric_group_names());
     cmd.add_option("--density", a.density, "Reference density model (default article): " + density_help());
