@@ -61,8 +61,19 @@ int status_rank(const nlohmann::json& g) {
 
 void Page::header() {
   h += "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>sbv report: " + esc(r.value("scene", "")) +
-       "</title>\n<style>" + kStyle + "</style></head><body>\n";
-  h += "<h1>sbv validation report</h1>\n<p>Scene <code>" + esc(r.value("scene", "")) + "</code>, camera <code>" +
+       "</title>\n<style>" + kStyle + html::kMirrorStyle + "</style></head><body>\n";
+  const bool check = r.contains("candidates");
+  const bool gated = r.contains("gates") && !r["gates"].empty();
+  h += std::string("<h1>sbv ") + (check ? "check" : "validation") + " report</h1>\n";
+  // The verdict and what made this page, first.
+  h += std::string("<p id=\"verdict\" class=\"") + (!gated ? "" : r.value("pass", true) ? "pass" : "fail") + "\"><b>" +
+       (!gated ? "No gates: the run was given no thresholds" : r.value("pass", true) ? "PASS: every gate held" : "FAIL: a gate failed") +
+       "</b></p>\n";
+  if (r.contains("command_line") && r["command_line"].is_string())
+    h += "<p id=\"command\">Command: <code>" + esc(r["command_line"].get<std::string>()) + "</code></p>\n";
+  if (const nlohmann::json* b = json_at(r, "provenance.build"); b && b->is_string())
+    h += "<p id=\"build\">sbv " + esc(b->get<std::string>()) + "</p>\n";
+  h += "<p>Scene <code>" + esc(r.value("scene", "")) + "</code>, camera <code>" +
        esc(r.value("camera", "")) + "</code>, " + num(r["size"][0]) + "&times;" + num(r["size"][1]) + " pixels, " +
        std::to_string(r["times"].size()) + " frame(s), reference density model <code>" + esc(r.value("density", "")) +
        "</code>, particle target 1/" + num(r["particle_scale"]) + ". Errors are absolute, against the exact reference; "
@@ -87,6 +98,11 @@ void Page::gates() {
   std::vector<size_t> order(r["gates"].size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return status_rank(r["gates"][a]) < status_rank(r["gates"][b]); });
+  if (r["gates"].empty()) {
+    h += "<h2>Regression gates</h2>\n<p id=\"no-gates\">None: give <code>--thresholds FILE</code> or <code>--gate</code> "
+         "(<code>sbv baseline</code> makes a file from a run).</p>\n";
+    return;
+  }
   h += std::string("<h2>Regression gates: ") + (pass ? "all hold" : "<span class=\"fail\">FAILED</span>") +
        "</h2>\n<table id=\"gates\"><tr><th class=l>metric</th><th class=l>method</th><th>value</th><th>bound</th><th class=l>result</th>"
        "<th class=l>reason</th><th class=l>worst</th></tr>\n";
@@ -244,7 +260,7 @@ void Page::pictures() {
          "</figcaption></figure>";
     if (json_get(it.value()["frames"][0], "flip.hdr.mean").is_number() && heat.contains("flip"))
       h += "<figure><img class=\"px\" src=\"" + img(it.key() + "/flip.png") + "\"" + sized() + " alt=\"" + m +
-           " HDR-FLIP\"><figcaption>HDR-&#42763;LIP</figcaption></figure>";
+           " HDR-FLIP\"><figcaption>HDR-" + std::string(html::kFlip) + "</figcaption></figure>";
     h += "</div>\n";
   }
 }

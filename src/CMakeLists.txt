@@ -178,11 +178,33 @@ sbv_module(app
   ${sbv_group_files})
 target_link_libraries(sbv_app PRIVATE TBB::tbb)
 
+# The OpenGL backend (src/gl/, `sbv render --backend gl`): optional, built
+# where libepoxy and the EGL headers are installed, else left out with a
+# message (`--backend gl` then says so).
+option(SBV_BUILD_GL "Build the OpenGL backend (needs libepoxy-dev, libegl-dev, libgl-dev)" ON)
+if(SBV_BUILD_GL)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(EPOXY QUIET IMPORTED_TARGET epoxy)
+  endif()
+  find_path(SBV_EGL_PLATFORM_HEADER EGL/eglplatform.h)
+  if(EPOXY_FOUND AND SBV_EGL_PLATFORM_HEADER)
+    sbv_module(gl gl/gl_renderer.cpp)
+    target_link_libraries(sbv_gl PRIVATE PkgConfig::EPOXY ${CMAKE_DL_LIBS})
+    target_compile_definitions(sbv_gl PUBLIC SBV_HAVE_GL)
+  else()
+    message(STATUS "sbv: the OpenGL backend is left out: libepoxy-dev with libegl-dev and libgl-dev not found (cmake/install-deps.sh installs them)")
+  endif()
+endif()
+
 # sbv as a library other projects link (docs/api.md): libsbv.so,
 # every module's objects whole, with Embree, TinyGLTF and TBB as private
 # dependencies; its public headers (kSbvPublicHeaders) use only GLM and
 # nlohmann-json. Installed with an exported sbv::sbv target.
 set(sbv_lib_modules sbv_util sbv_scene sbv_shade sbv_io sbv_trace sbv_splat sbv_metrics sbv_app)
+if(TARGET sbv_gl)
+  list(APPEND sbv_lib_modules sbv_gl)  # the OpenGL backend too, where it is built
+endif()
 add_library(sbv_lib SHARED sbv.cpp)
 foreach(m IN LISTS sbv_lib_modules)
   target_sources(sbv_lib PRIVATE $<TARGET_OBJECTS:${m}>)
@@ -190,6 +212,10 @@ endforeach()
 target_link_libraries(sbv_lib PUBLIC glm::glm nlohmann_json::nlohmann_json
   PRIVATE embree TBB::tbb TinyGLTF::TinyGLTF ${CMAKE_DL_LIBS} sbv_warnings)
 add_dependencies(sbv_lib ${sbv_lib_modules} sbv_oiio)
+if(TARGET sbv_gl)
+  target_link_libraries(sbv_lib PRIVATE PkgConfig::EPOXY)
+  target_compile_definitions(sbv_lib PUBLIC SBV_HAVE_GL)
+endif()
 # <sbv/sbv.h> and every <sbv/MODULE/...>: the build's root holds the link
 # sbv -> src, the installed one include/sbv; nothing else goes on a
 # consumer's include path.
@@ -220,6 +246,9 @@ set(kSbvPublicHeaders
   splat/method.h splat/splat.h
   trace/reference.h
   util/api.h util/data_dir.h util/error.h util/image.h util/json_read.h util/plane.h util/progress.h util/run_limits.h util/version.h)
+if(TARGET sbv_gl)
+  list(APPEND kSbvPublicHeaders gl/gl_renderer.h)
+endif()
 foreach(h IN LISTS kSbvPublicHeaders)
   get_filename_component(dir "${h}" DIRECTORY)
   install(FILES ${h} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/sbv/${dir})
@@ -239,25 +268,6 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/sbvConfigVersion.cm
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sbvConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/sbvConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sbv)
-
-# The OpenGL backend (src/gl/, `sbv render --backend gl`): optional, built
-# where libepoxy and the EGL headers are installed, else left out with a
-# message (`--backend gl` then says so).
-option(SBV_BUILD_GL "Build the OpenGL backend (needs libepoxy-dev, libegl-dev, libgl-dev)" ON)
-if(SBV_BUILD_GL)
-  find_package(PkgConfig QUIET)
-  if(PkgConfig_FOUND)
-    pkg_check_modules(EPOXY QUIET IMPORTED_TARGET epoxy)
-  endif()
-  find_path(SBV_EGL_PLATFORM_HEADER EGL/eglplatform.h)
-  if(EPOXY_FOUND AND SBV_EGL_PLATFORM_HEADER)
-    sbv_module(gl gl/gl_renderer.cpp)
-    target_link_libraries(sbv_gl PRIVATE PkgConfig::EPOXY ${CMAKE_DL_LIBS})
-    target_compile_definitions(sbv_gl PUBLIC SBV_HAVE_GL)
-  else()
-    message(STATUS "sbv: the OpenGL backend is left out: libepoxy-dev with libegl-dev and libgl-dev not found (cmake/install-deps.sh installs them)")
-  endif()
-endif()
 
 option(SBV_BUILD_PYTHON "Build the Python module (needs pybind11-dev, python3-numpy)" ON)
 if(SBV_BUILD_PYTHON)

@@ -147,6 +147,8 @@ add_test(NAME docs.commands_control COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURREN
                                             ${PROJECT_SOURCE_DIR}/README.md --control)
 set_tests_properties(docs.commands_control PROPERTIES PASS_REGULAR_EXPRESSION "\\(control\\): exit 1, the text expects 0")
 set_tests_properties(docs.commands PROPERTIES TIMEOUT 900)
+set_tests_properties(docs.site docs.site_control docs.cli_reference docs.cli_reference_control docs.commands docs.commands_control
+                     PROPERTIES LABELS docs)
 
 # The commands page's method table is the method table's own print.
 add_test(NAME docs.methods
@@ -310,7 +312,7 @@ set(sbv_python_sanitizer_env "")
 if(SBV_SANITIZE)
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE sbv_libasan OUTPUT_STRIP_TRAILING_WHITESPACE)
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so OUTPUT_VARIABLE sbv_libstdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
-  set(sbv_python_sanitizer_env "LD_PRELOAD=${sbv_libasan}:${sbv_libstdcxx}" "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
+  set(sbv_python_sanitizer_env "LD_PRELOAD=${sbv_libasan}:${sbv_libstdcxx}" "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0" "SBV_SANITIZED=1")
 endif()
 # The Python module (docs/api.md) against the executable:
 # the same bits, statistics, verdicts and error text (tests/python).
@@ -352,7 +354,7 @@ if(TARGET sbv_python)
                                       ${CMAKE_CURRENT_BINARY_DIR}/doc_examples ${sbv_doc_example_files})
   add_test(NAME docs.examples_control COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_examples.py
                                               ${CMAKE_CURRENT_BINARY_DIR}/doc_examples_control ${PROJECT_SOURCE_DIR}/docs/api.md --control)
-  set_tests_properties(docs.examples docs.examples_control PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 600 LABELS python)
+  set_tests_properties(docs.examples docs.examples_control PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 600 LABELS "python;docs")
   set_tests_properties(docs.examples_control PROPERTIES PASS_REGULAR_EXPRESSION "but the text says\n\\(altered\\)")
   # The CI recipes of docs/ci: workflows parsed, their sbv commands run,
   # the CTest project and the pytest file pass a good candidate and fail
@@ -360,7 +362,7 @@ if(TARGET sbv_python)
   add_test(NAME docs.ci_recipes
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/ci/check_recipes.py $<TARGET_FILE:sbv> ${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/ci_recipes)
-  set_tests_properties(docs.ci_recipes PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 600 LABELS python)
+  set_tests_properties(docs.ci_recipes PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 600 LABELS "python;docs")
   # The Blender add-on under Blender's glTF exporter (skipped, saying why,
   # where blender is not installed: exit 77).
   add_test(NAME blender.export
@@ -464,7 +466,16 @@ if(TARGET sbv_gl)
   gtest_discover_tests(sbv_gl_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gl ${sbv_gl_test_env})
   add_test(NAME gl.check
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/gl/test_gl_check.py $<TARGET_FILE:sbv> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(gl.check PROPERTIES LABELS gl ${sbv_gl_test_env})
+  set_tests_properties(gl.check PROPERTIES LABELS gl)
+  if(SBV_SANITIZE)
+    set_tests_properties(gl.check PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;SBV_SANITIZED=1")
+  endif()
+  # sbv.render(backend="gl") is the CLI's GL renderer, bit for bit.
+  if(TARGET sbv_python)
+    add_test(NAME python.gl COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_gl_module.py $<TARGET_FILE:sbv>
+                                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/python_gl)
+    set_tests_properties(python.gl PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 600 LABELS "gl;python")
+  endif()
   set(_gc ${PROJECT_SOURCE_DIR}/scenes/ground-clip/ground-clip.gltf)
   add_test(NAME cli.gl_no_egl_display COMMAND ${CMAKE_COMMAND} -E env __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent
     ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:sbv>;render;${_gc};--backend;gl;--out;${CMAKE_CURRENT_BINARY_DIR}/cli_out/gl_no_egl"

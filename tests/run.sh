@@ -25,8 +25,10 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSBV_SANITIZE=ON -DS
   -DSBV_GLTF_VALIDATOR_DIR="$(pwd)/build/npm/node_modules" \
   -DSBV_JUNIT_XSD="$(pwd)/build/npm/node_modules/mocha-junit-reporter/test/resources/jenkins-junit.xsd"
 cmake --build build-asan -j"$jobs"
+# The documentation tests (label docs: the site, the command reference,
+# the docs' commands and examples) check text, and run in Release only.
 ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure -j"$jobs"
+  ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE docs
 
 echo "== Fuzzing the loader (${SBV_FUZZ_SECONDS:-60} s) and the JSON readers (30 s): clang, libFuzzer + ASan + UBSan"
 cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSBV_FUZZ=ON \

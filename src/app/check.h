@@ -70,7 +70,10 @@ struct CheckOptions {
   // The gates run_check applies (results "gates", "gate_summary", "pass");
   // unset: default_check_thresholds(radiance).
   std::optional<ThresholdsFile> thresholds;
-  bool diagnose = true;  // when a gate fails, results "diagnoses" (diagnose_check)
+  // When a gate fails, results "diagnoses" (diagnose_check): up to three
+  // more reference renders. Off by default; `sbv check` and sbv.check()
+  // turn it on.
+  bool diagnose = false;
 };
 
 struct CheckOutput {
@@ -83,7 +86,8 @@ struct CheckOutput {
 };
 
 // The candidate's metrics against the exact reference, gated
-// (opt.thresholds), with the usual slips tried when a gate fails.
+// (opt.thresholds), with the usual slips tried when a gate fails and
+// opt.diagnose.
 CheckOutput run_check(const Scene& scene, const CheckOptions& opt);
 
 // Frame i's candidate as a check reads it, and its name: opt.images[i]

@@ -23,6 +23,8 @@
 // render_splat's: R G B A distance tau transmittance hits fragments.
 #pragma once
 
+#include <sbv/util/api.h>
+
 #include <sbv/splat/splat.h>
 #include <sbv/util/image.h>
 
@@ -31,6 +33,7 @@
 #include <string>
 
 namespace sbv {
+SBV_API_BEGIN
 
 // The device the context runs on, as GL and EGL name it.
 struct GlDevice {
@@ -81,4 +84,5 @@ class GlRenderer {
   std::unique_ptr<Impl> impl_;
 };
 
+SBV_API_END
 }  // namespace sbv

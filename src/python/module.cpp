@@ -7,6 +7,9 @@
 // same library code, so errors are sbv.Error with the same location text.
 #include <sbv/sbv.h>
 #include <sbv/util/json_read.h>
+#ifdef SBV_HAVE_GL
+#include <sbv/gl/gl_renderer.h>
+#endif
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -229,14 +232,29 @@ sbv::ChannelImage reference(const sbv::Scene& scene, const py::object& camera, d
 }
 
 sbv::ChannelImage render(const sbv::Scene& scene, const sbv::SplatSettings& settings, const py::object& camera, double time,
-                         const py::object& size) {
+                         const py::object& size, const std::string& backend) {
   const sbv::SplatOptions opt = sbv::splat_options(settings);
+  if (backend != "cpu" && backend != "gl") throw sbv::Error({"", "backend"}, "expected cpu or gl, got \"" + backend + "\"");
+#ifndef SBV_HAVE_GL
+  if (backend == "gl")
+    throw sbv::Error({"", "backend"}, "this sbv was built without the OpenGL backend (libepoxy-dev, libegl-dev and libgl-dev were not found)");
+#endif
   const int cam = camera_index(scene, camera);
   const Size s = image_size(scene, cam, size);
   sbv::check_time(time, "time");
   sbv::check_memory(double(s.width) * double(s.height) * sbv::kRenderBytesPerPixel, 0.0, {"", "size"},
                     "rendering at " + std::to_string(s.width) + "x" + std::to_string(s.height));
   py::gil_scoped_release unlocked;
+#ifdef SBV_HAVE_GL
+  if (backend == "gl") {
+    // A context per call: the renderer keeps a scene's meshes while the
+    // same Scene is drawn, which a context shared across calls could not
+    // tell from a new Scene at the same address.
+    sbv::check_gl_support(opt);
+    sbv::GlRenderer gl;
+    return gl.render(scene, cam, time, s.width, s.height, opt, nullptr);
+  }
+#endif
   return sbv::render_splat(scene, cam, time, s.width, s.height, opt, nullptr);
 }
 
@@ -249,8 +267,9 @@ py::dict with_verdict(nlohmann::json results, const sbv::ThresholdsFile& thresho
 
 py::dict check(const sbv::Scene& scene, const py::object& candidates, const py::object& times, const py::object& camera, int spp,
                const std::string& density, bool radiance, bool flip_y, const std::string& depth,
-               const std::map<std::string, std::string>& channels, const py::object& thresholds, bool images) {
+               const std::map<std::string, std::string>& channels, const py::object& thresholds, bool images, bool diagnose) {
   sbv::CheckOptions co;
+  co.diagnose = diagnose;
   const sbv::ThresholdsFile t =
       thresholds.is_none() ? sbv::default_check_thresholds(radiance) : thresholds_file(thresholds, sbv::check_gate_catalog());
   co.fraction = sbv::fraction_requests(t);
@@ -427,17 +446,23 @@ PYBIND11_MODULE(sbv, m) {
 
   m.def("render", [](const sbv::Scene& scene, const std::string& method, const py::object& camera, double time, const py::object& size,
                      int particle_scale, const std::string& upsample, const std::string& distance_storage,
-                     const std::string& target_storage, double fade, const std::string& layers) {
-    return render(scene, {method, particle_scale, upsample, distance_storage, target_storage, fade, layers}, camera, time, size);
+                     const std::string& target_storage, double fade, const std::string& layers, const std::string& backend) {
+    return render(scene, {method, particle_scale, upsample, distance_storage, target_storage, fade, layers}, camera, time, size, backend);
   }, py::arg("scene"), py::kw_only(), py::arg("method") = "spherical", py::arg("camera") = py::none(), py::arg("time") = 0.0,
         py::arg("size") = py::none(), py::arg("particle_scale") = 1, py::arg("upsample") = "bilinear",
         py::arg("distance_storage") = "float32", py::arg("target_storage") = "float", py::arg("fade") = 0.25,
-        py::arg("layers") = "joint", "The splatting renderer (`sbv render`)");
+        py::arg("layers") = "joint", py::arg("backend") = "cpu",
+        "The splatting renderer (`sbv render`): backend 'cpu', or 'gl' (OpenGL 4.3 through EGL) where sbv.has_gl");
+#ifdef SBV_HAVE_GL
+  m.attr("has_gl") = true;
+#else
+  m.attr("has_gl") = false;
+#endif
 
   m.def("check", &check, py::arg("scene"), py::arg("candidates"), py::kw_only(), py::arg("times") = py::none(),
         py::arg("camera") = py::none(), py::arg("spp") = 1, py::arg("density") = "article", py::arg("radiance") = false,
         py::arg("flip_y") = false, py::arg("depth") = "euclidean", py::arg("channels") = std::map<std::string, std::string>{},
-        py::arg("thresholds") = py::none(), py::arg("images") = false,
+        py::arg("thresholds") = py::none(), py::arg("images") = false, py::arg("diagnose") = true,
         "Another renderer's output against the exact reference (`sbv check`): candidates are EXR file names, sbv.Images or dicts "
         "of (height, width) arrays by channel (A, transmittance, tau, distance, R, G, B), one or a list with one per time; "
         "results.json as a dict, with gates, pass and, when a gate fails, diagnoses");

@@ -8,6 +8,7 @@ import numpy.typing as npt
 
 __version__: str
 build_id: str
+has_gl: bool
 
 Json = Dict[str, Any]
 Size = Tuple[int, int]
@@ -65,11 +66,11 @@ def reference(scene: Scene, *, camera: Camera = None, time: float = 0.0, size: O
               density: str = "article") -> Image: ...
 def render(scene: Scene, *, method: str = "spherical", camera: Camera = None, time: float = 0.0, size: Optional[Size] = None,
            particle_scale: int = 1, upsample: str = "bilinear", distance_storage: str = "float32", target_storage: str = "float",
-           fade: float = 0.25, layers: str = "joint") -> Image: ...
+           fade: float = 0.25, layers: str = "joint", backend: str = "cpu") -> Image: ...
 def check(scene: Scene, candidates: Union[Candidate, Sequence[Candidate]], *, times: Optional[Sequence[float]] = None,
           camera: Camera = None, spp: int = 1, density: str = "article", radiance: bool = False, flip_y: bool = False,
           depth: str = "euclidean", channels: Mapping[str, str] = {}, thresholds: Optional[str] = None,
-          images: bool = False) -> Json: ...
+          images: bool = False, diagnose: bool = True) -> Json: ...
 def validate(scene: Scene, *, methods: Optional[Sequence[str]] = None, metrics: Optional[Sequence[str]] = None,
              times: Optional[Sequence[float]] = None, camera: Camera = None, size: Optional[Size] = None, density: str = "article",
              particle_scale: int = 1, upsample: str = "bilinear", distance_storage: str = "float32", target_storage: str = "float",

@@ -23,6 +23,12 @@ inline std::string esc(const std::string& s) {
   return o;
 }
 
+// The name ꟻLIP in HTML: its first letter is U+A7FB, which common fonts
+// (Debian's DejaVu, Chromium's fallbacks) lack, so it is an F mirrored by
+// CSS (the page's style has .mirror).
+constexpr const char* kFlip = "<span class=\"mirror\">F</span>LIP";
+constexpr const char* kMirrorStyle = ".mirror{display:inline-block;transform:scaleX(-1)}";
+
 // A JSON value as table text: null as a dash, 4 decimals or 4 significant
 // digits in exponent form.
 inline std::string num(const nlohmann::json& v) {

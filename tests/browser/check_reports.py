@@ -36,6 +36,14 @@ window.addEventListener('load', async () => {
     gate_status: [...document.querySelectorAll('#gates tr[data-status]')].map(r => +r.dataset.status),
     plots: [...document.querySelectorAll('svg')].map(s => s.id || s.getAttribute('class') || 'svg'),
     external: imgs.filter(i => !(i.getAttribute('src') || '').startsWith('data:')).length,
+    h1: (document.querySelector('h1') || {}).textContent || '',
+    verdict: (document.getElementById('verdict') || {}).textContent || '',
+    command: !!document.getElementById('command'),
+    no_gates: !!document.getElementById('no-gates'),
+    // U+A7FB (the reversed F of FLIP) lacks a glyph in the fonts here.
+    reversed_f: document.body.innerText.includes('\uA7FB'),
+    mirrored_f: document.querySelectorAll('.mirror').length,
+    stage_colours: Object.fromEntries([...document.querySelectorAll('rect[data-stage]')].map(r => [r.dataset.stage, r.getAttribute('fill')])),
   };
   const pre = document.createElement('pre');
   pre.id = 'sbv-dom-check';
@@ -94,6 +102,10 @@ runs = {
     "check": ["check", scene, "--candidate", os.path.join(OUT, "validate", "planar", "render.exr"), "--time", "0",
               "--out", os.path.join(OUT, "check")],
 }
+# No thresholds, other methods (the budget's stages first seen in another
+# order): the page says there are no gates, and each stage keeps its colour.
+runs["nogates"] = ["validate", scene, "--size", "32x32", "--methods", "spherical,planar", "--metrics", "pixel,budget,flip",
+                   "--out", os.path.join(OUT, "nogates")]
 for args in runs.values():
     sbv(*args)
 sbv("pareto", scene, "--size", "32x32", "--methods", "planar,spherical", "--scales", "1,2", "--repeats", "1",
@@ -112,6 +124,16 @@ if v:
         expect(plot in v["plots"], f"validate: plot {plot} missing (have {v['plots']})")
     s = v["gate_status"]
     expect(len(s) == 3 and s == sorted(s) and s[0] == 0, f"validate: gate rows not failures first: {s}")
+    expect(v["h1"] == "sbv validation report" and v["verdict"].startswith("FAIL") and v["command"],
+           f"validate: header {v['h1']!r}, verdict {v['verdict']!r}, command line shown: {v['command']}")
+    expect(not v["reversed_f"] and v["mirrored_f"] >= 2, f"validate: U+A7FB in the text {v['reversed_f']}, mirrored F {v['mirrored_f']}")
+n = dom_check(os.path.join(OUT, "nogates", "report.html"))
+if n and v:
+    expect(n["no_gates"] and n["verdict"].startswith("No gates") and not n["gate_status"],
+           f"nogates: no-gates note {n['no_gates']}, verdict {n['verdict']!r}, gate rows {n['gate_status']}")
+    shared = set(n["stage_colours"]) & set(v["stage_colours"])
+    expect("coverage" in shared and all(n["stage_colours"][k] == v["stage_colours"][k] for k in shared),
+           f"budget stage colours differ between reports: {n['stage_colours']} vs {v['stage_colours']}")
 e = dom_check(os.path.join(alone, "report.html"))
 if e:
     expect(e["images"] >= 5 and not e["broken"] and e["external"] == 0, f"embedded: {e['images']} images, broken {e['broken']}, external {e['external']}")
@@ -120,6 +142,7 @@ c = dom_check(os.path.join(OUT, "check", "report.html"))
 if c:
     expect(c["images"] >= 3 and not c["broken"], f"check: {c['images']} images, broken {c['broken']}")
     expect(c["gate_status"] and c["gate_status"] == sorted(c["gate_status"]), f"check: gate rows not failures first: {c['gate_status']}")
+    expect(c["h1"] == "sbv check report" and c["verdict"].startswith("FAIL"), f"check: header {c['h1']!r}, verdict {c['verdict']!r}")
 p = dom_check(os.path.join(OUT, "pareto", "pareto.html"))
 if p:
     measures = json.load(open(os.path.join(OUT, "pareto", "pareto.json")))["measures"]

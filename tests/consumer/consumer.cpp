@@ -81,6 +81,7 @@ int main(int argc, char** argv) {
     sbv::SplatOptions planar;
     planar.method = sbv::splat_method("planar");
     check.images = {sbv::render_splat(scene, 0, 0.0, ref.width, ref.height, planar, nullptr)};
+    check.diagnose = true;
     const sbv::CheckOutput bad = sbv::run_check(scene, check);
     expect(!bad.passed && bad.results.contains("diagnoses"), "run_check fails planar's render and tries the slips");
     std::printf("image_module %s\n", sbv::image_module_path().c_str());

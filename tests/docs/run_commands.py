@@ -3,7 +3,8 @@ or marked. A line just before the block may say
   <!-- illustrative: WHY -->   not run (a user's own file, a GPU, ...)
   <!-- runs in: TEST -->       run by that ctest (it must be one)
   <!-- exit N -->              run here, and must exit N (default 0).
-Blocks run with `sh -e` in a scratch folder holding links to the
+A command shown in another block ("$ sbv ...", with its output) must
+carry one of the first two marks. Blocks run with `sh -e` in a scratch folder holding links to the
 source's scenes/, report/, docs/ and to the build as build/, in file
 order, so that a block may use what an earlier one wrote. With
 --control a block is run that must exit 0 but fails, and the check
@@ -18,6 +19,7 @@ import sys
 from pathlib import Path
 
 FENCE = re.compile(r"^```([a-z]*)[^\n]*\n(.*?)^```\s*$", re.M | re.S)
+COMMAND = re.compile(r"^(\$ |\.?/?build/validate/sbv |sbv [a-z])")
 MARK = re.compile(r"^<!-- (illustrative: .+|runs in: (\S+)|exit (\d+)) -->$")
 
 args = [a for a in sys.argv[1:] if a != "--control"]
@@ -35,9 +37,21 @@ blocks = []
 for md in files:
     text = Path(md).read_text()
     for m in FENCE.finditer(text):
+        before = text[:m.start()].rstrip().splitlines()
+        where = f"{md}:{text[:m.start()].count(chr(10)) + 1}"
+        mark_line = before[-1] if before else ""
         if m.group(1) == "sh":
-            before = text[:m.start()].rstrip().splitlines()
-            blocks.append((f"{md}:{text[:m.start()].count(chr(10)) + 1}", m.group(2), before[-1] if before else ""))
+            blocks.append((where, m.group(2), mark_line))
+        elif COMMAND.match(m.group(2).lstrip()):
+            # A command shown with its output: it cannot run here, so a
+            # mark must say which test runs it or why none does.
+            mark = MARK.match(mark_line)
+            if not mark or mark.group(3):
+                failures.append(f"{where}: a command in a ```{m.group(1)} block, neither marked illustrative nor 'runs in: TEST'")
+            elif mark.group(2) and mark.group(2) not in tests:
+                failures.append(f"{where}: marked as run by {mark.group(2)}, which is no ctest")
+            else:
+                marked += 1
 if control:
     blocks.append(("(control)", "false\n", ""))
 for where, body, mark_line in blocks:

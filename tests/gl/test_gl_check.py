@@ -16,6 +16,10 @@ import tempfile
 
 SBV, SRC = sys.argv[1], sys.argv[2]
 SCENES = ["single-sphere", "ground-clip", "duck-smoke", "flythrough", "explosion"]
+# Under the sanitizers (SBV_SANITIZED=1), two scenes: the clipped ground and
+# the detailed, layered explosion; the Release run covers all five.
+if os.environ.get("SBV_SANITIZED") == "1":
+    SCENES = ["ground-clip", "explosion"]
 TIME = {"flythrough": "1.5", "explosion": "0.5"}
 SIZE = {"single-sphere": "80x80", "ground-clip": "80x80", "duck-smoke": "96x64", "flythrough": "80x80", "explosion": "80x80"}
 
@@ -54,7 +58,8 @@ with tempfile.TemporaryDirectory() as tmp:
                 r = run("render", path, "--backend", backend, "--method", m, "--size", SIZE.get(scene, "96x72"), "--time", t, "--out", out)
                 expect(r.returncode == 0, f"{scene} {m} {backend}: render exit {r.returncode}: {r.stderr.strip()}")
                 chk = out + "-check"
-                c = run("check", path, "--candidate", out + "/render.exr", "--time", t, "--out", chk)
+                # The verdicts are compared, not the slips (test_check_slips).
+                c = run("check", path, "--candidate", out + "/render.exr", "--time", t, "--no-diagnose", "--out", chk)
                 res = json.load(open(chk + "/results.json"))
                 expect((c.returncode == 0) == res["pass"], f"{scene} {m} {backend}: exit {c.returncode} against pass {res['pass']}")
                 verdicts[backend] = gates(res)

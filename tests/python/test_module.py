@@ -78,6 +78,8 @@ class Arrays(unittest.TestCase):
         real = os.path.join(SRC, "scenes", "real")
         files = sorted(os.path.join(root, f) for root, _, names in os.walk(real) for f in names if f.endswith((".gltf", ".glb")))
         self.assertGreaterEqual(len(files), 10)
+        if os.environ.get("SBV_SANITIZED") == "1":
+            files = files[::4]  # under the sanitizers a quarter of them; the Release run takes every one
         for path in files:
             with self.subTest(model=os.path.relpath(path, real)):
                 d = out_dir("real", os.path.relpath(path, real).replace(os.sep, "_"))

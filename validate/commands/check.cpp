@@ -25,6 +25,7 @@ struct Args {
   std::string density = "article";
   int spp = 1;
   bool radiance = false;
+  bool diagnose = true;  // --no-diagnose turns the slip search off
 };
 
 class Check final : public Command {
@@ -43,6 +44,9 @@ class Check final : public Command {
     cmd.add_option("--density", a.density, "Reference density model (default article): " + density_help());
     cmd.add_option("--spp", a.spp, "Reference samples per pixel: N x N stratified (default 1: the pixel centre)");
     cmd.add_flag("--radiance", a.radiance, "Also check R G B (they can only match sbv's own shading model; off by default)");
+    cmd.add_flag("!--no-diagnose", a.diagnose,
+                 "When a gate fails, do not try the usual slips (rows bottom-up, depth encodings, half-pixel offsets, ...: up to three "
+                 "more reference renders)");
     cmd.add_option("--thresholds", a.thresholds, "Thresholds file (default bounds: docs/commands.md, sbv check)");
     add_gate_option(cmd, &a.gates);
     add_report_files(cmd, &a.report);
@@ -78,6 +82,7 @@ class Check final : public Command {
                  "checking a " + std::to_string(first.width) + "x" + std::to_string(first.height) + " candidate");
     nlohmann::json run_prov = sbv::run_provenance(a.view.scene, ctx.load_limits, a.thresholds, ctx.image_options);
     co.thresholds = thresholds;
+    co.diagnose = a.diagnose;
     const sbv::CheckOutput r = sbv::run_check(scene, co);
     const sbv::ExrProvenance prov =
         provenance(ctx, scene, run_prov["scene"]["hash"].get<std::string>(), co.camera, co.times.front(), first.width, first.height);

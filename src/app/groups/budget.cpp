@@ -188,10 +188,18 @@ std::string budget_report(const nlohmann::json& r) {
   // The budget that adds up: one stacked bar per method (Shapley shares of
   // the alpha MSE, plus the residual), as inline SVG.
   {
-    static const char* const kColours[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f",
-                                           "#edc948", "#b07aa1", "#ff9da7", "#9c755f"};
+    // A stage's colour is fixed by its row in budget_stages(), so that
+    // coverage is the same colour in every report; the residual is grey.
+    static const char* const kColours[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f", "#edc948",
+                                           "#b07aa1", "#ff9da7", "#9c755f", "#1b9e77", "#d95f02", "#7570b3"};
+    auto stage_colour = [](const std::string& stage) -> const char* {
+      const auto& rows = budget_stages();
+      for (size_t i = 0; i < rows.size(); ++i)
+        if (stage == rows[i].label) return kColours[i % (sizeof kColours / sizeof *kColours)];
+      return "#9a9a9a";
+    };
     std::string bars;
-    std::map<std::string, int> colour_of;
+    std::map<std::string, const char*> colour_of;  // the stages shown, for the legend
     int row = 0;
     for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
       const auto& sh = json_get(it.value()["frames"][0], "budget.shapley");
@@ -202,11 +210,11 @@ std::string budget_report(const nlohmann::json& r) {
       bars += "<text x=\"0\" y=\"" + std::to_string(y + 14) + "\" font-size=\"12\">" + esc(it.key()) + "</text>";
       auto segment = [&](const std::string& stage, double value) {
         if (!(total > 0) || !(value > 0)) return;
-        if (!colour_of.count(stage)) colour_of[stage] = int(colour_of.size());
+        colour_of[stage] = stage_colour(stage);
         const double w = 400.0 * value / total;
-        char rect[256];
-        std::snprintf(rect, sizeof rect, "<rect x=\"%.2f\" y=\"%d\" width=\"%.2f\" height=\"16\" fill=\"%s\"><title>", 140 + x, y + 2, w,
-                      kColours[colour_of[stage] % 9]);
+        char rect[512];
+        std::snprintf(rect, sizeof rect, "<rect x=\"%.2f\" y=\"%d\" width=\"%.2f\" height=\"16\" fill=\"%s\" data-stage=\"%s\"><title>",
+                      140 + x, y + 2, w, colour_of[stage], esc(stage).c_str());
         bars += rect + esc(stage) + ": " + num(value / total) + "</title></rect>";
         x += w;
       };
@@ -220,7 +228,7 @@ std::string budget_report(const nlohmann::json& r) {
            "<svg id=\"budget-bars\" width=\"640\" height=\"" +
            std::to_string(22 * row + 4) + "\">" + bars + "</svg>\n<p>";
       for (const auto& [stage, c] : colour_of)
-        h += "<span style=\"display:inline-block;width:10px;height:10px;background:" + std::string(kColours[c % 9]) + "\"></span> " +
+        h += "<span style=\"display:inline-block;width:10px;height:10px;background:" + std::string(c) + "\"></span> " +
              esc(stage) + " &nbsp; ";
       h += "</p>\n";
     }

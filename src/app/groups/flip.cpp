@@ -88,11 +88,11 @@ std::string flip_report(const nlohmann::json& r) {
       }
       plots += "<figure><svg class=\"flip-histogram\" width=\"200\" height=\"80\">" + bars +
                "<text x=\"0\" y=\"78\" font-size=\"10\">0</text><text x=\"190\" y=\"78\" font-size=\"10\">1</text></svg><figcaption>" +
-               esc(it.key()) + ": HDR-&#42763;LIP mean " + num(json_get(it.value()["frames"][0], "flip.hdr.mean")) +
+               esc(it.key()) + ": HDR-" + std::string(html::kFlip) + " mean " + num(json_get(it.value()["frames"][0], "flip.hdr.mean")) +
                "</figcaption></figure>";
     }
     if (!plots.empty())
-      h += "<h2>&#42763;LIP (first frame)</h2>\n<p>Error-weighted histograms of HDR-&#42763;LIP over [0, 1] (20 bins), as NVIDIA's tool "
+      h += "<h2>" + std::string(html::kFlip) + " (first frame)</h2>\n<p>Error-weighted histograms of HDR-" + html::kFlip + " over [0, 1] (20 bins), as NVIDIA's tool "
            "shows them; the maps are <code>METHOD/flip.png</code>.</p>\n<div>" +
            plots + "</div>\n";
   }
