@@ -509,9 +509,14 @@ PYBIND11_MODULE(sbv, m) {
     const nlohmann::json prev = previous.is_none() ? nlohmann::json(nullptr)
                                 : py::isinstance<py::dict>(previous) ? from_python(previous)
                                                                       : sbv::read_json_file(previous.cast<std::string>());
-    return to_python(sbv::make_baseline(results_of(results), sbv::parse_margin(margin), date, prev));
+    // The reasons' date: today's (UTC), as `sbv baseline` writes it, unless given.
+    const std::string day = !date.empty() ? date
+                            : py::module_::import("datetime").attr("datetime").attr("now")(py::module_::import("datetime").attr("timezone").attr("utc"))
+                                  .attr("strftime")("%Y-%m-%d").cast<std::string>();
+    return to_python(sbv::make_baseline(results_of(results), sbv::parse_margin(margin), day, prev));
   }, py::arg("results"), py::kw_only(), py::arg("margin") = "rel=0.1,abs=1e-7,ulps=16", py::arg("date") = "", py::arg("previous") = py::none(),
-        "Thresholds from a run (`sbv baseline`): results as a dict, results.json or output folder; previous thresholds are updated");
+        "Thresholds from a run (`sbv baseline`): results as a dict, results.json or output folder; previous thresholds are updated; "
+        "date (YYYY-MM-DD) goes into the reasons, today's by default");
 
   m.def("diff", [](const py::object& a, const py::object& b, const std::string& margin) {
     return to_python(sbv::diff_results(results_of(a), results_of(b), sbv::parse_margin(margin)));
