@@ -77,6 +77,7 @@ sbv_module(util
   util/version.cpp
   util/json_read.cpp
   util/run_limits.cpp
+  util/code_dir.cpp
   util/data_dir.cpp)
 target_link_libraries(sbv_util PUBLIC nlohmann_json::nlohmann_json PRIVATE ${CMAKE_DL_LIBS})
 # Where the bundled scenes, thresholds and schemas are (util/data_dir.h):

@@ -168,9 +168,11 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
   nlohmann::json pop_where = nullptr;
   int width = 0, height = 0;
   std::vector<std::string> ignored;
+  ChannelImage first_raw;  // the first frame as read, for the diagnoses
   for (size_t fi = 0; fi < opt.times.size(); ++fi) {
     const std::string file = check_candidate_name(opt, fi);
     const ChannelImage raw = check_candidate(opt, fi);
+    if (fi == 0 && opt.diagnose) first_raw = raw;
     if (fi == 0) {
       width = raw.width;
       height = raw.height;
@@ -232,7 +234,7 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
                     {"flip_y", opt.conventions.flip_y}, {"radiance", opt.radiance}, {"channels", channels}};
   const ThresholdsFile thresholds = opt.thresholds ? *opt.thresholds : default_check_thresholds(opt.radiance);
   out.passed = add_verdict(res, thresholds).failed == 0;
-  if (!out.passed && opt.diagnose) res["diagnoses"] = diagnose_check(scene, opt, out.reference, thresholds);
+  if (!out.passed && opt.diagnose) res["diagnoses"] = diagnose_check(scene, opt, out.reference, thresholds, &first_raw);
   return out;
 }
 

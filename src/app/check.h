@@ -134,7 +134,10 @@ const std::vector<CheckSlip>& check_slips();
 // failed_after, would_pass}), the best first. Empty for a candidate no
 // slip explains. Per-pixel gates only (popping and FLIP need more frames
 // or radiance).
-nlohmann::json diagnose_check(const Scene& scene, const CheckOptions& opt, const ChannelImage& reference, const ThresholdsFile& thresholds);
+// `candidate`: the first frame as read, where the caller has it (else it
+// is read again).
+nlohmann::json diagnose_check(const Scene& scene, const CheckOptions& opt, const ChannelImage& reference, const ThresholdsFile& thresholds,
+                              const ChannelImage* candidate = nullptr);
 
 // The gates of `sbv check` without a thresholds file (docs/checking-a-renderer.md): alpha and transmittance within 1e-3 everywhere, tau and
 // distance where the candidate has them, radiance with `radiance`.

@@ -96,11 +96,12 @@ std::vector<SlipVariant> premultiplied(const SlipInput& in) {
   SlipVariant straight{"write R G B premultiplied by A and over the opaque scene (R G B x A + (1 - A) x surface): they are straight colour",
                        file, in.conventions};
   SlipVariant alone{"composite R G B over the opaque scene (R G B + (1 - A) x surface): they hold the particles alone", file, in.conventions};
+  const int ca = a.empty() ? file.channel(t) : file.channel(a);  // A, or transmittance (alpha = 1 - T)
   bool any_surface = false;
   for (int y = 0; y < file.height; ++y) {
     const int top = in.conventions.flip_y ? file.height - 1 - y : y;  // the surface's row of file row y
     for (int x = 0; x < file.width; ++x) {
-      const double alpha = a.empty() ? 1.0 - file.at(x, y, file.channel(t)) : file.at(x, y, file.channel(a));
+      const double alpha = a.empty() ? 1.0 - file.at(x, y, ca) : file.at(x, y, ca);
       for (int c = 0; c < 3; ++c) {
         const double s = surface.at(x, top, srgb[c]), v = file.at(x, y, rgb[c]);
         any_surface |= s != 0.0;
@@ -153,9 +154,11 @@ Verdict gate_frame(const nlohmann::json& pixel, double time, const ThresholdsFil
 
 }  // namespace
 
-nlohmann::json diagnose_check(const Scene& scene, const CheckOptions& opt, const ChannelImage& reference, const ThresholdsFile& thresholds) {
+nlohmann::json diagnose_check(const Scene& scene, const CheckOptions& opt, const ChannelImage& reference, const ThresholdsFile& thresholds,
+                              const ChannelImage* candidate) {
   const std::string file = check_candidate_name(opt, 0);
-  const ChannelImage raw = check_candidate(opt, 0);
+  const ChannelImage read = candidate ? ChannelImage{} : check_candidate(opt, 0);
+  const ChannelImage& raw = candidate ? *candidate : read;
   const double t = opt.times.front();
   const View view = make_view(scene, opt.camera, t, raw.width, raw.height);
   // The references a variant may need, each rendered once when first asked.

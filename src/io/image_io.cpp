@@ -1,5 +1,7 @@
 #include <sbv/io/image_io.h>
 
+#include <sbv/util/code_dir.h>
+
 #include <sbv/util/atomic_file.h>
 
 #include <sbv/io/image_backend.h>
@@ -20,28 +22,6 @@
 namespace sbv {
 
 namespace {
-
-// The folder part of a file path ("." for a bare name).
-std::string folder_of(const std::string& p) {
-  const size_t slash = p.rfind('/');
-  return slash == std::string::npos ? "." : p.substr(0, slash);
-}
-
-std::string executable_dir() {
-  char buf[PATH_MAX];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  return n <= 0 ? "." : folder_of(std::string(buf, size_t(n)));
-}
-
-// The folder of the file that holds this code: the sbv executable, or
-// libsbv.so where another program links sbv's library.
-std::string code_dir() {
-  Dl_info info{};
-  if (!dladdr(reinterpret_cast<const void*>(&code_dir), &info) || !info.dli_fname) return executable_dir();
-  // Loaded through an RPATH such as $ORIGIN/../.. (the Python module):
-  // the name as the loader built it, made plain.
-  return folder_of(std::filesystem::path(info.dli_fname).lexically_normal().string());
-}
 
 struct LoadedBackend {
   const ImageBackend* backend;

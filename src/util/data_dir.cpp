@@ -1,8 +1,7 @@
 #include <sbv/util/data_dir.h>
 
+#include <sbv/util/code_dir.h>
 #include <sbv/util/error.h>
-
-#include <dlfcn.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -19,23 +18,23 @@ namespace {
 std::vector<fs::path> candidates() {
   std::vector<fs::path> out;
   if (const char* env = std::getenv("SBV_DATA_DIR"); env && *env) out.emplace_back(env);
-  // The shared object or executable this function was linked into.
-  Dl_info info{};
-  if (dladdr(reinterpret_cast<const void*>(&candidates), &info) && info.dli_fname) {
-    std::error_code ec;
-    const fs::path self = fs::canonical(info.dli_fname, ec);
-    if (!ec) {
-      out.push_back(self.parent_path() / SBV_DATA_FROM_LIB);
-      out.push_back(self.parent_path() / SBV_DATA_FROM_BIN);
-    }
-  }
+  // Beside the shared object or executable that holds sbv's code.
+  const fs::path code = code_dir();
+  out.push_back(code / SBV_DATA_FROM_LIB);
+  out.push_back(code / SBV_DATA_FROM_BIN);
   out.emplace_back(SBV_SOURCE_DATA_DIR);
   return out;
 }
 
+// schemas/ in an installed tree, report/schemas/ in the source tree.
+fs::path schemas_dir(const fs::path& data) {
+  std::error_code ec;
+  return fs::is_directory(data / "schemas", ec) ? data / "schemas" : data / "report" / "schemas";
+}
+
 bool holds_data(const fs::path& dir) {
   std::error_code ec;
-  return fs::is_directory(dir / "scenes", ec) && (fs::is_directory(dir / "schemas", ec) || fs::is_directory(dir / "report" / "schemas", ec));
+  return fs::is_directory(dir / "scenes", ec) && fs::is_directory(schemas_dir(dir), ec);
 }
 
 }  // namespace
@@ -48,11 +47,6 @@ std::string data_dir() {
   }
   throw Error({"", "data"}, "sbv's bundled scenes and schemas are not installed: tried " + tried + " (set SBV_DATA_DIR)");
 }
-
-namespace {
-// schemas/ in an installed tree, report/schemas/ in the source tree.
-fs::path schemas_dir(const fs::path& data) { return fs::is_directory(data / "schemas") ? data / "schemas" : data / "report" / "schemas"; }
-}  // namespace
 
 std::string bundled_scene(const std::string& name) {
   const fs::path data = data_dir();
