@@ -18,7 +18,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-FENCE = re.compile(r"^```([a-z]*)[^\n]*\n(.*?)^```\s*$", re.M | re.S)
+from fences import fenced_blocks
+
 COMMAND = re.compile(r"^(\$ |\.?/?build/validate/sbv |sbv [a-z])")
 MARK = re.compile(r"^<!-- (illustrative: .+|runs in: (\S+)|exit (\d+)) -->$")
 
@@ -35,19 +36,15 @@ failures, ran, marked = [], 0, 0
 files = args[3:]
 blocks = []
 for md in files:
-    text = Path(md).read_text()
-    for m in FENCE.finditer(text):
-        before = text[:m.start()].rstrip().splitlines()
-        where = f"{md}:{text[:m.start()].count(chr(10)) + 1}"
-        mark_line = before[-1] if before else ""
-        if m.group(1) == "sh":
-            blocks.append((where, m.group(2), mark_line))
-        elif COMMAND.match(m.group(2).lstrip()):
+    for lang, body, where, mark_line in fenced_blocks(md):
+        if lang == "sh":
+            blocks.append((where, body, mark_line))
+        elif COMMAND.match(body.lstrip()):
             # A command shown with its output: it cannot run here, so a
             # mark must say which test runs it or why none does.
             mark = MARK.match(mark_line)
             if not mark or mark.group(3):
-                failures.append(f"{where}: a command in a ```{m.group(1)} block, neither marked illustrative nor 'runs in: TEST'")
+                failures.append(f"{where}: a command in a ```{lang} block, neither marked illustrative nor 'runs in: TEST'")
             elif mark.group(2) and mark.group(2) not in tests:
                 failures.append(f"{where}: marked as run by {mark.group(2)}, which is no ctest")
             else:

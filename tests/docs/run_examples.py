@@ -7,13 +7,12 @@ run must fail saying so.
 
 Usage: run_examples.py SCRATCH FILE.md... [--control]   (sbv importable)
 """
-import re
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-FENCE = re.compile(r"^```([a-z]*)[^\n]*\n(.*?)^```\s*$", re.M | re.S)
+from fences import fenced_blocks
 
 args = [a for a in sys.argv[1:] if a != "--control"]
 control = "--control" in sys.argv
@@ -21,22 +20,16 @@ scratch = Path(args[0])
 scratch.mkdir(parents=True, exist_ok=True)
 failures, ran, altered = [], 0, False
 for md in args[1:]:
-    text = Path(md).read_text()
-    blocks = [(m.group(1), m.group(2), m.start()) for m in FENCE.finditer(text)]
-    for i, (lang, body, start) in enumerate(blocks):
-        if lang != "python":
+    blocks = fenced_blocks(md)
+    for i, (lang, body, where, mark_line) in enumerate(blocks):
+        if lang != "python" or mark_line.startswith("<!-- illustrative"):
             continue
-        before = text[:start].rstrip().splitlines()
-        if before and before[-1].startswith("<!-- illustrative"):
-            continue
-        line = text[:start].count("\n") + 1
         expected = blocks[i + 1][1] if i + 1 < len(blocks) and blocks[i + 1][0] == "text" else None
         if control and expected is not None and not altered:
             expected, altered = "(altered) " + expected, True
         with tempfile.TemporaryDirectory(dir=scratch) as cwd:
             r = subprocess.run([sys.executable, "-c", body], cwd=cwd, capture_output=True, text=True, timeout=600)
         ran += 1
-        where = f"{md}:{line}"
         if r.returncode != 0:
             failures.append(f"{where}: the example failed:\n{r.stdout}{r.stderr}")
         elif expected is not None and r.stdout.rstrip() != expected.rstrip():
