@@ -104,21 +104,34 @@ TEST(CheckSlips, EachSlipIsNamedAndTheControlsAreNot) {
 }
 
 // The widened camera of check_reference puts pixel x' + 0.5 of the
-// (W+1)x(H+1) view on raster point x' of the W x H view, in x and y.
+// (W+1)x(H+1) view on raster point x' of the W x H view, in x and y: for
+// every perspective camera of every model in scenes/real and every bundled
+// scene, at two image shapes.
 TEST(CheckSlips, TheWidenedViewSamplesIntegerRasterPoints) {
-  Fixture f;
-  Scene wide = f.scene;
-  Camera& cam = wide.cameras[0];
-  cam.yfov = 2.0 * std::atan(std::tan(0.5 * cam.yfov) * double(f.h + 1) / f.h);
-  const View v = make_view(f.scene, 0, 0.0, f.w, f.h), vw = make_view(wide, 0, 0.0, f.w + 1, f.h + 1);
-  double worst = 0.0, control = 0.0;
-  for (int y = 0; y <= f.h; ++y)
-    for (int x = 0; x <= f.w; ++x) {
-      worst = std::max(worst, glm::length(camera_ray_direction(vw, x + 0.5, y + 0.5) - camera_ray_direction(v, x, y)));
-      control = std::max(control, glm::length(camera_ray_direction(vw, x + 0.5, y + 0.5) - camera_ray_direction(v, x + 0.5, y + 0.5)));
+  size_t cameras = 0;
+  for (const std::string& path : test::every_model()) {
+    SCOPED_TRACE(path);
+    const Scene scene = load_gltf(path);
+    for (int c = 0; c < int(scene.cameras.size()); ++c) {
+      if (scene.cameras[size_t(c)].type != CameraType::perspective) continue;
+      for (const auto& [w, h] : {std::pair<int, int>{72, 48}, {31, 57}}) {
+        Scene wide = scene;
+        Camera& cam = wide.cameras[size_t(c)];
+        cam.yfov = 2.0 * std::atan(std::tan(0.5 * cam.yfov) * double(h + 1) / h);
+        const View v = make_view(scene, c, 0.0, w, h), vw = make_view(wide, c, 0.0, w + 1, h + 1);
+        double worst = 0.0, control = 0.0;
+        for (int y = 0; y <= h; ++y)
+          for (int x = 0; x <= w; ++x) {
+            worst = std::max(worst, glm::length(camera_ray_direction(vw, x + 0.5, y + 0.5) - camera_ray_direction(v, x, y)));
+            control = std::max(control, glm::length(camera_ray_direction(vw, x + 0.5, y + 0.5) - camera_ray_direction(v, x + 0.5, y + 0.5)));
+          }
+        EXPECT_LT(worst, 1e-14) << "camera " << c << " at " << w << "x" << h;
+        EXPECT_GT(control, 1e-3) << "camera " << c << " at " << w << "x" << h;  // the control: sbv's own centres are elsewhere
+        ++cameras;
+      }
     }
-  EXPECT_LT(worst, 1e-14);
-  EXPECT_GT(control, 1e-3);  // the control: sbv's own centres are elsewhere
+  }
+  EXPECT_GE(cameras, 36u);  // 18 models and scenes with a perspective camera, two shapes each
 }
 
 TEST(CheckSlips, HalfPixelAndPremultipliedSlipsAreNamed) {
