@@ -406,11 +406,12 @@ add_test(NAME api.consumer
           "-DPYTHON=$<$<TARGET_EXISTS:sbv_python>:${Python3_EXECUTABLE}>" "-DPYTHON_DIR=${SBV_PYTHON_INSTALL_DIR}"
           "-DPYTHON_ENV=${sbv_python_sanitizer_env}" -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer.cmake)
 # Its control: the same consumer with GLM configured as sbv once forced it
-# on its users does not compile (its own .r).
+# on its users does not compile (its own .r). CMake's message() wraps the
+# compiler's text where the absolute path puts it, hence [ \n]+.
 add_test(NAME api.consumer_control
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/consumer_control
           -DCXX=${CMAKE_CXX_COMPILER} -DSANITIZE=${SBV_SANITIZE} -DCONTROL=ON -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer.cmake)
-set_tests_properties(api.consumer_control PROPERTIES PASS_REGULAR_EXPRESSION "consumer.cpp:[0-9]+:[0-9]+: error: [^ ]*glm::vec4")
+set_tests_properties(api.consumer_control PROPERTIES PASS_REGULAR_EXPRESSION "consumer.cpp:[0-9]+:[0-9]+: error:[ \n]+[^ ]*glm::vec4")
 # What libsbv.so exports: sbv's API, nothing of a dependency; the control
 # runs the same check on Embree's library, which must fail it.
 add_test(NAME api.symbols COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/api/check_symbols.py $<TARGET_FILE:sbv_lib>)
@@ -561,4 +562,4 @@ add_test(NAME schemas.results_follow_rows COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARG
 add_test(NAME schemas.results_follow_rows_control COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:sbv_schema_rows> "-DWITHOUT=--without;budget"
   -DFILE=${PROJECT_SOURCE_DIR}/report/schemas/results.schema.json -DOUT=${CMAKE_CURRENT_BINARY_DIR}/results.schema.control.json
   -P ${CMAKE_CURRENT_SOURCE_DIR}/outputs/schema_rows.cmake)
-set_tests_properties(schemas.results_follow_rows_control PROPERTIES PASS_REGULAR_EXPRESSION "results.schema.json is not what the metric")
+set_tests_properties(schemas.results_follow_rows_control PROPERTIES PASS_REGULAR_EXPRESSION "results.schema.json[ \n]+is[ \n]+not[ \n]+what[ \n]+the[ \n]+metric")
