@@ -356,6 +356,15 @@ if(TARGET sbv_python)
                                               ${CMAKE_CURRENT_BINARY_DIR}/doc_examples_control ${PROJECT_SOURCE_DIR}/docs/api.md --control)
   set_tests_properties(docs.examples docs.examples_control PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 600 LABELS "python;docs")
   set_tests_properties(docs.examples_control PROPERTIES PASS_REGULAR_EXPRESSION "but the text says\n\\(altered\\)")
+  # The artifact pictures of docs/metrics.md and the claims their captions
+  # make; the control asks the same of spherical-exact, which has neither.
+  add_test(NAME docs.pictures COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/metric_pictures.py
+           ${CMAKE_CURRENT_BINARY_DIR}/docs_pictures)
+  add_test(NAME docs.pictures_control COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/metric_pictures.py
+           ${CMAKE_CURRENT_BINARY_DIR}/docs_pictures_control --control)
+  set_tests_properties(docs.pictures docs.pictures_control PROPERTIES ENVIRONMENT "${sbv_python_env}" TIMEOUT 300 LABELS "python;docs")
+  set_tests_properties(docs.pictures_control PROPERTIES
+                       PASS_REGULAR_EXPRESSION "clipping: the caption's claim does NOT hold\npopping: the caption's claim does NOT hold")
   # The CI recipes of docs/ci: workflows parsed, their sbv commands run,
   # the CTest project and the pytest file pass a good candidate and fail
   # a planar one.
