@@ -34,6 +34,7 @@ struct Page {
 
   void header();
   void differences();
+  void warnings();
   void gates();
   void summary();
   void plots();
@@ -51,7 +52,9 @@ const char* const kStyle =
     ".swap:hover .ref,.swap input:checked~.ref{display:inline}.swap:hover .main,.swap input:checked~.main{display:none}"
     ".zoom{position:relative;display:inline-block;width:128px;height:128px;border:1px solid #888;background-repeat:no-repeat;"
     "image-rendering:pixelated}.zoom b{position:absolute;left:60px;top:60px;width:8px;height:8px;outline:2px solid #0f0}"
-    ".legend{display:inline-block;font-size:11px}.legend .ticks{display:flex;justify-content:space-between;width:256px}";
+    ".legend{display:inline-block;font-size:11px}.legend .ticks{display:flex;justify-content:space-between;width:256px}"
+    // Each method's |alpha error| on its own scale; the shared one on a tick.
+    ".pics .shared{display:none}#shared-scale:checked~.pics .shared{display:inline}#shared-scale:checked~.pics .own{display:none}";
 
 // Gate rows by status: failed first, then warned, held, skipped.
 int status_rank(const nlohmann::json& g) {
@@ -89,6 +92,14 @@ void Page::differences() {
   h += "<div class=\"warn\" id=\"run-differences\"><b>This run differs from the run its thresholds were set for</b>, so its gated "
        "values are not comparable with the bounds' measurements:<ul>";
   for (const auto& d : r["run_differences"]) h += "<li>" + esc(d.get<std::string>()) + "</li>";
+  h += "</ul></div>\n";
+}
+
+// What the reader must know before trusting any number (run_warnings).
+void Page::warnings() {
+  if (!r.contains("warnings") || r["warnings"].empty()) return;
+  h += "<div class=\"warn\" id=\"warnings\"><b>Read this first</b><ul>";
+  for (const auto& w : r["warnings"]) h += "<li>" + esc(w.get<std::string>()) + "</li>";
   h += "</ul></div>\n";
 }
 
@@ -154,6 +165,21 @@ void Page::summary() {
          num(json_get(it.value(), "popping.score")) + "</td><td>" + num(json_get(it.value(), "render_seconds")) + "</td></tr>\n";
   }
   h += "</table>\n";
+  // A method whose alpha is exact to rounding but whose radiance is not: the
+  // error is the blend's (sorted compositing against the exact integral),
+  // not the method's chords; without this note its PSNR reads as a failure.
+  const nlohmann::json* rf = json_at(r, "reference.frames");
+  const nlohmann::json& blend = rf && rf->is_array() && !rf->empty() ? json_get((*rf)[0], "compositing.radiance.rmse") : nlohmann::json();
+  for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
+    const auto& f = it.value()["frames"][0];
+    const nlohmann::json &a = json_get(f, "pixel.alpha.rmse"), &p = json_get(f, "pixel.radiance.psnr");
+    if (a.is_number() && p.is_number() && a.get<double>() < 1e-5 && p.get<double>() < 60)
+      h += "<p class=\"note\" data-method=\"" + esc(it.key()) + "\"><code>" + esc(it.key()) + "</code>: &alpha; is exact to rounding (RMSE " +
+           num(a) + "), so its radiance PSNR of " + svg::fmt("%.1f", p.get<double>()) +
+           " dB is compositing, not the chord: particles blended one after another in sort order, where the reference integrates "
+           "their overlap exactly (the reference stage <code>compositing</code> of the error budget" +
+           (blend.is_number() ? ": the sorted blend of exact alphas has radiance RMSE " + num(blend) + " here" : std::string()) + ").</p>\n";
+  }
   // The yardstick's own certified error (docs/design.md, "Error bounds").
   if (const nlohmann::json* b = r.contains("reference") ? json_at(r["reference"], "bounds") : nullptr) {
     h += "<p>The reference's certified error bounds (largest over every pixel measured; channels distance.bound, tau.bound, "
@@ -190,9 +216,9 @@ void Page::plots() {
            svg::fmt("%.1f", L + w + 4) + "\" y=\"" + svg::fmt("%.0f", y + 14) + "\">" + svg::fmt("%.3g", rmse[k].second) + "</text>";
     }
     const double yb = row * double(rmse.size()) + 14;
-    for (double u = ax.lo; u <= ax.hi + 1e-9; u += 1)
+    for (double u : ax.ticks(int((W - L) / 60)))
       s += "<text x=\"" + svg::fmt("%.1f", L + (u - ax.lo) / (ax.hi - ax.lo) * (W - L)) + "\" y=\"" + svg::fmt("%.0f", yb) +
-           "\" text-anchor=\"middle\" fill=\"#666\">" + svg::fmt("%g", std::pow(10.0, u)) + "</text>";
+           "\" text-anchor=\"middle\" fill=\"#666\">" + ax.label(u) + "</text>";
     h += "<figure>" + s + "</svg><figcaption>&alpha; RMSE of the first frame, log scale.</figcaption></figure>\n";
   }
   if (r["times"].size() < 2) return;
@@ -211,24 +237,43 @@ void Page::plots() {
   double lx = plot.L + 8;
   size_t k = 0;
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it, ++k) {
-    std::string d;
+    std::string d, dots;
+    double worst = -1, wx = 0, wy = 0, wt = 0;
     for (const auto& f : it.value()["frames"]) {
       const auto& v = json_get(f, "pixel.alpha.rmse");
       if (!v.is_number() || !plot.ay.drawable(v.get<double>())) continue;
-      d += (d.empty() ? "M" : " L") + svg::fmt("%.1f", plot.x(f["time"].get<double>())) + " " + svg::fmt("%.1f", plot.y(v.get<double>()));
+      const double t = f["time"].get<double>(), px = plot.x(t), py = plot.y(v.get<double>());
+      d += (d.empty() ? "M" : " L") + svg::fmt("%.1f", px) + " " + svg::fmt("%.1f", py);
+      // Each frame a point that names itself on hover.
+      dots += "<circle data-t=\"" + svg::fmt("%.17g", t) + "\" cx=\"" + svg::fmt("%.1f", px) + "\" cy=\"" + svg::fmt("%.1f", py) + "\" r=\"3\" fill=\"" + svg::palette(k) +
+              "\"><title>" + esc(it.key()) + ", t = " + svg::fmt("%.6g", t) + " s: alpha RMSE " + svg::fmt("%.4g", v.get<double>()) +
+              "</title></circle>";
+      if (v.get<double>() > worst) worst = v.get<double>(), wx = px, wy = py, wt = t;
     }
-    s += "<path d=\"" + d + "\" fill=\"none\" stroke=\"" + svg::palette(k) + "\" stroke-width=\"1.5\"/>\n";
+    s += "<g class=\"series\" data-method=\"" + esc(it.key()) + "\"><path d=\"" + d + "\" fill=\"none\" stroke=\"" + svg::palette(k) +
+         "\" stroke-width=\"1.5\"/>" + dots;
+    // The worst frame: a ring.
+    if (worst >= 0)
+      s += "<circle class=\"worst\" cx=\"" + svg::fmt("%.1f", wx) + "\" cy=\"" + svg::fmt("%.1f", wy) + "\" r=\"7\" fill=\"none\" stroke=\"" +
+           svg::palette(k) + "\" stroke-width=\"1.5\"><title>" + esc(it.key()) + ": worst frame, t = " + svg::fmt("%.6g", wt) +
+           " s</title></circle>";
+    s += "</g>\n";
     s += plot.legend(&lx, svg::palette(k), it.key());
   }
-  h += "<figure>" + s + "</svg><figcaption>&alpha; RMSE per frame, per method.</figcaption></figure>\n";
+  h += "<figure>" + s + "</svg><figcaption>&alpha; RMSE per frame, per method; a ring marks each method's worst frame, a point names itself on hover.</figcaption></figure>\n";
 }
 
 // The first frame's pictures: each method's render (the reference shows
-// on hover or click), its |alpha error| and HDR-FLIP on the run's shared
-// scales, with the scales' legends.
+// on hover or click), its |alpha error| on its own scale (one tick away:
+// every method on the run's shared scale) and HDR-FLIP, with the legends.
 void Page::pictures() {
   h += "<h2>Pictures (first frame)</h2>\n";
-  auto legend = [&](const nlohmann::json& sc, const std::string& what) {
+  auto range = [](const nlohmann::json& sc) {
+    const double top = sc["max"].get<double>();
+    const int dec = sc["decades"].get<int>();
+    return dec > 0 ? "log, " + svg::fmt("%.2g", top * std::pow(10.0, -dec)) + " to " + svg::fmt("%.2g", top) : "linear, 0 to " + svg::fmt("%.3g", top);
+  };
+  auto legend = [&](const nlohmann::json& sc, const std::string& what, const std::string& whose) {
     if (!sc.is_object()) return std::string();
     const double top = sc["max"].get<double>();
     const int dec = sc["decades"].get<int>();
@@ -240,29 +285,50 @@ void Page::pictures() {
     return "<figure class=\"legend\"><img src=\"" + img(sc["legend"].get<std::string>()) + "\" width=\"256\" height=\"12\" alt=\"" + esc(what) +
            " colour bar\"><div class=\"ticks\">" + ticks + "</div><figcaption>" + esc(what) + ": " +
            (dec > 0 ? "log scale over " + std::to_string(dec) + " decades" : std::string("linear")) + ", " +
-           esc(sc["colour_map"].get<std::string>()) + " (OpenImageIO), shared by every method</figcaption></figure>\n";
+           esc(sc["colour_map"].get<std::string>()) + " (OpenImageIO), " + whose + "</figcaption></figure>\n";
   };
   const nlohmann::json none;
   const nlohmann::json& heat = r.contains("heatmaps") ? r["heatmaps"] : none;
+  const nlohmann::json& shared = heat.is_object() ? heat.value("alpha_error", none) : none;
+  const nlohmann::json& own = heat.is_object() ? heat.value("alpha_error_by_method", none) : none;
+  // Methods whose own scale is not the shared one (their shared picture is
+  // alpha_error_shared.png); with none, there is nothing to toggle.
+  auto differs = [&](const std::string& m) {
+    return own.contains(m) && shared.is_object() && (own[m]["max"] != shared["max"] || own[m]["decades"] != shared["decades"]);
+  };
+  bool toggle = false;
+  for (auto it = r["results"].begin(); it != r["results"].end(); ++it) toggle |= differs(it.key());
   if (heat.is_object()) {
-    h += legend(heat.value("alpha_error", nlohmann::json()), "|alpha error|");
-    if (heat.contains("flip")) h += legend(heat["flip"], "HDR-FLIP");
+    h += legend(shared, "|alpha error|", toggle ? "the shared scale: the largest error of any method" : "shared by every method");
+    if (heat.contains("flip")) h += legend(heat["flip"], "HDR-FLIP", "shared by every method");
   }
-  h += "<div><figure><img class=\"px\" src=\"" + img("reference.png") + "\"" + sized() +
+  if (toggle)
+    // A sibling of .pics, which the CSS rule #shared-scale:checked~.pics needs.
+    h += "<input type=\"checkbox\" id=\"shared-scale\"><label for=\"shared-scale\"> Every method's |&alpha; error| on the shared "
+         "scale (the legend's). Unticked, each method has its own scale, 4 decades below its largest error.</label>\n";
+  h += "<div class=\"pics\"><div><figure><img class=\"px\" src=\"" + img("reference.png") + "\"" + sized() +
        " alt=\"reference\"><figcaption>exact reference</figcaption></figure></div>\n";
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
     const std::string m = esc(it.key());
     h += "<div><h3>" + m + "</h3><figure><label class=\"swap\"><input type=\"checkbox\"><img class=\"px main\" src=\"" +
          img(it.key() + "/render.png") + "\"" + sized() + " alt=\"" + m + " render\"><img class=\"px ref\" src=\"" + img("reference.png") +
          "\"" + sized() + " alt=\"reference\"></label><figcaption>" + m +
-         " render (the reference while the pointer is on it, or after a click)</figcaption></figure><figure><img class=\"px\" src=\"" +
-         img(it.key() + "/alpha_error.png") + "\"" + sized() + " alt=\"" + m + " alpha error\"><figcaption>|&alpha; &minus; &alpha;<sub>exact</sub>|"
-         "</figcaption></figure>";
+         " render (the reference while the pointer is on it, or after a click)</figcaption></figure><figure>";
+    if (differs(it.key()))
+      h += "<img class=\"px own\" src=\"" + img(it.key() + "/alpha_error.png") + "\"" + sized() + " alt=\"" + m +
+           " alpha error, own scale\"><img class=\"px shared\" src=\"" + img(it.key() + "/alpha_error_shared.png") + "\"" + sized() + " alt=\"" +
+           m + " alpha error, shared scale\"><figcaption>|&alpha; &minus; &alpha;<sub>exact</sub>|: <span class=\"own\">own scale, " +
+           range(own[it.key()]) + "</span><span class=\"shared\">shared scale</span>";
+    else
+      h += "<img class=\"px\" src=\"" + img(it.key() + "/alpha_error.png") + "\"" + sized() + " alt=\"" + m +
+           " alpha error\"><figcaption>|&alpha; &minus; &alpha;<sub>exact</sub>|" + (own.contains(it.key()) ? ": " + range(own[it.key()]) : "");
+    h += "</figcaption></figure>";
     if (json_get(it.value()["frames"][0], "flip.hdr.mean").is_number() && heat.contains("flip"))
       h += "<figure><img class=\"px\" src=\"" + img(it.key() + "/flip.png") + "\"" + sized() + " alt=\"" + m +
            " HDR-FLIP\"><figcaption>HDR-" + std::string(html::kFlip) + "</figcaption></figure>";
     h += "</div>\n";
   }
+  h += "</div>\n";
 }
 
 }  // namespace
@@ -271,6 +337,7 @@ std::string html_report(const nlohmann::json& r, const ImageSource& src, const s
   Page page{r, src, {}};
   page.header();
   page.differences();
+  page.warnings();
   page.gates();
   page.summary();
   page.plots();

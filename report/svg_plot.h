@@ -35,6 +35,34 @@ struct Axis {
     const double u = log ? std::log10(v) : v;
     return a + (std::clamp(u, lo, hi) - lo) / (hi - lo) * (b - a);
   }
+  // Tick positions in axis units, at most `most` of them: whole decades
+  // (every k-th when there are many), or round linear steps (1, 2 or 5
+  // times a power of ten), so that labels name the values they sit on.
+  std::vector<double> ticks(int most) const {
+    std::vector<double> u;
+    most = std::max(most, 2);
+    if (log) {
+      const int n = int(std::lround(hi - lo)), every = std::max(1, (n + most - 2) / (most - 1));
+      for (int k = 0; k <= n; k += every) u.push_back(lo + k);
+      return u;
+    }
+    const double raw = (hi - lo) / (most - 1), p = std::pow(10.0, std::floor(std::log10(raw)));
+    const double step = raw <= p ? p : raw <= 2 * p ? 2 * p : raw <= 5 * p ? 5 * p : 10 * p;
+    for (double k = std::ceil(lo / step); k * step <= hi + 1e-9 * step; k += 1) u.push_back(k * step);
+    return u;
+  }
+  // A tick's label: 0.001 to 10000 as plain numbers, other decades as 1e-7.
+  std::string label(double u) const {
+    char b[32];
+    if (!log) {
+      std::snprintf(b, sizeof b, "%.6g", std::abs(u) < 1e-12 * std::max(std::abs(lo), std::abs(hi)) ? 0.0 : u);
+      return b;
+    }
+    const long k = std::lround(u);
+    if (k >= -3 && k <= 4) std::snprintf(b, sizeof b, "%g", std::pow(10.0, double(k)));
+    else std::snprintf(b, sizeof b, "1e%ld", k);
+    return b;
+  }
 };
 inline Axis make_axis(const std::vector<double>& v, bool log) {
   Axis a;
@@ -73,24 +101,19 @@ struct Plot {
     s += "<title>" + esc(title) + "</title>\n";
     s += "<rect x=\"" + fmt("%.0f", L) + "\" y=\"" + fmt("%.0f", T) + "\" width=\"" + fmt("%.0f", W - L - R) + "\" height=\"" +
          fmt("%.0f", H - T - B) + "\" fill=\"#fff\" stroke=\"#888\"/>\n";
-    auto ticks = [](const Axis& a) {
-      std::vector<double> u;
-      const int n = a.log ? int(std::lround(a.hi - a.lo)) : 5;
-      for (int k = 0; k <= n; ++k) u.push_back(a.lo + (a.hi - a.lo) * k / n);
-      return u;
-    };
-    auto label = [](const Axis& a, double u) { return a.log ? fmt("%g", std::pow(10.0, u)) : fmt("%.3g", u); };
-    for (double u : ticks(ax)) {
+    // About one label per 70 px across, per 30 px up.
+    for (double u : ax.ticks(int((W - L - R) / 70))) {
       const double px = L + (u - ax.lo) / (ax.hi - ax.lo) * (W - L - R);
       s += "<line x1=\"" + fmt("%.1f", px) + "\" y1=\"" + fmt("%.0f", T) + "\" x2=\"" + fmt("%.1f", px) + "\" y2=\"" + fmt("%.0f", H - B) +
-           "\" stroke=\"#eee\"/><text x=\"" + fmt("%.1f", px) + "\" y=\"" + fmt("%.0f", H - B + 16) + "\" text-anchor=\"middle\">" +
-           label(ax, u) + "</text>\n";
+           "\" stroke=\"#eee\"/><text class=\"xtick\" data-v=\"" + fmt("%.17g", ax.log ? std::pow(10.0, u) : u) + "\" x=\"" +
+           fmt("%.1f", px) + "\" y=\"" + fmt("%.0f", H - B + 16) + "\" text-anchor=\"middle\">" +
+           ax.label(u) + "</text>\n";
     }
-    for (double u : ticks(ay)) {
+    for (double u : ay.ticks(int((H - T - B) / 30))) {
       const double py = H - B - (u - ay.lo) / (ay.hi - ay.lo) * (H - T - B);
       s += "<line x1=\"" + fmt("%.0f", L) + "\" y1=\"" + fmt("%.1f", py) + "\" x2=\"" + fmt("%.0f", W - R) + "\" y2=\"" + fmt("%.1f", py) +
            "\" stroke=\"#eee\"/><text x=\"" + fmt("%.0f", L - 6) + "\" y=\"" + fmt("%.1f", py + 4) + "\" text-anchor=\"end\">" +
-           label(ay, u) + "</text>\n";
+           ay.label(u) + "</text>\n";
     }
     s += "<text x=\"" + fmt("%.0f", (L + W - R) / 2) + "\" y=\"" + fmt("%.0f", H - 12) + "\" text-anchor=\"middle\">" + esc(xlabel) + "</text>\n";
     s += "<text transform=\"translate(16 " + fmt("%.0f", (T + H - B) / 2) + ") rotate(-90)\" text-anchor=\"middle\">" + esc(ylabel) +

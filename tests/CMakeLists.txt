@@ -25,6 +25,7 @@ add_executable(sbv_tests
   test_guard.cpp
   test_certified.cpp
   test_groups.cpp
+  test_report.cpp
   test_baseline.cpp
   test_check_slips.cpp)
 # Boost.Multiprecision (headers only): the 50-digit side of the certified

@@ -171,11 +171,20 @@ double max_abs_alpha_error(const ChannelImage& error) {
   return m;
 }
 
+HeatScale own_alpha_scale(const ChannelImage& error) { return HeatScale{std::max(1e-6, max_abs_alpha_error(error)), 4}; }
+
+void add_alpha_scale(HeatScales* s, const std::string& method, const ChannelImage& error) {
+  const HeatScale own = own_alpha_scale(error);
+  s->alpha_by_method[method] = own;
+  s->alpha.max = std::max(s->alpha.max, own.max);
+}
+
 nlohmann::json write_heat_legends(const std::string& out, const HeatScales& s, bool flip) {
   auto scale = [](const HeatScale& h, ColourMap m, const std::string& file) {
     return nlohmann::json{{"max", h.max}, {"decades", h.decades}, {"colour_map", to_string(m)}, {"legend", file}};
   };
   nlohmann::json j = {{"alpha_error", scale(s.alpha, kAlphaMap, "legend_inferno.png")}};
+  for (const auto& [method, h] : s.alpha_by_method) j["alpha_error_by_method"][method] = {{"max", h.max}, {"decades", h.decades}};
   write_colour_bar_png(out + "/legend_inferno.png", kAlphaMap);
   if (flip) {
     j["flip"] = scale(s.flip, kFlipMap, "legend_magma.png");
@@ -184,8 +193,17 @@ nlohmann::json write_heat_legends(const std::string& out, const HeatScales& s, b
   return j;
 }
 
-void write_method_images(const std::string& dir, const ChannelImage& render, ChannelImage error, const ExrProvenance& prov,
-                         const HeatScales& scales, const Plane<float>& flip) {
+namespace {
+void write_alpha_heatmap(const std::string& path, const std::vector<double>& ae, int w, int h, const HeatScale& sc) {
+  char desc[160];
+  std::snprintf(desc, sizeof desc, "|alpha error|, log scale from %.3g to %.3g (%d decades), inferno", sc.max * std::pow(10.0, -sc.decades),
+                sc.max, sc.decades);
+  write_heatmap_png(path, ae, w, h, sc, kAlphaMap, desc);
+}
+}  // namespace
+
+void write_method_images(const std::string& dir, const std::string& method, const ChannelImage& render, ChannelImage error,
+                         const ExrProvenance& prov, const HeatScales& scales, const Plane<float>& flip) {
   make_dirs(dir);
   write_exr(dir + "/render.exr", render, &prov);
   write_preview(dir + "/render.png", render);
@@ -207,10 +225,11 @@ void write_method_images(const std::string& dir, const ChannelImage& render, Cha
   const int ca = error.channel("A_error");
   for (int y = 0; y < error.height; ++y)
     for (int x = 0; x < error.width; ++x) ae[size_t(y) * size_t(error.width) + size_t(x)] = std::abs(error.at(x, y, ca));
-  char desc[160];
-  std::snprintf(desc, sizeof desc, "|alpha error|, log scale from %.3g to %.3g (%d decades), inferno",
-                scales.alpha.max * std::pow(10.0, -scales.alpha.decades), scales.alpha.max, scales.alpha.decades);
-  write_heatmap_png(dir + "/alpha_error.png", ae, error.width, error.height, scales.alpha, kAlphaMap, desc);
+  const auto own = scales.alpha_by_method.find(method);
+  const HeatScale& mine = own == scales.alpha_by_method.end() ? scales.alpha : own->second;
+  write_alpha_heatmap(dir + "/alpha_error.png", ae, error.width, error.height, mine);
+  if (mine.max != scales.alpha.max || mine.decades != scales.alpha.decades)
+    write_alpha_heatmap(dir + "/alpha_error_shared.png", ae, error.width, error.height, scales.alpha);
 }
 
 ThresholdsFile thresholds_of(const std::string& path, const GateCatalog& catalog) {
@@ -266,6 +285,8 @@ Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsF
         g.contains("worst") ? ("; worst at t = " + short_number(g["worst"]["time"], 6) + ", pixel " + g["worst"]["pixel"].dump()).c_str() : "");
   }
   for (const std::string& d : diffs) std::fprintf(text, "WARN  run differs from the thresholds' run: %s\n", d.c_str());
+  if (results.contains("warnings"))
+    for (const auto& w : results["warnings"]) std::fprintf(text, "WARN  %s\n", w.get<std::string>().c_str());
   // --embed: every image inlined as a data: URI, one file to mail or attach.
   ImageSource src;
   if (embed) src = [&out](const std::string& rel) { return "data:image/png;base64," + html::base64(read_file(out + "/" + rel)); };

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -93,22 +94,30 @@ void write_preview(const std::string& path, const ChannelImage& img);
 ExrProvenance provenance(const Context& ctx, const Scene& scene, const std::string& scene_hash, int camera, double t, int width,
                          int height);
 
-// The heatmaps' scales, shared by every method of a run so that colours
-// compare: |alpha error| on a log scale over 4 decades below the largest
-// over all methods (first frame), inferno; HDR-FLIP linear over [0, 1],
-// magma (as NVIDIA's tool shows it).
+// The heatmaps' scales (docs/design.md, "The report"). |alpha error| is
+// on a log scale over 4 decades below the largest error, inferno: each
+// method on its own scale (alpha_error.png; the first frame's largest
+// error) and every method on one shared scale (the largest over all
+// methods; alpha_error_shared.png where it differs), so that both the
+// shape of each method's error and the colours across methods compare.
+// HDR-FLIP is linear over [0, 1], magma (as NVIDIA's tool shows it).
 struct HeatScales {
   HeatScale alpha{1e-6, 4};
   HeatScale flip{1.0, 0};
+  std::map<std::string, HeatScale> alpha_by_method;
 };
 double max_abs_alpha_error(const ChannelImage& error);
+// A method's own |alpha error| scale, and the shared scale widened by it.
+HeatScale own_alpha_scale(const ChannelImage& error);
+void add_alpha_scale(HeatScales* s, const std::string& method, const ChannelImage& error);
 // Writes the colour bars beside results.json; returns what results.json
 // records of the scales ("heatmaps").
 nlohmann::json write_heat_legends(const std::string& out, const HeatScales& s, bool flip);
-// One method's (or a candidate's) pictures: render.exr/.png, error.exr and
-// alpha_error.png (and flip.png), colour-mapped on the run's shared scales.
-void write_method_images(const std::string& dir, const ChannelImage& render, ChannelImage error, const ExrProvenance& prov,
-                         const HeatScales& scales, const Plane<float>& flip = {});
+// One method's (or a candidate's) pictures: render.exr/.png, error.exr,
+// alpha_error.png on the method's own scale (alpha_error_shared.png on the
+// shared one where they differ) and flip.png.
+void write_method_images(const std::string& dir, const std::string& method, const ChannelImage& render, ChannelImage error,
+                         const ExrProvenance& prov, const HeatScales& scales, const Plane<float>& flip = {});
 
 // A thresholds file checked against what the run can gate on, before any
 // work; no file: no gates.

@@ -176,7 +176,8 @@ nlohmann::json merge_reference(const std::vector<ShardFile>& shards, const std::
   nlohmann::json m = s0.j;
   for (const char* k : {"gates", "gate_summary", "pass", "run_differences", "command_line", "shard"}) m.erase(k);
   nlohmann::json times = nlohmann::json::array(), ref_frames = nlohmann::json::array();
-  double ref_seconds = 0;
+  double ref_seconds = 0, alpha_max = 0;
+  bool alpha_known = true;  // shards before reference.alpha_max have none
   uint64_t hits = 0, misses = 0;
   nlohmann::json rejected = nlohmann::json::array();
   bool cached = false;
@@ -186,6 +187,10 @@ nlohmann::json merge_reference(const std::vector<ShardFile>& shards, const std::
     for (const auto& t : s.j["times"]) times.push_back(t);
     for (const auto& f : s.j["reference"]["frames"]) ref_frames.push_back(f);
     ref_seconds += s.j["reference"].value("seconds", 0.0);
+    if (const auto a = s.j["reference"].find("alpha_max"); a != s.j["reference"].end() && a->is_number())
+      alpha_max = std::max(alpha_max, a->get<double>());
+    else
+      alpha_known = false;
     if (s.j["reference"].contains("cache")) {
       cached = true;
       hits += s.j["reference"]["cache"].value("hits", uint64_t(0));
@@ -214,6 +219,7 @@ nlohmann::json merge_reference(const std::vector<ShardFile>& shards, const std::
   m["metrics"] = metric_list;
   m["options"]["metrics"] = metric_list;
   m["reference"] = {{"seconds", ref_seconds}, {"frames", ref_frames}};
+  if (alpha_known) m["reference"]["alpha_max"] = alpha_max;
   if (!bounds.empty()) m["reference"]["bounds"] = bounds;
   if (cached) m["reference"]["cache"] = {{"hits", hits}, {"misses", misses}, {"rejected", rejected}};
 
@@ -255,6 +261,8 @@ nlohmann::json merge_shards(std::vector<ShardFile> shards, const std::vector<Met
   std::set<std::string> metrics;
   nlohmann::json m = merge_reference(shards, groups, &metrics);
   merge_methods(shards, groups, metrics, m);
+  m.erase("warnings");
+  if (nlohmann::json w = run_warnings(m); !w.empty()) m["warnings"] = w;
   return m;
 }
 

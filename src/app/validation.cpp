@@ -11,6 +11,7 @@
 #include <sbv/scene/gltf_safety.h>
 #include <sbv/util/hash.h>
 #include <sbv/util/json_read.h>
+#include <sbv/util/json_path.h>
 #include <sbv/util/table.h>
 #include <sbv/util/version.h>
 
@@ -547,6 +548,7 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     double max = 0.0;
     uint64_t unbounded = 0;
   } bound_max[] = {{"distance.bound"}, {"tau.bound"}, {"A.bound"}};
+  double alpha_max = 0.0;  // the reference's largest alpha over the frames measured
   if (opt.warmup >= opt.times.size()) throw Error({"", "warmup"}, "every frame is a warm-up frame: nothing to measure");
   for (size_t fi = 0; fi < opt.times.size(); ++fi) {
     const bool owned = fi >= opt.warmup;
@@ -559,6 +561,9 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     if (opt.progress) opt.progress({fi, opt.times.size(), item, "methods"});
     if (owned) {
       ref_frames.push_back(f.reference_stages);
+      if (const int ca = f.ref.channel("A"); ca >= 0)
+        for (size_t p = 0; p < size_t(f.ref.width) * size_t(f.ref.height); ++p)
+          alpha_max = std::max(alpha_max, double(f.ref.data[p * f.ref.names.size() + size_t(ca)]));
       for (BoundMax& b : bound_max) {
         const int c = f.ref.channel(b.channel);
         if (c < 0) continue;
@@ -579,7 +584,7 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   }
   pictures.finish();
   if (opt.progress) opt.progress({opt.times.size(), opt.times.size(), "", ""});
-  out.results["reference"] = {{"seconds", ref_seconds}, {"frames", ref_frames}};
+  out.results["reference"] = {{"seconds", ref_seconds}, {"frames", ref_frames}, {"alpha_max", alpha_max}};
   for (const BoundMax& b : bound_max)
     out.results["reference"]["bounds"][std::string(b.channel).substr(0, std::string(b.channel).find('.'))] = {
         {"max", b.max}, {"unbounded_pixels", b.unbounded}};
@@ -593,7 +598,17 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     per_method[opt.methods[mi]->name] = std::move(runs[mi].results);
   }
   out.results["results"] = per_method;
+  if (nlohmann::json w = run_warnings(out.results); !w.empty()) out.results["warnings"] = w;
   return out;
+}
+
+nlohmann::json run_warnings(const nlohmann::json& results) {
+  nlohmann::json w = nlohmann::json::array();
+  const nlohmann::json* a = json_at(results, "reference.alpha_max");
+  if (a && a->is_number() && a->get<double>() <= 0.0)
+    w.push_back("no particle is visible in any frame measured (the reference's alpha is 0 at every pixel): every method equals the "
+                "reference, and its errors of 0 say nothing about splatting");
+  return w;
 }
 
 }  // namespace sbv

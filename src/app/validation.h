@@ -217,6 +217,12 @@ struct ValidateOutput {
 
 ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt);
 
+// What a reader of a run's results must know before trusting its numbers
+// ("warnings" in results.json): today, that no particle was visible in
+// any frame measured (reference.alpha_max is 0), so every method equals
+// the reference and its zeros say nothing about splatting.
+nlohmann::json run_warnings(const nlohmann::json& results);
+
 // `c` with both A and transmittance (the missing one as 1 minus the
 // other); throws sbv::Error naming `file` when it has neither.
 ChannelImage with_alpha_and_transmittance(const ChannelImage& c, const std::string& file);

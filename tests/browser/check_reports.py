@@ -8,8 +8,12 @@ twin, moved to another folder), a check report and a pareto report; for
 each, a copy of the page with a small script is loaded by Chromium
 (--dump-dom after the load event), and the script's findings are read
 back: every <img> and every magnified crop decodes, every plot the run
-should have is there, the gate table lists failures first. A copy of the
-validate report with one image deleted must be caught (negative control).
+should have is there, the gate table lists failures first, the
+shared-scale tick swaps every method's own |alpha error| picture for its
+shared-scale one, no text of a plot overprints another, and each frame's
+point sits on the tick that names its time. A copy of the validate report
+with one image deleted, two overprinting labels and the tick wrapped out
+of its CSS rule's reach must be caught (negative controls).
 A screenshot of each page is left in OUT_DIR as the test's artifact.
 Exit 1 on a finding.
 """
@@ -44,7 +48,38 @@ window.addEventListener('load', async () => {
     reversed_f: document.body.innerText.includes('\uA7FB'),
     mirrored_f: document.querySelectorAll('.mirror').length,
     stage_colours: Object.fromEntries([...document.querySelectorAll('rect[data-stage]')].map(r => [r.dataset.stage, r.getAttribute('fill')])),
+    warnings: !!document.getElementById('warnings'),
   };
+  // The per-method |alpha error| scales: own pictures shown, shared ones a click away.
+  const shown = sel => [...document.querySelectorAll(sel)].filter(e => e.offsetParent !== null).length;
+  const toggle = document.getElementById('shared-scale');
+  out.scales = {own: shown('.pics img.own'), shared: shown('.pics img.shared')};
+  if (toggle) {
+    toggle.click();
+    out.scales.own_ticked = shown('.pics img.own');
+    out.scales.shared_ticked = shown('.pics img.shared');
+    toggle.click();
+  }
+  // Text in a plot must not overprint other text.
+  out.overlaps = [];
+  for (const svg of document.querySelectorAll('svg')) {
+    const boxes = [...svg.querySelectorAll('text')].filter(t => t.textContent.trim()).map(t => [t.textContent, t.getBoundingClientRect()]);
+    for (let i = 0; i < boxes.length; ++i)
+      for (let j = i + 1; j < boxes.length; ++j) {
+        const [a, p] = boxes[i], [b, q] = boxes[j];
+        if (Math.min(p.right, q.right) - Math.max(p.left, q.left) > 1 && Math.min(p.bottom, q.bottom) - Math.max(p.top, q.top) > 1)
+          out.overlaps.push(`${svg.id || 'svg'}: "${a}" / "${b}"`);
+      }
+  }
+  // Each frame's point on the per-frame plot sits on the tick naming its time, where there is one.
+  out.on_tick = 0;
+  out.off_tick = [];
+  for (const c of document.querySelectorAll('#frame-curves circle[data-t]')) {
+    const tick = [...document.querySelectorAll('#frame-curves text.xtick')].find(x => Math.abs(+x.dataset.v - +c.dataset.t) < 1e-9);
+    if (!tick) continue;
+    if (Math.abs(+tick.getAttribute('x') - +c.getAttribute('cx')) < 0.5) ++out.on_tick;
+    else out.off_tick.push(c.dataset.t);
+  }
   const pre = document.createElement('pre');
   pre.id = 'sbv-dom-check';
   pre.textContent = JSON.stringify(out);
@@ -127,6 +162,11 @@ if v:
     expect(v["h1"] == "sbv validation report" and v["verdict"].startswith("FAIL") and v["command"],
            f"validate: header {v['h1']!r}, verdict {v['verdict']!r}, command line shown: {v['command']}")
     expect(not v["reversed_f"] and v["mirrored_f"] >= 2, f"validate: U+A7FB in the text {v['reversed_f']}, mirrored F {v['mirrored_f']}")
+    sc = v["scales"]
+    expect(sc["own"] >= 1 and sc["shared"] == 0 and sc.get("own_ticked") == 0 and sc.get("shared_ticked") == sc["own"],
+           f"validate: per-method scales and the shared-scale tick: {sc}")
+    expect(v["on_tick"] >= 2 and not v["off_tick"], f"validate: frame points on their ticks {v['on_tick']}, off {v['off_tick']}")
+    expect(not v["warnings"], "validate: a warning on a scene with visible particles")
 n = dom_check(os.path.join(OUT, "nogates", "report.html"))
 if n and v:
     expect(n["no_gates"] and n["verdict"].startswith("No gates") and not n["gate_status"],
@@ -134,6 +174,8 @@ if n and v:
     shared = set(n["stage_colours"]) & set(v["stage_colours"])
     expect("coverage" in shared and all(n["stage_colours"][k] == v["stage_colours"][k] for k in shared),
            f"budget stage colours differ between reports: {n['stage_colours']} vs {v['stage_colours']}")
+for name, r in (("validate", v), ("nogates", n)):
+    expect(r is None or not r["overlaps"], f"{name}: text overprints in a plot: {r and r['overlaps'][:5]}")
 e = dom_check(os.path.join(alone, "report.html"))
 if e:
     expect(e["images"] >= 5 and not e["broken"] and e["external"] == 0, f"embedded: {e['images']} images, broken {e['broken']}, external {e['external']}")
@@ -152,8 +194,21 @@ bad = os.path.join(OUT, "validate-broken")
 shutil.rmtree(bad, ignore_errors=True)
 shutil.copytree(os.path.join(OUT, "validate"), bad)
 os.remove(os.path.join(bad, "planar", "alpha_error.png"))
+# ... and two overprinting labels, and the scale tick wrapped where its CSS
+# rule cannot reach the pictures (the slip the tick once had).
+with open(os.path.join(bad, "report.html")) as f:
+    page = f.read()
+page = page.replace('<input type="checkbox" id="shared-scale">', '<p><input type="checkbox" id="shared-scale"></p>')
+page = page.replace("</body>", '<svg id="overlap-control" width="200" height="40"><text x="10" y="20">label one</text>'
+                    '<text x="30" y="22">label two</text></svg></body>')
+with open(os.path.join(bad, "report.html"), "w") as f:
+    f.write(page)
 b = dom_check(os.path.join(bad, "report.html"))
 expect(b is not None and len(b["broken"]) == 1, f"negative control: the probe should report 1 broken image, got {b and b['broken']}")
+expect(b is not None and any(o.startswith("overlap-control:") for o in b["overlaps"]),
+       f"negative control: the probe should report the overprinting labels, got {b and b['overlaps']}")
+expect(b is not None and b["scales"].get("shared_ticked") == 0,
+       f"negative control: the wrapped tick should show no shared picture, got {b and b['scales']}")
 for f in failures:
     print("FAIL", f)
 print(f"{len(failures)} finding(s); screenshots in {OUT}")

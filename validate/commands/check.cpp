@@ -89,8 +89,8 @@ class Check final : public Command {
     sbv::write_exr(out + "/reference.exr", r.reference, &prov);
     write_preview(out + "/reference.png", r.reference);
     HeatScales scales;
-    scales.alpha.max = std::max(scales.alpha.max, max_abs_alpha_error(r.error));
-    write_method_images(out + "/candidate", r.candidate, r.error, prov, scales, r.flip);
+    add_alpha_scale(&scales, "candidate", r.error);
+    write_method_images(out + "/candidate", "candidate", r.candidate, r.error, prov, scales, r.flip);
     const auto& px = r.results["results"]["candidate"]["frames"][0]["pixel"];
     std::printf("candidate %s: alpha rmse %.4g max %.4g (non-finite %s)", co.files.front().c_str(), px["alpha"]["rmse"].get<double>(),
                 px["alpha"]["max"].get<double>(), px["alpha"]["nonfinite"].dump().c_str());

@@ -94,14 +94,15 @@ class Validate final : public Command {
     std::exception_ptr write_error;
     vo.on_pictures = [&](const sbv::ValidateOutput& pics) -> std::function<void()> {
       for (const auto& [name, im] : pics.images) {
-        scales.alpha.max = std::max(scales.alpha.max, max_abs_alpha_error(im.error));
+        add_alpha_scale(&scales, name, im.error);
         flip |= im.flip.size() > 0;
       }
       writer = std::thread([&, p = &pics] {
         try {
           sbv::write_exr(out + "/reference.exr", p->reference, &prov);
           write_preview(out + "/reference.png", p->reference);
-          for (const auto& [name, im] : p->images) write_method_images(out + "/" + name, im.render, im.error, prov, scales, im.flip);
+          for (const auto& [name, im] : p->images)
+            write_method_images(out + "/" + name, name, im.render, im.error, prov, scales, im.flip);
         } catch (...) {
           write_error = std::current_exception();
         }
