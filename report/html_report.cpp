@@ -250,7 +250,7 @@ void Page::plots() {
               "</title></circle>";
       if (v.get<double>() > worst) worst = v.get<double>(), wx = px, wy = py, wt = t;
     }
-    s += "<g class=\"series\" data-method=\"" + esc(it.key()) + "\"><path d=\"" + d + "\" fill=\"none\" stroke=\"" + svg::palette(k) +
+    s += "<g class=\"series\" data-series=\"" + esc(it.key()) + "\"><path d=\"" + d + "\" fill=\"none\" stroke=\"" + svg::palette(k) +
          "\" stroke-width=\"1.5\"/>" + dots;
     // The worst frame: a ring.
     if (worst >= 0)
@@ -258,9 +258,9 @@ void Page::plots() {
            svg::palette(k) + "\" stroke-width=\"1.5\"><title>" + esc(it.key()) + ": worst frame, t = " + svg::fmt("%.6g", wt) +
            " s</title></circle>";
     s += "</g>\n";
-    s += plot.legend(&lx, svg::palette(k), it.key());
+    s += plot.legend(&lx, svg::palette(k), it.key(), it.key());
   }
-  h += "<figure>" + s + "</svg><figcaption>&alpha; RMSE per frame, per method; a ring marks each method's worst frame, a point names itself on hover.</figcaption></figure>\n";
+  h += "<figure>" + s + "</svg><figcaption>&alpha; RMSE per frame, per method; a ring marks each method's worst frame, a point names itself on hover, a click on a method in the legend hides or shows it.</figcaption></figure>\n";
 }
 
 // The first frame's pictures: each method's render (the reference shows
@@ -345,7 +345,9 @@ std::string html_report(const nlohmann::json& r, const ImageSource& src, const s
   std::string& h = page.h;
   // The metric groups' own sections (MetricGroup::report), in table order.
   for (const ReportSection& section : sections) h += section(r);
-  h += "<p>Machine-readable: <a href=\"results.json\">results.json</a> (schema " + esc(r.value("schema", "")) + ").</p>\n</body></html>\n";
+  h += "<p>Machine-readable: <a href=\"results.json\">results.json</a> (schema " + esc(r.value("schema", "")) + ").</p>\n";
+  h += svg::kToggleScript;
+  h += "</body></html>\n";
   return h;
 }
 

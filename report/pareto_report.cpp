@@ -38,23 +38,56 @@ const nlohmann::json* measure_row(const nlohmann::json& j, const std::string& na
 
 }  // namespace
 
+// A label's box on the plot, to keep labels from overprinting.
+struct Box {
+  double x0, y0, x1, y1;
+  bool hits(const Box& b) const { return x0 < b.x1 && b.x0 < x1 && y0 < b.y1 && b.y0 < y1; }
+};
+
+// The points of the front whose place on it is timing noise: a point off
+// the front with a better error was, in some repetition, as fast (its
+// fastest run is no slower than this point's slowest).
+std::vector<size_t> noise_decided(const nlohmann::json& j, const std::string& measure, bool higher_is_better) {
+  std::vector<size_t> out;
+  const nlohmann::json& pts = j["points"];
+  for (const nlohmann::json& fi : j["fronts"][measure]) {
+    const size_t f = fi.get<size_t>();
+    const nlohmann::json& ef = pts[f]["errors"][measure];
+    if (!ef.is_number()) continue;
+    for (size_t q = 0; q < pts.size(); ++q) {
+      const nlohmann::json& eq = pts[q]["errors"][measure];
+      if (q == f || !eq.is_number()) continue;
+      const bool better = higher_is_better ? eq.get<double>() > ef.get<double>() : eq.get<double>() < ef.get<double>();
+      if (better && pts[q]["seconds"]["min"].get<double>() <= pts[f]["seconds"]["max"].get<double>()) {
+        out.push_back(f);
+        break;
+      }
+    }
+  }
+  return out;
+}
+
 std::string pareto_svg(const nlohmann::json& j, const std::string& measure) {
   const nlohmann::json* m = measure_row(j, measure);
   if (!m) return "";
   const bool log_y = (*m)["log_axis"].get<bool>();
-  std::vector<double> xs, ys;
+  std::vector<double> xs, ys, spread;
   for (const nlohmann::json& p : j["points"]) {
     xs.push_back(1e3 * p["seconds"]["median"].get<double>());
+    spread.push_back(1e3 * p["seconds"]["min"].get<double>());
+    spread.push_back(1e3 * p["seconds"]["max"].get<double>());
     const nlohmann::json& e = p["errors"][measure];
     ys.push_back(e.is_number() ? e.get<double>() : NAN);
   }
   svg::Plot plot;
-  plot.ax = svg::make_axis(xs, true);
-  plot.ay = svg::make_axis(ys, log_y);
+  // Axes fitted to the data (the whiskers' spread included), not widened
+  // to whole decades: the points spread over the plot.
+  plot.ax = svg::make_axis(spread, true, true);
+  plot.ay = svg::make_axis(ys, log_y, true);
   auto X = [&](double v) { return plot.x(v); };
   auto Y = [&](double v) { return plot.y(v); };
   const std::string label = (*m)["label"].get<std::string>();
-  std::string s = plot.open(label + " against frame time", "median frame time (ms, log)",
+  std::string s = plot.open(label + " against frame time", "frame time (ms, log): median, whiskers min to max",
                             label + (log_y ? " (log)" : "") + ((*m)["higher_is_better"].get<bool>() ? ", higher is better" : ", lower is better"));
   // The front, as a staircase in time order.
   std::vector<size_t> front;
@@ -66,24 +99,52 @@ std::string pareto_svg(const nlohmann::json& j, const std::string& measure) {
       d += " H" + fmt("%.1f", X(xs[front[k]])) + " V" + fmt("%.1f", Y(ys[front[k]]));
     s += "<path class=\"front\" d=\"" + d + "\" fill=\"none\" stroke=\"#222\" stroke-width=\"1.5\" stroke-dasharray=\"4 3\"/>\n";
   }
-  // Points: colour by method, the front's ringed; each labelled with its code.
+  // Points: colour by method, the front's ringed, a whisker from the
+  // fastest to the slowest repetition; each names itself on hover, and is
+  // labelled with its code where the label overprints no other.
   std::map<std::string, int> colour;
   for (const nlohmann::json& mname : j["grid"]["methods"]) colour.emplace(mname.get<std::string>(), int(colour.size()));
   const std::set<size_t> on_front(front.begin(), front.end());
-  for (size_t i = 0; i < xs.size(); ++i) {
+  // Front points first, so that theirs are the labels kept.
+  std::vector<size_t> order(xs.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_partition(order.begin(), order.end(), [&](size_t i) { return on_front.count(i) > 0; });
+  std::vector<Box> placed;
+  std::string points;
+  for (size_t i : order) {
     const nlohmann::json& p = j["points"][i];
     if (!plot.ay.drawable(ys[i])) continue;
     const bool f = on_front.count(i) > 0;
-    const std::string cx = fmt("%.1f", X(xs[i])), cy = fmt("%.1f", Y(ys[i]));
-    s += "<g class=\"point" + std::string(f ? " on-front" : "") + "\"><circle cx=\"" + cx + "\" cy=\"" + cy + "\" r=\"" + (f ? "6" : "4") +
-         "\" fill=\"" + svg::palette(size_t(colour[p["method"].get<std::string>()])) + "\"" + (f ? " stroke=\"#000\" stroke-width=\"1.5\"" : " fill-opacity=\"0.8\"") +
-         "><title>" + esc(p["label"].get<std::string>()) + ": " + fmt("%.3g", xs[i]) + " ms, " + fmt("%.4g", ys[i]) + "</title></circle>" +
-         "<text x=\"" + fmt("%.1f", X(xs[i]) + 7) + "\" y=\"" + fmt("%.1f", Y(ys[i]) + 3) + "\" font-size=\"9\" fill=\"#444\">" + code(p) +
-         "</text></g>\n";
+    const double px = X(xs[i]), py = Y(ys[i]);
+    const std::string method = p["method"].get<std::string>(), c = svg::palette(size_t(colour[method]));
+    const std::string title = esc(p["label"].get<std::string>()) + " (" + esc(method) + ", particle target 1/" + num(p["particle_scale"]) + ", " +
+                              esc(p["upsample"].get<std::string>()) + ", target " + esc(p["target_storage"].get<std::string>()) + ", distance map " +
+                              esc(p["distance_storage"].get<std::string>()) + "): " + fmt("%.3g", xs[i]) + " ms median (" +
+                              fmt("%.3g", spread[2 * i]) + " to " + fmt("%.3g", spread[2 * i + 1]) + "), " + fmt("%.4g", p["fps"].get<double>()) +
+                              " fps, " + esc(label) + " " + fmt("%.4g", ys[i]) + (f ? "; on the front" : "");
+    points += "<g class=\"point" + std::string(f ? " on-front" : "") + "\" data-series=\"" + esc(method) + "\"><title>" + title + "</title>" +
+              "<line x1=\"" + fmt("%.1f", X(spread[2 * i])) + "\" y1=\"" + fmt("%.1f", py) + "\" x2=\"" + fmt("%.1f", X(spread[2 * i + 1])) +
+              "\" y2=\"" + fmt("%.1f", py) + "\" stroke=\"" + c + "\" stroke-width=\"1\"/><circle cx=\"" + fmt("%.1f", px) + "\" cy=\"" +
+              fmt("%.1f", py) + "\" r=\"" + (f ? "6" : "4") + "\" fill=\"" + c + "\"" +
+              (f ? " stroke=\"#000\" stroke-width=\"1.5\"" : " fill-opacity=\"0.8\"") + "/>";
+    // The label right of the point, else left, above or below; else none.
+    const std::string text = code(p);
+    const double w = 5.5 * double(text.size()) + 2, h = 10;
+    const double cand[4][2] = {{px + 8, py - h / 2}, {px - 8 - w, py - h / 2}, {px - w / 2, py - 8 - h}, {px - w / 2, py + 8}};
+    for (const auto& cxy : cand) {
+      const Box b{cxy[0], cxy[1], cxy[0] + w, cxy[1] + h};
+      if (b.x0 < plot.L || b.x1 > plot.W - plot.R || b.y0 < plot.T || b.y1 > plot.H - plot.B) continue;
+      if (std::any_of(placed.begin(), placed.end(), [&](const Box& o) { return o.hits(b); })) continue;
+      placed.push_back(b);
+      points += "<text x=\"" + fmt("%.1f", b.x0 + 1) + "\" y=\"" + fmt("%.1f", b.y1 - 2) + "\" font-size=\"9\" fill=\"#444\">" + text + "</text>";
+      break;
+    }
+    points += "</g>\n";
   }
-  // Legend: the methods' colours.
+  s += points;
+  // Legend: the methods' colours; a click hides or shows a method.
   double lx = plot.L + 8;
-  for (const auto& [name, c] : colour) s += plot.legend(&lx, svg::palette(size_t(c)), name);
+  for (const auto& [name, c] : colour) s += plot.legend(&lx, svg::palette(size_t(c)), name, name);
   s += "</svg>\n";
   return s;
 }
@@ -101,6 +162,8 @@ std::string pareto_html(const nlohmann::json& j) {
        " thread(s), in this one process, against its error averaged over the frames. A point's code is its particle scale (1/s of the "
        "output), then <b>b</b> bilinear or <b>n</b> nearest-depth upsampling, <b>8</b> an 8-bit particle target, <b>h</b> a float16 "
        "distance map. Ringed points and the dashed staircase are the Pareto front: no other point is as fast and as accurate.</p>\n";
+  h += "<p>Hover a point for its configuration, times and error; click a method in a legend to hide or show it. Labels that would "
+       "overprint another are left off.</p>\n";
   for (const nlohmann::json& m : j["measures"]) {
     const std::string name = m["name"];
     h += "<h2>" + esc(m["label"].get<std::string>()) + "</h2>\n<figure>" + pareto_svg(j, name) + "<figcaption>" +
@@ -108,6 +171,16 @@ std::string pareto_html(const nlohmann::json& j) {
     std::string names;
     for (const nlohmann::json& i : j["fronts"][name]) names += (names.empty() ? "" : ", ") + esc(j["points"][i.get<size_t>()]["label"].get<std::string>());
     h += (names.empty() ? "none" : names) + ".</figcaption></figure>\n";
+    // Timing noise that decides the front is said, not hidden.
+    const std::vector<size_t> noisy = noise_decided(j, name, m["higher_is_better"].get<bool>());
+    if (!noisy.empty()) {
+      std::string which;
+      for (size_t i : noisy) which += (which.empty() ? "" : ", ") + esc(j["points"][i]["label"].get<std::string>());
+      h += "<p class=\"noise\" data-measure=\"" + esc(name) + "\"><b>Timing noise decides part of this front</b>: " +
+           std::to_string(noisy.size()) + " of its " + std::to_string(j["fronts"][name].size()) + " points (" + which +
+           ") have a more accurate point whose fastest repetition was no slower than their slowest. Rerun with more "
+           "<code>--repeats</code> on a quiet machine before reading an order into them.</p>\n";
+    }
   }
   // Fig. 5.1.8.
   h += "<h2>Frame rate per particle target (the article's Fig. 5.1.8)</h2>\n<p>The article renders its explosion at 512&times;512 "
@@ -150,7 +223,9 @@ std::string pareto_html(const nlohmann::json& j) {
     for (const nlohmann::json& m : j["measures"]) h += "<td>" + num(p["errors"][m["name"].get<std::string>()]) + "</td>";
     h += "<td class=l>" + esc(fronts) + "</td></tr>\n";
   }
-  h += "</table>\n</body></html>\n";
+  h += "</table>\n";
+  h += svg::kToggleScript;
+  h += "</body></html>\n";
   return h;
 }
 

@@ -41,9 +41,32 @@ struct Axis {
   std::vector<double> ticks(int most) const {
     std::vector<double> u;
     most = std::max(most, 2);
-    if (log) {
+    if (log && std::abs(lo - std::round(lo)) < 1e-9 && std::abs(hi - std::round(hi)) < 1e-9) {
       const int n = int(std::lround(hi - lo)), every = std::max(1, (n + most - 2) / (most - 1));
       for (int k = 0; k <= n; k += every) u.push_back(lo + k);
+      return u;
+    }
+    if (log) {  // a fitted log axis: its decades, else 1-2-5 or every digit of them
+      auto inside = [&](const std::vector<int>& mantissas) {
+        std::vector<double> c;
+        for (double k = std::floor(lo); k <= std::ceil(hi); k += 1)
+          for (int m : mantissas)
+            if (const double t = k + std::log10(double(m)); t >= lo - 1e-12 && t <= hi + 1e-12) c.push_back(t);
+        return c;
+      };
+      u = inside({1});
+      if (u.size() >= 3) {
+        std::vector<double> thin;
+        const size_t every = std::max<size_t>(1, (u.size() + size_t(most) - 2) / size_t(most - 1));
+        for (size_t k = 0; k < u.size(); k += every) thin.push_back(u[k]);
+        return thin;
+      }
+      for (const std::vector<int>& m : {std::vector<int>{1, 2, 5}, {1, 2, 3, 4, 5, 6, 7, 8, 9}}) {
+        const std::vector<double> c = inside(m);
+        if (int(c.size()) > most) break;
+        u = c;
+        if (u.size() >= 3) break;
+      }
       return u;
     }
     const double raw = (hi - lo) / (most - 1), p = std::pow(10.0, std::floor(std::log10(raw)));
@@ -58,13 +81,16 @@ struct Axis {
       std::snprintf(b, sizeof b, "%.6g", std::abs(u) < 1e-12 * std::max(std::abs(lo), std::abs(hi)) ? 0.0 : u);
       return b;
     }
-    const long k = std::lround(u);
-    if (k >= -3 && k <= 4) std::snprintf(b, sizeof b, "%g", std::pow(10.0, double(k)));
-    else std::snprintf(b, sizeof b, "1e%ld", k);
+    const long k = std::lround(std::floor(u + 1e-9));
+    const int m = int(std::lround(std::pow(10.0, u - double(k))));
+    if (k >= -3 && k <= 4) std::snprintf(b, sizeof b, "%g", double(m) * std::pow(10.0, double(k)));
+    else std::snprintf(b, sizeof b, "%de%ld", m, k);
     return b;
   }
 };
-inline Axis make_axis(const std::vector<double>& v, bool log) {
+// tight: a log axis fitted to the data (5 % of its span, at least a tenth
+// of a decade, each side) instead of widened to whole decades.
+inline Axis make_axis(const std::vector<double>& v, bool log, bool tight = false) {
   Axis a;
   a.log = log;
   double lo = INFINITY, hi = -INFINITY;
@@ -75,7 +101,10 @@ inline Axis make_axis(const std::vector<double>& v, bool log) {
     hi = std::max(hi, u);
   }
   if (!std::isfinite(lo)) lo = 0, hi = 1;
-  if (log) {
+  if (log && tight) {
+    const double pad = std::max(0.1, 0.05 * (hi - lo));
+    lo -= pad, hi += pad;
+  } else if (log) {
     lo = std::floor(lo);
     hi = std::max(std::ceil(hi), lo + 1);
   } else {
@@ -121,13 +150,24 @@ struct Plot {
     return s;
   }
 
-  // A legend entry above the plot area, at *lx (advanced past it).
-  std::string legend(double* lx, const char* colour, const std::string& name) const {
-    const std::string s = "<circle cx=\"" + fmt("%.0f", *lx) + "\" cy=\"" + fmt("%.0f", T - 14) + "\" r=\"4\" fill=\"" + colour +
-                          "\"/><text x=\"" + fmt("%.0f", *lx + 7) + "\" y=\"" + fmt("%.0f", T - 10) + "\">" + html::esc(name) + "</text>\n";
+  // A legend entry above the plot area, at *lx (advanced past it). With a
+  // series name, a click on it hides and shows the plot's elements of
+  // that data-series (kToggleScript).
+  std::string legend(double* lx, const char* colour, const std::string& name, const std::string& series = "") const {
+    const std::string s = (series.empty() ? "<g>" : "<g class=\"legend-item\" data-series=\"" + html::esc(series) + "\" style=\"cursor:pointer\">") +
+                          "<circle cx=\"" + fmt("%.0f", *lx) + "\" cy=\"" + fmt("%.0f", T - 14) + "\" r=\"4\" fill=\"" + colour +
+                          "\"/><text x=\"" + fmt("%.0f", *lx + 7) + "\" y=\"" + fmt("%.0f", T - 10) + "\">" + html::esc(name) + "</text></g>\n";
     *lx += 14 + 6.5 * double(name.size());
     return s;
   }
 };
+
+// Once per page: a click on a legend item (class legend-item) hides or
+// shows its plot's elements with the same data-series, and dims the item.
+inline const char* const kToggleScript =
+    "<script>document.addEventListener('click',e=>{const g=e.target.closest&&e.target.closest('.legend-item');if(!g)return;"
+    "const off=g.classList.toggle('off');g.style.opacity=off?0.35:1;"
+    "for(const el of g.ownerSVGElement.querySelectorAll('[data-series]'))"
+    "if(el!==g&&!el.classList.contains('legend-item')&&el.dataset.series===g.dataset.series)el.style.display=off?'none':'';});</script>\n";
 
 }  // namespace sbv::svg

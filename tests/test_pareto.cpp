@@ -149,6 +149,25 @@ TEST(Pareto, PagesDrawEveryPointAndTheFront) {
   EXPECT_NE(html.find("Fig. 5.1.8"), std::string::npos);
 }
 
+TEST(Pareto, TimingNoiseThatDecidesTheFrontIsSaid) {
+  const Scene s = load_gltf(test::source_path("scenes/ground-clip/ground-clip.gltf"));
+  nlohmann::json j = run_pareto(s, small_grid());
+  // No spread at all: every front point is faster than all more accurate ones.
+  for (auto& p : j["points"]) p["seconds"]["min"] = p["seconds"]["max"] = p["seconds"]["median"];
+  EXPECT_EQ(pareto_html(j).find("class=\"noise\""), std::string::npos);
+  // The front's fastest point (its least accurate) with a slowest repetition
+  // slower than everything: a more accurate point was as fast as it.
+  std::vector<size_t> front = j["fronts"]["alpha_rmse"].get<std::vector<size_t>>();
+  ASSERT_GE(front.size(), 2u);
+  const size_t fastest = *std::min_element(front.begin(), front.end(), [&](size_t a, size_t b) {
+    return j["points"][a]["seconds"]["median"].get<double>() < j["points"][b]["seconds"]["median"].get<double>();
+  });
+  j["points"][fastest]["seconds"]["max"] = 1e9;
+  const std::string html = pareto_html(j);
+  EXPECT_NE(html.find("<p class=\"noise\" data-measure=\"alpha_rmse\">"), std::string::npos);
+  EXPECT_NE(html.find(j["points"][fastest]["label"].get<std::string>() + ")"), std::string::npos);
+}
+
 TEST(Pareto, ABadGridIsRefusedBeforeAnyWork) {
   const Scene s = load_gltf(test::source_path("scenes/ground-clip/ground-clip.gltf"));
   auto field_of = [&](const std::function<void(ParetoOptions&)>& breakit) {

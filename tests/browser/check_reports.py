@@ -11,7 +11,9 @@ back: every <img> and every magnified crop decodes, every plot the run
 should have is there, the gate table lists failures first, the
 shared-scale tick swaps every method's own |alpha error| picture for its
 shared-scale one, no text of a plot overprints another, and each frame's
-point sits on the tick that names its time. A copy of the validate report
+point sits on the tick that names its time; on the pareto page every
+point names its configuration and fps on hover and has a min-max
+whisker, and a click on a legend item hides its series. A copy of the validate report
 with one image deleted, two overprinting labels and the tick wrapped out
 of its CSS rule's reach must be caught (negative controls).
 A screenshot of each page is left in OUT_DIR as the test's artifact.
@@ -79,6 +81,20 @@ window.addEventListener('load', async () => {
     if (!tick) continue;
     if (Math.abs(+tick.getAttribute('x') - +c.getAttribute('cx')) < 0.5) ++out.on_tick;
     else out.off_tick.push(c.dataset.t);
+  }
+  // Plot points name themselves; a click on a legend item hides its series.
+  out.points = document.querySelectorAll('g.point').length;
+  out.titled = [...document.querySelectorAll('g.point')].filter(g => /fps/.test((g.querySelector('title') || {}).textContent || '')).length;
+  out.whiskers = document.querySelectorAll('g.point line').length;
+  const item = document.querySelector('.legend-item');
+  if (item) {
+    const svg = item.ownerSVGElement;
+    const vis = () => [...svg.querySelectorAll('[data-series]:not(.legend-item)')].filter(e => getComputedStyle(e).display !== 'none').length;
+    const before = vis();
+    item.dispatchEvent(new MouseEvent('click', {bubbles: true}));
+    out.toggle = [before, vis()];
+    item.dispatchEvent(new MouseEvent('click', {bubbles: true}));
+    out.toggle.push(vis());
   }
   const pre = document.createElement('pre');
   pre.id = 'sbv-dom-check';
@@ -167,6 +183,7 @@ if v:
            f"validate: per-method scales and the shared-scale tick: {sc}")
     expect(v["on_tick"] >= 2 and not v["off_tick"], f"validate: frame points on their ticks {v['on_tick']}, off {v['off_tick']}")
     expect(not v["warnings"], "validate: a warning on a scene with visible particles")
+    expect("toggle" in v and v["toggle"][1] < v["toggle"][0] == v["toggle"][2], f"validate: legend click hides and shows: {v.get('toggle')}")
 n = dom_check(os.path.join(OUT, "nogates", "report.html"))
 if n and v:
     expect(n["no_gates"] and n["verdict"].startswith("No gates") and not n["gate_status"],
@@ -189,6 +206,10 @@ p = dom_check(os.path.join(OUT, "pareto", "pareto.html"))
 if p:
     measures = json.load(open(os.path.join(OUT, "pareto", "pareto.json")))["measures"]
     expect(len(p["plots"]) == len(measures), f"pareto: {len(p['plots'])} plots for {len(measures)} measures")
+    expect(p["points"] > 0 and p["titled"] == p["points"] and p["whiskers"] == p["points"],
+           f"pareto: {p['points']} points, {p['titled']} with a title naming fps, {p['whiskers']} whiskers")
+    expect("toggle" in p and p["toggle"][1] < p["toggle"][0] == p["toggle"][2], f"pareto: legend click hides and shows: {p.get('toggle')}")
+    expect(not p["overlaps"], f"pareto: text overprints in a plot: {p['overlaps'][:5]}")
 # Negative control: the probe must see an image that does not load.
 bad = os.path.join(OUT, "validate-broken")
 shutil.rmtree(bad, ignore_errors=True)
