@@ -128,7 +128,10 @@ void Page::gates() {
     if (g.contains("worst") && g["worst"].contains("pixel") && g["worst"]["pixel"].is_array() && r["results"].contains(method)) {
       const int x = g["worst"]["pixel"][0].get<int>(), y = g["worst"]["pixel"][1].get<int>();
       const std::string id = "worst-" + std::to_string(i);
-      worst = "t = " + num(g["worst"]["time"]) + ", pixel (" + std::to_string(x) + ", " + std::to_string(y) + ")";
+      const nlohmann::json& prev = g["worst"].value("previous_time", nlohmann::json());
+      const nlohmann::json* pics = json_at(r["results"][method], "popping.pictures");
+      worst = (prev.is_number() ? "t = " + num(prev) + " &rarr; " : std::string("")) + "t = " + num(g["worst"]["time"]) + ", pixel (" +
+              std::to_string(x) + ", " + std::to_string(y) + ")";
       if (rank == 0) {
         worst = "<a href=\"#" + id + "\">" + worst + "</a>";
         const bool first = g["worst"]["time"] == r["times"][0];
@@ -136,12 +139,18 @@ void Page::gates() {
           char style[256];
           std::snprintf(style, sizeof style, "background-size:%dpx %dpx;background-position:%dpx %dpx", width() * 8, height() * 8,
                         64 - 8 * x - 4, 64 - 8 * y - 4);
-          return "<span class=\"zoom\" style=\"background-image:url('" + img(method + "/" + file) + "');" + style + "\"><b></b></span>";
+          return "<span class=\"zoom\" style=\"background-image:url('" + img(file) + "');" + style + "\"><b></b></span>";
         };
-        zooms += "<figure id=\"" + id + "\">" + crop("alpha_error.png") + " " + crop("render.png") + "<figcaption>" + esc(method) + ": " +
-                 esc(g.value("metric", "")) + " worst at t = " + num(g["worst"]["time"]) + ", pixel (" + std::to_string(x) + ", " +
-                 std::to_string(y) + "), 8&times;" + (first ? "" : " (the images are of the first frame, t = " + num(r["times"][0]) + ")") +
-                 "</figcaption></figure>\n";
+        const std::string at = ", pixel (" + std::to_string(x) + ", " + std::to_string(y) + "), 8&times;";
+        if (prev.is_number() && pics && pics->is_object())  // a pop: the pair's two frames
+          zooms += "<figure id=\"" + id + "\" class=\"pop-pair\">" + crop((*pics)["before"].get<std::string>()) + " " +
+                   crop((*pics)["after"].get<std::string>()) + "<figcaption>" + esc(method) + ": " + esc(g.value("metric", "")) +
+                   " worst between t = " + num(prev) + " and t = " + num(g["worst"]["time"]) + at +
+                   "; &alpha; of each frame (black 0, white 1), rendered with exact coverage as the score measures it</figcaption></figure>\n";
+        else
+          zooms += "<figure id=\"" + id + "\">" + crop(method + "/alpha_error.png") + " " + crop(method + "/render.png") + "<figcaption>" +
+                   esc(method) + ": " + esc(g.value("metric", "")) + " worst at t = " + num(g["worst"]["time"]) + at +
+                   (first ? "" : " (the images are of the first frame, t = " + num(r["times"][0]) + ")") + "</figcaption></figure>\n";
       }
     }
     h += std::string("<tr class=\"") + cls + "\" data-status=\"" + std::to_string(rank) + "\"><td class=l>" + esc(g.value("metric", "")) +

@@ -2,6 +2,7 @@
 // compositing note, per-method heatmap scales with the shared one a tick
 // away, and plot axes whose ticks name the values they sit on. Each with a
 // control where the aid must not appear.
+#include <sbv/app/gates.h>
 #include <sbv/app/validation.h>
 #include "html_report.h"
 #include <sbv/scene/gltf_load.h>
@@ -77,6 +78,32 @@ TEST(Report, EachMethodHasItsOwnScaleAndTheSharedOneIsATickAway) {
   // Control: every method on the shared scale already: nothing to toggle.
   r["heatmaps"]["alpha_error_by_method"]["planar"]["max"] = 1e7;
   EXPECT_FALSE(has(html_report(r, {}, {}), "id=\"shared-scale\""));
+}
+
+TEST(Report, APoppingGateSaysWhichFramePairAndPixel) {
+  const Scene s = load_gltf(test::source_path("scenes/flythrough/flythrough.gltf"));
+  ValidateOptions vo;
+  vo.width = vo.height = 32;
+  vo.times = {1.0, 1.05, 1.1};
+  vo.methods = {splat_method("planar")};
+  vo.metrics = {"pixel", "popping"};
+  const ValidateOutput out = run_validation(s, vo);
+  const nlohmann::json& where = out.results["results"]["planar"]["popping"]["where"];
+  ASSERT_TRUE(where.is_object());
+  const double t = where["time"].get<double>(), prev = where["previous_time"].get<double>();
+  EXPECT_TRUE((prev == 1.0 && t == 1.05) || (prev == 1.05 && t == 1.1)) << where.dump();
+  // The pair's pictures are those two frames' coverage-exact renders.
+  ASSERT_EQ(out.popping_pairs.count("planar"), 1u);
+  EXPECT_EQ(out.popping_pairs.at("planar").first.width, 32);
+  ThresholdsFile th;
+  th.thresholds = {parse_gate("planar:popping.score<=1e-9", validate_gate_catalog()),
+                   parse_gate("planar:pixel.alpha.max<=1e-9", validate_gate_catalog())};
+  const nlohmann::json gates = evaluate_gates(out.results, th);
+  ASSERT_EQ(gates.size(), 2u);
+  EXPECT_EQ(gates[0]["worst"], where);
+  // Control: a per-frame statistic's worst is its own frame and pixel.
+  EXPECT_FALSE(gates[1]["worst"].contains("previous_time"));
+  EXPECT_TRUE(gates[1]["worst"]["time"].is_number());
 }
 
 TEST(Report, AxisTicksAreRoundAndFew) {

@@ -135,6 +135,16 @@ void write_preview(const std::string& path, const ChannelImage& img) {
   write_png_srgb(path, img.width, img.height, rgb);
 }
 
+void write_alpha_preview(const std::string& path, const ChannelImage& img) {
+  ChannelImage a;
+  a.width = img.width, a.height = img.height, a.names = {"A"};
+  const int ca = img.channel("A");
+  a.data.resize(size_t(img.width) * size_t(img.height));
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) a.data[size_t(y) * size_t(img.width) + size_t(x)] = ca >= 0 ? img.at(x, y, ca) : 0.0f;
+  write_preview(path, a);
+}
+
 ExrProvenance provenance(const Context& ctx, const Scene& scene, const std::string& scene_hash, int camera, double t, int width,
                          int height) {
   const View v = make_view(scene, camera, t, width, height);
@@ -282,7 +292,11 @@ Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsF
         g["metric"].get<std::string>().c_str(), short_number(g.value("value", nlohmann::json(nullptr))).c_str(),
         g["kind"] == "min" ? ">=" : "<=", short_number(st == "warned" && g.contains("warn") ? g["warn"] : g["bound"]).c_str(),
         g["reason"].get<std::string>().c_str(), g.contains("why") ? ("; " + g["why"].get<std::string>()).c_str() : "",
-        g.contains("worst") ? ("; worst at t = " + short_number(g["worst"]["time"], 6) + ", pixel " + g["worst"]["pixel"].dump()).c_str() : "");
+        g.contains("worst") ? ("; worst at t = " +
+                               (g["worst"].contains("previous_time") ? short_number(g["worst"]["previous_time"], 6) + " -> " : std::string()) +
+                               short_number(g["worst"]["time"], 6) + ", pixel " + g["worst"]["pixel"].dump())
+                                  .c_str()
+                            : "");
   }
   for (const std::string& d : diffs) std::fprintf(text, "WARN  run differs from the thresholds' run: %s\n", d.c_str());
   if (results.contains("warnings"))

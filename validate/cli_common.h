@@ -89,6 +89,8 @@ std::string depth_help();
 std::function<void(double)> percent_progress(ProgressPrinter* printer);
 // Writes img's R G B as an sRGB PNG; without them, its opacity in grey.
 void write_preview(const std::string& path, const ChannelImage& img);
+// Its alpha alone, grey (black 0, white 1, sRGB-encoded).
+void write_alpha_preview(const std::string& path, const ChannelImage& img);
 // Provenance of an image sbv writes: the view's matrices, scene, camera,
 // time, version, build id, the scene's content hash and the options.
 ExrProvenance provenance(const Context& ctx, const Scene& scene, const std::string& scene_hash, int camera, double t, int width,

@@ -276,6 +276,11 @@ nlohmann::json evaluate_gates(const nlohmann::json& results, const ThresholdsFil
         if (mr.contains("frames"))
           for (const auto& f : mr["frames"]) consider(f, f.value("time", nlohmann::json(nullptr)));
         consider(mr, nullptr);
+        // A method-level value (popping.score) has no pixel statistic: its
+        // group says where it is worst ("where": time, pixel, previous_time).
+        if (found && (where.is_null() || where["time"].is_null()))
+          if (const nlohmann::json* w = json_at(mr, th.metric.substr(0, th.metric.find('.')) + ".where"); w && w->is_object())
+            where = *w;
         if (!found) why = "\"" + th.metric + "\" is not in this run's results for " + method + " (a channel the candidate lacks?)";
       }
       if (!why.empty()) {

@@ -183,8 +183,10 @@ struct Sequence {
   ChannelImage prev_cov;  // the previous frame's coverage-exact render
   ChannelImage prev_ref;  // and its reference (frames are not kept)
   bool has_prev = false;
+  double prev_t = 0;
   double pop = 0;
   nlohmann::json pop_where = nullptr;
+  ChannelImage pop_before, pop_after;  // the worst pair's two coverage-exact renders
   std::deque<Plane<vec3f>> past_radiance;  // the method's last frames, newest last (temporal FLIP)
   std::optional<FlipSide> prev_side;       // the LDR-FLIP side of the frame before, where it was measured
   std::map<int, std::pair<double, int>> temporal;  // gap n -> (sum of per-pair differences, pairs)

@@ -595,6 +595,8 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     for (const MetricGroup* g : groups)
       if (g->sequence) g->sequence(runs[mi].seq, runs[mi].results);
     runs[mi].results["render_seconds"] = runs[mi].render_seconds;
+    if (runs[mi].seq.pop > 0 && runs[mi].seq.pop_before.width > 0)
+      out.popping_pairs[opt.methods[mi]->name] = {std::move(runs[mi].seq.pop_before), std::move(runs[mi].seq.pop_after)};
     per_method[opt.methods[mi]->name] = std::move(runs[mi].results);
   }
   out.results["results"] = per_method;

@@ -213,6 +213,9 @@ struct ValidateOutput {
   nlohmann::json results;
   ChannelImage reference;  // first frame
   std::map<std::string, MethodImages> images;
+  // Per method with a popping score: the worst pair's two coverage-exact
+  // renders (earlier frame first), for the pictures of a popping failure.
+  std::map<std::string, std::pair<ChannelImage, ChannelImage>> popping_pairs;
 };
 
 ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt);

@@ -13,7 +13,8 @@ shared-scale tick swaps every method's own |alpha error| picture for its
 shared-scale one, no text of a plot overprints another, and each frame's
 point sits on the tick that names its time; on the pareto page every
 point names its configuration and fps on hover and has a min-max
-whisker, and a click on a legend item hides its series. A copy of the validate report
+whisker, and a click on a legend item hides its series; a failed popping
+gate shows crops of both frames of its worst pair. A copy of the validate report
 with one image deleted, two overprinting labels and the tick wrapped out
 of its CSS rule's reach must be caught (negative controls).
 A screenshot of each page is left in OUT_DIR as the test's artifact.
@@ -51,6 +52,7 @@ window.addEventListener('load', async () => {
     mirrored_f: document.querySelectorAll('.mirror').length,
     stage_colours: Object.fromEntries([...document.querySelectorAll('rect[data-stage]')].map(r => [r.dataset.stage, r.getAttribute('fill')])),
     warnings: !!document.getElementById('warnings'),
+    pop_pairs: document.querySelectorAll('figure.pop-pair .zoom').length,
   };
   // The per-method |alpha error| scales: own pictures shown, shared ones a click away.
   const shown = sel => [...document.querySelectorAll(sel)].filter(e => e.offsetParent !== null).length;
@@ -157,6 +159,10 @@ runs = {
 # order): the page says there are no gates, and each stage keeps its colour.
 runs["nogates"] = ["validate", scene, "--size", "32x32", "--methods", "spherical,planar", "--metrics", "pixel,budget,flip",
                    "--out", os.path.join(OUT, "nogates")]
+# A popping failure: its crops are of the worst frame pair.
+runs["popping"] = ["validate", os.path.join(SRC, "scenes/flythrough/flythrough.gltf"), "--size", "32x32", "--frames", "1:1.1:0.05",
+                   "--methods", "planar", "--metrics", "pixel,popping", "--gate", "planar:popping.score<=1e-9",
+                   "--out", os.path.join(OUT, "popping")]
 for args in runs.values():
     sbv(*args)
 sbv("pareto", scene, "--size", "32x32", "--methods", "planar,spherical", "--scales", "1,2", "--repeats", "1",
@@ -193,6 +199,10 @@ if n and v:
            f"budget stage colours differ between reports: {n['stage_colours']} vs {v['stage_colours']}")
 for name, r in (("validate", v), ("nogates", n)):
     expect(r is None or not r["overlaps"], f"{name}: text overprints in a plot: {r and r['overlaps'][:5]}")
+pp = dom_check(os.path.join(OUT, "popping", "report.html"))
+if pp:
+    expect(pp["pop_pairs"] == 2 and pp["broken_crops"] == 0 and pp["verdict"].startswith("FAIL"),
+           f"popping: crops of the frame pair {pp['pop_pairs']}, broken {pp['broken_crops']}, verdict {pp['verdict']!r}")
 e = dom_check(os.path.join(alone, "report.html"))
 if e:
     expect(e["images"] >= 5 and not e["broken"] and e["external"] == 0, f"embedded: {e['images']} images, broken {e['broken']}, external {e['external']}")

@@ -71,6 +71,21 @@ class Merge final : public Command {
       if (ec)
         throw sbv::Error({out + "/" + name, ""}, "cannot copy from " + e.path().string() + ": " + ec.message(), sbv::ErrorKind::output);
     }
+    // A method's worst popping pair may be another shard's: its pictures too.
+    for (auto it = merged["results"].begin(); it != merged["results"].end(); ++it) {
+      const nlohmann::json* pop = it.value().contains("popping") ? &it.value()["popping"] : nullptr;
+      if (!pop || !pop->contains("pictures")) continue;
+      for (const sbv::ShardFile& s : shards) {
+        const nlohmann::json& sp = s.j["results"][it.key()].value("popping", nlohmann::json());
+        if (sp != *pop || &s == &first) continue;
+        for (const char* k : {"before", "after"}) {
+          const std::string rel = (*pop)["pictures"][k].get<std::string>();
+          fs::copy_file(fs::path(s.path).parent_path() / rel, fs::path(out) / rel, fs::copy_options::overwrite_existing, ec);
+          if (ec) throw sbv::Error({out + "/" + rel, ""}, "cannot copy from " + s.path + "'s folder: " + ec.message(), sbv::ErrorKind::output);
+        }
+        break;
+      }
+    }
     std::vector<sbv::SplatMethod> methods;
     for (const auto& name : merged["options"]["methods"])
       if (const sbv::SplatMethod sm = sbv::find_splat_method(name.get<std::string>())) methods.push_back(sm);

@@ -112,6 +112,12 @@ class Validate final : public Command {
     const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
     if (write_error) std::rethrow_exception(write_error);
     nlohmann::json results = vr.results;
+    // The worst popping pair of each method: its alpha in both frames.
+    for (const auto& [name, pair] : vr.popping_pairs) {
+      write_alpha_preview(out + "/" + name + "/popping_before.png", pair.first);
+      write_alpha_preview(out + "/" + name + "/popping_after.png", pair.second);
+      results["results"][name]["popping"]["pictures"] = {{"before", name + "/popping_before.png"}, {"after", name + "/popping_after.png"}};
+    }
     for (const std::string& r : cache.rejected)
       std::fprintf(stderr, "sbv: warning: --reference-cache: %s; rendered again and replaced\n", sbv::printable(r).c_str());
     results["heatmaps"] = write_heat_legends(out, scales, flip);

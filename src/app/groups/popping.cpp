@@ -12,16 +12,21 @@ void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json&) {
     const Worst p = popping_score(seq.prev_cov, cov, seq.prev_ref, m.frame.ref);
     if (seq.pop_where.is_null() || p.score > seq.pop) {
       seq.pop = p.score;
-      seq.pop_where = {{"time", m.frame.t}, {"pixel", {p.at.x, p.at.y}}};
+      seq.pop_where = {{"time", m.frame.t}, {"previous_time", seq.prev_t}, {"pixel", {p.at.x, p.at.y}}};
+      // The pair's pictures (validate writes them beside the method's).
+      seq.pop_before = seq.prev_cov;
+      seq.pop_after = cov;
     }
   }
   seq.prev_cov = m.take_coverage_render();
   seq.prev_ref = m.frame.ref;
+  seq.prev_t = m.frame.t;
   seq.has_prev = true;
 }
 
 void popping_sequence(const Sequence& seq, nlohmann::json& mj) { mj["popping"] = {{"score", seq.pop}, {"where", seq.pop_where}}; }
-// The first strictly worse pair wins, as in one run over the frames.
+// The first strictly worse pair wins, as in one run over the frames (its
+// pictures: `sbv merge` copies them from the shard that holds it).
 void popping_merge(const std::vector<const nlohmann::json*>& shards, nlohmann::json& merged) {
   nlohmann::json pop = nullptr;
   for (const nlohmann::json* sr : shards)
@@ -36,7 +41,7 @@ void popping_merge(const std::vector<const nlohmann::json*>& shards, nlohmann::j
 // Its part of results.schema.json (report/schemas/): the schema of a
 // frame's "popping" and of a method's (nullptr: none there).
 constexpr const char* kFrameSchema = nullptr;
-constexpr const char* kMethodSchema = R"json({"type": "object", "required": ["score", "where"], "additionalProperties": false, "properties": {"score": {"type": "number", "minimum": 0}, "where": {"oneOf": [{"type": "null"}, {"type": "object", "required": ["time", "pixel"]}]}}})json";
+constexpr const char* kMethodSchema = R"json({"type": "object", "required": ["score", "where"], "additionalProperties": false, "properties": {"score": {"type": "number", "minimum": 0}, "where": {"oneOf": [{"type": "null"}, {"type": "object", "required": ["time", "pixel"], "properties": {"time": {"type": "number"}, "previous_time": {"type": "number"}, "pixel": {"type": "array"}}}]}, "pictures": {"type": "object", "required": ["before", "after"], "properties": {"before": {"type": "string"}, "after": {"type": "string"}}}}})json";
 
 const MetricGroup& popping_group() {
   static const MetricGroup row = {"popping",
