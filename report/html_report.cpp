@@ -76,6 +76,9 @@ void Page::header() {
     h += "<p id=\"command\">Command: <code>" + esc(r["command_line"].get<std::string>()) + "</code></p>\n";
   if (const nlohmann::json* b = json_at(r, "provenance.build"); b && b->is_string())
     h += "<p id=\"build\">sbv " + esc(b->get<std::string>()) + "</p>\n";
+  if (const nlohmann::json* run = json_at(r, "run"); run && run->is_object())
+    h += "<p id=\"run\">Run " + esc(run->value("date", "")) + " on " + esc(run->value("host", "")) + " (" + esc(run->value("cpu", "")) + ", " +
+         num(run->value("threads", nlohmann::json())) + " threads) in " + svg::fmt("%.1f", run->value("wall_seconds", 0.0)) + " s</p>\n";
   h += "<p>Scene <code>" + esc(r.value("scene", "")) + "</code>, camera <code>" +
        esc(r.value("camera", "")) + "</code>, " + num(r["size"][0]) + "&times;" + num(r["size"][1]) + " pixels, " +
        std::to_string(r["times"].size()) + " frame(s), reference density model <code>" + esc(r.value("density", "")) +

@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
+#include <fstream>
 #include <filesystem>
 #include <iostream>
 
@@ -20,6 +22,9 @@
 #include <sbv/util/run_limits.h>
 #include <sbv/util/table.h>
 #include <sbv/util/version.h>
+
+#include <tbb/task_arena.h>
+#include <unistd.h>
 
 namespace sbv::cli {
 
@@ -274,6 +279,26 @@ ThresholdsFile with_gates(ThresholdsFile t, const std::vector<std::string>& gate
   return t;
 }
 
+namespace {
+// When, where and how long: the page's header, never compared between runs
+// (results.json's "run"; the outputs test drops it, as it drops *seconds).
+nlohmann::json run_record(const Context& ctx) {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char date[32];
+  std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  char host[256] = "";
+  if (gethostname(host, sizeof host - 1) != 0) host[0] = 0;
+  std::string cpu;
+  std::ifstream info("/proc/cpuinfo");
+  for (std::string line; cpu.empty() && std::getline(info, line);)
+    if (line.rfind("model name", 0) == 0 && line.find(':') != std::string::npos) cpu = line.substr(line.find(':') + 2);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ctx.start).count();
+  return {{"date", date}, {"host", host}, {"cpu", cpu}, {"threads", tbb::this_task_arena::max_concurrency()}, {"wall_seconds", seconds}};
+}
+}  // namespace
+
 Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsFile& thresholds, const std::string& out,
                    const std::string& shown, const ReportArgs& report) {
   const std::string& junit = report.junit;
@@ -282,6 +307,7 @@ Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsF
   std::FILE* text = json ? stderr : stdout;
   results["sbv_version"] = sbv_version();
   results["command_line"] = ctx.command_line;
+  results["run"] = run_record(ctx);
   const GateSummary sum = add_verdict(results, thresholds);
   const std::vector<std::string> diffs = results["run_differences"];
   for (const auto& g : results["gates"]) {

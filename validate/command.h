@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 #include <memory>
+#include <chrono>
 #include <string>
 #include <utility>
 #include <vector>
@@ -24,6 +25,7 @@ struct Context {
   LoadLimits load_limits;     // --allow-outside-uris
   ProgressStyle progress = ProgressStyle::lines;
   double max_memory_gib = 0.0;  // --max-memory; 0: 80 % of physical memory
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();  // the run time in results.json's "run"
 };
 
 // How a run ended; main maps it to the exit code (0, 1, 2).

@@ -174,7 +174,7 @@ nlohmann::json merge_reference(const std::vector<ShardFile>& shards, const std::
                                std::set<std::string>* metrics_out) {
   const ShardFile& s0 = shards.front();
   nlohmann::json m = s0.j;
-  for (const char* k : {"gates", "gate_summary", "pass", "run_differences", "command_line", "shard"}) m.erase(k);
+  for (const char* k : {"gates", "gate_summary", "pass", "run_differences", "command_line", "run", "shard"}) m.erase(k);
   nlohmann::json times = nlohmann::json::array(), ref_frames = nlohmann::json::array();
   double ref_seconds = 0, alpha_max = 0;
   bool alpha_known = true;  // shards before reference.alpha_max have none

@@ -46,6 +46,8 @@ window.addEventListener('load', async () => {
     h1: (document.querySelector('h1') || {}).textContent || '',
     verdict: (document.getElementById('verdict') || {}).textContent || '',
     command: !!document.getElementById('command'),
+    build: (document.getElementById('build') || {}).textContent || '',
+    run: (document.getElementById('run') || {}).textContent || '',
     no_gates: !!document.getElementById('no-gates'),
     // U+A7FB (the reversed F of FLIP) lacks a glyph in the fonts here.
     reversed_f: document.body.innerText.includes('\uA7FB'),
@@ -183,6 +185,8 @@ if v:
     expect(len(s) == 3 and s == sorted(s) and s[0] == 0, f"validate: gate rows not failures first: {s}")
     expect(v["h1"] == "sbv validation report" and v["verdict"].startswith("FAIL") and v["command"],
            f"validate: header {v['h1']!r}, verdict {v['verdict']!r}, command line shown: {v['command']}")
+    expect(re.match(r"sbv \d+\.\d+\.\d+\+g[0-9a-f]+", v["build"]) and re.match(r"Run 20\d\d-\d\d-\d\dT.* threads\) in \d+\.\d s", v["run"]),
+           f"validate: header's version {v['build']!r} and run {v['run']!r}")
     expect(not v["reversed_f"] and v["mirrored_f"] >= 2, f"validate: U+A7FB in the text {v['reversed_f']}, mirrored F {v['mirrored_f']}")
     sc = v["scales"]
     expect(sc["own"] >= 1 and sc["shared"] == 0 and sc.get("own_ticked") == 0 and sc.get("shared_ticked") == sc["own"],

@@ -22,7 +22,7 @@ namespace {
 
 // What two runs of one command on one build may differ in.
 bool volatile_key(const std::string& k) {
-  return k == "command_line" || k == "build" || (k.size() >= 7 && k.compare(k.size() - 7, 7, "seconds") == 0);
+  return k == "command_line" || k == "build" || k == "run" || (k.size() >= 7 && k.compare(k.size() - 7, 7, "seconds") == 0);
 }
 
 // The candidate `check` reads here is an EXR this build wrote, whose bytes

@@ -6,7 +6,7 @@ counters and shard bookkeeping are not compared; every other value is, exactly
 import json
 import sys
 
-VOLATILE = {"seconds", "render_seconds", "metric_seconds", "command_line", "cache", "shard"}
+VOLATILE = {"seconds", "render_seconds", "metric_seconds", "command_line", "run", "cache", "shard"}
 
 
 def first_difference(a, b, path="") -> str | None:
