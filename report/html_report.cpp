@@ -47,14 +47,91 @@ const char* const kStyle =
     ".fail{background:#fdd}.warn{background:#ffe9c2}.pass{background:#dfd}.bar{background:#7a5cc7;height:10px;display:inline-block}"
     "figure{display:inline-block;margin:0 1em 1em 0;vertical-align:top}figcaption{font-size:12px;color:#555;max-width:340px}"
     "img.px{image-rendering:pixelated}"
-    // Render and reference: the reference shows while the pointer is over the render, or after a click.
-    ".swap{display:inline-block;cursor:pointer}.swap input{display:none}.swap .ref{display:none}"
-    ".swap:hover .ref,.swap input:checked~.ref{display:inline}.swap:hover .main,.swap input:checked~.main{display:none}"
+    // The viewer: the reference swiped over the render from the left, a
+    // magnifier that follows the pointer, the values under it.
+    ".stack{position:relative;display:inline-block;line-height:0}.stack .ref{position:absolute;left:0;top:0;clip-path:inset(0 100% 0 0)}"
+    ".swipe input{display:block;width:100%;margin:4px 0}.probe{font:12px ui-monospace,monospace;min-height:1.4em;margin:0 0 1em}"
+    "#lens{position:fixed;pointer-events:none;display:none;border:1px solid #333;background:#fff;z-index:10}"
     ".zoom{position:relative;display:inline-block;width:128px;height:128px;border:1px solid #888;background-repeat:no-repeat;"
     "image-rendering:pixelated}.zoom b{position:absolute;left:60px;top:60px;width:8px;height:8px;outline:2px solid #0f0}"
     ".legend{display:inline-block;font-size:11px}.legend .ticks{display:flex;justify-content:space-between;width:256px}"
     // Each method's |alpha error| on its own scale; the shared one on a tick.
     ".pics .shared{display:none}#shared-scale:checked~.pics .shared{display:inline}#shared-scale:checked~.pics .own{display:none}";
+
+// The image viewer (offline, no server): each method's row gets the
+// reference beside its render and error; the pointer on any of them shows
+// a magnifier of the same pixel in each and, where values.js was written,
+// the alpha of the reference and the method there (float32, exact).
+const char* const kViewerScript = R"js(<script>(() => {
+const V = window.sbvValues, ref = document.getElementById('reference-img');
+const f32 = b => { const s = atob(b), u = new Uint8Array(s.length); for (let i = 0; i < s.length; ++i) u[i] = s.charCodeAt(i); return new Float32Array(u.buffer); };
+const vals = V ? {ref: f32(V.reference), m: Object.fromEntries(Object.entries(V.methods).map(([k, v]) => [k, f32(v)]))} : null;
+// Exposure: the renders and the reference redrawn from linear radiance
+// times 2^stops, sRGB-encoded as the PNGs are (which exposure 0 restores).
+const exposure = document.getElementById('exposure');
+if (exposure && V && V.radiance) {
+  const rad = {ref: f32(V.radiance.reference), m: Object.fromEntries(Object.entries(V.radiance.methods).map(([k, v]) => [k, f32(v)]))};
+  const srgb = c => c <= 0.0031308 ? 12.92 * c : 1.055 * Math.pow(c, 1 / 2.4) - 0.055;
+  const url = (L, k) => {
+    const c = document.createElement('canvas'); c.width = V.width; c.height = V.height;
+    const g = c.getContext('2d'), d = g.createImageData(V.width, V.height), s = Math.pow(2, k);
+    for (let p = 0; p < V.width * V.height; ++p) {
+      for (let i = 0; i < 3; ++i) d.data[4 * p + i] = Math.round(255 * Math.min(1, Math.max(0, srgb(Math.max(0, L[3 * p + i] * s) || 0))));
+      d.data[4 * p + 3] = 255;
+    }
+    g.putImageData(d, 0, 0);
+    return c.toDataURL();
+  };
+  const targets = () => [...document.querySelectorAll('#reference-img, .ref-copy, .stack .ref')].map(i => [i, rad.ref])
+    .concat([...document.querySelectorAll('.viewer')].map(v => [v.querySelector('.stack .main'), rad.m[v.dataset.method]]));
+  exposure.disabled = false;
+  exposure.addEventListener('input', () => {
+    const k = +exposure.value, shown = document.getElementById('exposure-value');
+    if (shown) shown.textContent = (k > 0 ? '+' : '') + k;
+    const cache = {};
+    for (const [img, L] of targets()) {
+      if (!img || !L) continue;
+      if (!img.dataset.png) img.dataset.png = img.src;
+      if (k === 0) { img.src = img.dataset.png; continue; }
+      const key = L === rad.ref ? 'ref' : img.closest('.viewer').dataset.method;
+      img.src = cache[key] || (cache[key] = url(L, k));
+    }
+  });
+}
+const lens = document.createElement('canvas');
+lens.id = 'lens'; lens.width = 3 * 124 - 4; lens.height = 120; document.body.appendChild(lens);
+for (const v of document.querySelectorAll('.viewer')) {
+  const m = v.dataset.method;
+  if (ref) {
+    const f = document.createElement('figure'), c = ref.cloneNode(), cap = document.createElement('figcaption');
+    c.removeAttribute('id'); c.classList.add('ref-copy'); cap.textContent = 'exact reference';
+    f.append(c, cap); v.insertBefore(f, v.querySelector('figure'));
+  }
+  const slider = v.querySelector('.swipe-pos'), top = v.querySelector('.stack .ref');
+  if (slider && top) slider.addEventListener('input', () => { top.style.clipPath = `inset(0 ${100 - slider.value}% 0 0)`; });
+  const probe = v.querySelector('.probe');
+  v.addEventListener('mousemove', e => {
+    const img = e.target;
+    if (img.tagName !== 'IMG') return;
+    const r = img.getBoundingClientRect(), W = img.naturalWidth, H = img.naturalHeight;
+    const x = Math.max(0, Math.min(W - 1, Math.floor((e.clientX - r.left) / r.width * W)));
+    const y = Math.max(0, Math.min(H - 1, Math.floor((e.clientY - r.top) / r.height * H)));
+    const panels = [...v.querySelectorAll('img')].filter(i => i.offsetParent !== null && !i.classList.contains('ref')).slice(0, 3);
+    const g = lens.getContext('2d');
+    g.imageSmoothingEnabled = false; g.fillStyle = '#fff'; g.fillRect(0, 0, lens.width, lens.height);
+    panels.forEach((p, k) => { g.drawImage(p, x - 7, y - 7, 15, 15, k * 124, 0, 120, 120); g.strokeStyle = '#0f0'; g.strokeRect(k * 124 + 56, 56, 8, 8); });
+    lens.style.left = (e.clientX + 16) + 'px'; lens.style.top = (e.clientY + 16) + 'px'; lens.style.display = 'block';
+    let t = `pixel (${x}, ${y})`;
+    if (vals && vals.m[m] && V.width === W && V.height === H) {
+      const i = y * W + x, a = vals.ref[i], b = vals.m[m][i];
+      t += `: alpha reference ${a.toPrecision(7)}, ${m} ${b.toPrecision(7)}, difference ${(b - a).toExponential(3)}`;
+    } else t += ': values not in this report (too large an image); read error.exr';
+    probe.textContent = t; probe.dataset.x = x; probe.dataset.y = y;
+  });
+  v.addEventListener('mouseleave', () => { lens.style.display = 'none'; });
+}
+})();</script>
+)js";
 
 // Gate rows by status: failed first, then warned, held, skipped.
 int status_rank(const nlohmann::json& g) {
@@ -316,16 +393,20 @@ void Page::pictures() {
   }
   if (toggle)
     // A sibling of .pics, which the CSS rule #shared-scale:checked~.pics needs.
-    h += "<input type=\"checkbox\" id=\"shared-scale\"><label for=\"shared-scale\"> Every method's |&alpha; error| on the shared "
+    h += "<br><input type=\"checkbox\" id=\"shared-scale\"><label for=\"shared-scale\"> Every method's |&alpha; error| on the shared "
          "scale (the legend's). Unticked, each method has its own scale, 4 decades below its largest error.</label>\n";
-  h += "<div class=\"pics\"><div><figure><img class=\"px\" src=\"" + img("reference.png") + "\"" + sized() +
+  h += "<p><label for=\"exposure\">Exposure of the renders and the reference: </label><input type=\"range\" id=\"exposure\" min=\"-8\" "
+       "max=\"8\" step=\"0.5\" value=\"0\" disabled> <span id=\"exposure-value\">0</span> stops (from linear radiance in values.js; "
+       "disabled where the images were too large for it)</p>\n";
+  h += "<div class=\"pics\"><div><figure><img class=\"px\" id=\"reference-img\" src=\"" + img("reference.png") + "\"" + sized() +
        " alt=\"reference\"><figcaption>exact reference</figcaption></figure></div>\n";
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
     const std::string m = esc(it.key());
-    h += "<div><h3>" + m + "</h3><figure><label class=\"swap\"><input type=\"checkbox\"><img class=\"px main\" src=\"" +
+    h += "<div class=\"viewer\" data-method=\"" + m + "\"><h3>" + m + "</h3><figure class=\"swipe\"><div class=\"stack\"><img class=\"px main\" src=\"" +
          img(it.key() + "/render.png") + "\"" + sized() + " alt=\"" + m + " render\"><img class=\"px ref\" src=\"" + img("reference.png") +
-         "\"" + sized() + " alt=\"reference\"></label><figcaption>" + m +
-         " render (the reference while the pointer is on it, or after a click)</figcaption></figure><figure>";
+         "\"" + sized() + " alt=\"reference over the render\"></div><input type=\"range\" class=\"swipe-pos\" min=\"0\" max=\"100\" value=\"0\" "
+         "aria-label=\"" + m + ": how much of the reference to show over the render\"><figcaption>" + m +
+         " render; drag the slider to lay the reference over it from the left</figcaption></figure><figure>";
     if (differs(it.key()))
       h += "<img class=\"px own\" src=\"" + img(it.key() + "/alpha_error.png") + "\"" + sized() + " alt=\"" + m +
            " alpha error, own scale\"><img class=\"px shared\" src=\"" + img(it.key() + "/alpha_error_shared.png") + "\"" + sized() + " alt=\"" +
@@ -338,9 +419,9 @@ void Page::pictures() {
     if (json_get(it.value()["frames"][0], "flip.hdr.mean").is_number() && heat.contains("flip"))
       h += "<figure><img class=\"px\" src=\"" + img(it.key() + "/flip.png") + "\"" + sized() + " alt=\"" + m +
            " HDR-FLIP\"><figcaption>HDR-" + std::string(html::kFlip) + "</figcaption></figure>";
-    h += "</div>\n";
+    h += "<p class=\"probe\">Point at a picture: a magnifier (15&times;15 pixels, 8&times;) of each, and the pixel's &alpha;.</p></div>\n";
   }
-  h += "</div>\n";
+  h += "</div>\n<script src=\"" + img("values.js") + "\"></script>\n" + kViewerScript;
 }
 
 }  // namespace

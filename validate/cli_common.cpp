@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <filesystem>
@@ -138,6 +139,32 @@ void write_preview(const std::string& path, const ChannelImage& img) {
       for (int c = 0; c < 3; ++c) o[c] = ch[c] >= 0 ? img.at(x, y, ch[c]) : 0.0f;
     }
   write_png_srgb(path, img.width, img.height, rgb);
+}
+
+void write_viewer_values(const std::string& out, const ChannelImage& reference, const std::map<std::string, const ChannelImage*>& renders) {
+  const size_t n = size_t(reference.width) * size_t(reference.height), images = renders.size() + 1;
+  if (n * images > kViewerValuesMax) return;
+  // Channels of every image, float32 little-endian, base64; NaN where absent.
+  auto channels = [&](const ChannelImage& img, std::initializer_list<const char*> names) {
+    std::vector<int> cs;
+    for (const char* c : names) cs.push_back(img.width == reference.width && img.height == reference.height ? img.channel(c) : -1);
+    std::string bytes(n * cs.size() * sizeof(float), '\0');
+    for (size_t p = 0; p < n; ++p)
+      for (size_t k = 0; k < cs.size(); ++k) {
+        const float v = cs[k] >= 0 ? img.data[p * img.names.size() + size_t(cs[k])] : NAN;
+        std::memcpy(&bytes[(p * cs.size() + k) * sizeof(float)], &v, sizeof v);
+      }
+    return html::base64(bytes);
+  };
+  nlohmann::json j = {{"width", reference.width}, {"height", reference.height}, {"reference", channels(reference, {"A"})},
+                      {"methods", nlohmann::json::object()}};
+  for (const auto& [name, img] : renders) j["methods"][name] = channels(*img, {"A"});
+  // Linear radiance (R G B interleaved) for the exposure control, where it fits too.
+  if (n * images * 4 <= kViewerValuesMax && reference.channel("R") >= 0) {
+    j["radiance"] = {{"reference", channels(reference, {"R", "G", "B"})}, {"methods", nlohmann::json::object()}};
+    for (const auto& [name, img] : renders) j["radiance"]["methods"][name] = channels(*img, {"R", "G", "B"});
+  }
+  write_file_atomic(out + "/values.js", "window.sbvValues = " + j.dump() + ";\n");
 }
 
 void write_alpha_preview(const std::string& path, const ChannelImage& img) {
@@ -329,7 +356,12 @@ Outcome finish_run(const Context& ctx, nlohmann::json results, const ThresholdsF
     for (const auto& w : results["warnings"]) std::fprintf(text, "WARN  %s\n", w.get<std::string>().c_str());
   // --embed: every image inlined as a data: URI, one file to mail or attach.
   ImageSource src;
-  if (embed) src = [&out](const std::string& rel) { return "data:image/png;base64," + html::base64(read_file(out + "/" + rel)); };
+  if (embed)
+    src = [&out](const std::string& rel) {
+      const bool js = rel.size() > 3 && rel.compare(rel.size() - 3, 3, ".js") == 0;
+      if (js && !std::filesystem::exists(out + "/" + rel)) return std::string("data:text/javascript,");  // values.js left out: too large
+      return std::string(js ? "data:text/javascript;base64," : "data:image/png;base64,") + html::base64(read_file(out + "/" + rel));
+    };
   write_file_atomic(out + "/report.html", html_report(results, src, report_sections()));
   if (!junit.empty()) write_file_atomic(junit, junit_xml(results));
   if (!report.summary.empty()) write_file_atomic(report.summary, gates_markdown(results));

@@ -89,6 +89,14 @@ std::string depth_help();
 std::function<void(double)> percent_progress(ProgressPrinter* printer);
 // Writes img's R G B as an sRGB PNG; without them, its opacity in grey.
 void write_preview(const std::string& path, const ChannelImage& img);
+// values.js beside report.html: the first frame's alpha of the reference
+// and of each render, float32 little-endian in base64, which the report's
+// image viewer reads to show the values under the pointer, and their
+// linear radiance for its exposure control. Alpha is left out above
+// kViewerValuesMax floats in all, radiance above it with alpha (the viewer
+// then says so).
+constexpr size_t kViewerValuesMax = size_t(1) << 21;  // 8 MiB of float32
+void write_viewer_values(const std::string& out, const ChannelImage& reference, const std::map<std::string, const ChannelImage*>& renders);
 // Its alpha alone, grey (black 0, white 1, sRGB-encoded).
 void write_alpha_preview(const std::string& path, const ChannelImage& img);
 // Provenance of an image sbv writes: the view's matrices, scene, camera,

@@ -14,7 +14,11 @@ shared-scale one, no text of a plot overprints another, and each frame's
 point sits on the tick that names its time; on the pareto page every
 point names its configuration and fps on hover and has a min-max
 whisker, and a click on a legend item hides its series; a failed popping
-gate shows crops of both frames of its worst pair. A copy of the validate report
+gate shows crops of both frames of its worst pair; the image viewer,
+pointed at each method's worst alpha pixel (results.json), shows the
+magnifier and a difference equal to pixel.alpha.max, and its slider lays
+the reference over the render (also in the --embed page, moved away,
+where exposure +2 stops must brighten the render and 0 restore it). A copy of the validate report
 with one image deleted, two overprinting labels and the tick wrapped out
 of its CSS rule's reach must be caught (negative controls).
 A screenshot of each page is left in OUT_DIR as the test's artifact.
@@ -100,6 +104,42 @@ window.addEventListener('load', async () => {
     item.dispatchEvent(new MouseEvent('click', {bubbles: true}));
     out.toggle.push(vis());
   }
+  // The viewer: the pointer at a method's worst alpha pixel shows the magnifier
+  // and a difference equal to results.json's pixel.alpha.max; the slider lays
+  // the reference over the render.
+  out.viewer = [];
+  for (const v of document.querySelectorAll('.viewer')) {
+    const m = v.dataset.method, px = (window.sbvProbeAt || {})[m], img = v.querySelector('.stack .main');
+    if (!px || !img) continue;
+    const r = img.getBoundingClientRect();
+    img.dispatchEvent(new MouseEvent('mousemove', {bubbles: true, clientX: r.left + (px[0] + 0.5) * r.width / img.naturalWidth,
+                                                   clientY: r.top + (px[1] + 0.5) * r.height / img.naturalHeight}));
+    const slider = v.querySelector('.swipe-pos'), top = v.querySelector('.stack .ref');
+    slider.value = 100;
+    slider.dispatchEvent(new Event('input'));
+    out.viewer.push({method: m, text: v.querySelector('.probe').textContent, lens: getComputedStyle(document.getElementById('lens')).display,
+                     refs: v.querySelectorAll('img.ref-copy').length, swiped: top.style.clipPath});
+  }
+  // Exposure +2 stops brightens the first render (read back where the page's images are data: URIs).
+  const ex = document.getElementById('exposure'), first = document.querySelector('.viewer .stack .main');
+  out.exposure = {enabled: !!ex && !ex.disabled};
+  if (ex && !ex.disabled && first) {
+    const mean = async img => {
+      // Waits on the load event (virtual time waits for it; decode() it does not).
+      if (!(img.complete && img.naturalWidth)) await new Promise(r => { img.addEventListener('load', r, {once: true}); img.addEventListener('error', r, {once: true}); });
+      const c = document.createElement('canvas'); c.width = img.naturalWidth; c.height = img.naturalHeight;
+      const g = c.getContext('2d'); g.drawImage(img, 0, 0);
+      try { const d = g.getImageData(0, 0, c.width, c.height).data; let s = 0; for (let i = 0; i < d.length; i += 4) s += d[i] + d[i + 1] + d[i + 2]; return s / (d.length / 4); }
+      catch (err) { return null; }  // a file:// image: unreadable, as browsers keep it
+    };
+    try {
+      const before = await mean(first);
+      ex.value = 2; ex.dispatchEvent(new Event('input'));
+      const after = await mean(first);
+      ex.value = 0; ex.dispatchEvent(new Event('input'));
+      out.exposure.means = [before, after, await mean(first)];
+    } catch (err) { out.exposure.error = String(err); }
+  }
   const pre = document.createElement('pre');
   pre.id = 'sbv-dom-check';
   pre.textContent = JSON.stringify(out);
@@ -118,13 +158,14 @@ def sbv(*args):
         sys.exit(f"sbv {' '.join(args)}: exit {r.returncode}\n{r.stderr}")
 
 
-def dom_check(page):
-    """The probe's findings on `page` (a report.html), and its screenshot."""
+def dom_check(page, probe_at=None):
+    """The probe's findings on `page` (a report.html), and its screenshot;
+    probe_at: {method: [x, y]}, where the viewer is pointed at."""
     probe = os.path.join(os.path.dirname(page), "report_probe.html")
     with open(page) as f:
         html = f.read()
     with open(probe, "w") as f:
-        f.write(html.replace("</body>", PROBE + "</body>"))
+        f.write(html.replace("</body>", "<script>window.sbvProbeAt = " + json.dumps(probe_at or {}) + ";</script>" + PROBE + "</body>"))
     r = subprocess.run(CHROME + ["--virtual-time-budget=20000", "--dump-dom", "file://" + probe], capture_output=True, text=True, timeout=120)
     m = re.search(r'<pre id="sbv-dom-check">(.*?)</pre>', r.stdout, re.S)
     if not m:
@@ -175,7 +216,24 @@ shutil.rmtree(alone, ignore_errors=True)
 os.makedirs(alone)
 shutil.copy(os.path.join(OUT, "embedded", "report.html"), alone)
 
-v = dom_check(os.path.join(OUT, "validate", "report.html"))
+def worst_alpha(run):
+    """Each method's first-frame worst alpha pixel and error, from results.json."""
+    r = json.load(open(os.path.join(OUT, run, "results.json")))
+    return {m: (f["frames"][0]["pixel"]["alpha"]["max_pixel"], f["frames"][0]["pixel"]["alpha"]["max"]) for m, f in r["results"].items()}
+
+
+def check_viewer(name, found, worst):
+    expect(len(found["viewer"]) == len(worst), f"{name}: the viewer answered for {len(found['viewer'])} of {len(worst)} methods")
+    for w in found["viewer"]:
+        (x, y), err = worst[w["method"]]
+        m = re.search(r"pixel \((\d+), (\d+)\): alpha reference \S+, \S+ \S+, difference (\S+)$", w["text"])
+        ok = m and (int(m.group(1)), int(m.group(2))) == (x, y) and abs(abs(float(m.group(3))) - err) <= 1e-3 * err + 1e-12
+        expect(ok and w["lens"] == "block" and w["refs"] == 1 and w["swiped"] == "inset(0px 0% 0px 0px)",
+               f"{name}: viewer of {w['method']} at its worst pixel ({x}, {y}), |error| {err}: {w}")
+
+
+vw = worst_alpha("validate")
+v = dom_check(os.path.join(OUT, "validate", "report.html"), {m: p for m, (p, e) in vw.items()})
 if v:
     expect(v["images"] >= 10 and not v["broken"], f"validate: {v['images']} images, broken {v['broken']}")
     expect(v["crops"] >= 1 and v["broken_crops"] == 0, f"validate: magnified crops {v['crops']}, broken {v['broken_crops']}")
@@ -194,6 +252,13 @@ if v:
     expect(v["on_tick"] >= 2 and not v["off_tick"], f"validate: frame points on their ticks {v['on_tick']}, off {v['off_tick']}")
     expect(not v["warnings"], "validate: a warning on a scene with visible particles")
     expect("toggle" in v and v["toggle"][1] < v["toggle"][0] == v["toggle"][2], f"validate: legend click hides and shows: {v.get('toggle')}")
+    check_viewer("validate", v, vw)
+    # Control: the same answers against a pixel one to the right must be refused.
+    before = len(failures)
+    check_viewer("control", v, {m: ((x + 1, y), err) for m, ((x, y), err) in vw.items()})
+    caught = len(failures) > before
+    del failures[before:]
+    expect(caught, "negative control: the viewer check accepted answers for the wrong pixel")
 n = dom_check(os.path.join(OUT, "nogates", "report.html"))
 if n and v:
     expect(n["no_gates"] and n["verdict"].startswith("No gates") and not n["gate_status"],
@@ -207,10 +272,15 @@ pp = dom_check(os.path.join(OUT, "popping", "report.html"))
 if pp:
     expect(pp["pop_pairs"] == 2 and pp["broken_crops"] == 0 and pp["verdict"].startswith("FAIL"),
            f"popping: crops of the frame pair {pp['pop_pairs']}, broken {pp['broken_crops']}, verdict {pp['verdict']!r}")
-e = dom_check(os.path.join(alone, "report.html"))
+ew = worst_alpha("embedded")
+e = dom_check(os.path.join(alone, "report.html"), {m: p for m, (p, err) in ew.items()})
 if e:
     expect(e["images"] >= 5 and not e["broken"] and e["external"] == 0, f"embedded: {e['images']} images, broken {e['broken']}, external {e['external']}")
     expect(e["crops"] >= 1 and e["broken_crops"] == 0, f"embedded: crops {e['crops']}, broken {e['broken_crops']}")
+    check_viewer("embedded", e, ew)
+    mb = e["exposure"].get("means")
+    expect(e["exposure"]["enabled"] and mb and None not in mb and mb[1] > 1.2 * mb[0] and abs(mb[2] - mb[0]) < 1e-9,
+           f"embedded: exposure +2 should brighten the render and 0 restore it: {e['exposure']}")
 c = dom_check(os.path.join(OUT, "check", "report.html"))
 if c:
     expect(c["images"] >= 3 and not c["broken"], f"check: {c['images']} images, broken {c['broken']}")

@@ -91,6 +91,7 @@ class Check final : public Command {
     HeatScales scales;
     add_alpha_scale(&scales, "candidate", r.error);
     write_method_images(out + "/candidate", "candidate", r.candidate, r.error, prov, scales, r.flip);
+    write_viewer_values(out, r.reference, {{"candidate", &r.candidate}});
     const auto& px = r.results["results"]["candidate"]["frames"][0]["pixel"];
     std::printf("candidate %s: alpha rmse %.4g max %.4g (non-finite %s)", co.files.front().c_str(), px["alpha"]["rmse"].get<double>(),
                 px["alpha"]["max"].get<double>(), px["alpha"]["nonfinite"].dump().c_str());

@@ -103,6 +103,9 @@ class Validate final : public Command {
           write_preview(out + "/reference.png", p->reference);
           for (const auto& [name, im] : p->images)
             write_method_images(out + "/" + name, name, im.render, im.error, prov, scales, im.flip);
+          std::map<std::string, const sbv::ChannelImage*> renders;
+          for (const auto& [name, im] : p->images) renders[name] = &im.render;
+          write_viewer_values(out, p->reference, renders);
         } catch (...) {
           write_error = std::current_exception();
         }
