@@ -38,6 +38,7 @@ struct Page {
   void gates();
   void summary();
   void plots();
+  void frame_curve(const char* id, const char* path, const std::string& label, bool log);
   void pictures();
 };
 
@@ -311,45 +312,64 @@ void Page::plots() {
     h += "<figure>" + s + "</svg><figcaption>&alpha; RMSE of the first frame, log scale.</figcaption></figure>\n";
   }
   if (r["times"].size() < 2) return;
+  // Sequences: one curve per method and frame of each per-frame measure.
+  h += "<h2>Per frame</h2>\n";
+  struct Curve {
+    const char* id;
+    const char* path;  // in a frame's results
+    const char* label;
+    bool log;
+  };
+  for (const Curve& c : {Curve{"frame-curves", "pixel.alpha.rmse", "alpha RMSE", true},
+                         Curve{"frame-temporal-flip", "flip.temporal.n1", "temporal LDR-FLIP n1 beyond the reference's", false},
+                         Curve{"frame-popping", "popping.pair", "popping: alpha change beyond the reference's, from the frame before", false}})
+    frame_curve(c.id, c.path, c.label, c.log);
+}
+
+// One per-frame measure: a curve per method, each frame a point that names
+// itself on hover, each method's worst frame ringed; a click on a method in
+// the legend hides it. Nothing when no frame has the measure.
+void Page::frame_curve(const char* id, const char* path, const std::string& label, bool log) {
   std::vector<double> ts, vs;
   for (const auto& t : r["times"]) ts.push_back(t.get<double>());
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it)
     for (const auto& f : it.value()["frames"]) {
-      const auto& v = json_get(f, "pixel.alpha.rmse");
+      const auto& v = json_get(f, path);
       if (v.is_number()) vs.push_back(v.get<double>());
     }
+  if (vs.empty()) return;
   svg::Plot plot;
+  plot.H = 300;
   plot.ax = svg::make_axis(ts, false);
-  plot.ay = svg::make_axis(vs, true);
-  std::string s = plot.open("alpha RMSE per frame", "time (s)", "alpha RMSE (log)");
-  s.insert(4, " id=\"frame-curves\" class=\"plot\"");
+  plot.ay = svg::make_axis(vs, log);
+  std::string s = plot.open(label + " per frame", "time (s)", label.substr(0, label.find(':')) + (log ? " (log)" : ""));
+  s.insert(4, std::string(" id=\"") + id + "\" class=\"plot\"");
   double lx = plot.L + 8;
   size_t k = 0;
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it, ++k) {
     std::string d, dots;
     double worst = -1, wx = 0, wy = 0, wt = 0;
     for (const auto& f : it.value()["frames"]) {
-      const auto& v = json_get(f, "pixel.alpha.rmse");
+      const auto& v = json_get(f, path);
       if (!v.is_number() || !plot.ay.drawable(v.get<double>())) continue;
       const double t = f["time"].get<double>(), px = plot.x(t), py = plot.y(v.get<double>());
       d += (d.empty() ? "M" : " L") + svg::fmt("%.1f", px) + " " + svg::fmt("%.1f", py);
-      // Each frame a point that names itself on hover.
-      dots += "<circle data-t=\"" + svg::fmt("%.17g", t) + "\" cx=\"" + svg::fmt("%.1f", px) + "\" cy=\"" + svg::fmt("%.1f", py) + "\" r=\"3\" fill=\"" + svg::palette(k) +
-              "\"><title>" + esc(it.key()) + ", t = " + svg::fmt("%.6g", t) + " s: alpha RMSE " + svg::fmt("%.4g", v.get<double>()) +
-              "</title></circle>";
+      dots += "<circle data-t=\"" + svg::fmt("%.17g", t) + "\" cx=\"" + svg::fmt("%.1f", px) + "\" cy=\"" + svg::fmt("%.1f", py) +
+              "\" r=\"3\" fill=\"" + svg::palette(k) + "\"><title>" + esc(it.key()) + ", t = " + svg::fmt("%.6g", t) + " s: " + esc(path) + " " +
+              svg::fmt("%.4g", v.get<double>()) + "</title></circle>";
       if (v.get<double>() > worst) worst = v.get<double>(), wx = px, wy = py, wt = t;
     }
     s += "<g class=\"series\" data-series=\"" + esc(it.key()) + "\"><path d=\"" + d + "\" fill=\"none\" stroke=\"" + svg::palette(k) +
          "\" stroke-width=\"1.5\"/>" + dots;
-    // The worst frame: a ring.
     if (worst >= 0)
       s += "<circle class=\"worst\" cx=\"" + svg::fmt("%.1f", wx) + "\" cy=\"" + svg::fmt("%.1f", wy) + "\" r=\"7\" fill=\"none\" stroke=\"" +
-           svg::palette(k) + "\" stroke-width=\"1.5\"><title>" + esc(it.key()) + ": worst frame, t = " + svg::fmt("%.6g", wt) +
-           " s</title></circle>";
+           svg::palette(k) + "\" stroke-width=\"1.5\"><title>" + esc(it.key()) + ": worst frame, t = " + svg::fmt("%.6g", wt) + " s</title></circle>";
     s += "</g>\n";
     s += plot.legend(&lx, svg::palette(k), it.key(), it.key());
   }
-  h += "<figure>" + s + "</svg><figcaption>&alpha; RMSE per frame, per method; a ring marks each method's worst frame, a point names itself on hover, a click on a method in the legend hides or shows it.</figcaption></figure>\n";
+  h += "<figure>" + s + "</svg><figcaption>" + esc(label) +
+       " per frame, per method; a ring marks each method's worst frame, a point names itself on hover, a click on a method in the legend "
+       "hides or shows it.</figcaption></figure>\n";
 }
 
 // The first frame's pictures: each method's render (the reference shows

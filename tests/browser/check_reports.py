@@ -237,7 +237,7 @@ v = dom_check(os.path.join(OUT, "validate", "report.html"), {m: p for m, (p, e) 
 if v:
     expect(v["images"] >= 10 and not v["broken"], f"validate: {v['images']} images, broken {v['broken']}")
     expect(v["crops"] >= 1 and v["broken_crops"] == 0, f"validate: magnified crops {v['crops']}, broken {v['broken_crops']}")
-    for plot in ("method-errors", "frame-curves", "budget-bars", "flip-histogram"):
+    for plot in ("method-errors", "frame-curves", "frame-temporal-flip", "frame-popping", "budget-bars", "flip-histogram"):
         expect(plot in v["plots"], f"validate: plot {plot} missing (have {v['plots']})")
     s = v["gate_status"]
     expect(len(s) == 3 and s == sorted(s) and s[0] == 0, f"validate: gate rows not failures first: {s}")
@@ -261,6 +261,7 @@ if v:
     expect(caught, "negative control: the viewer check accepted answers for the wrong pixel")
 n = dom_check(os.path.join(OUT, "nogates", "report.html"))
 if n and v:
+    expect(not any(x.startswith("frame-") for x in n["plots"]), f"nogates: one frame, yet per-frame plots {n['plots']}")
     expect(n["no_gates"] and n["verdict"].startswith("No gates") and not n["gate_status"],
            f"nogates: no-gates note {n['no_gates']}, verdict {n['verdict']!r}, gate rows {n['gate_status']}")
     shared = set(n["stage_colours"]) & set(v["stage_colours"])

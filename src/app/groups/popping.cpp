@@ -6,10 +6,13 @@
 namespace sbv {
 namespace {
 
-void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json&) {
+void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json& fj) {
   const ChannelImage& cov = m.coverage_render();
   if (seq.has_prev && m.frame.owned) {
     const Worst p = popping_score(seq.prev_cov, cov, seq.prev_ref, m.frame.ref);
+    // Per frame: the score of the pair that ends here (the report's curve;
+    // not "score", which gates read as the method's worst pair).
+    fj["popping"] = {{"pair", p.score}, {"pixel", {p.at.x, p.at.y}}};
     if (seq.pop_where.is_null() || p.score > seq.pop) {
       seq.pop = p.score;
       seq.pop_where = {{"time", m.frame.t}, {"previous_time", seq.prev_t}, {"pixel", {p.at.x, p.at.y}}};
@@ -40,7 +43,7 @@ void popping_merge(const std::vector<const nlohmann::json*>& shards, nlohmann::j
 
 // Its part of results.schema.json (report/schemas/): the schema of a
 // frame's "popping" and of a method's (nullptr: none there).
-constexpr const char* kFrameSchema = nullptr;
+constexpr const char* kFrameSchema = R"json({"type": "object", "required": ["pair", "pixel"], "additionalProperties": false, "properties": {"pair": {"type": "number", "minimum": 0}, "pixel": {"type": "array", "items": {"type": "integer"}, "minItems": 2, "maxItems": 2}}})json";
 constexpr const char* kMethodSchema = R"json({"type": "object", "required": ["score", "where"], "additionalProperties": false, "properties": {"score": {"type": "number", "minimum": 0}, "where": {"oneOf": [{"type": "null"}, {"type": "object", "required": ["time", "pixel"], "properties": {"time": {"type": "number"}, "previous_time": {"type": "number"}, "pixel": {"type": "array"}}}]}, "pictures": {"type": "object", "required": ["before", "after"], "properties": {"before": {"type": "string"}, "after": {"type": "string"}}}}})json";
 
 const MetricGroup& popping_group() {
