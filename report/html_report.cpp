@@ -224,8 +224,8 @@ void Page::gates() {
         };
         const std::string at = ", pixel (" + std::to_string(x) + ", " + std::to_string(y) + "), 8&times;";
         if (prev.is_number() && pics && pics->is_object())  // a pop: the pair's two frames
-          zooms += "<figure id=\"" + id + "\" class=\"pop-pair\">" + crop((*pics)["before"].get<std::string>()) + " " +
-                   crop((*pics)["after"].get<std::string>()) + "<figcaption>" + esc(method) + ": " + esc(g.value("metric", "")) +
+          zooms += "<figure id=\"" + id + "\" class=\"pop-pair\">" + crop(method + "/popping_before.png") + " " +
+                   crop(method + "/popping_after.png") + "<figcaption>" + esc(method) + ": " + esc(g.value("metric", "")) +
                    " worst between t = " + num(prev) + " and t = " + num(g["worst"]["time"]) + at +
                    "; &alpha; of each frame (black 0, white 1), rendered with exact coverage as the score measures it</figcaption></figure>\n";
         else

@@ -73,13 +73,20 @@ class Merge final : public Command {
     }
     // A method's worst popping pair may be another shard's: its pictures too.
     for (auto it = merged["results"].begin(); it != merged["results"].end(); ++it) {
-      const nlohmann::json* pop = it.value().contains("popping") ? &it.value()["popping"] : nullptr;
+      nlohmann::json* pop = it.value().contains("popping") ? &it.value()["popping"] : nullptr;
       if (!pop || !pop->contains("pictures")) continue;
+      // The names are sbv's own, whatever a shard file says: no path from
+      // a results file reaches the file system.
+      if (!sbv::find_splat_method(it.key()))
+        throw sbv::Error({first.path, "/results/" + it.key()}, "is not a method of this sbv", sbv::ErrorKind::input);
+      const nlohmann::json canonical = {{"before", it.key() + "/popping_before.png"}, {"after", it.key() + "/popping_after.png"}};
+      (*pop)["pictures"] = canonical;
       for (const sbv::ShardFile& s : shards) {
-        const nlohmann::json& sp = s.j["results"][it.key()].value("popping", nlohmann::json());
+        nlohmann::json sp = s.j["results"][it.key()].value("popping", nlohmann::json());
+        if (sp.is_object() && sp.contains("pictures")) sp["pictures"] = canonical;
         if (sp != *pop || &s == &first) continue;
         for (const char* k : {"before", "after"}) {
-          const std::string rel = (*pop)["pictures"][k].get<std::string>();
+          const std::string rel = canonical[k].get<std::string>();
           fs::copy_file(fs::path(s.path).parent_path() / rel, fs::path(out) / rel, fs::copy_options::overwrite_existing, ec);
           if (ec) throw sbv::Error({out + "/" + rel, ""}, "cannot copy from " + s.path + "'s folder: " + ec.message(), sbv::ErrorKind::output);
         }
