@@ -421,7 +421,7 @@ add_test(NAME api.consumer
 add_test(NAME api.consumer_control
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/consumer_control
           -DCXX=${CMAKE_CXX_COMPILER} -DSANITIZE=${SBV_SANITIZE} -DCONTROL=ON -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer.cmake)
-set_tests_properties(api.consumer_control PROPERTIES PASS_REGULAR_EXPRESSION "consumer.cpp:[0-9]+:[0-9]+: error:[ \n]+[^ ]*glm::vec4")
+set_tests_properties(api.consumer_control PROPERTIES PASS_REGULAR_EXPRESSION "consumer.cpp:[0-9]+:[0-9]+:[ \n]+error:[ \n]+[^ ]*glm::vec4")
 # What libsbv.so exports: sbv's API, nothing of a dependency; the control
 # runs the same check on Embree's library, which must fail it.
 add_test(NAME api.symbols COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/api/check_symbols.py $<TARGET_FILE:sbv_lib>)
@@ -541,13 +541,13 @@ add_test(NAME layering.includes COMMAND ${CMAKE_COMMAND} -DLAYERING=${SBV_LAYERI
   -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.cmake)
 add_test(NAME layering.includes_control COMMAND ${CMAKE_COMMAND} -DLAYERING=${SBV_LAYERING_FILE}
   -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/layering/planted -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.cmake)
-set_tests_properties(layering.includes_control PROPERTIES PASS_REGULAR_EXPRESSION "scene/planted.cpp: #include <sbv/trace/reference.h>")
+set_tests_properties(layering.includes_control PROPERTIES PASS_REGULAR_EXPRESSION "scene/planted.cpp:[ \n]+#include[ \n]+<sbv/trace/reference.h>")
 foreach(kind forbidden allowed)
   add_library(sbv_layering_${kind} OBJECT EXCLUDE_FROM_ALL layering/${kind}.cpp)
   target_link_libraries(sbv_layering_${kind} PRIVATE sbv_scene)
   add_test(NAME layering.build_${kind} COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target sbv_layering_${kind})
 endforeach()
-set_tests_properties(layering.build_forbidden PROPERTIES PASS_REGULAR_EXPRESSION "sbv/trace/reference.h: No such file")
+set_tests_properties(layering.build_forbidden PROPERTIES PASS_REGULAR_EXPRESSION "sbv/trace/reference.h:[ \n]+No[ \n]+such[ \n]+file")
 set_tests_properties(layering.build_allowed layering.build_forbidden PROPERTIES RESOURCE_LOCK build_tree)
 
 # Every citation of docs/design.md names one of its sections, and none
