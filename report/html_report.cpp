@@ -38,7 +38,7 @@ struct Page {
   void gates();
   void summary();
   void plots();
-  void frame_curve(const char* id, const char* path, const std::string& label, bool log);
+  void frame_curve(const char* id, const char* path, const std::string& label, const std::string& axis, bool log);
   void pictures();
 };
 
@@ -318,18 +318,20 @@ void Page::plots() {
     const char* id;
     const char* path;  // in a frame's results
     const char* label;
+    const char* axis;
     bool log;
   };
-  for (const Curve& c : {Curve{"frame-curves", "pixel.alpha.rmse", "alpha RMSE", true},
-                         Curve{"frame-temporal-flip", "flip.temporal.n1", "temporal LDR-FLIP n1 beyond the reference's", false},
-                         Curve{"frame-popping", "popping.pair", "popping: alpha change beyond the reference's, from the frame before", false}})
-    frame_curve(c.id, c.path, c.label, c.log);
+  for (const Curve& c : {Curve{"frame-curves", "pixel.alpha.rmse", "alpha RMSE", "alpha RMSE", true},
+                         Curve{"frame-temporal-flip", "flip.temporal.n1", "temporal LDR-FLIP n1 beyond the reference's", "temporal LDR-FLIP n1", false},
+                         Curve{"frame-popping", "popping.pair", "popping: alpha change beyond the reference's, from the frame before", "popping",
+                               false}})
+    frame_curve(c.id, c.path, c.label, c.axis, c.log);
 }
 
 // One per-frame measure: a curve per method, each frame a point that names
 // itself on hover, each method's worst frame ringed; a click on a method in
 // the legend hides it. Nothing when no frame has the measure.
-void Page::frame_curve(const char* id, const char* path, const std::string& label, bool log) {
+void Page::frame_curve(const char* id, const char* path, const std::string& label, const std::string& axis, bool log) {
   std::vector<double> ts, vs;
   for (const auto& t : r["times"]) ts.push_back(t.get<double>());
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it)
@@ -342,7 +344,7 @@ void Page::frame_curve(const char* id, const char* path, const std::string& labe
   plot.H = 300;
   plot.ax = svg::make_axis(ts, false);
   plot.ay = svg::make_axis(vs, log);
-  std::string s = plot.open(label + " per frame", "time (s)", label.substr(0, label.find(':')) + (log ? " (log)" : ""));
+  std::string s = plot.open(label + " per frame", "time (s)", axis + (log ? " (log)" : ""));
   s.insert(4, std::string(" id=\"") + id + "\" class=\"plot\"");
   double lx = plot.L + 8;
   size_t k = 0;
@@ -372,9 +374,10 @@ void Page::frame_curve(const char* id, const char* path, const std::string& labe
        "hides or shows it.</figcaption></figure>\n";
 }
 
-// The first frame's pictures: each method's render (the reference shows
-// on hover or click), its |alpha error| on its own scale (one tick away:
-// every method on the run's shared scale) and HDR-FLIP, with the legends.
+// The first frame's pictures, one viewer per method (kViewerScript): its
+// render (the reference laid over it by a slider), its |alpha error| on
+// its own scale (one tick away: every method on the run's shared scale)
+// and HDR-FLIP, with the legends.
 void Page::pictures() {
   h += "<h2>Pictures (first frame)</h2>\n";
   auto range = [](const nlohmann::json& sc) {

@@ -141,6 +141,10 @@ void write_preview(const std::string& path, const ChannelImage& img) {
   write_png_srgb(path, img.width, img.height, rgb);
 }
 
+nlohmann::json popping_pictures(const std::string& method) {
+  return {{"before", method + "/popping_before.png"}, {"after", method + "/popping_after.png"}};
+}
+
 void write_viewer_values(const std::string& out, const ChannelImage& reference, const std::map<std::string, const ChannelImage*>& renders) {
   const size_t n = size_t(reference.width) * size_t(reference.height), images = renders.size() + 1;
   if (n * images > kViewerValuesMax) return;
@@ -165,16 +169,6 @@ void write_viewer_values(const std::string& out, const ChannelImage& reference, 
     for (const auto& [name, img] : renders) j["radiance"]["methods"][name] = channels(*img, {"R", "G", "B"});
   }
   write_file_atomic(out + "/values.js", "window.sbvValues = " + j.dump() + ";\n");
-}
-
-void write_alpha_preview(const std::string& path, const ChannelImage& img) {
-  ChannelImage a;
-  a.width = img.width, a.height = img.height, a.names = {"A"};
-  const int ca = img.channel("A");
-  a.data.resize(size_t(img.width) * size_t(img.height));
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x) a.data[size_t(y) * size_t(img.width) + size_t(x)] = ca >= 0 ? img.at(x, y, ca) : 0.0f;
-  write_preview(path, a);
 }
 
 ExrProvenance provenance(const Context& ctx, const Scene& scene, const std::string& scene_hash, int camera, double t, int width,

@@ -96,9 +96,10 @@ void write_preview(const std::string& path, const ChannelImage& img);
 // kViewerValuesMax floats in all, radiance above it with alpha (the viewer
 // then says so).
 constexpr size_t kViewerValuesMax = size_t(1) << 21;  // 8 MiB of float32
+// results.<method>.popping.pictures: the worst popping pair's pictures,
+// named by sbv (never read back from a results file).
+nlohmann::json popping_pictures(const std::string& method);
 void write_viewer_values(const std::string& out, const ChannelImage& reference, const std::map<std::string, const ChannelImage*>& renders);
-// Its alpha alone, grey (black 0, white 1, sRGB-encoded).
-void write_alpha_preview(const std::string& path, const ChannelImage& img);
 // Provenance of an image sbv writes: the view's matrices, scene, camera,
 // time, version, build id, the scene's content hash and the options.
 ExrProvenance provenance(const Context& ctx, const Scene& scene, const std::string& scene_hash, int camera, double t, int width,

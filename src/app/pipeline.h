@@ -186,7 +186,7 @@ struct Sequence {
   double prev_t = 0;
   double pop = 0;
   nlohmann::json pop_where = nullptr;
-  ChannelImage pop_before, pop_after;  // the worst pair's two coverage-exact renders
+  ChannelImage pop_before, pop_after;  // the worst pair's coverage-exact alpha (channel A only)
   std::deque<Plane<vec3f>> past_radiance;  // the method's last frames, newest last (temporal FLIP)
   std::optional<FlipSide> prev_side;       // the LDR-FLIP side of the frame before, where it was measured
   std::map<int, std::pair<double, int>> temporal;  // gap n -> (sum of per-pair differences, pairs)

@@ -213,8 +213,9 @@ struct ValidateOutput {
   nlohmann::json results;
   ChannelImage reference;  // first frame
   std::map<std::string, MethodImages> images;
-  // Per method with a popping score: the worst pair's two coverage-exact
-  // renders (earlier frame first), for the pictures of a popping failure.
+  // Per method with a popping score above 0: the worst pair's coverage-exact
+  // alpha (channel A only; earlier frame first), for the pictures of a
+  // popping failure.
   std::map<std::string, std::pair<ChannelImage, ChannelImage>> popping_pairs;
 };
 

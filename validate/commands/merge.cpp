@@ -7,6 +7,7 @@
 
 #include <sbv/app/validation.h>
 #include "cli_common.h"
+#include <sbv/util/json_path.h>
 #include <sbv/util/atomic_file.h>
 #include <sbv/util/json_read.h>
 
@@ -79,12 +80,12 @@ class Merge final : public Command {
       // a results file reaches the file system.
       if (!sbv::find_splat_method(it.key()))
         throw sbv::Error({first.path, "/results/" + it.key()}, "is not a method of this sbv", sbv::ErrorKind::input);
-      const nlohmann::json canonical = {{"before", it.key() + "/popping_before.png"}, {"after", it.key() + "/popping_after.png"}};
+      const nlohmann::json canonical = popping_pictures(it.key());
       (*pop)["pictures"] = canonical;
+      // The shard that holds the pair: its worst is at the same frames and pixel.
       for (const sbv::ShardFile& s : shards) {
-        nlohmann::json sp = s.j["results"][it.key()].value("popping", nlohmann::json());
-        if (sp.is_object() && sp.contains("pictures")) sp["pictures"] = canonical;
-        if (sp != *pop || &s == &first) continue;
+        const nlohmann::json* where = sbv::json_at(s.j["results"][it.key()], "popping.where");
+        if (!where || *where != (*pop)["where"] || &s == &first) continue;
         for (const char* k : {"before", "after"}) {
           const std::string rel = canonical[k].get<std::string>();
           fs::copy_file(fs::path(s.path).parent_path() / rel, fs::path(out) / rel, fs::copy_options::overwrite_existing, ec);

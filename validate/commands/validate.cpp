@@ -115,11 +115,12 @@ class Validate final : public Command {
     const sbv::ValidateOutput vr = sbv::run_validation(scene, vo);
     if (write_error) std::rethrow_exception(write_error);
     nlohmann::json results = vr.results;
-    // The worst popping pair of each method: its alpha in both frames.
+    // The worst popping pair of each method: its alpha in both frames (grey).
     for (const auto& [name, pair] : vr.popping_pairs) {
-      write_alpha_preview(out + "/" + name + "/popping_before.png", pair.first);
-      write_alpha_preview(out + "/" + name + "/popping_after.png", pair.second);
-      results["results"][name]["popping"]["pictures"] = {{"before", name + "/popping_before.png"}, {"after", name + "/popping_after.png"}};
+      const nlohmann::json pics = popping_pictures(name);
+      write_preview(out + "/" + pics["before"].get<std::string>(), pair.first);
+      write_preview(out + "/" + pics["after"].get<std::string>(), pair.second);
+      results["results"][name]["popping"]["pictures"] = pics;
     }
     for (const std::string& r : cache.rejected)
       std::fprintf(stderr, "sbv: warning: --reference-cache: %s; rendered again and replaced\n", sbv::printable(r).c_str());

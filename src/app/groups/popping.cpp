@@ -6,6 +6,17 @@
 namespace sbv {
 namespace {
 
+// The alpha channel alone: what the worst pair's pictures show, without
+// copying every channel of a render each time a worse pair turns up.
+ChannelImage alpha_of(const ChannelImage& img) {
+  ChannelImage a;
+  a.width = img.width, a.height = img.height, a.names = {"A"};
+  const int ca = img.channel("A");
+  a.data.resize(size_t(img.width) * size_t(img.height));
+  for (size_t p = 0; p < a.data.size(); ++p) a.data[p] = ca >= 0 ? img.data[p * img.names.size() + size_t(ca)] : 0.0f;
+  return a;
+}
+
 void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json& fj) {
   const ChannelImage& cov = m.coverage_render();
   if (seq.has_prev && m.frame.owned) {
@@ -17,8 +28,8 @@ void popping_frame(MethodFrame& m, Sequence& seq, nlohmann::json& fj) {
       seq.pop = p.score;
       seq.pop_where = {{"time", m.frame.t}, {"previous_time", seq.prev_t}, {"pixel", {p.at.x, p.at.y}}};
       // The pair's pictures (validate writes them beside the method's).
-      seq.pop_before = seq.prev_cov;
-      seq.pop_after = cov;
+      seq.pop_before = alpha_of(seq.prev_cov);
+      seq.pop_after = alpha_of(cov);
     }
   }
   seq.prev_cov = m.take_coverage_render();
