@@ -38,8 +38,11 @@ struct Page {
   void gates();
   void summary();
   void plots();
-  void frame_curve(const char* id, const char* path, const std::string& label, const std::string& axis, bool log);
+  void frame_curve(const char* id, const char* path, const std::string& label, const std::string& axis, bool log, const char* link);
+  void worst_frames();
   void pictures();
+  std::string colour_bar(double top, int decades, const char* cls) const;
+  std::string crop(const std::string& file, int x, int y) const;
 };
 
 const char* const kStyle =
@@ -56,8 +59,10 @@ const char* const kStyle =
     ".zoom{position:relative;display:inline-block;width:128px;height:128px;border:1px solid #888;background-repeat:no-repeat;"
     "image-rendering:pixelated}.zoom b{position:absolute;left:60px;top:60px;width:8px;height:8px;outline:2px solid #0f0}"
     ".legend{display:inline-block;font-size:11px}.legend .ticks{display:flex;justify-content:space-between;width:256px}"
+    ".cbar{font-size:10px;color:#555;margin:2px 0;line-height:1.2}.cbar img{display:block}.cbar .ticks{display:flex;justify-content:space-between;width:256px}"
     // Each method's |alpha error| on its own scale; the shared one on a tick.
-    ".pics .shared{display:none}#shared-scale:checked~.pics .shared{display:inline}#shared-scale:checked~.pics .own{display:none}";
+    ".pics .shared{display:none}#shared-scale:checked~.pics .shared{display:inline}#shared-scale:checked~.pics .own{display:none}"
+    "#shared-scale:checked~.pics div.shared{display:block}";
 
 // The image viewer (offline, no server): each method's row gets the
 // reference beside its render and error; the pointer on any of them shows
@@ -216,20 +221,14 @@ void Page::gates() {
       if (rank == 0) {
         worst = "<a href=\"#" + id + "\">" + worst + "</a>";
         const bool first = g["worst"]["time"] == r["times"][0];
-        auto crop = [&](const std::string& file) {
-          char style[256];
-          std::snprintf(style, sizeof style, "background-size:%dpx %dpx;background-position:%dpx %dpx", width() * 8, height() * 8,
-                        64 - 8 * x - 4, 64 - 8 * y - 4);
-          return "<span class=\"zoom\" style=\"background-image:url('" + img(file) + "');" + style + "\"><b></b></span>";
-        };
         const std::string at = ", pixel (" + std::to_string(x) + ", " + std::to_string(y) + "), 8&times;";
         if (prev.is_number() && pics && pics->is_object())  // a pop: the pair's two frames
-          zooms += "<figure id=\"" + id + "\" class=\"pop-pair\">" + crop(method + "/popping_before.png") + " " +
-                   crop(method + "/popping_after.png") + "<figcaption>" + esc(method) + ": " + esc(g.value("metric", "")) +
+          zooms += "<figure id=\"" + id + "\" class=\"pop-pair\">" + crop(method + "/popping_before.png", x, y) + " " +
+                   crop(method + "/popping_after.png", x, y) + "<figcaption>" + esc(method) + ": " + esc(g.value("metric", "")) +
                    " worst between t = " + num(prev) + " and t = " + num(g["worst"]["time"]) + at +
                    "; &alpha; of each frame (black 0, white 1), rendered with exact coverage as the score measures it</figcaption></figure>\n";
         else
-          zooms += "<figure id=\"" + id + "\">" + crop(method + "/alpha_error.png") + " " + crop(method + "/render.png") + "<figcaption>" +
+          zooms += "<figure id=\"" + id + "\">" + crop(method + "/alpha_error.png", x, y) + " " + crop(method + "/render.png", x, y) + "<figcaption>" +
                    esc(method) + ": " + esc(g.value("metric", "")) + " worst at t = " + num(g["worst"]["time"]) + at +
                    (first ? "" : " (the images are of the first frame, t = " + num(r["times"][0]) + ")") + "</figcaption></figure>\n";
       }
@@ -241,6 +240,25 @@ void Page::gates() {
   }
   h += "</table>\n";
   if (!zooms.empty()) h += "<h3>Where the failed gates are worst</h3>\n" + zooms;
+}
+
+// A magnified crop (8 pixels a pixel, 16x16 pixels) of an image at (x, y).
+std::string Page::crop(const std::string& file, int x, int y) const {
+  char style[256];
+  std::snprintf(style, sizeof style, "background-size:%dpx %dpx;background-position:%dpx %dpx", width() * 8, height() * 8,
+                64 - 8 * x - 4, 64 - 8 * y - 4);
+  return "<span class=\"zoom\" style=\"background-image:url('" + img(file) + "');" + style + "\"><b></b></span>";
+}
+
+// A small colour bar under an |alpha error| picture: its own scale's
+// ticks on the run's inferno bar (heatmaps.alpha_error.legend).
+std::string Page::colour_bar(double top, int decades, const char* cls) const {
+  const nlohmann::json* legend = json_at(r, "heatmaps.alpha_error.legend");
+  if (!legend || !legend->is_string()) return "";
+  std::string ticks;
+  for (int k = decades; k >= 0; --k) ticks += "<span>" + svg::fmt("%.2g", top * std::pow(10.0, -k)) + "</span>";
+  return std::string("<div class=\"cbar ") + cls + "\"><img src=\"" + img(legend->get<std::string>()) +
+         "\" width=\"256\" height=\"8\" alt=\"colour bar\"><div class=\"ticks\">" + ticks + "</div></div>";
 }
 
 void Page::summary() {
@@ -320,18 +338,56 @@ void Page::plots() {
     const char* label;
     const char* axis;
     bool log;
+    const char* pictures;  // the method-level group whose worst frame has pictures (worst_frames), or nullptr
   };
-  for (const Curve& c : {Curve{"frame-curves", "pixel.alpha.rmse", "alpha RMSE", "alpha RMSE", true},
-                         Curve{"frame-temporal-flip", "flip.temporal.n1", "temporal LDR-FLIP n1 beyond the reference's", "temporal LDR-FLIP n1", false},
+  for (const Curve& c : {Curve{"frame-curves", "pixel.alpha.rmse", "alpha RMSE", "alpha RMSE", true, "pixel"},
+                         Curve{"frame-temporal-flip", "flip.temporal.n1", "temporal LDR-FLIP n1 beyond the reference's", "temporal LDR-FLIP n1", false,
+                               nullptr},
                          Curve{"frame-popping", "popping.pair", "popping: alpha change beyond the reference's, from the frame before", "popping",
-                               false}})
-    frame_curve(c.id, c.path, c.label, c.axis, c.log);
+                               false, "popping"}})
+    frame_curve(c.id, c.path, c.label, c.axis, c.log, c.pictures);
+  worst_frames();
+}
+
+// Each method's worst frame of a sequence, the targets of the per-frame
+// curves' rings: the |alpha error| of the frame with the largest alpha
+// RMSE on its own scale, and the worst popping pair's two frames (whole,
+// and 8x at the pixel).
+void Page::worst_frames() {
+  std::string s;
+  for (auto it = r["results"].begin(); it != r["results"].end(); ++it) {
+    const std::string m = esc(it.key());
+    const nlohmann::json* w = json_at(it.value(), "pixel.worst_frame");
+    if (w && json_at(it.value(), "pixel.pictures")) {
+      double top = 0;
+      for (const auto& f : it.value()["frames"])
+        if (f["time"] == (*w)["time"] && json_get(f, "pixel.alpha.max").is_number()) top = json_get(f, "pixel.alpha.max").get<double>();
+      top = std::max(1e-6, top);  // own_alpha_scale's
+      s += "<figure id=\"worst-pixel-" + m + "\" class=\"worst-frame\" data-time=\"" + svg::fmt("%.17g", (*w)["time"].get<double>()) +
+           "\"><img class=\"px\" src=\"" + img(it.key() + "/worst_alpha_error.png") + "\"" + sized() + " alt=\"" + m +
+           " alpha error of its worst frame\">" + colour_bar(top, 4, "") + "<figcaption>" + m + ": the largest &alpha; RMSE, " +
+           svg::fmt("%.4g", (*w)["alpha_rmse"].get<double>()) + ", at t = " + num((*w)["time"]) + "; |&alpha; &minus; &alpha;<sub>exact</sub>| on its own log scale, " +
+           svg::fmt("%.2g", top * 1e-4) + " to " + svg::fmt("%.2g", top) + "</figcaption></figure>\n";
+    }
+    const nlohmann::json* where = json_at(it.value(), "popping.where");
+    if (where && where->is_object() && where->contains("previous_time") && json_at(it.value(), "popping.pictures")) {
+      const int x = (*where)["pixel"][0].get<int>(), y = (*where)["pixel"][1].get<int>();
+      s += "<figure id=\"worst-popping-" + m + "\" class=\"worst-frame\" data-time=\"" + svg::fmt("%.17g", (*where)["time"].get<double>()) +
+           "\"><img class=\"px\" src=\"" + img(it.key() + "/popping_before.png") + "\"" + sized() + " alt=\"" + m +
+           " alpha before its worst pop\"> <img class=\"px\" src=\"" + img(it.key() + "/popping_after.png") + "\"" + sized() + " alt=\"" + m +
+           " alpha after its worst pop\"><br>" + crop(it.key() + "/popping_before.png", x, y) + " " + crop(it.key() + "/popping_after.png", x, y) +
+           "<figcaption>" + m + ": the worst popping pair, t = " + num((*where)["previous_time"]) + " &rarr; " + num((*where)["time"]) +
+           " (score " + num(json_get(it.value(), "popping.score")) + "), pixel (" + std::to_string(x) + ", " + std::to_string(y) +
+           "); &alpha; of each frame (black 0, white 1), whole and 8&times; at the pixel</figcaption></figure>\n";
+    }
+  }
+  if (!s.empty()) h += "<h3 id=\"worst-frames\">Worst frames</h3>\n" + s;
 }
 
 // One per-frame measure: a curve per method, each frame a point that names
 // itself on hover, each method's worst frame ringed; a click on a method in
 // the legend hides it. Nothing when no frame has the measure.
-void Page::frame_curve(const char* id, const char* path, const std::string& label, const std::string& axis, bool log) {
+void Page::frame_curve(const char* id, const char* path, const std::string& label, const std::string& axis, bool log, const char* pictures) {
   std::vector<double> ts, vs;
   for (const auto& t : r["times"]) ts.push_back(t.get<double>());
   for (auto it = r["results"].begin(); it != r["results"].end(); ++it)
@@ -363,15 +419,21 @@ void Page::frame_curve(const char* id, const char* path, const std::string& labe
     }
     s += "<g class=\"series\" data-series=\"" + esc(it.key()) + "\"><path d=\"" + d + "\" fill=\"none\" stroke=\"" + svg::palette(k) +
          "\" stroke-width=\"1.5\"/>" + dots;
+    // The ring links to the worst frame's pictures, where the run wrote them.
+    const bool linked = pictures && json_at(it.value(), std::string(pictures) + ".pictures");
     if (worst >= 0)
-      s += "<circle class=\"worst\" cx=\"" + svg::fmt("%.1f", wx) + "\" cy=\"" + svg::fmt("%.1f", wy) + "\" r=\"7\" fill=\"none\" stroke=\"" +
-           svg::palette(k) + "\" stroke-width=\"1.5\"><title>" + esc(it.key()) + ": worst frame, t = " + svg::fmt("%.6g", wt) + " s</title></circle>";
+      s += (linked ? "<a class=\"worst-link\" href=\"#worst-" + std::string(pictures) + "-" + esc(it.key()) + "\">" : std::string()) +
+           "<circle class=\"worst\" data-t=\"" + svg::fmt("%.17g", wt) + "\" cx=\"" + svg::fmt("%.1f", wx) + "\" cy=\"" + svg::fmt("%.1f", wy) +
+           "\" r=\"7\" fill=\"" + (linked ? "transparent" : "none") + "\" stroke=\"" + svg::palette(k) + "\" stroke-width=\"1.5\"><title>" +
+           esc(it.key()) + ": worst frame, t = " + svg::fmt("%.6g", wt) + " s" + (linked ? "; click for its pictures" : "") + "</title></circle>" +
+           (linked ? "</a>" : "");
     s += "</g>\n";
     s += plot.legend(&lx, svg::palette(k), it.key(), it.key());
   }
   h += "<figure>" + s + "</svg><figcaption>" + esc(label) +
-       " per frame, per method; a ring marks each method's worst frame, a point names itself on hover, a click on a method in the legend "
-       "hides or shows it.</figcaption></figure>\n";
+       " per frame, per method; a ring marks each method's worst frame" +
+       (pictures ? std::string(" (a click on it shows that frame's pictures, under Worst frames)") : std::string()) +
+       ", a point names itself on hover, a click on a method in the legend hides or shows it.</figcaption></figure>\n";
 }
 
 // The first frame's pictures, one viewer per method (kViewerScript): its
@@ -433,11 +495,14 @@ void Page::pictures() {
     if (differs(it.key()))
       h += "<img class=\"px own\" src=\"" + img(it.key() + "/alpha_error.png") + "\"" + sized() + " alt=\"" + m +
            " alpha error, own scale\"><img class=\"px shared\" src=\"" + img(it.key() + "/alpha_error_shared.png") + "\"" + sized() + " alt=\"" +
-           m + " alpha error, shared scale\"><figcaption>|&alpha; &minus; &alpha;<sub>exact</sub>|: <span class=\"own\">own scale, " +
+           m + " alpha error, shared scale\">" + colour_bar(own[it.key()]["max"].get<double>(), own[it.key()]["decades"].get<int>(), "own") +
+           colour_bar(shared["max"].get<double>(), shared["decades"].get<int>(), "shared") + "<figcaption>|&alpha; &minus; &alpha;<sub>exact</sub>|: <span class=\"own\">own scale, " +
            range(own[it.key()]) + "</span><span class=\"shared\">shared scale</span>";
     else
       h += "<img class=\"px\" src=\"" + img(it.key() + "/alpha_error.png") + "\"" + sized() + " alt=\"" + m +
-           " alpha error\"><figcaption>|&alpha; &minus; &alpha;<sub>exact</sub>|" + (own.contains(it.key()) ? ": " + range(own[it.key()]) : "");
+           " alpha error\">" +
+           (own.contains(it.key()) ? colour_bar(own[it.key()]["max"].get<double>(), own[it.key()]["decades"].get<int>(), "") : std::string()) +
+           "<figcaption>|&alpha; &minus; &alpha;<sub>exact</sub>|" + (own.contains(it.key()) ? ": " + range(own[it.key()]) : "");
     h += "</figcaption></figure>";
     if (json_get(it.value()["frames"][0], "flip.hdr.mean").is_number() && heat.contains("flip"))
       h += "<figure><img class=\"px\" src=\"" + img(it.key() + "/flip.png") + "\"" + sized() + " alt=\"" + m +

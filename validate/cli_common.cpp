@@ -145,6 +145,13 @@ nlohmann::json popping_pictures(const std::string& method) {
   return {{"before", method + "/popping_before.png"}, {"after", method + "/popping_after.png"}};
 }
 
+nlohmann::json worst_frame_pictures(const std::string& method) { return {{"alpha_error", method + "/worst_alpha_error.png"}}; }
+
+const std::vector<HeldPictures>& held_pictures() {
+  static const std::vector<HeldPictures> rows = {{"popping", "where", popping_pictures}, {"pixel", "worst_frame", worst_frame_pictures}};
+  return rows;
+}
+
 void write_viewer_values(const std::string& out, const ChannelImage& reference, const std::map<std::string, const ChannelImage*>& renders) {
   const size_t n = size_t(reference.width) * size_t(reference.height), images = renders.size() + 1;
   if (n * images > kViewerValuesMax) return;
@@ -237,6 +244,14 @@ void write_alpha_heatmap(const std::string& path, const std::vector<double>& ae,
   write_heatmap_png(path, ae, w, h, sc, kAlphaMap, desc);
 }
 }  // namespace
+
+void write_own_alpha_heatmap(const std::string& path, const ChannelImage& error) {
+  std::vector<double> ae(size_t(error.width) * size_t(error.height));
+  const int ca = error.channel("A_error");
+  for (int y = 0; y < error.height; ++y)
+    for (int x = 0; x < error.width; ++x) ae[size_t(y) * size_t(error.width) + size_t(x)] = std::abs(error.at(x, y, ca));
+  write_alpha_heatmap(path, ae, error.width, error.height, own_alpha_scale(error));
+}
 
 void write_method_images(const std::string& dir, const std::string& method, const ChannelImage& render, ChannelImage error,
                          const ExrProvenance& prov, const HeatScales& scales, const Plane<float>& flip) {

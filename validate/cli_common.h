@@ -96,9 +96,21 @@ void write_preview(const std::string& path, const ChannelImage& img);
 // kViewerValuesMax floats in all, radiance above it with alpha (the viewer
 // then says so).
 constexpr size_t kViewerValuesMax = size_t(1) << 21;  // 8 MiB of float32
-// results.<method>.popping.pictures: the worst popping pair's pictures,
-// named by sbv (never read back from a results file).
+// Pictures of one frame (or frame pair) of a method's run that validate
+// writes beside its others and merge copies from the shard holding that
+// frame: results.<method>.<group>.pictures, the frame located by
+// <group>.<locator>, the names sbv's own (never read from a results file).
+struct HeldPictures {
+  const char* group;
+  const char* locator;
+  nlohmann::json (*names)(const std::string& method);
+};
+const std::vector<HeldPictures>& held_pictures();
+// The worst popping pair's alpha, both frames (popping.where).
 nlohmann::json popping_pictures(const std::string& method);
+// The |alpha error| of the frame with the largest alpha RMSE, on its own
+// scale (pixel.worst_frame).
+nlohmann::json worst_frame_pictures(const std::string& method);
 void write_viewer_values(const std::string& out, const ChannelImage& reference, const std::map<std::string, const ChannelImage*>& renders);
 // Provenance of an image sbv writes: the view's matrices, scene, camera,
 // time, version, build id, the scene's content hash and the options.
@@ -124,6 +136,8 @@ void add_alpha_scale(HeatScales* s, const std::string& method, const ChannelImag
 // Writes the colour bars beside results.json; returns what results.json
 // records of the scales ("heatmaps").
 nlohmann::json write_heat_legends(const std::string& out, const HeatScales& s, bool flip);
+// |alpha error| of `error` (channel A_error) on its own scale (own_alpha_scale).
+void write_own_alpha_heatmap(const std::string& path, const ChannelImage& error);
 // One method's (or a candidate's) pictures: render.exr/.png, error.exr,
 // alpha_error.png on the method's own scale (alpha_error_shared.png on the
 // shared one where they differ) and flip.png.

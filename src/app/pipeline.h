@@ -190,6 +190,8 @@ struct Sequence {
   std::deque<Plane<vec3f>> past_radiance;  // the method's last frames, newest last (temporal FLIP)
   std::optional<FlipSide> prev_side;       // the LDR-FLIP side of the frame before, where it was measured
   std::map<int, std::pair<double, int>> temporal;  // gap n -> (sum of per-pair differences, pairs)
+  nlohmann::json worst_alpha = nullptr;  // the frame with the largest alpha RMSE: {time, alpha_rmse}
+  ChannelImage worst_alpha_error;        // and its signed alpha error (channel A_error)
 };
 
 // Shared by the groups that read the fragment log (fragment, coverage).

@@ -597,6 +597,7 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     runs[mi].results["render_seconds"] = runs[mi].render_seconds;
     if (runs[mi].seq.pop > 0 && runs[mi].seq.pop_before.width > 0)
       out.popping_pairs[opt.methods[mi]->name] = {std::move(runs[mi].seq.pop_before), std::move(runs[mi].seq.pop_after)};
+    if (runs[mi].seq.worst_alpha_error.width > 0) out.worst_alpha_frames[opt.methods[mi]->name] = std::move(runs[mi].seq.worst_alpha_error);
     per_method[opt.methods[mi]->name] = std::move(runs[mi].results);
   }
   out.results["results"] = per_method;

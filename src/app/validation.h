@@ -217,6 +217,9 @@ struct ValidateOutput {
   // alpha (channel A only; earlier frame first), for the pictures of a
   // popping failure.
   std::map<std::string, std::pair<ChannelImage, ChannelImage>> popping_pairs;
+  // Per method (metric group pixel): the signed alpha error (A_error) of
+  // the frame with the largest alpha RMSE (results.<method>.pixel.worst_frame).
+  std::map<std::string, ChannelImage> worst_alpha_frames;
 };
 
 ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt);

@@ -39,7 +39,47 @@ window.addEventListener('load', async () => {
   const broken = imgs.filter(i => !(i.complete && i.naturalWidth > 0)).map(i => (i.getAttribute('src') || '').slice(0, 60));
   const crops = [...document.querySelectorAll('.zoom')].map(z => getComputedStyle(z).backgroundImage.replace(/^url\("?|"?\)$/g, ''));
   const crop_ok = await Promise.all(crops.map(u => new Promise(r => { const i = new Image(); i.onload = () => r(i.naturalWidth > 0); i.onerror = () => r(false); i.src = u; })));
+  // Layout, before anything is clicked: no text, picture, crop or plot of
+  // the page lies over another (a plot's own text is checked below), and
+  // nothing lies off the page or is clipped by its box.
+  const boxes = [];
+  const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
+  for (let t = walker.nextNode(); t; t = walker.nextNode()) {
+    const el = t.parentElement;
+    if (!t.textContent.trim() || !el || el.closest('svg, script, style, #sbv-dom-check') || el.offsetParent === null) continue;
+    const range = document.createRange(); range.selectNodeContents(t);
+    for (const r of range.getClientRects()) if (r.width > 0 && r.height > 0) boxes.push([el, t.textContent.trim().slice(0, 40), r]);
+  }
+  for (const el of document.querySelectorAll('img, svg, .zoom'))
+    if (el.offsetParent !== null && !el.matches('.stack .ref') && !el.closest('svg svg'))
+      boxes.push([el, el.tagName.toLowerCase() + ':' + (el.id || el.getAttribute('alt') || el.getAttribute('class') || ''), el.getBoundingClientRect()]);
+  const layout = {boxes: boxes.length, overlaps: [], cut: []};
+  for (let i = 0; i < boxes.length; ++i) {
+    const [e, a, p] = boxes[i];
+    if (p.left + scrollX < -1 || p.top + scrollY < -1) layout.cut.push(`off the page: "${a}"`);
+    for (let j = i + 1; j < boxes.length; ++j) {
+      const [f, b, q] = boxes[j];
+      if (e.contains(f) || f.contains(e)) continue;
+      if (Math.min(p.right, q.right) - Math.max(p.left, q.left) > 1 && Math.min(p.bottom, q.bottom) - Math.max(p.top, q.top) > 1)
+        layout.overlaps.push(`"${a}" / "${b}"`);
+    }
+  }
+  for (const el of document.body.querySelectorAll('*')) {
+    const st = getComputedStyle(el);
+    if (el.offsetParent === null || el.closest('svg')) continue;
+    if ((st.overflowX !== 'visible' && el.scrollWidth > el.clientWidth + 1) || (st.overflowY !== 'visible' && el.scrollHeight > el.clientHeight + 1))
+      layout.cut.push(`clipped by its box: ${el.tagName.toLowerCase()}.${el.className} "${el.textContent.trim().slice(0, 40)}"`);
+  }
+  // Flex rows of tick labels (colour bars): a label past its row's end runs into the next thing.
+  for (const row of document.querySelectorAll('.ticks')) {
+    const r = row.getBoundingClientRect();
+    for (const span of row.children) {
+      const q = span.getBoundingClientRect();
+      if (q.right > r.right + 1 || q.left < r.left - 1) layout.cut.push(`past its colour bar: "${span.textContent}"`);
+    }
+  }
   const out = {
+    layout,
     images: imgs.length,
     broken,
     crops: crops.length,
@@ -59,7 +99,32 @@ window.addEventListener('load', async () => {
     stage_colours: Object.fromEntries([...document.querySelectorAll('rect[data-stage]')].map(r => [r.dataset.stage, r.getAttribute('fill')])),
     warnings: !!document.getElementById('warnings'),
     pop_pairs: document.querySelectorAll('figure.pop-pair .zoom').length,
+    run_differences: [...document.querySelectorAll('#run-differences li')].map(li => li.textContent),
+    // Each ring on a per-frame curve that links: to a figure of that frame whose pictures load.
+    worst_links: [...document.querySelectorAll('a.worst-link')].map(a => {
+      const id = (a.getAttribute('href') || '').slice(1), t = document.getElementById(id), ring = a.querySelector('circle.worst');
+      const pics = t ? [...t.querySelectorAll('img')] : [];
+      return {id, found: !!t, images: pics.length, loaded: pics.filter(i => i.complete && i.naturalWidth > 0).length,
+              ring_t: ring ? +ring.dataset.t : null, time: t ? +t.dataset.time : null};
+    }),
+    // Each method's own |alpha error| colour bar (shown by default): its ticks.
+    colour_bars: Object.fromEntries([...document.querySelectorAll('.viewer')].map(v => [v.dataset.method,
+      [...v.querySelectorAll('.cbar')].filter(c => c.offsetParent !== null).map(c => [...c.querySelectorAll('.ticks span')].map(x => x.textContent))])),
   };
+  // Plots with points (pareto): every point inside its plot's frame, and
+  // the points spread over at least a third of it each way (axes fit the data).
+  out.fit = [];
+  for (const svg of document.querySelectorAll('svg')) {
+    const pts = [...svg.querySelectorAll('g.point circle')];
+    const frame = svg.querySelector('rect');
+    if (!pts.length || !frame) continue;
+    const fx = +frame.getAttribute('x'), fy = +frame.getAttribute('y'), fw = +frame.getAttribute('width'), fh = +frame.getAttribute('height');
+    const xs = pts.map(c => +c.getAttribute('cx')), ys = pts.map(c => +c.getAttribute('cy'));
+    const outside = pts.filter((c, k) => xs[k] < fx - 0.5 || xs[k] > fx + fw + 0.5 || ys[k] < fy - 0.5 || ys[k] > fy + fh + 0.5).length;
+    const span = a => Math.max(...a) - Math.min(...a);
+    out.fit.push({plot: svg.id || 'svg', points: pts.length, outside, x: span(xs) / fw, y: span(ys) / fh,
+                  distinct: [new Set(xs).size, new Set(ys).size]});
+  }
   // The per-method |alpha error| scales: own pictures shown, shared ones a click away.
   const shown = sel => [...document.querySelectorAll(sel)].filter(e => e.offsetParent !== null).length;
   const toggle = document.getElementById('shared-scale');
@@ -166,7 +231,7 @@ def dom_check(page, probe_at=None):
         html = f.read()
     with open(probe, "w") as f:
         f.write(html.replace("</body>", "<script>window.sbvProbeAt = " + json.dumps(probe_at or {}) + ";</script>" + PROBE + "</body>"))
-    r = subprocess.run(CHROME + ["--virtual-time-budget=20000", "--dump-dom", "file://" + probe], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(CHROME + ["--window-size=1200,3000", "--virtual-time-budget=20000", "--dump-dom", "file://" + probe], capture_output=True, text=True, timeout=120)
     m = re.search(r'<pre id="sbv-dom-check">(.*?)</pre>', r.stdout, re.S)
     if not m:
         failures.append(f"{page}: the probe did not run (chromium exit {r.returncode}): {r.stderr[-500:]}")
@@ -208,6 +273,13 @@ runs["popping"] = ["validate", os.path.join(SRC, "scenes/flythrough/flythrough.g
                    "--out", os.path.join(OUT, "popping")]
 for args in runs.values():
     sbv(*args)
+# Thresholds set on the nogates run, used on a run of another size: the
+# page must say, at the top, how this run differs from theirs.
+if os.path.exists(os.path.join(OUT, "baseline.json")):
+    os.remove(os.path.join(OUT, "baseline.json"))
+sbv("baseline", os.path.join(OUT, "nogates"), "--out", os.path.join(OUT, "baseline.json"))
+sbv("validate", scene, "--size", "24x24", "--methods", "spherical,planar", "--metrics", "pixel,budget,flip",
+    "--thresholds", os.path.join(OUT, "baseline.json"), "--out", os.path.join(OUT, "differs"))
 sbv("pareto", scene, "--size", "32x32", "--methods", "planar,spherical", "--scales", "1,2", "--repeats", "1",
     "--out", os.path.join(OUT, "pareto"))
 # The embedded page must stand alone: moved away from its images.
@@ -220,6 +292,40 @@ def worst_alpha(run):
     """Each method's first-frame worst alpha pixel and error, from results.json."""
     r = json.load(open(os.path.join(OUT, run, "results.json")))
     return {m: (f["frames"][0]["pixel"]["alpha"]["max_pixel"], f["frames"][0]["pixel"]["alpha"]["max"]) for m, f in r["results"].items()}
+
+
+def check_worst_links(name, found, run):
+    """Each method's worst frames (results.json) are ringed and linked to a
+    figure of that frame whose pictures load."""
+    r = json.load(open(os.path.join(OUT, run, "results.json")))
+    want = {}
+    for m, res in r["results"].items():
+        rmse = [f["pixel"]["alpha"]["rmse"] for f in res["frames"]]
+        w = res["pixel"]["worst_frame"]
+        expect(w["time"] == res["frames"][rmse.index(max(rmse))]["time"],
+               f"{name}: {m}'s pixel.worst_frame {w} is not the frame of its largest alpha RMSE {rmse}")
+        want["worst-pixel-" + m] = w["time"]
+        if "pictures" in res.get("popping", {}):
+            want["worst-popping-" + m] = res["popping"]["where"]["time"]
+    got = {x["id"]: x for x in found["worst_links"]}
+    expect(set(got) == set(want), f"{name}: worst-frame links {sorted(got)}, expected {sorted(want)}")
+    for k, t in want.items():
+        x = got.get(k)
+        expect(x and x["found"] and x["images"] >= 1 and x["loaded"] == x["images"] and x["ring_t"] == t == x["time"],
+               f"{name}: the ring for {k} (t = {t}) should link to a figure of that frame whose pictures load: {x}")
+
+
+def check_fit(name, found):
+    expect(found["fit"], f"{name}: no plot with points")
+    for f in found["fit"]:
+        ok = f["outside"] == 0 and all(span >= 1 / 3 or distinct == 1 for span, distinct in zip((f["x"], f["y"]), f["distinct"]))
+        expect(ok, f"{name}: axes should fit the points (all inside the frame, spread over a third of it each way): {f}")
+
+
+def check_layout(name, found):
+    lay = found["layout"]
+    expect(lay["boxes"] > 10 and not lay["overlaps"] and not lay["cut"],
+           f"{name}: layout of {lay['boxes']} boxes: overlapping {lay['overlaps'][:5]}, cut off {lay['cut'][:5]}")
 
 
 def check_viewer(name, found, worst):
@@ -253,6 +359,13 @@ if v:
     expect(not v["warnings"], "validate: a warning on a scene with visible particles")
     expect("toggle" in v and v["toggle"][1] < v["toggle"][0] == v["toggle"][2], f"validate: legend click hides and shows: {v.get('toggle')}")
     check_viewer("validate", v, vw)
+    check_worst_links("validate", v, "validate")
+    results = json.load(open(os.path.join(OUT, "validate", "results.json")))
+    for m, (_, _) in vw.items():
+        top = results["heatmaps"]["alpha_error_by_method"][m]["max"]
+        bars = v["colour_bars"].get(m, [])
+        expect(bars and bars[0][-1] == "%.2g" % top and len(bars[0]) == 5,
+               f"validate: {m}'s own colour bar should end at its scale's top {top:.2g} over 4 decades: {bars}")
     # Control: the same answers against a pixel one to the right must be refused.
     before = len(failures)
     check_viewer("control", v, {m: ((x + 1, y), err) for m, ((x, y), err) in vw.items()})
@@ -269,10 +382,15 @@ if n and v:
            f"budget stage colours differ between reports: {n['stage_colours']} vs {v['stage_colours']}")
 for name, r in (("validate", v), ("nogates", n)):
     expect(r is None or not r["overlaps"], f"{name}: text overprints in a plot: {r and r['overlaps'][:5]}")
+d = dom_check(os.path.join(OUT, "differs", "report.html"))
+if d:
+    expect(any("size" in x for x in d["run_differences"]), f"differs: the page should list the size among the run's differences: {d['run_differences']}")
+    check_layout("differs", d)
 pp = dom_check(os.path.join(OUT, "popping", "report.html"))
 if pp:
     expect(pp["pop_pairs"] == 2 and pp["broken_crops"] == 0 and pp["verdict"].startswith("FAIL"),
            f"popping: crops of the frame pair {pp['pop_pairs']}, broken {pp['broken_crops']}, verdict {pp['verdict']!r}")
+    check_worst_links("popping", pp, "popping")
 ew = worst_alpha("embedded")
 e = dom_check(os.path.join(alone, "report.html"), {m: p for m, (p, err) in ew.items()})
 if e:
@@ -295,6 +413,10 @@ if p:
            f"pareto: {p['points']} points, {p['titled']} with a title naming fps, {p['whiskers']} whiskers")
     expect("toggle" in p and p["toggle"][1] < p["toggle"][0] == p["toggle"][2], f"pareto: legend click hides and shows: {p.get('toggle')}")
     expect(not p["overlaps"], f"pareto: text overprints in a plot: {p['overlaps'][:5]}")
+    check_fit("pareto", p)
+for name, r in (("validate", v), ("nogates", n), ("popping", pp), ("embedded", e), ("check", c), ("pareto", p)):
+    if r:
+        check_layout(name, r)
 # Negative control: the probe must see an image that does not load.
 bad = os.path.join(OUT, "validate-broken")
 shutil.rmtree(bad, ignore_errors=True)
@@ -307,6 +429,11 @@ with open(os.path.join(bad, "report.html")) as f:
 page = page.replace('<input type="checkbox" id="shared-scale">', '<p><input type="checkbox" id="shared-scale"></p>')
 page = page.replace("</body>", '<svg id="overlap-control" width="200" height="40"><text x="10" y="20">label one</text>'
                     '<text x="30" y="22">label two</text></svg></body>')
+# ... text laid over the title, text off the page's left edge, and a worst
+# frame's figure that its ring no longer reaches.
+page = page.replace("</body>", '<div style="position:absolute;left:30px;top:25px">layout control</div>'
+                    '<div style="position:absolute;left:-90px;top:300px">cut control</div></body>')
+page = page.replace('id="worst-pixel-planar"', 'id="renamed-planar"')
 with open(os.path.join(bad, "report.html"), "w") as f:
     f.write(page)
 b = dom_check(os.path.join(bad, "report.html"))
@@ -315,6 +442,30 @@ expect(b is not None and any(o.startswith("overlap-control:") for o in b["overla
        f"negative control: the probe should report the overprinting labels, got {b and b['overlaps']}")
 expect(b is not None and b["scales"].get("shared_ticked") == 0,
        f"negative control: the wrapped tick should show no shared picture, got {b and b['scales']}")
+expect(b is not None and any("layout control" in o for o in b["layout"]["overlaps"]) and any("cut control" in c for c in b["layout"]["cut"]),
+       f"negative control: the probe should report the text over the title and the text off the page, got {b and b['layout']}")
+if b:
+    before = len(failures)
+    check_worst_links("control", b, "validate")
+    caught = any("worst-pixel-planar" in f for f in failures[before:])
+    del failures[before:]
+    expect(caught, "negative control: a ring whose figure is gone was not reported")
+# ... and a pareto point outside its plot's frame.
+badp = os.path.join(OUT, "pareto-broken")
+shutil.rmtree(badp, ignore_errors=True)
+shutil.copytree(os.path.join(OUT, "pareto"), badp)
+with open(os.path.join(badp, "pareto.html")) as f:
+    page = f.read()
+page = page.replace("</svg>", '<g class="point"><circle cx="2" cy="2" r="3"/></g></svg>', 1)
+with open(os.path.join(badp, "pareto.html"), "w") as f:
+    f.write(page)
+bp = dom_check(os.path.join(badp, "pareto.html"))
+if bp:
+    before = len(failures)
+    check_fit("control", bp)
+    caught = len(failures) > before
+    del failures[before:]
+    expect(caught, "negative control: a pareto point outside its frame was not reported")
 for f in failures:
     print("FAIL", f)
 print(f"{len(failures)} finding(s); screenshots in {OUT}")

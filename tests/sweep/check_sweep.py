@@ -78,6 +78,24 @@ def compare_with_whole(sbv, work, scenes):
         print(f"{name}: merged against unsharded: {d or 'same'}")
         if d:
             failures.append(f"{name}: merged shards differ from the unsharded run at {d}")
+        # The pictures of one frame that a shard holds (worst popping pair,
+        # worst alpha frame) must be the unsharded run's, byte for byte; the
+        # control: some shard's picture of the same name differs, so the
+        # comparison can tell a wrong shard's copy from the right one.
+        merged_dir = f"{work}/sweep/{name}/default/merged"
+        shard_dirs = sorted(glob.glob(f"{work}/sweep/{name}/default/shards/*"))
+        same, told = 0, 0
+        for method, res in m["results"].items():
+            for group in ("popping", "pixel"):
+                for rel in res.get(group, {}).get("pictures", {}).values():
+                    got, want = open(f"{merged_dir}/{rel}", "rb").read(), open(f"{whole}/{rel}", "rb").read()
+                    same += got == want
+                    if got != want:
+                        failures.append(f"{name}: merged {rel} is not the unsharded run's")
+                    told += any(os.path.isfile(f"{d}/{rel}") and open(f"{d}/{rel}", "rb").read() != want for d in shard_dirs)
+        print(f"{name}: {same} held pictures equal the unsharded run's; {told} differ in some shard")
+        if same == 0 or told == 0:
+            failures.append(f"{name}: {same} held pictures compared, {told} distinguishable from a wrong shard's: the check is not live")
     return failures
 
 

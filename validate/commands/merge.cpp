@@ -72,28 +72,30 @@ class Merge final : public Command {
       if (ec)
         throw sbv::Error({out + "/" + name, ""}, "cannot copy from " + e.path().string() + ": " + ec.message(), sbv::ErrorKind::output);
     }
-    // A method's worst popping pair may be another shard's: its pictures too.
-    for (auto it = merged["results"].begin(); it != merged["results"].end(); ++it) {
-      nlohmann::json* pop = it.value().contains("popping") ? &it.value()["popping"] : nullptr;
-      if (!pop || !pop->contains("pictures")) continue;
-      // The names are sbv's own, whatever a shard file says: no path from
-      // a results file reaches the file system.
-      if (!sbv::find_splat_method(it.key()))
-        throw sbv::Error({first.path, "/results/" + it.key()}, "is not a method of this sbv", sbv::ErrorKind::input);
-      const nlohmann::json canonical = popping_pictures(it.key());
-      (*pop)["pictures"] = canonical;
-      // The shard that holds the pair: its worst is at the same frames and pixel.
-      for (const sbv::ShardFile& s : shards) {
-        const nlohmann::json* where = sbv::json_at(s.j["results"][it.key()], "popping.where");
-        if (!where || *where != (*pop)["where"] || &s == &first) continue;
-        for (const char* k : {"before", "after"}) {
-          const std::string rel = canonical[k].get<std::string>();
-          fs::copy_file(fs::path(s.path).parent_path() / rel, fs::path(out) / rel, fs::copy_options::overwrite_existing, ec);
-          if (ec) throw sbv::Error({out + "/" + rel, ""}, "cannot copy from " + s.path + "'s folder: " + ec.message(), sbv::ErrorKind::output);
+    // A method's worst popping pair or worst frame may be another shard's:
+    // their pictures from the shard that holds that frame.
+    for (auto it = merged["results"].begin(); it != merged["results"].end(); ++it)
+      for (const HeldPictures& held : held_pictures()) {
+        nlohmann::json* group = it.value().contains(held.group) ? &it.value()[held.group] : nullptr;
+        if (!group || !group->contains("pictures")) continue;
+        // The names are sbv's own, whatever a shard file says: no path from
+        // a results file reaches the file system.
+        if (!sbv::find_splat_method(it.key()))
+          throw sbv::Error({first.path, "/results/" + it.key()}, "is not a method of this sbv", sbv::ErrorKind::input);
+        const nlohmann::json canonical = held.names(it.key());
+        (*group)["pictures"] = canonical;
+        const std::string locator = std::string(held.group) + "." + held.locator;
+        for (const sbv::ShardFile& s : shards) {
+          const nlohmann::json* where = sbv::json_at(s.j["results"][it.key()], locator);
+          if (!where || *where != (*group)[held.locator] || &s == &first) continue;
+          for (const auto& file : canonical) {
+            const std::string rel = file.get<std::string>();
+            fs::copy_file(fs::path(s.path).parent_path() / rel, fs::path(out) / rel, fs::copy_options::overwrite_existing, ec);
+            if (ec) throw sbv::Error({out + "/" + rel, ""}, "cannot copy from " + s.path + "'s folder: " + ec.message(), sbv::ErrorKind::output);
+          }
+          break;
         }
-        break;
       }
-    }
     std::vector<sbv::SplatMethod> methods;
     for (const auto& name : merged["options"]["methods"])
       if (const sbv::SplatMethod sm = sbv::find_splat_method(name.get<std::string>())) methods.push_back(sm);

@@ -122,6 +122,14 @@ class Validate final : public Command {
       write_preview(out + "/" + pics["after"].get<std::string>(), pair.second);
       results["results"][name]["popping"]["pictures"] = pics;
     }
+    // With two or more frames, the worst frame's |alpha error| (the report's
+    // per-frame curve links to it); a shard writes it for merge to pick.
+    if (vo.times.size() - vo.warmup >= 2 || !shard.is_null())
+      for (const auto& [name, error] : vr.worst_alpha_frames) {
+        const nlohmann::json pics = worst_frame_pictures(name);
+        write_own_alpha_heatmap(out + "/" + pics["alpha_error"].get<std::string>(), error);
+        results["results"][name]["pixel"]["pictures"] = pics;
+      }
     for (const std::string& r : cache.rejected)
       std::fprintf(stderr, "sbv: warning: --reference-cache: %s; rendered again and replaced\n", sbv::printable(r).c_str());
     results["heatmaps"] = write_heat_legends(out, scales, flip);
