@@ -74,16 +74,18 @@ std::string pareto_svg(const nlohmann::json& j, const std::string& measure) {
   std::vector<double> xs, ys, spread;
   for (const nlohmann::json& p : j["points"]) {
     xs.push_back(1e3 * p["seconds"]["median"].get<double>());
-    spread.push_back(1e3 * p["seconds"]["min"].get<double>());
-    spread.push_back(1e3 * p["seconds"]["max"].get<double>());
     const nlohmann::json& e = p["errors"][measure];
     ys.push_back(e.is_number() ? e.get<double>() : NAN);
   }
   svg::Plot plot;
-  // Axes fitted to the data (the whiskers' spread included), not widened
-  // to whole decades: the points spread over the plot.
-  plot.ax = svg::make_axis(spread, true, true);
   plot.ay = svg::make_axis(ys, log_y, true);
+  // Axes fitted to the points drawn (their whiskers' spread included; not
+  // those a log axis cannot show, an error of 0), not widened to whole
+  // decades: the points spread over the plot.
+  for (size_t k = 0; k < xs.size(); ++k)
+    if (plot.ay.drawable(ys[k]))
+      for (const char* end : {"min", "max"}) spread.push_back(1e3 * j["points"][k]["seconds"][end].get<double>());
+  plot.ax = svg::make_axis(spread, true, true);
   auto X = [&](double v) { return plot.x(v); };
   auto Y = [&](double v) { return plot.y(v); };
   const std::string label = (*m)["label"].get<std::string>();

@@ -128,8 +128,12 @@ struct Plot {
     std::string s = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + fmt("%.0f", W) + "\" height=\"" + fmt("%.0f", H) +
                     "\" viewBox=\"0 0 " + fmt("%.0f", W) + " " + fmt("%.0f", H) + "\" font-family=\"sans-serif\" font-size=\"11\" role=\"img\">\n";
     s += "<title>" + esc(title) + "</title>\n";
-    s += "<rect x=\"" + fmt("%.0f", L) + "\" y=\"" + fmt("%.0f", T) + "\" width=\"" + fmt("%.0f", W - L - R) + "\" height=\"" +
-         fmt("%.0f", H - T - B) + "\" fill=\"#fff\" stroke=\"#888\"/>\n";
+    // The frame carries its axes' ranges (in log10 units on a log axis), so
+    // that a test can read back where a point lies on them.
+    s += "<rect class=\"frame\" data-x=\"" + fmt("%.17g", ax.lo) + " " + fmt("%.17g", ax.hi) + " " + (ax.log ? "log" : "linear") +
+         "\" data-y=\"" + fmt("%.17g", ay.lo) + " " + fmt("%.17g", ay.hi) + " " + (ay.log ? "log" : "linear") + "\" x=\"" + fmt("%.0f", L) +
+         "\" y=\"" + fmt("%.0f", T) + "\" width=\"" + fmt("%.0f", W - L - R) + "\" height=\"" + fmt("%.0f", H - T - B) +
+         "\" fill=\"#fff\" stroke=\"#888\"/>\n";
     // About one label per 70 px across, per 30 px up.
     for (double u : ax.ticks(int((W - L - R) / 70))) {
       const double px = L + (u - ax.lo) / (ax.hi - ax.lo) * (W - L - R);

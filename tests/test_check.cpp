@@ -231,6 +231,31 @@ TEST(Conventions, SequencesScorePoppingOfAnOutsideRenderer) {
   EXPECT_THROW(candidate_file("f%s.exr", 1), Error);
 }
 
+TEST(Conventions, ClippingOfAnOutsideRendererIsValidatesScore) {
+  // A planar render's clipping under check is validate's score on the same
+  // image: planar's quads are discs and its coverage-exact render is the
+  // same image, so the two must agree to the bit. Control: spherical-exact
+  // (no seam) scores at rounding under the same check.
+  const std::string scene = test::source_path("scenes/ground-clip/ground-clip.gltf");
+  ASSERT_EQ(sbv("render " + scene + " --size 48x48 --method planar --out " + dir() + "/clip_planar"), 0);
+  ASSERT_EQ(sbv("render " + scene + " --size 48x48 --method spherical-exact --out " + dir() + "/clip_exact"), 0);
+  ASSERT_EQ(sbv("validate " + scene + " --size 48x48 --methods planar --metrics clipping --out " + dir() + "/clip_validate"), 0);
+  auto score = [&](const std::string& run) {
+    const nlohmann::json r = nlohmann::json::parse(read_file(dir() + "/" + run + "/results.json"));
+    const auto& res = r["results"].contains("candidate") ? r["results"]["candidate"] : r["results"]["planar"];
+    return res["frames"][0]["clipping"]["score"].get<double>();
+  };
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir() + "/clip_planar/render.exr --gate 'clipping.score<=0.025' --out " + dir() +
+                "/clip_check_planar"),
+            2);
+  EXPECT_EQ(score("clip_check_planar"), score("clip_validate"));
+  EXPECT_GT(score("clip_check_planar"), 0.3);
+  EXPECT_EQ(sbv("check " + scene + " --candidate " + dir() + "/clip_exact/render.exr --gate 'clipping.score<=0.025' --out " + dir() +
+                "/clip_check_exact"),
+            0);
+  EXPECT_LT(score("clip_check_exact"), 1e-4);
+}
+
 TEST(Conventions, EveryExrCarriesItsProvenance) {
   const std::string scene = test::source_path("scenes/duck-smoke/duck-smoke.gltf");
   ASSERT_EQ(sbv("reference " + scene + " --size 48x32 --time 0.25 --out " + dir() + "/ref"), 0);

@@ -1,6 +1,7 @@
 #include <sbv/app/check.h>
 
 #include <sbv/io/image_io.h>
+#include <sbv/metrics/metrics.h>
 #include <sbv/trace/reference.h>
 #include <sbv/util/error.h>
 #include <sbv/util/table.h>
@@ -201,9 +202,17 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
       fj["flip"] = flip_metrics(rgb_plane(ref), rgb_plane(cand.image), pixels_per_degree(opt.flip_viewing), &hdr);
       if (fi == 0) out.flip = std::move(hdr);
     }
-    frames.push_back(fj);
-    // A from transmittance, for popping and the error image.
+    // A from transmittance, for clipping, popping and the error image.
     if (cand.image.channel("A") < 0) cand.image = with_alpha_and_transmittance(cand.image, file);
+    // Clipping as validate scores it (metric group clipping): alpha jumps
+    // where a surface cuts a particle's chord, beyond the reference's. The
+    // cut mask is of pixel-centre rays, so only with one sample a pixel.
+    if (opt.spp == 1) {
+      const Plane<float> distance = channel_plane(ref, "distance");
+      const Worst c = clipping_score(cand.image, ref, surface_cut_mask(exact_pairs(scene, view, opt.times[fi], distance), distance));
+      fj["clipping"] = {{"score", c.score}, {"pixel", {c.at.x, c.at.y}}};
+    }
+    frames.push_back(fj);
     if (fi > 0) {
       const Worst p = popping_score(prev_cand, cand.image, prev_ref, ref);
       if (pop_where.is_null() || p.score > pop) {
@@ -222,6 +231,7 @@ CheckOutput run_check(const Scene& scene, const CheckOptions& opt) {
   res["size"] = {width, height};
   res["ignored_channels"] = ignored;
   res["metrics"] = {"pixel"};
+  if (opt.spp == 1) res["metrics"].push_back("clipping");
   if (opt.times.size() > 1) res["metrics"].push_back("popping");
   if (opt.radiance) res["metrics"].push_back("flip");
   nlohmann::json cj = {{"frames", frames}};

@@ -371,6 +371,7 @@ GateCatalog check_gate_catalog() {
   c.methods = {"candidate"};
   add_group(c, *find_metric_group("pixel"));
   add_group(c, *find_metric_group("flip"));
+  add_group(c, *find_metric_group("clipping"));
   c.paths["popping"] = {"popping.score"};
   c.run_keys = {"size", "camera", "times", "density", "spp", "depth", "flip_y", "radiance", "channels"};
   return c;

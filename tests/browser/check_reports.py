@@ -112,18 +112,31 @@ window.addEventListener('load', async () => {
       [...v.querySelectorAll('.cbar')].filter(c => c.offsetParent !== null).map(c => [...c.querySelectorAll('.ticks span')].map(x => x.textContent))])),
   };
   // Plots with points (pareto): every point inside its plot's frame, and
-  // the points spread over at least a third of it each way (axes fit the data).
+  // the axes fitted to them: on each axis the room beside the outermost
+  // points and whisker ends (read back through the frame's ranges) is at most a tenth of a
+  // decade on a log axis or 5 % of the points' span, whichever is larger.
   out.fit = [];
   for (const svg of document.querySelectorAll('svg')) {
     const pts = [...svg.querySelectorAll('g.point circle')];
-    const frame = svg.querySelector('rect');
+    const frame = svg.querySelector('rect.frame');
     if (!pts.length || !frame) continue;
     const fx = +frame.getAttribute('x'), fy = +frame.getAttribute('y'), fw = +frame.getAttribute('width'), fh = +frame.getAttribute('height');
+    const axis = (attr, px, lo_px, len, flip) => {
+      const [lo, hi, kind] = frame.getAttribute(attr).split(' ');
+      const u = px.map(p => +lo + (flip ? lo_px + len - p : p - lo_px) / len * (hi - lo));
+      const a = Math.min(...u), b = Math.max(...u), slack = Math.max(kind === 'log' ? 0.1 : 0, 0.05 * (b - a)) + (hi - lo) / len;
+      return {room: [a - lo, hi - b], allowed: slack, fits: a - lo <= slack && hi - b <= slack};
+    };
     const xs = pts.map(c => +c.getAttribute('cx')), ys = pts.map(c => +c.getAttribute('cy'));
+    // A point's min-max whisker is part of what the axis must show.
+    const wx = [], wy = [];
+    for (const l of svg.querySelectorAll('g.point line')) {
+      wx.push(+l.getAttribute('x1'), +l.getAttribute('x2'));
+      wy.push(+l.getAttribute('y1'), +l.getAttribute('y2'));
+    }
     const outside = pts.filter((c, k) => xs[k] < fx - 0.5 || xs[k] > fx + fw + 0.5 || ys[k] < fy - 0.5 || ys[k] > fy + fh + 0.5).length;
-    const span = a => Math.max(...a) - Math.min(...a);
-    out.fit.push({plot: svg.id || 'svg', points: pts.length, outside, x: span(xs) / fw, y: span(ys) / fh,
-                  distinct: [new Set(xs).size, new Set(ys).size]});
+    out.fit.push({plot: svg.querySelector('title') ? svg.querySelector('title').textContent : 'svg', points: pts.length, outside,
+                  x: axis('data-x', xs.concat(wx), fx, fw, false), y: axis('data-y', ys.concat(wy), fy, fh, true)});
   }
   // The per-method |alpha error| scales: own pictures shown, shared ones a click away.
   const shown = sel => [...document.querySelectorAll(sel)].filter(e => e.offsetParent !== null).length;
@@ -318,8 +331,8 @@ def check_worst_links(name, found, run):
 def check_fit(name, found):
     expect(found["fit"], f"{name}: no plot with points")
     for f in found["fit"]:
-        ok = f["outside"] == 0 and all(span >= 1 / 3 or distinct == 1 for span, distinct in zip((f["x"], f["y"]), f["distinct"]))
-        expect(ok, f"{name}: axes should fit the points (all inside the frame, spread over a third of it each way): {f}")
+        ok = f["outside"] == 0 and f["x"]["fits"] and f["y"]["fits"]
+        expect(ok, f"{name}: axes should fit the points (all inside the frame, little room beside them): {f}")
 
 
 def check_layout(name, found):
@@ -457,15 +470,19 @@ shutil.copytree(os.path.join(OUT, "pareto"), badp)
 with open(os.path.join(badp, "pareto.html")) as f:
     page = f.read()
 page = page.replace("</svg>", '<g class="point"><circle cx="2" cy="2" r="3"/></g></svg>', 1)
+# ... and, in the second plot, an x axis that claims two more decades than it shows.
+k = page.index('class="frame"', page.index("</svg>"))
+lo, hi, kind = re.search(r'data-x="(\S+) (\S+) (\w+)"', page[k:]).groups()
+page = page[:k] + page[k:].replace(f'data-x="{lo} {hi} {kind}"', f'data-x="{float(lo) - 2} {hi} {kind}"', 1)
 with open(os.path.join(badp, "pareto.html"), "w") as f:
     f.write(page)
 bp = dom_check(os.path.join(badp, "pareto.html"))
 if bp:
     before = len(failures)
     check_fit("control", bp)
-    caught = len(failures) > before
+    caught = failures[before:]
     del failures[before:]
-    expect(caught, "negative control: a pareto point outside its frame was not reported")
+    expect(len(caught) == 2, f"negative control: a pareto point outside its frame and a widened axis should be reported: {caught}")
 for f in failures:
     print("FAIL", f)
 print(f"{len(failures)} finding(s); screenshots in {OUT}")
