@@ -16,6 +16,7 @@ nav:
   - Getting started: getting-started.md
   - Your own scene: your-own-scene.md
   - Checking a renderer: checking-a-renderer.md
+  - sbv on real renderers: real-renderers.md
   - CI recipes: ci.md
   - Metrics: metrics.md
   - The error budget: budget.md

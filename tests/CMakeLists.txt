@@ -305,6 +305,23 @@ else()
   message(STATUS "chromium not found: the report.browser test is left out (cmake/install-deps.sh installs it)")
 endif()
 
+# Renderers nobody here wrote (docs/real-renderers.md): three.js (npm
+# three and puppeteer-core, pinned by tests/run.sh, driving Debian's
+# chromium) renders each bundled scene's particles as THREE.Sprite
+# billboards; it must agree with sbv's planar and get planar's verdicts on
+# the scenes' spherical gates, and two planted slips must break the
+# agreement (tests/renderers/check_three.py). Release only: it checks
+# another renderer, not sbv's memory (the ASan build runs check's own tests).
+if(SBV_CHROMIUM AND SBV_NODE AND SBV_OIIOTOOL AND NOT SBV_SANITIZE)
+  add_test(NAME renderers.three
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/renderers/check_three.py $<TARGET_FILE:sbv> ${SBV_CHROMIUM}
+                   ${SBV_GLTF_VALIDATOR_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/renderers/three)
+  set_tests_properties(renderers.three PROPERTIES TIMEOUT 600 LABELS "browser;renderers")
+elseif(NOT SBV_SANITIZE)
+  add_test(NAME renderers.three COMMAND ${CMAKE_COMMAND} -E echo "renderers.three needs chromium, node and oiiotool (cmake/install-deps.sh)")
+  set_tests_properties(renderers.three PROPERTIES WILL_FAIL ON)
+endif()
+
 # Python under ASan: the interpreter is not built with it, so libasan is
 # preloaded, with libstdc++ (else ASan's __cxa_throw interceptor finds no
 # real __cxa_throw, and the first C++ exception aborts); CPython's objects

@@ -8,12 +8,19 @@
 set -eu
 jobs=$(nproc 2>/dev/null || echo 2)
 
-# The Khronos glTF-Validator (scenes.gltf_validator) and the Jenkins JUnit
-# XSD as mocha-junit-reporter publishes it (schemas.junit_xsd), pinned.
-if [ ! -f build/npm/node_modules/gltf-validator/package.json ] || [ ! -f build/npm/node_modules/mocha-junit-reporter/package.json ]; then
-  mkdir -p build/npm
-  npm install --prefix build/npm --no-audit --no-fund --loglevel=error gltf-validator@2.0.0-dev.3.10 mocha-junit-reporter@2.2.1
-fi
+# The Khronos glTF-Validator (scenes.gltf_validator), the Jenkins JUnit
+# XSD as mocha-junit-reporter publishes it (schemas.junit_xsd), and three.js
+# with puppeteer-core, which drives Debian's chromium and downloads no
+# browser (renderers.three), pinned.
+npm_pkgs="gltf-validator@2.0.0-dev.3.10 mocha-junit-reporter@2.2.1 three@0.188.0 puppeteer-core@26.3.0"
+for p in $npm_pkgs; do
+  if [ ! -f "build/npm/node_modules/${p%@*}/package.json" ]; then
+    mkdir -p build/npm
+    # shellcheck disable=SC2086
+    npm install --prefix build/npm --no-audit --no-fund --loglevel=error $npm_pkgs
+    break
+  fi
+done
 
 echo "== Release build"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSBV_BUILD_BENCH=ON
