@@ -321,6 +321,15 @@ elseif(NOT SBV_SANITIZE)
   add_test(NAME renderers.three COMMAND ${CMAKE_COMMAND} -E echo "renderers.three needs chromium, node and oiiotool (cmake/install-deps.sh)")
   set_tests_properties(renderers.three PROPERTIES WILL_FAIL ON)
 endif()
+# Blender Cycles against the exact reference (docs/real-renderers.md):
+# absorbing UV spheres over emitting meshes, exported by the add-on; the
+# transmittance agrees to the tessellation's error and converges with it,
+# and three planted slips fail (tests/renderers/check_cycles.py; skipped,
+# exit 77, where blender is not installed).
+add_test(NAME renderers.cycles
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/renderers/check_cycles.py $<TARGET_FILE:sbv>
+                 ${CMAKE_CURRENT_BINARY_DIR}/renderers/cycles)
+set_tests_properties(renderers.cycles PROPERTIES TIMEOUT 600 LABELS "blender;renderers" SKIP_RETURN_CODE 77)
 
 # Python under ASan: the interpreter is not built with it, so libasan is
 # preloaded, with libstdc++ (else ASan's __cxa_throw interceptor finds no
