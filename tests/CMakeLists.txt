@@ -306,8 +306,8 @@ else()
 endif()
 
 # Renderers nobody here wrote (docs/real-renderers.md): three.js (npm
-# three and puppeteer-core, pinned by tests/run.sh, driving Debian's
-# chromium) renders each bundled scene's particles as THREE.Sprite
+# three, playcanvas and puppeteer-core, pinned by tests/run.sh, driving
+# Debian's chromium) renders each bundled scene's particles as THREE.Sprite
 # billboards; it must agree with sbv's planar and get planar's verdicts on
 # the scenes' spherical gates, and two planted slips must break the
 # agreement (tests/renderers/check_three.py). Release only: it checks
@@ -317,9 +317,17 @@ if(SBV_CHROMIUM AND SBV_NODE AND SBV_OIIOTOOL AND NOT SBV_SANITIZE)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/renderers/check_three.py $<TARGET_FILE:sbv> ${SBV_CHROMIUM}
                    ${SBV_GLTF_VALIDATOR_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/renderers/three)
   set_tests_properties(renderers.three PROPERTIES TIMEOUT 600 LABELS "browser;renderers")
+  # PlayCanvas's own soft particles (depthSoftening) against sbv's soft
+  # and depth-fade (tests/renderers/check_playcanvas.py).
+  add_test(NAME renderers.playcanvas
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/renderers/check_playcanvas.py $<TARGET_FILE:sbv> ${SBV_CHROMIUM}
+                   ${SBV_GLTF_VALIDATOR_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/renderers/playcanvas)
+  set_tests_properties(renderers.playcanvas PROPERTIES TIMEOUT 600 LABELS "browser;renderers")
 elseif(NOT SBV_SANITIZE)
-  add_test(NAME renderers.three COMMAND ${CMAKE_COMMAND} -E echo "renderers.three needs chromium, node and oiiotool (cmake/install-deps.sh)")
-  set_tests_properties(renderers.three PROPERTIES WILL_FAIL ON)
+  foreach(engine three playcanvas)
+    add_test(NAME renderers.${engine} COMMAND ${CMAKE_COMMAND} -E echo "renderers.${engine} needs chromium, node and oiiotool (cmake/install-deps.sh)")
+    set_tests_properties(renderers.${engine} PROPERTIES WILL_FAIL ON)
+  endforeach()
 endif()
 # Blender Cycles against the exact reference (docs/real-renderers.md):
 # absorbing UV spheres over emitting meshes, exported by the add-on; the

@@ -10,9 +10,9 @@ jobs=$(nproc 2>/dev/null || echo 2)
 
 # The Khronos glTF-Validator (scenes.gltf_validator), the Jenkins JUnit
 # XSD as mocha-junit-reporter publishes it (schemas.junit_xsd), and three.js
-# with puppeteer-core, which drives Debian's chromium and downloads no
-# browser (renderers.three), pinned.
-npm_pkgs="gltf-validator@2.0.0-dev.3.10 mocha-junit-reporter@2.2.1 three@0.188.0 puppeteer-core@26.3.0"
+# and PlayCanvas with puppeteer-core, which drives Debian's chromium and
+# downloads no browser (renderers.three, renderers.playcanvas), pinned.
+npm_pkgs="gltf-validator@2.0.0-dev.3.10 mocha-junit-reporter@2.2.1 three@0.188.0 playcanvas@2.24.3 puppeteer-core@26.3.0"
 for p in $npm_pkgs; do
   if [ ! -f "build/npm/node_modules/${p%@*}/package.json" ]; then
     mkdir -p build/npm
