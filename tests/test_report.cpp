@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 
 namespace sbv {
 namespace {
@@ -48,6 +49,24 @@ TEST(Report, NoVisibleParticleIsWarnedOf) {
   EXPECT_GT(r["reference"]["alpha_max"].get<double>(), 0.5);
   EXPECT_FALSE(r.contains("warnings"));
   EXPECT_FALSE(has(html_report(r, {}, {}), "id=\"warnings\""));
+}
+
+TEST(Report, EveryRealModelWithoutParticlesIsWarnedOf) {
+  // Every model of scenes/real (meshes, cameras, no particles) validates to
+  // zeros: each must carry the warning (the control is the test above's
+  // bundled scene, which has none).
+  int models = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(test::source_path("scenes/real"))) {
+    const std::string ext = e.path().extension().string();
+    if (ext != ".gltf" && ext != ".glb") continue;
+    const Scene s = load_gltf(e.path().string());
+    ASSERT_TRUE(s.particles.empty()) << e.path();
+    const nlohmann::json r = validate_pixels(s);
+    ASSERT_TRUE(r.contains("warnings")) << e.path();
+    EXPECT_TRUE(has(r["warnings"][0].get<std::string>(), "no particle is visible")) << e.path();
+    ++models;
+  }
+  EXPECT_GE(models, 14);
 }
 
 nlohmann::json one_method(const std::string& method, double alpha_rmse, double psnr) {
