@@ -38,7 +38,7 @@ struct Page {
   void gates();
   void summary();
   void plots();
-  void frame_curve(const char* id, const char* path, const std::string& label, const std::string& axis, bool log, const char* link);
+  void frame_curve(const char* id, const char* path, const std::string& label, const std::string& axis, bool log, const char* pictures);
   void worst_frames();
   void pictures();
   std::string colour_bar(double top, int decades, const char* cls) const;

@@ -21,6 +21,8 @@ under the article's density model, and its rows read in the other order
 must each fail those bounds. Writes OUT_DIR/cycles.json and cycles.md
 (the table of docs/real-renderers.md). Exits 77 (ctest: skipped) without
 blender. Exit 1 on a finding.
+The table docs/real-renderers.md shows must be this run's to 5 %
+(harness.docs_table_agrees).
 """
 import json
 import os
@@ -101,6 +103,11 @@ with open(os.path.join(OUT, "cycles.md"), "w") as f:
     f.write(f"| UV sphere segments | transmittance RMSE | max | % of pixels over {OVER} |\n|---|---|---|---|\n")
     for n, r in rows.items():
         f.write(f"| {n} × {n // 2} | {r['rmse']:.3g} | {r['max']:.3g} | {r['over_percent']:.3g} |\n")
+# docs/real-renderers.md states this run's table (to 5 %: Cycles' CPU kernels differ between machines).
+sys.path.insert(0, HERE)
+import harness  # noqa: E402
+harness.docs_table_agrees(open(os.path.join(OUT, "cycles.md")).read(), os.path.join(HERE, "..", "..", "docs", "real-renderers.md"))
+failures += harness.FAILURES
 for f in failures:
     print("FAIL", f)
 print(f"{len(failures)} finding(s); table in {OUT}/cycles.md")

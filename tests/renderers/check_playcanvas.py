@@ -20,6 +20,8 @@ and on ground-clip and duck-smoke, where surfaces cut particles, that it
 is closer to soft than to depth-fade. Negative control: PlayCanvas without
 depthSoftening must not agree with soft on ground-clip. Writes
 OUT_DIR/playcanvas.json and playcanvas.md. Exit 1 on a finding.
+The table docs/real-renderers.md shows must be this run's to 5 %
+(harness.docs_table_agrees).
 """
 import json
 import sys
@@ -68,4 +70,5 @@ with open(f"{OUT}/playcanvas.md", "w") as f:
         d = r["vs_soft"]
         f.write(f"| {r['scene']} | {r['size']} | {r['particles']} | {d['rms']:.2g} / {d['max']:.2g} / {d['over_percent']:.2g} | "
                 f"{r['vs_depth_fade']['rms']:.2g} | {r['playcanvas']['alpha_rmse']:.4g} / {r['soft']['alpha_rmse']:.4g} |\n")
+harness.docs_table_agrees(open(f"{OUT}/playcanvas.md").read(), f"{SRC}/docs/real-renderers.md")
 sys.exit(harness.finish(OUT, "playcanvas.md"))

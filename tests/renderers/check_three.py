@@ -22,6 +22,8 @@ Negative controls: the same render half a pixel off, and with sprites of
 half the side, must break the agreement.
 Writes OUT_DIR/three.json and OUT_DIR/three.md (the table of
 docs/real-renderers.md). Exit 1 on a finding.
+The table docs/real-renderers.md shows must be this run's to 5 %
+(harness.docs_table_agrees).
 """
 import json
 import sys
@@ -80,4 +82,6 @@ with open(f"{OUT}/three.md", "w") as f:
         f.write(f"| {r['scene']} | {r['size']} | {r['particles']} | {d['rms']:.2g} / {d['max']:.2g} / {d['over_percent']:.2g} | "
                 f"{r['three']['alpha_rmse']:.4g} / {r['planar']['alpha_rmse']:.4g} | {r['three']['clipping']:.3g} / {r['planar']['clipping']:.3g} | "
                 f"{nf(r['three']['gates'])} / {nf(r['planar']['gates'])} |\n")
+harness.docs_table_agrees(open(f"{OUT}/three.md").read(), f"{SRC}/docs/real-renderers.md")
+harness.docs_table_control(open(f"{OUT}/three.md").read(), f"{SRC}/docs/real-renderers.md")
 sys.exit(harness.finish(OUT, "three.md"))

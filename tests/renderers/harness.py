@@ -164,6 +164,46 @@ def sbv_render(scene, size, method, out, *extra):
     return f"{out}/render.exr"
 
 
+def docs_table_agrees(table, docs, rel=0.05, eps=1e-4):
+    """The table of `docs` (a Markdown file) whose header is `table`'s holds
+    the same rows with numbers within `rel` (or `eps`) of `table`'s: the
+    page states what the test measures, to rounding and to the few last
+    bits another CPU's SwiftShader or Cycles kernels may change. A finding
+    names the first cell that differs."""
+    number = re.compile(r"-?\d+(?:\.\d+)?(?:e-?\d+)?")
+    lines = [l for l in table.splitlines() if l.startswith("|")]
+    page = open(docs).read().splitlines()
+    if lines[0] not in page:
+        expect(False, f"{docs}: no table with the header {lines[0]!r}")
+        return
+    start = page.index(lines[0])
+    shown = [l for l in page[start:start + len(lines)] if l.startswith("|")]
+    for want, got in zip(lines[2:], shown[2:]):
+        a, b = want.split("|"), got.split("|")
+        same = len(a) == len(b) and all(
+            len(number.findall(x)) == len(number.findall(y)) and
+            all(abs(float(u) - float(v)) <= max(eps, rel * abs(float(u))) for u, v in zip(number.findall(x), number.findall(y)))
+            and number.sub("", x) == number.sub("", y)
+            for x, y in zip(a, b))
+        expect(same, f"{docs}: the table row {got!r} differs from this run's {want!r}")
+    expect(len(shown) == len(lines), f"{docs}: the table has {len(shown) - 2} rows, this run {len(lines) - 2}")
+
+
+def docs_table_control(table, docs):
+    """docs_table_agrees must catch a table whose last row's first number
+    is 20 % off (the negative control of the docs comparison)."""
+    lines = table.splitlines()
+    cells = lines[-1].split("|")
+    k = next(i for i, c in enumerate(cells) if re.search(r"\d", c) and i > 2)
+    m = re.search(r"-?\d+(?:\.\d+)?(?:e-?\d+)?", cells[k])
+    cells[k] = cells[k][:m.start()] + repr(float(m.group()) * 1.2 + 1e-3) + cells[k][m.end():]
+    before = len(FAILURES)
+    docs_table_agrees("\n".join(lines[:-1] + ["|".join(cells)]), docs)
+    caught = len(FAILURES) > before
+    del FAILURES[before:]
+    expect(caught, f"negative control: a table cell 20 % off was not caught in {docs}")
+
+
 def finish(out, table_name):
     for f in FAILURES:
         print("FAIL", f)
