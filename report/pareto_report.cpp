@@ -71,9 +71,11 @@ std::string pareto_svg(const nlohmann::json& j, const std::string& measure) {
   const nlohmann::json* m = measure_row(j, measure);
   if (!m) return "";
   const bool log_y = (*m)["log_axis"].get<bool>();
-  std::vector<double> xs, ys, spread;
+  std::vector<double> xs, ys, spread;  // spread: each point's min and max, in ms
   for (const nlohmann::json& p : j["points"]) {
     xs.push_back(1e3 * p["seconds"]["median"].get<double>());
+    spread.push_back(1e3 * p["seconds"]["min"].get<double>());
+    spread.push_back(1e3 * p["seconds"]["max"].get<double>());
     const nlohmann::json& e = p["errors"][measure];
     ys.push_back(e.is_number() ? e.get<double>() : NAN);
   }
@@ -82,10 +84,10 @@ std::string pareto_svg(const nlohmann::json& j, const std::string& measure) {
   // Axes fitted to the points drawn (their whiskers' spread included; not
   // those a log axis cannot show, an error of 0), not widened to whole
   // decades: the points spread over the plot.
+  std::vector<double> drawn;
   for (size_t k = 0; k < xs.size(); ++k)
-    if (plot.ay.drawable(ys[k]))
-      for (const char* end : {"min", "max"}) spread.push_back(1e3 * j["points"][k]["seconds"][end].get<double>());
-  plot.ax = svg::make_axis(spread, true, true);
+    if (plot.ay.drawable(ys[k])) drawn.insert(drawn.end(), {spread[2 * k], spread[2 * k + 1]});
+  plot.ax = svg::make_axis(drawn, true, true);
   auto X = [&](double v) { return plot.x(v); };
   auto Y = [&](double v) { return plot.y(v); };
   const std::string label = (*m)["label"].get<std::string>();

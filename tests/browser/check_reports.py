@@ -232,7 +232,7 @@ failures = []
 
 def sbv(*args):
     r = subprocess.run([SBV, *args], capture_output=True, text=True)
-    if r.returncode > 2:
+    if r.returncode > 2 or r.returncode < 0:  # a crash (a signal: ASan aborts) as well as bad input
         sys.exit(f"sbv {' '.join(args)}: exit {r.returncode}\n{r.stderr}")
 
 
