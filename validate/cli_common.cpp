@@ -237,6 +237,15 @@ nlohmann::json write_heat_legends(const std::string& out, const HeatScales& s, b
 }
 
 namespace {
+// |A_error| of every pixel, row-major: what the |alpha error| maps show.
+std::vector<double> abs_alpha_error(const ChannelImage& error) {
+  std::vector<double> ae(size_t(error.width) * size_t(error.height));
+  const int ca = error.channel("A_error");
+  for (int y = 0; y < error.height; ++y)
+    for (int x = 0; x < error.width; ++x) ae[size_t(y) * size_t(error.width) + size_t(x)] = std::abs(error.at(x, y, ca));
+  return ae;
+}
+
 void write_alpha_heatmap(const std::string& path, const std::vector<double>& ae, int w, int h, const HeatScale& sc) {
   char desc[160];
   std::snprintf(desc, sizeof desc, "|alpha error|, log scale from %.3g to %.3g (%d decades), inferno", sc.max * std::pow(10.0, -sc.decades),
@@ -246,11 +255,7 @@ void write_alpha_heatmap(const std::string& path, const std::vector<double>& ae,
 }  // namespace
 
 void write_own_alpha_heatmap(const std::string& path, const ChannelImage& error) {
-  std::vector<double> ae(size_t(error.width) * size_t(error.height));
-  const int ca = error.channel("A_error");
-  for (int y = 0; y < error.height; ++y)
-    for (int x = 0; x < error.width; ++x) ae[size_t(y) * size_t(error.width) + size_t(x)] = std::abs(error.at(x, y, ca));
-  write_alpha_heatmap(path, ae, error.width, error.height, own_alpha_scale(error));
+  write_alpha_heatmap(path, abs_alpha_error(error), error.width, error.height, own_alpha_scale(error));
 }
 
 void write_method_images(const std::string& dir, const std::string& method, const ChannelImage& render, ChannelImage error,
@@ -272,10 +277,7 @@ void write_method_images(const std::string& dir, const std::string& method, cons
     write_heatmap_png(dir + "/flip.png", fv, flip.width, flip.height, scales.flip, kFlipMap, "HDR-FLIP, 0 to 1 linear, magma");
   }
   write_exr(dir + "/error.exr", error, &prov);
-  std::vector<double> ae(size_t(error.width) * size_t(error.height));
-  const int ca = error.channel("A_error");
-  for (int y = 0; y < error.height; ++y)
-    for (int x = 0; x < error.width; ++x) ae[size_t(y) * size_t(error.width) + size_t(x)] = std::abs(error.at(x, y, ca));
+  const std::vector<double> ae = abs_alpha_error(error);
   const auto own = scales.alpha_by_method.find(method);
   const HeatScale& mine = own == scales.alpha_by_method.end() ? scales.alpha : own->second;
   write_alpha_heatmap(dir + "/alpha_error.png", ae, error.width, error.height, mine);
