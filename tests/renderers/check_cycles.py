@@ -30,6 +30,9 @@ import shutil
 import subprocess
 import sys
 
+import harness
+from harness import expect
+
 SBV, OUT = sys.argv[1:3]
 HERE = os.path.dirname(os.path.abspath(__file__))
 ADDON = os.path.join(HERE, "..", "..", "scenes", "blender", "sbv_particles_export.py")
@@ -38,12 +41,6 @@ blender = shutil.which("blender")
 if not blender:
     print("SKIPPED: blender is not installed (Debian's blender package; the README's test command installs it)")
     sys.exit(77)
-failures = []
-
-
-def expect(cond, what):
-    if not cond:
-        failures.append(what)
 
 
 def cycles(name, *opts):
@@ -104,11 +101,5 @@ with open(os.path.join(OUT, "cycles.md"), "w") as f:
     for n, r in rows.items():
         f.write(f"| {n} × {n // 2} | {r['rmse']:.3g} | {r['max']:.3g} | {r['over_percent']:.3g} |\n")
 # docs/real-renderers.md states this run's table (to 5 %: Cycles' CPU kernels differ between machines).
-sys.path.insert(0, HERE)
-import harness  # noqa: E402
 harness.docs_table_agrees(open(os.path.join(OUT, "cycles.md")).read(), os.path.join(HERE, "..", "..", "docs", "real-renderers.md"))
-failures += harness.FAILURES
-for f in failures:
-    print("FAIL", f)
-print(f"{len(failures)} finding(s); table in {OUT}/cycles.md")
-sys.exit(1 if failures else 0)
+sys.exit(harness.finish(OUT, "cycles.md"))
