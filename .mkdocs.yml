@@ -32,4 +32,5 @@ nav:
   - Run time against error: run-time-vs-error.md
   - Design: design.md
   - Source layout: layout.md
+  - Contributing: contributing.md
   - Changelog: changelog.md
