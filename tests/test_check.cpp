@@ -234,8 +234,8 @@ TEST(Conventions, SequencesScorePoppingOfAnOutsideRenderer) {
 TEST(Conventions, ClippingOfAnOutsideRendererIsValidatesScore) {
   // A planar render's clipping under check is validate's score on the same
   // image: planar's quads are discs and its coverage-exact render is the
-  // same image, so the two must agree to the bit. Control: spherical-exact
-  // (no seam) scores at rounding under the same check.
+  // same image, so the two must agree to the bit, on every bundled scene.
+  // Control: spherical-exact (no seam) scores at rounding under the same check.
   const std::string scene = test::source_path("scenes/ground-clip/ground-clip.gltf");
   ASSERT_EQ(sbv("render " + scene + " --size 48x48 --method planar --out " + dir() + "/clip_planar"), 0);
   ASSERT_EQ(sbv("render " + scene + " --size 48x48 --method spherical-exact --out " + dir() + "/clip_exact"), 0);
@@ -254,6 +254,17 @@ TEST(Conventions, ClippingOfAnOutsideRendererIsValidatesScore) {
                 "/clip_check_exact"),
             0);
   EXPECT_LT(score("clip_check_exact"), 1e-4);
+  // Every other bundled scene (surfaces cutting particles or not, a detail
+  // texture, many overlapping particles): the same equality, to the bit.
+  for (const char* name : {"duck-smoke", "single-sphere", "flythrough", "explosion"}) {
+    const std::string other = test::source_path(std::string("scenes/") + name + "/" + name + ".gltf");
+    const std::string size = std::string(name) == "duck-smoke" ? "48x32" : "32x32", run = std::string("clip_") + name;
+    ASSERT_EQ(sbv("render " + other + " --size " + size + " --method planar --out " + dir() + "/" + run + "_r"), 0) << name;
+    ASSERT_EQ(sbv("validate " + other + " --size " + size + " --methods planar --metrics clipping --out " + dir() + "/" + run + "_v"), 0)
+        << name;
+    ASSERT_NE(sbv("check " + other + " --candidate " + dir() + "/" + run + "_r/render.exr --out " + dir() + "/" + run + "_c"), 4) << name;
+    EXPECT_EQ(score(run + "_c"), score(run + "_v")) << name;
+  }
 }
 
 TEST(Conventions, EveryExrCarriesItsProvenance) {
