@@ -19,6 +19,7 @@ nav:
   - sbv on real renderers: real-renderers.md
   - CI recipes: ci.md
   - Metrics: metrics.md
+  - Popping, measured exactly: popping.md
   - The error budget: budget.md
   - Glossary: glossary.md
   - Commands: commands.md

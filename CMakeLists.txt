@@ -38,6 +38,7 @@ if(SBV_SANITIZE)
   target_compile_options(sbv_warnings INTERFACE
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_link_options(sbv_warnings INTERFACE -fsanitize=address,undefined)
+  target_sources(sbv_warnings INTERFACE ${PROJECT_SOURCE_DIR}/cmake/asan_default_options.cpp)
 endif()
 
 if(SBV_FUZZ)

@@ -159,7 +159,9 @@ target_link_libraries(sbv_splat PRIVATE TBB::tbb)
 # The computations over images and fragment logs; nothing of files.
 sbv_module(metrics
   metrics/metrics.cpp
-  metrics/flip.cpp)
+  metrics/flip.cpp
+  metrics/reproject.cpp
+  metrics/pop_events.cpp)
 target_link_libraries(sbv_metrics PUBLIC nlohmann_json::nlohmann_json PRIVATE TBB::tbb)
 
 # The application layer: validate, check, gates, merge, pareto, scaling,

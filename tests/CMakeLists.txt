@@ -27,7 +27,8 @@ add_executable(sbv_tests
   test_groups.cpp
   test_report.cpp
   test_baseline.cpp
-  test_check_slips.cpp)
+  test_check_slips.cpp
+  test_popping.cpp)
 # Boost.Multiprecision (headers only): the 50-digit side of the certified
 # reference's tests, in tests only.
 find_package(Boost 1.74 REQUIRED)

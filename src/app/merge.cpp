@@ -48,10 +48,12 @@ void check_shard_fields(const ShardFile& s) {
     for (size_t i = 0; i < frames.size(); ++i) {
       const std::string fp = m + "/frames/" + std::to_string(i);
       json_object(frames[i], f, fp);
-      if (frames[i].contains("flip") && frames[i]["flip"].contains("temporal")) {
-        const nlohmann::json& t = json_object(frames[i]["flip"]["temporal"], f, fp + "/flip/temporal");
-        for (auto g = t.begin(); g != t.end(); ++g) json_number(g.value(), f, json_pointer_append(fp + "/flip/temporal", g.key()));
-      }
+      for (const char* kind : {"temporal", "temporal_warped", "temporal_warped_min"})
+        if (frames[i].contains("flip") && frames[i]["flip"].contains(kind)) {
+          const std::string kp = fp + "/flip/" + kind;
+          const nlohmann::json& t = json_object(frames[i]["flip"][kind], f, kp);
+          for (auto g = t.begin(); g != t.end(); ++g) json_number(g.value(), f, json_pointer_append(kp, g.key()));
+        }
     }
     if (it.value().contains("render_seconds")) json_number(it.value()["render_seconds"], f, m + "/render_seconds");
     if (it.value().contains("popping")) {

@@ -7,6 +7,7 @@
 #include <sbv/app/validation.h>
 #include <sbv/metrics/flip.h>
 #include <sbv/metrics/metrics.h>
+#include <sbv/metrics/reproject.h>
 #include <sbv/splat/budget.h>
 #include <sbv/splat/splat.h>
 #include <sbv/trace/reference.h>
@@ -87,6 +88,7 @@ struct FrameRef {
     return *target_;
   }
   const std::vector<ExactPair>& target_exact() const { return *target_; }
+  const std::vector<ExactPair>& exact() const { return *exact_; }  // once exact() has made them
   // target_exact() by pixel, for every method's fragment log.
   const PairIndex& target_index() {
     if (!target_index_) target_index_ = index_pairs(target_view(), target_exact());
@@ -105,6 +107,14 @@ struct FrameRef {
   // prepared for FLIP once for every method (flip group).
   std::map<int, double> ref_temporal_flip;
   std::optional<FlipReference> flip;
+  // Exact reprojection to the frame n before (metrics/reproject.h) and the
+  // reference's own LDR-FLIP against its frame there, warped, per pixel
+  // (what the warped temporal FLIP and popping events subtract), for each
+  // gap n that the groups asked for and the frames before have; the ppd.
+  std::map<int, Reprojection> reprojection;
+  std::map<int, Plane<float>> ref_warped_flip;
+  std::map<int, double> past_time;  // gap n -> the time of the frame n before
+  double ppd = 0;
 };
 
 // A renderer and a fragment log, lent to one method's frame at a time: their
@@ -145,6 +155,7 @@ struct MethodFrame {
   std::vector<FragmentSpan>& log;  // when a group needs it, in `renderer` (valid until its next render with a log)
   SplatRenderer& renderer;          // every render of this method and frame, its targets reused
   Plane<float> flip_map;            // HDR-FLIP of this frame (flip group)
+  std::optional<FlipSide> ldr_side_;  // this frame's LDR-FLIP side, where made
 
   // The frame rendered with options o, at the output's size or w x h
   // (valid until the next render).
@@ -173,9 +184,29 @@ struct MethodFrame {
     return *fm_;
   }
   ChannelImage take_coverage_render() { return cov_ ? std::move(*cov_) : ChannelImage(); }
+  // This frame's LDR-FLIP side (the flip group hands over the one it made).
+  const FlipSide& ldr_side() {
+    if (!ldr_side_) ldr_side_ = flip_side(rgb_plane(img), frame.ppd);
+    return *ldr_side_;
+  }
+  // The method's LDR-FLIP per pixel between this frame and its frame n
+  // before warped here by the exact reprojection (`past`: that frame's
+  // radiance); masked pixels are 0. Made once per gap.
+  const Plane<float>& warped_flip(int n, const Plane<vec3f>& past) {
+    auto it = warped_.find(n);
+    if (it == warped_.end()) {
+      const Reprojection& r = frame.reprojection.at(n);
+      Plane<float> f = ldr_flip(flip_side(warp(past, r, rgb_plane(img)), frame.ppd), ldr_side());
+      for (size_t i = 0; i < f.data.size(); ++i)
+        if (!r.valid[i]) f.data[i] = 0;
+      it = warped_.emplace(n, std::move(f)).first;
+    }
+    return it->second;
+  }
 
   std::optional<ChannelImage> cov_;
   std::optional<FragmentMetrics> fm_;
+  std::map<int, Plane<float>> warped_;
 };
 
 // What a method carries from frame to frame (popping).
@@ -187,9 +218,16 @@ struct Sequence {
   double pop = 0;
   nlohmann::json pop_where = nullptr;
   ChannelImage pop_before, pop_after;  // the worst pair's coverage-exact alpha (channel A only)
-  std::deque<Plane<vec3f>> past_radiance;  // the method's last frames, newest last (temporal FLIP)
+  std::deque<Plane<vec3f>> past_radiance;  // the method's last frames (as many as the groups' history), newest last
   std::optional<FlipSide> prev_side;       // the LDR-FLIP side of the frame before, where it was measured
   std::map<int, std::pair<double, int>> temporal;  // gap n -> (sum of per-pair differences, pairs)
+  // Warped temporal FLIP: gap n -> (sum, pairs) beyond the reference and
+  // beyond the per-pixel minimum of the methods (StopThePop's), and this
+  // frame's per-pixel map (for that minimum, taken across the methods).
+  std::map<int, std::pair<double, int>> temporal_warped, temporal_warped_min;
+  std::map<int, Plane<float>> warped_map;
+  nlohmann::json events = nlohmann::json::array();  // popping events, frame order (popping.events)
+  uint64_t events_total = 0;
   nlohmann::json worst_alpha = nullptr;  // the frame with the largest alpha RMSE: {time, alpha_rmse}
   ChannelImage worst_alpha_error;        // and its signed alpha error (channel A_error)
 };

@@ -26,6 +26,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 
 namespace sbv {
 
@@ -247,11 +248,38 @@ ChannelImage cached_reference(const Scene& scene, const ValidateOptions& opt, co
   return ref;
 }
 
+// The reference's frames before, newest last: their LDR-FLIP sides (the
+// reference's own frame-to-frame FLIP), radiance and times (the warped one).
+struct ReferenceHistory {
+  std::deque<FlipSide> sides;
+  std::deque<Plane<vec3f>> radiance;
+  std::deque<double> times;
+};
+
+// The exact reprojection to each frame before that the groups read, and
+// the reference's warped LDR-FLIP there (FrameRef::reprojection).
+void reproject_prepare(FrameRef& f, const std::vector<const MetricGroup*>& groups, const ReferenceHistory& h) {
+  std::set<int> gaps;
+  for (const MetricGroup* g : groups) gaps.insert(g->reprojected_gaps.begin(), g->reprojected_gaps.end());
+  const Plane<vec3f> now = rgb_plane(f.ref);
+  std::optional<FlipSide> side;
+  for (int n : gaps) {
+    if (int(h.times.size()) < n) continue;
+    const size_t at = h.times.size() - size_t(n);
+    const Reprojection& r = f.reprojection[n] = reproject(f.scene, f.opt.camera, f.t, h.times[at], f.opt.width, f.opt.height, f.exact());
+    f.past_time[n] = h.times[at];
+    if (!side) side = f.flip ? f.flip->ldr : flip_side(now, f.ppd);
+    Plane<float> m = ldr_flip(flip_side(warp(h.radiance[at], r, now), f.ppd), *side);
+    for (size_t i = 0; i < m.data.size(); ++i)
+      if (!r.valid[i]) m.data[i] = 0;
+    f.ref_warped_flip[n] = std::move(m);
+  }
+}
+
 // One frame's exact reference with what the groups share, its pairs made
-// in `store`. `previous` holds the references' LDR-FLIP sides of the
-// frames before (newest last), for the reference's own frame-to-frame FLIP.
+// in `store`; `history` holds the frames before and takes this one.
 FrameRef reference_frame(const Scene& scene, const ValidateOptions& opt, const std::vector<const MetricGroup*>& groups,
-                         const ReferenceOptions& ro, double t, bool owned, std::deque<FlipSide>& previous, FrameStorage& store) {
+                         const ReferenceOptions& ro, double t, bool owned, ReferenceHistory& history, FrameStorage& store) {
   FrameRef f(scene, opt, t, store);
   f.owned = owned;
   f.ref = cached_reference(scene, opt, ro, t);
@@ -259,12 +287,24 @@ FrameRef reference_frame(const Scene& scene, const ValidateOptions& opt, const s
   f.reference_stages["time"] = t;
   for (const MetricGroup* g : groups)
     if (g->prepare && (owned || g->history > 0)) g->prepare(f);
+  f.ppd = pixels_per_degree(opt.flip_viewing);
+  std::deque<FlipSide>& previous = history.sides;
   if (std::any_of(groups.begin(), groups.end(), [](const MetricGroup* g) { return std::string(g->name) == "flip"; })) {
-    f.flip = flip_reference(rgb_plane(f.ref), pixels_per_degree(opt.flip_viewing));
+    f.flip = flip_reference(rgb_plane(f.ref), f.ppd);
     for (int n : kTemporalGaps)
       if (int(previous.size()) >= n) f.ref_temporal_flip[n] = mean_of(ldr_flip(previous[previous.size() - size_t(n)], f.flip->ldr));
     previous.push_back(f.flip->ldr);
     if (previous.size() > 7) previous.pop_front();
+  }
+  // Warm-up frames are only ever the frames before.
+  if (owned) reproject_prepare(f, groups, history);
+  size_t keep = 0;
+  for (const MetricGroup* g : groups)
+    for (int n : g->reprojected_gaps) keep = std::max(keep, size_t(n));
+  if (keep > 0) {
+    history.radiance.push_back(rgb_plane(f.ref));
+    history.times.push_back(t);
+    while (history.radiance.size() > keep) history.radiance.pop_front(), history.times.pop_front();
   }
   return f;
 }
@@ -289,7 +329,7 @@ void method_frame(const Scene& scene, const ValidateOptions& opt, const FrameRef
   for (const MetricGroup* g : run_groups) need_log |= g->needs_fragment_log;
   const auto t0 = std::chrono::steady_clock::now();
   std::unique_ptr<Workspace> ws = pool.take();
-  MethodFrame m{scene, opt, f, run.so, {}, {}, ws->log, ws->renderer, {}, {}, {}};
+  MethodFrame m{scene, opt, f, run.so, {}, {}, ws->log, ws->renderer, {}, {}, {}, {}, {}};
   m.img = need_log ? m.renderer.render(scene, opt.camera, f.t, opt.width, opt.height, run.so, &m.stats, m.log)
                    : m.renderer.render(scene, opt.camera, f.t, opt.width, opt.height, run.so, &m.stats);
   run.render_seconds += seconds_since(t0);
@@ -301,6 +341,13 @@ void method_frame(const Scene& scene, const ValidateOptions& opt, const FrameRef
     seconds[g->name] = seconds_since(g0);
   }
   fj["metric_seconds"] = std::move(seconds);
+  // The method's radiance of the frames before, as many as the groups read.
+  size_t keep = 0;
+  for (const MetricGroup* g : groups) keep = std::max(keep, size_t(g->history));
+  if (keep > 0) {
+    run.seq.past_radiance.push_back(rgb_plane(m.img));
+    while (run.seq.past_radiance.size() > keep) run.seq.past_radiance.pop_front();
+  }
   if (first) run.images = MethodImages{m.img, error_image(m.img, f.ref), std::move(m.flip_map)};
   if (f.owned) run.results["frames"].push_back(fj);
   pool.give(std::move(ws));
@@ -527,7 +574,7 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
   // exact reference once, then every method as a parallel task (renders
   // nest their own parallelism; results are kept by method index).
   nlohmann::json ref_frames = nlohmann::json::array();
-  std::deque<FlipSide> previous;  // the references' LDR-FLIP sides of the frames before, newest last
+  ReferenceHistory previous;  // the references' frames before
   WorkspacePool pool;
   FrameStorage store;  // one frame at a time
   // The wait of opt.on_pictures, called before the output leaves this
@@ -578,6 +625,14 @@ ValidateOutput run_validation(const Scene& scene, const ValidateOptions& opt) {
     const bool first = fi == opt.warmup;  // the pictures are of the first frame measured
     if (first) out.reference = f.ref;
     tbb::parallel_for(size_t(0), runs.size(), [&](size_t mi) { method_frame(scene, opt, f, groups, first, runs[mi], pool); });
+    if (owned)
+      for (const MetricGroup* g : groups) {
+        if (!g->across) continue;
+        std::vector<Sequence*> seqs;
+        std::vector<nlohmann::json*> frames;
+        for (MethodRun& r : runs) seqs.push_back(&r.seq), frames.push_back(&r.results["frames"].back());
+        g->across(f, seqs, frames);
+      }
     if (first) {
       for (size_t mi = 0; mi < runs.size(); ++mi) out.images[opt.methods[mi]->name] = std::move(runs[mi].images);
       if (opt.on_pictures) pictures.wait = opt.on_pictures(out);

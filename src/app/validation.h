@@ -63,6 +63,13 @@ struct MetricGroup {
   // writes them into report/schemas/results.schema.json.
   const char* frame_schema;
   const char* method_schema;
+  // After every method has run a measured frame: what takes all methods at
+  // once (the per-pixel minimum of StopThePop's FLIP), their sequences and
+  // that frame's results in method order. nullptr: none.
+  void (*across)(const FrameRef&, const std::vector<Sequence*>&, const std::vector<nlohmann::json*>& frame_results) = nullptr;
+  // Gaps n of the exact reprojection to the frame n before that its
+  // figures read (FrameRef::reprojection).
+  std::vector<int> reprojected_gaps = {};
 };
 
 
