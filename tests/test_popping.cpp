@@ -252,6 +252,14 @@ TEST(Popping, EventCausesFollowTheScene) {
   const std::vector<PopEvent> still = popping_events(s, 0, 0.0, 0.0, excess, pairs0, distance0, o);
   ASSERT_EQ(still.size(), 1u);
   EXPECT_EQ(still[0].cause, "target upsampling");
+  // The same where the method's quads cover otherwise than the silhouettes
+  // at one pixel of the region: quad coverage, which comes first.
+  Plane<char> differs(n, n, 0);
+  differs(20, 20) = 1;
+  o.coverage_differs = &differs;
+  const std::vector<PopEvent> edge = popping_events(s, 0, 0.0, 0.0, excess, pairs0, distance0, o);
+  ASSERT_EQ(edge.size(), 1u);
+  EXPECT_EQ(edge[0].cause, "quad coverage");
   // And a region smaller than the least an event has is none.
   Plane<float> small(n, n, 0.0f);
   small(5, 5) = small(6, 5) = 1.0f;
@@ -321,6 +329,16 @@ TEST(Popping, StopThePopSetupIsMeasuredBothWays) {
     return std::vector<double>{m["flip"]["temporal_warped"]["n1"], m["flip"]["temporal_warped"]["n7"], m["flip"]["temporal_warped_min"]["n7"],
                                m["flip"]["temporal"]["n7"], m["popping"]["events_total"], swaps};
   };
+  // spherical's far-quad discs miss the silhouettes near the eye: most of
+  // its events are that edge sliding (measured 58 of 72); spherical-exact,
+  // whose quads are the silhouettes, has none (the control).
+  auto count = [](const nlohmann::json& m, const char* cause) {
+    int k = 0;
+    for (const auto& e : m["popping"]["events"]) k += e["cause"] == cause;
+    return k;
+  };
+  EXPECT_GE(2 * count(cloud["spherical"], "quad coverage"), int(cloud["spherical"]["popping"]["events"].size()));
+  EXPECT_EQ(count(cloud["spherical-exact"], "quad coverage"), 0);
   // The docs' table is this run's, within 5 %.
   const auto table = docs_table();
   ASSERT_EQ(table.size(), 4u);

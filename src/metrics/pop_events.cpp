@@ -16,6 +16,7 @@ const std::vector<PopCause>& pop_causes() {
   static const std::vector<PopCause> rows = {
       {"near-plane crossing", "a particle's centre or front crossed the near plane between the frames, or the near plane cuts it"},
       {"sort swap", "two particles that overlap there swapped their sort order (the distance of their centres)"},
+      {"quad coverage", "the method's quads cover otherwise than the spheres' silhouettes there: an edge that slides as the view changes"},
       {"depth-map intersection", "a particle's chord meets the opaque surface there"},
       {"target upsampling", "the method renders particles at a fraction of the output's resolution"},
       {"unexplained", "none of the above"},
@@ -91,11 +92,12 @@ std::vector<PopEvent> popping_events(const Scene& scene, int camera, double then
     e.x0 = excess.width, e.y0 = excess.height;
     std::map<int, size_t> covered;                    // particle -> region pixels its chord crosses
     std::map<std::pair<int, int>, size_t> overlaps;  // particle pair -> region pixels both cross
-    bool meets_surface = false;
+    bool meets_surface = false, coverage = false;
     for (size_t i : pix) {
       const int x = int(i % size_t(excess.width)), y = int(i / size_t(excess.width));
       e.x0 = std::min(e.x0, x), e.y0 = std::min(e.y0, y), e.x1 = std::max(e.x1, x + 1), e.y1 = std::max(e.y1, y + 1);
       e.mean += excess.data[i];
+      coverage |= opt.coverage_differs && opt.coverage_differs->data[i];
       e.peak = std::max(e.peak, double(excess.data[i]));
       std::vector<int> here;
       for (size_t k = start[i]; k < start[i + 1]; ++k) {
@@ -135,7 +137,7 @@ std::vector<PopEvent> popping_events(const Scene& scene, int camera, double then
       if (crosses(before, after) && n > best) best = n, e.pair = {a, b};
     }
     if (near) e.pair.clear();  // the first cause is the one given
-    const bool met[] = {near, !e.pair.empty(), meets_surface, opt.particle_scale > 1, true};
+    const bool met[] = {near, !e.pair.empty(), coverage, meets_surface, opt.particle_scale > 1, true};
     e.cause = pop_causes()[size_t(std::find(std::begin(met), std::end(met), true) - std::begin(met))].name;
     events.push_back(std::move(e));
   }

@@ -24,6 +24,9 @@ SBV_API_BEGIN
 //     near plane cuts it in either frame (the eye inside);
 //   sort swap: two that overlap in the region swapped their sort order
 //     (the distance of their centres, the order they are blended in);
+//   quad coverage: the method's quads miss or overshoot the spheres'
+//     silhouettes there (its render differs from its coverage-exact one),
+//     an edge that slides over the particle as the view changes;
 //   depth-map intersection: one's chord meets the opaque surface there;
 //   target upsampling: the method renders particles at 1/s of the output;
 //   unexplained: none of these.
@@ -46,6 +49,9 @@ struct PopEventOptions {
   double threshold = 0.1;  // a pixel is in a region where the excess is above this
   int min_pixels = 16;     // smaller regions are not events
   int particle_scale = 1;  // the method's
+  // Pixels where the method's quads cover otherwise than the exact
+  // silhouettes (nonzero); nullptr: never.
+  const Plane<char>* coverage_differs = nullptr;
 };
 
 // The events between frame `then` and frame `now` of `camera` (width x

@@ -107,6 +107,8 @@ bool raster_then(const Scene& scene, const std::vector<int>& offsets, const Fram
     case Contributor::particle: {
       const Placed a = place_particle(scene, offsets, now.pose, now.view.eye, c.id);
       const Placed b = place_particle(scene, offsets, then.pose, then.view.eye, c.id);
+      // Gone then (morphed to radius 0, a node scaled to 0): hidden.
+      if (!(b.radius > 0) || !(std::abs(glm::determinant(b.linear)) > 0)) return false;
       // The point's offset from the centre in object units, carried along.
       const vec3 local = glm::inverse(a.linear) * (c.at - a.centre) / a.radius;
       at_then = b.centre + b.linear * (local * b.radius);

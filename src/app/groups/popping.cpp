@@ -7,6 +7,7 @@
 #include <sbv/util/json_path.h>
 
 #include <algorithm>
+#include <cmath>
 
 namespace sbv {
 namespace {
@@ -46,8 +47,16 @@ void popping_events_frame(MethodFrame& m, Sequence& seq, nlohmann::json& fj) {
       const bool inside = x >= b && y >= b && x < r.width - b && y < r.height - b;
       excess.data[i] = inside && r.valid[i] ? std::max(0.0f, excess.data[i] - ref.data[i]) : 0.0f;
     }
+  // Where the method's quads cover otherwise than the silhouettes.
+  const ChannelImage& cov = m.coverage_render();
+  Plane<char> differs(r.width, r.height, 0);
+  const int ca = m.img.channel("A"), cc = cov.channel("A");
+  if (ca >= 0 && cc >= 0)
+    for (size_t i = 0; i < differs.data.size(); ++i)
+      differs.data[i] = std::abs(m.img.data[i * m.img.names.size() + size_t(ca)] - cov.data[i * cov.names.size() + size_t(cc)]) > 1e-3f;
   PopEventOptions o;
   o.particle_scale = m.so.particle_scale;
+  o.coverage_differs = &differs;
   const double then = m.frame.past_time.at(1);
   const std::vector<PopEvent> events = popping_events(m.scene, m.opt.camera, then, m.frame.t, excess, m.frame.exact(), m.frame.distance, o);
   fj["popping"]["events"] = events.size();
@@ -147,7 +156,7 @@ std::string popping_report(const nlohmann::json& r) {
 // Its part of results.schema.json (report/schemas/): the schema of a
 // frame's "popping" and of a method's (nullptr: none there).
 constexpr const char* kFrameSchema = R"json({"type": "object", "required": ["pair", "pixel"], "additionalProperties": false, "properties": {"pair": {"type": "number", "minimum": 0}, "pixel": {"type": "array", "items": {"type": "integer"}, "minItems": 2, "maxItems": 2}, "events": {"type": "integer", "minimum": 0}}})json";
-constexpr const char* kMethodSchema = R"json({"type": "object", "required": ["score", "where"], "additionalProperties": false, "properties": {"score": {"type": "number", "minimum": 0}, "where": {"oneOf": [{"type": "null"}, {"type": "object", "required": ["time", "pixel"], "properties": {"time": {"type": "number"}, "previous_time": {"type": "number"}, "pixel": {"type": "array"}}}]}, "pictures": {"type": "object", "required": ["before", "after"], "properties": {"before": {"type": "string"}, "after": {"type": "string"}}}, "events": {"type": "array", "description": "regions where the warped LDR-FLIP with the frame before exceeds the reference's (frame order, at most 100)", "items": {"type": "object", "required": ["previous_time", "time", "box", "pixels", "mean", "peak", "particles", "cause"], "additionalProperties": false, "properties": {"previous_time": {"type": "number"}, "time": {"type": "number"}, "box": {"type": "array", "items": {"type": "integer"}, "minItems": 4, "maxItems": 4}, "pixels": {"type": "integer", "minimum": 1}, "mean": {"type": "number"}, "peak": {"type": "number"}, "particles": {"type": "array", "items": {"type": "integer"}}, "pair": {"type": "array", "items": {"type": "integer"}, "minItems": 2, "maxItems": 2}, "cause": {"enum": ["near-plane crossing", "sort swap", "depth-map intersection", "target upsampling", "unexplained"]}}}}, "events_total": {"type": "integer", "minimum": 0}}})json";
+constexpr const char* kMethodSchema = R"json({"type": "object", "required": ["score", "where"], "additionalProperties": false, "properties": {"score": {"type": "number", "minimum": 0}, "where": {"oneOf": [{"type": "null"}, {"type": "object", "required": ["time", "pixel"], "properties": {"time": {"type": "number"}, "previous_time": {"type": "number"}, "pixel": {"type": "array"}}}]}, "pictures": {"type": "object", "required": ["before", "after"], "properties": {"before": {"type": "string"}, "after": {"type": "string"}}}, "events": {"type": "array", "description": "regions where the warped LDR-FLIP with the frame before exceeds the reference's (frame order, at most 100)", "items": {"type": "object", "required": ["previous_time", "time", "box", "pixels", "mean", "peak", "particles", "cause"], "additionalProperties": false, "properties": {"previous_time": {"type": "number"}, "time": {"type": "number"}, "box": {"type": "array", "items": {"type": "integer"}, "minItems": 4, "maxItems": 4}, "pixels": {"type": "integer", "minimum": 1}, "mean": {"type": "number"}, "peak": {"type": "number"}, "particles": {"type": "array", "items": {"type": "integer"}}, "pair": {"type": "array", "items": {"type": "integer"}, "minItems": 2, "maxItems": 2}, "cause": {"enum": ["near-plane crossing", "sort swap", "quad coverage", "depth-map intersection", "target upsampling", "unexplained"]}}}}, "events_total": {"type": "integer", "minimum": 0}}})json";
 
 const MetricGroup& popping_group() {
   static const MetricGroup row = {"popping",
