@@ -195,11 +195,7 @@ struct MethodFrame {
   const Plane<float>& warped_flip(int n, const Plane<vec3f>& past) {
     auto it = warped_.find(n);
     if (it == warped_.end()) {
-      const Reprojection& r = frame.reprojection.at(n);
-      Plane<float> f = ldr_flip(flip_side(warp(past, r, rgb_plane(img)), frame.ppd), ldr_side());
-      for (size_t i = 0; i < f.data.size(); ++i)
-        if (!r.valid[i]) f.data[i] = 0;
-      it = warped_.emplace(n, std::move(f)).first;
+      it = warped_.emplace(n, warped_ldr_flip(past, frame.reprojection.at(n), rgb_plane(img), ldr_side(), frame.ppd)).first;
     }
     return it->second;
   }

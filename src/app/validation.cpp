@@ -269,10 +269,7 @@ void reproject_prepare(FrameRef& f, const std::vector<const MetricGroup*>& group
     const Reprojection& r = f.reprojection[n] = reproject(f.scene, f.opt.camera, f.t, h.times[at], f.opt.width, f.opt.height, f.exact());
     f.past_time[n] = h.times[at];
     if (!side) side = f.flip ? f.flip->ldr : flip_side(now, f.ppd);
-    Plane<float> m = ldr_flip(flip_side(warp(h.radiance[at], r, now), f.ppd), *side);
-    for (size_t i = 0; i < m.data.size(); ++i)
-      if (!r.valid[i]) m.data[i] = 0;
-    f.ref_warped_flip[n] = std::move(m);
+    f.ref_warped_flip[n] = warped_ldr_flip(h.radiance[at], r, now, *side, f.ppd);
   }
 }
 

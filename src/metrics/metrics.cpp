@@ -238,6 +238,12 @@ int flat_particle_id(const Scene& scene, int system, int index) {
   return off + index;
 }
 
+std::pair<int, int> particle_of_flat_id(const Scene& scene, int id) {
+  int s = 0;
+  for (; s + 1 < int(scene.particles.size()) && id >= int(scene.particles[size_t(s)].positions.size()); ++s) id -= int(scene.particles[size_t(s)].positions.size());
+  return {s, id};
+}
+
 std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double t, const Plane<float>& distance) {
   std::vector<ExactPair> out;
   exact_pairs(scene, view, t, distance, out);

@@ -76,6 +76,8 @@ std::vector<ExactPair> exact_pairs(const Scene& scene, const View& view, double 
 void exact_pairs(const Scene& scene, const View& view, double t, const Plane<float>& distance, std::vector<ExactPair>& out);
 // Flat id of particle `index` of system `system`.
 int flat_particle_id(const Scene& scene, int system, int index);
+// Its inverse: the (system, index) of flat id `id`.
+std::pair<int, int> particle_of_flat_id(const Scene& scene, int id);
 
 // The exact pairs of a view by pixel, what fragment_metrics searches: made
 // once (index_pairs) for every log of that view.

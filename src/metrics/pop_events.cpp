@@ -63,10 +63,9 @@ struct AtTime {
   double r = 0;
 };
 AtTime particle_at(const Scene& scene, const Pose& pose, const View& view, int id) {
-  int s = 0;
-  while (s + 1 < int(scene.particles.size()) && flat_particle_id(scene, s + 1, 0) <= id) ++s;
+  const auto [s, i] = particle_of_flat_id(scene, id);
   const ParticleSystem& ps = scene.particles[size_t(s)];
-  const MorphedParticle mp = morphed_particle(ps, pose.weights[size_t(ps.node)], size_t(id - flat_particle_id(scene, s, 0)));
+  const MorphedParticle mp = morphed_particle(ps, pose.weights[size_t(ps.node)], size_t(i));
   return {camera_point(view, pose.world_dd[size_t(ps.node)], mp.position), mp.radius * radius_scale(pose.world[size_t(ps.node)])};
 }
 
@@ -82,10 +81,7 @@ std::vector<PopEvent> popping_events(const Scene& scene, int camera, double then
   const View view_now = make_view(scene, camera, now, excess.width, excess.height);
   const View view_then = make_view(scene, camera, then, excess.width, excess.height);
   const Pose pose_now = scene_pose(scene, now), pose_then = scene_pose(scene, then);
-  // Each pixel's pairs (exact_pairs' (y, x, particle) order).
-  std::vector<size_t> start(excess.size() + 1, 0);
-  for (const ExactPair& p : pairs_now) ++start[excess.index(p.x, p.y) + 1];
-  for (size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
+  const std::vector<uint32_t>& start = index_pairs(view_now, pairs_now).start;
 
   for (const std::vector<size_t>& pix : found) {
     PopEvent e;

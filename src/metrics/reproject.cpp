@@ -85,16 +85,16 @@ struct Placed {
   mat3 linear{1.0};
   double radius = 0;
 };
-Placed place_particle(const Scene& scene, const std::vector<int>& offsets, const Pose& pose, const dvec3& eye, int id) {
-  const size_t s = size_t(std::upper_bound(offsets.begin(), offsets.end(), id) - offsets.begin() - 1);
-  const ParticleSystem& ps = scene.particles[s];
-  const MorphedParticle mp = morphed_particle(ps, pose.weights[size_t(ps.node)], size_t(id - offsets[s]));
+Placed place_particle(const Scene& scene, const Pose& pose, const dvec3& eye, int id) {
+  const auto [s, i] = particle_of_flat_id(scene, id);
+  const ParticleSystem& ps = scene.particles[size_t(s)];
+  const MorphedParticle mp = morphed_particle(ps, pose.weights[size_t(ps.node)], size_t(i));
   return {eye_relative_point(pose.world_dd[size_t(ps.node)], mp.position, eye), mat3(pose.world[size_t(ps.node)]), mp.radius};
 }
 
 // Stage 2: a contributor's raster point then, or false where it was hidden
 // (behind a surface, before the near plane, outside the view).
-bool raster_then(const Scene& scene, const std::vector<int>& offsets, const Frame& now, const Frame& then, const Contributor& c,
+bool raster_then(const Scene& scene, const Frame& now, const Frame& then, const Contributor& c,
                  vec2* out) {
   vec3 at_then;  // eye-relative (then's eye), world orientation
   switch (c.kind) {
@@ -105,8 +105,8 @@ bool raster_then(const Scene& scene, const std::vector<int>& offsets, const Fram
       return out->x >= 0 && out->x <= then.view.width && out->y >= 0 && out->y <= then.view.height;
     }
     case Contributor::particle: {
-      const Placed a = place_particle(scene, offsets, now.pose, now.view.eye, c.id);
-      const Placed b = place_particle(scene, offsets, then.pose, then.view.eye, c.id);
+      const Placed a = place_particle(scene, now.pose, now.view.eye, c.id);
+      const Placed b = place_particle(scene, then.pose, then.view.eye, c.id);
       // Gone then (morphed to radius 0, a node scaled to 0): hidden.
       if (!(b.radius > 0) || !(std::abs(glm::determinant(b.linear)) > 0)) return false;
       // The point's offset from the centre in object units, carried along.
@@ -142,12 +142,7 @@ Reprojection reproject(const Scene& scene, int camera, double now_t, double then
   EmbreeDevice device;
   const Frame now = make_frame(device, scene, camera, now_t, width, height);
   const Frame then = make_frame(device, scene, camera, then_t, width, height);
-  std::vector<int> offsets;
-  for (size_t s = 0; s < scene.particles.size(); ++s) offsets.push_back(flat_particle_id(scene, int(s), 0));
-  // Each pixel's pairs: exact_pairs' (y, x, particle) order.
-  std::vector<size_t> start(size_t(width) * size_t(height) + 1, 0);
-  for (const ExactPair& p : pairs_now) ++start[size_t(p.y) * size_t(width) + size_t(p.x) + 1];
-  for (size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
+  const PairIndex index = index_pairs(now.view, pairs_now);
 
   Reprojection r;
   r.width = width, r.height = height;
@@ -161,7 +156,7 @@ Reprojection reproject(const Scene& scene, int camera, double now_t, double then
         const size_t i = size_t(y) * size_t(width) + size_t(x);
         const vec3 v = camera_ray_direction(now.view, x + 0.5, y + 0.5);
         const vec3 dir = mat3(now.view.world_from_camera) * v;
-        contributors(scene, now, dir, now.view.znear / -v.z, pairs_now.data() + start[i], pairs_now.data() + start[i + 1], cs, order);
+        contributors(scene, now, dir, now.view.znear / -v.z, pairs_now.data() + index.start[i], pairs_now.data() + index.start[i + 1], cs, order);
         // Stage 3: the weighted mean of the visible contributors' raster
         // points; masked if one that counts was hidden.
         vec2 sum(0.0);
@@ -170,7 +165,7 @@ Reprojection reproject(const Scene& scene, int camera, double now_t, double then
         for (const Contributor& c : cs) {
           if (!(c.weight > 0)) continue;
           vec2 q;
-          if (raster_then(scene, offsets, now, then, c, &q)) {
+          if (raster_then(scene, now, then, c, &q)) {
             sum += c.weight * q;
             weight += c.weight;
           } else if (c.weight >= kReprojectWeight) {
@@ -201,6 +196,14 @@ Plane<vec3f> warp(const Plane<vec3f>& then_img, const Reprojection& r, const Pla
     out.data[i] = (1 - ay) * ((1 - ax) * then_img(x0, y0) + ax * then_img(x1, y0)) + ay * ((1 - ax) * then_img(x0, y1) + ax * then_img(x1, y1));
   }
   return out;
+}
+
+Plane<float> warped_ldr_flip(const Plane<vec3f>& then_img, const Reprojection& r, const Plane<vec3f>& now_img, const FlipSide& now_side,
+                             double ppd) {
+  Plane<float> f = ldr_flip(flip_side(warp(then_img, r, now_img), ppd), now_side);
+  for (size_t i = 0; i < f.data.size(); ++i)
+    if (!r.valid[i]) f.data[i] = 0;
+  return f;
 }
 
 int warp_border(int width, int height) { return std::min(20, std::min(width, height) / 16); }

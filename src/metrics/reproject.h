@@ -12,6 +12,7 @@
 #include <sbv/util/api.h>
 
 #include <sbv/math/math.h>
+#include <sbv/metrics/flip.h>
 #include <sbv/metrics/metrics.h>
 #include <sbv/scene/scene.h>
 #include <sbv/util/plane.h>
@@ -41,6 +42,11 @@ Reprojection reproject(const Scene& scene, int camera, double now, double then, 
 // `then_img` sampled (bilinear, edge-clamped) where each valid pixel was
 // then; a masked pixel keeps `now_img`'s value, so that it differs nowhere.
 Plane<vec3f> warp(const Plane<vec3f>& then_img, const Reprojection& r, const Plane<vec3f>& now_img);
+
+// LDR-FLIP per pixel between `then_img` warped by `r` and `now_img`
+// (`now_side`: its LDR side at `ppd`); masked pixels are 0.
+Plane<float> warped_ldr_flip(const Plane<vec3f>& then_img, const Reprojection& r, const Plane<vec3f>& now_img, const FlipSide& now_side,
+                             double ppd);
 
 // StopThePop's border: the pixels nearer an edge than this are left out
 // of a warped score (20 px, or a sixteenth of the shorter side below 320).
